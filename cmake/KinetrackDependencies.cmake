@@ -1,0 +1,73 @@
+# SPDX-License-Identifier: MIT
+# Finds every dependency once; all come from Debian 12 packages (scripts/setup).
+
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs highgui calib3d features2d
+             OPTIONAL_COMPONENTS xfeatures2d videoio)
+find_package(tinyobjloader REQUIRED)
+find_package(Threads REQUIRED)
+
+set(KINETRACK_HAVE_XFEATURES2D OFF)
+if(TARGET opencv_xfeatures2d)
+  set(KINETRACK_HAVE_XFEATURES2D ON)
+endif()
+set(KINETRACK_HAVE_VIDEOIO OFF)
+if(TARGET opencv_videoio)
+  set(KINETRACK_HAVE_VIDEOIO ON)
+endif()
+
+set(KINETRACK_HAVE_OPENMP OFF)
+if(KINETRACK_WITH_OPENMP)
+  find_package(OpenMP COMPONENTS CXX)
+  if(OpenMP_CXX_FOUND)
+    set(KINETRACK_HAVE_OPENMP ON)
+  else()
+    message(STATUS "kinetrack: OpenMP not found, hot loops run single-threaded")
+  endif()
+endif()
+
+set(KINETRACK_HAVE_OPENGL OFF)
+if(KINETRACK_WITH_OPENGL)
+  find_package(PkgConfig)
+  if(PkgConfig_FOUND)
+    pkg_check_modules(EPOXY IMPORTED_TARGET epoxy)
+    pkg_check_modules(EGL IMPORTED_TARGET egl)
+  endif()
+  if(EPOXY_FOUND AND EGL_FOUND)
+    set(KINETRACK_HAVE_OPENGL ON)
+  else()
+    message(STATUS "kinetrack: KINETRACK_WITH_OPENGL is ON but libepoxy or EGL was not found "
+                   "(apt-get install libepoxy-dev libegl-dev); building the CPU renderer only")
+  endif()
+endif()
+
+set(KINETRACK_HAVE_REALSENSE OFF)
+if(KINETRACK_WITH_REALSENSE)
+  find_package(realsense2 QUIET)
+  if(realsense2_FOUND)
+    set(KINETRACK_HAVE_REALSENSE ON)
+  else()
+    message(STATUS "kinetrack: KINETRACK_WITH_REALSENSE is ON but librealsense2 was not found; "
+                   "RealSense cameras are not built (install librealsense2-dev to enable them)")
+  endif()
+endif()
+
+set(KINETRACK_HAVE_AZURE_KINECT OFF)
+if(KINETRACK_WITH_AZURE_KINECT)
+  find_package(k4a QUIET)
+  if(k4a_FOUND)
+    set(KINETRACK_HAVE_AZURE_KINECT ON)
+  else()
+    message(STATUS "kinetrack: KINETRACK_WITH_AZURE_KINECT is ON but the Azure Kinect SDK (k4a) "
+                   "was not found; Azure Kinect cameras are not built")
+  endif()
+endif()
+
+set(KINETRACK_WARNING_FLAGS -Wall -Wextra -Wno-unknown-pragmas)
+set(KINETRACK_ARCH_FLAGS "")
+if(KINETRACK_MARCH_NATIVE)
+  set(KINETRACK_ARCH_FLAGS -march=native)
+endif()
+
+configure_file("${PROJECT_SOURCE_DIR}/cmake/build_config.h.in"
+               "${PROJECT_BINARY_DIR}/include/kinetrack/build_config.h" @ONLY)

@@ -1,0 +1,89 @@
+// SPDX-License-Identifier: MIT
+// Cameras that replay recorded images from a directory.
+#ifndef KINETRACK_CAMERA_LOADER_CAMERA_H_
+#define KINETRACK_CAMERA_LOADER_CAMERA_H_
+
+#include <kinetrack/camera/camera.h>
+
+#include <memory>
+
+namespace kinetrack {
+
+/// Keys shared by LoaderColorCamera and LoaderDepthCamera (M3T's names).
+/// Image k is <load_directory>/<image_name_pre><k, zero-padded to
+/// n_leading_zeros digits><image_name_post>.<load_image_type>.
+struct LoaderCameraOptions {
+  std::filesystem::path load_directory;  ///< required; relative to the metafile
+  Intrinsics intrinsics;                 ///< required
+  Transform3fA camera2world_pose = Transform3fA::Identity();
+  std::string image_name_pre;
+  int load_index = 0;  ///< index of the first image
+  int n_leading_zeros = 0;
+  std::string image_name_post;
+  std::string load_image_type = "png";
+  ImageSaveOptions save;
+
+  void Validate() const;
+  template <typename Visitor>
+  void Visit(Visitor &v) {
+    v.Required("load_directory", &load_directory);
+    v.Required("intrinsics", &intrinsics);
+    v.Optional("camera2world_pose", &camera2world_pose);
+    v.Optional("image_name_pre", &image_name_pre);
+    v.Optional("load_index", &load_index);
+    v.Optional("n_leading_zeros", &n_leading_zeros);
+    v.Optional("image_name_post", &image_name_post);
+    v.Optional("load_image_type", &load_image_type);
+    save.Visit(v);
+  }
+  /// The file of image `index`.
+  std::filesystem::path ImagePath(int index) const;
+};
+
+class LoaderColorCamera : public ColorCamera {
+ public:
+  using Options = LoaderCameraOptions;
+  /// Loads the first image; throws Error if it is missing or invalid.
+  LoaderColorCamera(std::string name, const Options &options);
+  static std::unique_ptr<LoaderColorCamera> FromMetafile(
+      const std::string &name, const std::filesystem::path &path);
+
+  bool UpdateImage(bool synchronized) override;
+  const Options &options() const { return options_; }
+  /// Index of the next image to load.
+  int next_load_index() const { return next_load_index_; }
+
+ private:
+  Options options_;
+  int next_load_index_;
+};
+
+class LoaderDepthCamera : public DepthCamera {
+ public:
+  struct Options : LoaderCameraOptions {
+    float depth_scale =
+        0.001f;  ///< metres per depth unit; required in metafiles
+    void Validate() const;
+    template <typename Visitor>
+    void Visit(Visitor &v) {
+      LoaderCameraOptions::Visit(v);
+      v.Required("depth_scale", &depth_scale);
+    }
+  };
+  /// Loads the first image; throws Error if it is missing or invalid.
+  LoaderDepthCamera(std::string name, const Options &options);
+  static std::unique_ptr<LoaderDepthCamera> FromMetafile(
+      const std::string &name, const std::filesystem::path &path);
+
+  bool UpdateImage(bool synchronized) override;
+  const Options &options() const { return options_; }
+  int next_load_index() const { return next_load_index_; }
+
+ private:
+  Options options_;
+  int next_load_index_;
+};
+
+}  // namespace kinetrack
+
+#endif  // KINETRACK_CAMERA_LOADER_CAMERA_H_

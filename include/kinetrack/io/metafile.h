@@ -1,0 +1,277 @@
+// SPDX-License-Identifier: MIT
+// Strict reading and writing of metafiles: OpenCV FileStorage YAML, as M3T
+// writes them (`%YAML:1.2` header, `!!opencv-matrix` poses).
+//
+// Every component's Options struct lists its keys once, in a Visit() method:
+//
+//   template <typename Visitor> void Visit(Visitor &v) {
+//     v.Required("load_directory", &load_directory);
+//     v.Optional("load_index", &load_index);
+//     v.InferablePath("geometry_path", &geometry_path, ".obj", true);
+//   }
+//
+// The same list drives reading (MetafileReader), writing (MetafileWriter) and
+// documentation checks (KeyLister), so the three cannot drift apart.
+// Reading is strict: a key the Options struct does not know is an error that
+// suggests the nearest valid key; a value of the wrong type is an error that
+// names the file, the key and the expected type.
+#ifndef KINETRACK_IO_METAFILE_H_
+#define KINETRACK_IO_METAFILE_H_
+
+#include <kinetrack/core/error.h>
+#include <kinetrack/core/intrinsics.h>
+#include <kinetrack/core/types.h>
+
+#include <filesystem>
+#include <memory>
+#include <opencv2/core/persistence.hpp>
+#include <set>
+#include <string>
+#include <vector>
+
+namespace kinetrack {
+
+/// The literal M3T uses for "derive this path from the object's name".
+inline constexpr const char *kInferFromName = "INFER_FROM_NAME";
+
+/// Reads the mapping at the root of a metafile, or a nested mapping of it.
+class MetafileReader {
+ public:
+  /// Opens `path` (.yaml or .yml). `entry_name` is the name of the object the
+  /// file describes; INFER_FROM_NAME paths resolve to <dir>/<entry_name><ext>.
+  /// Throws Error if the file is missing, unreadable or not valid YAML.
+  explicit MetafileReader(const std::filesystem::path &path,
+                          std::string entry_name = {});
+  /// Reads YAML text held in memory; `path` names it in messages and gives
+  /// the directory that relative paths are resolved against.
+  static MetafileReader FromString(const std::string &text,
+                                   const std::filesystem::path &path,
+                                   std::string entry_name = {});
+
+  /// A reader over the mapping stored under `key` (throws if it is not one).
+  MetafileReader Child(const std::string &key) const;
+
+  const std::filesystem::path &path() const { return file_; }
+  std::filesystem::path directory() const { return file_.parent_path(); }
+  const std::string &entry_name() const { return entry_name_; }
+  bool Has(const std::string &key) const;
+  std::vector<std::string> Keys() const;
+  const cv::FileNode &node() const { return node_; }
+
+  // Visitor interface (see the file comment).
+  template <typename T>
+  void Required(const char *key, T *value) {
+    known_keys_.insert(key);
+    if (!Read(key, value))
+      throw Error(std::string("required key is missing (expected ") +
+                      Expected(value) + ")",
+                  file_, Qualified(key));
+  }
+  template <typename T>
+  void Optional(const char *key, T *value) {
+    known_keys_.insert(key);
+    Read(key, value);
+  }
+  void InferablePath(const char *key, std::filesystem::path *value,
+                     const char *extension, bool required);
+
+  /// Marks keys as known without reading them (for keys handled elsewhere).
+  void Ignore(const char *key) { known_keys_.insert(key); }
+
+  /// Throws Error for the first key in the file that no Required/Optional
+  /// call asked for, naming the nearest known key.
+  void Finish() const;
+
+  // Typed reads. Return false if the key is absent; throw Error with file and
+  // key if the value has the wrong type or shape.
+  bool Read(const std::string &key, bool *value) const;
+  bool Read(const std::string &key, int *value) const;
+  bool Read(const std::string &key, float *value) const;
+  bool Read(const std::string &key, double *value) const;
+  bool Read(const std::string &key, std::string *value) const;
+  /// Relative paths are resolved against the metafile's directory.
+  bool Read(const std::string &key, std::filesystem::path *value) const;
+  bool Read(const std::string &key, std::vector<float> *value) const;
+  bool Read(const std::string &key, std::vector<int> *value) const;
+  bool Read(const std::string &key, std::vector<bool> *value) const;
+  bool Read(const std::string &key, std::vector<std::string> *value) const;
+  /// `!!opencv-matrix` 4x4 that must be rigid (re-orthonormalized on read).
+  bool Read(const std::string &key, Transform3fA *value) const;
+  bool Read(const std::string &key, Eigen::MatrixXf *value) const;
+  /// {f_u, f_v, pp_x, pp_y, width, height}, all required.
+  bool Read(const std::string &key, Intrinsics *value) const;
+  /// A sequence of [x, y, z] sequences.
+  bool Read(const std::string &key, std::vector<Eigen::Vector3f> *value) const;
+
+  /// Error helper: "<file>: key '<prefix.key>': reason".
+  [[noreturn]] void Fail(const std::string &key,
+                         const std::string &reason) const;
+
+ private:
+  MetafileReader(std::shared_ptr<cv::FileStorage> storage, cv::FileNode node,
+                 std::filesystem::path file, std::string key_prefix,
+                 std::string entry_name);
+  static MetafileReader Open(const std::string &text,
+                             const std::filesystem::path &path,
+                             std::string entry_name);
+  std::string Qualified(const std::string &key) const;
+  static const char *Expected(const bool *) { return "0 or 1"; }
+  static const char *Expected(const int *) { return "an integer"; }
+  static const char *Expected(const float *) { return "a number"; }
+  static const char *Expected(const double *) { return "a number"; }
+  static const char *Expected(const std::string *) { return "a string"; }
+  static const char *Expected(const std::filesystem::path *) {
+    return "a path";
+  }
+  static const char *Expected(const std::vector<float> *) {
+    return "a sequence of numbers";
+  }
+  static const char *Expected(const std::vector<int> *) {
+    return "a sequence of integers";
+  }
+  static const char *Expected(const std::vector<bool> *) {
+    return "a sequence of 0/1 values";
+  }
+  static const char *Expected(const std::vector<std::string> *) {
+    return "a sequence of strings";
+  }
+  static const char *Expected(const Transform3fA *) {
+    return "a rigid 4x4 !!opencv-matrix";
+  }
+  static const char *Expected(const Eigen::MatrixXf *) {
+    return "an !!opencv-matrix";
+  }
+  static const char *Expected(const Intrinsics *) {
+    return "a mapping {f_u, f_v, pp_x, pp_y, width, height}";
+  }
+  static const char *Expected(const std::vector<Eigen::Vector3f> *) {
+    return "a sequence of [x, y, z] points";
+  }
+  cv::FileNode Get(const std::string &key) const;
+  double ReadNumber(const std::string &key, const cv::FileNode &node) const;
+  std::filesystem::path ResolvePath(const std::string &text) const;
+
+  std::shared_ptr<cv::FileStorage> storage_;
+  cv::FileNode node_;
+  std::filesystem::path file_;
+  std::string key_prefix_;
+  std::string entry_name_;
+  std::set<std::string> known_keys_;
+};
+
+/// Writes a metafile that MetafileReader (and M3T) read back. The file is
+/// written to a temporary name and renamed by Close(), so a crash never leaves
+/// half a file.
+class MetafileWriter {
+ public:
+  explicit MetafileWriter(const std::filesystem::path &path);
+  ~MetafileWriter();
+  MetafileWriter(const MetafileWriter &) = delete;
+  MetafileWriter &operator=(const MetafileWriter &) = delete;
+
+  template <typename T>
+  void Required(const char *key, T *value) {
+    Write(key, *value);
+  }
+  template <typename T>
+  void Optional(const char *key, T *value) {
+    Write(key, *value);
+  }
+  void InferablePath(const char *key, std::filesystem::path *value,
+                     const char * /*extension*/, bool /*required*/) {
+    Write(key, *value);
+  }
+  void Ignore(const char *) {}
+
+  void Write(const std::string &key, bool value);
+  void Write(const std::string &key, int value);
+  void Write(const std::string &key, float value);
+  void Write(const std::string &key, double value);
+  void Write(const std::string &key, const std::string &value);
+  /// Written absolute, so the file can be moved and still be read.
+  void Write(const std::string &key, const std::filesystem::path &value);
+  void Write(const std::string &key, const std::vector<float> &value);
+  void Write(const std::string &key, const std::vector<int> &value);
+  void Write(const std::string &key, const std::vector<bool> &value);
+  void Write(const std::string &key, const std::vector<std::string> &value);
+  void Write(const std::string &key, const Transform3fA &value);
+  void Write(const std::string &key, const Eigen::MatrixXf &value);
+  void Write(const std::string &key, const Intrinsics &value);
+  void Write(const std::string &key, const std::vector<Eigen::Vector3f> &value);
+
+  /// Finishes the file and moves it into place. Throws Error on failure.
+  void Close();
+
+ private:
+  std::filesystem::path path_;
+  std::filesystem::path temporary_path_;
+  cv::FileStorage storage_;
+  bool closed_ = false;
+};
+
+/// Collects the keys an Options struct declares (for docs and tests).
+class KeyLister {
+ public:
+  struct Key {
+    std::string name;
+    bool required;
+  };
+  template <typename T>
+  void Required(const char *key, T *) {
+    keys_.push_back({key, true});
+  }
+  template <typename T>
+  void Optional(const char *key, T *) {
+    keys_.push_back({key, false});
+  }
+  void InferablePath(const char *key, std::filesystem::path *, const char *,
+                     bool required) {
+    keys_.push_back({key, required});
+  }
+  void Ignore(const char *key) { keys_.push_back({key, false}); }
+  const std::vector<Key> &keys() const { return keys_; }
+  std::vector<std::string> names() const;
+
+ private:
+  std::vector<Key> keys_;
+};
+
+/// Reads an Options struct from a metafile: unknown keys are rejected and
+/// Options::Validate() runs; every error names `path`.
+template <typename Options>
+Options ReadOptionsFromMetafile(const std::filesystem::path &path,
+                                const std::string &entry_name = {}) {
+  MetafileReader reader(path, entry_name);
+  Options options;
+  options.Visit(reader);
+  reader.Finish();
+  try {
+    options.Validate();
+  } catch (const Error &error) {
+    throw error.WithFile(path);
+  }
+  return options;
+}
+
+/// Writes an Options struct as a metafile.
+template <typename Options>
+void WriteOptionsToMetafile(const Options &options,
+                            const std::filesystem::path &path) {
+  MetafileWriter writer(path);
+  Options copy = options;
+  copy.Visit(writer);
+  writer.Close();
+}
+
+/// The keys an Options struct declares.
+template <typename Options>
+std::vector<KeyLister::Key> OptionKeys() {
+  KeyLister lister;
+  Options options;
+  options.Visit(lister);
+  return lister.keys();
+}
+
+}  // namespace kinetrack
+
+#endif  // KINETRACK_IO_METAFILE_H_

@@ -1,0 +1,33 @@
+# SPDX-License-Identifier: MIT
+# One library per layer; a layer links only the layers below it.
+
+set(KINETRACK_OPENMP_TARGET "")
+if(KINETRACK_HAVE_OPENMP)
+  set(KINETRACK_OPENMP_TARGET OpenMP::OpenMP_CXX)
+endif()
+
+kinetrack_add_library(core
+  SOURCES core/error.cpp core/logging.cpp core/lie.cpp core/intrinsics.cpp core/text.cpp
+  PUBLIC_DEPS Eigen3::Eigen)
+
+kinetrack_add_library(io
+  SOURCES io/metafile.cpp io/obj_mesh.cpp io/binary_file.cpp io/image_io.cpp
+  PUBLIC_DEPS kinetrack::core opencv_core
+  PRIVATE_DEPS opencv_imgcodecs tinyobjloader::tinyobjloader)
+
+kinetrack_add_library(geometry
+  SOURCES geometry/body.cpp
+  PUBLIC_DEPS kinetrack::io)
+
+kinetrack_add_library(camera
+  SOURCES camera/camera.cpp camera/loader_camera.cpp
+  PUBLIC_DEPS kinetrack::io opencv_imgproc
+  PRIVATE_DEPS opencv_imgcodecs)
+
+# The umbrella target users link: kinetrack::kinetrack.
+add_library(kinetrack_umbrella INTERFACE)
+add_library(kinetrack::kinetrack ALIAS kinetrack_umbrella)
+target_link_libraries(kinetrack_umbrella INTERFACE
+  kinetrack::core kinetrack::io kinetrack::geometry kinetrack::camera)
+set_target_properties(kinetrack_umbrella PROPERTIES EXPORT_NAME kinetrack)
+install(TARGETS kinetrack_umbrella EXPORT kinetrackTargets)

@@ -1,0 +1,161 @@
+// SPDX-License-Identifier: MIT
+#include <kinetrack/camera/camera.h>
+#include <kinetrack/camera/loader_camera.h>
+#include <kinetrack/core/error.h>
+#include <kinetrack/core/lie.h>
+#include <kinetrack/core/logging.h>
+#include <kinetrack/io/image_io.h>
+#include <kinetrack/io/metafile.h>
+
+#include <opencv2/imgproc.hpp>
+
+namespace kinetrack {
+namespace fs = std::filesystem;
+
+void ImageSaveOptions::Validate() const {
+  if (save_images && save_directory.empty())
+    throw Error("save_images is set but save_directory is empty", {},
+                "save_directory");
+  if (save_index < 0)
+    throw Error("must be >= 0, got " + std::to_string(save_index), {},
+                "save_index");
+  if (save_image_type.empty() ||
+      save_image_type.find('.') != std::string::npos ||
+      save_image_type.find('/') != std::string::npos)
+    throw Error("must be a file extension such as png (no dot), got '" +
+                    save_image_type + "'",
+                {}, "save_image_type");
+}
+
+Camera::Camera(std::string name, Kind kind, const Intrinsics &intrinsics,
+               const Transform3fA &camera2world_pose,
+               const ImageSaveOptions &save_options)
+    : intrinsics_(intrinsics),
+      name_(std::move(name)),
+      kind_(kind),
+      save_options_(save_options) {
+  intrinsics_.Validate();
+  save_options_.Validate();
+  set_camera2world_pose(camera2world_pose);
+}
+
+void Camera::set_camera2world_pose(const Transform3fA &camera2world_pose) {
+  KINETRACK_CHECK(IsRigid(camera2world_pose.matrix()),
+                  "camera2world_pose must be rigid");
+  camera2world_pose_ = camera2world_pose;
+  world2camera_pose_ = camera2world_pose.inverse();
+}
+
+void Camera::StartSavingImages(const fs::path &directory, int index,
+                               const std::string &image_type) {
+  ImageSaveOptions options;
+  options.save_directory = directory;
+  options.save_index = index;
+  options.save_image_type = image_type;
+  options.save_images = true;
+  options.Validate();
+  save_options_ = options;
+}
+
+void Camera::StopSavingImages() { save_options_.save_images = false; }
+
+void Camera::CheckAndConvert(cv::Mat *image, const fs::path &source) const {
+  const std::string what = kind_ == Kind::kColor ? "color" : "depth";
+  if (image->empty()) throw Error(what + " image is empty", source);
+  if (kind_ == Kind::kColor) {
+    if (image->type() == CV_8UC4) {
+      cv::cvtColor(*image, *image, cv::COLOR_BGRA2BGR);  // PNG alpha: drop it
+    } else if (image->type() != CV_8UC3) {
+      throw Error("camera '" + name_ +
+                      "' expects an 8-bit, 3-channel color image, got " +
+                      DescribeImageType(image->type()),
+                  source);
+    }
+  } else if (image->type() != CV_16UC1) {
+    throw Error("camera '" + name_ +
+                    "' expects a 16-bit unsigned, 1-channel depth image, got " +
+                    DescribeImageType(image->type()),
+                source);
+  }
+  if (image->cols != intrinsics_.width || image->rows != intrinsics_.height)
+    throw Error(
+        "camera '" + name_ + "' expects " + std::to_string(intrinsics_.width) +
+            "x" + std::to_string(intrinsics_.height) +
+            " images (its intrinsics), got " + std::to_string(image->cols) +
+            "x" + std::to_string(image->rows),
+        source);
+}
+
+void Camera::SetImage(cv::Mat image, const fs::path &source) {
+  CheckAndConvert(&image, source);
+  image_ = std::move(image);
+  ++n_images_;
+  SaveImageIfDesired();
+}
+
+void Camera::SaveImageIfDesired() {
+  if (!save_options_.save_images) return;
+  const bool first =
+      !fs::exists(save_options_.save_directory / (name_ + ".yaml"));
+  fs::create_directories(save_options_.save_directory);
+  const fs::path path =
+      save_options_.save_directory /
+      (name_ + "_image_" + std::to_string(save_options_.save_index) + "." +
+       save_options_.save_image_type);
+  WriteImage(path, image_);
+  if (first) WriteReplayMetafile();
+  ++save_options_.save_index;
+}
+
+namespace {
+LoaderCameraOptions ReplayOptions(const std::string &name,
+                                  const Intrinsics &intrinsics,
+                                  const Transform3fA &camera2world_pose,
+                                  const ImageSaveOptions &save) {
+  LoaderCameraOptions options;
+  options.load_directory = save.save_directory;
+  options.intrinsics = intrinsics;
+  options.camera2world_pose = camera2world_pose;
+  options.image_name_pre = name + "_image_";
+  options.load_index = save.save_index;
+  options.load_image_type = save.save_image_type;
+  return options;
+}
+}  // namespace
+
+void ColorCamera::WriteReplayMetafile() const {
+  WriteOptionsToMetafile(
+      ReplayOptions(name(), intrinsics(), camera2world_pose(), save_options()),
+      save_options().save_directory / (name() + ".yaml"));
+}
+
+void DepthCamera::WriteReplayMetafile() const {
+  LoaderDepthCamera::Options options;
+  static_cast<LoaderCameraOptions &>(options) =
+      ReplayOptions(name(), intrinsics(), camera2world_pose(), save_options());
+  options.depth_scale = depth_scale_;
+  WriteOptionsToMetafile(options,
+                         save_options().save_directory / (name() + ".yaml"));
+}
+
+cv::Mat DepthCamera::NormalizedDepthImage(float min_depth,
+                                          float max_depth) const {
+  KINETRACK_CHECK(max_depth > min_depth, "max_depth must exceed min_depth");
+  cv::Mat normalized(image().size(), CV_8UC1);
+  for (int v = 0; v < image().rows; ++v) {
+    const uint16_t *in = image().ptr<uint16_t>(v);
+    uint8_t *out = normalized.ptr<uint8_t>(v);
+    for (int u = 0; u < image().cols; ++u) {
+      if (in[u] == 0) {
+        out[u] = 0;
+        continue;
+      }
+      const float t = 1.0f - (in[u] * depth_scale_ - min_depth) *
+                                 (1.0f / (max_depth - min_depth));
+      out[u] = static_cast<uint8_t>(std::clamp(t, 0.0f, 1.0f) * 255.0f + 0.5f);
+    }
+  }
+  return normalized;
+}
+
+}  // namespace kinetrack

@@ -1,0 +1,144 @@
+// SPDX-License-Identifier: MIT
+#include <kinetrack/camera/loader_camera.h>
+#include <kinetrack/core/error.h>
+#include <kinetrack/core/lie.h>
+#include <kinetrack/io/image_io.h>
+#include <kinetrack/io/metafile.h>
+
+#include <cmath>
+
+namespace kinetrack {
+namespace fs = std::filesystem;
+
+void LoaderCameraOptions::Validate() const {
+  if (load_directory.empty())
+    throw Error("must name the directory holding the images", {},
+                "load_directory");
+  intrinsics.Validate();
+  if (!IsRigid(camera2world_pose.matrix()))
+    throw Error("must be a rigid transformation", {}, "camera2world_pose");
+  if (load_index < 0)
+    throw Error("must be >= 0, got " + std::to_string(load_index), {},
+                "load_index");
+  if (n_leading_zeros < 0 || n_leading_zeros > 16)
+    throw Error("must be in 0..16, got " + std::to_string(n_leading_zeros), {},
+                "n_leading_zeros");
+  if (load_image_type.empty() || load_image_type.find('.') != std::string::npos)
+    throw Error("must be a file extension such as png (no dot), got '" +
+                    load_image_type + "'",
+                {}, "load_image_type");
+  save.Validate();
+  if (save.save_images) {
+    std::error_code error;
+    const bool same_directory =
+        fs::exists(save.save_directory, error) &&
+        fs::equivalent(save.save_directory, load_directory, error);
+    if (same_directory)
+      throw Error(
+          "equals load_directory: saved images could overwrite the recorded "
+          "ones",
+          {}, "save_directory");
+  }
+}
+
+fs::path LoaderCameraOptions::ImagePath(int index) const {
+  std::string number = std::to_string(index);
+  if (static_cast<int>(number.size()) < n_leading_zeros)
+    number.insert(0, n_leading_zeros - number.size(), '0');
+  return load_directory /
+         (image_name_pre + number + image_name_post + "." + load_image_type);
+}
+
+namespace {
+// The first image must exist: a loader camera with no images is a config error.
+cv::Mat LoadFirstImage(const LoaderCameraOptions &options,
+                       const std::string &name) {
+  const fs::path path = options.ImagePath(options.load_index);
+  std::error_code error;
+  if (!fs::is_directory(options.load_directory, error))
+    throw Error("camera '" + name +
+                    "': load_directory does not exist or is not a directory",
+                options.load_directory, "load_directory");
+  if (!fs::exists(path, error))
+    throw Error(
+        "camera '" + name +
+            "': first image not found (check load_directory, "
+            "image_name_pre, load_index, n_leading_zeros, image_name_post "
+            "and load_image_type)",
+        path);
+  return ReadImage(path);
+}
+
+template <typename Camera>
+std::unique_ptr<Camera> FromMetafileImpl(const std::string &name,
+                                         const fs::path &path) {
+  const auto options =
+      ReadOptionsFromMetafile<typename Camera::Options>(path, name);
+  try {
+    return std::make_unique<Camera>(name, options);
+  } catch (const Error &error) {
+    // Image errors name the image; option errors get the metafile.
+    throw error.WithFile(path);
+  }
+}
+}  // namespace
+
+LoaderColorCamera::LoaderColorCamera(std::string name, const Options &options)
+    : ColorCamera(std::move(name), (options.Validate(), options.intrinsics),
+                  options.camera2world_pose, options.save),
+      options_(options),
+      next_load_index_(options.load_index) {
+  SetImage(LoadFirstImage(options_, this->name()),
+           options_.ImagePath(next_load_index_));
+  ++next_load_index_;
+}
+
+std::unique_ptr<LoaderColorCamera> LoaderColorCamera::FromMetafile(
+    const std::string &name, const fs::path &path) {
+  return FromMetafileImpl<LoaderColorCamera>(name, path);
+}
+
+bool LoaderColorCamera::UpdateImage(bool /*synchronized*/) {
+  const fs::path path = options_.ImagePath(next_load_index_);
+  std::error_code error;
+  if (!fs::exists(path, error)) return false;  // end of the recorded sequence
+  SetImage(ReadImage(path), path);
+  ++next_load_index_;
+  return true;
+}
+
+void LoaderDepthCamera::Options::Validate() const {
+  LoaderCameraOptions::Validate();
+  if (!(std::isfinite(depth_scale) && depth_scale > 0.0f))
+    throw Error(
+        "must be a positive number of metres per depth unit (0.001 for "
+        "millimetres), got " +
+            std::to_string(depth_scale),
+        {}, "depth_scale");
+}
+
+LoaderDepthCamera::LoaderDepthCamera(std::string name, const Options &options)
+    : DepthCamera(std::move(name), (options.Validate(), options.intrinsics),
+                  options.depth_scale, options.camera2world_pose, options.save),
+      options_(options),
+      next_load_index_(options.load_index) {
+  SetImage(LoadFirstImage(options_, this->name()),
+           options_.ImagePath(next_load_index_));
+  ++next_load_index_;
+}
+
+std::unique_ptr<LoaderDepthCamera> LoaderDepthCamera::FromMetafile(
+    const std::string &name, const fs::path &path) {
+  return FromMetafileImpl<LoaderDepthCamera>(name, path);
+}
+
+bool LoaderDepthCamera::UpdateImage(bool /*synchronized*/) {
+  const fs::path path = options_.ImagePath(next_load_index_);
+  std::error_code error;
+  if (!fs::exists(path, error)) return false;
+  SetImage(ReadImage(path), path);
+  ++next_load_index_;
+  return true;
+}
+
+}  // namespace kinetrack

@@ -1,0 +1,70 @@
+// SPDX-License-Identifier: MIT
+#include <kinetrack/io/binary_file.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <chrono>
+#include <cstdio>
+#include <fstream>
+#include <sstream>
+
+namespace kinetrack {
+namespace fs = std::filesystem;
+
+std::string ReadFileToString(const fs::path &path) {
+  std::error_code error;
+  if (!fs::exists(path, error)) throw Error("file does not exist", path);
+  if (fs::is_directory(path, error))
+    throw Error("expected a file, found a directory", path);
+  std::ifstream stream(path, std::ios::binary);
+  if (!stream)
+    throw Error("file cannot be opened for reading (permissions?)", path);
+  std::ostringstream content;
+  content << stream.rdbuf();
+  if (stream.bad()) throw Error("error while reading file", path);
+  return content.str();
+}
+
+fs::path TemporarySiblingPath(const fs::path &path) {
+  static std::atomic<uint64_t> counter{0};
+  const auto ticks =
+      std::chrono::steady_clock::now().time_since_epoch().count();
+  std::ostringstream name;
+  name << "." << path.filename().string() << ".tmp-" << ::getpid() << "-"
+       << counter++ << "-" << (ticks & 0xffffff);
+  return path.parent_path() / name.str();
+}
+
+void WriteFileAtomically(const fs::path &path, const std::string &bytes) {
+  std::error_code error;
+  if (!path.parent_path().empty())
+    fs::create_directories(path.parent_path(), error);
+  const fs::path temporary = TemporarySiblingPath(path);
+  {
+    std::FILE *file = std::fopen(temporary.c_str(), "wb");
+    if (!file) throw Error("cannot open for writing", temporary);
+    const size_t written = std::fwrite(bytes.data(), 1, bytes.size(), file);
+    const bool flushed = std::fflush(file) == 0 && ::fsync(::fileno(file)) == 0;
+    std::fclose(file);
+    if (written != bytes.size() || !flushed) {
+      fs::remove(temporary, error);
+      throw Error("could not write all bytes (disk full?)", path);
+    }
+  }
+  fs::rename(temporary, path, error);
+  if (error) {
+    fs::remove(temporary, error);
+    throw Error(
+        "could not move the written file into place: " + error.message(), path);
+  }
+}
+
+void Hasher::Add(const void *data, size_t size) {
+  const auto *bytes = static_cast<const unsigned char *>(data);
+  for (size_t i = 0; i < size; ++i) {
+    state_ ^= bytes[i];
+    state_ *= 1099511628211ull;
+  }
+}
+
+}  // namespace kinetrack

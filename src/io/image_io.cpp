@@ -1,0 +1,75 @@
+// SPDX-License-Identifier: MIT
+#include <kinetrack/core/error.h>
+#include <kinetrack/io/binary_file.h>
+#include <kinetrack/io/image_io.h>
+
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+
+namespace kinetrack {
+namespace fs = std::filesystem;
+
+cv::Mat ReadImage(const fs::path &path) {
+  std::error_code error;
+  if (!fs::exists(path, error)) throw Error("image file does not exist", path);
+  cv::Mat image;
+  try {
+    image = cv::imread(path.string(), cv::IMREAD_UNCHANGED);
+  } catch (const cv::Exception &exception) {
+    throw Error("image cannot be decoded: " + exception.err, path);
+  }
+  if (image.empty())
+    throw Error("image cannot be decoded (corrupt or unsupported format)",
+                path);
+  return image;
+}
+
+void WriteImage(const fs::path &path, const cv::Mat &image) {
+  if (image.empty()) throw Error("refusing to write an empty image", path);
+  std::vector<uchar> bytes;
+  bool encoded = false;
+  try {
+    encoded = cv::imencode(path.extension().string(), image, bytes);
+  } catch (const cv::Exception &exception) {
+    throw Error("image cannot be encoded as '" + path.extension().string() +
+                    "': " + exception.err,
+                path);
+  }
+  if (!encoded)
+    throw Error(
+        "image cannot be encoded as '" + path.extension().string() + "'", path);
+  WriteFileAtomically(path, std::string(bytes.begin(), bytes.end()));
+}
+
+std::string DescribeImageType(int type) {
+  const int depth = CV_MAT_DEPTH(type);
+  const int channels = CV_MAT_CN(type);
+  const char *depth_name = "unknown depth";
+  switch (depth) {
+    case CV_8U:
+      depth_name = "8-bit unsigned";
+      break;
+    case CV_8S:
+      depth_name = "8-bit signed";
+      break;
+    case CV_16U:
+      depth_name = "16-bit unsigned";
+      break;
+    case CV_16S:
+      depth_name = "16-bit signed";
+      break;
+    case CV_32S:
+      depth_name = "32-bit integer";
+      break;
+    case CV_32F:
+      depth_name = "32-bit float";
+      break;
+    case CV_64F:
+      depth_name = "64-bit float";
+      break;
+  }
+  return std::string(depth_name) + ", " + std::to_string(channels) +
+         (channels == 1 ? " channel" : " channels");
+}
+
+}  // namespace kinetrack

@@ -1,0 +1,551 @@
+// SPDX-License-Identifier: MIT
+#include <kinetrack/core/lie.h>
+#include <kinetrack/core/text.h>
+#include <kinetrack/io/binary_file.h>
+#include <kinetrack/io/metafile.h>
+
+#include <cmath>
+#include <fstream>
+#include <limits>
+#include <opencv2/core.hpp>
+#include <regex>
+#include <sstream>
+
+namespace kinetrack {
+namespace fs = std::filesystem;
+namespace {
+
+std::string Describe(const cv::FileNode &node) {
+  if (node.empty() || node.isNone()) return "nothing";
+  if (node.isInt())
+    return "the integer " + std::to_string(static_cast<int>(node));
+  if (node.isReal()) {
+    std::ostringstream out;
+    out << "the number " << static_cast<double>(node);
+    return out.str();
+  }
+  if (node.isString()) return "the string '" + node.string() + "'";
+  if (node.isSeq())
+    return "a sequence of " + std::to_string(node.size()) + " items";
+  if (node.isMap()) return "a mapping";
+  return "an unsupported value";
+}
+
+bool IsMatrixNode(const cv::FileNode &node) {
+  return node.isMap() && !node["rows"].empty() && !node["cols"].empty() &&
+         !node["data"].empty();
+}
+
+// OpenCV parse errors read "... in function '<file>(<line>): <message>'".
+std::string DescribeParseError(const cv::Exception &exception,
+                               int line_offset) {
+  static const std::regex pattern(R"(\((\d+)\): ([^']*)'?\s*$)");
+  std::smatch match;
+  const std::string text = exception.what();
+  if (std::regex_search(text, match, pattern)) {
+    const int line = std::stoi(match[1]) - line_offset;
+    return "YAML syntax error at line " + std::to_string(std::max(line, 1)) +
+           ": " + match[2].str();
+  }
+  return "YAML syntax error: " + exception.err;
+}
+
+}  // namespace
+
+MetafileReader::MetafileReader(std::shared_ptr<cv::FileStorage> storage,
+                               cv::FileNode node, fs::path file,
+                               std::string key_prefix, std::string entry_name)
+    : storage_(std::move(storage)),
+      node_(std::move(node)),
+      file_(std::move(file)),
+      key_prefix_(std::move(key_prefix)),
+      entry_name_(std::move(entry_name)) {}
+
+MetafileReader::MetafileReader(const fs::path &path, std::string entry_name)
+    : MetafileReader([&] {
+        const std::string extension = path.extension().string();
+        if (extension != ".yaml" && extension != ".yml")
+          throw Error("expected a YAML metafile ending in .yaml or .yml", path);
+        std::error_code error;
+        if (!fs::exists(path, error)) throw Error("file does not exist", path);
+        if (fs::is_directory(path, error))
+          throw Error("expected a file, found a directory", path);
+        return Open(ReadFileToString(path), path, entry_name);
+      }()) {}
+
+MetafileReader MetafileReader::FromString(const std::string &text,
+                                          const fs::path &path,
+                                          std::string entry_name) {
+  return Open(text, path, std::move(entry_name));
+}
+
+MetafileReader MetafileReader::Open(const std::string &text,
+                                    const fs::path &path,
+                                    std::string entry_name) {
+  // OpenCV needs the %YAML directive; accept plain YAML files by adding it.
+  std::string content = text;
+  int line_offset = 0;
+  if (content.rfind("%YAML", 0) != 0) {
+    content = "%YAML:1.0\n" + content;
+    line_offset = 1;
+  }
+  auto storage = std::make_shared<cv::FileStorage>();
+  try {
+    storage->open(content, cv::FileStorage::READ | cv::FileStorage::MEMORY |
+                               cv::FileStorage::FORMAT_YAML);
+  } catch (const cv::Exception &exception) {
+    throw Error(DescribeParseError(exception, line_offset), path);
+  }
+  if (!storage->isOpened()) throw Error("could not parse file as YAML", path);
+  cv::FileNode root = storage->root();
+  if (!root.empty() && !root.isNone() && !root.isMap())
+    throw Error(
+        "expected a mapping of keys to values at the top level, found " +
+            Describe(root),
+        path);
+  fs::path absolute =
+      path.empty() ? path : fs::absolute(path).lexically_normal();
+  return MetafileReader(storage, root, absolute, "", std::move(entry_name));
+}
+
+MetafileReader MetafileReader::Child(const std::string &key) const {
+  cv::FileNode node = Get(key);
+  if (!node.isMap()) Fail(key, "expected a mapping, found " + Describe(node));
+  return MetafileReader(storage_, node, file_, Qualified(key) + ".",
+                        entry_name_);
+}
+
+std::string MetafileReader::Qualified(const std::string &key) const {
+  return key_prefix_ + key;
+}
+
+void MetafileReader::Fail(const std::string &key,
+                          const std::string &reason) const {
+  throw Error(reason, file_, Qualified(key));
+}
+
+bool MetafileReader::Has(const std::string &key) const {
+  if (!node_.isMap()) return false;
+  const cv::FileNode node = node_[key];
+  return !node.empty() && !node.isNone();
+}
+
+std::vector<std::string> MetafileReader::Keys() const {
+  if (!node_.isMap()) return {};
+  return node_.keys();
+}
+
+cv::FileNode MetafileReader::Get(const std::string &key) const {
+  if (!node_.isMap()) return cv::FileNode();
+  return node_[key];
+}
+
+void MetafileReader::Finish() const {
+  const std::vector<std::string> known(known_keys_.begin(), known_keys_.end());
+  for (const std::string &key : Keys()) {
+    if (known_keys_.count(key)) continue;
+    std::string reason = "unknown key" + DidYouMean(key, known);
+    if (DidYouMean(key, known).empty() && !known.empty())
+      reason += "; valid keys are: " + Join(known);
+    throw Error(reason, file_, Qualified(key));
+  }
+}
+
+double MetafileReader::ReadNumber(const std::string &key,
+                                  const cv::FileNode &node) const {
+  if (node.isInt()) return static_cast<int>(node);
+  if (node.isReal()) {
+    const double value = static_cast<double>(node);
+    if (!std::isfinite(value))
+      Fail(key, "expected a finite number, found " + Describe(node));
+    return value;
+  }
+  Fail(key, "expected a number, found " + Describe(node));
+}
+
+bool MetafileReader::Read(const std::string &key, bool *value) const {
+  const cv::FileNode node = Get(key);
+  if (node.empty() || node.isNone()) return false;
+  if (node.isInt()) {
+    const int number = static_cast<int>(node);
+    if (number != 0 && number != 1)
+      Fail(key, "expected 0 or 1 (or true/false), found " + Describe(node));
+    *value = number == 1;
+    return true;
+  }
+  if (node.isString()) {
+    const std::string text = node.string();
+    if (text == "true" || text == "True" || text == "TRUE") {
+      *value = true;
+      return true;
+    }
+    if (text == "false" || text == "False" || text == "FALSE") {
+      *value = false;
+      return true;
+    }
+  }
+  Fail(key, "expected 0 or 1 (or true/false), found " + Describe(node));
+}
+
+bool MetafileReader::Read(const std::string &key, int *value) const {
+  const cv::FileNode node = Get(key);
+  if (node.empty() || node.isNone()) return false;
+  if (node.isReal()) {
+    const double number = static_cast<double>(node);
+    if (std::isfinite(number) && number == std::round(number) &&
+        std::abs(number) < 2e9) {
+      *value = static_cast<int>(number);
+      return true;
+    }
+  }
+  if (!node.isInt()) Fail(key, "expected an integer, found " + Describe(node));
+  *value = static_cast<int>(node);
+  return true;
+}
+
+bool MetafileReader::Read(const std::string &key, float *value) const {
+  const cv::FileNode node = Get(key);
+  if (node.empty() || node.isNone()) return false;
+  const double number = ReadNumber(key, node);
+  if (std::abs(number) > std::numeric_limits<float>::max())
+    Fail(key, "number out of single-precision range: " + Describe(node));
+  *value = static_cast<float>(number);
+  return true;
+}
+
+bool MetafileReader::Read(const std::string &key, double *value) const {
+  const cv::FileNode node = Get(key);
+  if (node.empty() || node.isNone()) return false;
+  *value = ReadNumber(key, node);
+  return true;
+}
+
+bool MetafileReader::Read(const std::string &key, std::string *value) const {
+  const cv::FileNode node = Get(key);
+  if (node.empty() || node.isNone()) return false;
+  if (!node.isString()) Fail(key, "expected a string, found " + Describe(node));
+  *value = node.string();
+  return true;
+}
+
+fs::path MetafileReader::ResolvePath(const std::string &text) const {
+  if (text.empty()) return {};
+  fs::path path(text);
+  if (path.is_relative() && !file_.empty())
+    path = (file_.parent_path() / path).lexically_normal();
+  return path;
+}
+
+bool MetafileReader::Read(const std::string &key, fs::path *value) const {
+  std::string text;
+  if (!Read(key, &text)) return false;
+  *value = ResolvePath(text);
+  return true;
+}
+
+void MetafileReader::InferablePath(const char *key, fs::path *value,
+                                   const char *extension, bool required) {
+  known_keys_.insert(key);
+  std::string text;
+  if (!Read(key, &text)) {
+    if (required)
+      throw Error(std::string("required key is missing (expected a path or ") +
+                      kInferFromName + ")",
+                  file_, Qualified(key));
+    return;
+  }
+  if (text == kInferFromName) {
+    if (entry_name_.empty())
+      Fail(key, std::string(kInferFromName) +
+                    " needs the name of the object this metafile describes");
+    *value = file_.parent_path() / (entry_name_ + extension);
+    return;
+  }
+  *value = ResolvePath(text);
+}
+
+namespace {
+template <typename T, typename ReadItem>
+bool ReadSequence(const cv::FileNode &node, std::vector<T> *value,
+                  ReadItem read_item) {
+  if (node.empty() || node.isNone()) return false;
+  std::vector<T> result;
+  if (node.isSeq()) {
+    for (const cv::FileNode &item : node) result.push_back(read_item(item));
+  } else {
+    // A single value is a sequence of one (M3T accepts both).
+    result.push_back(read_item(node));
+  }
+  *value = std::move(result);
+  return true;
+}
+}  // namespace
+
+bool MetafileReader::Read(const std::string &key,
+                          std::vector<float> *value) const {
+  return ReadSequence<float>(Get(key), value, [&](const cv::FileNode &item) {
+    if (!item.isInt() && !item.isReal())
+      Fail(key, "expected a sequence of numbers, found an item that is " +
+                    Describe(item));
+    return static_cast<float>(ReadNumber(key, item));
+  });
+}
+
+bool MetafileReader::Read(const std::string &key,
+                          std::vector<int> *value) const {
+  return ReadSequence<int>(Get(key), value, [&](const cv::FileNode &item) {
+    if (!item.isInt())
+      Fail(key, "expected a sequence of integers, found an item that is " +
+                    Describe(item));
+    return static_cast<int>(item);
+  });
+}
+
+bool MetafileReader::Read(const std::string &key,
+                          std::vector<bool> *value) const {
+  return ReadSequence<bool>(Get(key), value, [&](const cv::FileNode &item) {
+    if (item.isInt() &&
+        (static_cast<int>(item) == 0 || static_cast<int>(item) == 1))
+      return static_cast<int>(item) == 1;
+    if (item.isString() &&
+        (item.string() == "true" || item.string() == "false"))
+      return item.string() == "true";
+    Fail(key, "expected a sequence of 0/1 values, found an item that is " +
+                  Describe(item));
+  });
+}
+
+bool MetafileReader::Read(const std::string &key,
+                          std::vector<std::string> *value) const {
+  return ReadSequence<std::string>(
+      Get(key), value, [&](const cv::FileNode &item) {
+        if (!item.isString())
+          Fail(key, "expected a sequence of strings, found an item that is " +
+                        Describe(item));
+        return item.string();
+      });
+}
+
+bool MetafileReader::Read(const std::string &key,
+                          Eigen::MatrixXf *value) const {
+  const cv::FileNode node = Get(key);
+  if (node.empty() || node.isNone()) return false;
+  if (!IsMatrixNode(node))
+    Fail(key,
+         "expected an !!opencv-matrix with rows, cols, dt and data, found " +
+             Describe(node));
+  cv::Mat matrix;
+  try {
+    node >> matrix;
+  } catch (const cv::Exception &exception) {
+    Fail(key, "invalid !!opencv-matrix: " + exception.err);
+  }
+  const int rows = static_cast<int>(node["rows"]);
+  const int cols = static_cast<int>(node["cols"]);
+  if (matrix.empty() || matrix.rows != rows || matrix.cols != cols ||
+      matrix.channels() != 1)
+    Fail(key, "invalid !!opencv-matrix: data does not hold rows x cols = " +
+                  std::to_string(rows) + "x" + std::to_string(cols) +
+                  " values");
+  matrix.convertTo(matrix, CV_32F);
+  value->resize(rows, cols);
+  for (int r = 0; r < rows; ++r)
+    for (int c = 0; c < cols; ++c) (*value)(r, c) = matrix.at<float>(r, c);
+  if (!value->allFinite()) Fail(key, "matrix holds non-finite values");
+  return true;
+}
+
+bool MetafileReader::Read(const std::string &key, Transform3fA *value) const {
+  const cv::FileNode node = Get(key);
+  if (node.empty() || node.isNone()) return false;
+  Eigen::MatrixXf matrix;
+  if (node.isSeq() && node.size() == 16) {
+    // Convenience: a plain row-major sequence of 16 numbers.
+    std::vector<float> numbers;
+    Read(key, &numbers);
+    matrix =
+        Eigen::Map<Eigen::Matrix<float, 4, 4, Eigen::RowMajor>>(numbers.data());
+  } else {
+    Read(key, &matrix);
+  }
+  if (matrix.rows() != 4 || matrix.cols() != 4)
+    Fail(key, "expected a 4x4 pose matrix, found " +
+                  std::to_string(matrix.rows()) + "x" +
+                  std::to_string(matrix.cols()));
+  const Eigen::Matrix4f pose = matrix;
+  if (!IsRigid(pose)) {
+    std::ostringstream out;
+    out << "not a rigid transformation: the rotation part must be orthonormal "
+           "with determinant +1 and the last row 0 0 0 1; found\n"
+        << pose;
+    Fail(key, out.str());
+  }
+  *value = PoseFromMatrix(pose);
+  return true;
+}
+
+bool MetafileReader::Read(const std::string &key, Intrinsics *value) const {
+  if (!Has(key)) return false;
+  MetafileReader child = Child(key);
+  Intrinsics intrinsics;
+  child.Required("f_u", &intrinsics.f_u);
+  child.Required("f_v", &intrinsics.f_v);
+  child.Required("pp_x", &intrinsics.pp_x);
+  child.Required("pp_y", &intrinsics.pp_y);
+  child.Required("width", &intrinsics.width);
+  child.Required("height", &intrinsics.height);
+  child.Finish();
+  try {
+    intrinsics.Validate();
+  } catch (const Error &error) {
+    Fail(key, error.reason());
+  }
+  *value = intrinsics;
+  return true;
+}
+
+bool MetafileReader::Read(const std::string &key,
+                          std::vector<Eigen::Vector3f> *value) const {
+  const cv::FileNode node = Get(key);
+  if (node.empty() || node.isNone()) return false;
+  if (!node.isSeq())
+    Fail(key,
+         "expected a sequence of [x, y, z] points, found " + Describe(node));
+  std::vector<Eigen::Vector3f> points;
+  for (const cv::FileNode &item : node) {
+    if (!item.isSeq() || item.size() != 3)
+      Fail(key,
+           "expected a sequence of [x, y, z] points, found an item that is " +
+               Describe(item));
+    Eigen::Vector3f point;
+    for (int i = 0; i < 3; ++i)
+      point(i) = static_cast<float>(ReadNumber(key, item[i]));
+    points.push_back(point);
+  }
+  *value = std::move(points);
+  return true;
+}
+
+// ---------------------------------------------------------------------------
+
+MetafileWriter::MetafileWriter(const fs::path &path) : path_(path) {
+  temporary_path_ = TemporarySiblingPath(path);
+  std::error_code error;
+  if (!path.parent_path().empty())
+    fs::create_directories(path.parent_path(), error);
+  try {
+    storage_.open(temporary_path_.string(),
+                  cv::FileStorage::WRITE | cv::FileStorage::FORMAT_YAML);
+  } catch (const cv::Exception &exception) {
+    throw Error("could not open for writing: " + exception.err, path);
+  }
+  if (!storage_.isOpened()) throw Error("could not open for writing", path);
+}
+
+MetafileWriter::~MetafileWriter() {
+  if (!closed_) {
+    storage_.release();
+    std::error_code error;
+    fs::remove(temporary_path_, error);
+  }
+}
+
+void MetafileWriter::Write(const std::string &key, bool value) {
+  storage_ << key << static_cast<int>(value);
+}
+void MetafileWriter::Write(const std::string &key, int value) {
+  storage_ << key << value;
+}
+void MetafileWriter::Write(const std::string &key, float value) {
+  storage_ << key << static_cast<double>(value);
+}
+void MetafileWriter::Write(const std::string &key, double value) {
+  storage_ << key << value;
+}
+void MetafileWriter::Write(const std::string &key, const std::string &value) {
+  storage_ << key << value;
+}
+void MetafileWriter::Write(const std::string &key, const fs::path &value) {
+  if (value.empty() || value == kInferFromName)
+    storage_ << key << value.string();
+  else
+    storage_ << key << fs::absolute(value).lexically_normal().string();
+}
+void MetafileWriter::Write(const std::string &key,
+                           const std::vector<float> &value) {
+  storage_ << key << "[";
+  for (float v : value) storage_ << static_cast<double>(v);
+  storage_ << "]";
+}
+void MetafileWriter::Write(const std::string &key,
+                           const std::vector<int> &value) {
+  storage_ << key << "[";
+  for (int v : value) storage_ << v;
+  storage_ << "]";
+}
+void MetafileWriter::Write(const std::string &key,
+                           const std::vector<bool> &value) {
+  storage_ << key << "[";
+  for (bool v : value) storage_ << static_cast<int>(v);
+  storage_ << "]";
+}
+void MetafileWriter::Write(const std::string &key,
+                           const std::vector<std::string> &value) {
+  storage_ << key << "[";
+  for (const auto &v : value) storage_ << v;
+  storage_ << "]";
+}
+void MetafileWriter::Write(const std::string &key, const Transform3fA &value) {
+  cv::Mat matrix(4, 4, CV_64F);
+  for (int r = 0; r < 4; ++r)
+    for (int c = 0; c < 4; ++c) matrix.at<double>(r, c) = value.matrix()(r, c);
+  storage_ << key << matrix;
+}
+void MetafileWriter::Write(const std::string &key,
+                           const Eigen::MatrixXf &value) {
+  cv::Mat matrix(static_cast<int>(value.rows()), static_cast<int>(value.cols()),
+                 CV_32F);
+  for (int r = 0; r < value.rows(); ++r)
+    for (int c = 0; c < value.cols(); ++c) matrix.at<float>(r, c) = value(r, c);
+  storage_ << key << matrix;
+}
+void MetafileWriter::Write(const std::string &key, const Intrinsics &value) {
+  storage_ << key << "{";
+  storage_ << "f_u" << static_cast<double>(value.f_u);
+  storage_ << "f_v" << static_cast<double>(value.f_v);
+  storage_ << "pp_x" << static_cast<double>(value.pp_x);
+  storage_ << "pp_y" << static_cast<double>(value.pp_y);
+  storage_ << "width" << value.width;
+  storage_ << "height" << value.height;
+  storage_ << "}";
+}
+void MetafileWriter::Write(const std::string &key,
+                           const std::vector<Eigen::Vector3f> &value) {
+  storage_ << key << "[";
+  for (const auto &point : value) {
+    storage_ << "[:" << static_cast<double>(point.x())
+             << static_cast<double>(point.y()) << static_cast<double>(point.z())
+             << "]";
+  }
+  storage_ << "]";
+}
+
+void MetafileWriter::Close() {
+  if (closed_) return;
+  storage_.release();
+  closed_ = true;
+  std::error_code error;
+  fs::rename(temporary_path_, path_, error);
+  if (error) {
+    fs::remove(temporary_path_, error);
+    throw Error("could not write file: " + error.message(), path_);
+  }
+}
+
+std::vector<std::string> KeyLister::names() const {
+  std::vector<std::string> result;
+  for (const auto &key : keys_) result.push_back(key.name);
+  return result;
+}
+
+}  // namespace kinetrack

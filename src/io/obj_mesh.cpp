@@ -1,0 +1,245 @@
+// SPDX-License-Identifier: MIT
+#include <kinetrack/core/error.h>
+#include <kinetrack/core/logging.h>
+#include <kinetrack/io/binary_file.h>
+#include <kinetrack/io/obj_mesh.h>
+#include <tiny_obj_loader.h>
+
+#include <cctype>
+#include <cmath>
+#include <cstdlib>
+#include <cstring>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+#include <sstream>
+
+namespace kinetrack {
+namespace fs = std::filesystem;
+
+void Mesh::ComputeVertexNormals() {
+  vertex_normals.assign(vertices.size(), Eigen::Vector3f::Zero());
+  for (const auto &triangle : triangles) {
+    const Eigen::Vector3f &a = vertices[triangle[0]];
+    const Eigen::Vector3f &b = vertices[triangle[1]];
+    const Eigen::Vector3f &c = vertices[triangle[2]];
+    const Eigen::Vector3f area_normal = (b - a).cross(c - a);  // |n| = 2 area
+    for (int index : triangle) vertex_normals[index] += area_normal;
+  }
+  for (auto &normal : vertex_normals) {
+    const float norm = normal.norm();
+    normal =
+        norm > 0.0f ? Eigen::Vector3f(normal / norm) : Eigen::Vector3f::UnitZ();
+  }
+}
+
+void Mesh::FlipWinding() {
+  for (auto &triangle : triangles) std::swap(triangle[0], triangle[2]);
+  for (auto &triangle : triangle_texcoords) std::swap(triangle[0], triangle[2]);
+  for (auto &normal : vertex_normals) normal = -normal;
+}
+
+void Mesh::Scale(float factor) {
+  for (auto &vertex : vertices) vertex *= factor;
+  if (factor < 0.0f)
+    for (auto &normal : vertex_normals) normal = -normal;
+}
+
+Eigen::AlignedBox3f Mesh::Bounds() const {
+  Eigen::AlignedBox3f box;
+  for (const auto &vertex : vertices) box.extend(vertex);
+  return box;
+}
+
+namespace {
+// MTL texture names may carry options ("-bm 1 file.png") or backslashes.
+fs::path CleanTextureName(const std::string &name) {
+  std::string cleaned = name;
+  for (char &c : cleaned)
+    if (c == '\\') c = '/';
+  return fs::path(cleaned);
+}
+// tinyobjloader silently reads malformed numbers ("nan", "inf", "1.2.3") as 0;
+// check every vertex line ourselves so that such files are rejected.
+void CheckVertexLines(const fs::path &path) {
+  const std::string text = ReadFileToString(path);
+  const char *cursor = text.c_str();
+  const char *end = cursor + text.size();
+  int line_number = 0, vertex_number = 0;
+  while (cursor < end) {
+    const char *line_end =
+        static_cast<const char *>(std::memchr(cursor, '\n', end - cursor));
+    if (!line_end) line_end = end;
+    ++line_number;
+    const char *p = cursor;
+    while (p < line_end && (*p == ' ' || *p == '\t')) ++p;
+    if (line_end - p > 2 && p[0] == 'v' && (p[1] == ' ' || p[1] == '\t')) {
+      ++vertex_number;
+      p += 2;
+      for (int k = 0; k < 3; ++k) {
+        while (p < line_end && (*p == ' ' || *p == '\t')) ++p;
+        char *number_end = nullptr;
+        const double value = std::strtod(p, &number_end);
+        const bool parsed =
+            number_end != p && number_end <= line_end &&
+            (number_end == line_end ||
+             std::isspace(static_cast<unsigned char>(*number_end)));
+        if (!parsed || !std::isfinite(value)) {
+          throw Error("vertex " + std::to_string(vertex_number) + " (line " +
+                          std::to_string(line_number) +
+                          ") has a malformed or non-finite coordinate (NaN or "
+                          "infinity): '" +
+                          std::string(cursor, line_end) + "'",
+                      path);
+        }
+        p = number_end;
+      }
+    }
+    cursor = line_end + 1;
+  }
+}
+
+}  // namespace
+
+Mesh ReadObjMesh(const fs::path &path, const ObjReadOptions &options) {
+  std::error_code error_code;
+  if (!fs::exists(path, error_code))
+    throw Error("mesh file does not exist", path);
+  if (fs::is_directory(path, error_code))
+    throw Error("expected an OBJ file, found a directory", path);
+  if (path.extension() != ".obj" && path.extension() != ".OBJ")
+    KINETRACK_LOG(kWarning)
+        << path.string() << ": file does not end in .obj; reading it as OBJ";
+
+  CheckVertexLines(path);
+  tinyobj::ObjReaderConfig config;
+  config.triangulate = true;
+  config.vertex_color = false;
+  config.mtl_search_path = path.parent_path().string();
+  tinyobj::ObjReader reader;
+  const bool parsed = reader.ParseFromFile(path.string(), config);
+  if (!parsed) {
+    std::string reason = reader.Error();
+    while (!reason.empty() && (reason.back() == '\n' || reason.back() == '\r'))
+      reason.pop_back();
+    throw Error(
+        "could not parse OBJ file" + (reason.empty() ? "" : ": " + reason),
+        path);
+  }
+  if (!reader.Warning().empty()) {
+    std::istringstream lines(reader.Warning());
+    std::string line;
+    int n_warnings = 0;
+    while (std::getline(lines, line))
+      if (!line.empty() && n_warnings++ < 3)
+        KINETRACK_LOG(kDebug) << path.string() << ": " << line;
+  }
+
+  const tinyobj::attrib_t &attributes = reader.GetAttrib();
+  Mesh mesh;
+  const size_t n_vertices = attributes.vertices.size() / 3;
+  mesh.vertices.resize(n_vertices);
+  for (size_t i = 0; i < n_vertices; ++i) {
+    Eigen::Vector3f vertex(attributes.vertices[3 * i],
+                           attributes.vertices[3 * i + 1],
+                           attributes.vertices[3 * i + 2]);
+    if (!vertex.allFinite())
+      throw Error("vertex " + std::to_string(i + 1) +
+                      " has a non-finite coordinate (NaN or infinity)",
+                  path);
+    mesh.vertices[i] = vertex;
+  }
+  const size_t n_texcoords = attributes.texcoords.size() / 2;
+  mesh.texcoords.resize(n_texcoords);
+  for (size_t i = 0; i < n_texcoords; ++i)
+    mesh.texcoords[i] = {attributes.texcoords[2 * i],
+                         attributes.texcoords[2 * i + 1]};
+
+  for (const tinyobj::material_t &source : reader.GetMaterials()) {
+    Material material;
+    material.name = source.name;
+    material.diffuse_color = {source.diffuse[0], source.diffuse[1],
+                              source.diffuse[2]};
+    if (!source.diffuse_texname.empty()) {
+      material.diffuse_texture_path =
+          (path.parent_path() / CleanTextureName(source.diffuse_texname))
+              .lexically_normal();
+      if (options.load_textures) {
+        cv::Mat texture = cv::imread(material.diffuse_texture_path.string(),
+                                     cv::IMREAD_COLOR);
+        if (texture.empty())
+          KINETRACK_LOG(kWarning)
+              << path.string() << ": texture "
+              << material.diffuse_texture_path.string() << " of material '"
+              << material.name << "' cannot be read; using its diffuse color";
+        material.diffuse_texture = texture;
+      }
+    }
+    mesh.materials.push_back(std::move(material));
+  }
+
+  const bool has_texcoords = n_texcoords > 0;
+  for (const tinyobj::shape_t &shape : reader.GetShapes()) {
+    size_t offset = 0;
+    for (size_t face = 0; face < shape.mesh.num_face_vertices.size(); ++face) {
+      const int n_face_vertices = shape.mesh.num_face_vertices[face];
+      if (n_face_vertices != 3) {  // lines or points left after triangulation
+        offset += n_face_vertices;
+        continue;
+      }
+      std::array<int, 3> triangle{}, texcoord{-1, -1, -1};
+      for (int k = 0; k < 3; ++k) {
+        const tinyobj::index_t &index = shape.mesh.indices[offset + k];
+        if (index.vertex_index < 0 ||
+            static_cast<size_t>(index.vertex_index) >= n_vertices)
+          throw Error("face in shape '" + shape.name + "' references vertex " +
+                          std::to_string(index.vertex_index + 1) +
+                          " but the file has " + std::to_string(n_vertices) +
+                          " vertices",
+                      path);
+        triangle[k] = index.vertex_index;
+        if (index.texcoord_index >= 0 &&
+            static_cast<size_t>(index.texcoord_index) < n_texcoords)
+          texcoord[k] = index.texcoord_index;
+      }
+      offset += 3;
+      mesh.triangles.push_back(triangle);
+      if (has_texcoords) mesh.triangle_texcoords.push_back(texcoord);
+      const int material = face < shape.mesh.material_ids.size()
+                               ? shape.mesh.material_ids[face]
+                               : -1;
+      mesh.triangle_materials.push_back(
+          material >= 0 && static_cast<size_t>(material) < mesh.materials.size()
+              ? material
+              : -1);
+    }
+  }
+  if (mesh.triangles.empty())
+    throw Error("OBJ file has no faces (a mesh needs at least one triangle)",
+                path);
+  mesh.ComputeVertexNormals();
+  return mesh;
+}
+
+void WriteObjMesh(const Mesh &mesh, const fs::path &path) {
+  std::ostringstream out;
+  out.precision(9);
+  out << "# written by kinetrack\n";
+  for (const auto &v : mesh.vertices)
+    out << "v " << v.x() << " " << v.y() << " " << v.z() << "\n";
+  for (const auto &t : mesh.texcoords)
+    out << "vt " << t.x() << " " << t.y() << "\n";
+  const bool with_texcoords =
+      mesh.triangle_texcoords.size() == mesh.triangles.size();
+  for (size_t i = 0; i < mesh.triangles.size(); ++i) {
+    out << "f";
+    for (int k = 0; k < 3; ++k) {
+      out << " " << mesh.triangles[i][k] + 1;
+      if (with_texcoords && mesh.triangle_texcoords[i][k] >= 0)
+        out << "/" << mesh.triangle_texcoords[i][k] + 1;
+    }
+    out << "\n";
+  }
+  WriteFileAtomically(path, out.str());
+}
+
+}  // namespace kinetrack

@@ -1,0 +1,50 @@
+# SPDX-License-Identifier: MIT
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+set(KINETRACK_TEST_DATA_DIR "${PROJECT_BINARY_DIR}/test_data")
+set(KINETRACK_TEST_OBJECTS_DIR "${KINETRACK_TEST_DATA_DIR}/objects")
+
+add_library(kinetrack_test_support STATIC support/test_support.cpp)
+target_link_libraries(kinetrack_test_support PUBLIC kinetrack::core GTest::gtest)
+target_include_directories(kinetrack_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_compile_definitions(kinetrack_test_support PRIVATE
+  KINETRACK_TEST_OBJECTS_DIR="${KINETRACK_TEST_OBJECTS_DIR}")
+
+# Real meshes from the Debian package sweethome3d-furniture, extracted once.
+add_test(NAME fixture.extract_objects
+         COMMAND ${PROJECT_SOURCE_DIR}/scripts/extract_objects ${KINETRACK_TEST_OBJECTS_DIR})
+set_tests_properties(fixture.extract_objects PROPERTIES FIXTURES_SETUP objects)
+
+kinetrack_add_test(kinetrack_core_tests
+  SOURCES core/lie_test.cpp core/core_test.cpp
+  DEPS kinetrack::core)
+kinetrack_add_test(kinetrack_io_tests
+  SOURCES io/metafile_test.cpp io/io_test.cpp
+  DEPS kinetrack::io opencv_imgcodecs)
+kinetrack_add_test(kinetrack_geometry_tests
+  SOURCES geometry/body_test.cpp
+  DEPS kinetrack::geometry
+  FIXTURES objects)
+kinetrack_add_test(kinetrack_camera_tests
+  SOURCES camera/loader_camera_test.cpp
+  DEPS kinetrack::camera opencv_imgcodecs)
+
+# find_package(kinetrack) from an install prefix: install, then build and run
+# a tiny consumer project against it.
+add_test(NAME install.consumer_project
+         COMMAND ${CMAKE_COMMAND}
+           -DBUILD_DIR=${PROJECT_BINARY_DIR}
+           -DSOURCE_DIR=${CMAKE_CURRENT_SOURCE_DIR}/consumer
+           -DWORK_DIR=${PROJECT_BINARY_DIR}/test_install
+           -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run_consumer_test.cmake)
+set_tests_properties(install.consumer_project PROPERTIES TIMEOUT 600 LABELS install)
+
+if(KINETRACK_BUILD_APPS)
+  add_test(NAME cli.help COMMAND kinetrack --help)
+  set_tests_properties(cli.help PROPERTIES PASS_REGULAR_EXPRESSION "demo")
+  add_test(NAME cli.bad_config_is_one_clear_line
+           COMMAND kinetrack body ${CMAKE_CURRENT_SOURCE_DIR}/consumer/does_not_exist.yaml)
+  set_tests_properties(cli.bad_config_is_one_clear_line PROPERTIES
+    WILL_FAIL TRUE)
+endif()

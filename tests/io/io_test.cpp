@@ -1,0 +1,175 @@
+// SPDX-License-Identifier: MIT
+#include <gtest/gtest.h>
+#include <kinetrack/io/binary_file.h>
+#include <kinetrack/io/image_io.h>
+#include <kinetrack/io/obj_mesh.h>
+
+#include <opencv2/core.hpp>
+
+#include "../support/test_support.h"
+
+namespace kinetrack {
+namespace {
+namespace fs = std::filesystem;
+using testing::ThrowsErrorContaining;
+using testing::WriteTextFile;
+
+TEST(ObjMesh, ReadsAndTriangulatesBox) {
+  const fs::path dir = testing::CreateTestDir();
+  testing::WriteBoxObj(dir / "box.obj", 0.2f, 0.1f, 0.05f);
+  const Mesh mesh = ReadObjMesh(dir / "box.obj");
+  EXPECT_EQ(mesh.vertices.size(), 8u);
+  EXPECT_EQ(mesh.triangles.size(), 12u);  // 6 quads
+  const Eigen::Vector3f sizes = mesh.Bounds().sizes();
+  EXPECT_NEAR(sizes.x(), 0.2f, 1e-6f);
+  EXPECT_NEAR(sizes.z(), 0.05f, 1e-6f);
+  // Counterclockwise faces of a convex body centred at the origin have
+  // outward normals: each face normal points away from the centre.
+  for (const auto &t : mesh.triangles) {
+    const Eigen::Vector3f a = mesh.vertices[t[0]], b = mesh.vertices[t[1]],
+                          c = mesh.vertices[t[2]];
+    const Eigen::Vector3f normal = (b - a).cross(c - a);
+    EXPECT_GT(normal.dot((a + b + c) / 3.0f), 0.0f);
+  }
+  // Vertex normals of a box corner point along the corner's diagonal.
+  for (size_t i = 0; i < mesh.vertices.size(); ++i) {
+    EXPECT_NEAR(mesh.vertex_normals[i].norm(), 1.0f, 1e-5f);
+    EXPECT_GT(mesh.vertex_normals[i].dot(mesh.vertices[i]), 0.0f);
+  }
+}
+
+TEST(ObjMesh, FlipWindingAndScale) {
+  const fs::path dir = testing::CreateTestDir();
+  testing::WriteBoxObj(dir / "box.obj", 2.0f, 2.0f, 2.0f);
+  Mesh mesh = ReadObjMesh(dir / "box.obj");
+  const auto first = mesh.triangles[0];
+  mesh.FlipWinding();
+  EXPECT_EQ(mesh.triangles[0][0], first[2]);
+  EXPECT_EQ(mesh.triangles[0][2], first[0]);
+  mesh.Scale(0.001f);
+  EXPECT_NEAR(mesh.Bounds().sizes().x(), 0.002f, 1e-7f);
+}
+
+TEST(ObjMesh, RejectsBadFiles) {
+  const fs::path dir = testing::CreateTestDir();
+  EXPECT_TRUE(ThrowsErrorContaining([&] { ReadObjMesh(dir / "missing.obj"); },
+                                    {"missing.obj", "does not exist"}));
+  WriteTextFile(dir / "nofaces.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\n");
+  EXPECT_TRUE(ThrowsErrorContaining([&] { ReadObjMesh(dir / "nofaces.obj"); },
+                                    {"nofaces.obj", "no faces"}));
+  WriteTextFile(dir / "empty.obj", "");
+  EXPECT_TRUE(ThrowsErrorContaining([&] { ReadObjMesh(dir / "empty.obj"); },
+                                    {"no faces"}));
+  WriteTextFile(dir / "nan.obj", "v 0 0 0\nv nan 0 0\nv 0 1 0\nf 1 2 3\n");
+  EXPECT_TRUE(ThrowsErrorContaining([&] { ReadObjMesh(dir / "nan.obj"); },
+                                    {"nan.obj", "vertex 2", "non-finite"}));
+  WriteTextFile(dir / "inf.obj", "v 0 0 0\nv 1 0 0\nv 0 inf 0\nf 1 2 3\n");
+  EXPECT_TRUE(ThrowsErrorContaining([&] { ReadObjMesh(dir / "inf.obj"); },
+                                    {"non-finite"}));
+  WriteTextFile(dir / "range.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 9\n");
+  EXPECT_TRUE(ThrowsErrorContaining([&] { ReadObjMesh(dir / "range.obj"); },
+                                    {"range.obj"}));
+}
+
+TEST(ObjMesh, ReadsMaterialsTexcoordsAndTextures) {
+  const fs::path dir = testing::CreateTestDir();
+  cv::Mat texture(4, 4, CV_8UC3, cv::Scalar(10, 20, 30));
+  WriteImage(dir / "tex.png", texture);
+  WriteTextFile(dir / "m.mtl",
+                "newmtl painted\nKd 0.5 0.25 1\nmap_Kd tex.png\n");
+  WriteTextFile(
+      dir / "quad.obj",
+      "mtllib m.mtl\nv 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\n"
+      "vt 0 0\nvt 1 0\nvt 1 1\nvt 0 1\nusemtl painted\nf 1/1 2/2 3/3 4/4\n");
+  const Mesh without = ReadObjMesh(dir / "quad.obj");
+  ASSERT_EQ(without.materials.size(), 1u);
+  EXPECT_TRUE(without.materials[0].diffuse_texture.empty());
+  EXPECT_EQ(without.materials[0].diffuse_texture_path, dir / "tex.png");
+  ObjReadOptions options;
+  options.load_textures = true;
+  const Mesh mesh = ReadObjMesh(dir / "quad.obj", options);
+  ASSERT_EQ(mesh.triangles.size(), 2u);
+  ASSERT_EQ(mesh.triangle_texcoords.size(), 2u);
+  EXPECT_EQ(mesh.triangle_materials[0], 0);
+  EXPECT_FLOAT_EQ(mesh.materials[0].diffuse_color.y(), 0.25f);
+  ASSERT_FALSE(mesh.materials[0].diffuse_texture.empty());
+  EXPECT_EQ(mesh.materials[0].diffuse_texture.at<cv::Vec3b>(1, 1),
+            cv::Vec3b(10, 20, 30));
+  EXPECT_TRUE(mesh.texcoords[mesh.triangle_texcoords[0][1]].isApprox(
+      Eigen::Vector2f(1, 0)));
+}
+
+TEST(ObjMesh, WriteReadRoundTrip) {
+  const fs::path dir = testing::CreateTestDir();
+  testing::WriteBoxObj(dir / "box.obj", 0.3f, 0.2f, 0.1f);
+  const Mesh mesh = ReadObjMesh(dir / "box.obj");
+  WriteObjMesh(mesh, dir / "copy.obj");
+  const Mesh copy = ReadObjMesh(dir / "copy.obj");
+  ASSERT_EQ(copy.vertices.size(), mesh.vertices.size());
+  ASSERT_EQ(copy.triangles, mesh.triangles);
+  for (size_t i = 0; i < mesh.vertices.size(); ++i)
+    EXPECT_TRUE(copy.vertices[i].isApprox(mesh.vertices[i]));
+}
+
+TEST(BinaryFile, WriterReaderRoundTripAndTruncation) {
+  BinaryWriter writer;
+  writer.Write<uint32_t>(0xCAFEu);
+  writer.Write(std::string("kinetrack"));
+  writer.WriteVector(std::vector<float>{1.5f, -2.0f});
+  BinaryReader reader(writer.buffer(), "mem.bin");
+  EXPECT_EQ(reader.Read<uint32_t>(), 0xCAFEu);
+  EXPECT_EQ(reader.ReadString(), "kinetrack");
+  EXPECT_EQ(reader.ReadVector<float>(), (std::vector<float>{1.5f, -2.0f}));
+  EXPECT_TRUE(reader.AtEnd());
+  EXPECT_THROW(reader.Read<uint8_t>(), Error);
+
+  const std::string truncated =
+      writer.buffer().substr(0, writer.buffer().size() - 3);
+  BinaryReader short_reader(truncated, "short.bin");
+  short_reader.Read<uint32_t>();
+  short_reader.ReadString();
+  EXPECT_TRUE(ThrowsErrorContaining([&] { short_reader.ReadVector<float>(); },
+                                    {"short.bin", "truncated"}));
+}
+
+TEST(BinaryFile, AtomicWriteReplacesWholeFileAndLeavesNoTemporary) {
+  const fs::path dir = testing::CreateTestDir();
+  WriteFileAtomically(dir / "a.bin", "first");
+  WriteFileAtomically(dir / "a.bin", "second version");
+  EXPECT_EQ(ReadFileToString(dir / "a.bin"), "second version");
+  int n_files = 0;
+  for (const auto &entry : fs::directory_iterator(dir)) {
+    (void)entry;
+    ++n_files;
+  }
+  EXPECT_EQ(n_files, 1);
+  EXPECT_TRUE(ThrowsErrorContaining([&] { ReadFileToString(dir / "none.bin"); },
+                                    {"none.bin", "does not exist"}));
+}
+
+TEST(Hasher, DistinguishesContent) {
+  Hasher a, b, c;
+  a.AddVector(std::vector<float>{1, 2, 3});
+  b.AddVector(std::vector<float>{1, 2, 3});
+  c.AddVector(std::vector<float>{1, 2, 3.0001f});
+  EXPECT_EQ(a.digest(), b.digest());
+  EXPECT_NE(a.digest(), c.digest());
+}
+
+TEST(ImageIo, ReadsWritesAndReportsErrors) {
+  const fs::path dir = testing::CreateTestDir();
+  cv::Mat depth(3, 5, CV_16UC1, cv::Scalar(1234));
+  WriteImage(dir / "d.png", depth);
+  const cv::Mat read = ReadImage(dir / "d.png");
+  EXPECT_EQ(read.type(), CV_16UC1);
+  EXPECT_EQ(read.at<uint16_t>(2, 4), 1234);
+  EXPECT_TRUE(ThrowsErrorContaining([&] { ReadImage(dir / "x.png"); },
+                                    {"x.png", "does not exist"}));
+  WriteTextFile(dir / "corrupt.png", "not an image at all");
+  EXPECT_TRUE(ThrowsErrorContaining([&] { ReadImage(dir / "corrupt.png"); },
+                                    {"corrupt.png", "cannot be decoded"}));
+  EXPECT_EQ(DescribeImageType(CV_8UC3), "8-bit unsigned, 3 channels");
+}
+
+}  // namespace
+}  // namespace kinetrack

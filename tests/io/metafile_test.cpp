@@ -1,0 +1,259 @@
+// SPDX-License-Identifier: MIT
+#include <gtest/gtest.h>
+#include <kinetrack/core/lie.h>
+#include <kinetrack/io/metafile.h>
+
+#include "../support/test_support.h"
+
+namespace kinetrack {
+namespace {
+namespace fs = std::filesystem;
+using testing::PoseYaml;
+using testing::ThrowsErrorContaining;
+using testing::WriteTextFile;
+
+// Exercises every value type the reader supports.
+struct AllTypes {
+  bool flag = false;
+  int count = 3;
+  float ratio = 0.5f;
+  double precise = 0.25;
+  std::string label = "none";
+  fs::path model_path;
+  fs::path data_path;
+  std::vector<float> scales = {6, 4, 2, 1};
+  std::vector<int> ids;
+  std::vector<bool> directions = {true, true, true, true, true, true};
+  std::vector<std::string> names;
+  Transform3fA pose = Transform3fA::Identity();
+  Eigen::MatrixXf matrix;
+  Intrinsics intrinsics;
+  std::vector<Eigen::Vector3f> points;
+
+  void Validate() const {
+    if (count < 0) throw Error("must be >= 0", {}, "count");
+  }
+  template <typename V>
+  void Visit(V &v) {
+    v.Optional("flag", &flag);
+    v.Required("count", &count);
+    v.Optional("ratio", &ratio);
+    v.Optional("precise", &precise);
+    v.Optional("label", &label);
+    v.InferablePath("model_path", &model_path, ".bin", false);
+    v.Optional("data_path", &data_path);
+    v.Optional("scales", &scales);
+    v.Optional("ids", &ids);
+    v.Optional("directions", &directions);
+    v.Optional("names", &names);
+    v.Optional("pose", &pose);
+    v.Optional("matrix", &matrix);
+    v.Optional("intrinsics", &intrinsics);
+    v.Optional("points", &points);
+  }
+};
+
+Transform3fA SamplePose() {
+  Transform3fA pose = Transform3fA::Identity();
+  pose.rotate(Eigen::AngleAxisf(0.4f, Eigen::Vector3f(1, 2, -1).normalized()));
+  pose.translation() << 0.1f, -0.2f, 0.75f;
+  return pose;
+}
+
+std::string FullYaml() {
+  return "%YAML:1.2\n"
+         "flag: 1\n"
+         "count: 7\n"
+         "ratio: 0.125\n"
+         "precise: 2\n"
+         "label: \"hello\"\n"
+         "model_path: INFER_FROM_NAME\n"
+         "data_path: \"sub/data.txt\"\n"
+         "scales: [5, 2.5, 1]\n"
+         "ids: [1, 2, 3]\n"
+         "directions: [0, 0, 1, 0, 0, 0]\n"
+         "names: [a, b]\n"
+         "pose: " +
+         PoseYaml(SamplePose()) +
+         "matrix: !!opencv-matrix\n  rows: 2\n  cols: 3\n  dt: f\n  data: [1, "
+         "2, 3, 4, 5, 6]\n"
+         "intrinsics: {f_u: 650.048, f_v: 647.183, pp_x: 324.328, pp_y: "
+         "257.323, width: 640, height: 512}\n"
+         "points: [[0.1, 0.2, 0.3], [-1, 0, 1]]\n";
+}
+
+TEST(MetafileReader, ReadsEveryTypeAndResolvesPaths) {
+  const fs::path dir = testing::CreateTestDir();
+  WriteTextFile(dir / "conf" / "thing.yaml", FullYaml());
+  const AllTypes options =
+      ReadOptionsFromMetafile<AllTypes>(dir / "conf" / "thing.yaml", "thing");
+  EXPECT_TRUE(options.flag);
+  EXPECT_EQ(options.count, 7);
+  EXPECT_FLOAT_EQ(options.ratio, 0.125f);
+  EXPECT_DOUBLE_EQ(options.precise, 2.0);
+  EXPECT_EQ(options.label, "hello");
+  EXPECT_EQ(options.model_path, dir / "conf" / "thing.bin");
+  EXPECT_EQ(options.data_path, dir / "conf" / "sub" / "data.txt");
+  EXPECT_EQ(options.scales, (std::vector<float>{5, 2.5f, 1}));
+  EXPECT_EQ(options.ids, (std::vector<int>{1, 2, 3}));
+  EXPECT_EQ(options.directions,
+            (std::vector<bool>{false, false, true, false, false, false}));
+  EXPECT_EQ(options.names, (std::vector<std::string>{"a", "b"}));
+  EXPECT_TRUE(testing::PosesNear(SamplePose(), options.pose, 1e-6f, 1e-6f));
+  ASSERT_EQ(options.matrix.rows(), 2);
+  ASSERT_EQ(options.matrix.cols(), 3);
+  EXPECT_FLOAT_EQ(options.matrix(1, 0), 4.0f);
+  EXPECT_FLOAT_EQ(options.intrinsics.f_u, 650.048f);
+  EXPECT_EQ(options.intrinsics.height, 512);
+  ASSERT_EQ(options.points.size(), 2u);
+  EXPECT_FLOAT_EQ(options.points[1].z(), 1.0f);
+}
+
+TEST(MetafileReader, KeepsDefaultsForAbsentKeysAndAcceptsPlainYaml) {
+  const fs::path dir = testing::CreateTestDir();
+  WriteTextFile(dir / "plain.yaml",
+                "count: 2\nflag: true\nscales: 3\n");  // no %YAML line
+  const AllTypes options =
+      ReadOptionsFromMetafile<AllTypes>(dir / "plain.yaml");
+  EXPECT_EQ(options.count, 2);
+  EXPECT_TRUE(options.flag);
+  EXPECT_EQ(options.scales,
+            std::vector<float>{3});  // a scalar is a sequence of one
+  EXPECT_EQ(options.label, "none");
+  EXPECT_TRUE(options.model_path.empty());
+}
+
+TEST(MetafileWriter, RoundTripsEveryType) {
+  const fs::path dir = testing::CreateTestDir();
+  WriteTextFile(dir / "in" / "thing.yaml", FullYaml());
+  const AllTypes original =
+      ReadOptionsFromMetafile<AllTypes>(dir / "in" / "thing.yaml", "thing");
+  WriteOptionsToMetafile(original, dir / "out" / "written.yaml");
+  // No temporary file is left behind.
+  int n_files = 0;
+  for (const auto &entry : fs::directory_iterator(dir / "out")) {
+    (void)entry;
+    ++n_files;
+  }
+  EXPECT_EQ(n_files, 1);
+  const AllTypes copy =
+      ReadOptionsFromMetafile<AllTypes>(dir / "out" / "written.yaml", "thing");
+  EXPECT_EQ(copy.flag, original.flag);
+  EXPECT_EQ(copy.count, original.count);
+  EXPECT_EQ(copy.ratio, original.ratio);
+  EXPECT_EQ(copy.precise, original.precise);
+  EXPECT_EQ(copy.label, original.label);
+  EXPECT_EQ(copy.model_path,
+            original.model_path);  // absolute paths survive a move
+  EXPECT_EQ(copy.data_path, original.data_path);
+  EXPECT_EQ(copy.scales, original.scales);
+  EXPECT_EQ(copy.ids, original.ids);
+  EXPECT_EQ(copy.directions, original.directions);
+  EXPECT_EQ(copy.names, original.names);
+  EXPECT_TRUE(copy.pose.isApprox(original.pose, 1e-6f));
+  EXPECT_TRUE(copy.matrix.isApprox(original.matrix));
+  EXPECT_EQ(copy.intrinsics, original.intrinsics);
+  ASSERT_EQ(copy.points.size(), original.points.size());
+  EXPECT_TRUE(copy.points[0].isApprox(original.points[0]));
+}
+
+TEST(MetafileReader, RejectsMisspelledKeyWithSuggestion) {
+  const fs::path dir = testing::CreateTestDir();
+  WriteTextFile(dir / "m.yaml", "%YAML:1.2\ncount: 1\nscale: [1, 2]\n");
+  EXPECT_TRUE(ThrowsErrorContaining(
+      [&] { ReadOptionsFromMetafile<AllTypes>(dir / "m.yaml"); },
+      {"m.yaml", "'scale'", "unknown key", "did you mean 'scales'"}));
+  WriteTextFile(dir / "n.yaml", "%YAML:1.2\ncount: 1\nzzzzzzzzzzzz: 1\n");
+  EXPECT_TRUE(ThrowsErrorContaining(
+      [&] { ReadOptionsFromMetafile<AllTypes>(dir / "n.yaml"); },
+      {"unknown key", "valid keys are:", "scales"}));
+}
+
+TEST(MetafileReader, RejectsWrongTypesNamingFileKeyAndExpectation) {
+  const fs::path dir = testing::CreateTestDir();
+  struct Case {
+    std::string yaml;
+    std::vector<std::string> fragments;
+  };
+  const std::vector<Case> cases = {
+      {"count: 1.5\n", {"'count'", "expected an integer", "1.5"}},
+      {"count: abc\n", {"'count'", "expected an integer", "the string 'abc'"}},
+      {"count: 1\nratio: fast\n", {"'ratio'", "expected a number"}},
+      {"count: 1\nflag: 2\n", {"'flag'", "expected 0 or 1"}},
+      {"count: 1\nlabel: 4\n", {"'label'", "expected a string"}},
+      {"count: 1\nscales: [1, x]\n", {"'scales'", "sequence of numbers"}},
+      {"count: 1\nids: [1, 2.5]\n", {"'ids'", "sequence of integers"}},
+      {"count: 1\npose: [1, 2, 3]\n", {"'pose'", "!!opencv-matrix"}},
+      {"count: 1\npose: !!opencv-matrix\n  rows: 3\n  cols: 3\n  dt: d\n  "
+       "data: [1,0,0,0,1,0,0,0,1]\n",
+       {"'pose'", "4x4", "3x3"}},
+      {"count: 1\npose: !!opencv-matrix\n  rows: 4\n  cols: 4\n  dt: d\n  "
+       "data: [2,0,0,0, 0,1,0,0, 0,0,1,0, 0,0,0,1]\n",
+       {"'pose'", "not a rigid transformation"}},
+      {"count: 1\npose: !!opencv-matrix\n  rows: 4\n  cols: 4\n  dt: d\n  "
+       "data: [1,0,0]\n",
+       {"'pose'", "invalid !!opencv-matrix"}},
+      {"count: 1\nintrinsics: {f_u: 1, f_v: 1, pp_x: 1, pp_y: 1, width: 10}\n",
+       {"'intrinsics.height'", "required key is missing"}},
+      {"count: 1\nintrinsics: {f_u: 1, f_v: 1, pp_x: 1, pp_y: 1, width: 10, "
+       "height: 10, fx: 3}\n",
+       {"'intrinsics.fx'", "unknown key"}},
+      {"count: 1\nintrinsics: {f_u: -1, f_v: 1, pp_x: 1, pp_y: 1, width: 10, "
+       "height: 10}\n",
+       {"'intrinsics'", "f_u and f_v must be > 0"}},
+      {"count: 1\npoints: [[1, 2]]\n", {"'points'", "[x, y, z]"}},
+      {"flag: 1\n", {"'count'", "required key is missing", "an integer"}},
+      {"count: -4\n", {"'count'", "must be >= 0"}},
+  };
+  for (const Case &c : cases) {
+    WriteTextFile(dir / "bad.yaml", "%YAML:1.2\n" + c.yaml);
+    std::vector<std::string> fragments = c.fragments;
+    fragments.push_back("bad.yaml");
+    try {
+      ReadOptionsFromMetafile<AllTypes>(dir / "bad.yaml");
+      ADD_FAILURE() << "accepted: " << c.yaml;
+    } catch (const Error &error) {
+      for (const auto &fragment : fragments)
+        EXPECT_NE(std::string(error.what()).find(fragment), std::string::npos)
+            << "'" << error.what() << "' lacks '" << fragment
+            << "' for: " << c.yaml;
+    }
+  }
+}
+
+TEST(MetafileReader, ReportsMissingFilesAndSyntaxErrorsWithLine) {
+  const fs::path dir = testing::CreateTestDir();
+  EXPECT_TRUE(
+      ThrowsErrorContaining([&] { MetafileReader reader(dir / "nope.yaml"); },
+                            {"nope.yaml", "does not exist"}));
+  EXPECT_TRUE(ThrowsErrorContaining([&] { MetafileReader reader(dir); },
+                                    {"expected a YAML metafile"}));
+  fs::create_directories(dir / "folder.yaml");
+  EXPECT_TRUE(ThrowsErrorContaining(
+      [&] { MetafileReader reader(dir / "folder.yaml"); }, {"directory"}));
+  WriteTextFile(dir / "broken.yaml",
+                "%YAML:1.2\ncount: 1\nscales: [1, 2\nratio: 3\n");
+  EXPECT_TRUE(
+      ThrowsErrorContaining([&] { MetafileReader reader(dir / "broken.yaml"); },
+                            {"broken.yaml", "YAML syntax error at line"}));
+  WriteTextFile(dir / "list.yaml", "%YAML:1.2\n- 1\n- 2\n");
+  EXPECT_TRUE(
+      ThrowsErrorContaining([&] { MetafileReader reader(dir / "list.yaml"); },
+                            {"list.yaml", "mapping"}));
+  WriteTextFile(dir / "infer.yaml", "count: 1\nmodel_path: INFER_FROM_NAME\n");
+  EXPECT_TRUE(ThrowsErrorContaining(
+      [&] { ReadOptionsFromMetafile<AllTypes>(dir / "infer.yaml"); },
+      {"'model_path'", "INFER_FROM_NAME needs the name"}));
+}
+
+TEST(KeyLister, ListsDeclaredKeysInOrder) {
+  const auto keys = OptionKeys<AllTypes>();
+  ASSERT_EQ(keys.size(), 15u);
+  EXPECT_EQ(keys[0].name, "flag");
+  EXPECT_FALSE(keys[0].required);
+  EXPECT_EQ(keys[1].name, "count");
+  EXPECT_TRUE(keys[1].required);
+}
+
+}  // namespace
+}  // namespace kinetrack

@@ -1,0 +1,74 @@
+// SPDX-License-Identifier: MIT
+#include "test_support.h"
+
+#include <kinetrack/core/lie.h>
+
+#include <fstream>
+#include <sstream>
+
+namespace kinetrack::testing {
+namespace fs = std::filesystem;
+
+fs::path CreateTestDir() {
+  const auto *info = ::testing::UnitTest::GetInstance()->current_test_info();
+  std::string name =
+      info ? std::string(info->test_suite_name()) + "." + info->name() : "test";
+  for (char &c : name)
+    if (c == '/') c = '_';
+  const fs::path dir = fs::current_path() / "test_tmp" / name;
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  return dir;
+}
+
+void WriteTextFile(const fs::path &path, const std::string &text) {
+  fs::create_directories(path.parent_path());
+  std::ofstream out(path, std::ios::binary);
+  out << text;
+}
+
+void WriteBoxObj(const fs::path &path, float size_x, float size_y,
+                 float size_z) {
+  const float x = size_x / 2, y = size_y / 2, z = size_z / 2;
+  std::ostringstream out;
+  const float corners[8][3] = {{-x, -y, -z}, {x, -y, -z}, {x, y, -z},
+                               {-x, y, -z},  {-x, -y, z}, {x, -y, z},
+                               {x, y, z},    {-x, y, z}};
+  for (const auto &c : corners)
+    out << "v " << c[0] << " " << c[1] << " " << c[2] << "\n";
+  // Quads, counterclockwise seen from outside.
+  out << "f 1 4 3 2\nf 5 6 7 8\nf 1 2 6 5\nf 2 3 7 6\nf 3 4 8 7\nf 4 1 5 8\n";
+  WriteTextFile(path, out.str());
+}
+
+std::string PoseYaml(const Transform3fA &pose) {
+  std::ostringstream out;
+  out.precision(9);
+  out << "!!opencv-matrix\n  rows: 4\n  cols: 4\n  dt: d\n  data: [";
+  for (int r = 0; r < 4; ++r)
+    for (int c = 0; c < 4; ++c)
+      out << (r || c ? ", " : " ") << pose.matrix()(r, c);
+  out << " ]\n";
+  return out.str();
+}
+
+::testing::AssertionResult PosesNear(const Transform3fA &expected,
+                                     const Transform3fA &actual,
+                                     float max_rotation_rad,
+                                     float max_translation) {
+  const float rotation = RotationDifference(expected, actual);
+  const float translation = TranslationDifference(expected, actual);
+  if (rotation <= max_rotation_rad && translation <= max_translation)
+    return ::testing::AssertionSuccess();
+  return ::testing::AssertionFailure()
+         << "rotation error " << rotation << " rad (max " << max_rotation_rad
+         << "), translation error " << translation << " (max "
+         << max_translation << ")";
+}
+
+fs::path ObjectsDir() {
+  if (const char *env = std::getenv("KINETRACK_OBJECTS_DIR")) return env;
+  return fs::path(KINETRACK_TEST_OBJECTS_DIR);
+}
+
+}  // namespace kinetrack::testing

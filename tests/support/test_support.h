@@ -1,0 +1,47 @@
+// SPDX-License-Identifier: MIT
+// Helpers shared by the test executables.
+#ifndef KINETRACK_TESTS_SUPPORT_TEST_SUPPORT_H_
+#define KINETRACK_TESTS_SUPPORT_TEST_SUPPORT_H_
+
+#include <gtest/gtest.h>
+#include <kinetrack/core/types.h>
+
+#include <filesystem>
+#include <string>
+
+namespace kinetrack::testing {
+
+/// A fresh, empty directory for the current test, under the build tree.
+std::filesystem::path CreateTestDir();
+
+void WriteTextFile(const std::filesystem::path &path, const std::string &text);
+
+/// An axis-aligned box mesh centred at the origin (counterclockwise faces
+/// seen from outside), written as OBJ.
+void WriteBoxObj(const std::filesystem::path &path, float size_x, float size_y,
+                 float size_z);
+
+/// The metafile text of a 4x4 pose as !!opencv-matrix (row-major).
+std::string PoseYaml(const Transform3fA &pose);
+
+/// Expects rotation and translation of two poses to agree within tolerances.
+::testing::AssertionResult PosesNear(const Transform3fA &expected,
+                                     const Transform3fA &actual,
+                                     float max_rotation_rad,
+                                     float max_translation);
+
+/// Expects `function` to throw kinetrack::Error whose message contains every
+/// one of `fragments`; returns the message.
+template <typename Function>
+::testing::AssertionResult ThrowsErrorContaining(
+    Function &&function, std::initializer_list<std::string> fragments);
+
+/// Directory of real meshes extracted from the Debian package
+/// sweethome3d-furniture by scripts/extract_objects (a CTest fixture).
+std::filesystem::path ObjectsDir();
+
+}  // namespace kinetrack::testing
+
+#include "test_support_inl.h"
+
+#endif  // KINETRACK_TESTS_SUPPORT_TEST_SUPPORT_H_
