@@ -24,10 +24,20 @@ kinetrack_add_library(camera
   PUBLIC_DEPS kinetrack::io opencv_imgproc
   PRIVATE_DEPS opencv_imgcodecs)
 
+set(KINETRACK_GL_TARGETS "")
+if(KINETRACK_HAVE_OPENGL)
+  set(KINETRACK_GL_TARGETS PkgConfig::EPOXY)
+endif()
+kinetrack_add_library(render
+  SOURCES render/renderer_geometry.cpp render/cpu_raster_backend.cpp
+          render/gl_raster_backend.cpp render/renderer.cpp
+  PUBLIC_DEPS kinetrack::geometry kinetrack::camera
+  PRIVATE_DEPS ${KINETRACK_GL_TARGETS} ${KINETRACK_OPENMP_TARGET})
+
 # The umbrella target users link: kinetrack::kinetrack.
 add_library(kinetrack_umbrella INTERFACE)
 add_library(kinetrack::kinetrack ALIAS kinetrack_umbrella)
 target_link_libraries(kinetrack_umbrella INTERFACE
-  kinetrack::core kinetrack::io kinetrack::geometry kinetrack::camera)
+  kinetrack::core kinetrack::io kinetrack::geometry kinetrack::camera kinetrack::render)
 set_target_properties(kinetrack_umbrella PROPERTIES EXPORT_NAME kinetrack)
 install(TARGETS kinetrack_umbrella EXPORT kinetrackTargets)

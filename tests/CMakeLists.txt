@@ -30,6 +30,11 @@ kinetrack_add_test(kinetrack_camera_tests
   SOURCES camera/loader_camera_test.cpp
   DEPS kinetrack::camera opencv_imgcodecs)
 
+kinetrack_add_test(kinetrack_render_tests
+  SOURCES render/renderer_test.cpp render/backend_agreement_test.cpp
+  DEPS kinetrack::render
+  FIXTURES objects)
+
 # find_package(kinetrack) from an install prefix: install, then build and run
 # a tiny consumer project against it.
 add_test(NAME install.consumer_project

@@ -16,14 +16,21 @@
 namespace kinetrack {
 namespace fs = std::filesystem;
 
-void Mesh::ComputeVertexNormals() {
+void Mesh::ComputeNormals() {
   vertex_normals.assign(vertices.size(), Eigen::Vector3f::Zero());
-  for (const auto &triangle : triangles) {
+  face_normals.resize(triangles.size());
+  face_offsets.resize(triangles.size());
+  for (size_t i = 0; i < triangles.size(); ++i) {
+    const auto &triangle = triangles[i];
     const Eigen::Vector3f &a = vertices[triangle[0]];
     const Eigen::Vector3f &b = vertices[triangle[1]];
     const Eigen::Vector3f &c = vertices[triangle[2]];
     const Eigen::Vector3f area_normal = (b - a).cross(c - a);  // |n| = 2 area
     for (int index : triangle) vertex_normals[index] += area_normal;
+    const float norm = area_normal.norm();
+    face_normals[i] = norm > 0.0f ? Eigen::Vector3f(area_normal / norm)
+                                  : Eigen::Vector3f::Zero();
+    face_offsets[i] = face_normals[i].dot(a);
   }
   for (auto &normal : vertex_normals) {
     const float norm = normal.norm();
@@ -35,13 +42,12 @@ void Mesh::ComputeVertexNormals() {
 void Mesh::FlipWinding() {
   for (auto &triangle : triangles) std::swap(triangle[0], triangle[2]);
   for (auto &triangle : triangle_texcoords) std::swap(triangle[0], triangle[2]);
-  for (auto &normal : vertex_normals) normal = -normal;
+  ComputeNormals();
 }
 
 void Mesh::Scale(float factor) {
   for (auto &vertex : vertices) vertex *= factor;
-  if (factor < 0.0f)
-    for (auto &normal : vertex_normals) normal = -normal;
+  ComputeNormals();
 }
 
 Eigen::AlignedBox3f Mesh::Bounds() const {
@@ -216,7 +222,7 @@ Mesh ReadObjMesh(const fs::path &path, const ObjReadOptions &options) {
   if (mesh.triangles.empty())
     throw Error("OBJ file has no faces (a mesh needs at least one triangle)",
                 path);
-  mesh.ComputeVertexNormals();
+  mesh.ComputeNormals();
   return mesh;
 }
 

@@ -26,6 +26,10 @@ struct Mesh {
   std::vector<std::array<int, 3>> triangles;  ///< counterclockwise = front
   /// Area-weighted vertex normals, one per vertex.
   std::vector<Eigen::Vector3f> vertex_normals;
+  /// Unit face normals (counterclockwise = outwards) and plane offsets
+  /// (face_normals[i] . p = face_offsets[i] on triangle i), one per triangle.
+  std::vector<Eigen::Vector3f> face_normals;
+  std::vector<float> face_offsets;
   std::vector<Eigen::Vector2f> texcoords;
   /// Per triangle, indices into texcoords (-1 where the file gives none);
   /// empty if the file has no texture coordinates at all.
@@ -34,8 +38,8 @@ struct Mesh {
   std::vector<int> triangle_materials;
   std::vector<Material> materials;
 
-  /// Recomputes vertex_normals from the triangles.
-  void ComputeVertexNormals();
+  /// Recomputes vertex_normals, face_normals and face_offsets.
+  void ComputeNormals();
   /// Reverses the winding of every triangle (clockwise files).
   void FlipWinding();
   /// Multiplies every vertex by `factor`.

@@ -1,0 +1,6 @@
+# SPDX-License-Identifier: MIT
+# Benchmarks print figures; they are not tests. Run them from the repository
+# root after scripts/extract_objects data/objects (scripts/demo does that).
+add_executable(render_bench render_bench.cpp bench_common.cpp)
+target_link_libraries(render_bench PRIVATE kinetrack::kinetrack)
+target_compile_options(render_bench PRIVATE ${KINETRACK_WARNING_FLAGS})

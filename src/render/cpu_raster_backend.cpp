@@ -1,0 +1,356 @@
+// SPDX-License-Identifier: MIT
+// A z-buffer rasterizer that writes inverse depth and primitive ids.
+//
+// Pixel (i, j) is sampled at its centre, the continuous point (i, j) (OpenCV
+// convention). Inverse depth is linear in screen space, so interpolating it
+// with screen-space barycentrics gives the exact depth of a planar triangle.
+// Coverage is inclusive (a pixel centre on an edge belongs to both triangles
+// sharing it), so meshes render without cracks; the z-test resolves doubles.
+#include <kinetrack/render/raster.h>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
+
+namespace kinetrack {
+namespace {
+
+struct ScreenVertex {
+  float x, y, w;  // pixel coordinates and 1/z
+};
+
+class CpuRasterBackend final : public RasterBackend {
+ public:
+  void Render(const RendererGeometry &geometry, const RasterView &view,
+              VisibilityBuffer *buffer) override;
+  RenderBackendKind kind() const override { return RenderBackendKind::kCpu; }
+  std::string description() const override { return "cpu"; }
+
+ private:
+  void RenderBody(const Body &body, int slot, const RasterView &view,
+                  VisibilityBuffer *buffer);
+  void RasterTriangle(const ScreenVertex &a, const ScreenVertex &b,
+                      const ScreenVertex &c, uint32_t id, float w_far,
+                      VisibilityBuffer *buffer) const;
+  void RasterClipped(const Eigen::Vector3f &a, const Eigen::Vector3f &b,
+                     const Eigen::Vector3f &c, uint32_t id,
+                     const RasterView &view, VisibilityBuffer *buffer) const;
+
+  std::vector<Eigen::Vector3f> camera_vertices_;
+  std::vector<ScreenVertex> screen_vertices_;
+};
+
+inline ScreenVertex Project(const Eigen::Vector3f &p,
+                            const Intrinsics &intrinsics) {
+  const float w = 1.0f / p.z();
+  return {p.x() * w * intrinsics.f_u + intrinsics.pp_x,
+          p.y() * w * intrinsics.f_v + intrinsics.pp_y, w};
+}
+
+void CpuRasterBackend::Render(const RendererGeometry &geometry,
+                              const RasterView &view,
+                              VisibilityBuffer *buffer) {
+  buffer->Resize(view.intrinsics.width, view.intrinsics.height);
+  buffer->Clear();
+  const auto &bodies = geometry.bodies();
+  for (size_t slot = 0; slot < bodies.size(); ++slot)
+    RenderBody(*bodies[slot], static_cast<int>(slot), view, buffer);
+}
+
+// True if the body's bounding sphere may be seen by the view.
+bool SphereMayBeVisible(const Eigen::Vector3f &center, float radius,
+                        const RasterView &view) {
+  if (center.z() + radius < view.z_min || center.z() - radius > view.z_max)
+    return false;
+  const float z = center.z() - radius;
+  if (z <= view.z_min) return true;  // too close to bound tightly; draw it
+  const Intrinsics &k = view.intrinsics;
+  const float u = center.x() / center.z() * k.f_u + k.pp_x;
+  const float v = center.y() / center.z() * k.f_v + k.pp_y;
+  // A generous radius in pixels: the sphere's angular radius seen from its
+  // nearest point, plus the shift of the centre's projection.
+  const float extra = (std::abs(center.x()) + std::abs(center.y()) + radius) *
+                      radius / (z * center.z());
+  const float ru = k.f_u * (radius / z + extra),
+              rv = k.f_v * (radius / z + extra);
+  return u + ru >= -0.5f && u - ru <= k.width - 0.5f && v + rv >= -0.5f &&
+         v - rv <= k.height - 0.5f;
+}
+
+void CpuRasterBackend::RenderBody(const Body &body, int slot,
+                                  const RasterView &view,
+                                  VisibilityBuffer *buffer) {
+  const Mesh &mesh = body.mesh();
+  const Transform3fA geometry2camera =
+      view.world2camera_pose * body.geometry2world_pose();
+  const Transform3fA body2camera =
+      view.world2camera_pose * body.body2world_pose();
+  if (!SphereMayBeVisible(body2camera.translation(),
+                          0.5f * body.maximum_body_diameter() + 1e-6f, view))
+    return;
+
+  const Eigen::Matrix3f R = geometry2camera.linear();
+  const Eigen::Vector3f t = geometry2camera.translation();
+  const Intrinsics &k = view.intrinsics;
+  const size_t n_vertices = mesh.vertices.size();
+  camera_vertices_.resize(n_vertices);
+  screen_vertices_.resize(n_vertices);
+  for (size_t i = 0; i < n_vertices; ++i) {
+    const Eigen::Vector3f p = R * mesh.vertices[i] + t;
+    camera_vertices_[i] = p;
+    const float w = p.z() > 0.0f ? 1.0f / p.z() : 0.0f;
+    screen_vertices_[i] = {p.x() * w * k.f_u + k.pp_x,
+                           p.y() * w * k.f_v + k.pp_y, w};
+  }
+
+  // Back faces: the camera lies behind the face's plane (in geometry frame).
+  const bool cull = body.options().geometry_enable_culling;
+  const Eigen::Vector3f camera_in_geometry = -(R.transpose() * t);
+  // If the bounding sphere lies inside [z_min, z_max], no triangle needs
+  // depth-range checks or near-plane clipping.
+  const float center_z = body2camera.translation().z();
+  const float radius = 0.5f * body.maximum_body_diameter();
+  const bool inside_range =
+      center_z - radius >= view.z_min && center_z + radius <= view.z_max;
+  const float z_min = view.z_min, z_max = view.z_max;
+  const float w_far = 1.0f / z_max;
+  const int n_triangles = static_cast<int>(mesh.triangles.size());
+  const Eigen::Vector3f *face_normals = mesh.face_normals.data();
+  const float *face_offsets = mesh.face_offsets.data();
+  for (int index = 0; index < n_triangles; ++index) {
+    if (cull &&
+        face_normals[index].dot(camera_in_geometry) <= face_offsets[index])
+      continue;
+    const std::array<int, 3> &triangle = mesh.triangles[index];
+    const uint32_t id = VisibilityBuffer::Encode(slot, index);
+    if (!inside_range) {
+      const Eigen::Vector3f &a = camera_vertices_[triangle[0]];
+      const Eigen::Vector3f &b = camera_vertices_[triangle[1]];
+      const Eigen::Vector3f &c = camera_vertices_[triangle[2]];
+      const float z_low = std::min({a.z(), b.z(), c.z()});
+      const float z_high = std::max({a.z(), b.z(), c.z()});
+      if (z_high < z_min || z_low > z_max) continue;
+      if (z_low < z_min) {
+        RasterClipped(a, b, c, id, view, buffer);
+        continue;
+      }
+    }
+    RasterTriangle(screen_vertices_[triangle[0]], screen_vertices_[triangle[1]],
+                   screen_vertices_[triangle[2]], id, w_far, buffer);
+  }
+}
+
+void CpuRasterBackend::RasterClipped(const Eigen::Vector3f &a,
+                                     const Eigen::Vector3f &b,
+                                     const Eigen::Vector3f &c, uint32_t id,
+                                     const RasterView &view,
+                                     VisibilityBuffer *buffer) const {
+  // Clip against the near plane z = z_min (Sutherland-Hodgman, one plane).
+  const std::array<Eigen::Vector3f, 3> in = {a, b, c};
+  std::array<Eigen::Vector3f, 4> out;
+  int n_out = 0;
+  for (int i = 0; i < 3; ++i) {
+    const Eigen::Vector3f &p = in[i], &q = in[(i + 1) % 3];
+    const bool p_inside = p.z() >= view.z_min, q_inside = q.z() >= view.z_min;
+    if (p_inside) out[n_out++] = p;
+    if (p_inside != q_inside) {
+      const float s = (view.z_min - p.z()) / (q.z() - p.z());
+      Eigen::Vector3f crossing = p + s * (q - p);
+      crossing.z() = view.z_min;
+      out[n_out++] = crossing;
+    }
+  }
+  if (n_out < 3) return;
+  const float w_far = 1.0f / view.z_max;
+  const ScreenVertex first = Project(out[0], view.intrinsics);
+  for (int i = 1; i + 1 < n_out; ++i)
+    RasterTriangle(first, Project(out[i], view.intrinsics),
+                   Project(out[i + 1], view.intrinsics), id, w_far, buffer);
+}
+
+// floor/ceil without libm calls (values are clamped to a safe range first).
+inline int FastFloor(float x) {
+  x = std::clamp(x, -1e8f, 1e8f);
+  const int i = static_cast<int>(x);
+  return i - (x < static_cast<float>(i));
+}
+inline int FastCeil(float x) {
+  x = std::clamp(x, -1e8f, 1e8f);
+  const int i = static_cast<int>(x);
+  return i + (x > static_cast<float>(i));
+}
+
+void CpuRasterBackend::RasterTriangle(const ScreenVertex &v0_in,
+                                      const ScreenVertex &v1_in,
+                                      const ScreenVertex &v2_in, uint32_t id,
+                                      float w_far,
+                                      VisibilityBuffer *buffer) const {
+  const int width = buffer->width, height = buffer->height;
+  const float x_low = std::min({v0_in.x, v1_in.x, v2_in.x});
+  const float x_high = std::max({v0_in.x, v1_in.x, v2_in.x});
+  const float y_low = std::min({v0_in.y, v1_in.y, v2_in.y});
+  const float y_high = std::max({v0_in.y, v1_in.y, v2_in.y});
+  const int i_min = std::max(0, FastCeil(x_low));
+  const int i_max = std::min(width - 1, FastFloor(x_high));
+  const int j_min = std::max(0, FastCeil(y_low));
+  const int j_max = std::min(height - 1, FastFloor(y_high));
+  if (i_min > i_max || j_min > j_max) return;  // covers no pixel centre
+
+  ScreenVertex v0 = v0_in, v1 = v1_in, v2 = v2_in;
+  float area = (v1.x - v0.x) * (v2.y - v0.y) - (v1.y - v0.y) * (v2.x - v0.x);
+  if (!(std::abs(area) > 0.0f)) return;  // degenerate or NaN
+  if (area < 0.0f) {
+    std::swap(v1, v2);
+    area = -area;
+  }
+  // Edge k runs from s_k to t_k opposite vertex k:
+  //   e_k(x, y) = (t.x - s.x) (y - s.y) - (t.y - s.y) (x - s.x),
+  // >= 0 inside; e_k / area is the barycentric weight of vertex k.
+  const ScreenVertex *s[3] = {&v1, &v2, &v0};
+  const ScreenVertex *t[3] = {&v2, &v0, &v1};
+  float ax[3], ay[3];  // d e_k / dx, d e_k / dy
+  for (int k = 0; k < 3; ++k) {
+    ax[k] = s[k]->y - t[k]->y;
+    ay[k] = t[k]->x - s[k]->x;
+  }
+  const float inv_area = 1.0f / area;
+  const float w_coeff[3] = {v0.w * inv_area, v1.w * inv_area, v2.w * inv_area};
+  // 1/z is affine in screen space: w(i, j) = w_origin + i * w_dx + j * w_dy.
+  const float w_dx =
+      ax[0] * w_coeff[0] + ax[1] * w_coeff[1] + ax[2] * w_coeff[2];
+  float *inverse_depth = buffer->inverse_depth.data();
+  uint32_t *primitive = buffer->primitive.data();
+  const bool small = (i_max - i_min) < 4;
+  float inv_ax[3];
+  for (int k = 0; k < 3; ++k) inv_ax[k] = ax[k] != 0.0f ? 1.0f / ax[k] : 0.0f;
+
+  for (int j = j_min; j <= j_max; ++j) {
+    float e[3];  // e_k at (i_min, j), evaluated directly (no drift)
+    for (int k = 0; k < 3; ++k)
+      e[k] = ay[k] * (static_cast<float>(j) - s[k]->y) +
+             ax[k] * (static_cast<float>(i_min) - s[k]->x);
+    int lo = i_min, hi = i_max;
+    if (!small) {
+      // Conservative span where all three edge functions may be >= 0; the
+      // exact test below decides each pixel.
+      for (int k = 0; k < 3; ++k) {
+        if (ax[k] > 0.0f) {
+          if (e[k] < 0.0f)
+            lo = std::max(lo, i_min + FastCeil(-e[k] * inv_ax[k]) - 1);
+        } else if (ax[k] < 0.0f) {
+          hi = std::min(hi, i_min + FastFloor(-e[k] * inv_ax[k]) + 1);
+        } else if (e[k] < 0.0f) {
+          hi = lo - 1;
+        }
+      }
+      if (lo > hi) continue;
+      const float offset = static_cast<float>(lo - i_min);
+      for (int k = 0; k < 3; ++k) e[k] += offset * ax[k];
+    }
+    float w = e[0] * w_coeff[0] + e[1] * w_coeff[1] + e[2] * w_coeff[2];
+    const int row = j * width;
+    float *depth_row = inverse_depth + row;
+    uint32_t *primitive_row = primitive + row;
+    int i = lo;
+#if defined(__SSE2__)
+    // Four pixels at a time; coverage and depth test as masks (the tests are
+    // unpredictable per pixel, so branches would cost more than the work).
+    if (hi - lo >= 3) {
+      const __m128 step = _mm_setr_ps(0.0f, 1.0f, 2.0f, 3.0f);
+      __m128 e0 =
+          _mm_add_ps(_mm_set1_ps(e[0]), _mm_mul_ps(step, _mm_set1_ps(ax[0])));
+      __m128 e1 =
+          _mm_add_ps(_mm_set1_ps(e[1]), _mm_mul_ps(step, _mm_set1_ps(ax[1])));
+      __m128 e2 =
+          _mm_add_ps(_mm_set1_ps(e[2]), _mm_mul_ps(step, _mm_set1_ps(ax[2])));
+      __m128 wv =
+          _mm_add_ps(_mm_set1_ps(w), _mm_mul_ps(step, _mm_set1_ps(w_dx)));
+      const __m128 e0_step = _mm_set1_ps(4.0f * ax[0]),
+                   e1_step = _mm_set1_ps(4.0f * ax[1]);
+      const __m128 e2_step = _mm_set1_ps(4.0f * ax[2]),
+                   w_step = _mm_set1_ps(4.0f * w_dx);
+      const __m128 zero = _mm_setzero_ps(), far = _mm_set1_ps(w_far);
+      const __m128i id_vector = _mm_set1_epi32(static_cast<int>(id));
+      for (; i + 3 <= hi; i += 4) {
+        const __m128 old_w = _mm_loadu_ps(depth_row + i);
+        const __m128 inside = _mm_and_ps(
+            _mm_and_ps(_mm_cmpge_ps(e0, zero), _mm_cmpge_ps(e1, zero)),
+            _mm_cmpge_ps(e2, zero));
+        const __m128 write = _mm_and_ps(
+            inside, _mm_and_ps(_mm_cmpgt_ps(wv, old_w), _mm_cmpge_ps(wv, far)));
+        const int mask = _mm_movemask_ps(write);
+        if (mask) {
+          _mm_storeu_ps(depth_row + i, _mm_or_ps(_mm_and_ps(write, wv),
+                                                 _mm_andnot_ps(write, old_w)));
+          const __m128i write_i = _mm_castps_si128(write);
+          const __m128i old_id = _mm_loadu_si128(
+              reinterpret_cast<const __m128i *>(primitive_row + i));
+          _mm_storeu_si128(reinterpret_cast<__m128i *>(primitive_row + i),
+                           _mm_or_si128(_mm_and_si128(write_i, id_vector),
+                                        _mm_andnot_si128(write_i, old_id)));
+        }
+        e0 = _mm_add_ps(e0, e0_step);
+        e1 = _mm_add_ps(e1, e1_step);
+        e2 = _mm_add_ps(e2, e2_step);
+        wv = _mm_add_ps(wv, w_step);
+      }
+      const float offset = static_cast<float>(i - lo);
+      for (int k = 0; k < 3; ++k) e[k] += offset * ax[k];
+      w += offset * w_dx;
+    }
+#endif
+    for (; i <= hi; ++i) {
+      const float old_w = depth_row[i];
+      const uint32_t old_id = primitive_row[i];
+      const bool write = (e[0] >= 0.0f) & (e[1] >= 0.0f) & (e[2] >= 0.0f) &
+                         (w > old_w) & (w >= w_far);
+      depth_row[i] = write ? w : old_w;
+      primitive_row[i] = write ? id : old_id;
+      e[0] += ax[0];
+      e[1] += ax[1];
+      e[2] += ax[2];
+      w += w_dx;
+    }
+  }
+}
+
+}  // namespace
+
+std::unique_ptr<RasterBackend> CreateCpuRasterBackend() {
+  return std::make_unique<CpuRasterBackend>();
+}
+
+void VisibilityBuffer::Resize(int new_width, int new_height) {
+  width = new_width;
+  height = new_height;
+  const size_t n = static_cast<size_t>(new_width) * new_height;
+  inverse_depth.resize(n);
+  primitive.resize(n);
+}
+
+void VisibilityBuffer::Clear() {
+  std::fill(inverse_depth.begin(), inverse_depth.end(), 0.0f);
+  std::fill(primitive.begin(), primitive.end(), 0u);
+}
+
+bool ParseRenderBackendKind(const std::string &text, RenderBackendKind *kind) {
+  if (text == "cpu" || text == "CPU") {
+    *kind = RenderBackendKind::kCpu;
+    return true;
+  }
+  if (text == "opengl" || text == "OpenGL" || text == "gl" || text == "egl") {
+    *kind = RenderBackendKind::kOpenGL;
+    return true;
+  }
+  return false;
+}
+
+const char *RenderBackendKindName(RenderBackendKind kind) {
+  return kind == RenderBackendKind::kCpu ? "cpu" : "opengl";
+}
+
+}  // namespace kinetrack

@@ -1,0 +1,425 @@
+// SPDX-License-Identifier: MIT
+#include <kinetrack/core/error.h>
+#include <kinetrack/core/lie.h>
+#include <kinetrack/render/renderer.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace kinetrack {
+
+void RendererOptions::Validate() const {
+  if (!(std::isfinite(z_min) && z_min > 0.0f))
+    throw Error(
+        "must be a positive distance in metres, got " + std::to_string(z_min),
+        {}, "z_min");
+  if (!(std::isfinite(z_max) && z_max > z_min))
+    throw Error("must be larger than z_min (" + std::to_string(z_min) +
+                    "), got " + std::to_string(z_max),
+                {}, "z_max");
+  RenderBackendKind kind;
+  if (!ParseRenderBackendKind(render_backend, &kind))
+    throw Error("must be cpu or opengl, got '" + render_backend + "'", {},
+                "render_backend");
+}
+
+void FocusedRendererOptions::Validate() const {
+  RendererOptions::Validate();
+  if (image_size < 8 || image_size > 8192)
+    throw Error("must be in 8..8192 pixels, got " + std::to_string(image_size),
+                {}, "image_size");
+}
+
+namespace {
+void ValidateIdType(int id_type) {
+  if (id_type != 0 && id_type != 1)
+    throw Error("must be 0 (body ids) or 1 (region ids), got " +
+                    std::to_string(id_type),
+                {}, "id_type");
+}
+}  // namespace
+
+void SilhouetteRendererOptions::Validate() const {
+  RendererOptions::Validate();
+  ValidateIdType(id_type);
+}
+
+void FocusedSilhouetteRendererOptions::Validate() const {
+  FocusedRendererOptions::Validate();
+  ValidateIdType(id_type);
+}
+
+// ---------------------------------------------------------------------------
+
+Renderer::Renderer(std::string name, const RendererGeometry &geometry,
+                   const Camera *camera, const Intrinsics &intrinsics,
+                   const Transform3fA &camera2world_pose,
+                   const RendererOptions &options, RenderOutput output)
+    : name_(std::move(name)),
+      geometry_(&geometry),
+      camera_(camera),
+      camera_intrinsics_(intrinsics),
+      output_(output) {
+  options.Validate();
+  try {
+    intrinsics.Validate();
+  } catch (const Error &error) {
+    throw error.WithContext("renderer '" + name_ + "'");
+  }
+  view_.z_min = options.z_min;
+  view_.z_max = options.z_max;
+  view_.intrinsics = intrinsics;
+  set_camera2world_pose(camera2world_pose);
+  RenderBackendKind kind = RenderBackendKind::kCpu;
+  ParseRenderBackendKind(options.render_backend, &kind);
+  backend_ = CreateRasterBackend(kind);
+}
+
+Renderer::~Renderer() = default;
+
+void Renderer::set_camera2world_pose(const Transform3fA &camera2world_pose) {
+  camera2world_pose_ = camera2world_pose;
+  view_.world2camera_pose = camera2world_pose.inverse();
+}
+
+void Renderer::StartRendering() {
+  if (camera_) set_camera2world_pose(camera_->camera2world_pose());
+  if (PrepareView()) {
+    backend_->Render(*geometry_, view_, &buffer_);
+  } else {
+    buffer_.Resize(view_.intrinsics.width, view_.intrinsics.height);
+    buffer_.Clear();
+  }
+  AfterRender();
+  ++n_renders_;
+}
+
+namespace {
+bool NearestPixel(const VisibilityBuffer &buffer, const Eigen::Vector2f &p,
+                  int *index) {
+  if (!(std::isfinite(p.x()) && std::isfinite(p.y()))) return false;
+  const int u = static_cast<int>(std::lround(p.x()));
+  const int v = static_cast<int>(std::lround(p.y()));
+  if (!buffer.Contains(u, v)) return false;
+  *index = buffer.Index(u, v);
+  return true;
+}
+}  // namespace
+
+float Renderer::Depth(const Eigen::Vector2f &camera_pixel) const {
+  int index;
+  if (!NearestPixel(buffer_, CameraToRendered(camera_pixel), &index))
+    return 0.0f;
+  const float w = buffer_.inverse_depth[index];
+  return w > 0.0f ? 1.0f / w : 0.0f;
+}
+
+Eigen::Vector3f Renderer::PointVector(
+    const Eigen::Vector2f &camera_pixel) const {
+  const float depth = Depth(camera_pixel);
+  if (depth == 0.0f) return Eigen::Vector3f::Zero();
+  return camera_intrinsics_.Unproject(camera_pixel.x(), camera_pixel.y(),
+                                      depth);
+}
+
+const Body *Renderer::BodyAt(const Eigen::Vector2f &camera_pixel) const {
+  int index;
+  if (!NearestPixel(buffer_, CameraToRendered(camera_pixel), &index))
+    return nullptr;
+  const uint32_t primitive = buffer_.primitive[index];
+  if (primitive == 0) return nullptr;
+  return geometry_->bodies()[VisibilityBuffer::Slot(primitive)];
+}
+
+uint8_t Renderer::Id(const Eigen::Vector2f &camera_pixel,
+                     IDType id_type) const {
+  const Body *body = BodyAt(camera_pixel);
+  return body ? body->id(id_type) : 0;
+}
+
+cv::Mat Renderer::DepthImage() const {
+  cv::Mat image(buffer_.height, buffer_.width, CV_32FC1);
+  for (int v = 0; v < buffer_.height; ++v) {
+    float *row = image.ptr<float>(v);
+    for (int u = 0; u < buffer_.width; ++u) row[u] = buffer_.Depth(u, v);
+  }
+  return image;
+}
+
+cv::Mat Renderer::NormalizedDepthImage(float min_depth, float max_depth) const {
+  cv::Mat image(buffer_.height, buffer_.width, CV_8UC1);
+  const float range = std::max(max_depth - min_depth, 1e-6f);
+  for (int v = 0; v < buffer_.height; ++v) {
+    uint8_t *row = image.ptr<uint8_t>(v);
+    for (int u = 0; u < buffer_.width; ++u) {
+      const float depth = buffer_.Depth(u, v);
+      const float t = depth > 0.0f ? 1.0f - (depth - min_depth) / range : 0.0f;
+      row[u] = static_cast<uint8_t>(std::clamp(t, 0.0f, 1.0f) * 255.0f + 0.5f);
+    }
+  }
+  return image;
+}
+
+cv::Mat Renderer::IdImage(IDType id_type) const {
+  cv::Mat image;
+  FillIdImage(id_type, &image);
+  return image;
+}
+
+void Renderer::FillIdImage(IDType id_type, cv::Mat *image_out) const {
+  // Ids per slot, looked up once per render.
+  uint8_t ids[256] = {0};
+  const auto &bodies = geometry_->bodies();
+  for (size_t slot = 0; slot < bodies.size(); ++slot)
+    ids[slot + 1] = bodies[slot]->id(id_type);
+  image_out->create(buffer_.height, buffer_.width,
+                    CV_8UC1);  // reuses its memory
+  cv::Mat &image = *image_out;
+  const uint32_t *primitive = buffer_.primitive.data();
+  for (int v = 0; v < buffer_.height; ++v) {
+    uint8_t *row = image.ptr<uint8_t>(v);
+    const uint32_t *in = primitive + v * buffer_.width;
+    for (int u = 0; u < buffer_.width; ++u) row[u] = ids[in[u] >> 24];
+  }
+}
+
+Eigen::Vector3f Renderer::FaceNormal(uint32_t primitive) const {
+  const Body &body = *geometry_->bodies()[VisibilityBuffer::Slot(primitive)];
+  const Mesh &mesh = body.mesh();
+  const auto &triangle = mesh.triangles[VisibilityBuffer::Triangle(primitive)];
+  const Eigen::Vector3f a = mesh.vertices[triangle[0]],
+                        b = mesh.vertices[triangle[1]],
+                        c = mesh.vertices[triangle[2]];
+  const Eigen::Matrix3f rotation =
+      view_.world2camera_pose.linear() * body.geometry2world_pose().linear();
+  return (rotation * (b - a).cross(c - a)).normalized();
+}
+
+cv::Mat Renderer::NormalImage() const {
+  cv::Mat image(buffer_.height, buffer_.width, CV_8UC3, cv::Scalar(0, 0, 0));
+  for (int v = 0; v < buffer_.height; ++v) {
+    cv::Vec3b *row = image.ptr<cv::Vec3b>(v);
+    for (int u = 0; u < buffer_.width; ++u) {
+      const uint32_t primitive = buffer_.primitive[buffer_.Index(u, v)];
+      if (!primitive) continue;
+      const Eigen::Vector3f n = FaceNormal(primitive);
+      for (int k = 0; k < 3; ++k)
+        row[u][k] = static_cast<uint8_t>(
+            std::clamp(127.5f * (1.0f - n(k)), 0.0f, 255.0f));
+    }
+  }
+  return image;
+}
+
+cv::Mat Renderer::ShadedImage(cv::Mat *mask) const {
+  cv::Mat image(buffer_.height, buffer_.width, CV_8UC3, cv::Scalar(0, 0, 0));
+  if (mask)
+    *mask = cv::Mat(buffer_.height, buffer_.width, CV_8UC1, cv::Scalar(0));
+  const Intrinsics &k = view_.intrinsics;
+  for (int v = 0; v < buffer_.height; ++v) {
+    cv::Vec3b *row = image.ptr<cv::Vec3b>(v);
+    for (int u = 0; u < buffer_.width; ++u) {
+      const uint32_t primitive = buffer_.primitive[buffer_.Index(u, v)];
+      if (!primitive) continue;
+      const Eigen::Vector3f ray =
+          Eigen::Vector3f((u - k.pp_x) / k.f_u, (v - k.pp_y) / k.f_v, 1.0f)
+              .normalized();
+      const float shade = std::abs(FaceNormal(primitive).dot(ray));
+      const uint8_t value = static_cast<uint8_t>(40.0f + 215.0f * shade);
+      row[u] = cv::Vec3b(value, value, value);
+      if (mask) mask->at<uint8_t>(v, u) = 255;
+    }
+  }
+  return image;
+}
+
+// ---------------------------------------------------------------------------
+
+FullRenderer::FullRenderer(std::string name, const RendererGeometry &geometry,
+                           const Camera &camera, const RendererOptions &options,
+                           RenderOutput output)
+    : Renderer(std::move(name), geometry, &camera, camera.intrinsics(),
+               camera.camera2world_pose(), options, output) {}
+
+FullRenderer::FullRenderer(std::string name, const RendererGeometry &geometry,
+                           const Intrinsics &intrinsics,
+                           const Transform3fA &camera2world_pose,
+                           const RendererOptions &options, RenderOutput output)
+    : Renderer(std::move(name), geometry, nullptr, intrinsics,
+               camera2world_pose, options, output) {}
+
+bool FullRenderer::PrepareView() {
+  view_.intrinsics = camera_intrinsics();
+  return true;
+}
+
+// ---------------------------------------------------------------------------
+
+FocusedRenderer::FocusedRenderer(
+    std::string name, const RendererGeometry &geometry, const Camera &camera,
+    const std::vector<const Body *> &referenced_bodies,
+    const FocusedRendererOptions &options, RenderOutput output)
+    : Renderer(std::move(name), geometry, &camera, camera.intrinsics(),
+               camera.camera2world_pose(), (options.Validate(), options),
+               output),
+      image_size_(options.image_size) {
+  for (const Body *body : referenced_bodies) AddReferencedBody(*body);
+  view_.intrinsics = {1.0f, 1.0f, 0.0f, 0.0f, image_size_, image_size_};
+}
+
+FocusedRenderer::FocusedRenderer(
+    std::string name, const RendererGeometry &geometry,
+    const Intrinsics &intrinsics, const Transform3fA &camera2world_pose,
+    const std::vector<const Body *> &referenced_bodies,
+    const FocusedRendererOptions &options, RenderOutput output)
+    : Renderer(std::move(name), geometry, nullptr, intrinsics,
+               camera2world_pose, (options.Validate(), options), output),
+      image_size_(options.image_size) {
+  for (const Body *body : referenced_bodies) AddReferencedBody(*body);
+  view_.intrinsics = {1.0f, 1.0f, 0.0f, 0.0f, image_size_, image_size_};
+}
+
+void FocusedRenderer::AddReferencedBody(const Body &body) {
+  if (!renderer_geometry().HasBody(body))
+    throw Error("focused renderer '" + name() + "' references body '" +
+                body.name() +
+                "', which is not part of its renderer geometry '" +
+                renderer_geometry().name() + "'");
+  if (IsBodyReferenced(body.name())) return;
+  referenced_bodies_.push_back(&body);
+}
+
+bool FocusedRenderer::RemoveReferencedBody(const std::string &body_name) {
+  const auto it =
+      std::find_if(referenced_bodies_.begin(), referenced_bodies_.end(),
+                   [&](const Body *b) { return b->name() == body_name; });
+  if (it == referenced_bodies_.end()) return false;
+  referenced_bodies_.erase(it);
+  return true;
+}
+
+bool FocusedRenderer::IsBodyReferenced(const std::string &body_name) const {
+  return std::any_of(referenced_bodies_.begin(), referenced_bodies_.end(),
+                     [&](const Body *b) { return b->name() == body_name; });
+}
+
+bool FocusedRenderer::IsBodyVisible(const std::string &body_name) const {
+  return std::any_of(visible_bodies_.begin(), visible_bodies_.end(),
+                     [&](const Body *b) { return b->name() == body_name; });
+}
+
+namespace {
+// Exact image-coordinate bounds of a sphere (centre a along the image axis,
+// depth z, radius r) under perspective: the extreme values come from the
+// planes through the camera's other axis that touch the sphere.
+void SphereBounds(float a, float z, float r, float f, float pp, float *low,
+                  float *high) {
+  const float distance = std::sqrt(a * a + z * z);
+  const float infinity = std::numeric_limits<float>::infinity();
+  if (distance <= r) {
+    *low = -infinity;
+    *high = infinity;
+    return;
+  }
+  const float center = std::atan2(a, z);
+  const float half = std::asin(r / distance);
+  const float lo = center - half, hi = center + half;
+  *low = lo <= -kPi / 2 ? -infinity : f * std::tan(lo) + pp;
+  *high = hi >= kPi / 2 ? infinity : f * std::tan(hi) + pp;
+}
+}  // namespace
+
+bool FocusedRenderer::PrepareView() {
+  const Intrinsics &k = camera_intrinsics();
+  const float image_low_u = -0.5f, image_high_u = k.width - 0.5f;
+  const float image_low_v = -0.5f, image_high_v = k.height - 0.5f;
+  float low_u = std::numeric_limits<float>::infinity(), high_u = -low_u;
+  float low_v = low_u, high_v = -low_u;
+  visible_bodies_.clear();
+  for (const Body *body : referenced_bodies_) {
+    const Eigen::Vector3f center =
+        world2camera_pose() * body->body2world_pose().translation();
+    const float radius = 0.5f * body->maximum_body_diameter();
+    if (center.z() + radius < z_min() || center.z() - radius > z_max())
+      continue;
+    float body_low_u, body_high_u, body_low_v, body_high_v;
+    SphereBounds(center.x(), center.z(), radius, k.f_u, k.pp_x, &body_low_u,
+                 &body_high_u);
+    SphereBounds(center.y(), center.z(), radius, k.f_v, k.pp_y, &body_low_v,
+                 &body_high_v);
+    if (center.z() <= 0.0f && std::isfinite(body_low_u) &&
+        std::isfinite(body_low_v))
+      continue;
+    if (body_high_u < image_low_u || body_low_u > image_high_u ||
+        body_high_v < image_low_v || body_low_v > image_high_v)
+      continue;
+    visible_bodies_.push_back(body);
+    low_u = std::min(low_u, body_low_u);
+    high_u = std::max(high_u, body_high_u);
+    low_v = std::min(low_v, body_low_v);
+    high_v = std::max(high_v, body_high_v);
+  }
+  if (visible_bodies_.empty()) return false;
+  // Only the part inside the camera image is useful.
+  low_u = std::max(low_u, image_low_u);
+  high_u = std::min(high_u, image_high_u);
+  low_v = std::max(low_v, image_low_v);
+  high_v = std::min(high_v, image_high_v);
+  const float size =
+      std::max({high_u - low_u, high_v - low_v, 1.0f}) * kSafetyMargin;
+  scale_ = static_cast<float>(image_size_) / size;
+  corner_u_ = 0.5f * (low_u + high_u) - 0.5f * size;
+  corner_v_ = 0.5f * (low_v + high_v) - 0.5f * size;
+  view_.intrinsics = {k.f_u * scale_,
+                      k.f_v * scale_,
+                      (k.pp_x - corner_u_) * scale_,
+                      (k.pp_y - corner_v_) * scale_,
+                      image_size_,
+                      image_size_};
+  return true;
+}
+
+// ---------------------------------------------------------------------------
+
+FullSilhouetteRenderer::FullSilhouetteRenderer(std::string name,
+                                               const RendererGeometry &geometry,
+                                               const Camera &camera,
+                                               const Options &options)
+    : FullRenderer(std::move(name), geometry, camera,
+                   (options.Validate(), options), RenderOutput::kSilhouette),
+      id_type_(options.id()) {}
+
+FullSilhouetteRenderer::FullSilhouetteRenderer(
+    std::string name, const RendererGeometry &geometry,
+    const Intrinsics &intrinsics, const Transform3fA &camera2world_pose,
+    const Options &options)
+    : FullRenderer(std::move(name), geometry, intrinsics, camera2world_pose,
+                   (options.Validate(), options), RenderOutput::kSilhouette),
+      id_type_(options.id()) {}
+
+void FullSilhouetteRenderer::AfterRender() {
+  FillIdImage(id_type_, &silhouette_image_);
+}
+
+FocusedSilhouetteRenderer::FocusedSilhouetteRenderer(
+    std::string name, const RendererGeometry &geometry, const Camera &camera,
+    const std::vector<const Body *> &referenced_bodies, const Options &options)
+    : FocusedRenderer(std::move(name), geometry, camera, referenced_bodies,
+                      (options.Validate(), options), RenderOutput::kSilhouette),
+      id_type_(options.id()) {}
+
+FocusedSilhouetteRenderer::FocusedSilhouetteRenderer(
+    std::string name, const RendererGeometry &geometry,
+    const Intrinsics &intrinsics, const Transform3fA &camera2world_pose,
+    const std::vector<const Body *> &referenced_bodies, const Options &options)
+    : FocusedRenderer(std::move(name), geometry, intrinsics, camera2world_pose,
+                      referenced_bodies, (options.Validate(), options),
+                      RenderOutput::kSilhouette),
+      id_type_(options.id()) {}
+
+void FocusedSilhouetteRenderer::AfterRender() {
+  FillIdImage(id_type_, &silhouette_image_);
+}
+
+}  // namespace kinetrack

@@ -1,0 +1,383 @@
+// SPDX-License-Identifier: MIT
+#include <gtest/gtest.h>
+#include <kinetrack/core/lie.h>
+#include <kinetrack/render/renderer.h>
+
+#include <algorithm>
+#include <opencv2/core.hpp>
+#include <random>
+
+#include "../support/test_support.h"
+
+namespace kinetrack {
+namespace {
+namespace fs = std::filesystem;
+using testing::ThrowsErrorContaining;
+
+const Intrinsics kIntrinsics{600.0f, 610.0f, 319.5f, 239.5f, 640, 480};
+
+Transform3fA Pose(float rx, float ry, float rz, float tx, float ty, float tz) {
+  Transform3fA pose = Transform3fA::Identity();
+  pose.linear() = ExpSO3(Eigen::Vector3f(rx, ry, rz));
+  pose.translation() << tx, ty, tz;
+  return pose;
+}
+
+std::unique_ptr<Body> MakeBody(const fs::path &obj, const std::string &name,
+                               bool culling = true, int body_id = 0,
+                               int region_id = 0) {
+  Body::Options options;
+  options.geometry_path = obj;
+  options.geometry_enable_culling = culling;
+  options.body_id = body_id;
+  options.region_id = region_id;
+  return std::make_unique<Body>(name, options);
+}
+
+// A square of side `size` in the body's z = 0 plane, front face towards -z.
+void WritePlaneObj(const fs::path &path, float size) {
+  const float h = size / 2;
+  testing::WriteTextFile(
+      path, "v " + std::to_string(-h) + " " + std::to_string(-h) + " 0\n" +
+                "v " + std::to_string(h) + " " + std::to_string(-h) + " 0\n" +
+                "v " + std::to_string(h) + " " + std::to_string(h) + " 0\n" +
+                "v " + std::to_string(-h) + " " + std::to_string(h) + " 0\n" +
+                "f 1 4 3\nf 1 3 2\n");
+}
+
+// Depth along the ray through camera pixel (u, v) to the plane through
+// `point` with `normal` (camera frame).
+float RayPlaneDepth(const Intrinsics &k, float u, float v,
+                    const Eigen::Vector3f &point,
+                    const Eigen::Vector3f &normal) {
+  const Eigen::Vector3f ray((u - k.pp_x) / k.f_u, (v - k.pp_y) / k.f_v, 1.0f);
+  return normal.dot(point) /
+         normal.dot(ray);  // z of the intersection (ray has z = 1)
+}
+
+int CountNonZero(const cv::Mat &image) { return cv::countNonZero(image); }
+
+TEST(CpuRenderer, PlaneDepthEqualsRayPlaneIntersection) {
+  const fs::path dir = testing::CreateTestDir();
+  WritePlaneObj(dir / "plane.obj", 2.0f);
+  auto plane = MakeBody(dir / "plane.obj", "plane");
+  plane->set_body2world_pose(Pose(0.3f, -0.4f, 0.2f, 0.02f, -0.01f, 0.8f));
+  RendererGeometry geometry("geometry");
+  geometry.AddBody(*plane);
+  FullBasicDepthRenderer renderer("depth", geometry, kIntrinsics,
+                                  Transform3fA::Identity());
+  renderer.StartRendering();
+  const Eigen::Vector3f point = plane->body2world_pose().translation();
+  const Eigen::Vector3f normal = plane->body2world_pose().linear().col(2);
+  std::mt19937 generator(1);
+  int n_checked = 0;
+  for (int trial = 0; trial < 2000; ++trial) {
+    const int u =
+        std::uniform_int_distribution<>(0, kIntrinsics.width - 1)(generator);
+    const int v =
+        std::uniform_int_distribution<>(0, kIntrinsics.height - 1)(generator);
+    const float depth = renderer.Depth(Eigen::Vector2f(u, v));
+    ASSERT_GT(depth, 0.0f) << u << "," << v;  // the plane fills the view
+    EXPECT_NEAR(depth, RayPlaneDepth(kIntrinsics, u, v, point, normal), 1e-4f);
+    ++n_checked;
+  }
+  EXPECT_EQ(n_checked, 2000);
+  // PointVector lies on the plane.
+  const Eigen::Vector3f p = renderer.PointVector(Eigen::Vector2f(100, 50));
+  EXPECT_NEAR(normal.dot(p - point), 0.0f, 1e-4f);
+}
+
+TEST(CpuRenderer, BoxAndTriangleSilhouetteAreasMatchProjection) {
+  const fs::path dir = testing::CreateTestDir();
+  testing::WriteBoxObj(dir / "box.obj", 0.1f, 0.08f, 0.06f);
+  auto box = MakeBody(dir / "box.obj", "box");
+  const float z = 0.6f;
+  box->set_body2world_pose(Pose(0, 0, 0, 0, 0, z + 0.03f));  // front face at z
+  RendererGeometry geometry("geometry");
+  geometry.AddBody(*box);
+  FullSilhouetteRenderer renderer("silhouette", geometry, kIntrinsics,
+                                  Transform3fA::Identity());
+  renderer.StartRendering();
+  const double expected =
+      (kIntrinsics.f_u * 0.1 / z) * (kIntrinsics.f_v * 0.08 / z);
+  const int area = CountNonZero(renderer.silhouette_image());
+  EXPECT_NEAR(area, expected, 0.01 * expected);
+  // Without culling the closed box has the same silhouette.
+  auto unculled = MakeBody(dir / "box.obj", "unculled", false);
+  unculled->set_body2world_pose(box->body2world_pose());
+  RendererGeometry geometry2("geometry2");
+  geometry2.AddBody(*unculled);
+  FullSilhouetteRenderer renderer2("silhouette2", geometry2, kIntrinsics,
+                                   Transform3fA::Identity());
+  renderer2.StartRendering();
+  EXPECT_EQ(CountNonZero(renderer2.silhouette_image()), area);
+
+  // A tilted triangle: pixel count equals its projected area.
+  testing::WriteTextFile(
+      dir / "tri.obj",
+      "v -0.05 -0.04 0\nv 0.06 -0.02 0.01\nv 0.0 0.05 -0.02\nf 1 3 2\n");
+  auto triangle = MakeBody(dir / "tri.obj", "triangle", false);
+  triangle->set_body2world_pose(Pose(0.2f, 0.3f, 0.1f, 0.01f, 0.02f, 0.5f));
+  RendererGeometry geometry3("geometry3");
+  geometry3.AddBody(*triangle);
+  FullSilhouetteRenderer renderer3("silhouette3", geometry3, kIntrinsics,
+                                   Transform3fA::Identity());
+  renderer3.StartRendering();
+  Eigen::Vector2f projected[3];
+  for (int i = 0; i < 3; ++i)
+    projected[i] = kIntrinsics.Project(triangle->body2world_pose() *
+                                       triangle->mesh().vertices[i]);
+  const Eigen::Vector2f e1 = projected[1] - projected[0],
+                        e2 = projected[2] - projected[0];
+  const double triangle_area =
+      0.5 * std::abs(e1.x() * e2.y() - e1.y() * e2.x());
+  EXPECT_NEAR(CountNonZero(renderer3.silhouette_image()), triangle_area,
+              0.01 * triangle_area);
+}
+
+TEST(CpuRenderer, CullingHidesBackFacesOnlyWhenEnabled) {
+  const fs::path dir = testing::CreateTestDir();
+  WritePlaneObj(dir / "plane.obj", 0.1f);
+  auto culled = MakeBody(dir / "plane.obj", "culled", true);
+  auto unculled = MakeBody(dir / "plane.obj", "unculled", false);
+  const Transform3fA away =
+      Pose(kPi, 0, 0, 0, 0, 0.5f);  // back face towards the camera
+  for (auto *body : {culled.get(), unculled.get()}) {
+    body->set_body2world_pose(away);
+    RendererGeometry geometry("g");
+    geometry.AddBody(*body);
+    FullSilhouetteRenderer renderer("s", geometry, kIntrinsics,
+                                    Transform3fA::Identity());
+    renderer.StartRendering();
+    if (body == culled.get())
+      EXPECT_EQ(CountNonZero(renderer.silhouette_image()), 0);
+    else
+      EXPECT_GT(CountNonZero(renderer.silhouette_image()), 1000);
+  }
+}
+
+TEST(CpuRenderer, IdsOcclusionAndNormals) {
+  const fs::path dir = testing::CreateTestDir();
+  WritePlaneObj(dir / "plane.obj", 0.2f);
+  auto near_body = MakeBody(dir / "plane.obj", "near", true, 11, 3);
+  auto far_body = MakeBody(dir / "plane.obj", "far", true, 12, 4);
+  near_body->set_body2world_pose(Pose(0, 0, 0, -0.05f, 0, 0.5f));
+  far_body->set_body2world_pose(Pose(0, 0, 0, 0.05f, 0, 0.6f));
+  RendererGeometry geometry("g");
+  geometry.AddBody(*near_body);
+  geometry.AddBody(*far_body);
+  FullSilhouetteRenderer bodies("b", geometry, kIntrinsics,
+                                Transform3fA::Identity());
+  SilhouetteRendererOptions region_options;
+  region_options.id_type = 1;
+  FullSilhouetteRenderer regions("r", geometry, kIntrinsics,
+                                 Transform3fA::Identity(), region_options);
+  FullNormalRenderer normals("n", geometry, kIntrinsics,
+                             Transform3fA::Identity());
+  bodies.StartRendering();
+  regions.StartRendering();
+  normals.StartRendering();
+  const Eigen::Vector2f overlap(kIntrinsics.pp_x,
+                                kIntrinsics.pp_y);   // both planes cover it
+  EXPECT_EQ(bodies.Id(overlap, IDType::kBody), 11);  // nearer one wins
+  EXPECT_EQ(regions.silhouette_image().at<uint8_t>(239, 319), 3);
+  EXPECT_NEAR(bodies.Depth(overlap), 0.5f, 1e-5f);
+  const Eigen::Vector2f far_only =
+      kIntrinsics.Project(Eigen::Vector3f(0.14f, 0.0f, 0.6f));
+  EXPECT_EQ(bodies.Id(far_only, IDType::kBody), 12);
+  EXPECT_EQ(bodies.BodyAt(far_only), far_body.get());
+  EXPECT_EQ(bodies.Id(Eigen::Vector2f(5, 5), IDType::kBody), 0);
+  // The planes face the camera: normal (0, 0, -1) encodes as (127, 127, 255).
+  const cv::Vec3b encoded = normals.normal_image().at<cv::Vec3b>(239, 319);
+  EXPECT_NEAR(encoded[0], 127, 1);
+  EXPECT_NEAR(encoded[1], 127, 1);
+  EXPECT_EQ(encoded[2], 255);
+  cv::Mat mask;
+  const cv::Mat shaded = normals.ShadedImage(&mask);
+  EXPECT_EQ(CountNonZero(mask), CountNonZero(bodies.silhouette_image()));
+  EXPECT_GT(shaded.at<cv::Vec3b>(239, 319)[0], 200);
+}
+
+TEST(CpuRenderer, FocusedCropContainsBodyAndMapsBackExactly) {
+  const fs::path dir = testing::CreateTestDir();
+  testing::WriteBoxObj(dir / "box.obj", 0.08f, 0.05f, 0.04f);
+  WritePlaneObj(dir / "plane.obj", 3.0f);
+  auto box = MakeBody(dir / "box.obj", "box");
+  auto wall = MakeBody(dir / "plane.obj", "wall");
+  box->set_body2world_pose(Pose(0.4f, 0.7f, -0.2f, 0.1f, -0.05f, 0.7f));
+  wall->set_body2world_pose(Pose(0.1f, 0, 0, 0, 0, 1.2f));
+  RendererGeometry geometry("g");
+  geometry.AddBody(*box);
+  geometry.AddBody(*wall);
+  FocusedSilhouetteRendererOptions options;
+  options.image_size = 200;
+  FocusedSilhouetteRenderer focused("focused", geometry, kIntrinsics,
+                                    Transform3fA::Identity(), {box.get()},
+                                    options);
+  focused.StartRendering();
+  EXPECT_TRUE(focused.IsBodyVisible("box"));
+  EXPECT_EQ(focused.view().intrinsics.width, 200);
+  // Every vertex of the box projects inside the focused image.
+  for (const auto &vertex : box->mesh().vertices) {
+    const Eigen::Vector2f camera_pixel =
+        kIntrinsics.Project(box->body2world_pose() * vertex);
+    const Eigen::Vector2f focused_pixel =
+        focused.CameraToRendered(camera_pixel);
+    EXPECT_GE(focused_pixel.x(), 0.0f);
+    EXPECT_LT(focused_pixel.x(), 199.5f);
+    EXPECT_GE(focused_pixel.y(), 0.0f);
+    EXPECT_LT(focused_pixel.y(), 199.5f);
+    EXPECT_LT((focused.RenderedToCamera(focused_pixel) - camera_pixel).norm(),
+              1e-3f);
+  }
+  // Focused pixel (i, j) samples camera coordinate RenderedToCamera(i, j):
+  // the wall's depth there is the exact ray-plane depth.
+  const Eigen::Vector3f point = wall->body2world_pose().translation();
+  const Eigen::Vector3f normal = wall->body2world_pose().linear().col(2);
+  int n_wall = 0;
+  for (int j = 0; j < 200; j += 7) {
+    for (int i = 0; i < 200; i += 7) {
+      const uint32_t primitive =
+          focused.buffer().primitive[focused.buffer().Index(i, j)];
+      if (!primitive || VisibilityBuffer::Slot(primitive) != 1) continue;
+      const Eigen::Vector2f c = focused.RenderedToCamera(Eigen::Vector2f(i, j));
+      EXPECT_NEAR(focused.buffer().Depth(i, j),
+                  RayPlaneDepth(kIntrinsics, c.x(), c.y(), point, normal),
+                  1e-4f);
+      ++n_wall;
+    }
+  }
+  EXPECT_GT(n_wall, 50);  // the wall is seen around the box
+  // Focused and full silhouettes of the box agree where sampled.
+  FullSilhouetteRenderer full("full", geometry, kIntrinsics,
+                              Transform3fA::Identity());
+  full.StartRendering();
+  int agree = 0, total = 0;
+  for (int j = 0; j < 200; ++j)
+    for (int i = 0; i < 200; ++i) {
+      const Eigen::Vector2f c = focused.RenderedToCamera(Eigen::Vector2f(i, j));
+      const bool in_focused = focused.focused_silhouette_image().at<uint8_t>(
+                                  j, i) == box->body_id();
+      const bool in_full = full.Id(c, IDType::kBody) == box->body_id();
+      agree += in_focused == in_full;
+      ++total;
+    }
+  EXPECT_GT(static_cast<double>(agree) / total, 0.98);
+}
+
+TEST(CpuRenderer, BadInputIsHandled) {
+  const fs::path dir = testing::CreateTestDir();
+  testing::WriteBoxObj(dir / "box.obj", 0.1f, 0.1f, 0.1f);
+  auto box = MakeBody(dir / "box.obj", "box");
+  RendererGeometry empty("empty");
+  FullBasicDepthRenderer empty_renderer("e", empty, kIntrinsics,
+                                        Transform3fA::Identity());
+  empty_renderer.StartRendering();
+  EXPECT_EQ(empty_renderer.Depth(Eigen::Vector2f(320, 240)), 0.0f);
+  EXPECT_EQ(empty_renderer.buffer().width, 640);
+
+  RendererGeometry geometry("g");
+  geometry.AddBody(*box);
+  EXPECT_TRUE(ThrowsErrorContaining([&] { geometry.AddBody(*box); },
+                                    {"already holds", "box"}));
+  FullSilhouetteRenderer full("full", geometry, kIntrinsics,
+                              Transform3fA::Identity());
+  FocusedSilhouetteRenderer focused("focused", geometry, kIntrinsics,
+                                    Transform3fA::Identity(), {box.get()});
+  // Behind the camera: nothing is drawn, nothing is visible.
+  box->set_body2world_pose(Pose(0, 0, 0, 0, 0, -0.5f));
+  full.StartRendering();
+  focused.StartRendering();
+  EXPECT_EQ(CountNonZero(full.silhouette_image()), 0);
+  EXPECT_FALSE(focused.IsBodyVisible("box"));
+  EXPECT_EQ(CountNonZero(focused.focused_silhouette_image()), 0);
+  // Fully outside the image.
+  box->set_body2world_pose(Pose(0, 0, 0, 2.0f, 0, 0.5f));
+  full.StartRendering();
+  focused.StartRendering();
+  EXPECT_EQ(CountNonZero(full.silhouette_image()), 0);
+  EXPECT_FALSE(focused.IsBodyVisible("box"));
+  // Partly outside: drawn up to the image border, focused still sees it.
+  box->set_body2world_pose(Pose(0, 0, 0, 0.28f, 0, 0.5f));
+  full.StartRendering();
+  focused.StartRendering();
+  EXPECT_GT(CountNonZero(full.silhouette_image()), 100);
+  EXPECT_TRUE(focused.IsBodyVisible("box"));
+  EXPECT_GT(CountNonZero(focused.focused_silhouette_image()), 100);
+  // A steep wall crossing the near plane inside the view: clipped, depths
+  // never below z_min, and the rest drawn.
+  WritePlaneObj(dir / "wall.obj", 2.0f);
+  auto wall = MakeBody(dir / "wall.obj", "wall");
+  wall->set_body2world_pose(Pose(0, 1.4f, 0, 0, 0, 0.03f));
+  RendererGeometry wall_geometry("wall_geometry");
+  wall_geometry.AddBody(*wall);
+  FullBasicDepthRenderer wall_renderer("w", wall_geometry, kIntrinsics,
+                                       Transform3fA::Identity());
+  wall_renderer.StartRendering();
+  const cv::Mat depth = wall_renderer.DepthImage();
+  EXPECT_GT(cv::countNonZero(depth > 0), 50000);
+  double min_depth, max_depth;
+  cv::minMaxLoc(depth, &min_depth, &max_depth, nullptr, nullptr, depth > 0);
+  EXPECT_GE(min_depth, wall_renderer.z_min() - 1e-5);
+  EXPECT_LE(max_depth, wall_renderer.z_max() + 1e-3);
+  box->set_body2world_pose(Pose(0.1f, 0.1f, 0, 0, 0, 0.06f));
+  // Camera inside the body's bounding sphere: the focus covers the image.
+  focused.StartRendering();
+  EXPECT_TRUE(focused.IsBodyVisible("box"));
+
+  Intrinsics degenerate = kIntrinsics;
+  degenerate.f_u = 0.0f;
+  EXPECT_TRUE(ThrowsErrorContaining(
+      [&] {
+        FullBasicDepthRenderer r("d", geometry, degenerate,
+                                 Transform3fA::Identity());
+      },
+      {"renderer 'd'", "f_u"}));
+  FocusedRendererOptions zero_size;
+  zero_size.image_size = 0;
+  EXPECT_TRUE(ThrowsErrorContaining(
+      [&] {
+        FocusedBasicDepthRenderer r("z", geometry, kIntrinsics,
+                                    Transform3fA::Identity(), {box.get()},
+                                    zero_size);
+      },
+      {"image_size", "8..8192"}));
+  RendererOptions bad_range;
+  bad_range.z_max = 0.01f;
+  EXPECT_TRUE(ThrowsErrorContaining(
+      [&] {
+        FullBasicDepthRenderer r("r", geometry, kIntrinsics,
+                                 Transform3fA::Identity(), bad_range);
+      },
+      {"z_max", "larger than z_min"}));
+  auto stranger = MakeBody(dir / "box.obj", "stranger");
+  EXPECT_TRUE(ThrowsErrorContaining(
+      [&] {
+        FocusedBasicDepthRenderer r("f", geometry, kIntrinsics,
+                                    Transform3fA::Identity(), {stranger.get()});
+      },
+      {"stranger", "not part of its renderer geometry"}));
+}
+
+TEST(CpuRenderer, FollowsCameraPoseAndGeometryChanges) {
+  const fs::path dir = testing::CreateTestDir();
+  testing::WriteBoxObj(dir / "box.obj", 0.1f, 0.1f, 0.1f);
+  auto box = MakeBody(dir / "box.obj", "box");
+  box->set_body2world_pose(Pose(0, 0, 0, 1.0f, 0, 0.5f));
+  RendererGeometry geometry("g");
+  geometry.AddBody(*box);
+  FullSilhouetteRenderer renderer("s", geometry, kIntrinsics,
+                                  Transform3fA::Identity());
+  renderer.StartRendering();
+  EXPECT_EQ(CountNonZero(renderer.silhouette_image()), 0);
+  renderer.set_camera2world_pose(
+      Pose(0, 0, 0, 1.0f, 0, 0));  // move the camera to the box
+  renderer.StartRendering();
+  EXPECT_GT(CountNonZero(renderer.silhouette_image()), 1000);
+  EXPECT_TRUE(geometry.RemoveBody("box"));
+  renderer.StartRendering();
+  EXPECT_EQ(CountNonZero(renderer.silhouette_image()), 0);
+}
+
+}  // namespace
+}  // namespace kinetrack
