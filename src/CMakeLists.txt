@@ -31,6 +31,7 @@ endif()
 kinetrack_add_library(render
   SOURCES render/renderer_geometry.cpp render/cpu_raster_backend.cpp
           render/gl_raster_backend.cpp render/renderer.cpp
+          render/color_shading.cpp
   PUBLIC_DEPS kinetrack::geometry kinetrack::camera
   PRIVATE_DEPS ${KINETRACK_GL_TARGETS} ${KINETRACK_OPENMP_TARGET})
 

@@ -32,7 +32,7 @@ kinetrack_add_test(kinetrack_camera_tests
 
 kinetrack_add_test(kinetrack_render_tests
   SOURCES render/renderer_test.cpp render/backend_agreement_test.cpp
-  DEPS kinetrack::render
+  DEPS kinetrack::render opencv_imgcodecs opencv_imgproc
   FIXTURES objects)
 
 # find_package(kinetrack) from an install prefix: install, then build and run

@@ -1,10 +1,13 @@
 // SPDX-License-Identifier: MIT
 #include <gtest/gtest.h>
 #include <kinetrack/core/lie.h>
+#include <kinetrack/render/color_shading.h>
 #include <kinetrack/render/renderer.h>
 
 #include <algorithm>
 #include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 #include <random>
 
 #include "../support/test_support.h"
@@ -377,6 +380,53 @@ TEST(CpuRenderer, FollowsCameraPoseAndGeometryChanges) {
   EXPECT_TRUE(geometry.RemoveBody("box"));
   renderer.StartRendering();
   EXPECT_EQ(CountNonZero(renderer.silhouette_image()), 0);
+}
+
+}  // namespace
+}  // namespace kinetrack
+
+namespace kinetrack {
+namespace {
+
+TEST(ColorShading, SamplesTextureWithPerspectiveCorrectCoordinates) {
+  const fs::path dir = testing::CreateTestDir();
+  // A 2x2 checker texture: left half blue, right half red (BGR).
+  cv::Mat texture(2, 2, CV_8UC3);
+  texture.at<cv::Vec3b>(0, 0) = texture.at<cv::Vec3b>(1, 0) = cv::Vec3b(255, 0, 0);
+  texture.at<cv::Vec3b>(0, 1) = texture.at<cv::Vec3b>(1, 1) = cv::Vec3b(0, 0, 255);
+  cv::resize(texture, texture, cv::Size(64, 64), 0, 0, cv::INTER_NEAREST);
+  cv::imwrite((dir / "tex.png").string(), texture);
+  testing::WriteTextFile(dir / "m.mtl", "newmtl t\nKd 1 1 1\nmap_Kd tex.png\n");
+  testing::WriteTextFile(dir / "quad.obj",
+                         "mtllib m.mtl\nv -0.1 -0.1 0\nv 0.1 -0.1 0\nv 0.1 0.1 0\nv -0.1 0.1 0\n"
+                         "vt 0 0\nvt 1 0\nvt 1 1\nvt 0 1\nusemtl t\nf 1/1 4/4 3/3\nf 1/1 3/3 2/2\n");
+  Body::Options options;
+  options.geometry_path = dir / "quad.obj";
+  Body quad("quad", options, /*load_textures=*/true);
+  // Strongly tilted about y: the texture's halves meet at the quad's centre
+  // line, which projects off the image centre unless interpolation is
+  // perspective-correct.
+  quad.set_body2world_pose(Pose(0, 0.9f, 0, 0, 0, 0.5f));
+  RendererGeometry geometry("g");
+  geometry.AddBody(quad);
+  FullBasicDepthRenderer renderer("r", geometry, kIntrinsics, Transform3fA::Identity());
+  renderer.StartRendering();
+  ShadingOptions shading;
+  shading.ambient = 1.0f;
+  shading.diffuse = 0.0f;
+  shading.specular = 0.0f;
+  cv::Mat color, alpha;
+  ShadeColorImage(renderer, shading, &color, &alpha);
+  EXPECT_EQ(cv::countNonZero(alpha), cv::countNonZero(renderer.DepthImage()));
+  // The quad's centre line x = 0 projects to the principal point column.
+  const Eigen::Vector2f centre = kIntrinsics.Project(quad.body2world_pose() * Eigen::Vector3f(0, 0, 0));
+  const int row = static_cast<int>(centre.y());
+  const cv::Vec3f left = color.at<cv::Vec3f>(row, static_cast<int>(centre.x()) - 3);
+  const cv::Vec3f right = color.at<cv::Vec3f>(row, static_cast<int>(centre.x()) + 3);
+  EXPECT_GT(left[0], 0.9f);   // blue
+  EXPECT_LT(left[2], 0.1f);
+  EXPECT_GT(right[2], 0.9f);  // red
+  EXPECT_LT(right[0], 0.1f);
 }
 
 }  // namespace
