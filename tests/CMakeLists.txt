@@ -35,6 +35,11 @@ kinetrack_add_test(kinetrack_render_tests
   DEPS kinetrack::render opencv_imgcodecs opencv_imgproc
   FIXTURES objects)
 
+kinetrack_add_test(kinetrack_model_tests
+  SOURCES model/model_test.cpp
+  DEPS kinetrack::model
+  FIXTURES objects)
+
 # find_package(kinetrack) from an install prefix: install, then build and run
 # a tiny consumer project against it.
 add_test(NAME install.consumer_project

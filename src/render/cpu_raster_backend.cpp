@@ -85,10 +85,11 @@ void CpuRasterBackend::RenderBody(const Body &body, int slot,
                                   const RasterView &view,
                                   VisibilityBuffer *buffer) {
   const Mesh &mesh = body.mesh();
-  const Transform3fA geometry2camera =
-      view.world2camera_pose * body.geometry2world_pose();
+  const Transform3fA geometry2camera = view.world2camera_pose *
+                                       view.Body2WorldPose(body, slot) *
+                                       body.options().geometry2body_pose;
   const Transform3fA body2camera =
-      view.world2camera_pose * body.body2world_pose();
+      view.world2camera_pose * view.Body2WorldPose(body, slot);
   if (!SphereMayBeVisible(body2camera.translation(),
                           0.5f * body.maximum_body_diameter() + 1e-6f, view))
     return;
@@ -199,6 +200,7 @@ void CpuRasterBackend::RasterTriangle(const ScreenVertex &v0_in,
   const int j_min = std::max(0, FastCeil(y_low));
   const int j_max = std::min(height - 1, FastFloor(y_high));
   if (i_min > i_max || j_min > j_max) return;  // covers no pixel centre
+  buffer->MarkDirty(i_min, i_max, j_min, j_max);
 
   ScreenVertex v0 = v0_in, v1 = v1_in, v2 = v2_in;
   float area = (v1.x - v0.x) * (v2.y - v0.y) - (v1.y - v0.y) * (v2.x - v0.x);
@@ -325,16 +327,35 @@ std::unique_ptr<RasterBackend> CreateCpuRasterBackend() {
 }
 
 void VisibilityBuffer::Resize(int new_width, int new_height) {
+  if (new_width == width && new_height == height &&
+      inverse_depth.size() == static_cast<size_t>(width) * height)
+    return;
   width = new_width;
   height = new_height;
   const size_t n = static_cast<size_t>(new_width) * new_height;
   inverse_depth.resize(n);
   primitive.resize(n);
+  MarkAllDirty();  // unknown contents
 }
 
 void VisibilityBuffer::Clear() {
-  std::fill(inverse_depth.begin(), inverse_depth.end(), 0.0f);
-  std::fill(primitive.begin(), primitive.end(), 0u);
+  if (dirty_u_max >= dirty_u_min && dirty_v_max >= dirty_v_min) {
+    const int u_min = std::max(dirty_u_min, 0),
+              u_max = std::min(dirty_u_max, width - 1);
+    const int v_min = std::max(dirty_v_min, 0),
+              v_max = std::min(dirty_v_max, height - 1);
+    const size_t n = static_cast<size_t>(std::max(0, u_max - u_min + 1));
+    for (int v = v_min; v <= v_max && n > 0; ++v) {
+      std::fill_n(inverse_depth.data() + static_cast<size_t>(v) * width + u_min,
+                  n, 0.0f);
+      std::fill_n(primitive.data() + static_cast<size_t>(v) * width + u_min, n,
+                  0u);
+    }
+  }
+  dirty_u_min = width;
+  dirty_u_max = -1;
+  dirty_v_min = height;
+  dirty_v_max = -1;
 }
 
 bool ParseRenderBackendKind(const std::string &text, RenderBackendKind *kind) {

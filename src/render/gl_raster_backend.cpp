@@ -400,7 +400,9 @@ void GlRasterBackend::Render(const RendererGeometry &geometry,
     const auto it = body_buffers_.find(&body);
     if (it == body_buffers_.end()) continue;
     const Eigen::Matrix4f geometry2camera =
-        (view.world2camera_pose * body.geometry2world_pose()).matrix();
+        (view.world2camera_pose * view.Body2WorldPose(body, slot) *
+         body.options().geometry2body_pose)
+            .matrix();
     glUniformMatrix4fv(location_geometry2camera_, 1, GL_FALSE,
                        geometry2camera.data());
     glUniform1ui(location_slot_bits_, static_cast<GLuint>(slot + 1) << 24);

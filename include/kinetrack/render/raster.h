@@ -11,6 +11,7 @@
 #include <kinetrack/core/types.h>
 #include <kinetrack/render/renderer_geometry.h>
 
+#include <algorithm>
 #include <cstdint>
 #include <memory>
 #include <string>
@@ -24,6 +25,15 @@ struct RasterView {
   Transform3fA world2camera_pose = Transform3fA::Identity();
   float z_min = 0.02f;  ///< near plane, metres
   float z_max = 10.0f;  ///< far plane, metres
+  /// Optional poses to draw the bodies at instead of their current ones, one
+  /// per RendererGeometry slot (used to render model views of bodies that
+  /// are being tracked without touching their poses).
+  const std::vector<Transform3fA> *body2world_poses = nullptr;
+
+  Transform3fA Body2WorldPose(const Body &body, int slot) const {
+    return body2world_poses ? (*body2world_poses)[slot]
+                            : body.body2world_pose();
+  }
 };
 
 /// Per pixel: 1/z of the nearest surface (0 = background) and the id of the
@@ -34,9 +44,27 @@ struct VisibilityBuffer {
   int height = 0;
   std::vector<float> inverse_depth;
   std::vector<uint32_t> primitive;
+  /// Pixels outside this rectangle (inclusive bounds) are background; empty
+  /// when u_max < u_min. Backends grow it as they draw, so clearing and
+  /// scanning can skip the rest of the image.
+  int dirty_u_min = 0, dirty_u_max = -1, dirty_v_min = 0, dirty_v_max = -1;
 
+  /// Resizes; the contents are background afterwards only after Clear().
   void Resize(int new_width, int new_height);
+  /// Sets every pixel to background (touching only the dirty rectangle).
   void Clear();
+  void MarkDirty(int u_min, int u_max, int v_min, int v_max) {
+    dirty_u_min = std::min(dirty_u_min, u_min);
+    dirty_u_max = std::max(dirty_u_max, u_max);
+    dirty_v_min = std::min(dirty_v_min, v_min);
+    dirty_v_max = std::max(dirty_v_max, v_max);
+  }
+  void MarkAllDirty() {
+    dirty_u_min = 0;
+    dirty_u_max = width - 1;
+    dirty_v_min = 0;
+    dirty_v_max = height - 1;
+  }
   bool Empty() const { return width == 0 || height == 0; }
   int Index(int u, int v) const { return v * width + u; }
   bool Contains(int u, int v) const {

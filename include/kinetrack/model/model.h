@@ -1,0 +1,76 @@
+// SPDX-License-Identifier: MIT
+// Sparse viewpoint models: for many viewpoints on a sphere around a body,
+// precomputed sparse sets of points that modalities use at run time instead
+// of rendering (SRT3D / ICG). Shared parts of RegionModel and DepthModel.
+#ifndef KINETRACK_MODEL_MODEL_H_
+#define KINETRACK_MODEL_MODEL_H_
+
+#include <kinetrack/core/intrinsics.h>
+#include <kinetrack/geometry/body.h>
+
+#include <array>
+#include <filesystem>
+#include <functional>
+#include <string>
+#include <vector>
+
+namespace kinetrack {
+
+/// Keys shared by RegionModel and DepthModel metafiles (M3T's names and
+/// defaults).
+struct ModelOptions {
+  /// Cache file; INFER_FROM_NAME gives <metafile dir>/<name>.bin. Empty: no
+  /// cache (always generate).
+  std::filesystem::path model_path;
+  float sphere_radius =
+      0.8f;  ///< distance of the virtual cameras from the body origin, m
+  int n_divides = 4;   ///< icosahedron subdivisions; 4 gives 2562 views
+  int n_points = 200;  ///< points per view
+  float max_radius_depth_offset =
+      0.05f;                           ///< largest radius of depth offsets, m
+  float stride_depth_offset = 0.002f;  ///< radius step between depth offsets, m
+  bool use_random_seed =
+      false;              ///< sample points with a random (not fixed) seed
+  int image_size = 2000;  ///< side of the rendered views, pixels
+
+  void Validate() const;
+  /// Number of depth offsets per point.
+  int n_depth_offsets() const;
+  template <typename Visitor>
+  void Visit(Visitor &v) {
+    v.InferablePath("model_path", &model_path, ".bin", false);
+    v.Optional("sphere_radius", &sphere_radius);
+    v.Optional("n_divides", &n_divides);
+    v.Optional("n_points", &n_points);
+    v.Optional("max_radius_depth_offset", &max_radius_depth_offset);
+    v.Optional("stride_depth_offset", &stride_depth_offset);
+    v.Optional("use_random_seed", &use_random_seed);
+    v.Optional("image_size", &image_size);
+  }
+};
+
+/// Progress of model generation: views done out of total.
+using ModelProgress = std::function<void(int done, int total)>;
+
+/// How a model was obtained (for logs and tests).
+enum class ModelSource { kGenerated, kLoadedFromCache };
+
+/// Unit vectors of a geodesic sphere: an icosahedron whose triangles are
+/// split into four `n_divides` times (10 * 4^n + 2 points).
+std::vector<Eigen::Vector3f> GeodesicPoints(int n_divides);
+
+/// Camera-to-body poses of virtual cameras at `radius` on the geodesic
+/// directions, looking at the body origin (camera z towards the origin).
+std::vector<Transform3fA> GeodesicCamera2BodyPoses(int n_divides, float radius);
+
+/// Index of the view whose direction is closest to `direction` (unit vector
+/// from the body origin towards the camera, body frame).
+int ClosestView(const std::vector<Eigen::Vector3f> &view_directions,
+                const Eigen::Vector3f &direction);
+
+/// The body origin-to-camera direction in the body frame, for view lookup.
+Eigen::Vector3f ViewDirection(const Transform3fA &body2camera_pose);
+
+}  // namespace kinetrack
+
+#endif  // KINETRACK_MODEL_MODEL_H_

@@ -1,0 +1,242 @@
+// SPDX-License-Identifier: MIT
+#include <kinetrack/core/error.h>
+#include <kinetrack/core/logging.h>
+#include <kinetrack/io/metafile.h>
+#include <kinetrack/model/depth_model.h>
+
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <mutex>
+#include <random>
+
+#include "model_internal.h"
+
+namespace kinetrack {
+namespace {
+using internal::kLabelMain;
+using internal::kLabelOther;
+using internal::ViewRenderer;
+
+// Surfaces seen this obliquely give unreliable depth; skip them.
+constexpr float kMinNormalCosine = 0.1f;
+constexpr int kMaxSamplingTries = 200;
+
+void GenerateView(const ViewRenderer &renderer,
+                  const Transform3fA &camera2body_pose,
+                  const DepthModel::Options &options, uint32_t seed,
+                  std::vector<int> *visible_scratch, DepthModel::View *view) {
+  const int size = renderer.size();
+  const Intrinsics &k = renderer.intrinsics();
+  std::vector<int> &visible = *visible_scratch;
+  visible.clear();
+  const VisibilityBuffer &buffer = renderer.buffer();
+  for (int v = std::max(buffer.dirty_v_min, 0);
+       v <= std::min(buffer.dirty_v_max, size - 1); ++v)
+    for (int u = std::max(buffer.dirty_u_min, 0);
+         u <= std::min(buffer.dirty_u_max, size - 1); ++u)
+      if (renderer.Label(u, v) == kLabelMain) visible.push_back(v * size + u);
+  view->orientation = camera2body_pose.translation().normalized();
+  const float pixel_to_meter = options.sphere_radius / k.f_u;
+  view->surface_area = visible.size() * pixel_to_meter * pixel_to_meter;
+  view->data_points.clear();
+  view->depth_offsets.clear();
+  if (visible.empty()) return;
+  std::mt19937 generator(seed);
+  std::uniform_int_distribution<size_t> pick(0, visible.size() - 1);
+  const int n_offsets = options.n_depth_offsets();
+  const Eigen::Matrix3f rotation = camera2body_pose.linear();
+  int n_failures = 0;
+  while (static_cast<int>(view->data_points.size()) < options.n_points) {
+    if (n_failures++ > kMaxSamplingTries) break;  // keep what was found
+    const int index = visible[pick(generator)];
+    const int u = index % size, v = index / size;
+    const float depth = renderer.Depth(u, v);
+    const Eigen::Vector3f center_f_camera = k.Unproject(u, v, depth);
+    const Eigen::Vector3f normal_f_camera = renderer.FaceNormal(u, v);
+    if (-normal_f_camera.dot(center_f_camera.normalized()) < kMinNormalCosine)
+      continue;
+    DepthModel::DataPoint point;
+    point.center_f_body = camera2body_pose * center_f_camera;
+    point.normal_f_body = rotation * normal_f_camera;
+    const size_t offset_start = view->depth_offsets.size();
+    view->depth_offsets.resize(offset_start + n_offsets);
+    internal::ComputeDepthOffsets(renderer, u, v, depth / k.f_u, options,
+                                  view->depth_offsets.data() + offset_start);
+    view->data_points.push_back(point);
+    n_failures = 0;
+  }
+}
+
+internal::ModelKey MakeKey(const Body &body, const DepthModel::Options &options,
+                           const std::vector<const Body *> &occlusion_bodies) {
+  internal::ModelKey key{'D', options, {}};
+  key.bodies.emplace_back('M', body.name(), body.geometry_hash());
+  for (const Body *other : occlusion_bodies)
+    key.bodies.emplace_back('O', other->name(), other->geometry_hash());
+  return key;
+}
+
+}  // namespace
+
+DepthModel::DepthModel(std::string name, const Body &body,
+                       const Options &options,
+                       const std::vector<const Body *> &occlusion_bodies,
+                       const ModelProgress &progress)
+    : name_(std::move(name)), body_(&body), options_(options) {
+  options_.Validate();
+  for (const Body *other : occlusion_bodies)
+    if (other == &body)
+      throw Error("depth model '" + name_ + "' lists its own body '" +
+                  body.name() + "' among its occlusion bodies");
+  view_intrinsics_ =
+      internal::ComputeModelCamera(options_, body, occlusion_bodies).intrinsics;
+  cache_file_ = internal::CacheFileFor(options_.model_path);
+  if (cache_file_ != options_.model_path)
+    KINETRACK_LOG(kInfo)
+        << "depth model '" << name_ << "': " << options_.model_path.string()
+        << " is not a kinetrack model; keeping it and caching in "
+        << cache_file_.string();
+  const internal::ModelKey key = MakeKey(body, options_, occlusion_bodies);
+  if (auto payload = internal::ReadCache(cache_file_, key, name_)) {
+    try {
+      Deserialize(*payload);
+      source_ = ModelSource::kLoadedFromCache;
+    } catch (const Error &error) {
+      KINETRACK_LOG(kWarning) << "depth model '" << name_
+                              << "': " << error.what() << "; regenerating";
+      views_.clear();
+    }
+  }
+  if (views_.empty()) {
+    Generate(occlusion_bodies, progress);
+    source_ = ModelSource::kGenerated;
+    internal::WriteCache(cache_file_, key, Serialize(), name_);
+  }
+  for (const View &view : views_) view_directions_.push_back(view.orientation);
+}
+
+std::unique_ptr<DepthModel> DepthModel::FromMetafile(
+    const std::string &name, const std::filesystem::path &path,
+    const Body &body, const std::vector<const Body *> &occlusion_bodies,
+    const ModelProgress &progress) {
+  const Options options = ReadOptionsFromMetafile<Options>(path, name);
+  try {
+    return std::make_unique<DepthModel>(name, body, options, occlusion_bodies,
+                                        progress);
+  } catch (const Error &error) {
+    throw error.WithFile(path);
+  }
+}
+
+void DepthModel::Generate(const std::vector<const Body *> &occlusion_bodies,
+                          const ModelProgress &progress) {
+  const auto start = std::chrono::steady_clock::now();
+  const internal::ModelCamera camera =
+      internal::ComputeModelCamera(options_, *body_, occlusion_bodies);
+  std::vector<internal::LabeledBody> labeled = {{body_, kLabelMain}};
+  for (const Body *other : occlusion_bodies)
+    labeled.push_back({other, kLabelOther});
+  ViewRenderer check(labeled,
+                     camera);  // fails here, not in a worker, on bad input
+  const std::vector<Transform3fA> poses =
+      GeodesicCamera2BodyPoses(options_.n_divides, options_.sphere_radius);
+  const int n_views = static_cast<int>(poses.size());
+  views_.assign(n_views, View{});
+  const uint32_t base_seed =
+      options_.use_random_seed ? std::random_device{}() : 7u;
+  std::atomic<int> n_done{0};
+  std::mutex progress_mutex;
+#pragma omp parallel
+  {
+    ViewRenderer renderer(labeled, camera);
+    std::vector<int> visible;
+#pragma omp for schedule(dynamic, 4)
+    for (int i = 0; i < n_views; ++i) {
+      renderer.Render(poses[i]);
+      GenerateView(renderer, poses[i], options_,
+                   base_seed + 7919u * static_cast<uint32_t>(i), &visible,
+                   &views_[i]);
+      const int done = ++n_done;
+      if (progress) {
+        std::lock_guard<std::mutex> lock(progress_mutex);
+        progress(done, n_views);
+      }
+    }
+  }
+  int n_empty = 0;
+  for (const View &view : views_) n_empty += view.data_points.empty();
+  if (n_empty == n_views)
+    throw Error("depth model '" + name_ + "': no view of body '" +
+                body_->name() + "' shows any surface");
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start)
+          .count();
+  KINETRACK_LOG(kInfo) << "depth model '" << name_ << "': generated " << n_views
+                       << " views in " << seconds << " s";
+}
+
+std::string DepthModel::Serialize() const {
+  BinaryWriter writer;
+  writer.Write<uint32_t>(static_cast<uint32_t>(views_.size()));
+  std::vector<float> flat;
+  for (const View &view : views_) {
+    writer.Write(view.orientation.x());
+    writer.Write(view.orientation.y());
+    writer.Write(view.orientation.z());
+    writer.Write(view.surface_area);
+    flat.clear();
+    for (const DataPoint &p : view.data_points)
+      flat.insert(flat.end(), {p.center_f_body.x(), p.center_f_body.y(),
+                               p.center_f_body.z(), p.normal_f_body.x(),
+                               p.normal_f_body.y(), p.normal_f_body.z()});
+    writer.WriteVector(flat);
+    writer.WriteVector(view.depth_offsets);
+  }
+  return writer.buffer();
+}
+
+void DepthModel::Deserialize(const std::string &payload) {
+  BinaryReader reader(payload, cache_file_);
+  const uint32_t n_views = reader.Read<uint32_t>();
+  if (n_views != 10u * (1u << (2 * options_.n_divides)) + 2u)
+    throw Error("corrupt model: wrong number of views", cache_file_);
+  views_.assign(n_views, View{});
+  const size_t n_offsets = static_cast<size_t>(n_depth_offsets());
+  for (View &view : views_) {
+    view.orientation.x() = reader.Read<float>();
+    view.orientation.y() = reader.Read<float>();
+    view.orientation.z() = reader.Read<float>();
+    view.surface_area = reader.Read<float>();
+    const std::vector<float> flat = reader.ReadVector<float>();
+    view.depth_offsets = reader.ReadVector<float>();
+    if (flat.size() % 6 != 0 ||
+        flat.size() / 6 > static_cast<size_t>(options_.n_points) ||
+        view.depth_offsets.size() != flat.size() / 6 * n_offsets ||
+        std::abs(view.orientation.norm() - 1.0f) > 1e-3f)
+      throw Error("corrupt model: inconsistent view data", cache_file_);
+    for (size_t i = 0; i < flat.size(); i += 6)
+      view.data_points.push_back({{flat[i], flat[i + 1], flat[i + 2]},
+                                  {flat[i + 3], flat[i + 4], flat[i + 5]}});
+  }
+  if (!reader.AtEnd()) throw Error("corrupt model: trailing data", cache_file_);
+}
+
+int DepthModel::ClosestViewIndex(const Transform3fA &body2camera_pose) const {
+  return ClosestView(view_directions_, ViewDirection(body2camera_pose));
+}
+
+const DepthModel::View &DepthModel::GetClosestView(
+    const Transform3fA &body2camera_pose) const {
+  return views_[ClosestViewIndex(body2camera_pose)];
+}
+
+float DepthModel::DepthOffset(const View &view, int point_index,
+                              float radius) const {
+  const int n = n_depth_offsets();
+  const int index = std::clamp(
+      static_cast<int>(radius / options_.stride_depth_offset), 0, n - 1);
+  return view.depth_offsets[static_cast<size_t>(point_index) * n + index];
+}
+
+}  // namespace kinetrack

@@ -1,0 +1,127 @@
+// SPDX-License-Identifier: MIT
+#include <kinetrack/core/error.h>
+#include <kinetrack/model/model.h>
+
+#include <cmath>
+#include <map>
+#include <tuple>
+
+namespace kinetrack {
+
+void ModelOptions::Validate() const {
+  if (!(std::isfinite(sphere_radius) && sphere_radius > 0.0f))
+    throw Error("must be a positive distance in metres, got " +
+                    std::to_string(sphere_radius),
+                {}, "sphere_radius");
+  if (n_divides < 0 || n_divides > 6)
+    throw Error("must be in 0..6 (4 gives 2562 views), got " +
+                    std::to_string(n_divides),
+                {}, "n_divides");
+  if (n_points < 1 || n_points > 100000)
+    throw Error("must be in 1..100000, got " + std::to_string(n_points), {},
+                "n_points");
+  if (!(std::isfinite(stride_depth_offset) && stride_depth_offset > 0.0f))
+    throw Error("must be a positive distance in metres, got " +
+                    std::to_string(stride_depth_offset),
+                {}, "stride_depth_offset");
+  if (!(std::isfinite(max_radius_depth_offset) &&
+        max_radius_depth_offset >= 0.0f))
+    throw Error("must be a distance >= 0 in metres, got " +
+                    std::to_string(max_radius_depth_offset),
+                {}, "max_radius_depth_offset");
+  if (n_depth_offsets() > 64)
+    throw Error(
+        "max_radius_depth_offset / stride_depth_offset must be below 64 (it "
+        "gives the "
+        "number of depth offsets per point), got " +
+            std::to_string(max_radius_depth_offset / stride_depth_offset),
+        {}, "max_radius_depth_offset");
+  if (image_size < 64 || image_size > 8192)
+    throw Error("must be in 64..8192 pixels, got " + std::to_string(image_size),
+                {}, "image_size");
+}
+
+int ModelOptions::n_depth_offsets() const {
+  return static_cast<int>(max_radius_depth_offset / stride_depth_offset + 1.0f);
+}
+
+std::vector<Eigen::Vector3f> GeodesicPoints(int n_divides) {
+  const float x = 0.525731112119133606f, z = 0.850650808352039932f;
+  const std::vector<Eigen::Vector3f> corners = {
+      {-x, 0, z}, {x, 0, z},  {-x, 0, -z}, {x, 0, -z},
+      {0, z, x},  {0, z, -x}, {0, -z, x},  {0, -z, -x},
+      {z, x, 0},  {-z, x, 0}, {z, -x, 0},  {-z, -x, 0}};
+  std::vector<std::array<int, 3>> faces = {
+      {0, 4, 1},  {0, 9, 4},  {9, 5, 4},  {4, 5, 8},  {4, 8, 1},
+      {8, 10, 1}, {8, 3, 10}, {5, 3, 8},  {5, 2, 3},  {2, 7, 3},
+      {7, 10, 3}, {7, 6, 10}, {7, 11, 6}, {11, 0, 6}, {0, 1, 6},
+      {6, 1, 10}, {9, 0, 11}, {9, 11, 2}, {9, 2, 5},  {7, 2, 11}};
+  std::vector<Eigen::Vector3f> points = corners;
+  for (int level = 0; level < n_divides; ++level) {
+    // Split every edge once (shared midpoints), every face into four.
+    std::map<std::pair<int, int>, int> midpoints;
+    auto midpoint = [&](int a, int b) {
+      const auto key = std::minmax(a, b);
+      const auto it = midpoints.find(key);
+      if (it != midpoints.end()) return it->second;
+      points.push_back((points[a] + points[b]).normalized());
+      return midpoints[key] = static_cast<int>(points.size()) - 1;
+    };
+    std::vector<std::array<int, 3>> next;
+    next.reserve(faces.size() * 4);
+    for (const auto &f : faces) {
+      const int ab = midpoint(f[0], f[1]), bc = midpoint(f[1], f[2]),
+                ca = midpoint(f[2], f[0]);
+      next.push_back({f[0], ab, ca});
+      next.push_back({ab, f[1], bc});
+      next.push_back({ca, bc, f[2]});
+      next.push_back({ab, bc, ca});
+    }
+    faces = std::move(next);
+  }
+  return points;
+}
+
+std::vector<Transform3fA> GeodesicCamera2BodyPoses(int n_divides,
+                                                   float radius) {
+  std::vector<Transform3fA> poses;
+  for (const Eigen::Vector3f &direction : GeodesicPoints(n_divides)) {
+    Eigen::Matrix3f rotation;
+    rotation.col(2) = -direction;  // camera looks at the origin
+    // Camera x perpendicular to the body's y axis where possible.
+    Eigen::Vector3f x_axis = Eigen::Vector3f::UnitY().cross(-direction);
+    if (x_axis.norm() < 1e-4f) x_axis = Eigen::Vector3f::UnitX();
+    rotation.col(0) = x_axis.normalized();
+    rotation.col(1) = rotation.col(2).cross(rotation.col(0));
+    Transform3fA pose = Transform3fA::Identity();
+    pose.linear() = rotation;
+    pose.translation() = direction * radius;
+    poses.push_back(pose);
+  }
+  return poses;
+}
+
+int ClosestView(const std::vector<Eigen::Vector3f> &view_directions,
+                const Eigen::Vector3f &direction) {
+  int best = 0;
+  float best_dot = -2.0f;
+  for (size_t i = 0; i < view_directions.size(); ++i) {
+    const float dot = view_directions[i].dot(direction);
+    if (dot > best_dot) {
+      best_dot = dot;
+      best = static_cast<int>(i);
+    }
+  }
+  return best;
+}
+
+Eigen::Vector3f ViewDirection(const Transform3fA &body2camera_pose) {
+  // Camera centre in the body frame: -R^T t.
+  const Eigen::Vector3f camera_in_body =
+      -(body2camera_pose.linear().transpose() * body2camera_pose.translation());
+  const float norm = camera_in_body.norm();
+  return norm > 0.0f ? Eigen::Vector3f(camera_in_body / norm)
+                     : Eigen::Vector3f::UnitZ();
+}
+
+}  // namespace kinetrack

@@ -1,0 +1,250 @@
+// SPDX-License-Identifier: MIT
+#include "model_internal.h"
+
+#include <kinetrack/core/error.h>
+#include <kinetrack/core/logging.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <limits>
+
+namespace kinetrack::internal {
+namespace fs = std::filesystem;
+
+ModelCamera ComputeModelCamera(const ModelOptions &options, const Body &body,
+                               const std::vector<const Body *> &other_bodies) {
+  const float radius = options.sphere_radius;
+  const float diameter = body.maximum_body_diameter();
+  if (!(diameter > 0.0f))
+    throw Error("body '" + body.name() + "' has zero extent");
+  if (diameter >= 1.6f * radius)
+    throw Error(
+        "sphere_radius " + std::to_string(radius) +
+            " m is too small for body '" + body.name() + "' of diameter " +
+            std::to_string(diameter) +
+            " m; use sphere_radius >= " + std::to_string(0.625f * diameter),
+        {}, "sphere_radius");
+  // The body's bounding sphere fills the image up to a 10-pixel border.
+  const float half_angle = std::asin(0.5f * diameter / radius);
+  const float focal_length =
+      0.5f * static_cast<float>(options.image_size - 20) / std::tan(half_angle);
+  const float principal_point =
+      0.5f * static_cast<float>(options.image_size) - 0.5f;
+  ModelCamera camera;
+  camera.intrinsics = {focal_length,    focal_length,       principal_point,
+                       principal_point, options.image_size, options.image_size};
+  float reach = 0.5f * diameter;
+  for (const Body *other : other_bodies)
+    reach = std::max(reach, 0.5f * other->maximum_body_diameter());
+  camera.z_min = std::max(radius - reach, 0.05f * radius);
+  camera.z_max = radius + reach;
+  return camera;
+}
+
+ViewRenderer::ViewRenderer(const std::vector<LabeledBody> &bodies,
+                           const ModelCamera &camera)
+    : geometry_("model_view"), backend_(CreateCpuRasterBackend()) {
+  for (const LabeledBody &labeled : bodies) {
+    geometry_.AddBody(*labeled.body);
+    slot_labels_.push_back(labeled.label);
+  }
+  identity_poses_.assign(bodies.size(), Transform3fA::Identity());
+  view_.intrinsics = camera.intrinsics;
+  view_.z_min = camera.z_min;
+  view_.z_max = camera.z_max;
+  view_.body2world_poses = &identity_poses_;
+}
+
+void ViewRenderer::Render(const Transform3fA &camera2body_pose) {
+  view_.world2camera_pose = camera2body_pose.inverse();
+  backend_->Render(geometry_, view_, &buffer_);
+}
+
+Eigen::Vector3f ViewRenderer::FaceNormal(int u, int v) const {
+  const uint32_t primitive = buffer_.primitive[buffer_.Index(u, v)];
+  const Body &body = *geometry_.bodies()[VisibilityBuffer::Slot(primitive)];
+  const Eigen::Vector3f normal_in_geometry =
+      body.mesh().face_normals[VisibilityBuffer::Triangle(primitive)];
+  const Eigen::Matrix3f geometry2camera =
+      view_.world2camera_pose.linear() *
+      body.options().geometry2body_pose.linear();
+  Eigen::Vector3f normal = geometry2camera * normal_in_geometry;
+  const Eigen::Vector3f ray((u - view_.intrinsics.pp_x) / view_.intrinsics.f_u,
+                            (v - view_.intrinsics.pp_y) / view_.intrinsics.f_v,
+                            1.0f);
+  if (normal.dot(ray) > 0.0f)
+    normal = -normal;  // back face of an unculled mesh
+  return normal;
+}
+
+void ComputeDepthOffsets(const ViewRenderer &renderer, int u, int v,
+                         float pixel_to_meter, const ModelOptions &options,
+                         float *offsets) {
+  const int n_values = options.n_depth_offsets();
+  const float stride = options.stride_depth_offset / pixel_to_meter;  // pixels
+  const int step = std::max(1, static_cast<int>(stride + 1.0f));
+  const int reach = static_cast<int>(std::ceil(n_values * stride));
+  const int size = renderer.size();
+  const float center_depth = renderer.Depth(u, v);
+  float min_depth[64];
+  std::fill(min_depth, min_depth + n_values,
+            std::numeric_limits<float>::infinity());
+  min_depth[0] = center_depth;
+  const float inverse_stride = 1.0f / stride;
+  for (int dv = -reach; dv <= reach; dv += step) {
+    const int y = v + dv;
+    if (y < 0 || y >= size) continue;
+    for (int du = -reach; du <= reach; du += step) {
+      const int x = u + du;
+      if (x < 0 || x >= size) continue;
+      const float depth = renderer.Depth(x, y);
+      if (depth <= 0.0f) continue;  // background never occludes
+      const int ring = static_cast<int>(
+          std::sqrt(static_cast<float>(du * du + dv * dv)) * inverse_stride);
+      if (ring < n_values) min_depth[ring] = std::min(min_depth[ring], depth);
+    }
+  }
+  float running = min_depth[0];
+  for (int i = 0; i < n_values; ++i) {
+    running = std::min(running, min_depth[i]);
+    offsets[i] = std::max(0.0f, center_depth - running);
+  }
+}
+
+void ModelKey::Write(BinaryWriter *writer) const {
+  writer->Write(type);
+  writer->Write(options.sphere_radius);
+  writer->Write(options.n_divides);
+  writer->Write(options.n_points);
+  writer->Write(options.max_radius_depth_offset);
+  writer->Write(options.stride_depth_offset);
+  writer->Write<uint8_t>(options.use_random_seed);
+  writer->Write(options.image_size);
+  writer->Write<uint32_t>(static_cast<uint32_t>(bodies.size()));
+  for (const auto &[role, name, hash] : bodies) {
+    writer->Write(role);
+    writer->Write(name);
+    writer->Write(hash);
+  }
+}
+
+std::string ModelKey::Compare(BinaryReader *reader) const {
+  if (reader->Read<char>() != type) return "it holds a different kind of model";
+  auto differs = [](const char *what) {
+    return std::string("it was generated with another ") + what;
+  };
+  if (reader->Read<float>() != options.sphere_radius)
+    return differs("sphere_radius");
+  if (reader->Read<int>() != options.n_divides) return differs("n_divides");
+  if (reader->Read<int>() != options.n_points) return differs("n_points");
+  if (reader->Read<float>() != options.max_radius_depth_offset)
+    return differs("max_radius_depth_offset");
+  if (reader->Read<float>() != options.stride_depth_offset)
+    return differs("stride_depth_offset");
+  if (reader->Read<uint8_t>() != static_cast<uint8_t>(options.use_random_seed))
+    return differs("use_random_seed");
+  if (reader->Read<int>() != options.image_size) return differs("image_size");
+  const uint32_t n_bodies = reader->Read<uint32_t>();
+  if (n_bodies != bodies.size())
+    return "it was generated for another set of bodies";
+  for (const auto &[role, name, hash] : bodies) {
+    const char stored_role = reader->Read<char>();
+    const std::string stored_name = reader->ReadString();
+    const uint64_t stored_hash = reader->Read<uint64_t>();
+    if (stored_role != role || stored_name != name)
+      return "it was generated for another set of bodies";
+    if (stored_hash != hash)
+      return "the geometry of body '" + name +
+             "' changed (mesh, unit, winding or geometry2body_pose)";
+  }
+  return {};
+}
+
+namespace {
+bool HasModelMagic(const fs::path &file) {
+  std::FILE *stream = std::fopen(file.c_str(), "rb");
+  if (!stream) return false;
+  char magic[8] = {0};
+  const size_t n = std::fread(magic, 1, sizeof(magic), stream);
+  std::fclose(stream);
+  return n == sizeof(magic) &&
+         std::memcmp(magic, kModelMagic, sizeof(magic)) == 0;
+}
+}  // namespace
+
+fs::path CacheFileFor(const fs::path &model_path) {
+  std::error_code error;
+  if (model_path.empty() || !fs::exists(model_path, error) ||
+      HasModelMagic(model_path))
+    return model_path;
+  if (fs::is_directory(model_path, error))
+    throw Error("model_path names a directory; give a file such as <name>.bin",
+                model_path, "model_path");
+  fs::path sibling = model_path;
+  sibling.replace_filename(model_path.stem().string() + ".kinetrack" +
+                           model_path.extension().string());
+  return sibling;
+}
+
+std::optional<std::string> ReadCache(const fs::path &file, const ModelKey &key,
+                                     const std::string &model_name) {
+  std::error_code error;
+  if (file.empty() || !fs::exists(file, error)) return std::nullopt;
+  try {
+    const std::string content = ReadFileToString(file);
+    BinaryReader reader(content, file);
+    char magic[8];
+    for (char &c : magic) c = reader.Read<char>();
+    if (std::memcmp(magic, kModelMagic, sizeof(magic)) != 0)
+      throw Error("not a kinetrack model file", file);
+    const uint32_t version = reader.Read<uint32_t>();
+    if (version != kModelFormatVersion) {
+      KINETRACK_LOG(kInfo) << "model '" << model_name << "': " << file.string()
+                           << " has format version " << version
+                           << ", this build writes " << kModelFormatVersion
+                           << "; regenerating";
+      return std::nullopt;
+    }
+    const std::string mismatch = key.Compare(&reader);
+    if (!mismatch.empty()) {
+      KINETRACK_LOG(kInfo) << "model '" << model_name << "': cache "
+                           << file.string() << " is stale (" << mismatch
+                           << "); regenerating";
+      return std::nullopt;
+    }
+    const uint64_t stored_checksum = reader.Read<uint64_t>();
+    const std::string payload = content.substr(reader.offset());
+    Hasher hasher;
+    hasher.Add(payload.data(), payload.size());
+    if (hasher.digest() != stored_checksum)
+      throw Error("checksum mismatch (the file is truncated or corrupt)", file);
+    return payload;
+  } catch (const Error &error) {
+    KINETRACK_LOG(kWarning)
+        << "model '" << model_name << "': cache is unusable: " << error.what()
+        << "; regenerating";
+    return std::nullopt;
+  }
+}
+
+void WriteCache(const fs::path &file, const ModelKey &key,
+                const std::string &payload, const std::string &model_name) {
+  if (file.empty()) return;
+  BinaryWriter writer;
+  for (char c : kModelMagic) writer.Write(c);
+  writer.Write(kModelFormatVersion);
+  key.Write(&writer);
+  Hasher hasher;
+  hasher.Add(payload.data(), payload.size());
+  writer.Write(hasher.digest());
+  try {
+    WriteFileAtomically(file, writer.buffer() + payload);
+  } catch (const Error &error) {
+    KINETRACK_LOG(kWarning)
+        << "model '" << model_name << "': could not save the cache ("
+        << error.what() << "); it will be generated again next time";
+  }
+}
+
+}  // namespace kinetrack::internal

@@ -1,0 +1,465 @@
+// SPDX-License-Identifier: MIT
+#include <kinetrack/core/error.h>
+#include <kinetrack/core/logging.h>
+#include <kinetrack/io/metafile.h>
+#include <kinetrack/model/region_model.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <mutex>
+#include <opencv2/imgproc.hpp>
+#include <random>
+
+#include "model_internal.h"
+
+#if defined(_OPENMP)
+#include <omp.h>
+#endif
+
+namespace kinetrack {
+namespace {
+using internal::kLabelMain;
+using internal::kLabelNone;
+using internal::kLabelOther;
+using internal::LabeledBody;
+using internal::ViewRenderer;
+
+constexpr int kNormalApproximationRadius = 3;  // contour pixels on each side
+constexpr int kMinContourLength = 15;          // pixels
+constexpr float kMaxSurfaceGradient =
+    5.0f;  // depth step (pixels) seen as a real edge
+constexpr int kMaxSamplingTries = 100;
+
+// The renders one view needs; the optional ones exist only for
+// multi-region models.
+struct ViewPasses {
+  std::unique_ptr<ViewRenderer> main;  // body + fixed bodies (occluders)
+  std::unique_ptr<ViewRenderer>
+      occlusion;  // movable bodies in front of the body
+  std::unique_ptr<ViewRenderer>
+      same_region;  // same-region bodies next to the body
+  std::unique_ptr<ViewRenderer>
+      foreground;  // what counts as foreground along lines
+  std::unique_ptr<ViewRenderer>
+      background;  // what counts as foreground beyond the contour
+};
+
+std::vector<LabeledBody> Label(const std::vector<const Body *> &bodies,
+                               uint8_t label) {
+  std::vector<LabeledBody> labeled;
+  for (const Body *body : bodies) labeled.push_back({body, label});
+  return labeled;
+}
+
+std::vector<LabeledBody> Concat(
+    std::initializer_list<std::vector<LabeledBody>> parts) {
+  std::vector<LabeledBody> all;
+  for (const auto &part : parts)
+    all.insert(all.end(), part.begin(), part.end());
+  return all;
+}
+
+ViewPasses MakePasses(const Body &body,
+                      const RegionModel::RelatedBodies &related,
+                      const internal::ModelCamera &camera) {
+  const auto main = Label({&body}, kLabelMain);
+  const auto main_as_other = Label({&body}, kLabelOther);
+  const auto fixed = Label(related.fixed_bodies, kLabelOther);
+  ViewPasses passes;
+  passes.main = std::make_unique<ViewRenderer>(Concat({main, fixed}), camera);
+  if (!related.movable_bodies.empty())
+    passes.occlusion = std::make_unique<ViewRenderer>(
+        Concat(
+            {main_as_other, fixed, Label(related.movable_bodies, kLabelMain)}),
+        camera);
+  if (!related.fixed_same_region_bodies.empty() ||
+      !related.movable_same_region_bodies.empty())
+    passes.same_region = std::make_unique<ViewRenderer>(
+        Concat({main_as_other, fixed,
+                Label(related.fixed_same_region_bodies, kLabelMain),
+                Label(related.movable_same_region_bodies, kLabelMain)}),
+        camera);
+  if (!related.movable_bodies.empty() ||
+      !related.fixed_same_region_bodies.empty() ||
+      !related.movable_same_region_bodies.empty()) {
+    passes.foreground = std::make_unique<ViewRenderer>(
+        Concat({main, fixed, Label(related.movable_bodies, kLabelOther),
+                Label(related.fixed_same_region_bodies, kLabelMain)}),
+        camera);
+    passes.background = std::make_unique<ViewRenderer>(
+        Concat({main, fixed,
+                Label(related.fixed_same_region_bodies, kLabelMain),
+                Label(related.movable_same_region_bodies, kLabelMain)}),
+        camera);
+  }
+  return passes;
+}
+
+bool IsContourPointValid(const ViewPasses &passes, int u, int v,
+                         float max_depth_difference) {
+  const ViewRenderer &main = *passes.main;
+  const int size = main.size();
+  const int neighbours[4][2] = {{u, v + 1}, {u, v - 1}, {u + 1, v}, {u - 1, v}};
+  auto inside = [&](int x, int y) {
+    return x >= 0 && y >= 0 && x < size && y < size;
+  };
+  if (passes.same_region) {
+    for (const auto &n : neighbours)
+      if (inside(n[0], n[1]) &&
+          passes.same_region->Label(n[0], n[1]) == kLabelMain)
+        return false;
+  }
+  if (passes.occlusion && passes.occlusion->Label(u, v) == kLabelMain)
+    return false;
+  // A fixed body in front of the contour hides the true edge.
+  float depth_sum = 0.0f;
+  int n_fixed = 0;
+  for (const auto &n : neighbours) {
+    if (inside(n[0], n[1]) && main.Label(n[0], n[1]) == kLabelOther) {
+      depth_sum += main.Depth(n[0], n[1]);
+      ++n_fixed;
+    }
+  }
+  return !(n_fixed > 0 &&
+           depth_sum / n_fixed < main.Depth(u, v) - max_depth_difference);
+}
+
+// Walks from (u, v) along `direction` until `stop(label)` holds; returns the
+// distance in pixels to the crossing, or infinity if the image border comes
+// first.
+template <typename Stop>
+float MarchToCrossing(const ViewRenderer &renderer, int u, int v,
+                      const Eigen::Vector2f &direction, Stop stop) {
+  const float scale =
+      1.0f / std::max(std::abs(direction.x()), std::abs(direction.y()));
+  const Eigen::Vector2f step =
+      direction * scale;  // one pixel along the major axis
+  const float step_length = step.norm();
+  const int size = renderer.size();
+  for (int k = 1;; ++k) {
+    const int x = static_cast<int>(std::lround(u + k * step.x()));
+    const int y = static_cast<int>(std::lround(v + k * step.y()));
+    if (x < 0 || y < 0 || x >= size || y >= size)
+      return std::numeric_limits<float>::infinity();
+    if (stop(renderer.Label(x, y))) return (k - 0.5f) * step_length;
+  }
+}
+
+void GenerateView(const ViewPasses &passes,
+                  const Transform3fA &camera2body_pose,
+                  const RegionModel::Options &options, uint32_t seed,
+                  RegionModel::View *view) {
+  const ViewRenderer &main = *passes.main;
+  const int size = main.size();
+  const Intrinsics &k = main.intrinsics();
+  cv::Mat mask(size, size, CV_8UC1, cv::Scalar(0));
+  const VisibilityBuffer &buffer = main.buffer();
+  for (int v = std::max(buffer.dirty_v_min, 0);
+       v <= std::min(buffer.dirty_v_max, size - 1); ++v) {
+    uint8_t *row = mask.ptr<uint8_t>(v);
+    for (int u = std::max(buffer.dirty_u_min, 0);
+         u <= std::min(buffer.dirty_u_max, size - 1); ++u)
+      row[u] = main.Label(u, v) == kLabelMain ? 255 : 0;
+  }
+  std::vector<std::vector<cv::Point>> contours;
+  cv::findContours(mask, contours, cv::RETR_LIST, cv::CHAIN_APPROX_NONE);
+  contours.erase(std::remove_if(contours.begin(), contours.end(),
+                                [](const auto &c) {
+                                  return c.size() < kMinContourLength;
+                                }),
+                 contours.end());
+
+  const float pixel_to_meter = options.sphere_radius / k.f_u;
+  const float max_depth_difference = pixel_to_meter * kMaxSurfaceGradient;
+  std::vector<std::pair<int, int>> valid;  // (contour, index)
+  for (size_t c = 0; c < contours.size(); ++c)
+    for (size_t i = 0; i < contours[c].size(); ++i)
+      if (IsContourPointValid(passes, contours[c][i].x, contours[c][i].y,
+                              max_depth_difference))
+        valid.emplace_back(static_cast<int>(c), static_cast<int>(i));
+  view->orientation =
+      camera2body_pose.translation().normalized();  // origin -> camera
+  view->contour_length = valid.size() * pixel_to_meter;
+  view->data_points.clear();
+  view->depth_offsets.clear();
+  if (valid.empty()) return;
+
+  const ViewRenderer &foreground =
+      passes.foreground ? *passes.foreground : main;
+  const ViewRenderer &background =
+      passes.background ? *passes.background : main;
+  const int n_offsets = options.n_depth_offsets();
+  std::mt19937 generator(seed);
+  std::uniform_int_distribution<size_t> pick(0, valid.size() - 1);
+  const Eigen::Matrix3f rotation = camera2body_pose.linear();
+  int n_failures = 0;
+  while (static_cast<int>(view->data_points.size()) < options.n_points) {
+    if (n_failures++ > kMaxSamplingTries) {
+      // The contour is too fragmented to sample: no usable view.
+      view->data_points.clear();
+      view->depth_offsets.clear();
+      view->contour_length = 0.0f;
+      return;
+    }
+    const auto [c, i] = valid[pick(generator)];
+    const std::vector<cv::Point> &contour = contours[c];
+    const int n = static_cast<int>(contour.size());
+    const cv::Point &center = contour[i];
+    const cv::Point &before = contour[(i - kNormalApproximationRadius + n) % n];
+    const cv::Point &after = contour[(i + kNormalApproximationRadius) % n];
+    const Eigen::Vector2f tangent(static_cast<float>(after.x - before.x),
+                                  static_cast<float>(after.y - before.y));
+    if (tangent.norm() <= static_cast<float>(kNormalApproximationRadius))
+      continue;  // a corner
+    Eigen::Vector2f normal =
+        Eigen::Vector2f(-tangent.y(), tangent.x()).normalized();
+    // Outwards is where the silhouette ends.
+    auto label_at = [&](float du, float dv) {
+      const int x = static_cast<int>(std::lround(center.x + du));
+      const int y = static_cast<int>(std::lround(center.y + dv));
+      if (x < 0 || y < 0 || x >= size || y >= size) return kLabelNone;
+      return main.Label(x, y) == kLabelMain ? kLabelMain : kLabelNone;
+    };
+    const bool ahead_inside =
+        label_at(2.0f * normal.x(), 2.0f * normal.y()) == kLabelMain;
+    const bool behind_inside =
+        label_at(-2.0f * normal.x(), -2.0f * normal.y()) == kLabelMain;
+    if (ahead_inside && !behind_inside)
+      normal = -normal;
+    else if (ahead_inside == behind_inside)
+      continue;  // a thin part: no clear side
+
+    const float depth = main.Depth(center.x, center.y);
+    const Eigen::Vector3f center_f_camera =
+        k.Unproject(center.x, center.y, depth);
+    RegionModel::DataPoint point;
+    point.center_f_body = camera2body_pose * center_f_camera;
+    point.normal_f_body =
+        rotation * Eigen::Vector3f(normal.x(), normal.y(), 0.0f);
+    const float point_pixel_to_meter = depth / k.f_u;
+    point.foreground_distance =
+        point_pixel_to_meter *
+        MarchToCrossing(foreground, center.x, center.y, -normal,
+                        [](uint8_t label) { return label != kLabelMain; });
+    const float background_pixels =
+        MarchToCrossing(background, center.x, center.y, normal,
+                        [](uint8_t label) { return label == kLabelMain; });
+    point.background_distance = std::isinf(background_pixels)
+                                    ? std::numeric_limits<float>::max()
+                                    : point_pixel_to_meter * background_pixels;
+    if (!std::isfinite(point.foreground_distance)) continue;
+    const size_t offset_start = view->depth_offsets.size();
+    view->depth_offsets.resize(offset_start + n_offsets);
+    internal::ComputeDepthOffsets(main, center.x, center.y,
+                                  point_pixel_to_meter, options,
+                                  view->depth_offsets.data() + offset_start);
+    view->data_points.push_back(point);
+    n_failures = 0;
+  }
+}
+
+std::vector<const Body *> AllRelated(
+    const RegionModel::RelatedBodies &related) {
+  std::vector<const Body *> all;
+  for (const auto *list :
+       {&related.fixed_bodies, &related.movable_bodies,
+        &related.fixed_same_region_bodies, &related.movable_same_region_bodies})
+    all.insert(all.end(), list->begin(), list->end());
+  return all;
+}
+
+internal::ModelKey MakeKey(const Body &body,
+                           const RegionModel::Options &options,
+                           const RegionModel::RelatedBodies &related) {
+  internal::ModelKey key{'R', options, {}};
+  key.bodies.emplace_back('M', body.name(), body.geometry_hash());
+  const std::pair<char, const std::vector<const Body *> *> roles[] = {
+      {'F', &related.fixed_bodies},
+      {'V', &related.movable_bodies},
+      {'S', &related.fixed_same_region_bodies},
+      {'T', &related.movable_same_region_bodies}};
+  for (const auto &[role, list] : roles)
+    for (const Body *other : *list)
+      key.bodies.emplace_back(role, other->name(), other->geometry_hash());
+  return key;
+}
+
+}  // namespace
+
+RegionModel::RegionModel(std::string name, const Body &body,
+                         const Options &options, const RelatedBodies &related,
+                         const ModelProgress &progress)
+    : name_(std::move(name)), body_(&body), options_(options) {
+  options_.Validate();
+  for (const Body *other : AllRelated(related)) {
+    if (other == &body)
+      throw Error("region model '" + name_ + "' lists its own body '" +
+                  body.name() + "' among its related bodies");
+  }
+  view_intrinsics_ =
+      internal::ComputeModelCamera(options_, body, AllRelated(related))
+          .intrinsics;
+  cache_file_ = internal::CacheFileFor(options_.model_path);
+  if (cache_file_ != options_.model_path)
+    KINETRACK_LOG(kInfo)
+        << "region model '" << name_ << "': " << options_.model_path.string()
+        << " is not a kinetrack model; keeping it and caching in "
+        << cache_file_.string();
+  const internal::ModelKey key = MakeKey(body, options_, related);
+  if (auto payload = internal::ReadCache(cache_file_, key, name_)) {
+    try {
+      Deserialize(*payload);
+      source_ = ModelSource::kLoadedFromCache;
+    } catch (const Error &error) {
+      KINETRACK_LOG(kWarning) << "region model '" << name_
+                              << "': " << error.what() << "; regenerating";
+      views_.clear();
+    }
+  }
+  if (views_.empty()) {
+    Generate(related, progress);
+    source_ = ModelSource::kGenerated;
+    internal::WriteCache(cache_file_, key, Serialize(), name_);
+  }
+  view_directions_.clear();
+  for (const View &view : views_) view_directions_.push_back(view.orientation);
+}
+
+std::unique_ptr<RegionModel> RegionModel::FromMetafile(
+    const std::string &name, const std::filesystem::path &path,
+    const Body &body, const RelatedBodies &related,
+    const ModelProgress &progress) {
+  const Options options = ReadOptionsFromMetafile<Options>(path, name);
+  try {
+    return std::make_unique<RegionModel>(name, body, options, related,
+                                         progress);
+  } catch (const Error &error) {
+    throw error.WithFile(path);
+  }
+}
+
+void RegionModel::Generate(const RelatedBodies &related,
+                           const ModelProgress &progress) {
+  const auto start = std::chrono::steady_clock::now();
+  const internal::ModelCamera camera =
+      internal::ComputeModelCamera(options_, *body_, AllRelated(related));
+  const std::vector<Transform3fA> poses =
+      GeodesicCamera2BodyPoses(options_.n_divides, options_.sphere_radius);
+  const int n_views = static_cast<int>(poses.size());
+  views_.assign(n_views, View{});
+  MakePasses(*body_, related,
+             camera);  // fails here, not in a worker, on bad input
+  const uint32_t base_seed =
+      options_.use_random_seed ? std::random_device{}() : 7u;
+  std::atomic<int> n_done{0};
+  std::mutex progress_mutex;
+#pragma omp parallel
+  {
+    ViewPasses passes = MakePasses(*body_, related, camera);
+#pragma omp for schedule(dynamic, 4)
+    for (int i = 0; i < n_views; ++i) {
+      passes.main->Render(poses[i]);
+      for (ViewRenderer *pass :
+           {passes.occlusion.get(), passes.same_region.get(),
+            passes.foreground.get(), passes.background.get()})
+        if (pass) pass->Render(poses[i]);
+      GenerateView(passes, poses[i], options_,
+                   base_seed + 7919u * static_cast<uint32_t>(i), &views_[i]);
+      const int done = ++n_done;
+      if (progress) {
+        std::lock_guard<std::mutex> lock(progress_mutex);
+        progress(done, n_views);
+      }
+    }
+  }
+  int n_empty = 0;
+  for (const View &view : views_) n_empty += view.data_points.empty();
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start)
+          .count();
+  KINETRACK_LOG(kInfo) << "region model '" << name_ << "': generated "
+                       << n_views << " views in " << seconds << " s";
+  if (n_empty == n_views)
+    throw Error("region model '" + name_ + "': no view of body '" +
+                body_->name() +
+                "' has a valid contour (is the mesh empty or hidden by its "
+                "related bodies?)");
+  if (n_empty > 0)
+    KINETRACK_LOG(kInfo) << "region model '" << name_ << "': " << n_empty
+                         << " views have no valid contour";
+}
+
+std::string RegionModel::Serialize() const {
+  BinaryWriter writer;
+  writer.Write<uint32_t>(static_cast<uint32_t>(views_.size()));
+  std::vector<float> flat;
+  for (const View &view : views_) {
+    writer.Write(view.orientation.x());
+    writer.Write(view.orientation.y());
+    writer.Write(view.orientation.z());
+    writer.Write(view.contour_length);
+    flat.clear();
+    for (const DataPoint &p : view.data_points) {
+      flat.insert(flat.end(), {p.center_f_body.x(), p.center_f_body.y(),
+                               p.center_f_body.z(), p.normal_f_body.x(),
+                               p.normal_f_body.y(), p.normal_f_body.z(),
+                               p.foreground_distance, p.background_distance});
+    }
+    writer.WriteVector(flat);
+    writer.WriteVector(view.depth_offsets);
+  }
+  return writer.buffer();
+}
+
+void RegionModel::Deserialize(const std::string &payload) {
+  BinaryReader reader(payload, cache_file_);
+  const uint32_t n_views = reader.Read<uint32_t>();
+  if (n_views != 10u * (1u << (2 * options_.n_divides)) + 2u)
+    throw Error("corrupt model: wrong number of views", cache_file_);
+  views_.assign(n_views, View{});
+  const size_t n_offsets = static_cast<size_t>(n_depth_offsets());
+  for (View &view : views_) {
+    view.orientation.x() = reader.Read<float>();
+    view.orientation.y() = reader.Read<float>();
+    view.orientation.z() = reader.Read<float>();
+    view.contour_length = reader.Read<float>();
+    const std::vector<float> flat = reader.ReadVector<float>();
+    view.depth_offsets = reader.ReadVector<float>();
+    if (flat.size() % 8 != 0 ||
+        flat.size() / 8 > static_cast<size_t>(options_.n_points) ||
+        view.depth_offsets.size() != flat.size() / 8 * n_offsets ||
+        std::abs(view.orientation.norm() - 1.0f) > 1e-3f)
+      throw Error("corrupt model: inconsistent view data", cache_file_);
+    for (size_t i = 0; i < flat.size(); i += 8) {
+      DataPoint p;
+      p.center_f_body = {flat[i], flat[i + 1], flat[i + 2]};
+      p.normal_f_body = {flat[i + 3], flat[i + 4], flat[i + 5]};
+      p.foreground_distance = flat[i + 6];
+      p.background_distance = flat[i + 7];
+      view.data_points.push_back(p);
+    }
+  }
+  if (!reader.AtEnd()) throw Error("corrupt model: trailing data", cache_file_);
+}
+
+int RegionModel::ClosestViewIndex(const Transform3fA &body2camera_pose) const {
+  return ClosestView(view_directions_, ViewDirection(body2camera_pose));
+}
+
+const RegionModel::View &RegionModel::GetClosestView(
+    const Transform3fA &body2camera_pose) const {
+  return views_[ClosestViewIndex(body2camera_pose)];
+}
+
+float RegionModel::DepthOffset(const View &view, int point_index,
+                               float radius) const {
+  const int n = n_depth_offsets();
+  const int index = std::clamp(
+      static_cast<int>(radius / options_.stride_depth_offset), 0, n - 1);
+  return view.depth_offsets[static_cast<size_t>(point_index) * n + index];
+}
+
+}  // namespace kinetrack

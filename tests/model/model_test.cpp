@@ -1,0 +1,403 @@
+// SPDX-License-Identifier: MIT
+#include <gtest/gtest.h>
+#include <kinetrack/core/lie.h>
+#include <kinetrack/core/logging.h>
+#include <kinetrack/io/binary_file.h>
+#include <kinetrack/model/depth_model.h>
+#include <kinetrack/model/region_model.h>
+#include <kinetrack/render/renderer.h>
+
+#include <fstream>
+#include <random>
+
+#include "../support/test_support.h"
+
+namespace kinetrack {
+namespace {
+namespace fs = std::filesystem;
+using testing::ThrowsErrorContaining;
+
+// Small models keep the tests fast: 42 views at 400x400.
+ModelOptions SmallOptions(const fs::path &model_path = {}) {
+  ModelOptions options;
+  options.model_path = model_path;
+  options.n_divides = 1;
+  options.image_size = 400;
+  options.n_points = 100;
+  options.sphere_radius = 0.6f;
+  return options;
+}
+
+std::unique_ptr<Body> RealBody(const std::string &name) {
+  Body::Options options;
+  options.geometry_path = testing::ObjectsDir() / name / (name + ".obj");
+  return std::make_unique<Body>(name, options);
+}
+
+TEST(Geodesic, PointCountsAndLookup) {
+  EXPECT_EQ(GeodesicPoints(0).size(), 12u);
+  EXPECT_EQ(GeodesicPoints(1).size(), 42u);
+  EXPECT_EQ(GeodesicPoints(4).size(), 2562u);
+  for (const auto &p : GeodesicPoints(2)) EXPECT_NEAR(p.norm(), 1.0f, 1e-5f);
+  const auto poses = GeodesicCamera2BodyPoses(2, 0.8f);
+  std::vector<Eigen::Vector3f> directions;
+  for (const auto &pose : poses)
+    directions.push_back(pose.translation().normalized());
+  std::mt19937 generator(3);
+  std::uniform_real_distribution<float> angle(-kPi, kPi);
+  for (size_t i = 0; i < poses.size(); ++i) {
+    // The camera looks at the body origin.
+    EXPECT_LT((poses[i].linear().col(2) + directions[i]).norm(), 1e-5f);
+    EXPECT_TRUE(IsRigid(poses[i].matrix()));
+    // Any rotation about the viewing axis and distance finds the same view.
+    Transform3fA camera2body = poses[i];
+    camera2body.rotate(
+        Eigen::AngleAxisf(angle(generator), Eigen::Vector3f::UnitZ()));
+    camera2body.translation() *= 1.7f;
+    EXPECT_EQ(ClosestView(directions, ViewDirection(camera2body.inverse())),
+              static_cast<int>(i));
+  }
+}
+
+TEST(RegionModel, ContourPointsLieOnSilhouetteBoundaryWithOutwardNormals) {
+  auto body = RealBody("milk_carton");
+  RegionModel model("region", *body, SmallOptions());
+  EXPECT_EQ(model.source(), ModelSource::kGenerated);
+  ASSERT_EQ(model.views().size(), 42u);
+  RendererGeometry geometry("g");
+  geometry.AddBody(*body);
+  body->set_body2world_pose(Transform3fA::Identity());
+  const Intrinsics &k = model.view_intrinsics();
+  FullSilhouetteRenderer renderer("check", geometry, k,
+                                  Transform3fA::Identity());
+  const auto poses = GeodesicCamera2BodyPoses(1, 0.6f);
+  int n_points = 0, n_on_boundary = 0, n_outward = 0;
+  for (size_t i = 0; i < poses.size(); ++i) {
+    const RegionModel::View &view = model.views()[i];
+    EXPECT_GT(view.contour_length, 0.1f);
+    EXPECT_EQ(view.data_points.size(), 100u);
+    EXPECT_EQ(model.ClosestViewIndex(poses[i].inverse()), static_cast<int>(i));
+    renderer.set_camera2world_pose(poses[i]);
+    renderer.StartRendering();
+    const cv::Mat &silhouette = renderer.silhouette_image();
+    auto inside = [&](const Eigen::Vector2f &p) {
+      const int u = static_cast<int>(std::lround(p.x())),
+                v = static_cast<int>(std::lround(p.y()));
+      return u >= 0 && v >= 0 && u < k.width && v < k.height &&
+             silhouette.at<uint8_t>(v, u) != 0;
+    };
+    const Transform3fA body2camera = poses[i].inverse();
+    for (const auto &point : view.data_points) {
+      ++n_points;
+      const Eigen::Vector3f center = body2camera * point.center_f_body;
+      const Eigen::Vector2f pixel = k.Project(center);
+      // On the boundary: inside, with background within one pixel.
+      bool background_near = false;
+      for (int dv = -1; dv <= 1; ++dv)
+        for (int du = -1; du <= 1; ++du)
+          background_near |= !inside(pixel + Eigen::Vector2f(du, dv));
+      n_on_boundary += inside(pixel) && background_near;
+      // The normal is perpendicular to the view and points outwards.
+      const Eigen::Vector3f normal = body2camera.linear() * point.normal_f_body;
+      EXPECT_NEAR(normal.norm(), 1.0f, 1e-4f);
+      EXPECT_NEAR(normal.z(), 0.0f, 1e-4f);
+      const Eigen::Vector2f n2(normal.x(), normal.y());
+      n_outward += !inside(pixel + 3.0f * n2.normalized()) &&
+                   inside(pixel - 3.0f * n2.normalized());
+      EXPECT_GT(point.foreground_distance, 0.0f);
+      EXPECT_GT(point.background_distance, 0.0f);
+    }
+  }
+  EXPECT_GE(n_on_boundary, 0.99 * n_points)
+      << n_on_boundary << " of " << n_points;
+  EXPECT_GE(n_outward, 0.97 * n_points) << n_outward << " of " << n_points;
+}
+
+TEST(RegionModel, LineDistancesMatchBoxGeometry) {
+  const fs::path dir = testing::CreateTestDir();
+  testing::WriteBoxObj(dir / "box.obj", 0.2f, 0.1f, 0.1f);
+  Body::Options body_options;
+  body_options.geometry_path = dir / "box.obj";
+  Body box("box", body_options);
+  RegionModel model("region", box, SmallOptions());
+  // The view looking along -z (camera on +z): the box shows its 0.2 x 0.1
+  // face; a contour point on a long edge sees 0.1 m of box inwards
+  // (scaled by the perspective of that edge's depth) and nothing outwards.
+  const auto poses = GeodesicCamera2BodyPoses(1, 0.6f);
+  int checked = 0;
+  for (size_t i = 0; i < poses.size(); ++i) {
+    if (poses[i].translation().normalized().z() < 0.999f) continue;
+    for (const auto &point : model.views()[i].data_points) {
+      if (std::abs(point.normal_f_body.y()) < 0.99f)
+        continue;  // long edges only
+      EXPECT_NEAR(point.foreground_distance, 0.1f, 0.01f);
+      EXPECT_EQ(point.background_distance, std::numeric_limits<float>::max());
+      ++checked;
+    }
+  }
+  EXPECT_GT(checked, 10);
+}
+
+double PointTriangleDistance(const Eigen::Vector3f &p, const Eigen::Vector3f &a,
+                             const Eigen::Vector3f &b,
+                             const Eigen::Vector3f &c) {
+  // Distance to the plane if the projection is inside, else to the edges.
+  const Eigen::Vector3d P = p.cast<double>(), A = a.cast<double>(),
+                        B = b.cast<double>(), C = c.cast<double>();
+  const Eigen::Vector3d n = (B - A).cross(C - A);
+  if (n.norm() < 1e-15) return 1e9;
+  const Eigen::Vector3d nn = n.normalized();
+  const Eigen::Vector3d q = P - nn.dot(P - A) * nn;
+  const bool inside = (B - A).cross(q - A).dot(n) >= 0 &&
+                      (C - B).cross(q - B).dot(n) >= 0 &&
+                      (A - C).cross(q - C).dot(n) >= 0;
+  if (inside) return std::abs(nn.dot(P - A));
+  auto segment = [&](const Eigen::Vector3d &x, const Eigen::Vector3d &y) {
+    const double t =
+        std::clamp((P - x).dot(y - x) / (y - x).squaredNorm(), 0.0, 1.0);
+    return (P - (x + t * (y - x))).norm();
+  };
+  return std::min({segment(A, B), segment(B, C), segment(C, A)});
+}
+
+TEST(DepthModel, SurfacePointsLieOnMeshWithMatchingNormals) {
+  auto body = RealBody("old_jar");
+  DepthModel model("depth", *body, SmallOptions());
+  const Mesh &mesh = body->mesh();
+  int n_points = 0, n_close = 0, n_normal_ok = 0;
+  for (size_t v = 0; v < model.views().size(); v += 3) {
+    const auto &view = model.views()[v];
+    EXPECT_GT(view.surface_area, 0.01f);
+    for (size_t p = 0; p < view.data_points.size(); p += 4) {
+      const auto &point = view.data_points[p];
+      double best = 1e9;
+      int best_triangle = -1;
+      for (size_t t = 0; t < mesh.triangles.size(); ++t) {
+        const auto &tri = mesh.triangles[t];
+        const double d =
+            PointTriangleDistance(point.center_f_body, mesh.vertices[tri[0]],
+                                  mesh.vertices[tri[1]], mesh.vertices[tri[2]]);
+        if (d < best) {
+          best = d;
+          best_triangle = static_cast<int>(t);
+        }
+      }
+      ++n_points;
+      n_close += best < 0.0005;
+      n_normal_ok +=
+          std::abs(point.normal_f_body.dot(mesh.face_normals[best_triangle])) >
+          0.99f;
+      // The normal faces the camera of its view.
+      EXPECT_GT(point.normal_f_body.dot(view.orientation * 0.6f -
+                                        point.center_f_body),
+                0.0f);
+    }
+  }
+  EXPECT_GT(n_points, 300);
+  EXPECT_GE(n_close, 0.99 * n_points);
+  EXPECT_GE(n_normal_ok, 0.95 * n_points);
+}
+
+template <typename Model>
+void ExpectSameViews(const Model &a, const Model &b) {
+  ASSERT_EQ(a.views().size(), b.views().size());
+  for (size_t i = 0; i < a.views().size(); ++i) {
+    const auto &x = a.views()[i];
+    const auto &y = b.views()[i];
+    ASSERT_EQ(x.data_points.size(), y.data_points.size());
+    EXPECT_EQ(x.orientation, y.orientation);
+    EXPECT_EQ(x.depth_offsets, y.depth_offsets);
+    for (size_t j = 0; j < x.data_points.size(); ++j) {
+      EXPECT_EQ(x.data_points[j].center_f_body, y.data_points[j].center_f_body);
+      EXPECT_EQ(x.data_points[j].normal_f_body, y.data_points[j].normal_f_body);
+    }
+  }
+}
+
+TEST(ModelCache, RoundTripIsBitIdenticalAndDeterministic) {
+  const fs::path dir = testing::CreateTestDir();
+  auto body = RealBody("wood_toy");
+  RegionModel generated("region", *body, SmallOptions(dir / "region.bin"));
+  ASSERT_TRUE(fs::exists(dir / "region.bin"));
+  const std::string bytes = ReadFileToString(dir / "region.bin");
+  RegionModel loaded("region", *body, SmallOptions(dir / "region.bin"));
+  EXPECT_EQ(generated.source(), ModelSource::kGenerated);
+  EXPECT_EQ(loaded.source(), ModelSource::kLoadedFromCache);
+  ExpectSameViews(generated, loaded);
+  EXPECT_EQ(ReadFileToString(dir / "region.bin"),
+            bytes);  // loading never rewrites
+  // A second generation (fixed seed, any thread schedule) is identical.
+  RegionModel again("region", *body, SmallOptions());
+  ExpectSameViews(generated, again);
+  for (size_t v = 0; v < generated.views().size(); ++v)
+    for (size_t j = 0; j < generated.views()[v].data_points.size(); ++j)
+      EXPECT_EQ(generated.views()[v].data_points[j].foreground_distance,
+                again.views()[v].data_points[j].foreground_distance);
+
+  DepthModel depth("depth", *body, SmallOptions(dir / "depth.bin"));
+  DepthModel depth_loaded("depth", *body, SmallOptions(dir / "depth.bin"));
+  EXPECT_EQ(depth_loaded.source(), ModelSource::kLoadedFromCache);
+  ExpectSameViews(depth, depth_loaded);
+}
+
+TEST(ModelCache, RebuildsOnChangedMeshScaleOrParameter) {
+  const fs::path dir = testing::CreateTestDir();
+  testing::WriteBoxObj(dir / "box.obj", 0.1f, 0.08f, 0.06f);
+  Body::Options body_options;
+  body_options.geometry_path = dir / "box.obj";
+  auto body = std::make_unique<Body>("box", body_options);
+  const fs::path cache = dir / "box.bin";
+  EXPECT_EQ(DepthModel("d", *body, SmallOptions(cache)).source(),
+            ModelSource::kGenerated);
+  EXPECT_EQ(DepthModel("d", *body, SmallOptions(cache)).source(),
+            ModelSource::kLoadedFromCache);
+  // Another parameter.
+  ModelOptions more_points = SmallOptions(cache);
+  more_points.n_points = 120;
+  EXPECT_EQ(DepthModel("d", *body, more_points).source(),
+            ModelSource::kGenerated);
+  EXPECT_EQ(DepthModel("d", *body, more_points).source(),
+            ModelSource::kLoadedFromCache);
+  // Another scale.
+  body_options.geometry_unit_in_meter = 1.2f;
+  body = std::make_unique<Body>("box", body_options);
+  EXPECT_EQ(DepthModel("d", *body, more_points).source(),
+            ModelSource::kGenerated);
+  // Another mesh in the same file.
+  testing::WriteBoxObj(dir / "box.obj", 0.1f, 0.08f, 0.07f);
+  body = std::make_unique<Body>("box", body_options);
+  EXPECT_EQ(DepthModel("d", *body, more_points).source(),
+            ModelSource::kGenerated);
+  EXPECT_EQ(DepthModel("d", *body, more_points).source(),
+            ModelSource::kLoadedFromCache);
+  // Another geometry2body_pose.
+  body_options.geometry2body_pose.translation().x() = 0.01f;
+  body = std::make_unique<Body>("box", body_options);
+  EXPECT_EQ(DepthModel("d", *body, more_points).source(),
+            ModelSource::kGenerated);
+}
+
+TEST(ModelCache, CorruptTruncatedAndForeignFilesAreHandled) {
+  const fs::path dir = testing::CreateTestDir();
+  testing::WriteBoxObj(dir / "box.obj", 0.1f, 0.08f, 0.06f);
+  Body::Options body_options;
+  body_options.geometry_path = dir / "box.obj";
+  Body body("box", body_options);
+  const fs::path cache = dir / "box.bin";
+  RegionModel("r", body, SmallOptions(cache));
+  const std::string good = ReadFileToString(cache);
+  std::vector<std::string> warnings;
+  SetLogSink([&](LogLevel level, const std::string &m) {
+    if (level >= LogLevel::kWarning) warnings.push_back(m);
+  });
+  // Truncated.
+  WriteFileAtomically(cache, good.substr(0, good.size() / 2));
+  EXPECT_EQ(RegionModel("r", body, SmallOptions(cache)).source(),
+            ModelSource::kGenerated);
+  EXPECT_EQ(ReadFileToString(cache), good);  // rewritten whole
+  // A flipped byte in the payload.
+  std::string corrupt = good;
+  corrupt[corrupt.size() - 10] ^= 0x5a;
+  WriteFileAtomically(cache, corrupt);
+  EXPECT_EQ(RegionModel("r", body, SmallOptions(cache)).source(),
+            ModelSource::kGenerated);
+  ResetLogSink();
+  ASSERT_GE(warnings.size(), 2u);
+  EXPECT_NE(warnings[0].find("truncated"), std::string::npos) << warnings[0];
+  EXPECT_NE(warnings[1].find("corrupt"), std::string::npos) << warnings[1];
+  // A file that is not ours (an M3T cache, a mesh...) is never overwritten.
+  const std::string foreign = "r\x01\x00\x00\x00 M3T model data";
+  WriteFileAtomically(dir / "m3t.bin", foreign);
+  RegionModel model("r", body, SmallOptions(dir / "m3t.bin"));
+  EXPECT_EQ(ReadFileToString(dir / "m3t.bin"), foreign);
+  EXPECT_EQ(model.cache_file(), dir / "m3t.kinetrack.bin");
+  EXPECT_TRUE(fs::exists(dir / "m3t.kinetrack.bin"));
+  EXPECT_EQ(RegionModel("r", body, SmallOptions(dir / "m3t.bin")).source(),
+            ModelSource::kLoadedFromCache);
+  // Only the cache files exist besides the mesh: no temporaries left behind.
+  for (const auto &entry : fs::directory_iterator(dir))
+    EXPECT_EQ(entry.path().filename().string().find(".tmp"), std::string::npos)
+        << entry.path();
+}
+
+TEST(RegionModel, FixedBodiesHideContourWhereTheyAreInFront) {
+  const fs::path dir = testing::CreateTestDir();
+  // A long body with a larger cap in front of its +x end (same frame).
+  testing::WriteBoxObj(dir / "shaft.obj", 0.16f, 0.03f, 0.03f);
+  testing::WriteTextFile(dir / "cap.obj", [] {
+    std::string text;
+    const float x0 = 0.05f, x1 = 0.09f, h = 0.03f;
+    const float corners[8][3] = {{x0, -h, -h}, {x1, -h, -h}, {x1, h, -h},
+                                 {x0, h, -h},  {x0, -h, h},  {x1, -h, h},
+                                 {x1, h, h},   {x0, h, h}};
+    for (const auto &c : corners)
+      text += "v " + std::to_string(c[0]) + " " + std::to_string(c[1]) + " " +
+              std::to_string(c[2]) + "\n";
+    return text +
+           "f 1 4 3 2\nf 5 6 7 8\nf 1 2 6 5\nf 2 3 7 6\nf 3 4 8 7\nf 4 1 5 8\n";
+  }());
+  Body::Options options;
+  options.geometry_path = dir / "shaft.obj";
+  Body shaft("shaft", options);
+  options.geometry_path = dir / "cap.obj";
+  Body cap("cap", options);
+  RegionModel::RelatedBodies related;
+  related.fixed_bodies = {&cap};
+  RegionModel model("region", shaft, SmallOptions(), related);
+  RegionModel alone("alone", shaft, SmallOptions());
+  // Inside the cap, no contour point survives (the cap hides it); without
+  // the cap, the shaft's end has contour points there.
+  auto in_cap = [](const Eigen::Vector3f &p) {
+    return p.x() > 0.052f && std::abs(p.y()) < 0.029f &&
+           std::abs(p.z()) < 0.029f;
+  };
+  int with_cap = 0, without_cap = 0;
+  for (const auto &view : model.views())
+    for (const auto &p : view.data_points) with_cap += in_cap(p.center_f_body);
+  for (const auto &view : alone.views())
+    for (const auto &p : view.data_points)
+      without_cap += in_cap(p.center_f_body);
+  EXPECT_EQ(with_cap, 0);
+  EXPECT_GT(without_cap, 50);
+}
+
+TEST(ModelOptions, BadParametersAreClearErrors) {
+  const fs::path dir = testing::CreateTestDir();
+  testing::WriteBoxObj(dir / "box.obj", 0.1f, 0.1f, 0.1f);
+  Body::Options body_options;
+  body_options.geometry_path = dir / "box.obj";
+  Body body("box", body_options);
+  ModelOptions options = SmallOptions();
+  options.sphere_radius = 0.05f;
+  EXPECT_TRUE(ThrowsErrorContaining([&] { RegionModel("r", body, options); },
+                                    {"sphere_radius", "too small"}));
+  options = SmallOptions();
+  options.n_divides = 9;
+  EXPECT_TRUE(ThrowsErrorContaining([&] { DepthModel("d", body, options); },
+                                    {"n_divides", "0..6"}));
+  options = SmallOptions();
+  options.stride_depth_offset = 0.0001f;
+  EXPECT_TRUE(ThrowsErrorContaining([&] { DepthModel("d", body, options); },
+                                    {"max_radius_depth_offset"}));
+  testing::WriteTextFile(dir / "model.yaml", "n_divide: 2\n");
+  EXPECT_TRUE(ThrowsErrorContaining(
+      [&] { RegionModel::FromMetafile("m", dir / "model.yaml", body); },
+      {"model.yaml", "did you mean 'n_divides'"}));
+  testing::WriteTextFile(dir / "infer.yaml",
+                         "model_path: INFER_FROM_NAME\nn_divides: "
+                         "0\nimage_size: 200\nn_points: 20\n");
+  auto model =
+      DepthModel::FromMetafile("infer_model", dir / "infer.yaml", body);
+  EXPECT_EQ(model->cache_file(), dir / "infer_model.bin");
+  EXPECT_TRUE(fs::exists(dir / "infer_model.bin"));
+  std::vector<std::pair<int, int>> progress;
+  options = SmallOptions();
+  DepthModel with_progress("p", body, options, {}, [&](int done, int total) {
+    progress.emplace_back(done, total);
+  });
+  ASSERT_EQ(progress.size(), 42u);
+  EXPECT_EQ(progress.back(), std::make_pair(42, 42));
+}
+
+}  // namespace
+}  // namespace kinetrack
