@@ -31,20 +31,25 @@ endif()
 kinetrack_add_library(render
   SOURCES render/renderer_geometry.cpp render/cpu_raster_backend.cpp
           render/gl_raster_backend.cpp render/renderer.cpp
-          render/color_shading.cpp
+          render/color_shading.cpp render/synthetic_view.cpp
   PUBLIC_DEPS kinetrack::geometry kinetrack::camera
-  PRIVATE_DEPS ${KINETRACK_GL_TARGETS} ${KINETRACK_OPENMP_TARGET})
+  PRIVATE_DEPS opencv_imgproc ${KINETRACK_GL_TARGETS} ${KINETRACK_OPENMP_TARGET})
 
 kinetrack_add_library(model
   SOURCES model/model.cpp model/model_internal.cpp model/region_model.cpp model/depth_model.cpp
   PUBLIC_DEPS kinetrack::render
   PRIVATE_DEPS opencv_imgproc ${KINETRACK_OPENMP_TARGET})
 
+kinetrack_add_library(modality
+  SOURCES modality/color_histograms.cpp modality/visualization.cpp modality/region_modality.cpp
+  PUBLIC_DEPS kinetrack::model
+  PRIVATE_DEPS opencv_imgproc opencv_highgui ${KINETRACK_OPENMP_TARGET})
+
 # The umbrella target users link: kinetrack::kinetrack.
 add_library(kinetrack_umbrella INTERFACE)
 add_library(kinetrack::kinetrack ALIAS kinetrack_umbrella)
 target_link_libraries(kinetrack_umbrella INTERFACE
   kinetrack::core kinetrack::io kinetrack::geometry kinetrack::camera kinetrack::render
-  kinetrack::model)
+  kinetrack::model kinetrack::modality)
 set_target_properties(kinetrack_umbrella PROPERTIES EXPORT_NAME kinetrack)
 install(TARGETS kinetrack_umbrella EXPORT kinetrackTargets)

@@ -5,8 +5,9 @@ include(GoogleTest)
 set(KINETRACK_TEST_DATA_DIR "${PROJECT_BINARY_DIR}/test_data")
 set(KINETRACK_TEST_OBJECTS_DIR "${KINETRACK_TEST_DATA_DIR}/objects")
 
-add_library(kinetrack_test_support STATIC support/test_support.cpp)
-target_link_libraries(kinetrack_test_support PUBLIC kinetrack::core GTest::gtest)
+add_library(kinetrack_test_support STATIC support/test_support.cpp support/synthetic_scene.cpp)
+target_link_libraries(kinetrack_test_support PUBLIC kinetrack::render GTest::gtest
+                      PRIVATE opencv_imgcodecs)
 target_include_directories(kinetrack_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(kinetrack_test_support PRIVATE
   KINETRACK_TEST_OBJECTS_DIR="${KINETRACK_TEST_OBJECTS_DIR}")
@@ -39,6 +40,12 @@ kinetrack_add_test(kinetrack_model_tests
   SOURCES model/model_test.cpp
   DEPS kinetrack::model
   FIXTURES objects)
+
+kinetrack_add_test(kinetrack_modality_tests
+  SOURCES modality/region_modality_test.cpp
+  DEPS kinetrack::modality
+  FIXTURES objects
+  TIMEOUT 600)
 
 # find_package(kinetrack) from an install prefix: install, then build and run
 # a tiny consumer project against it.

@@ -233,8 +233,11 @@ void GenerateView(const ViewPasses &passes,
       continue;  // a thin part: no clear side
 
     const float depth = main.Depth(center.x, center.y);
-    const Eigen::Vector3f center_f_camera =
-        k.Unproject(center.x, center.y, depth);
+    // The contour pixel lies inside the silhouette; its boundary is half a
+    // pixel further out. Without this shift the model is half a model pixel
+    // too small on every side, which biases the estimated distance.
+    const Eigen::Vector3f center_f_camera = k.Unproject(
+        center.x + 0.5f * normal.x(), center.y + 0.5f * normal.y(), depth);
     RegionModel::DataPoint point;
     point.center_f_body = camera2body_pose * center_f_camera;
     point.normal_f_body =

@@ -30,6 +30,14 @@ Eigen::Matrix<T, 3, 1> Unskew(const Eigen::Matrix<T, 3, 3> &m) {
                                 T(0.5) * (m(1, 0) - m(0, 1)));
 }
 
+/// a x b, written out: Eigen's vectorized cross product of 3-vectors reads a
+/// fourth lane, which GCC 12 reports as an out-of-bounds access.
+inline Eigen::Vector3f Cross(const Eigen::Vector3f &a,
+                             const Eigen::Vector3f &b) {
+  return {a.y() * b.z() - a.z() * b.y(), a.z() * b.x() - a.x() * b.z(),
+          a.x() * b.y() - a.y() * b.x()};
+}
+
 /// Rodrigues' formula, exact to rounding for every angle (series near zero).
 template <typename T>
 Eigen::Matrix<T, 3, 3> ExpSO3(const Eigen::Matrix<T, 3, 1> &w) {

@@ -1,0 +1,92 @@
+// SPDX-License-Identifier: MIT
+// Foreground and background color histograms of the region modality
+// (pixel-wise posteriors). They can be shared by several modalities, e.g.
+// the same object seen by two cameras.
+#ifndef KINETRACK_MODALITY_COLOR_HISTOGRAMS_H_
+#define KINETRACK_MODALITY_COLOR_HISTOGRAMS_H_
+
+#include <cstdint>
+#include <filesystem>
+#include <memory>
+#include <opencv2/core/matx.hpp>
+#include <string>
+#include <vector>
+
+namespace kinetrack {
+
+class ColorHistograms {
+ public:
+  /// M3T's ColorHistograms keys.
+  struct Options {
+    int n_bins = 16;  ///< bins per RGB channel: 2, 4, 8, 16, 32 or 64
+    float learning_rate_f =
+        0.2f;  ///< weight of a new frame in the foreground histogram
+    float learning_rate_b =
+        0.2f;  ///< weight of a new frame in the background histogram
+    void Validate() const;
+    template <typename Visitor>
+    void Visit(Visitor &v) {
+      v.Optional("n_bins", &n_bins);
+      v.Optional("learning_rate_f", &learning_rate_f);
+      v.Optional("learning_rate_b", &learning_rate_b);
+    }
+  };
+
+  ColorHistograms(std::string name, const Options &options);
+  static std::unique_ptr<ColorHistograms> FromMetafile(
+      const std::string &name, const std::filesystem::path &path);
+
+  /// Starts collecting the pixels of a new frame.
+  void ClearMemory();
+  void AddForegroundColor(const cv::Vec3b &color) {
+    memory_f_[Index(color)] += 1.0f;
+  }
+  void AddBackgroundColor(const cv::Vec3b &color) {
+    memory_b_[Index(color)] += 1.0f;
+  }
+  /// Replaces the histograms by the collected pixels (start of tracking).
+  void InitializeHistograms();
+  /// Blends the collected pixels in with the learning rates (after a frame).
+  void UpdateHistograms();
+
+  /// Normalized posteriors P(foreground | color), P(background | color);
+  /// 0.5 each for a color seen in neither.
+  void GetPosteriors(const cv::Vec3b &color, float *posterior_f,
+                     float *posterior_b) const {
+    const int index = Index(color);
+    *posterior_f = posterior_f_[index];
+    *posterior_b = 1.0f - posterior_f_[index];
+  }
+  /// The histogram values (probability of the bin under each model).
+  float ForegroundProbability(const cv::Vec3b &color) const {
+    return histogram_f_[Index(color)];
+  }
+  float BackgroundProbability(const cv::Vec3b &color) const {
+    return histogram_b_[Index(color)];
+  }
+
+  const std::string &name() const { return name_; }
+  const Options &options() const { return options_; }
+  /// False until InitializeHistograms() ran once.
+  bool initialized() const { return initialized_; }
+
+ private:
+  int Index(const cv::Vec3b &color) const {
+    return ((color[0] >> shift_) << (2 * bits_)) |
+           ((color[1] >> shift_) << bits_) | (color[2] >> shift_);
+  }
+  void Blend(float learning_rate, const std::vector<float> &memory,
+             std::vector<float> *histogram);
+  void UpdatePosteriors();
+
+  std::string name_;
+  Options options_;
+  int bits_ = 4, shift_ = 4, n_bins_cubed_ = 4096;
+  std::vector<float> memory_f_, memory_b_, histogram_f_, histogram_b_,
+      posterior_f_;
+  bool initialized_ = false;
+};
+
+}  // namespace kinetrack
+
+#endif  // KINETRACK_MODALITY_COLOR_HISTOGRAMS_H_

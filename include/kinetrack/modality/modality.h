@@ -1,0 +1,108 @@
+// SPDX-License-Identifier: MIT
+// A modality turns images into a Gaussian approximation of the likelihood of
+// its body's pose: a gradient and Hessian of the log-likelihood with respect
+// to the pose increment theta = [rotation; translation] in the body frame
+// (see docs/conventions.md). The optimizer combines modalities; a modality
+// knows nothing about links.
+#ifndef KINETRACK_MODALITY_MODALITY_H_
+#define KINETRACK_MODALITY_MODALITY_H_
+
+#include <kinetrack/camera/camera.h>
+#include <kinetrack/core/types.h>
+#include <kinetrack/geometry/body.h>
+#include <kinetrack/render/renderer.h>
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+namespace kinetrack {
+
+class ColorHistograms;
+
+/// Visualization keys every modality has (M3T's names).
+struct ModalityVisualizationOptions {
+  bool display_visualization =
+      true;  ///< show windows for enabled visualizations
+  bool save_visualizations =
+      false;  ///< write enabled visualizations to save_directory
+  std::filesystem::path save_directory;
+  std::string save_image_type = "png";
+  bool visualize_pose_result = false;
+  bool visualize_gradient_optimization = false;
+  bool visualize_hessian_optimization = false;
+
+  void Validate() const;
+  template <typename Visitor>
+  void Visit(Visitor &v) {
+    v.Optional("display_visualization", &display_visualization);
+    v.Optional("save_visualizations", &save_visualizations);
+    v.Optional("save_directory", &save_directory);
+    v.Optional("save_image_type", &save_image_type);
+    v.Optional("visualize_pose_result", &visualize_pose_result);
+    v.Optional("visualize_gradient_optimization",
+               &visualize_gradient_optimization);
+    v.Optional("visualize_hessian_optimization",
+               &visualize_hessian_optimization);
+  }
+};
+
+class Modality {
+ public:
+  virtual ~Modality() = default;
+  Modality(const Modality &) = delete;
+  Modality &operator=(const Modality &) = delete;
+
+  // The phases, called by the tracker in the order of docs/tracker.md.
+  /// Starting step: initialize internal state (e.g. color histograms) at the
+  /// current pose.
+  virtual void StartModality(int iteration, int corr_iteration) = 0;
+  /// Finds correspondences at the current pose (after the renderers ran).
+  virtual void CalculateCorrespondences(int iteration, int corr_iteration) = 0;
+  /// Fills gradient() and hessian() for the current pose.
+  virtual void CalculateGradientAndHessian(int iteration, int corr_iteration,
+                                           int opt_iteration) = 0;
+  /// End of a tracking step: update internal state (histograms, keyframes).
+  virtual void CalculateResults(int iteration) = 0;
+
+  virtual void VisualizeCorrespondences(int /*save_index*/) {}
+  virtual void VisualizeOptimization(int /*save_index*/) {}
+  virtual void VisualizeResults(int /*save_index*/) {}
+
+  /// d log L / d theta and d^2 log L / d theta^2 (negative semidefinite).
+  const Vector6f &gradient() const { return gradient_; }
+  const Matrix6f &hessian() const { return hessian_; }
+
+  /// Renderers that must have drawn the current pose before each phase.
+  virtual std::vector<Renderer *> start_modality_renderers() const {
+    return {};
+  }
+  virtual std::vector<Renderer *> correspondence_renderers() const {
+    return {};
+  }
+  virtual std::vector<Renderer *> results_renderers() const { return {}; }
+  virtual std::vector<const Camera *> cameras() const = 0;
+  /// Color histograms shared with other modalities, which the tracker
+  /// initializes and updates once per step (nullptr if none).
+  virtual ColorHistograms *shared_color_histograms() const { return nullptr; }
+
+  /// Correspondences (lines, points) found by the last correspondence step.
+  virtual int n_correspondences() const = 0;
+
+  const std::string &name() const { return name_; }
+  const Body &body() const { return *body_; }
+
+ protected:
+  Modality(std::string name, const Body &body)
+      : name_(std::move(name)), body_(&body) {}
+  Vector6f gradient_ = Vector6f::Zero();
+  Matrix6f hessian_ = Matrix6f::Zero();
+
+ private:
+  std::string name_;
+  const Body *body_;
+};
+
+}  // namespace kinetrack
+
+#endif  // KINETRACK_MODALITY_MODALITY_H_

@@ -1,0 +1,258 @@
+// SPDX-License-Identifier: MIT
+// The region modality (SRT3D): sparse correspondence lines along the model's
+// contour normals, pixel-wise posteriors from color histograms, a smoothed
+// step function, a discrete distribution over contour positions at several
+// scales and its Gaussian approximation.
+#ifndef KINETRACK_MODALITY_REGION_MODALITY_H_
+#define KINETRACK_MODALITY_REGION_MODALITY_H_
+
+#include <kinetrack/modality/color_histograms.h>
+#include <kinetrack/modality/modality.h>
+#include <kinetrack/model/region_model.h>
+
+#include <array>
+#include <memory>
+#include <optional>
+
+namespace kinetrack {
+
+struct RegionModalityLimits {
+  static constexpr int kMaxFunctionLength = 32;
+  static constexpr int kMaxDistributionLength = 64;
+};
+
+/// M3T's RegionModality keys and defaults.
+struct RegionModalityOptions {
+  int n_lines_max = 200;  ///< correspondence lines
+  bool use_adaptive_coverage =
+      false;  ///< scale the line count with the contour length
+  float reference_contour_length =
+      0.0f;  ///< metres; <= 0: the model's longest contour
+  float min_continuous_distance =
+      3.0f;                 ///< segments the regions must extend on both sides
+  int function_length = 8;  ///< segments of the smoothed step function
+  int distribution_length = 12;  ///< discrete contour positions
+  float function_amplitude =
+      0.43f;                    ///< global uncertainty of the step function
+  float function_slope = 0.5f;  ///< local uncertainty of the step function
+  float learning_rate =
+      1.3f;  ///< step of the local (finite-difference) iterations
+  int n_global_iterations =
+      1;  ///< update iterations with the Gaussian approximation
+  std::vector<int> scales = {
+      6, 4, 2, 1};  ///< pixels per segment, per correspondence iteration
+  std::vector<float> standard_deviations = {15.0f, 5.0f, 3.5f,
+                                            1.5f};  ///< pixels, per iteration
+  int n_histogram_bins = 16;     ///< own histograms (ignored with shared ones)
+  float learning_rate_f = 0.2f;  ///< own histograms
+  float learning_rate_b = 0.2f;  ///< own histograms
+  float unconsidered_line_length =
+      0.5f;  ///< pixels next to the contour not used for histograms
+  float max_considered_line_length =
+      20.0f;  ///< pixels used for histograms on each side
+  float measured_depth_offset_radius = 0.01f;  ///< m
+  float measured_occlusion_radius = 0.01f;     ///< m
+  float measured_occlusion_threshold = 0.03f;  ///< m
+  float modeled_depth_offset_radius = 0.01f;   ///< m
+  float modeled_occlusion_radius = 0.01f;      ///< m
+  float modeled_occlusion_threshold = 0.03f;   ///< m
+  int n_unoccluded_iterations =
+      10;  ///< iterations after start without occlusion handling
+  int min_n_unoccluded_lines =
+      0;  ///< fewer valid lines: retry without occlusion handling
+  // Visualizations (M3T's switches).
+  bool visualize_lines_correspondence = false;
+  bool visualize_points_correspondence = false;
+  bool visualize_points_depth_image_correspondence = false;
+  bool visualize_points_depth_rendering_correspondence = false;
+  bool visualize_points_silhouette_rendering_correspondence = false;
+  bool visualize_points_optimization = false;
+  bool visualize_points_histogram_image_optimization = false;
+  bool visualize_points_result = false;
+  bool visualize_points_histogram_image_result = false;
+  float visualization_min_depth = 0.0f;
+  float visualization_max_depth = 1.0f;
+  ModalityVisualizationOptions visualization;
+
+  void Validate() const;
+  template <typename Visitor>
+  void Visit(Visitor &v) {
+    v.Optional("n_lines_max", &n_lines_max);
+    v.Optional("use_adaptive_coverage", &use_adaptive_coverage);
+    v.Optional("reference_contour_length", &reference_contour_length);
+    v.Optional("min_continuous_distance", &min_continuous_distance);
+    v.Optional("function_length", &function_length);
+    v.Optional("distribution_length", &distribution_length);
+    v.Optional("function_amplitude", &function_amplitude);
+    v.Optional("function_slope", &function_slope);
+    v.Optional("learning_rate", &learning_rate);
+    v.Optional("n_global_iterations", &n_global_iterations);
+    v.Optional("scales", &scales);
+    v.Optional("standard_deviations", &standard_deviations);
+    v.Optional("n_histogram_bins", &n_histogram_bins);
+    v.Optional("learning_rate_f", &learning_rate_f);
+    v.Optional("learning_rate_b", &learning_rate_b);
+    v.Optional("unconsidered_line_length", &unconsidered_line_length);
+    v.Optional("max_considered_line_length", &max_considered_line_length);
+    v.Optional("measured_depth_offset_radius", &measured_depth_offset_radius);
+    v.Optional("measured_occlusion_radius", &measured_occlusion_radius);
+    v.Optional("measured_occlusion_threshold", &measured_occlusion_threshold);
+    v.Optional("modeled_depth_offset_radius", &modeled_depth_offset_radius);
+    v.Optional("modeled_occlusion_radius", &modeled_occlusion_radius);
+    v.Optional("modeled_occlusion_threshold", &modeled_occlusion_threshold);
+    v.Optional("n_unoccluded_iterations", &n_unoccluded_iterations);
+    v.Optional("min_n_unoccluded_lines", &min_n_unoccluded_lines);
+    v.Optional("visualize_lines_correspondence",
+               &visualize_lines_correspondence);
+    v.Optional("visualize_points_correspondence",
+               &visualize_points_correspondence);
+    v.Optional("visualize_points_depth_image_correspondence",
+               &visualize_points_depth_image_correspondence);
+    v.Optional("visualize_points_depth_rendering_correspondence",
+               &visualize_points_depth_rendering_correspondence);
+    v.Optional("visualize_points_silhouette_rendering_correspondence",
+               &visualize_points_silhouette_rendering_correspondence);
+    v.Optional("visualize_points_optimization", &visualize_points_optimization);
+    v.Optional("visualize_points_histogram_image_optimization",
+               &visualize_points_histogram_image_optimization);
+    v.Optional("visualize_points_result", &visualize_points_result);
+    v.Optional("visualize_points_histogram_image_result",
+               &visualize_points_histogram_image_result);
+    v.Optional("visualization_min_depth", &visualization_min_depth);
+    v.Optional("visualization_max_depth", &visualization_max_depth);
+    visualization.Visit(v);
+  }
+};
+
+/// Optional inputs (M3T's measure_occlusions, model_occlusions,
+/// use_region_checking and use_shared_color_histograms references).
+struct RegionModalityExtras {
+  const DepthCamera *measure_occlusions =
+      nullptr;  ///< depth camera near the color camera
+  FocusedRenderer *model_occlusions = nullptr;  ///< focused depth renderer
+  FocusedSilhouetteRenderer *region_checking =
+      nullptr;  ///< id_type must be region (1)
+  ColorHistograms *shared_color_histograms = nullptr;
+};
+
+class RegionModality : public Modality {
+ public:
+  static constexpr int kMaxFunctionLength =
+      RegionModalityLimits::kMaxFunctionLength;
+  static constexpr int kMaxDistributionLength =
+      RegionModalityLimits::kMaxDistributionLength;
+
+  using Options = RegionModalityOptions;
+  using Extras = RegionModalityExtras;
+
+  /// One correspondence line (public for tests and visualization).
+  struct Line {
+    Eigen::Vector3f center_f_body;
+    float center_u,
+        center_v;  ///< projected contour point when the line was sampled
+    float normal_u, normal_v;  ///< unit image normal, outwards
+    float delta_r;  ///< line midpoint minus contour point, pixels along the
+                    ///< normal
+    float normal_component_to_scale;  ///< |major normal component| / scale
+    float mean;               ///< distribution mean, segments from the midpoint
+    float measured_variance;  ///< distribution variance, segments^2
+    std::array<float, kMaxDistributionLength> distribution;
+  };
+
+  /// Throws Error if options or references are inconsistent (the model is
+  /// of another body, a renderer does not reference the body, ...).
+  RegionModality(std::string name, const Body &body,
+                 const ColorCamera &color_camera,
+                 const RegionModel &region_model, const Options &options = {},
+                 const Extras &extras = {});
+
+  void StartModality(int iteration, int corr_iteration) override;
+  void CalculateCorrespondences(int iteration, int corr_iteration) override;
+  void CalculateGradientAndHessian(int iteration, int corr_iteration,
+                                   int opt_iteration) override;
+  void CalculateResults(int iteration) override;
+  void VisualizeCorrespondences(int save_index) override;
+  void VisualizeOptimization(int save_index) override;
+  void VisualizeResults(int save_index) override;
+
+  std::vector<Renderer *> start_modality_renderers() const override {
+    return Renderers();
+  }
+  std::vector<Renderer *> correspondence_renderers() const override {
+    return Renderers();
+  }
+  std::vector<Renderer *> results_renderers() const override {
+    return Renderers();
+  }
+  std::vector<const Camera *> cameras() const override;
+  ColorHistograms *shared_color_histograms() const override {
+    return extras_.shared_color_histograms;
+  }
+  int n_correspondences() const override {
+    return static_cast<int>(lines_.size());
+  }
+
+  const Options &options() const { return options_; }
+  const RegionModel &region_model() const { return *region_model_; }
+  const ColorCamera &color_camera() const { return *color_camera_; }
+  const ColorHistograms &color_histograms() const { return *histograms_; }
+  const std::vector<Line> &lines() const { return lines_; }
+  /// The predicted contour position on a line at the body's current pose, in
+  /// segments from the line midpoint (the quantity the likelihood models).
+  float PredictedContourPosition(const Line &line) const;
+  /// log of the modality's likelihood at the body's current pose for the
+  /// current lines under the Gaussian approximation (tests, diagnostics).
+  float GaussianLogLikelihood(int corr_iteration) const;
+
+ private:
+  struct Step;  // per correspondence-iteration constants
+  std::vector<Renderer *> Renderers() const;
+  void UpdatePoseVariables();
+  void SetIteration(int corr_iteration);
+  int NumberOfLines(const RegionModel::View &view) const;
+  bool IsLineUnoccludedMeasured(const Eigen::Vector3f &center_f_body,
+                                float depth_offset) const;
+  bool IsLineUnoccludedModeled(float u, float v, float depth,
+                               float depth_offset) const;
+  bool IsRegionSufficient(float u, float v, float normal_u,
+                          float normal_v) const;
+  void DynamicRegionDistances(float u, float v, float normal_u, float normal_v,
+                              float *foreground, float *background) const;
+  bool SampleSegments(Line *line, float *segments_f, float *segments_b) const;
+  void ComputeDistribution(const float *segments_f, const float *segments_b,
+                           Line *line) const;
+  void AddLinePixelColorsToHistograms(bool handle_occlusions);
+  void ShowOrSave(const std::string &title, int save_index,
+                  const cv::Mat &image) const;
+  cv::Mat DrawLinesImage(bool draw_lines) const;
+
+  const ColorCamera *color_camera_;
+  const RegionModel *region_model_;
+  Options options_;
+  Extras extras_;
+  std::unique_ptr<ColorHistograms> own_histograms_;
+  ColorHistograms *histograms_;
+  float max_contour_length_ = 0.0f;
+
+  // Lookup tables and constants.
+  std::array<float, kMaxFunctionLength> function_f_{}, function_b_{};
+  int line_length_in_segments_ = 0;
+  float min_expected_variance_ = 0.0f;
+
+  // Per iteration.
+  int scale_ = 1;
+  int line_length_ = 0;    // pixels
+  float variance_ = 1.0f;  // user standard deviation squared, pixels^2
+
+  // Per pose.
+  Transform3fA body2camera_pose_ = Transform3fA::Identity();
+  Transform3fA body2depth_camera_pose_ = Transform3fA::Identity();
+  int first_iteration_ = 0;
+
+  std::vector<Line> lines_;
+  std::vector<uint8_t> line_valid_;
+};
+
+}  // namespace kinetrack
+
+#endif  // KINETRACK_MODALITY_REGION_MODALITY_H_

@@ -1,0 +1,803 @@
+// SPDX-License-Identifier: MIT
+// Notation: a correspondence line is sampled along the major axis of its
+// image normal with `scale` pixels per segment; positions along the line are
+// measured in segments from the line's midpoint, outwards positive. The
+// likelihood models the contour position on each line (SRT3D, Stoiber et al.,
+// IJCV 2022).
+#include <kinetrack/core/error.h>
+#include <kinetrack/core/lie.h>
+#include <kinetrack/core/logging.h>
+#include <kinetrack/modality/region_modality.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <opencv2/imgproc.hpp>
+
+#include "visualization.h"
+
+namespace kinetrack {
+namespace {
+
+constexpr int kMaxOcclusionStrides =
+    5;                             // samples per side of the occlusion window
+constexpr int kRegionStrides = 5;  // samples per side for region checking
+constexpr float kRegionOffset =
+    2.0f;  // focused pixels skipped next to the contour
+
+template <typename T>
+T ValueForIteration(const std::vector<T> &values, int iteration) {
+  return values[std::min<size_t>(static_cast<size_t>(std::max(iteration, 0)),
+                                 values.size() - 1)];
+}
+
+void Require(bool condition, const char *key, const std::string &reason) {
+  if (!condition) throw Error(reason, {}, key);
+}
+
+}  // namespace
+
+void RegionModalityOptions::Validate() const {
+  Require(n_lines_max >= 1 && n_lines_max <= 100000, "n_lines_max",
+          "must be in 1..100000, got " + std::to_string(n_lines_max));
+  Require(min_continuous_distance >= 0.0f, "min_continuous_distance",
+          "must be >= 0");
+  Require(function_length >= 2 &&
+              function_length <= RegionModality::kMaxFunctionLength,
+          "function_length",
+          "must be in 2.." +
+              std::to_string(RegionModality::kMaxFunctionLength) + ", got " +
+              std::to_string(function_length));
+  Require(distribution_length >= 3 &&
+              distribution_length <= RegionModality::kMaxDistributionLength,
+          "distribution_length",
+          "must be in 3.." +
+              std::to_string(RegionModality::kMaxDistributionLength) +
+              ", got " + std::to_string(distribution_length));
+  Require(function_amplitude > 0.0f && function_amplitude < 0.5f,
+          "function_amplitude",
+          "must be in (0, 0.5), got " + std::to_string(function_amplitude));
+  Require(function_slope >= 0.0f, "function_slope", "must be >= 0");
+  Require(learning_rate > 0.0f, "learning_rate", "must be > 0");
+  Require(n_global_iterations >= 0, "n_global_iterations", "must be >= 0");
+  Require(!scales.empty(), "scales", "needs at least one scale");
+  for (int scale : scales)
+    Require(scale >= 1 && scale <= 64, "scales",
+            "every scale must be in 1..64 pixels per segment, got " +
+                std::to_string(scale));
+  Require(!standard_deviations.empty(), "standard_deviations",
+          "needs at least one value");
+  for (float s : standard_deviations)
+    Require(s > 0.0f, "standard_deviations",
+            "every standard deviation must be > 0 pixels");
+  ColorHistograms::Options histogram{n_histogram_bins, learning_rate_f,
+                                     learning_rate_b};
+  try {
+    histogram.Validate();
+  } catch (const Error &error) {
+    const std::string key =
+        error.key() == "n_bins" ? "n_histogram_bins" : error.key();
+    throw Error(error.reason(), {}, key);
+  }
+  Require(unconsidered_line_length >= 0.0f, "unconsidered_line_length",
+          "must be >= 0");
+  Require(max_considered_line_length > 0.0f, "max_considered_line_length",
+          "must be > 0");
+  for (auto [value, key] :
+       {std::pair{measured_depth_offset_radius, "measured_depth_offset_radius"},
+        {measured_occlusion_radius, "measured_occlusion_radius"},
+        {measured_occlusion_threshold, "measured_occlusion_threshold"},
+        {modeled_depth_offset_radius, "modeled_depth_offset_radius"},
+        {modeled_occlusion_radius, "modeled_occlusion_radius"},
+        {modeled_occlusion_threshold, "modeled_occlusion_threshold"}})
+    Require(std::isfinite(value) && value >= 0.0f, key,
+            "must be a distance >= 0 in metres");
+  Require(n_unoccluded_iterations >= 0, "n_unoccluded_iterations",
+          "must be >= 0");
+  Require(min_n_unoccluded_lines >= 0, "min_n_unoccluded_lines",
+          "must be >= 0");
+  visualization.Validate();
+}
+
+RegionModality::RegionModality(std::string name, const Body &body,
+                               const ColorCamera &color_camera,
+                               const RegionModel &region_model,
+                               const Options &options, const Extras &extras)
+    : Modality(std::move(name), body),
+      color_camera_(&color_camera),
+      region_model_(&region_model),
+      options_(options),
+      extras_(extras) {
+  options_.Validate();
+  const std::string who = "region modality '" + this->name() + "'";
+  if (&region_model.body() != &body)
+    throw Error(who + ": its region model '" + region_model.name() +
+                "' belongs to body '" + region_model.body().name() +
+                "', not '" + body.name() + "'");
+  const float max_radius = region_model.options().max_radius_depth_offset;
+  if (extras_.measure_occlusions &&
+      options_.measured_depth_offset_radius > max_radius)
+    throw Error(who + ": exceeds the region model's max_radius_depth_offset (" +
+                    std::to_string(max_radius) + ")",
+                {}, "measured_depth_offset_radius");
+  if (extras_.model_occlusions) {
+    if (options_.modeled_depth_offset_radius > max_radius)
+      throw Error(who +
+                      ": exceeds the region model's max_radius_depth_offset (" +
+                      std::to_string(max_radius) + ")",
+                  {}, "modeled_depth_offset_radius");
+    if (!extras_.model_occlusions->IsBodyReferenced(body.name()))
+      throw Error(who + ": its occlusion renderer '" +
+                  extras_.model_occlusions->name() + "' must reference body '" +
+                  body.name() + "'");
+  }
+  if (extras_.region_checking) {
+    if (extras_.region_checking->id_type() != IDType::kRegion)
+      throw Error(who + ": its region-checking renderer '" +
+                  extras_.region_checking->name() +
+                  "' must render region ids (id_type: 1)");
+    if (!extras_.region_checking->IsBodyReferenced(body.name()))
+      throw Error(who + ": its region-checking renderer '" +
+                  extras_.region_checking->name() + "' must reference body '" +
+                  body.name() + "'");
+  }
+  if (extras_.shared_color_histograms) {
+    histograms_ = extras_.shared_color_histograms;
+  } else {
+    own_histograms_ = std::make_unique<ColorHistograms>(
+        this->name() + "_histograms",
+        ColorHistograms::Options{options_.n_histogram_bins,
+                                 options_.learning_rate_f,
+                                 options_.learning_rate_b});
+    histograms_ = own_histograms_.get();
+  }
+  for (const auto &view : region_model.views())
+    max_contour_length_ = std::max(max_contour_length_, view.contour_length);
+
+  // Smoothed step functions at the segment centres of the window.
+  const int f = options_.function_length;
+  for (int m = 0; m < f; ++m) {
+    const float x = static_cast<float>(m) - 0.5f * static_cast<float>(f - 1);
+    const float step = options_.function_slope == 0.0f
+                           ? static_cast<float>((0.0f < x) - (x < 0.0f))
+                           : std::tanh(x / (2.0f * options_.function_slope));
+    function_f_[m] = 0.5f - options_.function_amplitude * step;
+    function_b_[m] = 1.0f - function_f_[m];
+  }
+  line_length_in_segments_ =
+      options_.function_length + options_.distribution_length - 1;
+  // The narrowest distribution the step function can produce.
+  const float laplace =
+      1.0f / (2.0f * Square(std::atanh(2.0f * options_.function_amplitude)));
+  min_expected_variance_ = std::max(laplace, options_.function_slope);
+  lines_.reserve(options_.n_lines_max);
+  line_valid_.reserve(options_.n_lines_max);
+}
+
+std::vector<Renderer *> RegionModality::Renderers() const {
+  std::vector<Renderer *> renderers;
+  if (extras_.model_occlusions) renderers.push_back(extras_.model_occlusions);
+  if (extras_.region_checking) renderers.push_back(extras_.region_checking);
+  return renderers;
+}
+
+std::vector<const Camera *> RegionModality::cameras() const {
+  std::vector<const Camera *> cameras = {color_camera_};
+  if (extras_.measure_occlusions) cameras.push_back(extras_.measure_occlusions);
+  return cameras;
+}
+
+void RegionModality::UpdatePoseVariables() {
+  body2camera_pose_ =
+      color_camera_->world2camera_pose() * body().body2world_pose();
+  if (extras_.measure_occlusions)
+    body2depth_camera_pose_ = extras_.measure_occlusions->world2camera_pose() *
+                              body().body2world_pose();
+}
+
+void RegionModality::SetIteration(int corr_iteration) {
+  scale_ = ValueForIteration(options_.scales, corr_iteration);
+  line_length_ = line_length_in_segments_ * scale_;
+  variance_ =
+      Square(ValueForIteration(options_.standard_deviations, corr_iteration));
+}
+
+int RegionModality::NumberOfLines(const RegionModel::View &view) const {
+  int n_lines = options_.n_lines_max;
+  if (options_.use_adaptive_coverage) {
+    const float reference = options_.reference_contour_length > 0.0f
+                                ? options_.reference_contour_length
+                                : max_contour_length_;
+    if (reference > 0.0f)
+      n_lines =
+          static_cast<int>(options_.n_lines_max *
+                           std::min(1.0f, view.contour_length / reference));
+  }
+  return std::min(n_lines, static_cast<int>(view.data_points.size()));
+}
+
+// ---------------------------------------------------------------------------
+// Validity checks
+
+bool RegionModality::IsLineUnoccludedMeasured(
+    const Eigen::Vector3f &center_f_body, float depth_offset) const {
+  const DepthCamera &camera = *extras_.measure_occlusions;
+  const Intrinsics &k = camera.intrinsics();
+  const Eigen::Vector3f p = body2depth_camera_pose_ * center_f_body;
+  if (p.z() <= 0.0f) return true;
+  const float u = p.x() * k.f_u / p.z() + k.pp_x,
+              v = p.y() * k.f_v / p.z() + k.pp_y;
+  const float diameter =
+      2.0f * options_.measured_occlusion_radius * k.f_u / p.z();
+  const int stride = static_cast<int>(diameter / kMaxOcclusionStrides + 1.0f);
+  const int rounded = static_cast<int>(diameter / stride + 0.5f) * stride;
+  const int u_min =
+      std::max(static_cast<int>(std::lround(u - 0.5f * rounded)), 0);
+  const int v_min =
+      std::max(static_cast<int>(std::lround(v - 0.5f * rounded)), 0);
+  const int u_max = std::min(u_min + rounded, k.width - 1);
+  const int v_max = std::min(v_min + rounded, k.height - 1);
+  const float min_allowed =
+      (p.z() - depth_offset - options_.measured_occlusion_threshold) /
+      camera.depth_scale();
+  if (min_allowed <= 0.0f) return true;
+  const cv::Mat &image = camera.image();
+  for (int y = v_min; y <= v_max; y += stride) {
+    const uint16_t *row = image.ptr<uint16_t>(y);
+    for (int x = u_min; x <= u_max; x += stride)
+      if (row[x] > 0 && row[x] < min_allowed) return false;
+  }
+  return true;
+}
+
+bool RegionModality::IsLineUnoccludedModeled(float u, float v, float depth,
+                                             float depth_offset) const {
+  const FocusedRenderer &renderer = *extras_.model_occlusions;
+  const VisibilityBuffer &buffer = renderer.buffer();
+  if (buffer.Empty()) return true;
+  const float diameter = 2.0f * options_.modeled_occlusion_radius *
+                         color_camera_->intrinsics().f_u / depth *
+                         renderer.scale();
+  const int stride = static_cast<int>(diameter / kMaxOcclusionStrides + 1.0f);
+  const int rounded = static_cast<int>(diameter / stride + 0.5f) * stride;
+  const Eigen::Vector2f center =
+      renderer.CameraToRendered(Eigen::Vector2f(u, v));
+  const int u_min =
+      std::max(static_cast<int>(std::lround(center.x() - 0.5f * rounded)), 0);
+  const int v_min =
+      std::max(static_cast<int>(std::lround(center.y() - 0.5f * rounded)), 0);
+  const int u_max = std::min(u_min + rounded, buffer.width - 1);
+  const int v_max = std::min(v_min + rounded, buffer.height - 1);
+  float max_inverse_depth = 0.0f;  // nearest rendered surface
+  for (int y = v_min; y <= v_max; y += stride)
+    for (int x = u_min; x <= u_max; x += stride)
+      max_inverse_depth =
+          std::max(max_inverse_depth, buffer.inverse_depth[buffer.Index(x, y)]);
+  if (max_inverse_depth <= 0.0f) return true;
+  return 1.0f / max_inverse_depth >
+         depth - depth_offset - options_.modeled_occlusion_threshold;
+}
+
+bool RegionModality::IsRegionSufficient(float u, float v, float normal_u,
+                                        float normal_v) const {
+  const FocusedSilhouetteRenderer &renderer = *extras_.region_checking;
+  const cv::Mat &image = renderer.focused_silhouette_image();
+  if (image.empty()) return true;
+  const uint8_t region = body().region_id();
+  const float needed =
+      options_.min_continuous_distance * scale_ * renderer.scale();
+  const float stride =
+      std::max((needed - kRegionOffset) / kRegionStrides, 0.0f);
+  const Eigen::Vector2f center =
+      renderer.CameraToRendered(Eigen::Vector2f(u, v));
+  const int size = image.cols;
+  auto id_at = [&](float x, float y, bool *inside) -> uint8_t {
+    const int xi = static_cast<int>(std::lround(x)),
+              yi = static_cast<int>(std::lround(y));
+    *inside = xi >= 0 && yi >= 0 && xi < size && yi < size;
+    return *inside ? image.at<uint8_t>(yi, xi) : 0;
+  };
+  bool inside;
+  for (int i = 0; i <= kRegionStrides;
+       ++i) {  // foreground side: the body's region
+    const float d = kRegionOffset + i * stride;
+    if (id_at(center.x() - d * normal_u, center.y() - d * normal_v, &inside) !=
+            region ||
+        !inside)
+      return false;
+  }
+  for (int i = 0; i <= kRegionStrides;
+       ++i) {  // background side: not the body's region
+    const float d = kRegionOffset + i * stride;
+    const uint8_t id =
+        id_at(center.x() + d * normal_u, center.y() + d * normal_v, &inside);
+    if (!inside) break;
+    if (id == region) return false;
+  }
+  return true;
+}
+
+void RegionModality::DynamicRegionDistances(float u, float v, float normal_u,
+                                            float normal_v, float *foreground,
+                                            float *background) const {
+  const FocusedSilhouetteRenderer &renderer = *extras_.region_checking;
+  const cv::Mat &image = renderer.focused_silhouette_image();
+  if (image.empty()) return;
+  const uint8_t region = body().region_id();
+  const float stride =
+      options_.max_considered_line_length / kRegionStrides;  // camera pixels
+  const Eigen::Vector2f center =
+      renderer.CameraToRendered(Eigen::Vector2f(u, v));
+  const int size = image.cols;
+  const float start = std::max(
+      kRegionOffset / renderer.scale() - options_.unconsidered_line_length,
+      0.0f);
+  const int i_start = static_cast<int>(start / stride + 1.0f);
+  auto id_at = [&](float d, float sign, bool *inside) -> uint8_t {
+    const float focused =
+        (options_.unconsidered_line_length + d) * renderer.scale();
+    const int x =
+        static_cast<int>(std::lround(center.x() + sign * focused * normal_u));
+    const int y =
+        static_cast<int>(std::lround(center.y() + sign * focused * normal_v));
+    *inside = x >= 0 && y >= 0 && x < size && y < size;
+    return *inside ? image.at<uint8_t>(y, x) : 0;
+  };
+  bool inside;
+  for (int i = i_start; i <= kRegionStrides; ++i) {
+    const uint8_t id = id_at(i * stride, -1.0f, &inside);
+    if (!inside || id != region) {
+      *foreground = std::min(*foreground, i == i_start ? 0.0f : stride * i);
+      break;
+    }
+  }
+  for (int i = i_start; i <= kRegionStrides; ++i) {
+    const uint8_t id = id_at(i * stride, 1.0f, &inside);
+    if (!inside) break;
+    if (id == region) {
+      *background = std::min(*background, i == i_start ? 0.0f : stride * i);
+      break;
+    }
+  }
+}
+
+// ---------------------------------------------------------------------------
+// Lines and distributions
+
+bool RegionModality::SampleSegments(Line *line, float *segments_f,
+                                    float *segments_b) const {
+  const cv::Mat &image = color_camera_->image();
+  const int width = image.cols, height = image.rows;
+  const int length = line_length_;
+  const float half = 0.5f * static_cast<float>(length - 1);
+  const bool u_major = std::abs(line->normal_u) >= std::abs(line->normal_v);
+  const float major = u_major ? line->normal_u : line->normal_v;
+  const float minor = u_major ? line->normal_v : line->normal_u;
+  const float center_major = u_major ? line->center_u : line->center_v;
+  const float center_minor = u_major ? line->center_v : line->center_u;
+  const int start = static_cast<int>(std::lround(center_major - half));
+  const int end = start + length - 1;
+  const float slope = minor / major;
+  const float minor_start = center_minor + slope * (start - center_major);
+  const float minor_end = minor_start + slope * (length - 1);
+  const int major_limit = u_major ? width : height,
+            minor_limit = u_major ? height : width;
+  if (start < 0 || end >= major_limit) return false;
+  const int minor_low =
+      static_cast<int>(std::lround(std::min(minor_start, minor_end)));
+  const int minor_high =
+      static_cast<int>(std::lround(std::max(minor_start, minor_end)));
+  if (minor_low < 0 || minor_high >= minor_limit) return false;
+
+  const int n_segments = line_length_in_segments_;
+  std::fill(segments_f, segments_f + n_segments, 1.0f);
+  std::fill(segments_b, segments_b + n_segments, 1.0f);
+  const bool forward = major > 0.0f;  // pixel order runs outwards
+  for (int i = 0; i < length; ++i) {
+    const int a = start + i;
+    const int b = static_cast<int>(std::lround(minor_start + slope * i));
+    const cv::Vec3b &color =
+        u_major ? image.at<cv::Vec3b>(b, a) : image.at<cv::Vec3b>(a, b);
+    float posterior_f, posterior_b;
+    histograms_->GetPosteriors(color, &posterior_f, &posterior_b);
+    const int position = forward ? i : length - 1 - i;
+    const int segment = position / scale_;
+    segments_f[segment] *= posterior_f;
+    segments_b[segment] *= posterior_b;
+  }
+  if (scale_ > 1) {
+    for (int s = 0; s < n_segments; ++s) {
+      const float sum = segments_f[s] + segments_b[s];
+      if (sum > 0.0f) {
+        segments_f[s] /= sum;
+        segments_b[s] /= sum;
+      } else {
+        segments_f[s] = segments_b[s] = 0.5f;
+      }
+    }
+  }
+  line->normal_component_to_scale =
+      std::abs(major) / static_cast<float>(scale_);
+  line->delta_r = (static_cast<float>(start) + half - center_major) / major;
+  return true;
+}
+
+void RegionModality::ComputeDistribution(const float *segments_f,
+                                         const float *segments_b,
+                                         Line *line) const {
+  const int d_length = options_.distribution_length,
+            f_length = options_.function_length;
+  float sum = 0.0f;
+  for (int j = 0; j < d_length; ++j) {
+    float p = 1.0f;
+    for (int m = 0; m < f_length; ++m)
+      p *= segments_f[j + m] * function_f_[m] +
+           segments_b[j + m] * function_b_[m];
+    line->distribution[j] = p;
+    sum += p;
+  }
+  if (!(sum > 0.0f) || !std::isfinite(sum)) {
+    std::fill(line->distribution.begin(), line->distribution.begin() + d_length,
+              1.0f / d_length);
+  } else {
+    const float inverse = 1.0f / sum;
+    for (int j = 0; j < d_length; ++j) line->distribution[j] *= inverse;
+  }
+  float mean = 0.0f;
+  for (int j = 0; j < d_length; ++j) mean += j * line->distribution[j];
+  float variance = 0.0f;
+  for (int j = 0; j < d_length; ++j)
+    variance += Square(j - mean) * line->distribution[j];
+  line->mean = mean - 0.5f * static_cast<float>(d_length - 1);
+  line->measured_variance = std::max(variance, min_expected_variance_);
+}
+
+// ---------------------------------------------------------------------------
+// Phases
+
+void RegionModality::StartModality(int iteration, int /*corr_iteration*/) {
+  first_iteration_ = iteration;
+  UpdatePoseVariables();
+  const bool handle_occlusions = options_.n_unoccluded_iterations == 0;
+  if (!extras_.shared_color_histograms) histograms_->ClearMemory();
+  AddLinePixelColorsToHistograms(handle_occlusions);
+  if (!extras_.shared_color_histograms) histograms_->InitializeHistograms();
+}
+
+void RegionModality::CalculateCorrespondences(int iteration,
+                                              int corr_iteration) {
+  UpdatePoseVariables();
+  SetIteration(corr_iteration);
+  const Intrinsics &k = color_camera_->intrinsics();
+  const RegionModel::View &view =
+      region_model_->GetClosestView(body2camera_pose_);
+  const int n_lines = NumberOfLines(view);
+  const bool model_visible =
+      extras_.model_occlusions &&
+      extras_.model_occlusions->IsBodyVisible(body().name());
+  const bool region_visible =
+      extras_.region_checking &&
+      extras_.region_checking->IsBodyVisible(body().name());
+  const float measured_radius = options_.measured_depth_offset_radius;
+  const float modeled_radius = options_.modeled_depth_offset_radius;
+  const Eigen::Matrix3f rotation = body2camera_pose_.linear();
+
+  for (int attempt = 0; attempt < 2; ++attempt) {
+    const bool handle_occlusions =
+        attempt == 0 &&
+        iteration - first_iteration_ >= options_.n_unoccluded_iterations;
+    lines_.resize(n_lines);
+    line_valid_.assign(n_lines, 0);
+#pragma omp parallel for schedule(static) if (n_lines >= 64)
+    for (int i = 0; i < n_lines; ++i) {
+      const RegionModel::DataPoint &point = view.data_points[i];
+      Line &line = lines_[i];
+      const Eigen::Vector3f center_f_camera =
+          body2camera_pose_ * point.center_f_body;
+      const float z = center_f_camera.z();
+      if (!(z > 0.0f)) continue;
+      const Eigen::Vector2f normal = (rotation * point.normal_f_body).head<2>();
+      if (!(normal.norm() > 1e-6f)) continue;  // contour seen edge-on
+      const Eigen::Vector2f n = normal.normalized();
+      line.center_f_body = point.center_f_body;
+      line.center_u = center_f_camera.x() * k.f_u / z + k.pp_x;
+      line.center_v = center_f_camera.y() * k.f_v / z + k.pp_y;
+      line.normal_u = n.x();
+      line.normal_v = n.y();
+      const float continuous =
+          std::min(point.background_distance, point.foreground_distance) *
+          k.f_u / (z * scale_);
+      if (continuous < options_.min_continuous_distance) continue;
+      const int iu = static_cast<int>(std::lround(line.center_u));
+      const int iv = static_cast<int>(std::lround(line.center_v));
+      if (iu < 0 || iv < 0 || iu >= k.width || iv >= k.height) continue;
+      if (region_visible &&
+          !IsRegionSufficient(line.center_u, line.center_v, n.x(), n.y()))
+        continue;
+      if (handle_occlusions && extras_.measure_occlusions &&
+          !IsLineUnoccludedMeasured(
+              point.center_f_body,
+              region_model_->DepthOffset(view, i, measured_radius)))
+        continue;
+      if (handle_occlusions && model_visible &&
+          !IsLineUnoccludedModeled(
+              line.center_u, line.center_v, z,
+              region_model_->DepthOffset(view, i, modeled_radius)))
+        continue;
+      float segments_f[kMaxFunctionLength + kMaxDistributionLength];
+      float segments_b[kMaxFunctionLength + kMaxDistributionLength];
+      if (!SampleSegments(&line, segments_f, segments_b)) continue;
+      ComputeDistribution(segments_f, segments_b, &line);
+      line_valid_[i] = 1;
+    }
+    // Keep valid lines in model order (deterministic for any thread count).
+    int n_valid = 0;
+    for (int i = 0; i < n_lines; ++i)
+      if (line_valid_[i]) {
+        if (n_valid != i) lines_[n_valid] = lines_[i];
+        ++n_valid;
+      }
+    lines_.resize(n_valid);
+    if (n_valid >= options_.min_n_unoccluded_lines || !handle_occlusions) break;
+  }
+}
+
+float RegionModality::PredictedContourPosition(const Line &line) const {
+  const Intrinsics &k = color_camera_->intrinsics();
+  const Transform3fA body2camera =
+      color_camera_->world2camera_pose() * body().body2world_pose();
+  const Eigen::Vector3f p = body2camera * line.center_f_body;
+  const float u = p.x() * k.f_u / p.z() + k.pp_x;
+  const float v = p.y() * k.f_v / p.z() + k.pp_y;
+  return (line.normal_u * (u - line.center_u) +
+          line.normal_v * (v - line.center_v) - line.delta_r) *
+         line.normal_component_to_scale;
+}
+
+void RegionModality::CalculateGradientAndHessian(int /*iteration*/,
+                                                 int /*corr_iteration*/,
+                                                 int opt_iteration) {
+  UpdatePoseVariables();
+  gradient_.setZero();
+  hessian_.setZero();
+  const Intrinsics &k = color_camera_->intrinsics();
+  const Eigen::Matrix3f rotation = body2camera_pose_.linear();
+  const int d_length = options_.distribution_length;
+  const bool global = opt_iteration < options_.n_global_iterations;
+  Matrix6f hessian = Matrix6f::Zero();
+  for (const Line &line : lines_) {
+    const Eigen::Vector3f p = body2camera_pose_ * line.center_f_body;
+    const float x = p.x(), y = p.y(), z = p.z();
+    if (!(z > 0.0f)) continue;
+    const float fu_z = k.f_u / z, fv_z = k.f_v / z;
+    const float ncs = line.normal_component_to_scale;
+    const float delta =
+        (line.normal_u * (x * fu_z + k.pp_x - line.center_u) +
+         line.normal_v * (y * fv_z + k.pp_y - line.center_v) - line.delta_r) *
+        ncs;
+    float dloglikelihood;
+    if (global) {
+      dloglikelihood = (line.mean - delta) / line.measured_variance;
+    } else {
+      // Finite difference of the log distribution at the predicted position.
+      const int upper =
+          static_cast<int>(std::floor(delta + 0.5f * (d_length + 1)));
+      const int lower = upper - 1;
+      if (upper <= 0 || upper >= d_length) continue;
+      const float p_upper = line.distribution[upper],
+                  p_lower = line.distribution[lower];
+      if (!(p_upper > 0.0f && p_lower > 0.0f)) continue;
+      dloglikelihood = (std::log(p_upper) - std::log(p_lower)) *
+                       options_.learning_rate / line.measured_variance;
+    }
+    // d delta / d (camera point), then through the pose increment.
+    const Eigen::RowVector3f ddelta_dpoint(
+        ncs * line.normal_u * fu_z, ncs * line.normal_v * fv_z,
+        -ncs * (line.normal_u * x * fu_z + line.normal_v * y * fv_z) / z);
+    const Eigen::Vector3f ddelta_dtranslation =
+        (ddelta_dpoint * rotation).transpose();
+    const Eigen::Vector3f ddelta_drotation =
+        Cross(line.center_f_body, ddelta_dtranslation);
+    RowVector6f jacobian;
+    for (int i = 0; i < 3; ++i) {
+      jacobian(i) = ddelta_drotation(i);
+      jacobian(3 + i) = ddelta_dtranslation(i);
+    }
+    // The user's standard deviation (pixels) sets the weight of each line.
+    const float weight = min_expected_variance_ / (ncs * ncs * variance_);
+    if (!std::isfinite(dloglikelihood) || !jacobian.allFinite()) continue;
+    gradient_ += (weight * dloglikelihood) * jacobian.transpose();
+    hessian.noalias() -=
+        (weight / line.measured_variance) * jacobian.transpose() * jacobian;
+  }
+  hessian_ = hessian;
+}
+
+float RegionModality::GaussianLogLikelihood(int corr_iteration) const {
+  const float variance =
+      Square(ValueForIteration(options_.standard_deviations, corr_iteration));
+  float sum = 0.0f;
+  for (const Line &line : lines_) {
+    const float delta = PredictedContourPosition(line);
+    const float ncs = line.normal_component_to_scale;
+    const float weight = min_expected_variance_ / (ncs * ncs * variance);
+    sum -= 0.5f * weight * Square(line.mean - delta) / line.measured_variance;
+  }
+  return sum;
+}
+
+void RegionModality::CalculateResults(int iteration) {
+  UpdatePoseVariables();
+  if (!extras_.shared_color_histograms) histograms_->ClearMemory();
+  AddLinePixelColorsToHistograms(iteration - first_iteration_ >=
+                                 options_.n_unoccluded_iterations);
+  if (!extras_.shared_color_histograms) histograms_->UpdateHistograms();
+}
+
+void RegionModality::AddLinePixelColorsToHistograms(bool handle_occlusions) {
+  const cv::Mat &image = color_camera_->image();
+  const Intrinsics &k = color_camera_->intrinsics();
+  const RegionModel::View &view =
+      region_model_->GetClosestView(body2camera_pose_);
+  const int n_lines = NumberOfLines(view);
+  const bool model_visible =
+      handle_occlusions && extras_.model_occlusions &&
+      extras_.model_occlusions->IsBodyVisible(body().name());
+  const bool region_visible =
+      extras_.region_checking &&
+      extras_.region_checking->IsBodyVisible(body().name());
+  const Eigen::Matrix3f rotation = body2camera_pose_.linear();
+  for (int i = 0; i < n_lines; ++i) {
+    const RegionModel::DataPoint &point = view.data_points[i];
+    const Eigen::Vector3f center_f_camera =
+        body2camera_pose_ * point.center_f_body;
+    const float z = center_f_camera.z();
+    if (!(z > 0.0f)) continue;
+    const float u = center_f_camera.x() * k.f_u / z + k.pp_x;
+    const float v = center_f_camera.y() * k.f_v / z + k.pp_y;
+    const int iu = static_cast<int>(std::lround(u)),
+              iv = static_cast<int>(std::lround(v));
+    if (iu < 0 || iv < 0 || iu >= k.width || iv >= k.height) continue;
+    if (model_visible &&
+        !IsLineUnoccludedModeled(
+            u, v, z,
+            region_model_->DepthOffset(view, i,
+                                       options_.modeled_depth_offset_radius)))
+      continue;
+    if (handle_occlusions && extras_.measure_occlusions &&
+        !IsLineUnoccludedMeasured(
+            point.center_f_body,
+            region_model_->DepthOffset(view, i,
+                                       options_.measured_depth_offset_radius)))
+      continue;
+    const Eigen::Vector2f normal = (rotation * point.normal_f_body).head<2>();
+    if (!(normal.norm() > 1e-6f)) continue;
+    const Eigen::Vector2f n = normal.normalized();
+    float length_f = options_.max_considered_line_length;
+    float length_b = options_.max_considered_line_length;
+    if (region_visible)
+      DynamicRegionDistances(u, v, n.x(), n.y(), &length_f, &length_b);
+    const float pixels_per_meter = k.f_u / z;
+    length_f = std::min(length_f, point.foreground_distance * pixels_per_meter -
+                                      2.0f * options_.unconsidered_line_length);
+    length_b = std::min(length_b, point.background_distance * pixels_per_meter -
+                                      2.0f * options_.unconsidered_line_length);
+    // Walk one pixel along the major axis per step.
+    const float major = std::max(std::abs(n.x()), std::abs(n.y()));
+    const float step_u = n.x() / major, step_v = n.y() / major;
+    const int steps_f = static_cast<int>(length_f * major + 0.5f);
+    const int steps_b = static_cast<int>(length_b * major + 0.5f);
+    float pu = u - n.x() * options_.unconsidered_line_length;
+    float pv = v - n.y() * options_.unconsidered_line_length;
+    for (int s = 0; s < steps_f; ++s, pu -= step_u, pv -= step_v) {
+      const int x = static_cast<int>(std::lround(pu)),
+                y = static_cast<int>(std::lround(pv));
+      if (x < 0 || y < 0 || x >= k.width || y >= k.height) break;
+      histograms_->AddForegroundColor(image.at<cv::Vec3b>(y, x));
+    }
+    pu = u + n.x() * options_.unconsidered_line_length;
+    pv = v + n.y() * options_.unconsidered_line_length;
+    for (int s = 0; s < steps_b; ++s, pu += step_u, pv += step_v) {
+      const int x = static_cast<int>(std::lround(pu)),
+                y = static_cast<int>(std::lround(pv));
+      if (x < 0 || y < 0 || x >= k.width || y >= k.height) break;
+      histograms_->AddBackgroundColor(image.at<cv::Vec3b>(y, x));
+    }
+  }
+}
+
+// ---------------------------------------------------------------------------
+// Visualization
+
+void RegionModality::ShowOrSave(const std::string &title, int save_index,
+                                const cv::Mat &image) const {
+  internal::ShowOrSaveImage(options_.visualization, name() + "_" + title,
+                            save_index, image);
+}
+
+cv::Mat RegionModality::DrawLinesImage(bool draw_lines) const {
+  cv::Mat image = color_camera_->image().clone();
+  const Intrinsics &k = color_camera_->intrinsics();
+  for (const Line &line : lines_) {
+    const Eigen::Vector3f p = body2camera_pose_ * line.center_f_body;
+    const cv::Point2f center(p.x() * k.f_u / p.z() + k.pp_x,
+                             p.y() * k.f_v / p.z() + k.pp_y);
+    if (draw_lines) {
+      const float half =
+          0.5f * line_length_ /
+          std::max(std::abs(line.normal_u), std::abs(line.normal_v));
+      const cv::Point2f direction(line.normal_u * half, line.normal_v * half);
+      cv::line(image, center - direction, center + direction,
+               cv::Scalar(255, 200, 0), 1);
+      const float mean_pixels =
+          (line.mean * scale_) /
+              std::max(std::abs(line.normal_u), std::abs(line.normal_v)) +
+          line.delta_r;
+      cv::circle(image,
+                 cv::Point2f(line.center_u + line.normal_u * mean_pixels,
+                             line.center_v + line.normal_v * mean_pixels),
+                 2, cv::Scalar(0, 0, 255), cv::FILLED);
+    }
+    cv::circle(image, center, 1, cv::Scalar(234, 184, 24), cv::FILLED);
+  }
+  return image;
+}
+
+void RegionModality::VisualizeCorrespondences(int save_index) {
+  if (options_.visualize_lines_correspondence)
+    ShowOrSave("lines_correspondence", save_index, DrawLinesImage(true));
+  if (options_.visualize_points_correspondence)
+    ShowOrSave("color_image_correspondence", save_index, DrawLinesImage(false));
+  if (options_.visualize_points_depth_image_correspondence &&
+      extras_.measure_occlusions) {
+    cv::Mat depth;
+    cv::cvtColor(
+        extras_.measure_occlusions->NormalizedDepthImage(
+            options_.visualization_min_depth, options_.visualization_max_depth),
+        depth, cv::COLOR_GRAY2BGR);
+    ShowOrSave("depth_image_correspondence", save_index, depth);
+  }
+  if (options_.visualize_points_depth_rendering_correspondence &&
+      extras_.model_occlusions) {
+    cv::Mat depth;
+    cv::cvtColor(
+        extras_.model_occlusions->NormalizedDepthImage(
+            options_.visualization_min_depth, options_.visualization_max_depth),
+        depth, cv::COLOR_GRAY2BGR);
+    ShowOrSave("depth_rendering_correspondence", save_index, depth);
+  }
+  if (options_.visualize_points_silhouette_rendering_correspondence &&
+      extras_.region_checking) {
+    cv::Mat silhouette;
+    cv::cvtColor(extras_.region_checking->focused_silhouette_image(),
+                 silhouette, cv::COLOR_GRAY2BGR);
+    ShowOrSave("silhouette_rendering_correspondence", save_index,
+               silhouette * 40);
+  }
+}
+
+void RegionModality::VisualizeOptimization(int save_index) {
+  if (options_.visualize_points_optimization)
+    ShowOrSave("color_image_optimization", save_index, DrawLinesImage(false));
+  if (options_.visualize_points_histogram_image_optimization) {
+    const cv::Mat &color = color_camera_->image();
+    cv::Mat posterior(color.size(), CV_8UC3);
+    for (int v = 0; v < color.rows; ++v)
+      for (int u = 0; u < color.cols; ++u) {
+        float pf, pb;
+        histograms_->GetPosteriors(color.at<cv::Vec3b>(v, u), &pf, &pb);
+        const uint8_t value = static_cast<uint8_t>(255.0f * pf);
+        posterior.at<cv::Vec3b>(v, u) = cv::Vec3b(value, value, value);
+      }
+    ShowOrSave("histogram_image_optimization", save_index, posterior);
+  }
+}
+
+void RegionModality::VisualizeResults(int save_index) {
+  if (options_.visualize_points_result)
+    ShowOrSave("color_image_result", save_index, DrawLinesImage(false));
+  if (options_.visualize_points_histogram_image_result)
+    VisualizeOptimization(save_index);
+}
+
+}  // namespace kinetrack

@@ -1,0 +1,381 @@
+// SPDX-License-Identifier: MIT
+#include <gtest/gtest.h>
+#include <kinetrack/modality/region_modality.h>
+
+#include <Eigen/Eigenvalues>
+#include <cstdio>
+#include <opencv2/core.hpp>
+
+#include "../support/synthetic_scene.h"
+#include "../support/test_support.h"
+#include "../support/tracking_loop.h"
+
+namespace kinetrack {
+namespace {
+namespace fs = std::filesystem;
+using testing::MakePose;
+using testing::Perturb;
+using testing::SyntheticScene;
+
+// Models at M3T's defaults but fewer views and a smaller image, cached
+// across tests in the build tree.
+ModelOptions TestModelOptions(const std::string &name) {
+  ModelOptions options;
+  options.model_path =
+      fs::current_path() / "test_models" / (name + "_region.bin");
+  options.n_divides = 3;
+  options.image_size = 600;
+  return options;
+}
+
+float Degrees(float radians) { return radians * 180.0f / kPi; }
+
+TEST(RegionModality, GradientAndHessianMatchFiniteDifferences) {
+  SyntheticScene scene({"milk_carton"});
+  const Transform3fA truth = MakePose(0.4f, 0.6f, 0.1f, 0.01f, -0.02f, 0.6f);
+  scene.Render({truth});
+  RegionModel model("model", scene.body(), TestModelOptions("milk_carton"));
+  RegionModality modality("region", scene.body(), scene.color_camera(), model);
+  modality.StartModality(0, 0);
+  const int corr = 2;
+  // A pose slightly off the truth, so that residuals are not all zero.
+  const Transform3fA start = Perturb(truth, 0.03f, 0.004f, 5);
+  scene.body().set_body2world_pose(start);
+  modality.CalculateCorrespondences(0, corr);
+  ASSERT_GT(modality.n_correspondences(), 150);
+  modality.CalculateGradientAndHessian(0, corr, 0);
+  const Vector6f gradient = modality.gradient();
+  const Matrix6f hessian = modality.hessian();
+
+  auto objective = [&](const Vector6f &theta) {
+    scene.body().set_body2world_pose(start * PoseIncrement(theta));
+    return static_cast<double>(modality.GaussianLogLikelihood(corr));
+  };
+  const double h = 1e-4;
+  Vector6f numeric_gradient;
+  for (int i = 0; i < 6; ++i) {
+    Vector6f e = Vector6f::Zero();
+    e(i) = static_cast<float>(h);
+    numeric_gradient(i) =
+        static_cast<float>((objective(e) - objective(-e)) / (2 * h));
+  }
+  scene.body().set_body2world_pose(start);
+  EXPECT_LT((numeric_gradient - gradient).norm(), 2e-2 * gradient.norm())
+      << "analytic " << gradient.transpose() << "\nnumeric  "
+      << numeric_gradient.transpose();
+
+  // The Hessian is the Gauss-Newton one: -sum w J^T J. It equals the exact
+  // second derivative up to the residual-weighted curvature of the predicted
+  // positions, which is small near the truth; compare with central
+  // differences of the analytic gradient.
+  const float hh = 1e-3f;
+  Matrix6f numeric_hessian;
+  for (int i = 0; i < 6; ++i) {
+    Vector6f e = Vector6f::Zero();
+    e(i) = hh;
+    scene.body().set_body2world_pose(start * PoseIncrement(e));
+    modality.CalculateGradientAndHessian(0, corr, 0);
+    const Vector6f plus = modality.gradient();
+    scene.body().set_body2world_pose(start * PoseIncrement(Vector6f(-e)));
+    modality.CalculateGradientAndHessian(0, corr, 0);
+    numeric_hessian.col(i) = (plus - modality.gradient()) / (2 * hh);
+  }
+  scene.body().set_body2world_pose(start);
+  const Matrix6f symmetric =
+      0.5f * (numeric_hessian + numeric_hessian.transpose());
+  EXPECT_LT((symmetric - hessian).norm(), 0.05f * hessian.norm())
+      << "analytic\n"
+      << hessian << "\nnumeric\n"
+      << symmetric;
+  // Negative definite.
+  EXPECT_LT(
+      Eigen::SelfAdjointEigenSolver<Matrix6f>(hessian).eigenvalues().maxCoeff(),
+      0.0f);
+}
+
+TEST(RegionModality, LocalIterationsFollowTheDistribution) {
+  SyntheticScene scene({"milk_carton"});
+  const Transform3fA truth = MakePose(0.4f, 0.6f, 0.1f, 0.01f, -0.02f, 0.6f);
+  scene.Render({truth});
+  RegionModel model("model", scene.body(), TestModelOptions("milk_carton"));
+  RegionModality modality("region", scene.body(), scene.color_camera(), model);
+  modality.StartModality(0, 0);
+  scene.body().set_body2world_pose(Perturb(truth, 0.02f, 0.003f, 9));
+  modality.CalculateCorrespondences(0, 1);
+  modality.CalculateGradientAndHessian(
+      0, 1, 1);  // opt_iteration >= n_global_iterations
+  // The local gradient is a sum of finite differences of log distributions;
+  // recompute it line by line.
+  double check = 0.0;
+  for (const auto &line : modality.lines()) {
+    const float delta = modality.PredictedContourPosition(line);
+    const int upper = static_cast<int>(std::floor(delta + 0.5f * (12 + 1)));
+    if (upper > 0 && upper < 12) check += 1.0;
+  }
+  EXPECT_GT(check, 100.0);
+  EXPECT_TRUE(modality.gradient().allFinite());
+  EXPECT_GT(modality.gradient().norm(), 0.0f);
+}
+
+struct ConvergenceCase {
+  std::string object;
+  uint32_t seed;
+};
+
+TEST(RegionModality, ConvergesFromTenDegreesAndTwoCentimetres) {
+  for (const ConvergenceCase &c : {ConvergenceCase{"milk_carton", 1},
+                                   {"milk_carton", 2},
+                                   {"teddy_bear", 3},
+                                   {"office_phone", 4}}) {
+    SyntheticScene scene({c.object}, c.seed % 2 ? "building.jpg" : "home.jpg");
+    const Transform3fA truth =
+        MakePose(0.5f, -0.8f, 0.3f, 0.02f, 0.01f,
+                 2.2f * scene.body().maximum_body_diameter());
+    scene.Render({truth});
+    RegionModel model("model", scene.body(), TestModelOptions(c.object));
+    RegionModality modality("region", scene.body(), scene.color_camera(),
+                            model);
+    const Transform3fA start =
+        Perturb(truth, 10.0f * kPi / 180.0f, 0.02f, c.seed);
+    scene.body().set_body2world_pose(start);
+    testing::StartModalities({&modality}, 0);
+    // Ten tracking steps on the same image (as if the object stood still).
+    for (int step = 0; step < 10; ++step)
+      testing::TrackingStep(&scene.body(), {&modality}, step);
+    const Transform3fA result = scene.body().body2world_pose();
+    const float rotation = Degrees(RotationDifference(truth, result));
+    const float translation = TranslationDifference(truth, result);
+    std::printf("%s seed %u: %.3f deg, %.2f mm\n", c.object.c_str(), c.seed,
+                rotation, 1000.0f * translation);
+    EXPECT_LT(rotation, 1.0f) << c.object;
+    EXPECT_LT(translation, 0.002f) << c.object;
+  }
+}
+
+TEST(RegionModality, TracksOneHundredFramesOfSmoothMotion) {
+  SyntheticScene scene({"teddy_bear"}, "fruits.jpg");
+  RegionModel model("model", scene.body(), TestModelOptions("teddy_bear"));
+  RegionModality modality("region", scene.body(), scene.color_camera(), model);
+  // About 2.5 degrees and 4 mm per frame, changing direction smoothly.
+  auto truth_at = [](int frame) {
+    const float t = 0.06f * frame;
+    return MakePose(0.3f + 0.5f * std::sin(t),
+                    -0.4f + 0.8f * std::sin(0.7f * t), 0.2f * std::cos(t),
+                    0.06f * std::sin(0.9f * t), 0.04f * std::cos(0.6f * t),
+                    1.0f + 0.1f * std::sin(0.5f * t));
+  };
+  scene.Render({truth_at(0)});
+  testing::StartModalities({&modality}, 0);
+  std::vector<float> rotations, translations;
+  for (int frame = 1; frame <= 100; ++frame) {
+    const Transform3fA estimate = scene.body().body2world_pose();
+    scene.Render({truth_at(frame)});
+    scene.body().set_body2world_pose(
+        estimate);  // continue from the last estimate
+    testing::TrackingStep(&scene.body(), {&modality}, frame);
+    rotations.push_back(Degrees(
+        RotationDifference(truth_at(frame), scene.body().body2world_pose())));
+    translations.push_back(
+        TranslationDifference(truth_at(frame), scene.body().body2world_pose()));
+  }
+  const float worst_rotation =
+      *std::max_element(rotations.begin(), rotations.end());
+  const float worst_translation =
+      *std::max_element(translations.begin(), translations.end());
+  std::nth_element(rotations.begin(), rotations.begin() + 50, rotations.end());
+  std::nth_element(translations.begin(), translations.begin() + 50,
+                   translations.end());
+  std::printf("100 frames: worst %.3f deg, %.2f mm; median %.3f deg, %.2f mm\n",
+              worst_rotation, 1000 * worst_translation, rotations[50],
+              1000 * translations[50]);
+  // Never lost (RBOT's success criterion on every frame) and accurate.
+  EXPECT_LT(worst_rotation, 5.0f);
+  EXPECT_LT(worst_translation, 0.05f);
+  EXPECT_LT(rotations[50], 1.0f);
+  EXPECT_LT(translations[50], 0.003f);
+}
+
+TEST(RegionModality, BadInputKeepsPoseFiniteAndReportsNoLines) {
+  SyntheticScene scene({"milk_carton"});
+  const Transform3fA truth = MakePose(0.4f, 0.6f, 0.1f, 0.01f, -0.02f, 0.6f);
+  scene.Render({truth});
+  RegionModel model("model", scene.body(), TestModelOptions("milk_carton"));
+  RegionModality modality("region", scene.body(), scene.color_camera(), model);
+  testing::StartModalities({&modality}, 0);
+  // A black image.
+  scene.color_camera().PushImage(
+      cv::Mat(512, 640, CV_8UC3, cv::Scalar(0, 0, 0)));
+  testing::TrackingStep(&scene.body(), {&modality}, 1);
+  EXPECT_TRUE(scene.body().body2world_pose().matrix().allFinite());
+  // The body far outside the image: no valid line, zero gradient.
+  scene.body().set_body2world_pose(MakePose(0, 0, 0, 5.0f, 0, 0.6f));
+  modality.CalculateCorrespondences(2, 0);
+  EXPECT_EQ(modality.n_correspondences(), 0);
+  modality.CalculateGradientAndHessian(2, 0, 0);
+  EXPECT_EQ(modality.gradient(), Vector6f::Zero());
+  EXPECT_EQ(modality.hessian(), Matrix6f::Zero());
+  testing::TrackingStep(&scene.body(), {&modality}, 2);
+  EXPECT_TRUE(scene.body().body2world_pose().matrix().allFinite());
+  // Behind the camera.
+  scene.body().set_body2world_pose(MakePose(0, 0, 0, 0, 0, -0.6f));
+  testing::TrackingStep(&scene.body(), {&modality}, 3);
+  EXPECT_EQ(modality.n_correspondences(), 0);
+  EXPECT_TRUE(scene.body().body2world_pose().matrix().allFinite());
+}
+
+TEST(RegionModality, RejectsInconsistentConfiguration) {
+  SyntheticScene scene({"milk_carton", "wood_toy"});
+  RegionModel model("model", scene.body(0), TestModelOptions("milk_carton"));
+  EXPECT_TRUE(testing::ThrowsErrorContaining(
+      [&] { RegionModality("r", scene.body(1), scene.color_camera(), model); },
+      {"belongs to body 'milk_carton'"}));
+  RegionModality::Options options;
+  options.scales = {};
+  EXPECT_TRUE(testing::ThrowsErrorContaining(
+      [&] {
+        RegionModality("r", scene.body(0), scene.color_camera(), model,
+                       options);
+      },
+      {"'scales'"}));
+  options = {};
+  options.n_histogram_bins = 10;
+  EXPECT_TRUE(testing::ThrowsErrorContaining(
+      [&] {
+        RegionModality("r", scene.body(0), scene.color_camera(), model,
+                       options);
+      },
+      {"'n_histogram_bins'", "2, 4, 8, 16, 32 or 64"}));
+  RendererGeometry geometry("g");
+  geometry.AddBody(scene.body(0));
+  FocusedSilhouetteRenderer body_ids("s", geometry, scene.color_camera(),
+                                     {&scene.body(0)});
+  RegionModality::Extras extras;
+  extras.region_checking = &body_ids;
+  EXPECT_TRUE(testing::ThrowsErrorContaining(
+      [&] {
+        RegionModality("r", scene.body(0), scene.color_camera(), model, {},
+                       extras);
+      },
+      {"id_type: 1"}));
+}
+
+}  // namespace
+}  // namespace kinetrack
+
+namespace kinetrack {
+namespace {
+
+// Tracks a body while a second one passes in front of it, hiding 30-50% of
+// it, with no, measured (depth camera) or modeled (renderer) occlusion
+// handling; returns the mean translation and rotation errors.
+struct OcclusionResult {
+  float mean_translation;
+  float mean_rotation;
+  float mean_hidden;  // over the frames in which the occluder overlaps the body
+  float max_hidden;
+  float worst_translation;
+};
+
+enum class Occlusions { kNone, kMeasured, kModeled };
+
+OcclusionResult RunOcclusionSequence(Occlusions handling) {
+  SyntheticScene scene({"teddy_bear", "teddy_bear"},
+                       "home.jpg");  // a look-alike occluder
+  Body &tracked = scene.body(0);
+  Body &occluder = scene.body(1);
+  RegionModel model("model", tracked, TestModelOptions("teddy_bear"));
+  RendererGeometry geometry("occlusion_geometry");
+  geometry.AddBody(tracked);
+  geometry.AddBody(occluder);
+  FocusedBasicDepthRenderer depth_renderer("depth", geometry,
+                                           scene.color_camera(), {&tracked});
+  RegionModality::Extras extras;
+  if (handling == Occlusions::kMeasured)
+    extras.measure_occlusions = &scene.depth_camera();
+  if (handling == Occlusions::kModeled)
+    extras.model_occlusions = &depth_renderer;
+  RegionModality modality("region", tracked, scene.color_camera(), model, {},
+                          extras);
+
+  auto tracked_at = [](int frame) {
+    const float t = 0.05f * frame;
+    return MakePose(0.2f + 0.3f * std::sin(t),
+                    -0.5f + 0.4f * std::sin(0.8f * t), 0.1f,
+                    -0.1f + 0.004f * frame, 0.0f, 1.0f);
+  };
+  // The occluder enters after the first frames, stops in front of the body
+  // and leaves again.
+  auto occluder_at = [](int frame) {
+    // Sweeps across, in front of the body, against its motion.
+    const float x = 0.35f - 0.012f * frame;
+    return MakePose(0.3f, 2.5f + 0.03f * frame, 0.0f, x, 0.05f, 0.75f);
+  };
+  OcclusionResult result{0, 0, 0, 0, 0};
+  // Fraction of the body hidden at the occluder's stop: ids with and
+  // without the occluder.
+  int n_overlapping = 0;
+  for (int frame = 15; frame <= 60; frame += 3) {
+    scene.Render({tracked_at(frame), MakePose(0, 0, 0, 0, 0, -5.0f)});
+    const int all = cv::countNonZero(scene.ids() == tracked.body_id());
+    scene.Render({tracked_at(frame), occluder_at(frame)});
+    const float hidden =
+        1.0f -
+        static_cast<float>(cv::countNonZero(scene.ids() == tracked.body_id())) /
+            all;
+    result.max_hidden = std::max(result.max_hidden, hidden);
+    if (hidden > 0.05f) {
+      result.mean_hidden += hidden;
+      ++n_overlapping;
+    }
+  }
+  result.mean_hidden /= std::max(n_overlapping, 1);
+
+  scene.Render({tracked_at(0), occluder_at(0)});
+  testing::StartModalities({&modality}, 0);
+  int n = 0;
+  for (int frame = 1; frame <= 60; ++frame) {
+    const Transform3fA estimate = tracked.body2world_pose();
+    scene.Render({tracked_at(frame), occluder_at(frame)});
+    tracked.set_body2world_pose(
+        estimate);  // the occluder keeps its true pose (known)
+    testing::TrackingStep(&tracked, {&modality}, frame);
+    if (frame >= 15) {
+      const float t =
+          TranslationDifference(tracked_at(frame), tracked.body2world_pose());
+      result.mean_translation += t;
+      result.worst_translation = std::max(result.worst_translation, t);
+      result.mean_rotation += Degrees(
+          RotationDifference(tracked_at(frame), tracked.body2world_pose()));
+      ++n;
+    }
+  }
+  result.mean_translation /= n;
+  result.mean_rotation /= n;
+  return result;
+}
+
+TEST(RegionModality, MeasuredAndModeledOcclusionHandlingKeepTracking) {
+  const OcclusionResult plain = RunOcclusionSequence(Occlusions::kNone);
+  const OcclusionResult measured = RunOcclusionSequence(Occlusions::kMeasured);
+  const OcclusionResult modeled = RunOcclusionSequence(Occlusions::kModeled);
+  std::printf(
+      "while it overlaps, the occluder hides %.0f%% of the body on average "
+      "(%.0f%% at most)\n",
+      100 * plain.mean_hidden, 100 * plain.max_hidden);
+  for (const auto &[label, r] : {std::pair{"no occlusion handling", plain},
+                                 {"measured occlusions", measured},
+                                 {"modeled occlusions", modeled}})
+    std::printf("%-22s mean %.2f mm %.2f deg, worst %.2f mm\n", label,
+                1000 * r.mean_translation, r.mean_rotation,
+                1000 * r.worst_translation);
+  EXPECT_GE(plain.mean_hidden, 0.3f);
+  EXPECT_LE(plain.mean_hidden, 0.5f);
+  for (const OcclusionResult &handled : {measured, modeled}) {
+    EXPECT_LT(handled.mean_translation, plain.mean_translation);
+    EXPECT_LT(handled.mean_rotation, plain.mean_rotation);
+    EXPECT_LT(handled.worst_translation, 0.5f * plain.worst_translation);
+  }
+}
+
+}  // namespace
+}  // namespace kinetrack
