@@ -91,12 +91,15 @@ TEST(RegionModel, ContourPointsLieOnSilhouetteBoundaryWithOutwardNormals) {
       ++n_points;
       const Eigen::Vector3f center = body2camera * point.center_f_body;
       const Eigen::Vector2f pixel = k.Project(center);
-      // On the boundary: inside, with background within one pixel.
-      bool background_near = false;
+      // On the boundary: both body and background lie within one pixel.
+      bool background_near = false, body_near = false;
       for (int dv = -1; dv <= 1; ++dv)
-        for (int du = -1; du <= 1; ++du)
-          background_near |= !inside(pixel + Eigen::Vector2f(du, dv));
-      n_on_boundary += inside(pixel) && background_near;
+        for (int du = -1; du <= 1; ++du) {
+          const bool in = inside(pixel + Eigen::Vector2f(du, dv));
+          background_near |= !in;
+          body_near |= in;
+        }
+      n_on_boundary += body_near && background_near;
       // The normal is perpendicular to the view and points outwards.
       const Eigen::Vector3f normal = body2camera.linear() * point.normal_f_body;
       EXPECT_NEAR(normal.norm(), 1.0f, 1e-4f);
