@@ -45,11 +45,15 @@ kinetrack_add_library(modality
   PUBLIC_DEPS kinetrack::model
   PRIVATE_DEPS opencv_imgproc opencv_highgui ${KINETRACK_OPENMP_TARGET})
 
+kinetrack_add_library(optim
+  SOURCES optim/link.cpp optim/constraint.cpp optim/optimizer.cpp
+  PUBLIC_DEPS kinetrack::modality)
+
 # The umbrella target users link: kinetrack::kinetrack.
 add_library(kinetrack_umbrella INTERFACE)
 add_library(kinetrack::kinetrack ALIAS kinetrack_umbrella)
 target_link_libraries(kinetrack_umbrella INTERFACE
   kinetrack::core kinetrack::io kinetrack::geometry kinetrack::camera kinetrack::render
-  kinetrack::model kinetrack::modality)
+  kinetrack::model kinetrack::modality kinetrack::optim)
 set_target_properties(kinetrack_umbrella PROPERTIES EXPORT_NAME kinetrack)
 install(TARGETS kinetrack_umbrella EXPORT kinetrackTargets)

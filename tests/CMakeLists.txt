@@ -47,6 +47,12 @@ kinetrack_add_test(kinetrack_modality_tests
   FIXTURES objects
   TIMEOUT 600)
 
+kinetrack_add_test(kinetrack_optim_tests
+  SOURCES optim/optimizer_test.cpp optim/articulated_tracking_test.cpp
+  DEPS kinetrack::optim
+  FIXTURES objects
+  TIMEOUT 600)
+
 # find_package(kinetrack) from an install prefix: install, then build and run
 # a tiny consumer project against it.
 add_test(NAME install.consumer_project

@@ -1,0 +1,117 @@
+// SPDX-License-Identifier: MIT
+// Constraints between two links: joint frames fixed in each link's frame
+// must coincide in the constrained directions. Hard constraints are enforced
+// exactly in each linear system (closed kinematic chains stay closed); soft
+// constraints pull only beyond a tolerance.
+#ifndef KINETRACK_OPTIM_CONSTRAINT_H_
+#define KINETRACK_OPTIM_CONSTRAINT_H_
+
+#include <kinetrack/optim/link.h>
+
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace kinetrack {
+
+/// M3T's Constraint keys.
+struct ConstraintOptions {
+  /// Constrained directions of joint 2 relative to joint 1: rotation x, y,
+  /// z; translation x, y, z (joint 1 frame).
+  std::vector<bool> constraint_directions = {true, true, true,
+                                             true, true, true};
+  Transform3fA body12joint1_pose =
+      Transform3fA::Identity();  ///< link 1 frame in joint 1
+  Transform3fA body22joint2_pose =
+      Transform3fA::Identity();  ///< link 2 frame in joint 2
+
+  void Validate() const;
+  template <typename Visitor>
+  void Visit(Visitor &v) {
+    v.Optional("constraint_directions", &constraint_directions);
+    v.Optional("body12joint1_pose", &body12joint1_pose);
+    v.Optional("body22joint2_pose", &body22joint2_pose);
+  }
+};
+
+/// M3T's SoftConstraint keys.
+struct SoftConstraintOptions : ConstraintOptions {
+  float standard_deviation_rotation = 0.05f;      ///< rad, beyond the tolerance
+  float standard_deviation_translation = 0.002f;  ///< m, beyond the tolerance
+  float max_distance_rotation = 0.0f;     ///< rad inside which it does nothing
+  float max_distance_translation = 0.0f;  ///< m inside which it does nothing
+
+  void Validate() const;
+  template <typename Visitor>
+  void Visit(Visitor &v) {
+    ConstraintOptions::Visit(v);
+    v.Optional("standard_deviation_rotation", &standard_deviation_rotation);
+    v.Optional("standard_deviation_translation",
+               &standard_deviation_translation);
+    v.Optional("max_distance_rotation", &max_distance_rotation);
+    v.Optional("max_distance_translation", &max_distance_translation);
+  }
+};
+
+/// The relative pose error of two joint frames and its derivatives with
+/// respect to twists of the two links (in the links' frames).
+struct ConstraintError {
+  Vector6f error;    ///< rotation vector, translation of joint 2 in joint 1
+  Matrix6f d_link1;  ///< d error / d twist of link 1
+  Matrix6f d_link2;  ///< d error / d twist of link 2
+};
+
+class Constraint {
+ public:
+  using Options = ConstraintOptions;
+  Constraint(std::string name, Link &link1, Link &link2,
+             const Options &options = {});
+  static std::unique_ptr<Constraint> FromMetafile(
+      const std::string &name, const std::filesystem::path &path, Link &link1,
+      Link &link2);
+  const std::string &name() const { return name_; }
+  Link &link1() const { return *link1_; }
+  Link &link2() const { return *link2_; }
+  const Options &options() const { return options_; }
+  int n_constrained_directions() const;
+  ConstraintError Evaluate() const;
+
+ private:
+  std::string name_;
+  Link *link1_, *link2_;
+  Options options_;
+};
+
+class SoftConstraint {
+ public:
+  using Options = SoftConstraintOptions;
+  SoftConstraint(std::string name, Link &link1, Link &link2,
+                 const Options &options = {});
+  static std::unique_ptr<SoftConstraint> FromMetafile(
+      const std::string &name, const std::filesystem::path &path, Link &link1,
+      Link &link2);
+  const std::string &name() const { return name_; }
+  Link &link1() const { return *link1_; }
+  Link &link2() const { return *link2_; }
+  const Options &options() const { return options_; }
+  ConstraintError Evaluate() const;
+
+ private:
+  std::string name_;
+  Link *link1_, *link2_;
+  Options options_;
+};
+
+/// The error of joint frames `body12joint1` (in link 1) and `body22joint2`
+/// (in link 2) and its Jacobians.
+ConstraintError EvaluateJointError(const Link &link1, const Link &link2,
+                                   const Transform3fA &body12joint1_pose,
+                                   const Transform3fA &body22joint2_pose);
+
+/// Adjoint of a rigid transformation a2b for twists [w; v]: twist_b =
+/// Adjoint(a2b) * twist_a.
+Matrix6f Adjoint(const Transform3fA &a2b_pose);
+
+}  // namespace kinetrack
+
+#endif  // KINETRACK_OPTIM_CONSTRAINT_H_
