@@ -42,6 +42,7 @@ kinetrack_add_library(model
 
 kinetrack_add_library(modality
   SOURCES modality/color_histograms.cpp modality/visualization.cpp modality/region_modality.cpp
+          modality/depth_modality.cpp
   PUBLIC_DEPS kinetrack::model
   PRIVATE_DEPS opencv_imgproc opencv_highgui ${KINETRACK_OPENMP_TARGET})
 

@@ -5,7 +5,8 @@ include(GoogleTest)
 set(KINETRACK_TEST_DATA_DIR "${PROJECT_BINARY_DIR}/test_data")
 set(KINETRACK_TEST_OBJECTS_DIR "${KINETRACK_TEST_DATA_DIR}/objects")
 
-add_library(kinetrack_test_support STATIC support/test_support.cpp support/synthetic_scene.cpp)
+add_library(kinetrack_test_support STATIC support/test_support.cpp support/synthetic_scene.cpp
+            support/cao_mesh.cpp)
 target_link_libraries(kinetrack_test_support PUBLIC kinetrack::render GTest::gtest
                       PRIVATE opencv_imgcodecs)
 target_include_directories(kinetrack_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
@@ -42,7 +43,7 @@ kinetrack_add_test(kinetrack_model_tests
   FIXTURES objects)
 
 kinetrack_add_test(kinetrack_modality_tests
-  SOURCES modality/region_modality_test.cpp
+  SOURCES modality/region_modality_test.cpp modality/depth_modality_test.cpp
   DEPS kinetrack::modality
   FIXTURES objects
   TIMEOUT 600)

@@ -1,8 +1,10 @@
 // SPDX-License-Identifier: MIT
 #include <kinetrack/core/error.h>
+#include <kinetrack/core/types.h>
 #include <kinetrack/render/synthetic_view.h>
 
 #include <opencv2/imgproc.hpp>
+#include <random>
 
 namespace kinetrack {
 
@@ -68,6 +70,47 @@ void SyntheticViewRenderer::Render(const Transform3fA &camera2world_pose,
     if (depth) *depth = native_->DepthImage();
     if (ids) *ids = native_->silhouette_image().clone();
   }
+}
+
+cv::Mat SimulateDepthSensor(const cv::Mat &depth_metres,
+                            const DepthNoiseOptions &options, uint32_t seed) {
+  if (depth_metres.type() != CV_32FC1)
+    throw Error("SimulateDepthSensor expects CV_32FC1 metric depth");
+  std::mt19937 generator(seed);
+  std::normal_distribution<float> normal(0.0f, 1.0f);
+  std::uniform_real_distribution<float> uniform(0.0f, 1.0f);
+  cv::Mat out(depth_metres.size(), CV_16UC1, cv::Scalar(0));
+  const int rows = depth_metres.rows, cols = depth_metres.cols;
+  for (int v = 0; v < rows; ++v) {
+    const float *row = depth_metres.ptr<float>(v);
+    uint16_t *out_row = out.ptr<uint16_t>(v);
+    for (int u = 0; u < cols; ++u) {
+      const float z = row[u];
+      // Draw every random number for every pixel, so that the noise of a
+      // pixel does not depend on its neighbours' content.
+      const float noise = normal(generator);
+      const float edge_draw = uniform(generator),
+                  random_draw = uniform(generator);
+      if (z <= 0.0f) continue;
+      bool edge = false;
+      for (const auto &[du, dv] : {std::pair{1, 0}, {-1, 0}, {0, 1}, {0, -1}}) {
+        const int x = u + du, y = v + dv;
+        if (x < 0 || y < 0 || x >= cols || y >= rows) continue;
+        const float neighbour = depth_metres.at<float>(y, x);
+        edge |= neighbour <= 0.0f ||
+                std::abs(neighbour - z) > options.edge_threshold;
+      }
+      if (edge && edge_draw < options.edge_dropout) continue;
+      if (random_draw < options.random_dropout) continue;
+      const float sigma =
+          options.sigma_base + options.sigma_quadratic * Square(z - 0.4f);
+      const float measured = z + sigma * noise;
+      const float value = std::round(measured / options.depth_scale);
+      if (value >= 1.0f && value < 65535.0f)
+        out_row[u] = static_cast<uint16_t>(value);
+    }
+  }
+  return out;
 }
 
 }  // namespace kinetrack

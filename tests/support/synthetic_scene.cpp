@@ -75,7 +75,11 @@ void SyntheticScene::Render(const std::vector<Transform3fA> &true_poses) {
                     &ids_);
   color_camera_->PushImage(color);
   cv::Mat depth_mm;
-  depth_.convertTo(depth_mm, CV_16UC1, 1000.0);
+  if (noise_)
+    depth_mm = SimulateDepthSensor(depth_, *noise_, 1000u + n_renders_);
+  else
+    depth_.convertTo(depth_mm, CV_16UC1, 1000.0);
+  ++n_renders_;
   depth_camera_->PushImage(depth_mm);
 }
 

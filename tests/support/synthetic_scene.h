@@ -9,6 +9,7 @@
 #include <kinetrack/render/synthetic_view.h>
 
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -44,6 +45,8 @@ class SyntheticScene {
   /// origin) into the cameras; afterwards the bodies keep those poses.
   void Render(const std::vector<Transform3fA> &true_poses);
   const cv::Mat &depth_metres() const { return depth_; }
+  /// Depth images get sensor noise (seeded by the render count) when set.
+  void set_depth_noise(const DepthNoiseOptions &noise) { noise_ = noise; }
 
  private:
   std::vector<std::unique_ptr<Body>> bodies_;
@@ -52,6 +55,8 @@ class SyntheticScene {
   std::unique_ptr<ExternalColorCamera> color_camera_;
   std::unique_ptr<ExternalDepthCamera> depth_camera_;
   cv::Mat background_, depth_, ids_;
+  std::optional<DepthNoiseOptions> noise_;
+  uint32_t n_renders_ = 0;
 };
 
 }  // namespace kinetrack::testing

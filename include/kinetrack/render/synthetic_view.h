@@ -45,6 +45,25 @@ class SyntheticViewRenderer {
   cv::Mat shaded_, alpha_;
 };
 
+/// A structured-light / time-of-flight style depth sensor: axial noise that
+/// grows quadratically with distance (Nguyen et al., 3DIMPVT 2012, for the
+/// Kinect: sigma = 1.2 mm + 1.9 mm * (z - 0.4 m)^2 / m^2), lost pixels at
+/// depth discontinuities and random dropouts, quantization to depth_scale.
+struct DepthNoiseOptions {
+  float sigma_base = 0.0012f;       ///< m
+  float sigma_quadratic = 0.0019f;  ///< m per (m - 0.4 m)^2
+  float edge_threshold =
+      0.02f;  ///< m depth step between neighbours that counts as an edge
+  float edge_dropout = 0.7f;     ///< probability of losing a pixel at an edge
+  float random_dropout = 0.02f;  ///< probability of losing any pixel
+  float depth_scale = 0.001f;    ///< m per unit of the output image
+};
+
+/// Noisy CV_16UC1 depth (0 = no measurement) from exact metric depth
+/// (CV_32FC1, 0 = nothing seen), deterministic for a given seed.
+cv::Mat SimulateDepthSensor(const cv::Mat &depth_metres,
+                            const DepthNoiseOptions &options, uint32_t seed);
+
 }  // namespace kinetrack
 
 #endif  // KINETRACK_RENDER_SYNTHETIC_VIEW_H_

@@ -1,0 +1,319 @@
+// SPDX-License-Identifier: MIT
+#include <gtest/gtest.h>
+#include <kinetrack/io/binary_file.h>
+#include <kinetrack/modality/depth_modality.h>
+#include <kinetrack/modality/region_modality.h>
+
+#include <cstdio>
+#include <fstream>
+
+#include "../support/cao_mesh.h"
+#include "../support/synthetic_scene.h"
+#include "../support/test_support.h"
+#include "../support/tracking_loop.h"
+
+namespace kinetrack {
+namespace {
+namespace fs = std::filesystem;
+using testing::MakePose;
+using testing::Perturb;
+using testing::SyntheticScene;
+
+ModelOptions DepthTestModelOptions(const std::string &name) {
+  ModelOptions options;
+  options.model_path =
+      fs::current_path() / "test_models" / (name + "_depth.bin");
+  options.n_divides = 3;
+  options.image_size = 600;
+  return options;
+}
+
+ModelOptions RegionTestModelOptions(const std::string &name) {
+  ModelOptions options = DepthTestModelOptions(name);
+  options.model_path =
+      fs::current_path() / "test_models" / (name + "_region.bin");
+  return options;
+}
+
+float Degrees(float radians) { return radians * 180.0f / kPi; }
+
+TEST(DepthModality, GradientAndHessianMatchFiniteDifferences) {
+  SyntheticScene scene({"kitchen_scale"});
+  const Transform3fA truth = MakePose(0.5f, 0.7f, -0.2f, 0.02f, 0.03f, 0.8f);
+  scene.set_depth_noise(DepthNoiseOptions{});
+  scene.Render({truth});
+  DepthModel model("model", scene.body(),
+                   DepthTestModelOptions("kitchen_scale"));
+  DepthModality modality("depth", scene.body(), scene.depth_camera(), model);
+  const Transform3fA start = Perturb(truth, 0.04f, 0.008f, 3);
+  scene.body().set_body2world_pose(start);
+  const int corr = 1;
+  modality.CalculateCorrespondences(0, corr);
+  ASSERT_GT(modality.n_correspondences(), 150);
+  modality.CalculateGradientAndHessian(0, corr, 0);
+  const Vector6f gradient = modality.gradient();
+  const Matrix6f hessian = modality.hessian();
+  auto objective = [&](const Vector6f &theta) {
+    scene.body().set_body2world_pose(start * PoseIncrement(theta));
+    return static_cast<double>(modality.LogLikelihood(corr));
+  };
+  const double h = 1e-4;
+  Vector6f numeric;
+  for (int i = 0; i < 6; ++i) {
+    Vector6f e = Vector6f::Zero();
+    e(i) = static_cast<float>(h);
+    numeric(i) = static_cast<float>((objective(e) - objective(-e)) / (2 * h));
+  }
+  EXPECT_LT((numeric - gradient).norm(), 1e-2f * gradient.norm())
+      << "analytic " << gradient.transpose() << "\nnumeric  "
+      << numeric.transpose();
+  // Gauss-Newton Hessian against central differences of the gradient: they
+  // differ by residual times curvature of the point-to-plane distance, small
+  // near a fit.
+  const float hh = 1e-3f;
+  Matrix6f numeric_hessian;
+  for (int i = 0; i < 6; ++i) {
+    Vector6f e = Vector6f::Zero();
+    e(i) = hh;
+    scene.body().set_body2world_pose(start * PoseIncrement(e));
+    modality.CalculateGradientAndHessian(0, corr, 0);
+    const Vector6f plus = modality.gradient();
+    scene.body().set_body2world_pose(start * PoseIncrement(Vector6f(-e)));
+    modality.CalculateGradientAndHessian(0, corr, 0);
+    numeric_hessian.col(i) = (plus - modality.gradient()) / (2 * hh);
+  }
+  const Matrix6f symmetric =
+      0.5f * (numeric_hessian + numeric_hessian.transpose());
+  EXPECT_LT((symmetric - hessian).norm(), 0.05f * hessian.norm())
+      << "analytic\n"
+      << hessian << "\nnumeric\n"
+      << symmetric;
+}
+
+TEST(DepthModality, ConvergesOnNoisyDepthFromTenDegreesAndThreeCentimetres) {
+  for (const auto &[object, seed] :
+       {std::pair{"kitchen_scale", 1u}, {"teddy_bear", 2u}, {"old_jar", 3u}}) {
+    SyntheticScene scene({object});
+    scene.set_depth_noise(DepthNoiseOptions{});
+    const Transform3fA truth =
+        MakePose(0.6f, -0.5f, 0.2f, 0.01f, -0.02f,
+                 2.0f * scene.body().maximum_body_diameter());
+    scene.Render({truth});
+    DepthModel model("model", scene.body(), DepthTestModelOptions(object));
+    DepthModality modality("depth", scene.body(), scene.depth_camera(), model);
+    scene.body().set_body2world_pose(
+        Perturb(truth, 10.0f * kPi / 180.0f, 0.03f, seed));
+    testing::StartModalities({&modality}, 0);
+    for (int step = 0; step < 4; ++step)
+      testing::TrackingStep(&scene.body(), {&modality}, step);
+    const float rotation =
+        Degrees(RotationDifference(truth, scene.body().body2world_pose()));
+    const float translation =
+        TranslationDifference(truth, scene.body().body2world_pose());
+    std::printf("%s: %.3f deg, %.2f mm\n", object, rotation,
+                1000 * translation);
+    EXPECT_LT(rotation, 1.0f) << object;
+    EXPECT_LT(translation, 0.002f) << object;
+  }
+}
+
+// The RGB-D sequence mbt-depth/castel of the Debian package visp-images-data
+// (a model castle filmed with an Intel SR300). Depth frames are
+// depth_image_NNNN.bin: a little-endian uint32 height and width, then
+// height x width little-endian uint16 values in units of 0.000124987 m (the
+// SR300's depth unit; 0 = no measurement). The depth camera's intrinsics are
+// in chateau_depth.xml (px, py, u0, v0), the initial colour-camera pose of
+// the castle in chateau.0.pos (translation, then axis-angle theta-u), and
+// the colour-to-depth transformation in depth_M_color.txt.
+const fs::path kCastel =
+    "/usr/share/visp-images-data/ViSP-images/mbt-depth/castel";
+
+cv::Mat ReadVispDepth(const fs::path &path) {
+  const std::string bytes = ReadFileToString(path);
+  BinaryReader reader(bytes, path);
+  const uint32_t height = reader.Read<uint32_t>(),
+                 width = reader.Read<uint32_t>();
+  cv::Mat depth(static_cast<int>(height), static_cast<int>(width), CV_16UC1);
+  for (uint32_t v = 0; v < height; ++v)
+    for (uint32_t u = 0; u < width; ++u)
+      depth.at<uint16_t>(v, u) = reader.Read<uint16_t>();
+  return depth;
+}
+
+Eigen::Matrix4f ReadMatrix(const fs::path &path) {
+  std::ifstream in(path);
+  Eigen::Matrix4f m;
+  for (int r = 0; r < 4; ++r)
+    for (int c = 0; c < 4; ++c) in >> m(r, c);
+  return m;
+}
+
+TEST(DepthModality, TracksRealCastleSequenceFromVisp) {
+  if (!fs::exists(kCastel / "castel" / "depth_image_0000.bin"))
+    GTEST_SKIP()
+        << kCastel
+        << " is missing (install visp-images-data; scripts/setup does)";
+  const fs::path dir = testing::CreateTestDir();
+  WriteObjMesh(testing::ReadCaoMesh(kCastel / "chateau.cao"),
+               dir / "castle.obj");
+  Body::Options body_options;
+  body_options.geometry_path = dir / "castle.obj";
+  body_options.geometry_enable_culling = false;  // open CAD surfaces
+  Body castle("castle", body_options);
+  const Intrinsics intrinsics{476.0536193848f,
+                              476.0534973145f,
+                              311.4845581055f,
+                              246.2832336426f,
+                              640,
+                              480};
+  ExternalDepthCamera camera("depth_camera", intrinsics, 0.000124987f);
+  // Initial pose in the depth camera: depth_M_color * color_M_object.
+  std::ifstream pose_file(kCastel / "chateau.0.pos");
+  Eigen::Matrix<float, 6, 1> pose_vector;
+  for (int i = 0; i < 6; ++i) pose_file >> pose_vector(i);
+  Transform3fA color_pose = Transform3fA::Identity();
+  color_pose.translation() = pose_vector.head<3>();
+  color_pose.linear() = ExpSO3<float>(pose_vector.tail<3>());
+  const Transform3fA depth_M_color =
+      PoseFromMatrix(ReadMatrix(kCastel / "depth_M_color.txt"));
+  castle.set_body2world_pose(depth_M_color * color_pose);
+  DepthModel model("castle_model", castle, DepthTestModelOptions("castle"));
+  DepthModality modality("depth", castle, camera, model);
+  std::vector<Transform3fA> trajectory;
+  std::vector<float> residuals;
+  for (int frame = 0;; ++frame) {
+    char name[64];
+    std::snprintf(name, sizeof(name), "depth_image_%04d.bin", frame);
+    if (!fs::exists(kCastel / "castel" / name)) break;
+    camera.PushImage(ReadVispDepth(kCastel / "castel" / name));
+    if (frame == 0) testing::StartModalities({&modality}, 0);
+    testing::TrackingStep(&castle, {&modality}, frame);
+    modality.CalculateCorrespondences(frame, 4);  // residuals at the final pose
+    residuals.push_back(modality.MedianResidual());
+    trajectory.push_back(castle.body2world_pose());
+  }
+  ASSERT_GE(trajectory.size(), 25u);
+  float worst_residual = 0.0f, worst_step_rotation = 0.0f,
+        worst_step_translation = 0.0f;
+  for (size_t i = 0; i < trajectory.size(); ++i) {
+    worst_residual = std::max(worst_residual, residuals[i]);
+    if (i == 0) continue;
+    worst_step_rotation =
+        std::max(worst_step_rotation,
+                 RotationDifference(trajectory[i - 1], trajectory[i]));
+    worst_step_translation =
+        std::max(worst_step_translation,
+                 TranslationDifference(trajectory[i - 1], trajectory[i]));
+  }
+  std::printf(
+      "castel: %zu frames, worst median residual %.2f mm, largest "
+      "frame-to-frame step "
+      "%.2f deg / %.2f mm\n",
+      trajectory.size(), 1000 * worst_residual, Degrees(worst_step_rotation),
+      1000 * worst_step_translation);
+  // The SR300's noise at 0.3 m is about 1 mm and the hand-made CAD model is
+  // accurate to a millimetre or two: a tracked frame fits within 3 mm, a lost
+  // one is off by centimetres.
+  EXPECT_LT(worst_residual, 0.003f);
+  // The castle is filmed by a hand-held camera: no jumps between frames.
+  EXPECT_LT(Degrees(worst_step_rotation), 3.0f);
+  EXPECT_LT(worst_step_translation, 0.01f);
+}
+
+// Region + depth on a noisy RGB-D sequence beats either alone.
+struct SequenceError {
+  float rotation = 0.0f, translation = 0.0f;
+  float add = 0.0f;  // mean distance of the model's vertices (ADD)
+};
+
+SequenceError TrackSequence(bool use_region, bool use_depth) {
+  SyntheticScene scene({"wood_toy"}, "fruits.jpg");
+  scene.set_depth_noise(DepthNoiseOptions{});
+  RegionModel region_model("region_model", scene.body(),
+                           RegionTestModelOptions("wood_toy"));
+  DepthModel depth_model("depth_model", scene.body(),
+                         DepthTestModelOptions("wood_toy"));
+  RegionModality region("region", scene.body(), scene.color_camera(),
+                        region_model);
+  DepthModality depth("depth", scene.body(), scene.depth_camera(), depth_model);
+  std::vector<Modality *> modalities;
+  if (use_region) modalities.push_back(&region);
+  if (use_depth) modalities.push_back(&depth);
+  auto truth_at = [](int frame) {
+    const float t = 0.08f * frame;
+    return MakePose(0.4f + 0.6f * std::sin(t),
+                    -0.3f + 0.9f * std::sin(0.6f * t), 0.3f * std::cos(t),
+                    0.05f * std::sin(0.8f * t), 0.03f * std::cos(0.7f * t),
+                    0.45f + 0.05f * std::sin(t));
+  };
+  scene.Render({truth_at(0)});
+  testing::StartModalities(modalities, 0);
+  SequenceError error;
+  const int n = 40;
+  for (int frame = 1; frame <= n; ++frame) {
+    const Transform3fA estimate = scene.body().body2world_pose();
+    scene.Render({truth_at(frame)});
+    scene.body().set_body2world_pose(estimate);
+    testing::TrackingStep(&scene.body(), modalities, frame);
+    error.rotation += Degrees(RotationDifference(
+                          truth_at(frame), scene.body().body2world_pose())) /
+                      n;
+    error.translation +=
+        TranslationDifference(truth_at(frame), scene.body().body2world_pose()) /
+        n;
+    float add = 0.0f;
+    const auto &vertices = scene.body().mesh().vertices;
+    for (const Eigen::Vector3f &p : vertices)
+      add += (scene.body().body2world_pose() * p - truth_at(frame) * p).norm() /
+             vertices.size();
+    error.add += add / n;
+  }
+  return error;
+}
+
+TEST(DepthModality, FusedWithRegionBeatsEitherAlone) {
+  const SequenceError region = TrackSequence(true, false);
+  const SequenceError depth = TrackSequence(false, true);
+  const SequenceError fused = TrackSequence(true, true);
+  for (const auto &[label, e] : {std::pair{"region only", region},
+                                 {"depth only", depth},
+                                 {"region + depth", fused}})
+    std::printf("%-15s mean error %.3f deg, %.2f mm, ADD %.2f mm\n", label,
+                e.rotation, 1000 * e.translation, 1000 * e.add);
+  // ADD combines rotation and translation errors in one distance.
+  EXPECT_LT(fused.add, region.add);
+  EXPECT_LT(fused.add, depth.add);
+  EXPECT_LT(fused.rotation, region.rotation);
+  EXPECT_LT(fused.rotation, depth.rotation);
+  EXPECT_LT(fused.translation, region.translation);
+}
+
+TEST(DepthModality, InvalidDepthAndBadConfigurationAreHandled) {
+  SyntheticScene scene({"kitchen_scale", "old_jar"});
+  const Transform3fA truth = MakePose(0.5f, 0.7f, -0.2f, 0.02f, 0.03f, 0.8f);
+  scene.Render({truth, MakePose(0, 0, 0, 0, 0, -3)});
+  DepthModel model("model", scene.body(),
+                   DepthTestModelOptions("kitchen_scale"));
+  DepthModality modality("depth", scene.body(), scene.depth_camera(), model);
+  // All depth invalid: no correspondences, zero gradient, finite pose.
+  scene.depth_camera().PushImage(cv::Mat(512, 640, CV_16UC1, cv::Scalar(0)));
+  testing::StartModalities({&modality}, 0);
+  testing::TrackingStep(&scene.body(), {&modality}, 0);
+  EXPECT_EQ(modality.n_correspondences(), 0);
+  EXPECT_EQ(modality.gradient(), Vector6f::Zero());
+  EXPECT_TRUE(
+      testing::PosesNear(truth, scene.body().body2world_pose(), 1e-6f, 1e-6f));
+  EXPECT_TRUE(testing::ThrowsErrorContaining(
+      [&] { DepthModality("d", scene.body(1), scene.depth_camera(), model); },
+      {"belongs to body 'kitchen_scale'"}));
+  DepthModality::Options options;
+  options.considered_distances = {0.05f, -1.0f};
+  EXPECT_TRUE(testing::ThrowsErrorContaining(
+      [&] {
+        DepthModality("d", scene.body(), scene.depth_camera(), model, options);
+      },
+      {"'considered_distances'"}));
+}
+
+}  // namespace
+}  // namespace kinetrack
