@@ -50,11 +50,18 @@ kinetrack_add_library(optim
   SOURCES optim/link.cpp optim/constraint.cpp optim/optimizer.cpp
   PUBLIC_DEPS kinetrack::modality)
 
+kinetrack_add_library(tracker
+  SOURCES tracker/detector.cpp tracker/refiner.cpp tracker/viewer.cpp tracker/tracker.cpp
+          tracker/pose_io.cpp
+  PUBLIC_DEPS kinetrack::optim
+  PRIVATE_DEPS opencv_calib3d opencv_highgui opencv_imgproc)
+
 # The umbrella target users link: kinetrack::kinetrack.
 add_library(kinetrack_umbrella INTERFACE)
 add_library(kinetrack::kinetrack ALIAS kinetrack_umbrella)
 target_link_libraries(kinetrack_umbrella INTERFACE
   kinetrack::core kinetrack::io kinetrack::geometry kinetrack::camera kinetrack::render
-  kinetrack::model kinetrack::modality kinetrack::optim)
+  kinetrack::model kinetrack::modality kinetrack::optim
+  kinetrack::tracker)
 set_target_properties(kinetrack_umbrella PROPERTIES EXPORT_NAME kinetrack)
 install(TARGETS kinetrack_umbrella EXPORT kinetrackTargets)

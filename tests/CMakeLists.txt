@@ -54,6 +54,12 @@ kinetrack_add_test(kinetrack_optim_tests
   FIXTURES objects
   TIMEOUT 600)
 
+kinetrack_add_test(kinetrack_tracker_tests
+  SOURCES tracker/tracker_test.cpp
+  DEPS kinetrack::tracker
+  FIXTURES objects
+  TIMEOUT 600)
+
 # find_package(kinetrack) from an install prefix: install, then build and run
 # a tiny consumer project against it.
 add_test(NAME install.consumer_project

@@ -1,0 +1,110 @@
+// SPDX-License-Identifier: MIT
+// Detectors give a kinematic structure its pose before tracking starts:
+// they set the root link's pose and the optimizer propagates it.
+#ifndef KINETRACK_TRACKER_DETECTOR_H_
+#define KINETRACK_TRACKER_DETECTOR_H_
+
+#include <kinetrack/camera/camera.h>
+#include <kinetrack/optim/optimizer.h>
+
+#include <filesystem>
+#include <memory>
+#include <opencv2/core/types.hpp>
+#include <string>
+#include <vector>
+
+namespace kinetrack {
+
+class Detector {
+ public:
+  virtual ~Detector() = default;
+  /// Sets the structure's pose; false if nothing was detected.
+  virtual bool DetectPoses() = 0;
+  const std::string &name() const { return name_; }
+  Optimizer &optimizer() const { return *optimizer_; }
+
+ protected:
+  Detector(std::string name, Optimizer &optimizer)
+      : name_(std::move(name)), optimizer_(&optimizer) {}
+
+ private:
+  std::string name_;
+  Optimizer *optimizer_;
+};
+
+/// M3T's StaticDetector keys.
+struct StaticDetectorOptions {
+  Transform3fA link2world_pose =
+      Transform3fA::Identity();   ///< required in metafiles
+  bool reset_joint_poses = true;  ///< also restore the joints' configured poses
+
+  void Validate() const;
+  template <typename Visitor>
+  void Visit(Visitor &v) {
+    v.Required("link2world_pose", &link2world_pose);
+    v.Optional("reset_joint_poses", &reset_joint_poses);
+  }
+};
+
+/// Puts the root link at a fixed pose.
+class StaticDetector : public Detector {
+ public:
+  using Options = StaticDetectorOptions;
+  StaticDetector(std::string name, Optimizer &optimizer,
+                 const Options &options);
+  static std::unique_ptr<StaticDetector> FromMetafile(
+      const std::string &name, const std::filesystem::path &path,
+      Optimizer &optimizer);
+  bool DetectPoses() override;
+  const Options &options() const { return options_; }
+  void set_link2world_pose(const Transform3fA &pose) {
+    options_.link2world_pose = pose;
+  }
+
+ private:
+  Options options_;
+};
+
+/// M3T's ManualDetector keys.
+struct ManualDetectorOptions {
+  /// At least four points of the root link's body, in its frame (metres).
+  std::vector<Eigen::Vector3f> reference_points;
+  /// Image showing where the points are, displayed while clicking.
+  std::filesystem::path detector_image_path;
+  bool reset_joint_poses = true;
+
+  void Validate() const;
+  template <typename Visitor>
+  void Visit(Visitor &v) {
+    v.Required("reference_points", &reference_points);
+    v.Optional("detector_image_path", &detector_image_path);
+    v.Optional("reset_joint_poses", &reset_joint_poses);
+  }
+};
+
+/// The user clicks the image positions of the reference points (in order)
+/// in the current color image; the pose follows from PnP. Without a window
+/// the clicks can be supplied with SetClicks (tests, scripted setups).
+class ManualDetector : public Detector {
+ public:
+  using Options = ManualDetectorOptions;
+  ManualDetector(std::string name, Optimizer &optimizer,
+                 const ColorCamera &camera, const Options &options);
+  static std::unique_ptr<ManualDetector> FromMetafile(
+      const std::string &name, const std::filesystem::path &path,
+      Optimizer &optimizer, const ColorCamera &camera);
+  /// Image positions for the next detection, one per reference point.
+  void SetClicks(const std::vector<cv::Point2f> &clicks);
+  bool DetectPoses() override;
+  const Options &options() const { return options_; }
+
+ private:
+  bool CollectClicksInteractively();
+  const ColorCamera *camera_;
+  Options options_;
+  std::vector<cv::Point2f> clicks_;
+};
+
+}  // namespace kinetrack
+
+#endif  // KINETRACK_TRACKER_DETECTOR_H_

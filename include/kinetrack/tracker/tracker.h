@@ -1,0 +1,194 @@
+// SPDX-License-Identifier: MIT
+// The tracker process. Each cycle: update cameras, update subscribers, make
+// link and body poses consistent, then per kinematic structure (optimizer)
+// in state detecting / starting / tracking run the Detecting step
+// (detectors, refiners), the Starting step (renderers, start modalities,
+// initialize shared color histograms) or the Tracking step (n_corr_iterations
+// x [renderers, correspondences, n_update_iterations x (gradients and
+// Hessians, optimization)], then renderers, modality results and histogram
+// updates); then publishers and viewers. See docs/tracker.md.
+#ifndef KINETRACK_TRACKER_TRACKER_H_
+#define KINETRACK_TRACKER_TRACKER_H_
+
+#include <kinetrack/optim/optimizer.h>
+#include <kinetrack/tracker/detector.h>
+#include <kinetrack/tracker/refiner.h>
+#include <kinetrack/tracker/viewer.h>
+
+#include <atomic>
+#include <filesystem>
+#include <map>
+#include <memory>
+#include <set>
+#include <string>
+#include <vector>
+
+namespace kinetrack {
+
+class Tracker;
+
+class Publisher {
+ public:
+  virtual ~Publisher() = default;
+  /// Called once per cycle, after the tracking step.
+  virtual void UpdatePublisher(int iteration, const Tracker &tracker) = 0;
+  const std::string &name() const { return name_; }
+
+ protected:
+  explicit Publisher(std::string name) : name_(std::move(name)) {}
+
+ private:
+  std::string name_;
+};
+
+class Subscriber {
+ public:
+  virtual ~Subscriber() = default;
+  /// Called once per cycle, before detection and tracking; may change
+  /// poses or the tracker's states.
+  virtual void UpdateSubscriber(int iteration, Tracker &tracker) = 0;
+  const std::string &name() const { return name_; }
+
+ protected:
+  explicit Subscriber(std::string name) : name_(std::move(name)) {}
+
+ private:
+  std::string name_;
+};
+
+/// M3T's Tracker keys.
+struct TrackerOptions {
+  int n_corr_iterations = 5;
+  int n_update_iterations = 2;
+  /// Wait for every camera's next image (recorded sequences); otherwise
+  /// cycles run every cycle_duration.
+  bool synchronize_cameras = true;
+  bool start_tracking_after_detection = false;
+  int cycle_duration = 33;  ///< ms per cycle when not synchronized
+  int visualization_time =
+      0;                ///< ms modality visualizations stay (0: until a key)
+  int viewer_time = 1;  ///< ms viewer windows wait for keys (0: until a key)
+
+  void Validate() const;
+  template <typename Visitor>
+  void Visit(Visitor &v) {
+    v.Optional("n_corr_iterations", &n_corr_iterations);
+    v.Optional("n_update_iterations", &n_update_iterations);
+    v.Optional("synchronize_cameras", &synchronize_cameras);
+    v.Optional("start_tracking_after_detection",
+               &start_tracking_after_detection);
+    v.Optional("cycle_duration", &cycle_duration);
+    v.Optional("visualization_time", &visualization_time);
+    v.Optional("viewer_time", &viewer_time);
+  }
+};
+
+/// Everything a tracker drives (non-owning).
+struct TrackerComponents {
+  std::vector<Optimizer *> optimizers;
+  std::vector<Detector *> detectors;
+  std::vector<Refiner *> refiners;
+  std::vector<Publisher *> publishers;
+  std::vector<Subscriber *> subscribers;
+  std::vector<Viewer *> viewers;
+};
+
+enum class TrackingState { kIdle, kDetecting, kStarting, kTracking };
+const char *TrackingStateName(TrackingState state);
+
+/// Time spent in each phase of one cycle, milliseconds.
+struct CycleTimings {
+  double cameras = 0, subscribers = 0, detection = 0, starting = 0;
+  double rendering = 0, correspondences = 0, optimization = 0, results = 0;
+  double publishers = 0, viewers = 0, total = 0;
+};
+
+struct CycleReport {
+  int iteration = 0;
+  bool images_available = true;  ///< false: a camera ran out of images
+  CycleTimings timings;
+  int n_rejected_steps = 0;  ///< optimizer steps that were rejected
+  std::string last_rejection;
+};
+
+/// Why RunTrackerProcess returned.
+enum class StopReason { kQuit, kEndOfSequence, kFrameLimit };
+
+class Tracker {
+ public:
+  using Options = TrackerOptions;
+  /// Throws Error for duplicate or unknown components (a detector of an
+  /// optimizer the tracker does not run, ...).
+  Tracker(std::string name, const TrackerComponents &components,
+          const Options &options = {});
+  static std::unique_ptr<Tracker> FromMetafile(
+      const std::string &name, const std::filesystem::path &path,
+      const TrackerComponents &components);
+
+  /// Runs cycles until quit, the end of a recorded sequence or `max_cycles`
+  /// (< 0: unlimited). Detection and/or tracking start for the named
+  /// optimizers (all if empty) first.
+  StopReason RunTrackerProcess(
+      bool execute_detection, bool start_tracking,
+      const std::vector<std::string> &optimizer_names = {},
+      int max_cycles = -1);
+  /// Safe to call from another thread or a signal handler.
+  void QuitTrackerProcess() { quit_ = true; }
+  bool quit_requested() const { return quit_; }
+
+  /// State changes; names select optimizers (all if empty). Unknown names
+  /// throw Error naming them.
+  /// Detection, followed by tracking if start_tracking_after_detection is set.
+  void ExecuteDetection(const std::vector<std::string> &optimizer_names = {});
+  /// Detection followed by tracking (key x), whatever the option says.
+  void ExecuteDetectionAndStartTracking(
+      const std::vector<std::string> &optimizer_names = {});
+  void StartTracking(const std::vector<std::string> &optimizer_names = {});
+  void StopTracking(const std::vector<std::string> &optimizer_names = {});
+  /// Keys of the viewer windows: t start, s stop, d detect, x detect and
+  /// start, q quit (also upper case). Returns false for other keys.
+  bool HandleKey(int key);
+
+  // One cycle, step by step (RunTrackerProcess calls these in order).
+  /// false if a camera has no new image (end of a recorded sequence).
+  bool UpdateCameras();
+  void UpdateSubscribers(int iteration);
+  void CalculateConsistentPoses();
+  void ExecuteDetectingStep(int iteration);
+  void ExecuteStartingStep(int iteration);
+  void ExecuteTrackingStep(int iteration);
+  void UpdatePublishers(int iteration);
+  void UpdateViewers(int iteration);
+  /// All of the above once, with timings.
+  CycleReport RunCycle(int iteration);
+
+  TrackingState state(const Optimizer &optimizer) const;
+  TrackingState state(const std::string &optimizer_name) const;
+  const std::string &name() const { return name_; }
+  const Options &options() const { return options_; }
+  const TrackerComponents &components() const { return components_; }
+  Optimizer *optimizer(const std::string &name) const;
+  const CycleReport &last_report() const { return report_; }
+  /// Cameras of all modalities, deduplicated.
+  const std::vector<Camera *> &cameras() const { return cameras_; }
+
+ private:
+  std::vector<Optimizer *> Select(const std::vector<std::string> &names) const;
+  std::vector<Optimizer *> InState(TrackingState state) const;
+  void SetState(const std::vector<Optimizer *> &optimizers,
+                TrackingState state);
+  void WaitForKeys(int milliseconds);
+
+  std::string name_;
+  TrackerComponents components_;
+  Options options_;
+  std::map<const Optimizer *, TrackingState> states_;
+  std::set<const Optimizer *> start_after_detection_;
+  std::vector<Camera *> cameras_;
+  std::atomic<bool> quit_{false};
+  CycleReport report_;
+};
+
+}  // namespace kinetrack
+
+#endif  // KINETRACK_TRACKER_TRACKER_H_

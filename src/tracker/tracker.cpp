@@ -1,0 +1,392 @@
+// SPDX-License-Identifier: MIT
+#include <kinetrack/core/error.h>
+#include <kinetrack/core/logging.h>
+#include <kinetrack/core/text.h>
+#include <kinetrack/io/metafile.h>
+#include <kinetrack/modality/color_histograms.h>
+#include <kinetrack/tracker/tracker.h>
+
+#include <algorithm>
+#include <chrono>
+#include <opencv2/highgui.hpp>
+#include <set>
+#include <thread>
+
+namespace kinetrack {
+namespace {
+using Clock = std::chrono::steady_clock;
+double Milliseconds(Clock::time_point since) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - since)
+      .count();
+}
+}  // namespace
+
+const char *TrackingStateName(TrackingState state) {
+  switch (state) {
+    case TrackingState::kIdle:
+      return "idle";
+    case TrackingState::kDetecting:
+      return "detecting";
+    case TrackingState::kStarting:
+      return "starting";
+    case TrackingState::kTracking:
+      return "tracking";
+  }
+  return "unknown";
+}
+
+void TrackerOptions::Validate() const {
+  if (n_corr_iterations < 1 || n_corr_iterations > 100)
+    throw Error("must be in 1..100, got " + std::to_string(n_corr_iterations),
+                {}, "n_corr_iterations");
+  if (n_update_iterations < 1 || n_update_iterations > 100)
+    throw Error("must be in 1..100, got " + std::to_string(n_update_iterations),
+                {}, "n_update_iterations");
+  if (cycle_duration < 0) throw Error("must be >= 0 ms", {}, "cycle_duration");
+  if (visualization_time < 0)
+    throw Error("must be >= 0 ms", {}, "visualization_time");
+  if (viewer_time < 0) throw Error("must be >= 0 ms", {}, "viewer_time");
+}
+
+Tracker::Tracker(std::string name, const TrackerComponents &components,
+                 const Options &options)
+    : name_(std::move(name)), components_(components), options_(options) {
+  options_.Validate();
+  const std::string who = "tracker '" + name_ + "'";
+  std::set<std::string> names;
+  for (const Optimizer *optimizer : components_.optimizers) {
+    if (!names.insert(optimizer->name()).second)
+      throw Error(who + ": optimizer '" + optimizer->name() +
+                  "' is listed twice");
+    states_[optimizer] = TrackingState::kIdle;
+  }
+  auto known = [&](const Optimizer &optimizer) {
+    return states_.count(&optimizer) > 0;
+  };
+  for (const Detector *detector : components_.detectors)
+    if (!known(detector->optimizer()))
+      throw Error(who + ": detector '" + detector->name() +
+                  "' sets optimizer '" + detector->optimizer().name() +
+                  "', which the tracker does not run");
+  for (const Refiner *refiner : components_.refiners)
+    for (const Optimizer *optimizer : refiner->optimizers())
+      if (!known(*optimizer))
+        throw Error(who + ": refiner '" + refiner->name() +
+                    "' refines optimizer '" + optimizer->name() +
+                    "', which the tracker does not run");
+  // The tracker drives every camera its modalities read; modalities hold
+  // read-only views of them, the tracker updates them.
+  for (const Optimizer *optimizer : components_.optimizers)
+    for (const Modality *modality : optimizer->modalities())
+      for (const Camera *camera : modality->cameras())
+        if (std::find(cameras_.begin(), cameras_.end(), camera) ==
+            cameras_.end())
+          cameras_.push_back(const_cast<Camera *>(camera));
+}
+
+std::unique_ptr<Tracker> Tracker::FromMetafile(
+    const std::string &name, const std::filesystem::path &path,
+    const TrackerComponents &components) {
+  return std::make_unique<Tracker>(
+      name, components, ReadOptionsFromMetafile<Options>(path, name));
+}
+
+Optimizer *Tracker::optimizer(const std::string &name) const {
+  for (Optimizer *optimizer : components_.optimizers)
+    if (optimizer->name() == name) return optimizer;
+  return nullptr;
+}
+
+std::vector<Optimizer *> Tracker::Select(
+    const std::vector<std::string> &names) const {
+  if (names.empty()) return components_.optimizers;
+  std::vector<Optimizer *> selected;
+  std::vector<std::string> known;
+  for (const Optimizer *o : components_.optimizers) known.push_back(o->name());
+  for (const std::string &name : names) {
+    Optimizer *found = optimizer(name);
+    if (!found)
+      throw Error("tracker '" + name_ + "' has no optimizer named '" + name +
+                  "'" + DidYouMean(name, known) + "; it has: " + Join(known));
+    selected.push_back(found);
+  }
+  return selected;
+}
+
+std::vector<Optimizer *> Tracker::InState(TrackingState state) const {
+  std::vector<Optimizer *> result;
+  for (Optimizer *optimizer : components_.optimizers)
+    if (states_.at(optimizer) == state) result.push_back(optimizer);
+  return result;
+}
+
+void Tracker::SetState(const std::vector<Optimizer *> &optimizers,
+                       TrackingState state) {
+  for (Optimizer *optimizer : optimizers) states_[optimizer] = state;
+}
+
+TrackingState Tracker::state(const Optimizer &optimizer) const {
+  const auto it = states_.find(&optimizer);
+  if (it == states_.end())
+    throw Error("tracker '" + name_ + "' does not run optimizer '" +
+                optimizer.name() + "'");
+  return it->second;
+}
+
+TrackingState Tracker::state(const std::string &optimizer_name) const {
+  return state(*Select({optimizer_name}).front());
+}
+
+void Tracker::ExecuteDetection(const std::vector<std::string> &names) {
+  const std::vector<Optimizer *> selected = Select(names);
+  SetState(selected, TrackingState::kDetecting);
+  for (const Optimizer *optimizer : selected) {
+    if (options_.start_tracking_after_detection)
+      start_after_detection_.insert(optimizer);
+    else
+      start_after_detection_.erase(optimizer);
+  }
+}
+
+void Tracker::ExecuteDetectionAndStartTracking(
+    const std::vector<std::string> &names) {
+  const std::vector<Optimizer *> selected = Select(names);
+  SetState(selected, TrackingState::kDetecting);
+  for (const Optimizer *optimizer : selected)
+    start_after_detection_.insert(optimizer);
+}
+
+void Tracker::StartTracking(const std::vector<std::string> &names) {
+  SetState(Select(names), TrackingState::kStarting);
+}
+
+void Tracker::StopTracking(const std::vector<std::string> &names) {
+  SetState(Select(names), TrackingState::kIdle);
+}
+
+bool Tracker::HandleKey(int key) {
+  switch (key) {
+    case 't':
+    case 'T':
+      StartTracking();
+      return true;
+    case 's':
+    case 'S':
+      StopTracking();
+      return true;
+    case 'd':
+    case 'D':
+      ExecuteDetection();
+      return true;
+    case 'x':
+    case 'X':
+      ExecuteDetectionAndStartTracking();
+      return true;
+    case 'q':
+    case 'Q':
+      QuitTrackerProcess();
+      return true;
+    default:
+      return false;
+  }
+}
+
+bool Tracker::UpdateCameras() {
+  for (Camera *camera : cameras_) {
+    // A camera delivers its first image when it is built; the first cycle
+    // uses it.
+    if (camera->n_images() == 1 && report_.iteration == 0 &&
+        !camera->image().empty())
+      continue;
+    if (!camera->UpdateImage(options_.synchronize_cameras)) return false;
+  }
+  return true;
+}
+
+void Tracker::UpdateSubscribers(int iteration) {
+  for (Subscriber *subscriber : components_.subscribers)
+    subscriber->UpdateSubscriber(iteration, *this);
+}
+
+void Tracker::CalculateConsistentPoses() {
+  for (Optimizer *optimizer : components_.optimizers)
+    optimizer->CalculateConsistentPoses();
+}
+
+void Tracker::ExecuteDetectingStep(int /*iteration*/) {
+  const std::vector<Optimizer *> detecting = InState(TrackingState::kDetecting);
+  if (detecting.empty()) return;
+  std::vector<Optimizer *> detected;
+  for (Optimizer *optimizer : detecting) {
+    bool found = false;
+    for (Detector *detector : components_.detectors)
+      if (&detector->optimizer() == optimizer) found |= detector->DetectPoses();
+    if (found) detected.push_back(optimizer);
+  }
+  for (Refiner *refiner : components_.refiners) {
+    std::vector<Optimizer *> refined;
+    for (Optimizer *optimizer : detected)
+      if (refiner->Refines(*optimizer)) refined.push_back(optimizer);
+    if (!refined.empty()) refiner->RefinePoses(refined);
+  }
+  for (Optimizer *optimizer : detected)
+    states_[optimizer] = start_after_detection_.count(optimizer)
+                             ? TrackingState::kStarting
+                             : TrackingState::kIdle;
+}
+
+void Tracker::ExecuteStartingStep(int iteration) {
+  const std::vector<Optimizer *> starting = InState(TrackingState::kStarting);
+  if (starting.empty()) return;
+  std::vector<Renderer *> renderers;
+  std::set<ColorHistograms *> shared;
+  for (Optimizer *optimizer : starting) {
+    optimizer->CalculateConsistentPoses();
+    for (Modality *m : optimizer->modalities()) {
+      for (Renderer *r : m->start_modality_renderers()) renderers.push_back(r);
+      if (m->shared_color_histograms())
+        shared.insert(m->shared_color_histograms());
+    }
+  }
+  StartRenderers(renderers);
+  for (ColorHistograms *h : shared) h->ClearMemory();
+  for (Optimizer *optimizer : starting)
+    for (Modality *m : optimizer->modalities()) m->StartModality(iteration, 0);
+  for (ColorHistograms *h : shared) h->InitializeHistograms();
+  SetState(starting, TrackingState::kTracking);
+}
+
+void Tracker::ExecuteTrackingStep(int iteration) {
+  const std::vector<Optimizer *> tracking = InState(TrackingState::kTracking);
+  if (tracking.empty()) return;
+  std::vector<Modality *> modalities;
+  std::vector<Renderer *> correspondence_renderers, results_renderers;
+  std::set<ColorHistograms *> shared;
+  for (Optimizer *optimizer : tracking)
+    for (Modality *m : optimizer->modalities()) {
+      modalities.push_back(m);
+      for (Renderer *r : m->correspondence_renderers())
+        correspondence_renderers.push_back(r);
+      for (Renderer *r : m->results_renderers()) results_renderers.push_back(r);
+      if (m->shared_color_histograms())
+        shared.insert(m->shared_color_histograms());
+    }
+  CycleTimings &t = report_.timings;
+  for (int corr = 0; corr < options_.n_corr_iterations; ++corr) {
+    const int corr_save_index = iteration * options_.n_corr_iterations + corr;
+    for (Optimizer *optimizer : tracking) optimizer->CalculateConsistentPoses();
+    auto start = Clock::now();
+    StartRenderers(correspondence_renderers);
+    t.rendering += Milliseconds(start);
+    start = Clock::now();
+    for (Modality *m : modalities) m->CalculateCorrespondences(iteration, corr);
+    t.correspondences += Milliseconds(start);
+    for (Modality *m : modalities) m->VisualizeCorrespondences(corr_save_index);
+    for (int update = 0; update < options_.n_update_iterations; ++update) {
+      start = Clock::now();
+      for (Modality *m : modalities)
+        m->CalculateGradientAndHessian(iteration, corr, update);
+      for (Optimizer *optimizer : tracking) {
+        const OptimizationSummary summary = optimizer->CalculateOptimization();
+        if (!summary.step_accepted) {
+          ++report_.n_rejected_steps;
+          report_.last_rejection = optimizer->name() + ": " + summary.reason;
+        }
+      }
+      t.optimization += Milliseconds(start);
+      for (Modality *m : modalities)
+        m->VisualizeOptimization(
+            corr_save_index * options_.n_update_iterations + update);
+    }
+  }
+  auto start = Clock::now();
+  StartRenderers(results_renderers);
+  t.rendering += Milliseconds(start);
+  start = Clock::now();
+  for (ColorHistograms *h : shared) h->ClearMemory();
+  for (Modality *m : modalities) m->CalculateResults(iteration);
+  for (ColorHistograms *h : shared) h->UpdateHistograms();
+  t.results += Milliseconds(start);
+  for (Modality *m : modalities) m->VisualizeResults(iteration);
+}
+
+void Tracker::UpdatePublishers(int iteration) {
+  for (Publisher *publisher : components_.publishers)
+    publisher->UpdatePublisher(iteration, *this);
+}
+
+void Tracker::WaitForKeys(int milliseconds) {
+  const int key = cv::waitKey(milliseconds);
+  if (key >= 0) HandleKey(key);
+}
+
+void Tracker::UpdateViewers(int iteration) {
+  bool windows = false;
+  for (Viewer *viewer : components_.viewers) {
+    viewer->UpdateViewer(iteration);
+    windows |= viewer->shows_window();
+  }
+  if (windows) WaitForKeys(options_.viewer_time);
+}
+
+CycleReport Tracker::RunCycle(int iteration) {
+  report_ = CycleReport{};
+  report_.iteration = iteration;
+  CycleTimings &t = report_.timings;
+  const auto cycle_start = Clock::now();
+  auto start = Clock::now();
+  report_.images_available = UpdateCameras();
+  t.cameras = Milliseconds(start);
+  if (!report_.images_available) {
+    t.total = Milliseconds(cycle_start);
+    return report_;
+  }
+  start = Clock::now();
+  UpdateSubscribers(iteration);
+  t.subscribers = Milliseconds(start);
+  CalculateConsistentPoses();
+  start = Clock::now();
+  ExecuteDetectingStep(iteration);
+  t.detection = Milliseconds(start);
+  start = Clock::now();
+  ExecuteStartingStep(iteration);
+  t.starting = Milliseconds(start);
+  ExecuteTrackingStep(iteration);
+  start = Clock::now();
+  UpdatePublishers(iteration);
+  t.publishers = Milliseconds(start);
+  start = Clock::now();
+  UpdateViewers(iteration);
+  t.viewers = Milliseconds(start);
+  t.total = Milliseconds(cycle_start);
+  return report_;
+}
+
+StopReason Tracker::RunTrackerProcess(
+    bool execute_detection, bool start_tracking,
+    const std::vector<std::string> &optimizer_names, int max_cycles) {
+  quit_ = false;
+  if (execute_detection &&
+      (start_tracking || options_.start_tracking_after_detection)) {
+    ExecuteDetectionAndStartTracking(optimizer_names);
+  } else if (execute_detection) {
+    ExecuteDetection(optimizer_names);
+  } else if (start_tracking) {
+    StartTracking(optimizer_names);
+  }
+  for (int iteration = 0; max_cycles < 0 || iteration < max_cycles;
+       ++iteration) {
+    const auto cycle_start = Clock::now();
+    const CycleReport report = RunCycle(iteration);
+    if (!report.images_available) return StopReason::kEndOfSequence;
+    if (quit_) return StopReason::kQuit;
+    if (!options_.synchronize_cameras) {
+      const auto end =
+          cycle_start + std::chrono::milliseconds(options_.cycle_duration);
+      std::this_thread::sleep_until(end);
+    }
+  }
+  return StopReason::kFrameLimit;
+}
+
+}  // namespace kinetrack
