@@ -56,12 +56,16 @@ kinetrack_add_library(tracker
   PUBLIC_DEPS kinetrack::optim
   PRIVATE_DEPS opencv_calib3d opencv_highgui opencv_imgproc)
 
+kinetrack_add_library(config
+  SOURCES config/generator.cpp
+  PUBLIC_DEPS kinetrack::tracker)
+
 # The umbrella target users link: kinetrack::kinetrack.
 add_library(kinetrack_umbrella INTERFACE)
 add_library(kinetrack::kinetrack ALIAS kinetrack_umbrella)
 target_link_libraries(kinetrack_umbrella INTERFACE
   kinetrack::core kinetrack::io kinetrack::geometry kinetrack::camera kinetrack::render
   kinetrack::model kinetrack::modality kinetrack::optim
-  kinetrack::tracker)
+  kinetrack::tracker kinetrack::config)
 set_target_properties(kinetrack_umbrella PROPERTIES EXPORT_NAME kinetrack)
 install(TARGETS kinetrack_umbrella EXPORT kinetrackTargets)

@@ -115,6 +115,26 @@ MetafileReader MetafileReader::Child(const std::string &key) const {
                         entry_name_);
 }
 
+std::vector<MetafileReader> MetafileReader::Items(const std::string &key) const {
+  const cv::FileNode node = Get(key);
+  std::vector<MetafileReader> items;
+  if (node.empty() || node.isNone()) return items;
+  if (node.isMap()) {
+    items.push_back(Child(key));
+    return items;
+  }
+  if (!node.isSeq()) Fail(key, "expected a sequence of entries, found " + Describe(node));
+  int index = 0;
+  for (const cv::FileNode &item : node) {
+    const std::string label = Qualified(key) + "[" + std::to_string(index++) + "]";
+    if (!item.isMap())
+      throw Error("expected an entry with keys such as name: ..., found " + Describe(item), file_,
+                  label);
+    items.push_back(MetafileReader(storage_, item, file_, label + ".", entry_name_));
+  }
+  return items;
+}
+
 std::string MetafileReader::Qualified(const std::string &key) const {
   return key_prefix_ + key;
 }

@@ -50,6 +50,10 @@ class MetafileReader {
 
   /// A reader over the mapping stored under `key` (throws if it is not one).
   MetafileReader Child(const std::string &key) const;
+  /// Readers over the mappings of the sequence stored under `key` (a
+  /// single mapping counts as a sequence of one); `label` prefixes keys in
+  /// messages, e.g. "Body[0].".
+  std::vector<MetafileReader> Items(const std::string &key) const;
 
   const std::filesystem::path &path() const { return file_; }
   std::filesystem::path directory() const { return file_.parent_path(); }

@@ -1,0 +1,94 @@
+// SPDX-License-Identifier: MIT
+// Trackers from YAML in M3T's format: one top-level key per class, each a
+// list of entries with a name, an optional (or required) metafile_path and
+// references to other entries by name. Metafile paths are relative to the
+// file that names them; parameters in metafiles have the code's names.
+// Unknown classes and keys, missing or wrong-kind references, duplicate
+// names and cycles are errors naming the file, the entry and the key.
+#ifndef KINETRACK_CONFIG_GENERATOR_H_
+#define KINETRACK_CONFIG_GENERATOR_H_
+
+#include <kinetrack/camera/camera.h>
+#include <kinetrack/model/depth_model.h>
+#include <kinetrack/model/region_model.h>
+#include <kinetrack/modality/color_histograms.h>
+#include <kinetrack/tracker/tracker.h>
+
+#include <filesystem>
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace kinetrack {
+
+struct GeneratorOptions {
+  /// Reports model generation (name, views done, total).
+  std::function<void(const std::string &model, int done, int total)> model_progress;
+  /// Never open windows (viewers and visualizations save or do nothing).
+  bool headless = false;
+};
+
+/// Owns everything a configuration file describes.
+class ConfiguredTracker {
+ public:
+  Tracker &tracker() const { return *tracker_; }
+  const std::filesystem::path &config_path() const { return config_path_; }
+  Body *body(const std::string &name) const;
+  Optimizer *optimizer(const std::string &name) const;
+  Camera *camera(const std::string &name) const;
+  Viewer *viewer(const std::string &name) const;
+  const std::vector<std::unique_ptr<Body>> &bodies() const { return bodies_; }
+  const std::vector<std::unique_ptr<Camera>> &cameras() const { return cameras_; }
+  const std::vector<std::unique_ptr<Modality>> &modalities() const { return modalities_; }
+  const std::vector<std::unique_ptr<Viewer>> &viewers() const { return viewers_; }
+  const std::vector<std::unique_ptr<RegionModel>> &region_models() const { return region_models_; }
+  const std::vector<std::unique_ptr<DepthModel>> &depth_models() const { return depth_models_; }
+  const std::vector<std::unique_ptr<RendererGeometry>> &renderer_geometries() const {
+    return renderer_geometries_;
+  }
+
+ private:
+  friend class ConfigGenerator;
+  std::filesystem::path config_path_;
+  std::vector<std::unique_ptr<Body>> bodies_;
+  std::vector<std::unique_ptr<ColorHistograms>> color_histograms_;
+  std::vector<std::unique_ptr<RendererGeometry>> renderer_geometries_;
+  std::vector<std::unique_ptr<Camera>> cameras_;
+  std::vector<std::unique_ptr<Renderer>> renderers_;
+  std::vector<std::unique_ptr<RegionModel>> region_models_;
+  std::vector<std::unique_ptr<DepthModel>> depth_models_;
+  std::vector<std::unique_ptr<Modality>> modalities_;
+  std::vector<std::unique_ptr<Link>> links_;
+  std::vector<std::unique_ptr<Constraint>> constraints_;
+  std::vector<std::unique_ptr<SoftConstraint>> soft_constraints_;
+  std::vector<std::unique_ptr<Optimizer>> optimizers_;
+  std::vector<std::unique_ptr<Detector>> detectors_;
+  std::vector<std::unique_ptr<Refiner>> refiners_;
+  std::vector<std::unique_ptr<Publisher>> publishers_;
+  std::vector<std::unique_ptr<Subscriber>> subscribers_;
+  std::vector<std::unique_ptr<Viewer>> viewers_;
+  std::unique_ptr<Tracker> tracker_;
+};
+
+/// Builds the tracker a configuration file describes (exactly one Tracker
+/// entry). Throws Error on any inconsistency.
+std::unique_ptr<ConfiguredTracker> GenerateConfiguredTracker(const std::filesystem::path &path,
+                                                             const GeneratorOptions &options = {});
+
+/// The keys of one configuration class, for documentation and checks.
+struct ConfigClassSchema {
+  std::string name;
+  /// "none", "optional" or "required".
+  std::string metafile;
+  /// Keys of entries in the main file (references), with "name".
+  std::vector<std::string> entry_keys;
+  /// Keys of the metafile.
+  std::vector<std::string> metafile_keys;
+  bool built = true;  ///< false: known class, not part of this build
+};
+std::vector<ConfigClassSchema> ConfigSchema();
+
+}  // namespace kinetrack
+
+#endif  // KINETRACK_CONFIG_GENERATOR_H_
