@@ -1,6 +1,6 @@
 # SPDX-License-Identifier: MIT
 find_package(CLI11 REQUIRED)
-add_executable(kinetrack kinetrack_main.cpp)
+add_executable(kinetrack kinetrack_main.cpp cli_common.cpp track_command.cpp schema_command.cpp)
 target_link_libraries(kinetrack PRIVATE kinetrack::kinetrack CLI11::CLI11)
 target_compile_options(kinetrack PRIVATE ${KINETRACK_WARNING_FLAGS})
 install(TARGETS kinetrack RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

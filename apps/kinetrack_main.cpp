@@ -12,6 +12,8 @@
 #include <filesystem>
 #include <iostream>
 
+#include "commands.h"
+
 namespace fs = std::filesystem;
 using namespace kinetrack;
 
@@ -94,6 +96,23 @@ int main(int argc, char **argv) {
   body->add_option("--name", body_name,
                    "entry name (for INFER_FROM_NAME); default: file stem");
 
+  cli::TrackArguments track_arguments;
+  CLI::App *track = app.add_subcommand(
+      "track", "run the tracker a configuration file describes");
+  track
+      ->add_option("config", track_arguments.config,
+                   "configuration file (.yaml, M3T format)")
+      ->required();
+  track->add_flag("--headless", track_arguments.headless, "never open windows");
+  track->add_option("--frames", track_arguments.frames, "stop after N frames");
+  track->add_option("--poses", track_arguments.poses,
+                    "write poses as JSON lines to this file ('-': stdout)");
+  track->add_option(
+      "--save-overlays", track_arguments.save_overlays,
+      "write images with the estimate overlaid to this directory");
+  CLI::App *schema = app.add_subcommand(
+      "schema", "print every configuration class and key (Markdown)");
+
   fs::path objects_dir = "data/objects";
   CLI::App *demo =
       app.add_subcommand("demo", "the main job on data the project generates");
@@ -112,6 +131,8 @@ int main(int argc, char **argv) {
 
   try {
     if (*body) return RunBody(body_metafile, body_name);
+    if (*track) return cli::RunTrack(track_arguments);
+    if (*schema) return cli::RunSchema();
     if (*demo) return RunDemo(objects_dir);
   } catch (const Error &error) {
     std::fprintf(stderr, "kinetrack: error: %s\n", error.what());

@@ -60,6 +60,13 @@ kinetrack_add_test(kinetrack_tracker_tests
   FIXTURES objects
   TIMEOUT 600)
 
+kinetrack_add_test(kinetrack_config_tests
+  SOURCES config/generator_test.cpp
+  DEPS kinetrack::config
+  FIXTURES objects
+  TIMEOUT 600)
+target_compile_definitions(kinetrack_config_tests PRIVATE KINETRACK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
 # find_package(kinetrack) from an install prefix: install, then build and run
 # a tiny consumer project against it.
 add_test(NAME install.consumer_project

@@ -46,27 +46,48 @@ enum Category : uint32_t {
 
 const char *CategoryName(Category category) {
   switch (category) {
-    case kBody: return "Body";
-    case kRendererGeometry: return "RendererGeometry";
-    case kColorHistograms: return "ColorHistograms";
-    case kColorCamera: return "color camera";
-    case kDepthCamera: return "depth camera";
-    case kCamera: return "camera";
-    case kRenderer: return "renderer";
-    case kFocusedRenderer: return "focused renderer";
-    case kFocusedSilhouetteRenderer: return "FocusedSilhouetteRenderer";
-    case kRegionModel: return "RegionModel";
-    case kDepthModel: return "DepthModel";
-    case kModality: return "modality";
-    case kLink: return "Link";
-    case kConstraint: return "Constraint";
-    case kSoftConstraint: return "SoftConstraint";
-    case kOptimizer: return "Optimizer";
-    case kDetector: return "detector";
-    case kRefiner: return "Refiner";
-    case kPublisher: return "publisher";
-    case kSubscriber: return "subscriber";
-    case kViewer: return "viewer";
+    case kBody:
+      return "Body";
+    case kRendererGeometry:
+      return "RendererGeometry";
+    case kColorHistograms:
+      return "ColorHistograms";
+    case kColorCamera:
+      return "color camera";
+    case kDepthCamera:
+      return "depth camera";
+    case kCamera:
+      return "camera";
+    case kRenderer:
+      return "renderer";
+    case kFocusedRenderer:
+      return "focused renderer";
+    case kFocusedSilhouetteRenderer:
+      return "FocusedSilhouetteRenderer";
+    case kRegionModel:
+      return "RegionModel";
+    case kDepthModel:
+      return "DepthModel";
+    case kModality:
+      return "modality";
+    case kLink:
+      return "Link";
+    case kConstraint:
+      return "Constraint";
+    case kSoftConstraint:
+      return "SoftConstraint";
+    case kOptimizer:
+      return "Optimizer";
+    case kDetector:
+      return "detector";
+    case kRefiner:
+      return "Refiner";
+    case kPublisher:
+      return "publisher";
+    case kSubscriber:
+      return "subscriber";
+    case kViewer:
+      return "viewer";
   }
   return "object";
 }
@@ -86,125 +107,171 @@ struct ClassSpec {
   const char *name;
   Metafile metafile;
   std::vector<RefSpec> refs;
-  std::vector<std::string> (*metafile_keys)();
+  std::vector<KeyLister::Key> (*metafile_keys)();
   bool built = true;
 };
 
 template <typename Options>
-std::vector<std::string> KeysOf() {
-  std::vector<std::string> names;
-  for (const auto &key : OptionKeys<Options>()) names.push_back(key.name);
-  return names;
+std::vector<KeyLister::Key> KeysOf() {
+  return OptionKeys<Options>();
 }
-std::vector<std::string> NoKeys() { return {}; }
+std::vector<KeyLister::Key> NoKeys() { return {}; }
 
 const std::vector<ClassSpec> &Classes() {
   static const std::vector<ClassSpec> classes = {
       {"Body", Metafile::kRequired, {}, KeysOf<Body::Options>},
-      {"ColorHistograms", Metafile::kOptional, {}, KeysOf<ColorHistograms::Options>},
-      {"RendererGeometry", Metafile::kNone, {{"bodies", Shape::kList, kBody, false}}, NoKeys},
-      {"LoaderColorCamera", Metafile::kRequired, {}, KeysOf<LoaderColorCamera::Options>},
-      {"LoaderDepthCamera", Metafile::kRequired, {}, KeysOf<LoaderDepthCamera::Options>},
+      {"ColorHistograms",
+       Metafile::kOptional,
+       {},
+       KeysOf<ColorHistograms::Options>},
+      {"RendererGeometry",
+       Metafile::kNone,
+       {{"bodies", Shape::kList, kBody, false}},
+       NoKeys},
+      {"LoaderColorCamera",
+       Metafile::kRequired,
+       {},
+       KeysOf<LoaderColorCamera::Options>},
+      {"LoaderDepthCamera",
+       Metafile::kRequired,
+       {},
+       KeysOf<LoaderDepthCamera::Options>},
       {"RealSenseColorCamera", Metafile::kOptional, {}, NoKeys, false},
       {"RealSenseDepthCamera", Metafile::kOptional, {}, NoKeys, false},
       {"AzureKinectColorCamera", Metafile::kOptional, {}, NoKeys, false},
       {"AzureKinectDepthCamera", Metafile::kOptional, {}, NoKeys, false},
-      {"FocusedBasicDepthRenderer", Metafile::kOptional,
+      {"FocusedBasicDepthRenderer",
+       Metafile::kOptional,
        {{"renderer_geometry", Shape::kOne, kRendererGeometry, true},
         {"camera", Shape::kOne, kCamera, true},
         {"referenced_bodies", Shape::kList, kBody, false}},
        KeysOf<FocusedBasicDepthRenderer::Options>},
-      {"FullBasicDepthRenderer", Metafile::kOptional,
+      {"FullBasicDepthRenderer",
+       Metafile::kOptional,
        {{"renderer_geometry", Shape::kOne, kRendererGeometry, true},
         {"camera", Shape::kOne, kCamera, true}},
        KeysOf<FullBasicDepthRenderer::Options>},
-      {"FocusedSilhouetteRenderer", Metafile::kOptional,
+      {"FocusedSilhouetteRenderer",
+       Metafile::kOptional,
        {{"renderer_geometry", Shape::kOne, kRendererGeometry, true},
         {"camera", Shape::kOne, kCamera, true},
         {"referenced_bodies", Shape::kList, kBody, false}},
        KeysOf<FocusedSilhouetteRenderer::Options>},
-      {"FullSilhouetteRenderer", Metafile::kOptional,
+      {"FullSilhouetteRenderer",
+       Metafile::kOptional,
        {{"renderer_geometry", Shape::kOne, kRendererGeometry, true},
         {"camera", Shape::kOne, kCamera, true}},
        KeysOf<FullSilhouetteRenderer::Options>},
-      {"FocusedNormalRenderer", Metafile::kOptional,
+      {"FocusedNormalRenderer",
+       Metafile::kOptional,
        {{"renderer_geometry", Shape::kOne, kRendererGeometry, true},
         {"camera", Shape::kOne, kCamera, true},
         {"referenced_bodies", Shape::kList, kBody, false}},
        KeysOf<FocusedNormalRenderer::Options>},
-      {"FullNormalRenderer", Metafile::kOptional,
+      {"FullNormalRenderer",
+       Metafile::kOptional,
        {{"renderer_geometry", Shape::kOne, kRendererGeometry, true},
         {"camera", Shape::kOne, kCamera, true}},
        KeysOf<FullNormalRenderer::Options>},
-      {"RegionModel", Metafile::kRequired,
+      {"RegionModel",
+       Metafile::kRequired,
        {{"body", Shape::kOne, kBody, true},
         {"fixed_bodies", Shape::kList, kBody, false},
         {"movable_bodies", Shape::kList, kBody, false},
         {"fixed_same_region_bodies", Shape::kList, kBody, false},
         {"movable_same_region_bodies", Shape::kList, kBody, false}},
        KeysOf<RegionModel::Options>},
-      {"DepthModel", Metafile::kRequired,
-       {{"body", Shape::kOne, kBody, true}, {"occlusion_bodies", Shape::kList, kBody, false}},
+      {"DepthModel",
+       Metafile::kRequired,
+       {{"body", Shape::kOne, kBody, true},
+        {"occlusion_bodies", Shape::kList, kBody, false}},
        KeysOf<DepthModel::Options>},
-      {"RegionModality", Metafile::kOptional,
+      {"RegionModality",
+       Metafile::kOptional,
        {{"body", Shape::kOne, kBody, true},
         {"color_camera", Shape::kOne, kColorCamera, true},
         {"region_model", Shape::kOne, kRegionModel, true},
-        {"measure_occlusions", Shape::kNested, kDepthCamera, false, "depth_camera"},
-        {"model_occlusions", Shape::kNested, kFocusedRenderer, false, "focused_depth_renderer"},
-        {"use_region_checking", Shape::kNested, kFocusedSilhouetteRenderer, false,
-         "focused_silhouette_renderer"},
+        {"measure_occlusions", Shape::kNested, kDepthCamera, false,
+         "depth_camera"},
+        {"model_occlusions", Shape::kNested, kFocusedRenderer, false,
+         "focused_depth_renderer"},
+        {"use_region_checking", Shape::kNested, kFocusedSilhouetteRenderer,
+         false, "focused_silhouette_renderer"},
         {"use_shared_color_histograms", Shape::kNested, kColorHistograms, false,
          "color_histograms"}},
        KeysOf<RegionModality::Options>},
-      {"DepthModality", Metafile::kOptional,
+      {"DepthModality",
+       Metafile::kOptional,
        {{"body", Shape::kOne, kBody, true},
         {"depth_camera", Shape::kOne, kDepthCamera, true},
         {"depth_model", Shape::kOne, kDepthModel, true},
-        {"model_occlusions", Shape::kNested, kFocusedRenderer, false, "focused_depth_renderer"},
-        {"use_silhouette_checking", Shape::kNested, kFocusedSilhouetteRenderer, false,
-         "focused_silhouette_renderer"}},
+        {"model_occlusions", Shape::kNested, kFocusedRenderer, false,
+         "focused_depth_renderer"},
+        {"use_silhouette_checking", Shape::kNested, kFocusedSilhouetteRenderer,
+         false, "focused_silhouette_renderer"}},
        KeysOf<DepthModality::Options>},
-      {"TextureModality", Metafile::kOptional,
+      {"TextureModality",
+       Metafile::kOptional,
        {{"body", Shape::kOne, kBody, true},
         {"color_camera", Shape::kOne, kColorCamera, true},
-        {"focused_silhouette_renderer", Shape::kOne, kFocusedSilhouetteRenderer, true},
-        {"measure_occlusions", Shape::kNested, kDepthCamera, false, "depth_camera"},
-        {"model_occlusions", Shape::kNested, kFocusedRenderer, false, "focused_depth_renderer"}},
-       NoKeys, false},
-      {"Link", Metafile::kOptional,
+        {"focused_silhouette_renderer", Shape::kOne, kFocusedSilhouetteRenderer,
+         true},
+        {"measure_occlusions", Shape::kNested, kDepthCamera, false,
+         "depth_camera"},
+        {"model_occlusions", Shape::kNested, kFocusedRenderer, false,
+         "focused_depth_renderer"}},
+       NoKeys,
+       false},
+      {"Link",
+       Metafile::kOptional,
        {{"body", Shape::kOne, kBody, false},
         {"modalities", Shape::kList, kModality, false},
         {"child_links", Shape::kList, kLink, false}},
        KeysOf<Link::Options>},
-      {"Constraint", Metafile::kOptional,
-       {{"link1", Shape::kOne, kLink, true}, {"link2", Shape::kOne, kLink, true}},
+      {"Constraint",
+       Metafile::kOptional,
+       {{"link1", Shape::kOne, kLink, true},
+        {"link2", Shape::kOne, kLink, true}},
        KeysOf<Constraint::Options>},
-      {"SoftConstraint", Metafile::kOptional,
-       {{"link1", Shape::kOne, kLink, true}, {"link2", Shape::kOne, kLink, true}},
+      {"SoftConstraint",
+       Metafile::kOptional,
+       {{"link1", Shape::kOne, kLink, true},
+        {"link2", Shape::kOne, kLink, true}},
        KeysOf<SoftConstraint::Options>},
-      {"Optimizer", Metafile::kOptional,
+      {"Optimizer",
+       Metafile::kOptional,
        {{"root_link", Shape::kOne, kLink, true},
         {"constraints", Shape::kList, kConstraint, false},
         {"soft_constraints", Shape::kList, kSoftConstraint, false}},
        KeysOf<Optimizer::Options>},
-      {"StaticDetector", Metafile::kRequired, {{"optimizer", Shape::kOne, kOptimizer, true}},
+      {"StaticDetector",
+       Metafile::kRequired,
+       {{"optimizer", Shape::kOne, kOptimizer, true}},
        KeysOf<StaticDetector::Options>},
-      {"ManualDetector", Metafile::kRequired,
+      {"ManualDetector",
+       Metafile::kRequired,
        {{"optimizer", Shape::kOne, kOptimizer, true},
         {"color_camera", Shape::kOne, kColorCamera, true}},
        KeysOf<ManualDetector::Options>},
-      {"Refiner", Metafile::kOptional, {{"optimizers", Shape::kList, kOptimizer, true}},
+      {"Refiner",
+       Metafile::kOptional,
+       {{"optimizers", Shape::kList, kOptimizer, true}},
        KeysOf<Refiner::Options>},
-      {"ImageColorViewer", Metafile::kOptional, {{"color_camera", Shape::kOne, kColorCamera, true}},
+      {"ImageColorViewer",
+       Metafile::kOptional,
+       {{"color_camera", Shape::kOne, kColorCamera, true}},
        KeysOf<ImageColorViewer::Options>},
-      {"ImageDepthViewer", Metafile::kOptional, {{"depth_camera", Shape::kOne, kDepthCamera, true}},
+      {"ImageDepthViewer",
+       Metafile::kOptional,
+       {{"depth_camera", Shape::kOne, kDepthCamera, true}},
        KeysOf<ImageDepthViewer::Options>},
-      {"NormalColorViewer", Metafile::kOptional,
+      {"NormalColorViewer",
+       Metafile::kOptional,
        {{"color_camera", Shape::kOne, kColorCamera, true},
         {"renderer_geometry", Shape::kOne, kRendererGeometry, true}},
        KeysOf<NormalColorViewer::Options>},
-      {"NormalDepthViewer", Metafile::kOptional,
+      {"NormalDepthViewer",
+       Metafile::kOptional,
        {{"depth_camera", Shape::kOne, kDepthCamera, true},
         {"renderer_geometry", Shape::kOne, kRendererGeometry, true}},
        KeysOf<NormalDepthViewer::Options>},
@@ -213,7 +280,8 @@ const std::vector<ClassSpec> &Classes() {
       // configuration file; "-" is standard output).
       {"JsonPosePublisher", Metafile::kNone, {}, NoKeys},
       {"CommandSubscriber", Metafile::kNone, {}, NoKeys},
-      {"Tracker", Metafile::kOptional,
+      {"Tracker",
+       Metafile::kOptional,
        {{"optimizers", Shape::kList, kOptimizer, true},
         {"detectors", Shape::kList, kDetector, false},
         {"publishers", Shape::kList, kPublisher, false},
@@ -229,7 +297,9 @@ const std::vector<ClassSpec> &Classes() {
 const std::vector<std::string> &InlineKeys(const std::string &class_name) {
   static const std::vector<std::string> path_key = {"path"};
   static const std::vector<std::string> none;
-  return class_name == "JsonPosePublisher" || class_name == "CommandSubscriber" ? path_key : none;
+  return class_name == "JsonPosePublisher" || class_name == "CommandSubscriber"
+             ? path_key
+             : none;
 }
 
 std::vector<ConfigClassSchema> ConfigSchema() {
@@ -241,10 +311,14 @@ std::vector<ConfigClassSchema> ConfigSchema() {
                      : spec.metafile == Metafile::kOptional ? "optional"
                                                             : "required";
     entry.entry_keys.push_back("name");
-    if (spec.metafile != Metafile::kNone) entry.entry_keys.push_back("metafile_path");
+    if (spec.metafile != Metafile::kNone)
+      entry.entry_keys.push_back("metafile_path");
     for (const RefSpec &ref : spec.refs) entry.entry_keys.push_back(ref.key);
-    for (const std::string &key : InlineKeys(spec.name)) entry.entry_keys.push_back(key);
-    entry.metafile_keys = spec.metafile_keys();
+    for (const std::string &key : InlineKeys(spec.name))
+      entry.entry_keys.push_back(key);
+    entry.metafile_key_details = spec.metafile_keys();
+    for (const auto &key : entry.metafile_key_details)
+      entry.metafile_keys.push_back(key.name);
     entry.built = spec.built;
     schema.push_back(entry);
   }
@@ -279,7 +353,8 @@ class ConfigGenerator {
       std::vector<T *> list;
       const auto it = values.find(key);
       if (it == values.end()) return list;
-      for (const Object *object : it->second) list.push_back(static_cast<T *>(object->pointers.at(category)));
+      for (const Object *object : it->second)
+        list.push_back(static_cast<T *>(object->pointers.at(category)));
       return list;
     }
   };
@@ -293,7 +368,8 @@ class ConfigGenerator {
 
   // `categories` pairs each category the object can be referenced as with
   // the object's pointer converted to that category's type.
-  void Register(const std::string &class_name, const std::string &name, const void * /*object*/,
+  void Register(const std::string &class_name, const std::string &name,
+                const void * /*object*/,
                 std::initializer_list<std::pair<Category, void *>> categories) {
     Object entry;
     entry.class_name = class_name;
@@ -303,11 +379,12 @@ class ConfigGenerator {
     }
     objects_.emplace(name, std::move(entry));
   }
-  const Object *Resolve(const std::string &name, Category category, const std::string &label,
-                        const std::string &key) const;
+  const Object *Resolve(const std::string &name, Category category,
+                        const std::string &label, const std::string &key) const;
   [[noreturn]] void Fail(const std::string &label, const std::string &key,
                          const std::string &reason) const;
-  void ConfigureClass(const ClassSpec &spec, const std::function<void(Entry &)> &build);
+  void ConfigureClass(const ClassSpec &spec,
+                      const std::function<void(Entry &)> &build);
   void CheckTopLevel() const;
   ModelProgress Progress(const std::string &model) const;
 
@@ -319,12 +396,14 @@ class ConfigGenerator {
 
 void ConfigGenerator::Fail(const std::string &label, const std::string &key,
                            const std::string &reason) const {
-  throw Error(label + (key.empty() ? "" : ", key '" + key + "'") + ": " + reason, reader_.path());
+  throw Error(
+      label + (key.empty() ? "" : ", key '" + key + "'") + ": " + reason,
+      reader_.path());
 }
 
-const ConfigGenerator::Object *ConfigGenerator::Resolve(const std::string &name, Category category,
-                                                        const std::string &label,
-                                                        const std::string &key) const {
+const ConfigGenerator::Object *ConfigGenerator::Resolve(
+    const std::string &name, Category category, const std::string &label,
+    const std::string &key) const {
   std::vector<std::string> candidates;
   std::string wrong_kind;
   const auto range = objects_.equal_range(name);
@@ -333,7 +412,9 @@ const ConfigGenerator::Object *ConfigGenerator::Resolve(const std::string &name,
     wrong_kind = it->second.class_name;
   }
   if (!wrong_kind.empty())
-    Fail(label, key, "'" + name + "' is a " + wrong_kind + ", not a " + CategoryName(category));
+    Fail(label, key,
+         "'" + name + "' is a " + wrong_kind + ", not a " +
+             CategoryName(category));
   for (const auto &[candidate, object] : objects_)
     if (object.categories & category) candidates.push_back(candidate);
   Fail(label, key,
@@ -357,10 +438,12 @@ void ConfigGenerator::CheckTopLevel() const {
 ModelProgress ConfigGenerator::Progress(const std::string &model) const {
   if (!options_.model_progress) return {};
   auto callback = options_.model_progress;
-  return [callback, model](int done, int total) { callback(model, done, total); };
+  return
+      [callback, model](int done, int total) { callback(model, done, total); };
 }
 
-void ConfigGenerator::ConfigureClass(const ClassSpec &spec, const std::function<void(Entry &)> &build) {
+void ConfigGenerator::ConfigureClass(
+    const ClassSpec &spec, const std::function<void(Entry &)> &build) {
   std::set<std::string> names;
   for (MetafileReader &item : reader_.Items(spec.name)) {
     Entry entry;
@@ -369,29 +452,35 @@ void ConfigGenerator::ConfigureClass(const ClassSpec &spec, const std::function<
     try {
       item.Required("name", &name);
     } catch (const Error &) {
-      Fail(std::string(spec.name) + " entry", "name", "every entry needs a name");
+      Fail(std::string(spec.name) + " entry", "name",
+           "every entry needs a name");
     }
     entry.name = name;
     entry.label = std::string(spec.name) + " '" + name + "'";
     if (!spec.built)
-      Fail(entry.label, "", std::string("class ") + spec.name +
-                                " is not available in this build of kinetrack" +
-                                (std::string(spec.name).find("RealSense") != std::string::npos
-                                     ? " (install librealsense2-dev and configure with "
-                                       "KINETRACK_WITH_REALSENSE=ON)"
-                                 : std::string(spec.name).find("Azure") != std::string::npos
-                                     ? " (install the Azure Kinect SDK and configure with "
-                                       "KINETRACK_WITH_AZURE_KINECT=ON)"
-                                     : " (it arrives with a later version)"));
-    if (!names.insert(name).second) Fail(entry.label, "name", "another " + std::string(spec.name) + " has this name");
+      Fail(entry.label, "",
+           std::string("class ") + spec.name +
+               " is not available in this build of kinetrack" +
+               (std::string(spec.name).find("RealSense") != std::string::npos
+                    ? " (install librealsense2-dev and configure with "
+                      "KINETRACK_WITH_REALSENSE=ON)"
+                : std::string(spec.name).find("Azure") != std::string::npos
+                    ? " (install the Azure Kinect SDK and configure with "
+                      "KINETRACK_WITH_AZURE_KINECT=ON)"
+                    : " (it arrives with a later version)"));
+    if (!names.insert(name).second)
+      Fail(entry.label, "name",
+           "another " + std::string(spec.name) + " has this name");
     if (spec.metafile != Metafile::kNone) {
       std::filesystem::path metafile;
       item.Optional("metafile_path", &metafile);
       if (spec.metafile == Metafile::kRequired && metafile.empty())
-        Fail(entry.label, "metafile_path", "is required for " + std::string(spec.name));
+        Fail(entry.label, "metafile_path",
+             "is required for " + std::string(spec.name));
       entry.metafile = metafile;
     }
-    for (const std::string &key : InlineKeys(spec.name)) item.Ignore(key.c_str());
+    for (const std::string &key : InlineKeys(spec.name))
+      item.Ignore(key.c_str());
     for (const RefSpec &ref : spec.refs) {
       std::vector<std::string> targets;
       if (ref.shape == Shape::kNested) {
@@ -406,8 +495,9 @@ void ConfigGenerator::ConfigureClass(const ClassSpec &spec, const std::function<
           nested.Required(ref.inner_key, &target);
           nested.Finish();
         } catch (const Error &error) {
-          Fail(entry.label, error.key(), error.reason() + " (expected " + ref.key + ": {" +
-                                             ref.inner_key + ": <name>})");
+          Fail(entry.label, error.key(),
+               error.reason() + " (expected " + ref.key + ": {" +
+                   ref.inner_key + ": <name>})");
         }
         targets.push_back(target);
       } else {
@@ -430,17 +520,20 @@ void ConfigGenerator::ConfigureClass(const ClassSpec &spec, const std::function<
         }
       }
       for (const std::string &target : targets)
-        entry.refs.values[ref.key].push_back(Resolve(target, ref.target, entry.label, ref.key));
+        entry.refs.values[ref.key].push_back(
+            Resolve(target, ref.target, entry.label, ref.key));
     }
     try {
       item.Finish();
     } catch (const Error &error) {
-      Fail(entry.label, error.key().substr(error.key().rfind('.') + 1), error.reason());
+      Fail(entry.label, error.key().substr(error.key().rfind('.') + 1),
+           error.reason());
     }
     try {
       build(entry);
     } catch (const Error &error) {
-      if (!error.file().empty() && error.file() != reader_.path()) throw;  // names its metafile
+      if (!error.file().empty() && error.file() != reader_.path())
+        throw;  // names its metafile
       Fail(entry.label, error.key(), error.reason());
     }
   }
@@ -468,59 +561,74 @@ std::unique_ptr<ConfiguredTracker> ConfigGenerator::Generate() {
   ConfigureClass(spec("ColorHistograms"), [&](Entry &e) {
     const ColorHistograms::Options options =
         e.metafile.empty() ? ColorHistograms::Options{}
-                           : ReadOptionsFromMetafile<ColorHistograms::Options>(e.metafile, e.name);
-    r.color_histograms_.push_back(std::make_unique<ColorHistograms>(e.name, options));
+                           : ReadOptionsFromMetafile<ColorHistograms::Options>(
+                                 e.metafile, e.name);
+    r.color_histograms_.push_back(
+        std::make_unique<ColorHistograms>(e.name, options));
     Register("ColorHistograms", e.name, r.color_histograms_.back().get(),
              {{kColorHistograms, r.color_histograms_.back().get()}});
   });
   ConfigureClass(spec("RendererGeometry"), [&](Entry &e) {
-    r.renderer_geometries_.push_back(std::make_unique<RendererGeometry>(e.name));
+    r.renderer_geometries_.push_back(
+        std::make_unique<RendererGeometry>(e.name));
     RendererGeometry *geometry = r.renderer_geometries_.back().get();
     std::map<int, std::string> ids;
     for (Body *body : e.refs.List<Body>("bodies", kBody)) {
       geometry->AddBody(*body);
       const auto [it, inserted] = ids.emplace(body->body_id(), body->name());
       if (!inserted)
-        Fail(e.label, "bodies", "bodies '" + it->second + "' and '" + body->name() +
-                                    "' have the same body_id " + std::to_string(body->body_id()) +
-                                    "; silhouettes could not tell them apart (set body_id)");
+        Fail(e.label, "bodies",
+             "bodies '" + it->second + "' and '" + body->name() +
+                 "' have the same body_id " + std::to_string(body->body_id()) +
+                 "; silhouettes could not tell them apart (set body_id)");
     }
-    Register("RendererGeometry", e.name, geometry, {{kRendererGeometry, geometry}});
+    Register("RendererGeometry", e.name, geometry,
+             {{kRendererGeometry, geometry}});
   });
   ConfigureClass(spec("LoaderColorCamera"), [&](Entry &e) {
     r.cameras_.push_back(LoaderColorCamera::FromMetafile(e.name, e.metafile));
     auto *camera = static_cast<ColorCamera *>(r.cameras_.back().get());
-    Register("LoaderColorCamera", e.name, camera,
-             {{kColorCamera, camera}, {kCamera, static_cast<Camera *>(camera)}});
+    Register(
+        "LoaderColorCamera", e.name, camera,
+        {{kColorCamera, camera}, {kCamera, static_cast<Camera *>(camera)}});
   });
   ConfigureClass(spec("LoaderDepthCamera"), [&](Entry &e) {
     r.cameras_.push_back(LoaderDepthCamera::FromMetafile(e.name, e.metafile));
     auto *camera = static_cast<DepthCamera *>(r.cameras_.back().get());
-    Register("LoaderDepthCamera", e.name, camera,
-             {{kDepthCamera, camera}, {kCamera, static_cast<Camera *>(camera)}});
+    Register(
+        "LoaderDepthCamera", e.name, camera,
+        {{kDepthCamera, camera}, {kCamera, static_cast<Camera *>(camera)}});
   });
-  for (const char *name : {"RealSenseColorCamera", "RealSenseDepthCamera", "AzureKinectColorCamera",
-                           "AzureKinectDepthCamera"})
+  for (const char *name : {"RealSenseColorCamera", "RealSenseDepthCamera",
+                           "AzureKinectColorCamera", "AzureKinectDepthCamera"})
     ConfigureClass(spec(name), [](Entry &) {});
 
   // Renderers.
   auto full = [&](const char *class_name, RenderOutput output) {
     ConfigureClass(spec(class_name), [&, output, class_name](Entry &e) {
-      RendererGeometry &geometry = *e.refs.One<RendererGeometry>("renderer_geometry", kRendererGeometry);
+      RendererGeometry &geometry =
+          *e.refs.One<RendererGeometry>("renderer_geometry", kRendererGeometry);
       Camera &camera = *e.refs.One<Camera>("camera", kCamera);
       std::unique_ptr<FullRenderer> renderer;
       if (output == RenderOutput::kSilhouette) {
-        const auto options = e.metafile.empty()
-                                 ? FullSilhouetteRenderer::Options{}
-                                 : ReadOptionsFromMetafile<FullSilhouetteRenderer::Options>(e.metafile, e.name);
-        renderer = std::make_unique<FullSilhouetteRenderer>(e.name, geometry, camera, options);
+        const auto options =
+            e.metafile.empty()
+                ? FullSilhouetteRenderer::Options{}
+                : ReadOptionsFromMetafile<FullSilhouetteRenderer::Options>(
+                      e.metafile, e.name);
+        renderer = std::make_unique<FullSilhouetteRenderer>(e.name, geometry,
+                                                            camera, options);
       } else {
-        const auto options = e.metafile.empty() ? RendererOptions{}
-                                                : ReadOptionsFromMetafile<RendererOptions>(e.metafile, e.name);
+        const auto options =
+            e.metafile.empty()
+                ? RendererOptions{}
+                : ReadOptionsFromMetafile<RendererOptions>(e.metafile, e.name);
         if (output == RenderOutput::kNormal)
-          renderer = std::make_unique<FullNormalRenderer>(e.name, geometry, camera, options);
+          renderer = std::make_unique<FullNormalRenderer>(e.name, geometry,
+                                                          camera, options);
         else
-          renderer = std::make_unique<FullBasicDepthRenderer>(e.name, geometry, camera, options);
+          renderer = std::make_unique<FullBasicDepthRenderer>(e.name, geometry,
+                                                              camera, options);
       }
       Renderer *pointer = renderer.get();
       r.renderers_.push_back(std::move(renderer));
@@ -529,15 +637,20 @@ std::unique_ptr<ConfiguredTracker> ConfigGenerator::Generate() {
   };
   auto focused = [&](const char *class_name, RenderOutput output) {
     ConfigureClass(spec(class_name), [&, output, class_name](Entry &e) {
-      RendererGeometry &geometry = *e.refs.One<RendererGeometry>("renderer_geometry", kRendererGeometry);
+      RendererGeometry &geometry =
+          *e.refs.One<RendererGeometry>("renderer_geometry", kRendererGeometry);
       Camera &camera = *e.refs.One<Camera>("camera", kCamera);
       std::vector<const Body *> referenced;
-      for (Body *body : e.refs.List<Body>("referenced_bodies", kBody)) referenced.push_back(body);
+      for (Body *body : e.refs.List<Body>("referenced_bodies", kBody))
+        referenced.push_back(body);
       if (output == RenderOutput::kSilhouette) {
-        const auto options = e.metafile.empty()
-                                 ? FocusedSilhouetteRenderer::Options{}
-                                 : ReadOptionsFromMetafile<FocusedSilhouetteRenderer::Options>(e.metafile, e.name);
-        auto renderer = std::make_unique<FocusedSilhouetteRenderer>(e.name, geometry, camera, referenced, options);
+        const auto options =
+            e.metafile.empty()
+                ? FocusedSilhouetteRenderer::Options{}
+                : ReadOptionsFromMetafile<FocusedSilhouetteRenderer::Options>(
+                      e.metafile, e.name);
+        auto renderer = std::make_unique<FocusedSilhouetteRenderer>(
+            e.name, geometry, camera, referenced, options);
         FocusedSilhouetteRenderer *pointer = renderer.get();
         r.renderers_.push_back(std::move(renderer));
         Register(class_name, e.name, pointer,
@@ -546,17 +659,22 @@ std::unique_ptr<ConfiguredTracker> ConfigGenerator::Generate() {
                   {kFocusedSilhouetteRenderer, pointer}});
         return;
       }
-      const auto options = e.metafile.empty() ? FocusedRendererOptions{}
-                                              : ReadOptionsFromMetafile<FocusedRendererOptions>(e.metafile, e.name);
+      const auto options =
+          e.metafile.empty() ? FocusedRendererOptions{}
+                             : ReadOptionsFromMetafile<FocusedRendererOptions>(
+                                   e.metafile, e.name);
       std::unique_ptr<FocusedRenderer> renderer;
       if (output == RenderOutput::kNormal)
-        renderer = std::make_unique<FocusedNormalRenderer>(e.name, geometry, camera, referenced, options);
+        renderer = std::make_unique<FocusedNormalRenderer>(
+            e.name, geometry, camera, referenced, options);
       else
-        renderer = std::make_unique<FocusedBasicDepthRenderer>(e.name, geometry, camera, referenced, options);
+        renderer = std::make_unique<FocusedBasicDepthRenderer>(
+            e.name, geometry, camera, referenced, options);
       FocusedRenderer *pointer = renderer.get();
       r.renderers_.push_back(std::move(renderer));
       Register(class_name, e.name, pointer,
-               {{kRenderer, static_cast<Renderer *>(pointer)}, {kFocusedRenderer, pointer}});
+               {{kRenderer, static_cast<Renderer *>(pointer)},
+                {kFocusedRenderer, pointer}});
     });
   };
   focused("FocusedBasicDepthRenderer", RenderOutput::kDepth);
@@ -573,18 +691,23 @@ std::unique_ptr<ConfiguredTracker> ConfigGenerator::Generate() {
   ConfigureClass(spec("RegionModel"), [&](Entry &e) {
     RegionModel::RelatedBodies related;
     related.fixed_bodies = constant(e.refs.List<Body>("fixed_bodies", kBody));
-    related.movable_bodies = constant(e.refs.List<Body>("movable_bodies", kBody));
-    related.fixed_same_region_bodies = constant(e.refs.List<Body>("fixed_same_region_bodies", kBody));
-    related.movable_same_region_bodies = constant(e.refs.List<Body>("movable_same_region_bodies", kBody));
+    related.movable_bodies =
+        constant(e.refs.List<Body>("movable_bodies", kBody));
+    related.fixed_same_region_bodies =
+        constant(e.refs.List<Body>("fixed_same_region_bodies", kBody));
+    related.movable_same_region_bodies =
+        constant(e.refs.List<Body>("movable_same_region_bodies", kBody));
     r.region_models_.push_back(RegionModel::FromMetafile(
-        e.name, e.metafile, *e.refs.One<Body>("body", kBody), related, Progress(e.name)));
+        e.name, e.metafile, *e.refs.One<Body>("body", kBody), related,
+        Progress(e.name)));
     Register("RegionModel", e.name, r.region_models_.back().get(),
              {{kRegionModel, r.region_models_.back().get()}});
   });
   ConfigureClass(spec("DepthModel"), [&](Entry &e) {
     r.depth_models_.push_back(DepthModel::FromMetafile(
         e.name, e.metafile, *e.refs.One<Body>("body", kBody),
-        constant(e.refs.List<Body>("occlusion_bodies", kBody)), Progress(e.name)));
+        constant(e.refs.List<Body>("occlusion_bodies", kBody)),
+        Progress(e.name)));
     Register("DepthModel", e.name, r.depth_models_.back().get(),
              {{kDepthModel, r.depth_models_.back().get()}});
   });
@@ -593,18 +716,23 @@ std::unique_ptr<ConfiguredTracker> ConfigGenerator::Generate() {
   ConfigureClass(spec("RegionModality"), [&](Entry &e) {
     RegionModality::Options options =
         e.metafile.empty() ? RegionModality::Options{}
-                           : ReadOptionsFromMetafile<RegionModality::Options>(e.metafile, e.name);
+                           : ReadOptionsFromMetafile<RegionModality::Options>(
+                                 e.metafile, e.name);
     if (headless) options.visualization.display_visualization = false;
     RegionModality::Extras extras;
-    extras.measure_occlusions = e.refs.One<DepthCamera>("measure_occlusions", kDepthCamera);
-    extras.model_occlusions = e.refs.One<FocusedRenderer>("model_occlusions", kFocusedRenderer);
-    extras.region_checking =
-        e.refs.One<FocusedSilhouetteRenderer>("use_region_checking", kFocusedSilhouetteRenderer);
-    extras.shared_color_histograms =
-        e.refs.One<ColorHistograms>("use_shared_color_histograms", kColorHistograms);
+    extras.measure_occlusions =
+        e.refs.One<DepthCamera>("measure_occlusions", kDepthCamera);
+    extras.model_occlusions =
+        e.refs.One<FocusedRenderer>("model_occlusions", kFocusedRenderer);
+    extras.region_checking = e.refs.One<FocusedSilhouetteRenderer>(
+        "use_region_checking", kFocusedSilhouetteRenderer);
+    extras.shared_color_histograms = e.refs.One<ColorHistograms>(
+        "use_shared_color_histograms", kColorHistograms);
     auto modality = std::make_unique<RegionModality>(
-        e.name, *e.refs.One<Body>("body", kBody), *e.refs.One<ColorCamera>("color_camera", kColorCamera),
-        *e.refs.One<RegionModel>("region_model", kRegionModel), options, extras);
+        e.name, *e.refs.One<Body>("body", kBody),
+        *e.refs.One<ColorCamera>("color_camera", kColorCamera),
+        *e.refs.One<RegionModel>("region_model", kRegionModel), options,
+        extras);
     Modality *pointer = modality.get();
     r.modalities_.push_back(std::move(modality));
     Register("RegionModality", e.name, pointer, {{kModality, pointer}});
@@ -612,14 +740,17 @@ std::unique_ptr<ConfiguredTracker> ConfigGenerator::Generate() {
   ConfigureClass(spec("DepthModality"), [&](Entry &e) {
     DepthModality::Options options =
         e.metafile.empty() ? DepthModality::Options{}
-                           : ReadOptionsFromMetafile<DepthModality::Options>(e.metafile, e.name);
+                           : ReadOptionsFromMetafile<DepthModality::Options>(
+                                 e.metafile, e.name);
     if (headless) options.visualization.display_visualization = false;
     DepthModality::Extras extras;
-    extras.model_occlusions = e.refs.One<FocusedRenderer>("model_occlusions", kFocusedRenderer);
-    extras.silhouette_checking =
-        e.refs.One<FocusedSilhouetteRenderer>("use_silhouette_checking", kFocusedSilhouetteRenderer);
+    extras.model_occlusions =
+        e.refs.One<FocusedRenderer>("model_occlusions", kFocusedRenderer);
+    extras.silhouette_checking = e.refs.One<FocusedSilhouetteRenderer>(
+        "use_silhouette_checking", kFocusedSilhouetteRenderer);
     auto modality = std::make_unique<DepthModality>(
-        e.name, *e.refs.One<Body>("body", kBody), *e.refs.One<DepthCamera>("depth_camera", kDepthCamera),
+        e.name, *e.refs.One<Body>("body", kBody),
+        *e.refs.One<DepthCamera>("depth_camera", kDepthCamera),
         *e.refs.One<DepthModel>("depth_model", kDepthModel), options, extras);
     Modality *pointer = modality.get();
     r.modalities_.push_back(std::move(modality));
@@ -630,129 +761,176 @@ std::unique_ptr<ConfiguredTracker> ConfigGenerator::Generate() {
   // Links: children must be defined before the link naming them.
   ConfigureClass(spec("Link"), [&](Entry &e) {
     const Link::Options options =
-        e.metafile.empty() ? Link::Options{} : ReadOptionsFromMetafile<Link::Options>(e.metafile, e.name);
-    auto link = std::make_unique<Link>(e.name, e.refs.One<Body>("body", kBody),
-                                       e.refs.List<Modality>("modalities", kModality), options);
-    for (Link *child : e.refs.List<Link>("child_links", kLink)) link->AddChildLink(*child);
+        e.metafile.empty()
+            ? Link::Options{}
+            : ReadOptionsFromMetafile<Link::Options>(e.metafile, e.name);
+    auto link = std::make_unique<Link>(
+        e.name, e.refs.One<Body>("body", kBody),
+        e.refs.List<Modality>("modalities", kModality), options);
+    for (Link *child : e.refs.List<Link>("child_links", kLink))
+      link->AddChildLink(*child);
     Link *pointer = link.get();
     r.links_.push_back(std::move(link));
     Register("Link", e.name, pointer, {{kLink, pointer}});
   });
   ConfigureClass(spec("Constraint"), [&](Entry &e) {
-    const Constraint::Options options = e.metafile.empty()
-                                            ? Constraint::Options{}
-                                            : ReadOptionsFromMetafile<Constraint::Options>(e.metafile, e.name);
-    r.constraints_.push_back(std::make_unique<Constraint>(e.name, *e.refs.One<Link>("link1", kLink),
-                                                          *e.refs.One<Link>("link2", kLink), options));
-    Register("Constraint", e.name, r.constraints_.back().get(), {{kConstraint, r.constraints_.back().get()}});
+    const Constraint::Options options =
+        e.metafile.empty()
+            ? Constraint::Options{}
+            : ReadOptionsFromMetafile<Constraint::Options>(e.metafile, e.name);
+    r.constraints_.push_back(std::make_unique<Constraint>(
+        e.name, *e.refs.One<Link>("link1", kLink),
+        *e.refs.One<Link>("link2", kLink), options));
+    Register("Constraint", e.name, r.constraints_.back().get(),
+             {{kConstraint, r.constraints_.back().get()}});
   });
   ConfigureClass(spec("SoftConstraint"), [&](Entry &e) {
     const SoftConstraint::Options options =
         e.metafile.empty() ? SoftConstraint::Options{}
-                           : ReadOptionsFromMetafile<SoftConstraint::Options>(e.metafile, e.name);
+                           : ReadOptionsFromMetafile<SoftConstraint::Options>(
+                                 e.metafile, e.name);
     r.soft_constraints_.push_back(std::make_unique<SoftConstraint>(
-        e.name, *e.refs.One<Link>("link1", kLink), *e.refs.One<Link>("link2", kLink), options));
+        e.name, *e.refs.One<Link>("link1", kLink),
+        *e.refs.One<Link>("link2", kLink), options));
     Register("SoftConstraint", e.name, r.soft_constraints_.back().get(),
              {{kSoftConstraint, r.soft_constraints_.back().get()}});
   });
   ConfigureClass(spec("Optimizer"), [&](Entry &e) {
-    const Optimizer::Options options = e.metafile.empty()
-                                           ? Optimizer::Options{}
-                                           : ReadOptionsFromMetafile<Optimizer::Options>(e.metafile, e.name);
+    const Optimizer::Options options =
+        e.metafile.empty()
+            ? Optimizer::Options{}
+            : ReadOptionsFromMetafile<Optimizer::Options>(e.metafile, e.name);
     r.optimizers_.push_back(std::make_unique<Optimizer>(
-        e.name, *e.refs.One<Link>("root_link", kLink), e.refs.List<Constraint>("constraints", kConstraint),
-        e.refs.List<SoftConstraint>("soft_constraints", kSoftConstraint), options));
-    Register("Optimizer", e.name, r.optimizers_.back().get(), {{kOptimizer, r.optimizers_.back().get()}});
+        e.name, *e.refs.One<Link>("root_link", kLink),
+        e.refs.List<Constraint>("constraints", kConstraint),
+        e.refs.List<SoftConstraint>("soft_constraints", kSoftConstraint),
+        options));
+    Register("Optimizer", e.name, r.optimizers_.back().get(),
+             {{kOptimizer, r.optimizers_.back().get()}});
   });
 
   // Detectors, refiners, publishers, subscribers, viewers.
   ConfigureClass(spec("StaticDetector"), [&](Entry &e) {
-    auto detector = StaticDetector::FromMetafile(e.name, e.metafile, *e.refs.One<Optimizer>("optimizer", kOptimizer));
+    auto detector = StaticDetector::FromMetafile(
+        e.name, e.metafile, *e.refs.One<Optimizer>("optimizer", kOptimizer));
     Detector *pointer = detector.get();
     r.detectors_.push_back(std::move(detector));
     Register("StaticDetector", e.name, pointer, {{kDetector, pointer}});
   });
   ConfigureClass(spec("ManualDetector"), [&](Entry &e) {
-    auto detector = ManualDetector::FromMetafile(e.name, e.metafile, *e.refs.One<Optimizer>("optimizer", kOptimizer),
-                                                 *e.refs.One<ColorCamera>("color_camera", kColorCamera));
+    auto detector = ManualDetector::FromMetafile(
+        e.name, e.metafile, *e.refs.One<Optimizer>("optimizer", kOptimizer),
+        *e.refs.One<ColorCamera>("color_camera", kColorCamera));
     Detector *pointer = detector.get();
     r.detectors_.push_back(std::move(detector));
     Register("ManualDetector", e.name, pointer, {{kDetector, pointer}});
   });
   ConfigureClass(spec("Refiner"), [&](Entry &e) {
     const Refiner::Options options =
-        e.metafile.empty() ? Refiner::Options{} : ReadOptionsFromMetafile<Refiner::Options>(e.metafile, e.name);
-    r.refiners_.push_back(std::make_unique<Refiner>(e.name, e.refs.List<Optimizer>("optimizers", kOptimizer), options));
-    Register("Refiner", e.name, r.refiners_.back().get(), {{kRefiner, r.refiners_.back().get()}});
+        e.metafile.empty()
+            ? Refiner::Options{}
+            : ReadOptionsFromMetafile<Refiner::Options>(e.metafile, e.name);
+    r.refiners_.push_back(std::make_unique<Refiner>(
+        e.name, e.refs.List<Optimizer>("optimizers", kOptimizer), options));
+    Register("Refiner", e.name, r.refiners_.back().get(),
+             {{kRefiner, r.refiners_.back().get()}});
   });
   auto viewer_options = [&](auto options) {
     if (headless) options.display_images = false;
     return options;
   };
   ConfigureClass(spec("ImageColorViewer"), [&](Entry &e) {
-    auto options = viewer_options(e.metafile.empty() ? ImageColorViewer::Options{}
-                                                     : ReadOptionsFromMetafile<ImageColorViewer::Options>(e.metafile, e.name));
-    r.viewers_.push_back(std::make_unique<ImageColorViewer>(e.name, *e.refs.One<ColorCamera>("color_camera", kColorCamera), options));
-    Register("ImageColorViewer", e.name, r.viewers_.back().get(), {{kViewer, r.viewers_.back().get()}});
+    auto options = viewer_options(
+        e.metafile.empty() ? ImageColorViewer::Options{}
+                           : ReadOptionsFromMetafile<ImageColorViewer::Options>(
+                                 e.metafile, e.name));
+    r.viewers_.push_back(std::make_unique<ImageColorViewer>(
+        e.name, *e.refs.One<ColorCamera>("color_camera", kColorCamera),
+        options));
+    Register("ImageColorViewer", e.name, r.viewers_.back().get(),
+             {{kViewer, r.viewers_.back().get()}});
   });
   ConfigureClass(spec("ImageDepthViewer"), [&](Entry &e) {
-    auto options = viewer_options(e.metafile.empty() ? ImageDepthViewer::Options{}
-                                                     : ReadOptionsFromMetafile<ImageDepthViewer::Options>(e.metafile, e.name));
-    r.viewers_.push_back(std::make_unique<ImageDepthViewer>(e.name, *e.refs.One<DepthCamera>("depth_camera", kDepthCamera), options));
-    Register("ImageDepthViewer", e.name, r.viewers_.back().get(), {{kViewer, r.viewers_.back().get()}});
+    auto options = viewer_options(
+        e.metafile.empty() ? ImageDepthViewer::Options{}
+                           : ReadOptionsFromMetafile<ImageDepthViewer::Options>(
+                                 e.metafile, e.name));
+    r.viewers_.push_back(std::make_unique<ImageDepthViewer>(
+        e.name, *e.refs.One<DepthCamera>("depth_camera", kDepthCamera),
+        options));
+    Register("ImageDepthViewer", e.name, r.viewers_.back().get(),
+             {{kViewer, r.viewers_.back().get()}});
   });
   ConfigureClass(spec("NormalColorViewer"), [&](Entry &e) {
-    auto options = viewer_options(e.metafile.empty() ? NormalColorViewer::Options{}
-                                                     : ReadOptionsFromMetafile<NormalColorViewer::Options>(e.metafile, e.name));
+    auto options = viewer_options(
+        e.metafile.empty()
+            ? NormalColorViewer::Options{}
+            : ReadOptionsFromMetafile<NormalColorViewer::Options>(e.metafile,
+                                                                  e.name));
     r.viewers_.push_back(std::make_unique<NormalColorViewer>(
         e.name, *e.refs.One<ColorCamera>("color_camera", kColorCamera),
-        *e.refs.One<RendererGeometry>("renderer_geometry", kRendererGeometry), options));
-    Register("NormalColorViewer", e.name, r.viewers_.back().get(), {{kViewer, r.viewers_.back().get()}});
+        *e.refs.One<RendererGeometry>("renderer_geometry", kRendererGeometry),
+        options));
+    Register("NormalColorViewer", e.name, r.viewers_.back().get(),
+             {{kViewer, r.viewers_.back().get()}});
   });
   ConfigureClass(spec("NormalDepthViewer"), [&](Entry &e) {
-    auto options = viewer_options(e.metafile.empty() ? NormalDepthViewer::Options{}
-                                                     : ReadOptionsFromMetafile<NormalDepthViewer::Options>(e.metafile, e.name));
+    auto options = viewer_options(
+        e.metafile.empty()
+            ? NormalDepthViewer::Options{}
+            : ReadOptionsFromMetafile<NormalDepthViewer::Options>(e.metafile,
+                                                                  e.name));
     r.viewers_.push_back(std::make_unique<NormalDepthViewer>(
         e.name, *e.refs.One<DepthCamera>("depth_camera", kDepthCamera),
-        *e.refs.One<RendererGeometry>("renderer_geometry", kRendererGeometry), options));
-    Register("NormalDepthViewer", e.name, r.viewers_.back().get(), {{kViewer, r.viewers_.back().get()}});
+        *e.refs.One<RendererGeometry>("renderer_geometry", kRendererGeometry),
+        options));
+    Register("NormalDepthViewer", e.name, r.viewers_.back().get(),
+             {{kViewer, r.viewers_.back().get()}});
   });
   // "-" is standard output; other paths are relative to the config file.
   auto inline_path = [&](Entry &e) {
     std::string text;
     e.reader->Required("path", &text);
-    return text == "-" ? fs::path("-") : (reader_.directory() / text).lexically_normal();
+    return text == "-" ? fs::path("-")
+                       : (reader_.directory() / text).lexically_normal();
   };
   ConfigureClass(spec("JsonPosePublisher"), [&](Entry &e) {
     const fs::path path = inline_path(e);
     r.publishers_.push_back(std::make_unique<JsonPosePublisher>(e.name, path));
-    Register("JsonPosePublisher", e.name, r.publishers_.back().get(), {{kPublisher, r.publishers_.back().get()}});
+    Register("JsonPosePublisher", e.name, r.publishers_.back().get(),
+             {{kPublisher, r.publishers_.back().get()}});
   });
   ConfigureClass(spec("CommandSubscriber"), [&](Entry &e) {
     const fs::path path = inline_path(e);
     r.subscribers_.push_back(std::make_unique<CommandSubscriber>(e.name, path));
-    Register("CommandSubscriber", e.name, r.subscribers_.back().get(), {{kSubscriber, r.subscribers_.back().get()}});
+    Register("CommandSubscriber", e.name, r.subscribers_.back().get(),
+             {{kSubscriber, r.subscribers_.back().get()}});
   });
   int n_trackers = 0;
   ConfigureClass(spec("Tracker"), [&](Entry &e) {
-    if (++n_trackers > 1) Fail(e.label, "", "a configuration holds exactly one Tracker");
+    if (++n_trackers > 1)
+      Fail(e.label, "", "a configuration holds exactly one Tracker");
     const Tracker::Options options =
-        e.metafile.empty() ? Tracker::Options{} : ReadOptionsFromMetafile<Tracker::Options>(e.metafile, e.name);
+        e.metafile.empty()
+            ? Tracker::Options{}
+            : ReadOptionsFromMetafile<Tracker::Options>(e.metafile, e.name);
     TrackerComponents components;
     components.optimizers = e.refs.List<Optimizer>("optimizers", kOptimizer);
     components.detectors = e.refs.List<Detector>("detectors", kDetector);
     components.refiners = e.refs.List<Refiner>("refiners", kRefiner);
     components.publishers = e.refs.List<Publisher>("publishers", kPublisher);
-    components.subscribers = e.refs.List<Subscriber>("subscribers", kSubscriber);
+    components.subscribers =
+        e.refs.List<Subscriber>("subscribers", kSubscriber);
     components.viewers = e.refs.List<Viewer>("viewers", kViewer);
     r.tracker_ = std::make_unique<Tracker>(e.name, components, options);
   });
-  if (!r.tracker_) throw Error("the configuration has no Tracker entry", reader_.path());
+  if (!r.tracker_)
+    throw Error("the configuration has no Tracker entry", reader_.path());
   return std::move(result_);
 }
 
-std::unique_ptr<ConfiguredTracker> GenerateConfiguredTracker(const fs::path &path,
-                                                             const GeneratorOptions &options) {
+std::unique_ptr<ConfiguredTracker> GenerateConfiguredTracker(
+    const fs::path &path, const GeneratorOptions &options) {
   return ConfigGenerator(path, options).Generate();
 }
 

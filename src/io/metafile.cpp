@@ -115,7 +115,8 @@ MetafileReader MetafileReader::Child(const std::string &key) const {
                         entry_name_);
 }
 
-std::vector<MetafileReader> MetafileReader::Items(const std::string &key) const {
+std::vector<MetafileReader> MetafileReader::Items(
+    const std::string &key) const {
   const cv::FileNode node = Get(key);
   std::vector<MetafileReader> items;
   if (node.empty() || node.isNone()) return items;
@@ -123,14 +124,18 @@ std::vector<MetafileReader> MetafileReader::Items(const std::string &key) const 
     items.push_back(Child(key));
     return items;
   }
-  if (!node.isSeq()) Fail(key, "expected a sequence of entries, found " + Describe(node));
+  if (!node.isSeq())
+    Fail(key, "expected a sequence of entries, found " + Describe(node));
   int index = 0;
   for (const cv::FileNode &item : node) {
-    const std::string label = Qualified(key) + "[" + std::to_string(index++) + "]";
+    const std::string label =
+        Qualified(key) + "[" + std::to_string(index++) + "]";
     if (!item.isMap())
-      throw Error("expected an entry with keys such as name: ..., found " + Describe(item), file_,
-                  label);
-    items.push_back(MetafileReader(storage_, item, file_, label + ".", entry_name_));
+      throw Error("expected an entry with keys such as name: ..., found " +
+                      Describe(item),
+                  file_, label);
+    items.push_back(
+        MetafileReader(storage_, item, file_, label + ".", entry_name_));
   }
   return items;
 }
@@ -560,6 +565,59 @@ void MetafileWriter::Close() {
     fs::remove(temporary_path_, error);
     throw Error("could not write file: " + error.message(), path_);
   }
+}
+
+std::string KeyLister::Format(bool value) { return value ? "1" : "0"; }
+std::string KeyLister::Format(int value) { return std::to_string(value); }
+std::string KeyLister::Format(float value) {
+  std::ostringstream out;
+  out << value;
+  return out.str();
+}
+std::string KeyLister::Format(double value) {
+  std::ostringstream out;
+  out << value;
+  return out.str();
+}
+std::string KeyLister::Format(const std::string &value) {
+  return "\"" + value + "\"";
+}
+std::string KeyLister::Format(const fs::path &value) {
+  return value.empty() ? "(none)" : value.string();
+}
+namespace {
+template <typename T>
+std::string FormatList(const std::vector<T> &values) {
+  std::ostringstream out;
+  out << "[";
+  for (size_t i = 0; i < values.size(); ++i)
+    out << (i ? ", " : "") << values[i];
+  out << "]";
+  return out.str();
+}
+}  // namespace
+std::string KeyLister::Format(const std::vector<float> &value) {
+  return FormatList(value);
+}
+std::string KeyLister::Format(const std::vector<int> &value) {
+  return FormatList(value);
+}
+std::string KeyLister::Format(const std::vector<bool> &value) {
+  std::vector<int> ints(value.begin(), value.end());
+  return FormatList(ints);
+}
+std::string KeyLister::Format(const std::vector<std::string> &value) {
+  return FormatList(value);
+}
+std::string KeyLister::Format(const Transform3fA &value) {
+  return value.isApprox(Transform3fA::Identity()) ? "identity" : "(pose)";
+}
+std::string KeyLister::Format(const Eigen::MatrixXf &value) {
+  return value.size() == 0 ? "(none)" : "(matrix)";
+}
+std::string KeyLister::Format(const Intrinsics &) { return "(required)"; }
+std::string KeyLister::Format(const std::vector<Eigen::Vector3f> &value) {
+  return value.empty() ? "[]" : "(points)";
 }
 
 std::vector<std::string> KeyLister::names() const {

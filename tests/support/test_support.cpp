@@ -66,6 +66,13 @@ std::string PoseYaml(const Transform3fA &pose) {
          << max_translation << ")";
 }
 
+std::string ReadFileToStringForTest(const fs::path &path) {
+  std::ifstream in(path, std::ios::binary);
+  std::ostringstream content;
+  content << in.rdbuf();
+  return content.str();
+}
+
 fs::path ObjectsDir() {
   if (const char *env = std::getenv("KINETRACK_OBJECTS_DIR")) return env;
   return fs::path(KINETRACK_TEST_OBJECTS_DIR);

@@ -36,6 +36,8 @@ template <typename Function>
 ::testing::AssertionResult ThrowsErrorContaining(
     Function &&function, std::initializer_list<std::string> fragments);
 
+std::string ReadFileToStringForTest(const std::filesystem::path &path);
+
 /// Directory of real meshes extracted from the Debian package
 /// sweethome3d-furniture by scripts/extract_objects (a CTest fixture).
 std::filesystem::path ObjectsDir();

@@ -9,9 +9,10 @@
 #define KINETRACK_CONFIG_GENERATOR_H_
 
 #include <kinetrack/camera/camera.h>
+#include <kinetrack/io/metafile.h>
+#include <kinetrack/modality/color_histograms.h>
 #include <kinetrack/model/depth_model.h>
 #include <kinetrack/model/region_model.h>
-#include <kinetrack/modality/color_histograms.h>
 #include <kinetrack/tracker/tracker.h>
 
 #include <filesystem>
@@ -24,7 +25,8 @@ namespace kinetrack {
 
 struct GeneratorOptions {
   /// Reports model generation (name, views done, total).
-  std::function<void(const std::string &model, int done, int total)> model_progress;
+  std::function<void(const std::string &model, int done, int total)>
+      model_progress;
   /// Never open windows (viewers and visualizations save or do nothing).
   bool headless = false;
 };
@@ -39,12 +41,23 @@ class ConfiguredTracker {
   Camera *camera(const std::string &name) const;
   Viewer *viewer(const std::string &name) const;
   const std::vector<std::unique_ptr<Body>> &bodies() const { return bodies_; }
-  const std::vector<std::unique_ptr<Camera>> &cameras() const { return cameras_; }
-  const std::vector<std::unique_ptr<Modality>> &modalities() const { return modalities_; }
-  const std::vector<std::unique_ptr<Viewer>> &viewers() const { return viewers_; }
-  const std::vector<std::unique_ptr<RegionModel>> &region_models() const { return region_models_; }
-  const std::vector<std::unique_ptr<DepthModel>> &depth_models() const { return depth_models_; }
-  const std::vector<std::unique_ptr<RendererGeometry>> &renderer_geometries() const {
+  const std::vector<std::unique_ptr<Camera>> &cameras() const {
+    return cameras_;
+  }
+  const std::vector<std::unique_ptr<Modality>> &modalities() const {
+    return modalities_;
+  }
+  const std::vector<std::unique_ptr<Viewer>> &viewers() const {
+    return viewers_;
+  }
+  const std::vector<std::unique_ptr<RegionModel>> &region_models() const {
+    return region_models_;
+  }
+  const std::vector<std::unique_ptr<DepthModel>> &depth_models() const {
+    return depth_models_;
+  }
+  const std::vector<std::unique_ptr<RendererGeometry>> &renderer_geometries()
+      const {
     return renderer_geometries_;
   }
 
@@ -73,8 +86,8 @@ class ConfiguredTracker {
 
 /// Builds the tracker a configuration file describes (exactly one Tracker
 /// entry). Throws Error on any inconsistency.
-std::unique_ptr<ConfiguredTracker> GenerateConfiguredTracker(const std::filesystem::path &path,
-                                                             const GeneratorOptions &options = {});
+std::unique_ptr<ConfiguredTracker> GenerateConfiguredTracker(
+    const std::filesystem::path &path, const GeneratorOptions &options = {});
 
 /// The keys of one configuration class, for documentation and checks.
 struct ConfigClassSchema {
@@ -83,8 +96,9 @@ struct ConfigClassSchema {
   std::string metafile;
   /// Keys of entries in the main file (references), with "name".
   std::vector<std::string> entry_keys;
-  /// Keys of the metafile.
+  /// Keys of the metafile, and their types and defaults.
   std::vector<std::string> metafile_keys;
+  std::vector<KeyLister::Key> metafile_key_details;
   bool built = true;  ///< false: known class, not part of this build
 };
 std::vector<ConfigClassSchema> ConfigSchema();

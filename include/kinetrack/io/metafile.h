@@ -219,22 +219,72 @@ class KeyLister {
   struct Key {
     std::string name;
     bool required;
+    std::string type;           ///< e.g. "float", "pose (4x4 !!opencv-matrix)"
+    std::string default_value;  ///< of a default-constructed Options struct
   };
   template <typename T>
-  void Required(const char *key, T *) {
-    keys_.push_back({key, true});
+  void Required(const char *key, T *value) {
+    keys_.push_back({key, true, TypeName(value), Format(*value)});
   }
   template <typename T>
-  void Optional(const char *key, T *) {
-    keys_.push_back({key, false});
+  void Optional(const char *key, T *value) {
+    keys_.push_back({key, false, TypeName(value), Format(*value)});
   }
-  void InferablePath(const char *key, std::filesystem::path *, const char *,
-                     bool required) {
-    keys_.push_back({key, required});
+  void InferablePath(const char *key, std::filesystem::path *value,
+                     const char *extension, bool required) {
+    keys_.push_back(
+        {key, required,
+         std::string("path or INFER_FROM_NAME (<name>") + extension + ")",
+         Format(*value)});
   }
-  void Ignore(const char *key) { keys_.push_back({key, false}); }
+  void Ignore(const char *key) { keys_.push_back({key, false, "", ""}); }
   const std::vector<Key> &keys() const { return keys_; }
   std::vector<std::string> names() const;
+
+  static std::string TypeName(const bool *) { return "bool (0/1)"; }
+  static std::string TypeName(const int *) { return "int"; }
+  static std::string TypeName(const float *) { return "float"; }
+  static std::string TypeName(const double *) { return "double"; }
+  static std::string TypeName(const std::string *) { return "string"; }
+  static std::string TypeName(const std::filesystem::path *) { return "path"; }
+  static std::string TypeName(const std::vector<float> *) {
+    return "list of float";
+  }
+  static std::string TypeName(const std::vector<int> *) {
+    return "list of int";
+  }
+  static std::string TypeName(const std::vector<bool> *) {
+    return "list of 0/1";
+  }
+  static std::string TypeName(const std::vector<std::string> *) {
+    return "list of string";
+  }
+  static std::string TypeName(const Transform3fA *) {
+    return "pose (4x4 !!opencv-matrix)";
+  }
+  static std::string TypeName(const Eigen::MatrixXf *) {
+    return "!!opencv-matrix";
+  }
+  static std::string TypeName(const Intrinsics *) {
+    return "{f_u, f_v, pp_x, pp_y, width, height}";
+  }
+  static std::string TypeName(const std::vector<Eigen::Vector3f> *) {
+    return "list of [x, y, z]";
+  }
+  static std::string Format(bool value);
+  static std::string Format(int value);
+  static std::string Format(float value);
+  static std::string Format(double value);
+  static std::string Format(const std::string &value);
+  static std::string Format(const std::filesystem::path &value);
+  static std::string Format(const std::vector<float> &value);
+  static std::string Format(const std::vector<int> &value);
+  static std::string Format(const std::vector<bool> &value);
+  static std::string Format(const std::vector<std::string> &value);
+  static std::string Format(const Transform3fA &value);
+  static std::string Format(const Eigen::MatrixXf &value);
+  static std::string Format(const Intrinsics &value);
+  static std::string Format(const std::vector<Eigen::Vector3f> &value);
 
  private:
   std::vector<Key> keys_;

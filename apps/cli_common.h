@@ -1,0 +1,49 @@
+// SPDX-License-Identifier: MIT
+// Terminal helpers shared by the kinetrack subcommands.
+#ifndef KINETRACK_APPS_CLI_COMMON_H_
+#define KINETRACK_APPS_CLI_COMMON_H_
+
+#include <unistd.h>
+
+#include <atomic>
+#include <chrono>
+#include <cstdio>
+#include <string>
+
+namespace kinetrack::cli {
+
+inline bool IsTerminal(std::FILE *stream) {
+  return ::isatty(::fileno(stream)) != 0;
+}
+
+/// A progress bar on standard error when it is a terminal; silent otherwise.
+class ProgressBar {
+ public:
+  explicit ProgressBar(std::string label)
+      : label_(std::move(label)), enabled_(IsTerminal(stderr)) {}
+  void Update(int done, int total) {
+    if (!enabled_ || total <= 0) return;
+    const auto now = std::chrono::steady_clock::now();
+    if (done < total && now - last_ < std::chrono::milliseconds(100)) return;
+    last_ = now;
+    const int width = 30, filled = done * width / total;
+    std::fprintf(stderr, "\r%-24s [%s%s] %3d%%", label_.c_str(),
+                 std::string(filled, '#').c_str(),
+                 std::string(width - filled, ' ').c_str(), done * 100 / total);
+    if (done == total) std::fprintf(stderr, "\n");
+    std::fflush(stderr);
+  }
+
+ private:
+  std::string label_;
+  bool enabled_;
+  std::chrono::steady_clock::time_point last_{};
+};
+
+/// Set by SIGINT/SIGTERM; long-running commands poll it and end cleanly.
+std::atomic<bool> &InterruptRequested();
+void InstallInterruptHandler();
+
+}  // namespace kinetrack::cli
+
+#endif  // KINETRACK_APPS_CLI_COMMON_H_

@@ -1,0 +1,384 @@
+// SPDX-License-Identifier: MIT
+#include <gtest/gtest.h>
+#include <kinetrack/camera/loader_camera.h>
+#include <kinetrack/config/generator.h>
+#include <kinetrack/io/image_io.h>
+#include <kinetrack/io/metafile.h>
+
+#include <fstream>
+#include <set>
+#include <sstream>
+
+#include "../support/synthetic_scene.h"
+#include "../support/test_support.h"
+
+namespace kinetrack {
+namespace {
+namespace fs = std::filesystem;
+using testing::MakePose;
+using testing::PoseYaml;
+using testing::ReadFileToStringForTest;
+using testing::ThrowsErrorContaining;
+using testing::WriteTextFile;
+
+Transform3fA TruthAt(int frame) {
+  const float t = 0.07f * frame;
+  return MakePose(0.3f + 0.5f * std::sin(t), -0.4f + 0.7f * std::sin(0.6f * t),
+                  0.2f * std::cos(t), 0.04f * std::sin(0.8f * t),
+                  0.03f * std::cos(0.5f * t), 0.55f + 0.04f * std::sin(t));
+}
+
+// A recorded RGB-D sequence and an M3T-style configuration for it.
+class Configurations : public ::testing::Test {
+ protected:
+  static constexpr int kFrames = 20;
+  static void SetUpTestSuite() {
+    root_ = fs::current_path() / "test_tmp" / "config_sequence";
+    if (fs::exists(root_ / "done")) return;
+    testing::SyntheticScene scene({"kitchen_scale"}, "building.jpg");
+    scene.set_depth_noise(DepthNoiseOptions{});
+    for (int frame = 0; frame < kFrames; ++frame) {
+      scene.Render({TruthAt(frame)});
+      char name[64];
+      std::snprintf(name, sizeof(name), "%04d.png", frame);
+      WriteImage(root_ / "color" / name, scene.color_camera().image());
+      WriteImage(root_ / "depth" / name, scene.depth_camera().image());
+    }
+    WriteTextFile(root_ / "done", "");
+  }
+  // Writes the main file and metafiles of a region + depth tracker in M3T's
+  // exact layout into `dir`.
+  static void WriteM3TConfig(const fs::path &dir,
+                             const std::string &extra_main = "",
+                             const std::string &modality_extra = "") {
+    const fs::path object =
+        testing::ObjectsDir() / "kitchen_scale" / "kitchen_scale.obj";
+    const Intrinsics k = testing::RbotIntrinsics();
+    std::ostringstream intrinsics;
+    intrinsics << "intrinsics:\n  f_u: " << k.f_u << "\n  f_v: " << k.f_v
+               << "\n  pp_x: " << k.pp_x << "\n  pp_y: " << k.pp_y
+               << "\n  width: " << k.width << "\n  height: " << k.height
+               << "\n";
+    WriteTextFile(dir / "color_camera.yaml",
+                  "%YAML:1.2\nload_directory: \"" + (root_ / "color").string() +
+                      "\"\n" + intrinsics.str() + "camera2world_pose: " +
+                      PoseYaml(Transform3fA::Identity()) +
+                      "image_name_pre: \"\"\nload_index: 0\nn_leading_zeros: "
+                      "4\nimage_name_post: \"\"\n"
+                      "load_image_type: \"png\"\n");
+    WriteTextFile(dir / "depth_camera.yaml",
+                  "%YAML:1.2\nload_directory: \"" + (root_ / "depth").string() +
+                      "\"\n" + intrinsics.str() + "camera2world_pose: " +
+                      PoseYaml(Transform3fA::Identity()) +
+                      "depth_scale: 0.001\nimage_name_pre: \"\"\nload_index: "
+                      "0\nn_leading_zeros: 4\n"
+                      "image_name_post: \"\"\nload_image_type: \"png\"\n");
+    WriteTextFile(
+        dir / "body.yaml",
+        "%YAML:1.2\ngeometry_path: \"" + object.string() +
+            "\"\ngeometry_unit_in_meter: 1.0\ngeometry_counterclockwise: 1\n"
+            "geometry_enable_culling: 1\ngeometry2body_pose: " +
+            PoseYaml(Transform3fA::Identity()));
+    const std::string model =
+        "%YAML:1.2\nmodel_path: \"INFER_FROM_NAME\"\nsphere_radius: 0.8\n"
+        "n_divides: 3\nn_points: 200\nmax_radius_depth_offset: 0.05\n"
+        "stride_depth_offset: 0.002\nuse_random_seed: 0\nimage_size: 600\n";
+    WriteTextFile(dir / "region_model.yaml", model);
+    WriteTextFile(dir / "depth_model.yaml", model);
+    WriteTextFile(dir / "region_modality.yaml",
+                  "%YAML:1.2\nn_lines_max: 200\nscales: [6, 4, 2, "
+                  "1]\nstandard_deviations: [15.0, 5.0, 3.5, 1.5]\n" +
+                      modality_extra);
+    WriteTextFile(dir / "detector.yaml",
+                  "%YAML:1.2\nlink2world_pose: " + PoseYaml(TruthAt(0)));
+    WriteTextFile(dir / "tracker.yaml",
+                  "%YAML:1.2\nn_corr_iterations: 5\nn_update_iterations: 2\n");
+    WriteTextFile(dir / "config.yaml", R"(%YAML:1.2
+LoaderColorCamera:
+  - name: color_camera
+    metafile_path: "color_camera.yaml"
+
+LoaderDepthCamera:
+  - name: depth_camera
+    metafile_path: "depth_camera.yaml"
+
+Body:
+  - name: kitchen_scale
+    metafile_path: "body.yaml"
+
+RendererGeometry:
+  - name: renderer_geometry
+    bodies: [kitchen_scale]
+
+FocusedBasicDepthRenderer:
+  - name: depth_renderer
+    renderer_geometry: renderer_geometry
+    camera: color_camera
+    referenced_bodies: [kitchen_scale]
+
+RegionModel:
+  - name: region_model
+    metafile_path: "region_model.yaml"
+    body: kitchen_scale
+
+DepthModel:
+  - name: depth_model
+    metafile_path: "depth_model.yaml"
+    body: kitchen_scale
+
+RegionModality:
+  - name: region_modality
+    metafile_path: "region_modality.yaml"
+    body: kitchen_scale
+    color_camera: color_camera
+    region_model: region_model
+    measure_occlusions: {depth_camera: depth_camera}
+
+DepthModality:
+  - name: depth_modality
+    body: kitchen_scale
+    depth_camera: depth_camera
+    depth_model: depth_model
+    model_occlusions: {focused_depth_renderer: depth_renderer}
+
+Link:
+  - name: kitchen_scale_link
+    body: kitchen_scale
+    modalities: [region_modality, depth_modality]
+
+Optimizer:
+  - name: optimizer
+    root_link: kitchen_scale_link
+
+StaticDetector:
+  - name: detector
+    metafile_path: "detector.yaml"
+    optimizer: optimizer
+
+NormalColorViewer:
+  - name: color_viewer
+    color_camera: color_camera
+    renderer_geometry: renderer_geometry
+
+Tracker:
+  - name: tracker
+    metafile_path: "tracker.yaml"
+    optimizers: [optimizer]
+    detectors: [detector]
+    viewers: [color_viewer]
+)" + extra_main);
+  }
+  static inline fs::path root_;
+};
+
+TEST_F(Configurations, M3TLayoutLoadsUnchangedAndTracks) {
+  const fs::path dir = testing::CreateTestDir();
+  WriteM3TConfig(dir);
+  auto configured = GenerateConfiguredTracker(dir / "config.yaml",
+                                              GeneratorOptions{{}, true});
+  Tracker &tracker = configured->tracker();
+  EXPECT_EQ(tracker.components().optimizers.size(), 1u);
+  EXPECT_TRUE(fs::exists(
+      dir / "region_model.bin"));  // INFER_FROM_NAME next to the metafile
+  Body &body = *configured->body("kitchen_scale");
+  tracker.ExecuteDetectionAndStartTracking();
+  float worst_rotation = 0, worst_translation = 0;
+  for (int frame = 0; frame < kFrames; ++frame) {
+    ASSERT_TRUE(tracker.RunCycle(frame).images_available);
+    worst_rotation =
+        std::max(worst_rotation,
+                 RotationDifference(TruthAt(frame), body.body2world_pose()));
+    worst_translation =
+        std::max(worst_translation,
+                 TranslationDifference(TruthAt(frame), body.body2world_pose()));
+  }
+  EXPECT_FALSE(
+      tracker.RunCycle(kFrames).images_available);  // end of the sequence
+  std::printf("configured tracker: worst %.3f deg, %.2f mm\n",
+              worst_rotation * 180 / kPi, 1000 * worst_translation);
+  EXPECT_LT(worst_rotation, 2.0f * kPi / 180.0f);
+  EXPECT_LT(worst_translation, 0.005f);
+  EXPECT_FALSE(configured->viewer("color_viewer")->image().empty());
+}
+
+struct BadCase {
+  std::string description;
+  std::string extra_main;    // appended to config.yaml
+  std::string replace_from;  // replaced in config.yaml
+  std::string replace_to;
+  std::vector<std::string> fragments;
+};
+
+TEST_F(Configurations, ErrorsNameTheFileEntryAndKey) {
+  const std::vector<BadCase> cases = {
+      {"unknown class",
+       "Bdy:\n  - name: x\n",
+       "",
+       "",
+       {"config.yaml", "unknown class 'Bdy'", "did you mean 'Body'"}},
+      {"unknown key",
+       "",
+       "    region_model: region_model\n",
+       "    region_model: region_model\n    region_modle: x\n",
+       {"config.yaml", "RegionModality 'region_modality'", "'region_modle'",
+        "did you mean 'region_model'"}},
+      {"missing reference",
+       "",
+       "    body: kitchen_scale\n    color_camera",
+       "    body: kitchen_scal\n    color_camera",
+       {"RegionModality 'region_modality'", "key 'body'",
+        "no Body named 'kitchen_scal'", "did you mean 'kitchen_scale'"}},
+      {"wrong kind",
+       "",
+       "    depth_camera: depth_camera\n    depth_model",
+       "    depth_camera: color_camera\n    depth_model",
+       {"DepthModality 'depth_modality'", "key 'depth_camera'",
+        "'color_camera' is a LoaderColorCamera, not a depth camera"}},
+      {"duplicate name",
+       "",
+       "Optimizer:\n  - name: optimizer\n    root_link: kitchen_scale_link\n",
+       "Optimizer:\n  - name: optimizer\n    root_link: kitchen_scale_link\n  "
+       "- name: optimizer\n    root_link: kitchen_scale_link\n",
+       {"Optimizer 'optimizer'", "another Optimizer has this name"}},
+      {"missing metafile",
+       "",
+       "    metafile_path: \"region_model.yaml\"\n",
+       "",
+       {"RegionModel 'region_model'", "metafile_path", "required"}},
+      {"bad nested reference",
+       "",
+       "measure_occlusions: {depth_camera: depth_camera}",
+       "measure_occlusions: {camera: depth_camera}",
+       {"RegionModality 'region_modality'", "depth_camera: <name>"}},
+      {"no tracker",
+       "",
+       "Tracker:\n",
+       "Trackers:\n",
+       {"unknown class 'Trackers'", "did you mean 'Tracker'"}},
+      {"not built",
+       "TextureModality:\n  - name: t\n    body: kitchen_scale\n",
+       "",
+       "",
+       {"TextureModality 't'", "not available"}},
+  };
+  for (const BadCase &c : cases) {
+    const fs::path dir = testing::CreateTestDir() / c.description;
+    WriteM3TConfig(dir, c.extra_main);
+    std::string main = ReadFileToStringForTest(dir / "config.yaml");
+    if (!c.replace_from.empty()) {
+      const size_t at = main.find(c.replace_from);
+      ASSERT_NE(at, std::string::npos) << c.description;
+      main.replace(at, c.replace_from.size(), c.replace_to);
+      WriteTextFile(dir / "config.yaml", main);
+    }
+    EXPECT_TRUE(ThrowsErrorContaining(
+        [&] {
+          GenerateConfiguredTracker(dir / "config.yaml", {{}, true});
+        },
+        std::initializer_list<std::string>{}))
+        << c.description;
+    try {
+      GenerateConfiguredTracker(dir / "config.yaml", {{}, true});
+    } catch (const Error &error) {
+      for (const std::string &fragment : c.fragments)
+        EXPECT_NE(std::string(error.what()).find(fragment), std::string::npos)
+            << c.description << ": '" << error.what() << "' lacks '" << fragment
+            << "'";
+    }
+  }
+}
+
+TEST_F(Configurations, CyclesAndIdClashesAreErrors) {
+  const fs::path dir = testing::CreateTestDir();
+  WriteM3TConfig(dir);
+  const fs::path object = testing::ObjectsDir() / "old_jar" / "old_jar.obj";
+  WriteTextFile(dir / "jar.yaml",
+                "geometry_path: " + object.string() + "\nbody_id: 7\n");
+  WriteTextFile(dir / "jar2.yaml",
+                "geometry_path: " + object.string() + "\nbody_id: 7\n");
+  WriteTextFile(dir / "clash.yaml",
+                "Body:\n  - name: a\n    metafile_path: jar.yaml\n  - name: "
+                "b\n    metafile_path: jar2.yaml\n"
+                "RendererGeometry:\n  - name: g\n    bodies: [a, "
+                "b]\nTracker:\n  - name: t\n    optimizers: []\n");
+  EXPECT_TRUE(ThrowsErrorContaining(
+      [&] { GenerateConfiguredTracker(dir / "clash.yaml"); },
+      {"RendererGeometry 'g'", "same body_id 7"}));
+  // Children are defined before their parents, so a cycle can only come
+  // from a link listing itself; the optimizer catches deeper ones.
+  WriteTextFile(dir / "cycle.yaml",
+                "Link:\n  - name: a\n  - name: b\n    child_links: [a]\n  - "
+                "name: c\n    child_links: [c]\n"
+                "Tracker:\n  - name: t\n    optimizers: []\n");
+  EXPECT_TRUE(ThrowsErrorContaining(
+      [&] { GenerateConfiguredTracker(dir / "cycle.yaml"); },
+      {"Link 'c'", "no Link named 'c'"}));
+}
+
+TEST(ConfigSchema, EveryClassHasKeysAndTheDocumentListsThemAll) {
+  const auto schema = ConfigSchema();
+  std::set<std::string> names;
+  for (const auto &c : schema) names.insert(c.name);
+  for (const char *required : {"Body",
+                               "RendererGeometry",
+                               "ColorHistograms",
+                               "LoaderColorCamera",
+                               "LoaderDepthCamera",
+                               "FocusedBasicDepthRenderer",
+                               "FullBasicDepthRenderer",
+                               "FocusedSilhouetteRenderer",
+                               "FullSilhouetteRenderer",
+                               "FocusedNormalRenderer",
+                               "FullNormalRenderer",
+                               "RegionModel",
+                               "DepthModel",
+                               "RegionModality",
+                               "DepthModality",
+                               "TextureModality",
+                               "Link",
+                               "Constraint",
+                               "SoftConstraint",
+                               "Optimizer",
+                               "StaticDetector",
+                               "ManualDetector",
+                               "Refiner",
+                               "ImageColorViewer",
+                               "ImageDepthViewer",
+                               "NormalColorViewer",
+                               "NormalDepthViewer",
+                               "Tracker"})
+    EXPECT_TRUE(names.count(required)) << required;
+  // docs/config.md documents every class and key: "## Class" headings and
+  // "| `key` |" table rows, entry keys and metafile keys alike.
+  const std::string doc = ReadFileToStringForTest(
+      fs::path(KINETRACK_SOURCE_DIR) / "docs" / "config.md");
+  std::map<std::string, std::set<std::string>> documented;
+  std::string current;
+  std::istringstream lines(doc);
+  for (std::string line; std::getline(lines, line);) {
+    if (line.rfind("## ", 0) == 0) {
+      current = line.substr(3);
+      documented[current];
+    } else if (!current.empty() && line.rfind("| `", 0) == 0) {
+      const size_t end = line.find('`', 3);
+      documented[current].insert(line.substr(3, end - 3));
+    }
+  }
+  for (const auto &c : schema) {
+    ASSERT_TRUE(documented.count(c.name))
+        << "docs/config.md lacks a section for " << c.name;
+    std::set<std::string> code(c.entry_keys.begin(), c.entry_keys.end());
+    code.insert(c.metafile_keys.begin(), c.metafile_keys.end());
+    EXPECT_EQ(documented[c.name], code)
+        << "keys of " << c.name
+        << " differ between docs/config.md and the code";
+  }
+  for (const auto &[name, keys] : documented) {
+    if (name == "Conventions") continue;
+    EXPECT_TRUE(names.count(name))
+        << "docs/config.md documents unknown class " << name;
+  }
+}
+
+}  // namespace
+}  // namespace kinetrack
