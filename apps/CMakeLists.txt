@@ -1,6 +1,12 @@
 # SPDX-License-Identifier: MIT
 find_package(CLI11 REQUIRED)
-add_executable(kinetrack kinetrack_main.cpp cli_common.cpp track_command.cpp schema_command.cpp)
+add_executable(kinetrack kinetrack_main.cpp cli_common.cpp track_command.cpp schema_command.cpp
+  eval_commands.cpp demo_command.cpp)
 target_link_libraries(kinetrack PRIVATE kinetrack::kinetrack CLI11::CLI11)
 target_compile_options(kinetrack PRIVATE ${KINETRACK_WARNING_FLAGS})
 install(TARGETS kinetrack RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+target_link_libraries(kinetrack PRIVATE opencv_imgcodecs)
+if(KINETRACK_HAVE_VIDEOIO)
+  target_link_libraries(kinetrack PRIVATE opencv_videoio)
+  target_compile_definitions(kinetrack PRIVATE KINETRACK_HAVE_VIDEOIO=1)
+endif()

@@ -21,6 +21,45 @@ int RunTrack(const TrackArguments &arguments);
 /// Prints every configuration class and key as Markdown.
 int RunSchema();
 
+struct SynthArguments {
+  std::filesystem::path output;
+  std::filesystem::path objects_directory = "data/objects";
+  std::vector<std::string> objects;
+  std::vector<std::string> variants;
+  std::string occluder = "wood_toy";
+  int frames = 300;
+  unsigned seed = 1;
+  float speed = 1.0f;
+  bool no_depth = false;
+  int supersampling = 3;
+};
+int RunSynth(const SynthArguments &arguments);
+
+struct EvalArguments {
+  std::filesystem::path dataset;
+  std::vector<std::string> objects;
+  std::vector<std::string> variants;
+  std::string modalities = "region";
+  bool model_occlusions = false;
+  bool no_measure_occlusions = false;
+  int threads = 1;
+  int frames = -1;
+  int n_corr_iterations = 0;
+  int n_update_iterations = 0;
+  int n_divides = 0;
+  std::filesystem::path models;
+  std::filesystem::path output;
+};
+int RunEval(const EvalArguments &arguments);
+
+struct DemoArguments {
+  std::filesystem::path objects_directory = "data/objects";
+  std::filesystem::path output = "kinetrack_demo";
+  std::string object = "milk_carton";
+  int frames = 150;
+};
+int RunDemo(const DemoArguments &arguments);
+
 }  // namespace kinetrack::cli
 
 #endif  // KINETRACK_APPS_COMMANDS_H_

@@ -37,42 +37,6 @@ int RunBody(const fs::path &metafile, const std::string &name) {
   return 0;
 }
 
-int RunDemo(const fs::path &objects_dir) {
-  if (!fs::is_directory(objects_dir))
-    throw Error(
-        "objects directory not found; run scripts/demo, which extracts real "
-        "meshes from sweethome3d-furniture",
-        objects_dir);
-  std::printf("kinetrack %s demo: loading the real meshes in %s\n",
-              KINETRACK_VERSION, objects_dir.string().c_str());
-  int n_bodies = 0;
-  std::vector<fs::path> objs;
-  for (const auto &entry : fs::directory_iterator(objects_dir)) {
-    const fs::path obj =
-        entry.path() / (entry.path().filename().string() + ".obj");
-    if (fs::exists(obj)) objs.push_back(obj);
-  }
-  std::sort(objs.begin(), objs.end());
-  for (const fs::path &obj : objs) {
-    Body::Options options;
-    options.geometry_path = obj;
-    const auto start = std::chrono::steady_clock::now();
-    Body body(obj.stem().string(), options, /*load_textures=*/true);
-    const double ms = std::chrono::duration<double, std::milli>(
-                          std::chrono::steady_clock::now() - start)
-                          .count();
-    PrintBody(body);
-    std::printf("%-16s loaded with textures in %.1f ms\n", "", ms);
-    ++n_bodies;
-  }
-  if (n_bodies == 0)
-    throw Error("no <name>/<name>.obj meshes found", objects_dir);
-  std::printf(
-      "demo: %d bodies loaded. Tracking arrives with the tracker issues.\n",
-      n_bodies);
-  return 0;
-}
-
 }  // namespace
 
 int main(int argc, char **argv) {
@@ -113,11 +77,75 @@ int main(int argc, char **argv) {
   CLI::App *schema = app.add_subcommand(
       "schema", "print every configuration class and key (Markdown)");
 
-  fs::path objects_dir = "data/objects";
-  CLI::App *demo =
-      app.add_subcommand("demo", "the main job on data the project generates");
-  demo->add_option("--objects", objects_dir,
+  cli::SynthArguments synth_arguments;
+  CLI::App *synth = app.add_subcommand(
+      "synth", "render RBOT-style sequences with ground truth and depth");
+  synth->add_option("output", synth_arguments.output, "dataset folder")
+      ->required();
+  synth->add_option("--objects", synth_arguments.objects,
+                    "object names (folders of --objects-dir)")
+      ->required()
+      ->delimiter(',');
+  synth->add_option("--objects-dir", synth_arguments.objects_directory,
+                    "extracted real meshes (scripts/extract_objects)");
+  synth->add_option("--variants", synth_arguments.variants,
+                    "a_regular, b_dynamiclight, c_noisy, d_occlusion "
+                    "(default: all)")
+      ->delimiter(',');
+  synth->add_option("--occluder", synth_arguments.occluder,
+                    "object that occludes in d_occlusion");
+  synth->add_option("--frames", synth_arguments.frames, "frames per sequence");
+  synth->add_option("--seed", synth_arguments.seed, "random seed");
+  synth->add_option("--speed", synth_arguments.speed,
+                    "motion speed factor (1: mean 2.3 deg and 6 mm per frame)");
+  synth->add_flag("--no-depth", synth_arguments.no_depth,
+                  "do not render depth images");
+  synth->add_option("--supersampling", synth_arguments.supersampling,
+                    "anti-aliasing samples per pixel and axis");
+
+  cli::EvalArguments eval_arguments;
+  CLI::App *eval = app.add_subcommand(
+      "eval", "evaluate on an RBOT-layout dataset (RBOT protocol)");
+  eval->add_option("dataset", eval_arguments.dataset, "dataset folder")
+      ->required();
+  eval->add_option("--objects", eval_arguments.objects,
+                   "objects (default: all)")
+      ->delimiter(',');
+  eval->add_option("--variants", eval_arguments.variants,
+                   "variants (default: all four)")
+      ->delimiter(',');
+  eval->add_option("--modalities", eval_arguments.modalities,
+                   "region, depth or region_depth");
+  eval->add_flag("--model-occlusions", eval_arguments.model_occlusions,
+                 "d_occlusion: track the occluder too and model occlusions");
+  eval->add_flag("--no-measure-occlusions",
+                 eval_arguments.no_measure_occlusions,
+                 "do not use depth images to detect occlusions");
+  eval->add_option("--threads", eval_arguments.threads,
+                   "sequences tracked at once (0: one per core)");
+  eval->add_option("--frames", eval_arguments.frames,
+                   "at most N frames per sequence");
+  eval->add_option("--n-corr-iterations", eval_arguments.n_corr_iterations,
+                   "override the tracker's correspondence iterations");
+  eval->add_option("--n-update-iterations", eval_arguments.n_update_iterations,
+                   "override the tracker's update iterations");
+  eval->add_option("--n-divides", eval_arguments.n_divides,
+                   "override the models' sphere subdivisions");
+  eval->add_option("--models", eval_arguments.models,
+                   "model cache folder (default: DATASET/kinetrack_models)");
+  eval->add_option("--out", eval_arguments.output,
+                   "write results.csv, results.json and plots here");
+
+  cli::DemoArguments demo_arguments;
+  CLI::App *demo = app.add_subcommand(
+      "demo",
+      "the main job: render an RGB-D sequence of a real object and track it");
+  demo->add_option("--objects", demo_arguments.objects_directory,
                    "directory of extracted real meshes");
+  demo->add_option("--object", demo_arguments.object, "object to track");
+  demo->add_option("--frames", demo_arguments.frames, "frames to track");
+  demo->add_option("--out", demo_arguments.output,
+                   "folder for the sequence, config, overlays and video");
 
   CLI11_PARSE(app, argc, argv);
   LogLevel level;
@@ -133,7 +161,9 @@ int main(int argc, char **argv) {
     if (*body) return RunBody(body_metafile, body_name);
     if (*track) return cli::RunTrack(track_arguments);
     if (*schema) return cli::RunSchema();
-    if (*demo) return RunDemo(objects_dir);
+    if (*synth) return cli::RunSynth(synth_arguments);
+    if (*eval) return cli::RunEval(eval_arguments);
+    if (*demo) return cli::RunDemo(demo_arguments);
   } catch (const Error &error) {
     std::fprintf(stderr, "kinetrack: error: %s\n", error.what());
     return 1;

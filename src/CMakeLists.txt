@@ -60,12 +60,17 @@ kinetrack_add_library(config
   SOURCES config/generator.cpp
   PUBLIC_DEPS kinetrack::tracker)
 
+kinetrack_add_library(eval
+  SOURCES eval/metrics.cpp eval/rbot_dataset.cpp eval/synth.cpp eval/rbot_evaluator.cpp
+  PUBLIC_DEPS kinetrack::tracker
+  PRIVATE_DEPS opencv_imgproc opencv_imgcodecs ${KINETRACK_OPENMP_TARGET})
+
 # The umbrella target users link: kinetrack::kinetrack.
 add_library(kinetrack_umbrella INTERFACE)
 add_library(kinetrack::kinetrack ALIAS kinetrack_umbrella)
 target_link_libraries(kinetrack_umbrella INTERFACE
   kinetrack::core kinetrack::io kinetrack::geometry kinetrack::camera kinetrack::render
   kinetrack::model kinetrack::modality kinetrack::optim
-  kinetrack::tracker kinetrack::config)
+  kinetrack::tracker kinetrack::config kinetrack::eval)
 set_target_properties(kinetrack_umbrella PROPERTIES EXPORT_NAME kinetrack)
 install(TARGETS kinetrack_umbrella EXPORT kinetrackTargets)

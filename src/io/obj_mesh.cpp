@@ -230,13 +230,48 @@ void WriteObjMesh(const Mesh &mesh, const fs::path &path) {
   std::ostringstream out;
   out.precision(9);
   out << "# written by kinetrack\n";
+  const bool with_materials =
+      !mesh.materials.empty() &&
+      mesh.triangle_materials.size() == mesh.triangles.size();
+  if (with_materials) {
+    // Materials go to <stem>.mtl; textures are copied next to the file.
+    const fs::path mtl_path = fs::path(path).replace_extension(".mtl");
+    std::ostringstream mtl;
+    mtl << "# written by kinetrack\n";
+    for (const Material &material : mesh.materials) {
+      mtl << "newmtl " << material.name << "\n";
+      mtl << "Kd " << material.diffuse_color.x() << " "
+          << material.diffuse_color.y() << " " << material.diffuse_color.z()
+          << "\n";
+      if (!material.diffuse_texture_path.empty() &&
+          fs::exists(material.diffuse_texture_path)) {
+        const fs::path texture =
+            path.parent_path() / material.diffuse_texture_path.filename();
+        std::error_code error;
+        if (!fs::exists(texture) ||
+            !fs::equivalent(texture, material.diffuse_texture_path, error))
+          fs::copy_file(material.diffuse_texture_path, texture,
+                        fs::copy_options::overwrite_existing);
+        mtl << "map_Kd " << texture.filename().string() << "\n";
+      }
+    }
+    WriteFileAtomically(mtl_path, mtl.str());
+    out << "mtllib " << mtl_path.filename().string() << "\n";
+  }
   for (const auto &v : mesh.vertices)
     out << "v " << v.x() << " " << v.y() << " " << v.z() << "\n";
   for (const auto &t : mesh.texcoords)
     out << "vt " << t.x() << " " << t.y() << "\n";
   const bool with_texcoords =
       mesh.triangle_texcoords.size() == mesh.triangles.size();
+  int current_material = -1;
   for (size_t i = 0; i < mesh.triangles.size(); ++i) {
+    if (with_materials && mesh.triangle_materials[i] != current_material &&
+        mesh.triangle_materials[i] >= 0 &&
+        mesh.triangle_materials[i] < static_cast<int>(mesh.materials.size())) {
+      current_material = mesh.triangle_materials[i];
+      out << "usemtl " << mesh.materials[current_material].name << "\n";
+    }
     out << "f";
     for (int k = 0; k < 3; ++k) {
       out << " " << mesh.triangles[i][k] + 1;

@@ -59,7 +59,8 @@ struct ObjReadOptions {
 Mesh ReadObjMesh(const std::filesystem::path &path,
                  const ObjReadOptions &options = {});
 
-/// Writes vertices, texture coordinates and faces (no materials).
+/// Writes vertices, texture coordinates and faces; materials, if any, to
+/// <stem>.mtl, with their diffuse textures copied next to `path`.
 void WriteObjMesh(const Mesh &mesh, const std::filesystem::path &path);
 
 }  // namespace kinetrack

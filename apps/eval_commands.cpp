@@ -1,0 +1,143 @@
+// SPDX-License-Identifier: MIT
+// `kinetrack synth` and `kinetrack eval`.
+#include <kinetrack/core/error.h>
+#include <kinetrack/eval/rbot_evaluator.h>
+#include <kinetrack/eval/synth.h>
+
+#include <chrono>
+#include <cstdio>
+#include <mutex>
+
+#include "cli_common.h"
+#include "commands.h"
+
+namespace fs = std::filesystem;
+
+namespace kinetrack::cli {
+
+int RunSynth(const SynthArguments &arguments) {
+  SynthOptions options;
+  options.objects_directory = arguments.objects_directory;
+  options.objects = arguments.objects;
+  if (!arguments.variants.empty()) options.variants = arguments.variants;
+  options.occluder = arguments.occluder;
+  options.n_frames = arguments.frames;
+  options.seed = arguments.seed;
+  options.speed = arguments.speed;
+  options.depth = !arguments.no_depth;
+  options.supersampling = arguments.supersampling;
+  const auto start = std::chrono::steady_clock::now();
+  ProgressBar bar("rendering sequences");
+  GenerateRbotStyleDataset(options, arguments.output,
+                           [&](int done, int total) { bar.Update(done, total); });
+  const double seconds = std::chrono::duration<double>(
+                             std::chrono::steady_clock::now() - start)
+                             .count();
+  std::printf(
+      "synth: %zu objects x %zu variants x %d frames in %s (%.1f s)\n",
+      options.objects.size(), options.variants.size(), options.n_frames,
+      arguments.output.string().c_str(), seconds);
+  return 0;
+}
+
+EvaluationOptions MakeEvaluationOptions(const EvalArguments &arguments,
+                                        const fs::path &dataset_root) {
+  EvaluationOptions options = EvaluationOptions::Tuned(
+      ParseEvaluatedModalities(arguments.modalities));
+  options.model_occlusions = arguments.model_occlusions;
+  options.measure_occlusions = !arguments.no_measure_occlusions;
+  options.n_threads = arguments.threads;
+  options.max_frames = arguments.frames;
+  if (arguments.n_corr_iterations > 0)
+    options.tracker.n_corr_iterations = arguments.n_corr_iterations;
+  if (arguments.n_update_iterations > 0)
+    options.tracker.n_update_iterations = arguments.n_update_iterations;
+  if (arguments.n_divides > 0) {
+    options.region_model.n_divides = arguments.n_divides;
+    options.depth_model.n_divides = arguments.n_divides;
+  }
+  options.model_directory = arguments.models.empty()
+                                ? dataset_root / "kinetrack_models"
+                                : arguments.models;
+  return options;
+}
+
+void PrintEvaluation(const EvaluationResult &result) {
+  std::printf("\nsuccess rate (%s%s):\n%s",
+              EvaluatedModalitiesName(result.modalities),
+              result.model_occlusions ? ", occlusions modelled" : "",
+              FormatSuccessTable(result).c_str());
+  CycleTimings sum;
+  size_t n = 0;
+  for (const SequenceResult &s : result.sequences) {
+    sum.rendering += s.timings.rendering;
+    sum.correspondences += s.timings.correspondences;
+    sum.optimization += s.timings.optimization;
+    sum.results += s.timings.results;
+    n += s.frames.size();
+  }
+  const double frames = std::max<size_t>(1, n);
+  std::printf(
+      "ms per frame: median %.3f, mean %.3f (rendering %.3f, correspondences "
+      "%.3f, optimization %.3f, results %.3f)\n",
+      result.MedianMilliseconds(), result.MeanMilliseconds(),
+      sum.rendering / frames, sum.correspondences / frames,
+      sum.optimization / frames, sum.results / frames);
+}
+
+int RunEval(const EvalArguments &arguments) {
+  const RbotDataset dataset(arguments.dataset);
+  std::vector<std::string> objects = arguments.objects;
+  if (objects.empty()) objects = dataset.info().objects;
+  std::vector<std::string> variants = arguments.variants;
+  if (variants.empty())
+    variants.assign(kRbotVariants.begin(), kRbotVariants.end());
+  const EvaluationOptions options =
+      MakeEvaluationOptions(arguments, dataset.root());
+
+  {
+    std::string current;
+    ProgressBar bar("models");
+    std::mutex mutex;
+    PrepareEvaluationModels(
+        dataset, objects, variants, options,
+        [&](const std::string &model, int done, int total) {
+          std::lock_guard<std::mutex> lock(mutex);
+          if (model != current) {
+            current = model;
+            bar = ProgressBar(model);
+          }
+          bar.Update(done, total);
+        });
+  }
+  const auto start = std::chrono::steady_clock::now();
+  const EvaluationResult result = EvaluateRbot(
+      dataset, objects, variants, options,
+      [](const SequenceResult &s, int done, int total) {
+        std::printf("[%2d/%2d] %-16s %-15s %6.1f%% success  %.3f ms/frame\n",
+                    done, total, s.object.c_str(), s.variant.c_str(),
+                    100.0 * s.success_rate(), s.median_milliseconds());
+        std::fflush(stdout);
+      });
+  const double seconds = std::chrono::duration<double>(
+                             std::chrono::steady_clock::now() - start)
+                             .count();
+  PrintEvaluation(result);
+  std::printf("evaluated %zu sequences in %.1f s with %d thread(s)\n",
+              result.sequences.size(), seconds, options.n_threads);
+  if (!arguments.output.empty()) {
+    fs::create_directories(arguments.output);
+    WriteEvaluationCsv(result, arguments.output / "results.csv");
+    WriteEvaluationJson(result, arguments.output / "results.json");
+    fs::create_directories(arguments.output / "plots");
+    for (const SequenceResult &s : result.sequences)
+      PlotSequenceErrors(
+          s, options.criterion,
+          arguments.output / "plots" / (s.object + "_" + s.variant + ".png"));
+    std::printf("wrote results.csv, results.json and plots/ to %s\n",
+                arguments.output.string().c_str());
+  }
+  return 0;
+}
+
+}  // namespace kinetrack::cli

@@ -1,0 +1,97 @@
+// SPDX-License-Identifier: MIT
+// Synthetic RBOT-style sequences with exact ground truth: real textured
+// meshes over real background photos that pan slowly as a hand-held camera
+// would, smooth seeded random trajectories, the four RBOT variants, and
+// registered depth images from a simulated RGB-D sensor.
+#ifndef KINETRACK_EVAL_SYNTH_H_
+#define KINETRACK_EVAL_SYNTH_H_
+
+#include <kinetrack/core/intrinsics.h>
+#include <kinetrack/core/types.h>
+#include <kinetrack/render/synthetic_view.h>
+
+#include <cstdint>
+#include <filesystem>
+#include <functional>
+#include <string>
+#include <vector>
+
+namespace kinetrack {
+
+/// A smooth random body2camera trajectory. Position and angular velocity are
+/// sums of sinusoids with random frequencies and phases; time is scaled so
+/// that the mean motion per frame equals the targets times `speed`.
+struct TrajectoryOptions {
+  int n_frames = 300;
+  float speed = 1.0f;
+  float distance = 0.6f;  ///< m, mean distance of the body from the camera
+  float mean_rotation_per_frame = 0.04f;      ///< rad at speed 1 (2.3 deg)
+  float mean_translation_per_frame = 0.006f;  ///< m at speed 1
+  /// Lateral motion range as a fraction of the half field of view at
+  /// `distance`; depth range as a fraction of `distance`.
+  float lateral_range = 0.45f;
+  float depth_range = 0.2f;
+  uint32_t seed = 1;
+  void Validate() const;
+};
+
+std::vector<Transform3fA> GenerateTrajectory(const TrajectoryOptions &options,
+                                             const Intrinsics &intrinsics);
+
+/// An occluder that passes between the camera and the body: it stays on the
+/// line of sight at `depth_fraction` of the body's distance, offset in the
+/// image by up to `max_offset` (times the sum of the projected radii),
+/// sweeping so that the body is alternately hidden and free.
+struct OccluderTrajectoryOptions {
+  float depth_fraction = 0.62f;
+  float max_offset = 1.1f;
+  float min_offset = 0.15f;
+  float sweep_period = 140.0f;  ///< frames at speed 1
+  float speed = 1.0f;
+  uint32_t seed = 2;
+};
+
+std::vector<Transform3fA> GenerateOccluderTrajectory(
+    const std::vector<Transform3fA> &body2camera_poses, float body_radius,
+    float occluder_radius, const OccluderTrajectoryOptions &options);
+
+struct SynthOptions {
+  /// Meshes in metres at <objects_directory>/<name>/<name>.obj (as
+  /// scripts/extract_objects writes them).
+  std::filesystem::path objects_directory;
+  std::vector<std::string> objects;
+  std::vector<std::string> variants = {"a_regular", "b_dynamiclight",
+                                       "c_noisy", "d_occlusion"};
+  std::string occluder = "wood_toy";
+  int n_frames = 300;
+  uint32_t seed = 1;
+  float speed = 1.0f;
+  /// Body distance = distance_per_diameter x the mesh's diameter, clamped.
+  float distance_per_diameter = 3.0f;
+  float min_distance = 0.35f, max_distance = 1.5f;  ///< m
+  bool depth = true;
+  int supersampling = 3;
+  float noise_sigma = 20.0f;  ///< c_noisy: Gaussian noise, 8-bit units
+  DepthNoiseOptions depth_noise;
+  /// Background photos; empty: DefaultBackgroundPhotos().
+  std::vector<std::filesystem::path> backgrounds;
+  void Validate() const;
+};
+
+/// Real photos shipped by Debian packages (opencv-doc, python3-skimage) that
+/// are present on this machine.
+std::vector<std::filesystem::path> DefaultBackgroundPhotos();
+
+/// Progress: sequences finished and their total.
+using SynthProgress = std::function<void(int done, int total)>;
+
+/// Renders every object x variant into `root` in the RBOT layout (see
+/// rbot_dataset.h). Deterministic for a given seed whatever the thread
+/// count. Existing sequences whose stamp matches the options are kept.
+void GenerateRbotStyleDataset(const SynthOptions &options,
+                              const std::filesystem::path &root,
+                              const SynthProgress &progress = {});
+
+}  // namespace kinetrack
+
+#endif  // KINETRACK_EVAL_SYNTH_H_

@@ -1,0 +1,562 @@
+// SPDX-License-Identifier: MIT
+#include <kinetrack/camera/external_camera.h>
+#include <kinetrack/core/error.h>
+#include <kinetrack/eval/rbot_evaluator.h>
+#include <kinetrack/geometry/body.h>
+#include <kinetrack/io/binary_file.h>
+#include <kinetrack/io/image_io.h>
+#include <kinetrack/model/depth_model.h>
+#include <kinetrack/model/region_model.h>
+#include <kinetrack/optim/link.h>
+#include <kinetrack/render/renderer.h>
+#include <kinetrack/render/renderer_geometry.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <memory>
+#include <mutex>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+#include <sstream>
+
+#ifdef _OPENMP
+#include <omp.h>
+#endif
+
+namespace fs = std::filesystem;
+
+namespace kinetrack {
+
+const char *EvaluatedModalitiesName(EvaluatedModalities modalities) {
+  switch (modalities) {
+    case EvaluatedModalities::kRegion:
+      return "region";
+    case EvaluatedModalities::kDepth:
+      return "depth";
+    case EvaluatedModalities::kRegionAndDepth:
+      return "region_depth";
+  }
+  return "?";
+}
+
+EvaluatedModalities ParseEvaluatedModalities(const std::string &name) {
+  if (name == "region") return EvaluatedModalities::kRegion;
+  if (name == "depth") return EvaluatedModalities::kDepth;
+  if (name == "region_depth" || name == "fused")
+    return EvaluatedModalities::kRegionAndDepth;
+  throw Error("unknown modalities '" + name +
+              "' (expected region, depth or region_depth)");
+}
+
+EvaluationOptions EvaluationOptions::Tuned(EvaluatedModalities modalities) {
+  EvaluationOptions options;
+  options.modalities = modalities;
+  return options;
+}
+
+void EvaluationOptions::Validate() const {
+  tracker.Validate();
+  region.Validate();
+  depth.Validate();
+  optimizer.Validate();
+  region_model.Validate();
+  depth_model.Validate();
+  if (n_threads < 0) throw Error("must be >= 0", "", "n_threads");
+  if (model_directory.empty())
+    throw Error("a folder for model caches is needed", "", "model_directory");
+}
+
+double SequenceResult::median_milliseconds() const {
+  if (frames.empty()) return 0.0;
+  std::vector<double> ms;
+  for (const FrameResult &f : frames) ms.push_back(f.milliseconds);
+  std::nth_element(ms.begin(), ms.begin() + ms.size() / 2, ms.end());
+  return ms[ms.size() / 2];
+}
+
+double EvaluationResult::SuccessRate(const std::string &object,
+                                     const std::string &variant) const {
+  size_t n = 0, success = 0;
+  for (const SequenceResult &s : sequences) {
+    if ((!object.empty() && s.object != object) ||
+        (!variant.empty() && s.variant != variant))
+      continue;
+    n += s.frames.size();
+    success += s.n_success;
+  }
+  return n == 0 ? 0.0 : static_cast<double>(success) / n;
+}
+
+double EvaluationResult::MedianMilliseconds() const {
+  std::vector<double> ms;
+  for (const SequenceResult &s : sequences)
+    for (const FrameResult &f : s.frames) ms.push_back(f.milliseconds);
+  if (ms.empty()) return 0.0;
+  std::nth_element(ms.begin(), ms.begin() + ms.size() / 2, ms.end());
+  return ms[ms.size() / 2];
+}
+
+double EvaluationResult::MeanMilliseconds() const {
+  double total = 0.0;
+  size_t n = 0;
+  for (const SequenceResult &s : sequences) {
+    total += s.total_milliseconds;
+    n += s.frames.size();
+  }
+  return n == 0 ? 0.0 : total / n;
+}
+
+namespace {
+
+bool UsesRegion(const EvaluationOptions &o) {
+  return o.modalities != EvaluatedModalities::kDepth;
+}
+bool UsesDepth(const EvaluationOptions &o) {
+  return o.modalities != EvaluatedModalities::kRegion;
+}
+bool TracksOccluder(const EvaluationOptions &o, const std::string &variant) {
+  return o.model_occlusions && variant == kRbotOcclusionVariant;
+}
+
+std::unique_ptr<Body> LoadBody(const std::string &name, const fs::path &mesh,
+                               float unit) {
+  Body::Options options;
+  options.geometry_path = mesh;
+  options.geometry_unit_in_meter = unit;
+  return std::make_unique<Body>(name, options);
+}
+
+ModelOptions ModelFor(const ModelOptions &base, const fs::path &directory,
+                      const std::string &file) {
+  ModelOptions options = base;
+  options.model_path = directory / file;
+  return options;
+}
+
+// One body with its models and modalities.
+struct TrackedBody {
+  std::unique_ptr<Body> body;
+  std::unique_ptr<RegionModel> region_model;
+  std::unique_ptr<DepthModel> depth_model;
+  std::unique_ptr<FocusedBasicDepthRenderer> color_occlusion_renderer;
+  std::unique_ptr<FocusedBasicDepthRenderer> depth_occlusion_renderer;
+  std::unique_ptr<RegionModality> region;
+  std::unique_ptr<DepthModality> depth;
+  std::unique_ptr<Link> link;
+  std::unique_ptr<Optimizer> optimizer;
+};
+
+void LoadModels(const EvaluationOptions &options, const std::string &key,
+                TrackedBody *tracked, const ModelGenerationProgress &progress) {
+  const fs::path &directory = options.model_directory;
+  auto report = [&](const std::string &model) -> ModelProgress {
+    if (!progress) return {};
+    return [&progress, model](int done, int total) {
+      progress(model, done, total);
+    };
+  };
+  if (UsesRegion(options))
+    tracked->region_model = std::make_unique<RegionModel>(
+        key + "_region_model", *tracked->body,
+        ModelFor(options.region_model, directory, key + "_region_model.bin"),
+        RegionModel::RelatedBodies{}, report(key + "_region_model"));
+  if (UsesDepth(options))
+    tracked->depth_model = std::make_unique<DepthModel>(
+        key + "_depth_model", *tracked->body,
+        ModelFor(options.depth_model, directory, key + "_depth_model.bin"),
+        std::vector<const Body *>{}, report(key + "_depth_model"));
+}
+
+class SequenceTracker {
+ public:
+  SequenceTracker(const RbotDataset &dataset, const std::string &object,
+                  const std::string &variant, const EvaluationOptions &options)
+      : dataset_(dataset),
+        object_(object),
+        variant_(variant),
+        options_(options) {
+    const RbotDatasetInfo &info = dataset.info();
+    if (!fs::exists(dataset.FramePath(object, variant, 0)))
+      throw Error("sequence not found", dataset.FramePath(object, variant, 0));
+    n_frames_ = dataset.CountFrames(object, variant);
+    if (options.max_frames > 0) n_frames_ = std::min(n_frames_, options.max_frames);
+    if (n_frames_ < 2)
+      throw Error("a sequence needs at least 2 frames",
+                  dataset.FramePath(object, variant, 1));
+    truth_ = dataset.ReadFirstPoses(object);
+    color_camera_ =
+        std::make_unique<ExternalColorCamera>("color_camera", info.intrinsics);
+    if (UsesDepth(options) ||
+        (options.measure_occlusions && dataset.HasDepth(object, variant))) {
+      if (!dataset.HasDepth(object, variant))
+        throw Error("depth images needed for depth tracking",
+                    dataset.DepthPath(object, variant, 0));
+      depth_camera_ = std::make_unique<ExternalDepthCamera>(
+          "depth_camera", info.intrinsics, info.depth_scale);
+    }
+    geometry_ = std::make_unique<RendererGeometry>("geometry");
+    main_.body = LoadBody(object, dataset.MeshPath(object),
+                          info.geometry_unit_in_meter);
+    geometry_->AddBody(*main_.body);
+    LoadModels(options, object, &main_, {});
+    if (TracksOccluder(options, variant)) {
+      occluder_truth_ = dataset.ReadSecondPoses(object);
+      occluder_ = std::make_unique<TrackedBody>();
+      occluder_->body = LoadBody("occluder", dataset.OccluderPath(),
+                                 info.geometry_unit_in_meter);
+      geometry_->AddBody(*occluder_->body);
+      LoadModels(options, "occluder", occluder_.get(), {});
+    }
+    SetUpModalities(&main_);
+    if (occluder_) SetUpModalities(occluder_.get());
+    TrackerComponents components;
+    components.optimizers.push_back(main_.optimizer.get());
+    if (occluder_) components.optimizers.push_back(occluder_->optimizer.get());
+    tracker_ = std::make_unique<Tracker>("rbot_evaluator", components,
+                                         options.tracker);
+  }
+
+  SequenceResult Run() {
+    SequenceResult result;
+    result.object = object_;
+    result.variant = variant_;
+    LoadImages(0);
+    Reset(&main_, truth_[0], 0);
+    if (occluder_) Reset(occluder_.get(), occluder_truth_[0], 0);
+    for (int frame = 1; frame < n_frames_; ++frame) {
+      LoadImages(frame);
+      const CycleTimings before = tracker_->last_report().timings;
+      const auto start = std::chrono::steady_clock::now();
+      tracker_->CalculateConsistentPoses();
+      tracker_->ExecuteTrackingStep(frame);
+      const double ms = std::chrono::duration<double, std::milli>(
+                            std::chrono::steady_clock::now() - start)
+                            .count();
+      const CycleTimings &after = tracker_->last_report().timings;
+      result.timings.rendering += after.rendering - before.rendering;
+      result.timings.correspondences +=
+          after.correspondences - before.correspondences;
+      result.timings.optimization += after.optimization - before.optimization;
+      result.timings.results += after.results - before.results;
+      result.total_milliseconds += ms;
+
+      FrameResult f;
+      f.frame = frame;
+      f.error = ComputePoseError(main_.body->body2world_pose(), truth_[frame]);
+      f.success = options_.criterion(f.error);
+      f.milliseconds = ms;
+      result.frames.push_back(f);
+      if (f.success) ++result.n_success;
+      // The restart after a failure is part of the protocol, not of the
+      // tracker's time per frame.
+      if (!f.success) Reset(&main_, truth_[frame], frame);
+      if (occluder_ &&
+          !options_.criterion(ComputePoseError(
+              occluder_->body->body2world_pose(), occluder_truth_[frame])))
+        Reset(occluder_.get(), occluder_truth_[frame], frame);
+    }
+    return result;
+  }
+
+ private:
+  void SetUpModalities(TrackedBody *tracked) {
+    std::vector<const Body *> all_bodies = geometry_->bodies();
+    std::vector<Modality *> modalities;
+    const bool model = occluder_ != nullptr;
+    if (UsesRegion(options_)) {
+      RegionModalityExtras extras;
+      if (depth_camera_ && options_.measure_occlusions)
+        extras.measure_occlusions = depth_camera_.get();
+      if (model) {
+        tracked->color_occlusion_renderer =
+            std::make_unique<FocusedBasicDepthRenderer>(
+                tracked->body->name() + "_color_occlusions", *geometry_,
+                *color_camera_, all_bodies);
+        extras.model_occlusions = tracked->color_occlusion_renderer.get();
+      }
+      tracked->region = std::make_unique<RegionModality>(
+          tracked->body->name() + "_region", *tracked->body, *color_camera_,
+          *tracked->region_model, options_.region, extras);
+      modalities.push_back(tracked->region.get());
+    }
+    if (UsesDepth(options_)) {
+      DepthModalityExtras extras;
+      if (model) {
+        tracked->depth_occlusion_renderer =
+            std::make_unique<FocusedBasicDepthRenderer>(
+                tracked->body->name() + "_depth_occlusions", *geometry_,
+                *depth_camera_, all_bodies);
+        extras.model_occlusions = tracked->depth_occlusion_renderer.get();
+      }
+      DepthModalityOptions depth_options = options_.depth;
+      if (options_.measure_occlusions) depth_options.measure_occlusions = true;
+      tracked->depth = std::make_unique<DepthModality>(
+          tracked->body->name() + "_depth", *tracked->body, *depth_camera_,
+          *tracked->depth_model, depth_options, extras);
+      modalities.push_back(tracked->depth.get());
+    }
+    tracked->link = std::make_unique<Link>(tracked->body->name() + "_link",
+                                           tracked->body.get(), modalities);
+    tracked->optimizer = std::make_unique<Optimizer>(
+        tracked->body->name() + "_optimizer", *tracked->link,
+        std::vector<Constraint *>{}, std::vector<SoftConstraint *>{},
+        options_.optimizer);
+  }
+
+  void LoadImages(int frame) {
+    color_camera_->PushImage(
+        ReadImage(dataset_.FramePath(object_, variant_, frame)));
+    if (depth_camera_)
+      depth_camera_->PushImage(
+          ReadImage(dataset_.DepthPath(object_, variant_, frame)));
+  }
+
+  void Reset(TrackedBody *tracked, const Transform3fA &truth, int frame) {
+    tracked->optimizer->SetRootLinkPose(truth, true);
+    tracker_->StartTracking({tracked->optimizer->name()});
+    tracker_->ExecuteStartingStep(frame);
+  }
+
+  const RbotDataset &dataset_;
+  std::string object_, variant_;
+  const EvaluationOptions &options_;
+  int n_frames_ = 0;
+  std::vector<Transform3fA> truth_, occluder_truth_;
+  std::unique_ptr<ExternalColorCamera> color_camera_;
+  std::unique_ptr<ExternalDepthCamera> depth_camera_;
+  std::unique_ptr<RendererGeometry> geometry_;
+  TrackedBody main_;
+  std::unique_ptr<TrackedBody> occluder_;
+  std::unique_ptr<Tracker> tracker_;
+};
+
+}  // namespace
+
+void PrepareEvaluationModels(const RbotDataset &dataset,
+                             const std::vector<std::string> &objects,
+                             const std::vector<std::string> &variants,
+                             const EvaluationOptions &options,
+                             const ModelGenerationProgress &progress) {
+  options.Validate();
+  fs::create_directories(options.model_directory);
+  const float unit = dataset.info().geometry_unit_in_meter;
+  for (const std::string &object : objects) {
+    TrackedBody tracked;
+    tracked.body = LoadBody(object, dataset.MeshPath(object), unit);
+    LoadModels(options, object, &tracked, progress);
+  }
+  const bool occluder =
+      std::any_of(variants.begin(), variants.end(), [&](const std::string &v) {
+        return TracksOccluder(options, v);
+      });
+  if (occluder) {
+    TrackedBody tracked;
+    tracked.body = LoadBody("occluder", dataset.OccluderPath(), unit);
+    LoadModels(options, "occluder", &tracked, progress);
+  }
+}
+
+EvaluationResult EvaluateRbot(const RbotDataset &dataset,
+                              const std::vector<std::string> &objects,
+                              const std::vector<std::string> &variants,
+                              const EvaluationOptions &options,
+                              const EvaluationProgress &progress) {
+  options.Validate();
+  for (const std::string &object : objects)
+    if (!fs::exists(dataset.MeshPath(object)))
+      throw Error("object mesh not found", dataset.MeshPath(object));
+  // Models first (generation uses all cores), then sequences in parallel.
+  PrepareEvaluationModels(dataset, objects, variants, options);
+  struct Task {
+    std::string object, variant;
+  };
+  std::vector<Task> tasks;
+  for (const std::string &object : objects)
+    for (const std::string &variant : variants) tasks.push_back({object, variant});
+
+  EvaluationResult result;
+  result.modalities = options.modalities;
+  result.model_occlusions = options.model_occlusions;
+  result.sequences.resize(tasks.size());
+  std::mutex mutex;
+  std::string failure;
+  int done = 0;
+  int n_threads = options.n_threads;
+#ifdef _OPENMP
+  if (n_threads == 0) n_threads = omp_get_num_procs();
+#else
+  n_threads = 1;
+#endif
+  n_threads = std::max(1, n_threads);
+#pragma omp parallel for schedule(dynamic, 1) num_threads(n_threads)
+  for (int t = 0; t < static_cast<int>(tasks.size()); ++t) {
+    try {
+      SequenceTracker tracker(dataset, tasks[t].object, tasks[t].variant,
+                              options);
+      result.sequences[t] = tracker.Run();
+    } catch (const std::exception &e) {
+      std::lock_guard<std::mutex> lock(mutex);
+      if (failure.empty()) failure = e.what();
+    }
+    std::lock_guard<std::mutex> lock(mutex);
+    ++done;
+    if (progress && failure.empty())
+      progress(result.sequences[t], done, static_cast<int>(tasks.size()));
+  }
+  if (!failure.empty()) throw Error("evaluation: " + failure);
+  return result;
+}
+
+void WriteEvaluationCsv(const EvaluationResult &result, const fs::path &path) {
+  std::ostringstream out;
+  out << "object,variant,modalities,model_occlusions,frames,successes,"
+         "success_rate,mean_ms,median_ms,rendering_ms,correspondences_ms,"
+         "optimization_ms,results_ms\n";
+  char line[512];
+  for (const SequenceResult &s : result.sequences) {
+    const double n = std::max<size_t>(1, s.frames.size());
+    std::snprintf(line, sizeof(line),
+                  "%s,%s,%s,%d,%zu,%d,%.6f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f\n",
+                  s.object.c_str(), s.variant.c_str(),
+                  EvaluatedModalitiesName(result.modalities),
+                  result.model_occlusions ? 1 : 0, s.frames.size(),
+                  s.n_success, s.success_rate(), s.mean_milliseconds(),
+                  s.median_milliseconds(), s.timings.rendering / n,
+                  s.timings.correspondences / n, s.timings.optimization / n,
+                  s.timings.results / n);
+    out << line;
+  }
+  WriteFileAtomically(path, out.str());
+}
+
+void WriteEvaluationJson(const EvaluationResult &result, const fs::path &path) {
+  std::ostringstream out;
+  out.precision(7);
+  out << "{\n  \"modalities\": \"" << EvaluatedModalitiesName(result.modalities)
+      << "\",\n  \"model_occlusions\": "
+      << (result.model_occlusions ? "true" : "false")
+      << ",\n  \"success_rate\": " << result.SuccessRate()
+      << ",\n  \"mean_ms\": " << result.MeanMilliseconds()
+      << ",\n  \"median_ms\": " << result.MedianMilliseconds()
+      << ",\n  \"sequences\": [";
+  for (size_t i = 0; i < result.sequences.size(); ++i) {
+    const SequenceResult &s = result.sequences[i];
+    const double n = std::max<size_t>(1, s.frames.size());
+    out << (i ? "," : "") << "\n    {\"object\": \"" << s.object
+        << "\", \"variant\": \"" << s.variant
+        << "\", \"frames\": " << s.frames.size()
+        << ", \"successes\": " << s.n_success
+        << ", \"success_rate\": " << s.success_rate()
+        << ", \"mean_ms\": " << s.mean_milliseconds()
+        << ", \"median_ms\": " << s.median_milliseconds()
+        << ", \"phase_ms\": {\"rendering\": " << s.timings.rendering / n
+        << ", \"correspondences\": " << s.timings.correspondences / n
+        << ", \"optimization\": " << s.timings.optimization / n
+        << ", \"results\": " << s.timings.results / n << "}"
+        << ",\n     \"translation_error_mm\": [";
+    for (size_t f = 0; f < s.frames.size(); ++f)
+      out << (f ? "," : "") << 1000.0f * s.frames[f].error.translation;
+    out << "],\n     \"rotation_error_deg\": [";
+    for (size_t f = 0; f < s.frames.size(); ++f)
+      out << (f ? "," : "") << s.frames[f].error.rotation * 57.2957795f;
+    out << "]}";
+  }
+  out << "\n  ]\n}\n";
+  WriteFileAtomically(path, out.str());
+}
+
+void PlotSequenceErrors(const SequenceResult &sequence,
+                        const SuccessCriterion &criterion,
+                        const fs::path &path) {
+  const int width = 900, panel = 220, margin = 40;
+  cv::Mat image(2 * panel + 3 * margin, width, CV_8UC3,
+                cv::Scalar(255, 255, 255));
+  const int n = std::max<int>(1, static_cast<int>(sequence.frames.size()));
+  auto draw_panel = [&](int top, const char *label, float threshold,
+                        float scale, auto value) {
+    const float y_max = 2.0f * threshold;
+    const cv::Rect area(margin + 20, top, width - 2 * margin - 20, panel);
+    cv::rectangle(image, area, cv::Scalar(180, 180, 180));
+    const int threshold_y =
+        area.y + area.height - static_cast<int>(area.height * threshold / y_max);
+    cv::line(image, {area.x, threshold_y}, {area.x + area.width, threshold_y},
+             cv::Scalar(0, 0, 220), 1);
+    cv::Point previous(-1, -1);
+    for (int i = 0; i < static_cast<int>(sequence.frames.size()); ++i) {
+      const FrameResult &f = sequence.frames[i];
+      const float v = std::min(value(f) * scale, y_max);
+      const cv::Point p(area.x + area.width * i / n,
+                        area.y + area.height -
+                            static_cast<int>(area.height * v / y_max));
+      if (previous.x >= 0) cv::line(image, previous, p, cv::Scalar(160, 80, 0));
+      if (!f.success) cv::circle(image, p, 2, cv::Scalar(0, 0, 255), -1);
+      previous = p;
+    }
+    char text[128];
+    std::snprintf(text, sizeof(text), "%s (threshold %.0f)", label,
+                  threshold);
+    cv::putText(image, text, {area.x + 4, area.y + 16},
+                cv::FONT_HERSHEY_SIMPLEX, 0.45, cv::Scalar(0, 0, 0), 1,
+                cv::LINE_AA);
+  };
+  draw_panel(margin, "translation error [mm]",
+             1000.0f * criterion.max_translation, 1000.0f,
+             [](const FrameResult &f) { return f.error.translation; });
+  draw_panel(2 * margin + panel, "rotation error [deg]",
+             criterion.max_rotation * 57.2957795f, 57.2957795f,
+             [](const FrameResult &f) { return f.error.rotation; });
+  char title[256];
+  std::snprintf(title, sizeof(title), "%s %s: %.1f%% success, %.2f ms/frame",
+                sequence.object.c_str(), sequence.variant.c_str(),
+                100.0 * sequence.success_rate(),
+                sequence.median_milliseconds());
+  cv::putText(image, title, {margin, 25}, cv::FONT_HERSHEY_SIMPLEX, 0.55,
+              cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
+  WriteImage(path, image);
+}
+
+std::string FormatSuccessTable(const EvaluationResult &result) {
+  std::vector<std::string> objects, variants;
+  for (const SequenceResult &s : result.sequences) {
+    if (std::find(objects.begin(), objects.end(), s.object) == objects.end())
+      objects.push_back(s.object);
+    if (std::find(variants.begin(), variants.end(), s.variant) ==
+        variants.end())
+      variants.push_back(s.variant);
+  }
+  std::ostringstream out;
+  char cell[64];
+  std::snprintf(cell, sizeof(cell), "%-16s", "object");
+  out << cell;
+  for (const std::string &v : variants) {
+    std::snprintf(cell, sizeof(cell), " %15s", v.c_str());
+    out << cell;
+  }
+  out << "         all\n";
+  for (const std::string &o : objects) {
+    std::snprintf(cell, sizeof(cell), "%-16s", o.c_str());
+    out << cell;
+    for (const std::string &v : variants) {
+      std::snprintf(cell, sizeof(cell), " %14.1f%%",
+                    100.0 * result.SuccessRate(o, v));
+      out << cell;
+    }
+    std::snprintf(cell, sizeof(cell), " %10.1f%%\n",
+                  100.0 * result.SuccessRate(o));
+    out << cell;
+  }
+  std::snprintf(cell, sizeof(cell), "%-16s", "all");
+  out << cell;
+  for (const std::string &v : variants) {
+    std::snprintf(cell, sizeof(cell), " %14.1f%%",
+                  100.0 * result.SuccessRate("", v));
+    out << cell;
+  }
+  std::snprintf(cell, sizeof(cell), " %10.1f%%\n", 100.0 * result.SuccessRate());
+  out << cell;
+  return out.str();
+}
+
+}  // namespace kinetrack

@@ -1,0 +1,555 @@
+// SPDX-License-Identifier: MIT
+#include <kinetrack/core/error.h>
+#include <kinetrack/core/lie.h>
+#include <kinetrack/eval/rbot_dataset.h>
+#include <kinetrack/eval/synth.h>
+#include <kinetrack/geometry/body.h>
+#include <kinetrack/io/binary_file.h>
+#include <kinetrack/io/image_io.h>
+#include <kinetrack/io/metafile.h>
+#include <kinetrack/io/obj_mesh.h>
+#include <kinetrack/render/renderer_geometry.h>
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <cstdio>
+#include <memory>
+#include <mutex>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+#include <random>
+
+#ifdef _OPENMP
+#include <omp.h>
+#endif
+
+namespace fs = std::filesystem;
+
+namespace kinetrack {
+
+namespace {
+
+constexpr float kTwoPi = 6.28318530718f;
+
+// A smooth random scalar signal in [-1, 1]: normalized sum of sinusoids
+// with frequencies around 1 / `period` (per unit of time).
+class SmoothSignal {
+ public:
+  SmoothSignal(std::mt19937 &rng, float period, int n_components = 4) {
+    std::uniform_real_distribution<float> frequency(0.5f, 1.6f);
+    std::uniform_real_distribution<float> amplitude(0.4f, 1.0f);
+    std::uniform_real_distribution<float> phase(0.0f, kTwoPi);
+    float sum = 0.0f;
+    for (int k = 0; k < n_components; ++k) {
+      components_.push_back(
+          {kTwoPi * frequency(rng) / period, amplitude(rng), phase(rng)});
+      sum += components_.back().amplitude;
+    }
+    for (auto &c : components_) c.amplitude /= sum;
+  }
+  float operator()(float t) const {
+    float value = 0.0f;
+    for (const auto &c : components_)
+      value += c.amplitude * std::sin(c.frequency * t + c.phase);
+    return value;
+  }
+
+ private:
+  struct Component {
+    float frequency, amplitude, phase;
+  };
+  std::vector<Component> components_;
+};
+
+uint32_t Mix(uint32_t seed, const std::string &text, uint32_t salt = 0) {
+  Hasher hasher;
+  hasher.Add(seed);
+  hasher.Add(salt);
+  hasher.Add(text);
+  return static_cast<uint32_t>(hasher.digest() ^ (hasher.digest() >> 32));
+}
+
+Eigen::Matrix3f RandomRotation(std::mt19937 &rng) {
+  std::normal_distribution<float> normal;
+  Eigen::Quaternionf q(normal(rng), normal(rng), normal(rng), normal(rng));
+  q.normalize();
+  return q.toRotationMatrix();
+}
+
+}  // namespace
+
+void TrajectoryOptions::Validate() const {
+  if (n_frames < 2) throw Error("at least 2 frames expected", "", "n_frames");
+  if (!(speed > 0.0f)) throw Error("must be positive", "", "speed");
+  if (!(distance > 0.0f)) throw Error("must be positive", "", "distance");
+  if (!(lateral_range >= 0.0f && lateral_range < 1.0f))
+    throw Error("expected a value in [0, 1)", "", "lateral_range");
+  if (!(depth_range >= 0.0f && depth_range < 0.8f))
+    throw Error("expected a value in [0, 0.8)", "", "depth_range");
+}
+
+std::vector<Transform3fA> GenerateTrajectory(const TrajectoryOptions &options,
+                                             const Intrinsics &intrinsics) {
+  options.Validate();
+  std::mt19937 rng(options.seed);
+  const float period = 200.0f;
+  SmoothSignal x(rng, period), y(rng, period), z(rng, period);
+  SmoothSignal wx(rng, period), wy(rng, period), wz(rng, period);
+  std::normal_distribution<float> normal;
+  const Eigen::Vector3f drift =
+      Eigen::Vector3f(normal(rng), normal(rng), normal(rng)).normalized() *
+      0.5f;
+  const Eigen::Matrix3f start_rotation = RandomRotation(rng);
+
+  // Lateral ranges from the field of view at the mean distance.
+  const float half_width = 0.5f * intrinsics.width / intrinsics.f_u;
+  const float half_height = 0.5f * intrinsics.height / intrinsics.f_v;
+  const float center_x =
+      (0.5f * intrinsics.width - intrinsics.pp_x) / intrinsics.f_u;
+  const float center_y =
+      (0.5f * intrinsics.height - intrinsics.pp_y) / intrinsics.f_v;
+  auto position = [&](float t) -> Eigen::Vector3f {
+    const float depth = options.distance * (1.0f + options.depth_range * z(t));
+    return Eigen::Vector3f(
+        depth * (center_x + options.lateral_range * half_width * x(t)),
+        depth * (center_y + options.lateral_range * half_height * y(t)), depth);
+  };
+  auto angular_velocity = [&](float t) -> Eigen::Vector3f {
+    return Eigen::Vector3f(wx(t), wy(t), wz(t)) + drift;
+  };
+  // Time scales that give the requested mean motion per frame.
+  const int n = options.n_frames;
+  double translation_sum = 0.0, rotation_sum = 0.0;
+  for (int i = 1; i < n; ++i) {
+    translation_sum +=
+        (position(static_cast<float>(i)) - position(i - 1.0f)).norm();
+    rotation_sum += angular_velocity(static_cast<float>(i)).norm();
+  }
+  const float translation_scale =
+      options.speed * options.mean_translation_per_frame /
+      std::max(1e-9f, static_cast<float>(translation_sum / (n - 1)));
+  const float rotation_scale =
+      options.speed * options.mean_rotation_per_frame /
+      std::max(1e-9f, static_cast<float>(rotation_sum / (n - 1)));
+
+  std::vector<Transform3fA> poses;
+  poses.reserve(n);
+  Eigen::Matrix3f rotation = start_rotation;
+  for (int i = 0; i < n; ++i) {
+    if (i > 0) {
+      // Angular velocity about body axes, integrated with the exponential
+      // map (time runs at its own scale so that the rate stays smooth).
+      const Eigen::Vector3f w =
+          angular_velocity(static_cast<float>(i)) * rotation_scale;
+      rotation = Orthonormalize(Eigen::Matrix3f(rotation * ExpSO3(w)));
+    }
+    Transform3fA pose = Transform3fA::Identity();
+    pose.linear() = rotation;
+    pose.translation() = position(i * translation_scale);
+    poses.push_back(pose);
+  }
+  return poses;
+}
+
+std::vector<Transform3fA> GenerateOccluderTrajectory(
+    const std::vector<Transform3fA> &body2camera_poses, float body_radius,
+    float occluder_radius, const OccluderTrajectoryOptions &options) {
+  std::mt19937 rng(options.seed);
+  std::uniform_real_distribution<float> phase(0.0f, kTwoPi);
+  const float phase_angle = phase(rng), phase_offset = phase(rng);
+  SmoothSignal wobble(rng, 90.0f);
+  const Eigen::Matrix3f start_rotation = RandomRotation(rng);
+  const Eigen::Vector3f spin =
+      Eigen::Vector3f(phase(rng) - 3.14f, phase(rng) - 3.14f,
+                      phase(rng) - 3.14f)
+          .normalized() *
+      0.012f * options.speed;
+  std::vector<Transform3fA> poses;
+  poses.reserve(body2camera_poses.size());
+  Eigen::Matrix3f rotation = start_rotation;
+  for (size_t i = 0; i < body2camera_poses.size(); ++i) {
+    const float t = static_cast<float>(i) * options.speed;
+    const Eigen::Vector3f body = body2camera_poses[i].translation();
+    const float depth = options.depth_fraction * body.z();
+    // Offset in the plane at `depth`, in units of the summed radii there.
+    const float body_radius_at_depth =
+        body_radius * options.depth_fraction;  // same angular size
+    const float reach = body_radius_at_depth + occluder_radius;
+    const float sweep =
+        0.5f + 0.5f * std::sin(kTwoPi * t / options.sweep_period + phase_offset);
+    const float magnitude =
+        reach * (options.min_offset +
+                 (options.max_offset - options.min_offset) * sweep);
+    const float angle =
+        phase_angle + 0.6f * std::sin(kTwoPi * t / (2.7f * options.sweep_period)) +
+        0.5f * wobble(t);
+    Eigen::Vector3f position = body * options.depth_fraction;
+    position.x() += magnitude * std::cos(angle);
+    position.y() += magnitude * std::sin(angle);
+    position.z() = depth;
+    if (i > 0) rotation = Orthonormalize(Eigen::Matrix3f(rotation * ExpSO3(spin)));
+    Transform3fA pose = Transform3fA::Identity();
+    pose.linear() = rotation;
+    pose.translation() = position;
+    poses.push_back(pose);
+  }
+  return poses;
+}
+
+void SynthOptions::Validate() const {
+  if (objects.empty())
+    throw Error("at least one object expected", "", "objects");
+  for (const std::string &variant : variants)
+    if (std::find(kRbotVariants.begin(), kRbotVariants.end(), variant) ==
+        kRbotVariants.end())
+      throw Error("unknown variant '" + variant +
+                      "' (expected a_regular, b_dynamiclight, c_noisy or "
+                      "d_occlusion)",
+                  "", "variants");
+  if (n_frames < 2) throw Error("at least 2 frames expected", "", "n_frames");
+  if (!(speed > 0.0f)) throw Error("must be positive", "", "speed");
+  if (supersampling < 1 || supersampling > 8)
+    throw Error("expected 1..8", "", "supersampling");
+  if (!(noise_sigma >= 0.0f)) throw Error("must be >= 0", "", "noise_sigma");
+  if (!(min_distance > 0.0f && max_distance >= min_distance))
+    throw Error("expected 0 < min_distance <= max_distance", "",
+                "min_distance");
+}
+
+std::vector<fs::path> DefaultBackgroundPhotos() {
+  const fs::path opencv = "/usr/share/doc/opencv-doc/examples/data";
+  const fs::path skimage = "/usr/lib/python3/dist-packages/skimage/data";
+  const std::vector<fs::path> candidates = {
+      opencv / "building.jpg",  opencv / "home.jpg",
+      opencv / "fruits.jpg",    opencv / "baboon.jpg",
+      opencv / "lena.jpg",      opencv / "aloeL.jpg",
+      opencv / "board.jpg",     opencv / "messi5.jpg",
+      opencv / "orange.jpg",    opencv / "apple.jpg",
+      skimage / "coffee.png",   skimage / "chelsea.png",
+      skimage / "astronaut.png", skimage / "rocket.jpg",
+      skimage / "motorcycle_left.png", skimage / "hubble_deep_field.jpg"};
+  std::vector<fs::path> present;
+  for (const fs::path &path : candidates)
+    if (fs::exists(path)) present.push_back(path);
+  return present;
+}
+
+namespace {
+
+struct SequenceTask {
+  std::string object, variant;
+};
+
+// The background photo panning slowly, as seen by a hand-held camera.
+class MovingBackground {
+ public:
+  MovingBackground(const cv::Mat &photo, const Intrinsics &intrinsics,
+                   uint32_t seed)
+      : size_(intrinsics.width, intrinsics.height), rng_(seed) {
+    const double scale =
+        1.35 * std::max(static_cast<double>(size_.width) / photo.cols,
+                        static_cast<double>(size_.height) / photo.rows);
+    cv::resize(photo, photo_, cv::Size(), scale, scale, cv::INTER_AREA);
+    x_ = std::make_unique<SmoothSignal>(rng_, 600.0f, 3);
+    y_ = std::make_unique<SmoothSignal>(rng_, 600.0f, 3);
+  }
+  cv::Mat At(int frame) const {
+    const float margin_x = 0.5f * (photo_.cols - size_.width) - 1.0f;
+    const float margin_y = 0.5f * (photo_.rows - size_.height) - 1.0f;
+    const cv::Point2f center(0.5f * photo_.cols + margin_x * (*x_)(frame),
+                             0.5f * photo_.rows + margin_y * (*y_)(frame));
+    cv::Mat crop;
+    cv::getRectSubPix(photo_, size_, center, crop);
+    return crop;
+  }
+
+ private:
+  cv::Size size_;
+  std::mt19937 rng_;
+  cv::Mat photo_;
+  std::unique_ptr<SmoothSignal> x_, y_;
+};
+
+ShadingOptions LightingAt(const std::string &variant, int frame,
+                          uint32_t seed) {
+  ShadingOptions shading;
+  shading.ambient = 0.42f;
+  shading.diffuse = 0.58f;
+  if (variant == "a_regular") return shading;
+  // Dynamic light: a moving light of changing intensity and tint.
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<float> phase(0.0f, kTwoPi);
+  const float p1 = phase(rng), p2 = phase(rng), p3 = phase(rng),
+              p4 = phase(rng);
+  const float t = static_cast<float>(frame);
+  const float azimuth = kTwoPi * t / 160.0f + p1;
+  const float elevation = 0.7f * std::sin(kTwoPi * t / 230.0f + p2);
+  shading.light_direction = Eigen::Vector3f(
+      std::cos(azimuth) * std::cos(elevation), std::sin(elevation),
+      -0.6f - 0.4f * std::abs(std::sin(azimuth)));
+  shading.diffuse = 0.6f + 0.35f * std::sin(kTwoPi * t / 97.0f + p3);
+  shading.ambient = 0.32f + 0.14f * std::sin(kTwoPi * t / 131.0f + p4);
+  shading.light_color =
+      Eigen::Vector3f(1.0f + 0.12f * std::sin(kTwoPi * t / 173.0f + p2), 1.0f,
+                      1.0f + 0.12f * std::cos(kTwoPi * t / 173.0f + p3));
+  shading.specular = 0.2f;
+  return shading;
+}
+
+// Depth of a wall behind the scene where no body is seen (metres).
+void AddBackgroundWall(const Intrinsics &k, float wall_distance,
+                       const Eigen::Vector3f &wall_normal, cv::Mat *depth) {
+  for (int v = 0; v < depth->rows; ++v) {
+    float *row = depth->ptr<float>(v);
+    for (int u = 0; u < depth->cols; ++u) {
+      if (row[u] > 0.0f) continue;
+      const Eigen::Vector3f ray((u + 0.5f - k.pp_x) / k.f_u,
+                                (v + 0.5f - k.pp_y) / k.f_v, 1.0f);
+      const float denominator = wall_normal.dot(ray);
+      if (denominator > 1e-3f)
+        row[u] = wall_normal.z() * wall_distance / denominator;
+    }
+  }
+}
+
+std::string Stamp(const SynthOptions &options, const SequenceTask &task) {
+  char text[512];
+  std::snprintf(text, sizeof(text),
+                "kinetrack-synth-2 object=%s variant=%s occluder=%s frames=%d "
+                "seed=%u speed=%.4f distance=%.3f/%.3f/%.3f depth=%d ss=%d "
+                "noise=%.2f depth_noise=%.5f/%.5f/%.4f/%.3f/%.3f/%.6f",
+                task.object.c_str(), task.variant.c_str(),
+                options.occluder.c_str(), options.n_frames, options.seed,
+                options.speed, options.distance_per_diameter,
+                options.min_distance, options.max_distance,
+                options.depth ? 1 : 0, options.supersampling,
+                options.noise_sigma, options.depth_noise.sigma_base,
+                options.depth_noise.sigma_quadratic,
+                options.depth_noise.edge_threshold,
+                options.depth_noise.edge_dropout,
+                options.depth_noise.random_dropout,
+                options.depth_noise.depth_scale);
+  std::string stamp = text;
+  for (const fs::path &background : options.backgrounds)
+    stamp += " " + background.string();
+  return stamp + "\n";
+}
+
+fs::path SourceMesh(const SynthOptions &options, const std::string &name) {
+  const fs::path path = options.objects_directory / name / (name + ".obj");
+  if (!fs::exists(path))
+    throw Error(
+        "object mesh not found (run scripts/extract_objects to extract the "
+        "sweethome3d-furniture objects)",
+        path);
+  return path;
+}
+
+// Writes the mesh in millimetres, as RBOT's meshes are, with its materials.
+void WriteMillimetreMesh(const fs::path &source, const fs::path &target) {
+  Mesh mesh = ReadObjMesh(source);
+  mesh.Scale(1000.0f);
+  fs::create_directories(target.parent_path());
+  WriteObjMesh(mesh, target);
+}
+
+float Diameter(const Body &body) {
+  return body.mesh().Bounds().sizes().norm();
+}
+
+void WriteLoaderMetafile(const fs::path &path, const std::string &directory,
+                         const std::string &variant,
+                         const Intrinsics &intrinsics, float depth_scale) {
+  MetafileWriter writer(path);
+  writer.Write("load_directory", directory);
+  writer.Write("intrinsics", intrinsics);
+  if (depth_scale > 0.0f) writer.Write("depth_scale", depth_scale);
+  writer.Write("image_name_pre", variant);
+  writer.Write("load_index", 0);
+  writer.Write("n_leading_zeros", 4);
+  writer.Write("image_name_post", std::string(""));
+  writer.Write("load_image_type", std::string("png"));
+  writer.Close();
+}
+
+void RenderSequence(const SynthOptions &options, const fs::path &root,
+                    const SequenceTask &task,
+                    const std::vector<Transform3fA> &first,
+                    const std::vector<Transform3fA> &second,
+                    const std::vector<fs::path> &backgrounds) {
+  const Intrinsics intrinsics = RbotIntrinsics();
+  const bool occlusion = task.variant == kRbotOcclusionVariant;
+  Body::Options body_options;
+  body_options.geometry_path = SourceMesh(options, task.object);
+  Body body(task.object, body_options, true);
+  std::unique_ptr<Body> occluder;
+  RendererGeometry geometry("synth");
+  geometry.AddBody(body);
+  if (occlusion) {
+    Body::Options occluder_options;
+    occluder_options.geometry_path = SourceMesh(options, options.occluder);
+    occluder = std::make_unique<Body>("occluder", occluder_options, true);
+    geometry.AddBody(*occluder);
+  }
+  SyntheticViewOptions view_options;
+  view_options.supersampling = options.supersampling;
+  SyntheticViewRenderer renderer(geometry, intrinsics, view_options);
+
+  const uint32_t object_seed = Mix(options.seed, task.object);
+  const fs::path photo_path = backgrounds[object_seed % backgrounds.size()];
+  const cv::Mat photo = cv::imread(photo_path.string(), cv::IMREAD_COLOR);
+  if (photo.empty()) throw Error("cannot read the background photo", photo_path);
+  const MovingBackground background(photo, intrinsics, object_seed + 7);
+
+  const fs::path frames = root / task.object / "frames";
+  const fs::path depth_directory = root / task.object / "depth";
+  fs::create_directories(frames);
+  if (options.depth) fs::create_directories(depth_directory);
+  std::mt19937 wall_rng(object_seed + 11);
+  std::uniform_real_distribution<float> tilt(-0.25f, 0.25f);
+  const Eigen::Vector3f wall_normal =
+      Eigen::Vector3f(tilt(wall_rng), tilt(wall_rng), 1.0f).normalized();
+  float mean_distance = 0.0f;
+  for (const Transform3fA &pose : first) mean_distance += pose.translation().z();
+  mean_distance /= first.size();
+  const float wall_distance = mean_distance + 0.3f + 0.5f * Diameter(body);
+
+  const uint32_t light_seed = Mix(options.seed, task.object, 3);
+  cv::Mat color, depth;
+  for (int frame = 0; frame < options.n_frames; ++frame) {
+    body.set_body2world_pose(first[frame]);
+    if (occluder) occluder->set_body2world_pose(second[frame]);
+    renderer.set_shading(LightingAt(task.variant, frame, light_seed));
+    renderer.Render(Transform3fA::Identity(), background.At(frame), &color,
+                    options.depth ? &depth : nullptr);
+    if (task.variant == "c_noisy" && options.noise_sigma > 0.0f) {
+      cv::Mat noise(color.size(), CV_32FC3);
+      cv::RNG rng(Mix(options.seed, task.object, 1000 + frame));
+      rng.fill(noise, cv::RNG::NORMAL, 0.0, options.noise_sigma);
+      cv::Mat noisy;
+      color.convertTo(noisy, CV_32FC3);
+      noisy += noise;
+      noisy.convertTo(color, CV_8UC3);
+    }
+    char name[64];
+    std::snprintf(name, sizeof(name), "%s%04d.png", task.variant.c_str(),
+                  frame);
+    WriteImage(frames / name, color);
+    if (options.depth) {
+      AddBackgroundWall(intrinsics, wall_distance, wall_normal, &depth);
+      const cv::Mat sensor = SimulateDepthSensor(
+          depth, options.depth_noise,
+          Mix(options.seed, task.object + task.variant, frame));
+      WriteImage(depth_directory / name, sensor);
+    }
+  }
+  WriteLoaderMetafile(root / task.object / (task.variant + "_color_camera.yaml"),
+                      "frames", task.variant, intrinsics, 0.0f);
+  if (options.depth)
+    WriteLoaderMetafile(
+        root / task.object / (task.variant + "_depth_camera.yaml"), "depth",
+        task.variant, intrinsics, options.depth_noise.depth_scale);
+}
+
+}  // namespace
+
+void GenerateRbotStyleDataset(const SynthOptions &options_in,
+                              const fs::path &root,
+                              const SynthProgress &progress) {
+  SynthOptions options = options_in;
+  options.Validate();
+  if (options.backgrounds.empty())
+    options.backgrounds = DefaultBackgroundPhotos();
+  if (options.backgrounds.empty())
+    throw Error(
+        "no background photos found (install opencv-doc or python3-skimage, "
+        "or pass background photos)",
+        "/usr/share/doc/opencv-doc/examples/data");
+  fs::create_directories(root);
+
+  // Meshes (millimetres, as RBOT) and trajectories, per object.
+  const bool any_occlusion =
+      std::find(options.variants.begin(), options.variants.end(),
+                kRbotOcclusionVariant) != options.variants.end();
+  Body::Options occluder_options;
+  occluder_options.geometry_path = SourceMesh(options, options.occluder);
+  const Body occluder("occluder", occluder_options);
+  WriteMillimetreMesh(occluder_options.geometry_path,
+                      root / "occluder" / "occluder.obj");
+  std::vector<std::vector<Transform3fA>> first(options.objects.size()),
+      second(options.objects.size());
+  for (size_t i = 0; i < options.objects.size(); ++i) {
+    const std::string &object = options.objects[i];
+    Body::Options body_options;
+    body_options.geometry_path = SourceMesh(options, object);
+    const Body body(object, body_options);
+    WriteMillimetreMesh(body_options.geometry_path,
+                        root / object / (object + ".obj"));
+    TrajectoryOptions trajectory;
+    trajectory.n_frames = options.n_frames;
+    trajectory.speed = options.speed;
+    trajectory.seed = Mix(options.seed, object, 1);
+    trajectory.distance =
+        std::clamp(options.distance_per_diameter * Diameter(body),
+                   options.min_distance, options.max_distance);
+    first[i] = GenerateTrajectory(trajectory, RbotIntrinsics());
+    OccluderTrajectoryOptions occluder_trajectory;
+    occluder_trajectory.speed = options.speed;
+    occluder_trajectory.seed = Mix(options.seed, object, 2);
+    second[i] = GenerateOccluderTrajectory(first[i], 0.5f * Diameter(body),
+                                           0.5f * Diameter(occluder),
+                                           occluder_trajectory);
+    WriteRbotPoses(root / object / "poses_first.txt", first[i]);
+    if (any_occlusion)
+      WriteRbotPoses(root / object / "poses_second.txt", second[i]);
+  }
+  RbotDatasetInfo info;
+  info.objects = options.objects;
+  info.n_frames = options.n_frames;
+  info.geometry_unit_in_meter = 0.001f;
+  info.occluder_path = "occluder/occluder.obj";
+  info.depth_scale = options.depth_noise.depth_scale;
+  WriteRbotDatasetInfo(root, info);
+
+  std::vector<SequenceTask> tasks;
+  std::vector<int> task_object;
+  for (size_t i = 0; i < options.objects.size(); ++i)
+    for (const std::string &variant : options.variants) {
+      const SequenceTask task{options.objects[i], variant};
+      const fs::path stamp =
+          root / task.object / "frames" / (task.variant + ".stamp");
+      std::string existing;
+      if (fs::exists(stamp)) existing = ReadFileToString(stamp);
+      if (existing == Stamp(options, task)) continue;  // already rendered
+      tasks.push_back(task);
+      task_object.push_back(static_cast<int>(i));
+    }
+  const int total = static_cast<int>(tasks.size());
+  std::atomic<int> done{0};
+  std::mutex mutex;
+  std::string failure;
+  if (progress) progress(0, total);
+#pragma omp parallel for schedule(dynamic, 1)
+  for (int t = 0; t < total; ++t) {
+    try {
+      const int i = task_object[t];
+      RenderSequence(options, root, tasks[t], first[i], second[i],
+                     options.backgrounds);
+      WriteFileAtomically(
+          root / tasks[t].object / "frames" / (tasks[t].variant + ".stamp"),
+          Stamp(options, tasks[t]));
+    } catch (const std::exception &e) {
+      std::lock_guard<std::mutex> lock(mutex);
+      if (failure.empty()) failure = e.what();
+    }
+    const int finished = ++done;
+    if (progress) {
+      std::lock_guard<std::mutex> lock(mutex);
+      progress(finished, total);
+    }
+  }
+  if (!failure.empty()) throw Error("synth: " + failure);
+}
+
+}  // namespace kinetrack
