@@ -28,22 +28,22 @@ int RunSynth(const SynthArguments &arguments) {
   options.supersampling = arguments.supersampling;
   const auto start = std::chrono::steady_clock::now();
   ProgressBar bar("rendering sequences");
-  GenerateRbotStyleDataset(options, arguments.output,
-                           [&](int done, int total) { bar.Update(done, total); });
-  const double seconds = std::chrono::duration<double>(
-                             std::chrono::steady_clock::now() - start)
-                             .count();
-  std::printf(
-      "synth: %zu objects x %zu variants x %d frames in %s (%.1f s)\n",
-      options.objects.size(), options.variants.size(), options.n_frames,
-      arguments.output.string().c_str(), seconds);
+  GenerateRbotStyleDataset(options, arguments.output, [&](int done, int total) {
+    bar.Update(done, total);
+  });
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start)
+          .count();
+  std::printf("synth: %zu objects x %zu variants x %d frames in %s (%.1f s)\n",
+              options.objects.size(), options.variants.size(), options.n_frames,
+              arguments.output.string().c_str(), seconds);
   return 0;
 }
 
 EvaluationOptions MakeEvaluationOptions(const EvalArguments &arguments,
                                         const fs::path &dataset_root) {
-  EvaluationOptions options = EvaluationOptions::Tuned(
-      ParseEvaluatedModalities(arguments.modalities));
+  EvaluationOptions options =
+      EvaluationOptions::Tuned(ParseEvaluatedModalities(arguments.modalities));
   options.model_occlusions = arguments.model_occlusions;
   options.measure_occlusions = !arguments.no_measure_occlusions;
   options.n_threads = arguments.threads;
@@ -99,16 +99,15 @@ int RunEval(const EvalArguments &arguments) {
     std::string current;
     ProgressBar bar("models");
     std::mutex mutex;
-    PrepareEvaluationModels(
-        dataset, objects, variants, options,
-        [&](const std::string &model, int done, int total) {
-          std::lock_guard<std::mutex> lock(mutex);
-          if (model != current) {
-            current = model;
-            bar = ProgressBar(model);
-          }
-          bar.Update(done, total);
-        });
+    PrepareEvaluationModels(dataset, objects, variants, options,
+                            [&](const std::string &model, int done, int total) {
+                              std::lock_guard<std::mutex> lock(mutex);
+                              if (model != current) {
+                                current = model;
+                                bar = ProgressBar(model);
+                              }
+                              bar.Update(done, total);
+                            });
   }
   const auto start = std::chrono::steady_clock::now();
   const EvaluationResult result = EvaluateRbot(
@@ -119,9 +118,9 @@ int RunEval(const EvalArguments &arguments) {
                     100.0 * s.success_rate(), s.median_milliseconds());
         std::fflush(stdout);
       });
-  const double seconds = std::chrono::duration<double>(
-                             std::chrono::steady_clock::now() - start)
-                             .count();
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start)
+          .count();
   PrintEvaluation(result);
   std::printf("evaluated %zu sequences in %.1f s with %d thread(s)\n",
               result.sequences.size(), seconds, options.n_threads);

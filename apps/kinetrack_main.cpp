@@ -82,15 +82,17 @@ int main(int argc, char **argv) {
       "synth", "render RBOT-style sequences with ground truth and depth");
   synth->add_option("output", synth_arguments.output, "dataset folder")
       ->required();
-  synth->add_option("--objects", synth_arguments.objects,
-                    "object names (folders of --objects-dir)")
+  synth
+      ->add_option("--objects", synth_arguments.objects,
+                   "object names (folders of --objects-dir)")
       ->required()
       ->delimiter(',');
   synth->add_option("--objects-dir", synth_arguments.objects_directory,
                     "extracted real meshes (scripts/extract_objects)");
-  synth->add_option("--variants", synth_arguments.variants,
-                    "a_regular, b_dynamiclight, c_noisy, d_occlusion "
-                    "(default: all)")
+  synth
+      ->add_option("--variants", synth_arguments.variants,
+                   "a_regular, b_dynamiclight, c_noisy, d_occlusion "
+                   "(default: all)")
       ->delimiter(',');
   synth->add_option("--occluder", synth_arguments.occluder,
                     "object that occludes in d_occlusion");

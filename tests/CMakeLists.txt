@@ -7,7 +7,7 @@ set(KINETRACK_TEST_OBJECTS_DIR "${KINETRACK_TEST_DATA_DIR}/objects")
 
 add_library(kinetrack_test_support STATIC support/test_support.cpp support/synthetic_scene.cpp
             support/cao_mesh.cpp)
-target_link_libraries(kinetrack_test_support PUBLIC kinetrack::render GTest::gtest
+target_link_libraries(kinetrack_test_support PUBLIC kinetrack::render kinetrack::eval GTest::gtest
                       PRIVATE opencv_imgcodecs)
 target_include_directories(kinetrack_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(kinetrack_test_support PRIVATE
@@ -66,6 +66,12 @@ kinetrack_add_test(kinetrack_config_tests
   FIXTURES objects
   TIMEOUT 600)
 target_compile_definitions(kinetrack_config_tests PRIVATE KINETRACK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+kinetrack_add_test(kinetrack_eval_tests
+  SOURCES eval/metrics_test.cpp eval/synth_test.cpp eval/rbot_evaluator_test.cpp
+  DEPS kinetrack::eval
+  FIXTURES objects
+  TIMEOUT 600)
 
 # find_package(kinetrack) from an install prefix: install, then build and run
 # a tiny consumer project against it.

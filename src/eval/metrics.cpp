@@ -13,8 +13,8 @@ PoseError ComputePoseError(const Transform3fA &estimate,
                            const Transform3fA &truth) {
   PoseError error;
   error.translation = (estimate.translation() - truth.translation()).norm();
-  error.rotation = RotationAngle(Eigen::Matrix3f(estimate.linear().transpose() *
-                                                 truth.linear()));
+  error.rotation = RotationAngle(
+      Eigen::Matrix3f(estimate.linear().transpose() * truth.linear()));
   return error;
 }
 

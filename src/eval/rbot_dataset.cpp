@@ -186,8 +186,8 @@ std::vector<Transform3fA> RbotDataset::ReadSecondPoses(
 
 int RbotDataset::CountFrames(const std::string &object,
                              const std::string &variant) const {
-  const int limit = std::min<int>(info_.n_frames,
-                                  static_cast<int>(ReadFirstPoses(object).size()));
+  const int limit = std::min<int>(
+      info_.n_frames, static_cast<int>(ReadFirstPoses(object).size()));
   int n = 0;
   while (n < limit && fs::exists(FramePath(object, variant, n))) ++n;
   return n;

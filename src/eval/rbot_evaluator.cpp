@@ -181,7 +181,8 @@ class SequenceTracker {
     if (!fs::exists(dataset.FramePath(object, variant, 0)))
       throw Error("sequence not found", dataset.FramePath(object, variant, 0));
     n_frames_ = dataset.CountFrames(object, variant);
-    if (options.max_frames > 0) n_frames_ = std::min(n_frames_, options.max_frames);
+    if (options.max_frames > 0)
+      n_frames_ = std::min(n_frames_, options.max_frames);
     if (n_frames_ < 2)
       throw Error("a sequence needs at least 2 frames",
                   dataset.FramePath(object, variant, 1));
@@ -197,8 +198,8 @@ class SequenceTracker {
           "depth_camera", info.intrinsics, info.depth_scale);
     }
     geometry_ = std::make_unique<RendererGeometry>("geometry");
-    main_.body = LoadBody(object, dataset.MeshPath(object),
-                          info.geometry_unit_in_meter);
+    main_.body =
+        LoadBody(object, dataset.MeshPath(object), info.geometry_unit_in_meter);
     geometry_->AddBody(*main_.body);
     LoadModels(options, object, &main_, {});
     if (TracksOccluder(options, variant)) {
@@ -347,10 +348,9 @@ void PrepareEvaluationModels(const RbotDataset &dataset,
     tracked.body = LoadBody(object, dataset.MeshPath(object), unit);
     LoadModels(options, object, &tracked, progress);
   }
-  const bool occluder =
-      std::any_of(variants.begin(), variants.end(), [&](const std::string &v) {
-        return TracksOccluder(options, v);
-      });
+  const bool occluder = std::any_of(
+      variants.begin(), variants.end(),
+      [&](const std::string &v) { return TracksOccluder(options, v); });
   if (occluder) {
     TrackedBody tracked;
     tracked.body = LoadBody("occluder", dataset.OccluderPath(), unit);
@@ -374,7 +374,8 @@ EvaluationResult EvaluateRbot(const RbotDataset &dataset,
   };
   std::vector<Task> tasks;
   for (const std::string &object : objects)
-    for (const std::string &variant : variants) tasks.push_back({object, variant});
+    for (const std::string &variant : variants)
+      tasks.push_back({object, variant});
 
   EvaluationResult result;
   result.modalities = options.modalities;
@@ -421,8 +422,8 @@ void WriteEvaluationCsv(const EvaluationResult &result, const fs::path &path) {
                   "%s,%s,%s,%d,%zu,%d,%.6f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f\n",
                   s.object.c_str(), s.variant.c_str(),
                   EvaluatedModalitiesName(result.modalities),
-                  result.model_occlusions ? 1 : 0, s.frames.size(),
-                  s.n_success, s.success_rate(), s.mean_milliseconds(),
+                  result.model_occlusions ? 1 : 0, s.frames.size(), s.n_success,
+                  s.success_rate(), s.mean_milliseconds(),
                   s.median_milliseconds(), s.timings.rendering / n,
                   s.timings.correspondences / n, s.timings.optimization / n,
                   s.timings.results / n);
@@ -479,24 +480,23 @@ void PlotSequenceErrors(const SequenceResult &sequence,
     const float y_max = 2.0f * threshold;
     const cv::Rect area(margin + 20, top, width - 2 * margin - 20, panel);
     cv::rectangle(image, area, cv::Scalar(180, 180, 180));
-    const int threshold_y =
-        area.y + area.height - static_cast<int>(area.height * threshold / y_max);
+    const int threshold_y = area.y + area.height -
+                            static_cast<int>(area.height * threshold / y_max);
     cv::line(image, {area.x, threshold_y}, {area.x + area.width, threshold_y},
              cv::Scalar(0, 0, 220), 1);
     cv::Point previous(-1, -1);
     for (int i = 0; i < static_cast<int>(sequence.frames.size()); ++i) {
       const FrameResult &f = sequence.frames[i];
       const float v = std::min(value(f) * scale, y_max);
-      const cv::Point p(area.x + area.width * i / n,
-                        area.y + area.height -
-                            static_cast<int>(area.height * v / y_max));
+      const cv::Point p(
+          area.x + area.width * i / n,
+          area.y + area.height - static_cast<int>(area.height * v / y_max));
       if (previous.x >= 0) cv::line(image, previous, p, cv::Scalar(160, 80, 0));
       if (!f.success) cv::circle(image, p, 2, cv::Scalar(0, 0, 255), -1);
       previous = p;
     }
     char text[128];
-    std::snprintf(text, sizeof(text), "%s (threshold %.0f)", label,
-                  threshold);
+    std::snprintf(text, sizeof(text), "%s (threshold %.0f)", label, threshold);
     cv::putText(image, text, {area.x + 4, area.y + 16},
                 cv::FONT_HERSHEY_SIMPLEX, 0.45, cv::Scalar(0, 0, 0), 1,
                 cv::LINE_AA);
@@ -554,7 +554,8 @@ std::string FormatSuccessTable(const EvaluationResult &result) {
                   100.0 * result.SuccessRate("", v));
     out << cell;
   }
-  std::snprintf(cell, sizeof(cell), " %10.1f%%\n", 100.0 * result.SuccessRate());
+  std::snprintf(cell, sizeof(cell), " %10.1f%%\n",
+                100.0 * result.SuccessRate());
   out << cell;
   return out.str();
 }

@@ -118,17 +118,26 @@ std::vector<Transform3fA> GenerateTrajectory(const TrajectoryOptions &options,
   auto angular_velocity = [&](float t) -> Eigen::Vector3f {
     return Eigen::Vector3f(wx(t), wy(t), wz(t)) + drift;
   };
-  // Time scales that give the requested mean motion per frame.
+  // Scales that give the requested mean motion per frame. Position runs in
+  // scaled time, which changes the stretch of the signal it covers, so its
+  // scale is found by a few fixed-point iterations.
   const int n = options.n_frames;
-  double translation_sum = 0.0, rotation_sum = 0.0;
-  for (int i = 1; i < n; ++i) {
-    translation_sum +=
-        (position(static_cast<float>(i)) - position(i - 1.0f)).norm();
-    rotation_sum += angular_velocity(static_cast<float>(i)).norm();
+  const float target_translation =
+      options.speed * options.mean_translation_per_frame;
+  float translation_scale = 1.0f;
+  for (int iteration = 0; iteration < 8; ++iteration) {
+    double sum = 0.0;
+    for (int i = 1; i < n; ++i)
+      sum += (position(i * translation_scale) -
+              position((i - 1) * translation_scale))
+                 .norm();
+    const float mean = static_cast<float>(sum / (n - 1));
+    if (!(mean > 1e-9f)) break;
+    translation_scale *= target_translation / mean;
   }
-  const float translation_scale =
-      options.speed * options.mean_translation_per_frame /
-      std::max(1e-9f, static_cast<float>(translation_sum / (n - 1)));
+  double rotation_sum = 0.0;
+  for (int i = 1; i < n; ++i)
+    rotation_sum += angular_velocity(static_cast<float>(i)).norm();
   const float rotation_scale =
       options.speed * options.mean_rotation_per_frame /
       std::max(1e-9f, static_cast<float>(rotation_sum / (n - 1)));
@@ -177,18 +186,21 @@ std::vector<Transform3fA> GenerateOccluderTrajectory(
         body_radius * options.depth_fraction;  // same angular size
     const float reach = body_radius_at_depth + occluder_radius;
     const float sweep =
-        0.5f + 0.5f * std::sin(kTwoPi * t / options.sweep_period + phase_offset);
+        0.5f +
+        0.5f * std::sin(kTwoPi * t / options.sweep_period + phase_offset);
     const float magnitude =
         reach * (options.min_offset +
                  (options.max_offset - options.min_offset) * sweep);
     const float angle =
-        phase_angle + 0.6f * std::sin(kTwoPi * t / (2.7f * options.sweep_period)) +
+        phase_angle +
+        0.6f * std::sin(kTwoPi * t / (2.7f * options.sweep_period)) +
         0.5f * wobble(t);
     Eigen::Vector3f position = body * options.depth_fraction;
     position.x() += magnitude * std::cos(angle);
     position.y() += magnitude * std::sin(angle);
     position.z() = depth;
-    if (i > 0) rotation = Orthonormalize(Eigen::Matrix3f(rotation * ExpSO3(spin)));
+    if (i > 0)
+      rotation = Orthonormalize(Eigen::Matrix3f(rotation * ExpSO3(spin)));
     Transform3fA pose = Transform3fA::Identity();
     pose.linear() = rotation;
     pose.translation() = position;
@@ -220,15 +232,22 @@ void SynthOptions::Validate() const {
 std::vector<fs::path> DefaultBackgroundPhotos() {
   const fs::path opencv = "/usr/share/doc/opencv-doc/examples/data";
   const fs::path skimage = "/usr/lib/python3/dist-packages/skimage/data";
-  const std::vector<fs::path> candidates = {
-      opencv / "building.jpg",  opencv / "home.jpg",
-      opencv / "fruits.jpg",    opencv / "baboon.jpg",
-      opencv / "lena.jpg",      opencv / "aloeL.jpg",
-      opencv / "board.jpg",     opencv / "messi5.jpg",
-      opencv / "orange.jpg",    opencv / "apple.jpg",
-      skimage / "coffee.png",   skimage / "chelsea.png",
-      skimage / "astronaut.png", skimage / "rocket.jpg",
-      skimage / "motorcycle_left.png", skimage / "hubble_deep_field.jpg"};
+  const std::vector<fs::path> candidates = {opencv / "building.jpg",
+                                            opencv / "home.jpg",
+                                            opencv / "fruits.jpg",
+                                            opencv / "baboon.jpg",
+                                            opencv / "lena.jpg",
+                                            opencv / "aloeL.jpg",
+                                            opencv / "board.jpg",
+                                            opencv / "messi5.jpg",
+                                            opencv / "orange.jpg",
+                                            opencv / "apple.jpg",
+                                            skimage / "coffee.png",
+                                            skimage / "chelsea.png",
+                                            skimage / "astronaut.png",
+                                            skimage / "rocket.jpg",
+                                            skimage / "motorcycle_left.png",
+                                            skimage / "hubble_deep_field.jpg"};
   std::vector<fs::path> present;
   for (const fs::path &path : candidates)
     if (fs::exists(path)) present.push_back(path);
@@ -315,21 +334,18 @@ void AddBackgroundWall(const Intrinsics &k, float wall_distance,
 
 std::string Stamp(const SynthOptions &options, const SequenceTask &task) {
   char text[512];
-  std::snprintf(text, sizeof(text),
-                "kinetrack-synth-2 object=%s variant=%s occluder=%s frames=%d "
-                "seed=%u speed=%.4f distance=%.3f/%.3f/%.3f depth=%d ss=%d "
-                "noise=%.2f depth_noise=%.5f/%.5f/%.4f/%.3f/%.3f/%.6f",
-                task.object.c_str(), task.variant.c_str(),
-                options.occluder.c_str(), options.n_frames, options.seed,
-                options.speed, options.distance_per_diameter,
-                options.min_distance, options.max_distance,
-                options.depth ? 1 : 0, options.supersampling,
-                options.noise_sigma, options.depth_noise.sigma_base,
-                options.depth_noise.sigma_quadratic,
-                options.depth_noise.edge_threshold,
-                options.depth_noise.edge_dropout,
-                options.depth_noise.random_dropout,
-                options.depth_noise.depth_scale);
+  std::snprintf(
+      text, sizeof(text),
+      "kinetrack-synth-3 object=%s variant=%s occluder=%s frames=%d "
+      "seed=%u speed=%.4f distance=%.3f/%.3f/%.3f depth=%d ss=%d "
+      "noise=%.2f depth_noise=%.5f/%.5f/%.4f/%.3f/%.3f/%.6f",
+      task.object.c_str(), task.variant.c_str(), options.occluder.c_str(),
+      options.n_frames, options.seed, options.speed,
+      options.distance_per_diameter, options.min_distance, options.max_distance,
+      options.depth ? 1 : 0, options.supersampling, options.noise_sigma,
+      options.depth_noise.sigma_base, options.depth_noise.sigma_quadratic,
+      options.depth_noise.edge_threshold, options.depth_noise.edge_dropout,
+      options.depth_noise.random_dropout, options.depth_noise.depth_scale);
   std::string stamp = text;
   for (const fs::path &background : options.backgrounds)
     stamp += " " + background.string();
@@ -354,9 +370,7 @@ void WriteMillimetreMesh(const fs::path &source, const fs::path &target) {
   WriteObjMesh(mesh, target);
 }
 
-float Diameter(const Body &body) {
-  return body.mesh().Bounds().sizes().norm();
-}
+float Diameter(const Body &body) { return body.mesh().Bounds().sizes().norm(); }
 
 void WriteLoaderMetafile(const fs::path &path, const std::string &directory,
                          const std::string &variant,
@@ -399,7 +413,8 @@ void RenderSequence(const SynthOptions &options, const fs::path &root,
   const uint32_t object_seed = Mix(options.seed, task.object);
   const fs::path photo_path = backgrounds[object_seed % backgrounds.size()];
   const cv::Mat photo = cv::imread(photo_path.string(), cv::IMREAD_COLOR);
-  if (photo.empty()) throw Error("cannot read the background photo", photo_path);
+  if (photo.empty())
+    throw Error("cannot read the background photo", photo_path);
   const MovingBackground background(photo, intrinsics, object_seed + 7);
 
   const fs::path frames = root / task.object / "frames";
@@ -411,7 +426,8 @@ void RenderSequence(const SynthOptions &options, const fs::path &root,
   const Eigen::Vector3f wall_normal =
       Eigen::Vector3f(tilt(wall_rng), tilt(wall_rng), 1.0f).normalized();
   float mean_distance = 0.0f;
-  for (const Transform3fA &pose : first) mean_distance += pose.translation().z();
+  for (const Transform3fA &pose : first)
+    mean_distance += pose.translation().z();
   mean_distance /= first.size();
   const float wall_distance = mean_distance + 0.3f + 0.5f * Diameter(body);
 
@@ -444,8 +460,9 @@ void RenderSequence(const SynthOptions &options, const fs::path &root,
       WriteImage(depth_directory / name, sensor);
     }
   }
-  WriteLoaderMetafile(root / task.object / (task.variant + "_color_camera.yaml"),
-                      "frames", task.variant, intrinsics, 0.0f);
+  WriteLoaderMetafile(
+      root / task.object / (task.variant + "_color_camera.yaml"), "frames",
+      task.variant, intrinsics, 0.0f);
   if (options.depth)
     WriteLoaderMetafile(
         root / task.object / (task.variant + "_depth_camera.yaml"), "depth",

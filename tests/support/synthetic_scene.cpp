@@ -8,10 +8,6 @@
 
 namespace kinetrack::testing {
 
-Intrinsics RbotIntrinsics() {
-  return {650.048f, 647.183f, 324.328f, 257.323f, 640, 512};
-}
-
 cv::Mat BackgroundPhoto(const std::string &file) {
   return cv::imread("/usr/share/doc/opencv-doc/examples/data/" + file,
                     cv::IMREAD_COLOR);

@@ -6,6 +6,7 @@
 
 #include <kinetrack/camera/external_camera.h>
 #include <kinetrack/core/lie.h>
+#include <kinetrack/eval/rbot_dataset.h>
 #include <kinetrack/render/synthetic_view.h>
 
 #include <memory>
@@ -15,8 +16,7 @@
 
 namespace kinetrack::testing {
 
-/// RBOT's camera: 640x512, fx 650.048, fy 647.183, cx 324.328, cy 257.323.
-Intrinsics RbotIntrinsics();
+using ::kinetrack::RbotIntrinsics;
 
 /// A real photo from the Debian package opencv-doc (empty if missing).
 cv::Mat BackgroundPhoto(const std::string &file = "building.jpg");

@@ -29,8 +29,7 @@ struct SuccessCriterion {
   float max_translation = 0.05f;
   float max_rotation = 0.0872664626f;  ///< 5 degrees
   bool operator()(const PoseError &error) const {
-    return error.translation < max_translation &&
-           error.rotation < max_rotation;
+    return error.translation < max_translation && error.rotation < max_rotation;
   }
 };
 

@@ -60,8 +60,8 @@ struct SynthOptions {
   /// scripts/extract_objects writes them).
   std::filesystem::path objects_directory;
   std::vector<std::string> objects;
-  std::vector<std::string> variants = {"a_regular", "b_dynamiclight",
-                                       "c_noisy", "d_occlusion"};
+  std::vector<std::string> variants = {"a_regular", "b_dynamiclight", "c_noisy",
+                                       "d_occlusion"};
   std::string occluder = "wood_toy";
   int n_frames = 300;
   uint32_t seed = 1;

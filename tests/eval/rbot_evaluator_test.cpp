@@ -1,0 +1,132 @@
+// SPDX-License-Identifier: MIT
+#include <gtest/gtest.h>
+#include <kinetrack/eval/rbot_evaluator.h>
+#include <kinetrack/eval/synth.h>
+#include <kinetrack/io/binary_file.h>
+#include <kinetrack/io/image_io.h>
+
+#include "../support/test_support.h"
+
+namespace fs = std::filesystem;
+
+namespace kinetrack {
+namespace {
+
+class RbotEvaluation : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    root_ = fs::current_path() / "test_tmp" / "rbot_evaluation";
+    SynthOptions options;
+    options.objects_directory = testing::ObjectsDir();
+    options.objects = {"kitchen_scale"};
+    options.variants = {"a_regular", "d_occlusion"};
+    options.n_frames = kFrames;
+    options.supersampling = 2;
+    GenerateRbotStyleDataset(options, root_);  // cached between runs
+  }
+  static EvaluationOptions Options(EvaluatedModalities modalities) {
+    EvaluationOptions options = EvaluationOptions::Tuned(modalities);
+    options.region_model.n_divides = 3;
+    options.region_model.image_size = 800;
+    options.depth_model.n_divides = 3;
+    options.depth_model.image_size = 800;
+    options.model_directory = root_ / "models";
+    return options;
+  }
+  static constexpr int kFrames = 40;
+  static inline fs::path root_;
+};
+
+TEST_F(RbotEvaluation, RegionTracksTheSyntheticSequenceAndReportsPhases) {
+  const RbotDataset dataset(root_);
+  const EvaluationResult result =
+      EvaluateRbot(dataset, {"kitchen_scale"}, {"a_regular"},
+                   Options(EvaluatedModalities::kRegion));
+  ASSERT_EQ(result.sequences.size(), 1u);
+  const SequenceResult &s = result.sequences[0];
+  EXPECT_EQ(s.frames.size(), static_cast<size_t>(kFrames - 1));
+  EXPECT_GE(s.success_rate(), 0.97);
+  float worst = 0.0f;
+  for (const FrameResult &f : s.frames)
+    worst = std::max(worst, f.error.translation);
+  EXPECT_LT(worst, 0.02f);
+  EXPECT_GT(s.timings.rendering + s.timings.correspondences, 0.0);
+  EXPECT_GT(s.median_milliseconds(), 0.0);
+  EXPECT_DOUBLE_EQ(result.SuccessRate(), s.success_rate());
+  EXPECT_NE(FormatSuccessTable(result).find("kitchen_scale"),
+            std::string::npos);
+
+  const fs::path out = testing::CreateTestDir();
+  WriteEvaluationCsv(result, out / "results.csv");
+  WriteEvaluationJson(result, out / "results.json");
+  PlotSequenceErrors(s, SuccessCriterion{}, out / "plot.png");
+  const std::string csv = ReadFileToString(out / "results.csv");
+  EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 2);
+  EXPECT_NE(csv.find("kitchen_scale,a_regular,region,0,39,"), std::string::npos)
+      << csv;
+  const std::string json = ReadFileToString(out / "results.json");
+  EXPECT_NE(json.find("\"rotation_error_deg\": ["), std::string::npos);
+  EXPECT_EQ(ReadImage(out / "plot.png").type(), CV_8UC3);
+}
+
+TEST_F(RbotEvaluation, ResultsDoNotDependOnTheThreadCount) {
+  const RbotDataset dataset(root_);
+  EvaluationOptions options = Options(EvaluatedModalities::kRegionAndDepth);
+  options.max_frames = 20;
+  options.n_threads = 1;
+  const EvaluationResult one = EvaluateRbot(
+      dataset, {"kitchen_scale"}, {"a_regular", "d_occlusion"}, options);
+  options.n_threads = 2;
+  const EvaluationResult two = EvaluateRbot(
+      dataset, {"kitchen_scale"}, {"a_regular", "d_occlusion"}, options);
+  ASSERT_EQ(one.sequences.size(), 2u);
+  ASSERT_EQ(two.sequences.size(), 2u);
+  for (size_t s = 0; s < 2; ++s) {
+    EXPECT_EQ(one.sequences[s].variant, two.sequences[s].variant);
+    ASSERT_EQ(one.sequences[s].frames.size(), two.sequences[s].frames.size());
+    for (size_t f = 0; f < one.sequences[s].frames.size(); ++f) {
+      EXPECT_EQ(one.sequences[s].frames[f].error.translation,
+                two.sequences[s].frames[f].error.translation);
+      EXPECT_EQ(one.sequences[s].frames[f].error.rotation,
+                two.sequences[s].frames[f].error.rotation);
+    }
+  }
+}
+
+TEST_F(RbotEvaluation, FusedTrackingHandlesTheOccluderModelledOrMeasured) {
+  const RbotDataset dataset(root_);
+  for (const bool model : {false, true}) {
+    EvaluationOptions options = Options(EvaluatedModalities::kRegionAndDepth);
+    options.model_occlusions = model;
+    const EvaluationResult result =
+        EvaluateRbot(dataset, {"kitchen_scale"}, {"d_occlusion"}, options);
+    EXPECT_GE(result.SuccessRate(), 0.95) << "model_occlusions " << model;
+    EXPECT_EQ(result.model_occlusions, model);
+  }
+}
+
+TEST_F(RbotEvaluation, DepthOnlyNeedsDepthImages) {
+  const fs::path root = testing::CreateTestDir();
+  SynthOptions options;
+  options.objects_directory = testing::ObjectsDir();
+  options.objects = {"kitchen_scale"};
+  options.variants = {"a_regular"};
+  options.n_frames = 3;
+  options.supersampling = 1;
+  options.depth = false;
+  GenerateRbotStyleDataset(options, root);
+  EvaluationOptions evaluation = Options(EvaluatedModalities::kDepth);
+  try {
+    EvaluateRbot(RbotDataset(root), {"kitchen_scale"}, {"a_regular"},
+                 evaluation);
+    FAIL() << "expected an error";
+  } catch (const Error &e) {
+    EXPECT_NE(std::string(e.what()).find("depth images needed"),
+              std::string::npos)
+        << e.what();
+  }
+  EXPECT_THROW(ParseEvaluatedModalities("regoin"), Error);
+}
+
+}  // namespace
+}  // namespace kinetrack

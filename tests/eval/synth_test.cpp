@@ -1,0 +1,213 @@
+// SPDX-License-Identifier: MIT
+#include <gtest/gtest.h>
+#include <kinetrack/camera/loader_camera.h>
+#include <kinetrack/eval/metrics.h>
+#include <kinetrack/eval/rbot_dataset.h>
+#include <kinetrack/eval/synth.h>
+#include <kinetrack/io/binary_file.h>
+#include <kinetrack/io/image_io.h>
+
+#include <opencv2/core.hpp>
+
+#include "../support/test_support.h"
+
+namespace fs = std::filesystem;
+
+namespace kinetrack {
+namespace {
+
+struct Motion {
+  double rotation = 0.0, translation = 0.0;
+};
+
+Motion MeanMotion(const std::vector<Transform3fA> &poses) {
+  Motion m;
+  for (size_t i = 1; i < poses.size(); ++i) {
+    const PoseError e = ComputePoseError(poses[i], poses[i - 1]);
+    m.rotation += e.rotation;
+    m.translation += e.translation;
+  }
+  m.rotation /= poses.size() - 1;
+  m.translation /= poses.size() - 1;
+  return m;
+}
+
+TEST(Trajectory, MeanMotionMatchesTheTargetTimesSpeedAndStaysInView) {
+  const Intrinsics k = RbotIntrinsics();
+  for (const float speed : {1.0f, 1.8f}) {
+    TrajectoryOptions options;
+    options.n_frames = 400;
+    options.speed = speed;
+    options.distance = 0.7f;
+    const auto poses = GenerateTrajectory(options, k);
+    ASSERT_EQ(poses.size(), 400u);
+    const Motion m = MeanMotion(poses);
+    EXPECT_NEAR(m.rotation, speed * options.mean_rotation_per_frame,
+                0.01 * speed * options.mean_rotation_per_frame);
+    // The exponential map composes exactly; translation is sampled in
+    // scaled time, so its mean matches to a few percent.
+    EXPECT_NEAR(m.translation, speed * options.mean_translation_per_frame,
+                0.05 * speed * options.mean_translation_per_frame);
+    for (const Transform3fA &pose : poses) {
+      const Eigen::Vector3f t = pose.translation();
+      EXPECT_GT(t.z(), 0.7f * (1.0f - options.depth_range) - 1e-4f);
+      EXPECT_LT(t.z(), 0.7f * (1.0f + options.depth_range) + 1e-4f);
+      const Eigen::Vector2f uv = k.Project(t);
+      EXPECT_GT(uv.x(), 0.25f * k.width);
+      EXPECT_LT(uv.x(), 0.75f * k.width);
+      EXPECT_GT(uv.y(), 0.25f * k.height);
+      EXPECT_LT(uv.y(), 0.75f * k.height);
+    }
+  }
+  // Seeded: the same seed gives the same trajectory, another seed another.
+  TrajectoryOptions a, b;
+  b.seed = 2;
+  EXPECT_TRUE(
+      GenerateTrajectory(a, k)[100].isApprox(GenerateTrajectory(a, k)[100]));
+  EXPECT_FALSE(GenerateTrajectory(a, k)[100].isApprox(
+      GenerateTrajectory(b, k)[100], 1e-3f));
+}
+
+TEST(Trajectory, OccluderPassesInFrontAndAlternatelyHidesAndFreesTheBody) {
+  const Intrinsics k = RbotIntrinsics();
+  TrajectoryOptions options;
+  options.n_frames = 300;
+  const auto body = GenerateTrajectory(options, k);
+  const float body_radius = 0.1f, occluder_radius = 0.06f;
+  const auto occluder = GenerateOccluderTrajectory(
+      body, body_radius, occluder_radius, OccluderTrajectoryOptions{});
+  int overlapping = 0, free = 0;
+  for (size_t i = 0; i < body.size(); ++i) {
+    const Eigen::Vector3f b = body[i].translation();
+    const Eigen::Vector3f o = occluder[i].translation();
+    EXPECT_LT(o.z() + occluder_radius, b.z() - body_radius);
+    // Angular separation against the summed angular radii.
+    const float separation =
+        std::acos(std::clamp(b.normalized().dot(o.normalized()), -1.0f, 1.0f));
+    const float reach = body_radius / b.norm() + occluder_radius / o.norm();
+    if (separation < 0.8f * reach) ++overlapping;
+    if (separation > reach) ++free;
+  }
+  EXPECT_GT(overlapping, 30);
+  EXPECT_GT(free, 30);
+}
+
+class Synth : public ::testing::Test {
+ protected:
+  static SynthOptions SmallOptions() {
+    SynthOptions options;
+    options.objects_directory = testing::ObjectsDir();
+    options.objects = {"kitchen_scale"};
+    options.variants = {"a_regular", "d_occlusion"};
+    options.n_frames = 4;
+    options.supersampling = 1;
+    return options;
+  }
+};
+
+TEST_F(Synth, WritesTheRbotLayoutWithRegisteredDepth) {
+  const fs::path root = testing::CreateTestDir();
+  const SynthOptions options = SmallOptions();
+  GenerateRbotStyleDataset(options, root);
+  const RbotDataset dataset(root);
+  EXPECT_EQ(dataset.info().objects, options.objects);
+  EXPECT_EQ(dataset.CountFrames("kitchen_scale", "a_regular"), 4);
+  EXPECT_TRUE(dataset.HasDepth("kitchen_scale", "d_occlusion"));
+  EXPECT_TRUE(fs::exists(dataset.OccluderPath()));
+  EXPECT_TRUE(fs::exists(root / "kitchen_scale" / "kitchen_scale.mtl"));
+  const auto poses = dataset.ReadFirstPoses("kitchen_scale");
+  const auto second = dataset.ReadSecondPoses("kitchen_scale");
+  ASSERT_EQ(poses.size(), 4u);
+  ASSERT_EQ(second.size(), 4u);
+
+  const cv::Mat color =
+      ReadImage(dataset.FramePath("kitchen_scale", "a_regular", 2));
+  ASSERT_EQ(color.type(), CV_8UC3);
+  EXPECT_EQ(color.cols, 640);
+  EXPECT_EQ(color.rows, 512);
+  const cv::Mat depth =
+      ReadImage(dataset.DepthPath("kitchen_scale", "a_regular", 2));
+  ASSERT_EQ(depth.type(), CV_16UC1);
+  // At the projected body origin the sensor sees the body's near surface:
+  // in front of the origin by at most the body's radius.
+  const Eigen::Vector3f origin = poses[2].translation();
+  const Eigen::Vector2f uv = RbotIntrinsics().Project(origin);
+  int valid = 0;
+  for (int dv = -3; dv <= 3; ++dv)
+    for (int du = -3; du <= 3; ++du) {
+      const uint16_t d = depth.at<uint16_t>(static_cast<int>(uv.y()) + dv,
+                                            static_cast<int>(uv.x()) + du);
+      if (d == 0) continue;
+      ++valid;
+      EXPECT_LT(d * 0.001f, origin.z() + 0.01f);
+      EXPECT_GT(d * 0.001f, origin.z() - 0.2f);
+    }
+  EXPECT_GT(valid, 30);
+  // A wall behind the scene: the corners measure something farther away.
+  EXPECT_GT(depth.at<uint16_t>(5, 5) * 0.001f, origin.z());
+
+  // The occluder changes the occlusion variant's frames, not the others.
+  const cv::Mat occluded =
+      ReadImage(dataset.FramePath("kitchen_scale", "d_occlusion", 2));
+  EXPECT_GT(cv::norm(occluded, color, cv::NORM_L1), 0.0);
+
+  // The loader metafile reads the same frames (M3T's loader keys).
+  auto camera = LoaderColorCamera::FromMetafile(
+      "color", root / "kitchen_scale" / "a_regular_color_camera.yaml");
+  EXPECT_EQ(
+      cv::norm(camera->image(),
+               ReadImage(dataset.FramePath("kitchen_scale", "a_regular", 0)),
+               cv::NORM_L1),
+      0.0);
+}
+
+TEST_F(Synth, IsDeterministicAndKeepsFinishedSequences) {
+  const fs::path a = testing::CreateTestDir() / "a";
+  const fs::path b = testing::CreateTestDir() / "b";
+  SynthOptions options = SmallOptions();
+  options.variants = {"c_noisy"};
+  GenerateRbotStyleDataset(options, a);
+  GenerateRbotStyleDataset(options, b);
+  const fs::path frame =
+      fs::path("kitchen_scale") / "frames" / "c_noisy0003.png";
+  const fs::path depth =
+      fs::path("kitchen_scale") / "depth" / "c_noisy0003.png";
+  EXPECT_EQ(ReadFileToString(a / frame), ReadFileToString(b / frame));
+  EXPECT_EQ(ReadFileToString(a / depth), ReadFileToString(b / depth));
+  // A second run finds the stamp and renders nothing.
+  const auto written = fs::last_write_time(a / frame);
+  int calls = 0, total = -1;
+  GenerateRbotStyleDataset(options, a, [&](int, int t) {
+    ++calls;
+    total = t;
+  });
+  EXPECT_EQ(total, 0);
+  EXPECT_EQ(fs::last_write_time(a / frame), written);
+  // Other options render again.
+  options.seed = 5;
+  GenerateRbotStyleDataset(options, a, [&](int, int t) { total = t; });
+  EXPECT_EQ(total, 1);
+  EXPECT_NE(ReadFileToString(a / frame), ReadFileToString(b / frame));
+}
+
+TEST_F(Synth, RejectsUnknownVariantsAndMissingObjects) {
+  SynthOptions options = SmallOptions();
+  options.variants = {"e_blurry"};
+  try {
+    GenerateRbotStyleDataset(options, testing::CreateTestDir());
+    FAIL();
+  } catch (const Error &e) {
+    EXPECT_NE(std::string(e.what()).find("e_blurry"), std::string::npos);
+  }
+  options = SmallOptions();
+  options.objects = {"no_such_object"};
+  try {
+    GenerateRbotStyleDataset(options, testing::CreateTestDir());
+    FAIL();
+  } catch (const Error &e) {
+    EXPECT_NE(std::string(e.what()).find("extract_objects"), std::string::npos);
+  }
+}
+
+}  // namespace
+}  // namespace kinetrack
