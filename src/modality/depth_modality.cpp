@@ -256,7 +256,6 @@ void DepthModality::CalculateCorrespondences(int iteration,
         iteration - first_iteration_ >= options_.n_unoccluded_iterations;
     points_.resize(n_points);
     point_valid_.assign(n_points, 0);
-#pragma omp parallel for schedule(static) if (n_points >= 64)
     for (int i = 0; i < n_points; ++i) {
       const DepthModel::DataPoint &model_point = view.data_points[i];
       const Eigen::Vector3f center =

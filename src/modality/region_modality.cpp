@@ -488,7 +488,6 @@ void RegionModality::CalculateCorrespondences(int iteration,
         iteration - first_iteration_ >= options_.n_unoccluded_iterations;
     lines_.resize(n_lines);
     line_valid_.assign(n_lines, 0);
-#pragma omp parallel for schedule(static) if (n_lines >= 64)
     for (int i = 0; i < n_lines; ++i) {
       const RegionModel::DataPoint &point = view.data_points[i];
       Line &line = lines_[i];
