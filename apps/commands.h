@@ -47,6 +47,7 @@ struct EvalArguments {
   int n_corr_iterations = 0;
   int n_update_iterations = 0;
   int n_divides = 0;
+  float motion_prediction = -1.0f;
   std::filesystem::path models;
   std::filesystem::path output;
 };

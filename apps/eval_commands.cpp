@@ -52,6 +52,8 @@ EvaluationOptions MakeEvaluationOptions(const EvalArguments &arguments,
     options.tracker.n_corr_iterations = arguments.n_corr_iterations;
   if (arguments.n_update_iterations > 0)
     options.tracker.n_update_iterations = arguments.n_update_iterations;
+  if (arguments.motion_prediction >= 0.0f)
+    options.tracker.motion_prediction = arguments.motion_prediction;
   if (arguments.n_divides > 0) {
     options.region_model.n_divides = arguments.n_divides;
     options.depth_model.n_divides = arguments.n_divides;

@@ -131,6 +131,8 @@ int main(int argc, char **argv) {
                    "override the tracker's correspondence iterations");
   eval->add_option("--n-update-iterations", eval_arguments.n_update_iterations,
                    "override the tracker's update iterations");
+  eval->add_option("--motion-prediction", eval_arguments.motion_prediction,
+                   "override the tracker's motion_prediction (0..1)");
   eval->add_option("--n-divides", eval_arguments.n_divides,
                    "override the models' sphere subdivisions");
   eval->add_option("--models", eval_arguments.models,

@@ -1,5 +1,6 @@
 // SPDX-License-Identifier: MIT
 #include <kinetrack/core/error.h>
+#include <kinetrack/core/lie.h>
 #include <kinetrack/core/logging.h>
 #include <kinetrack/core/text.h>
 #include <kinetrack/io/metafile.h>
@@ -46,6 +47,9 @@ void TrackerOptions::Validate() const {
   if (visualization_time < 0)
     throw Error("must be >= 0 ms", {}, "visualization_time");
   if (viewer_time < 0) throw Error("must be >= 0 ms", {}, "viewer_time");
+  if (!(motion_prediction >= 0.0f && motion_prediction <= 1.0f))
+    throw Error("must be in [0, 1], got " + std::to_string(motion_prediction),
+                {}, "motion_prediction");
 }
 
 Tracker::Tracker(std::string name, const TrackerComponents &components,
@@ -253,7 +257,46 @@ void Tracker::ExecuteStartingStep(int iteration) {
   for (Optimizer *optimizer : starting)
     for (Modality *m : optimizer->modalities()) m->StartModality(iteration, 0);
   for (ColorHistograms *h : shared) h->InitializeHistograms();
+  for (Optimizer *optimizer : starting) {
+    MotionHistory &history = motion_[optimizer];
+    history = MotionHistory{};
+    history.last_link2world_pose = optimizer->root_link().link2world_pose();
+    history.n_poses = 1;
+  }
   SetState(starting, TrackingState::kTracking);
+}
+
+void Tracker::PredictMotion(const std::vector<Optimizer *> &tracking) {
+  if (options_.motion_prediction <= 0.0f) return;
+  for (Optimizer *optimizer : tracking) {
+    const MotionHistory &history = motion_[optimizer];
+    if (history.n_poses < 2) continue;
+    // Constant velocity: the body-frame rotation and the world-frame
+    // translation of the last frame, scaled.
+    const float alpha = options_.motion_prediction;
+    Transform3fA predicted = history.last_link2world_pose;
+    predicted.linear() =
+        Orthonormalize(Eigen::Matrix3f(predicted.linear() *
+                                       ExpSO3(Eigen::Vector3f(
+                                           alpha * history.velocity.head<3>()))));
+    predicted.translation() += alpha * history.velocity.tail<3>();
+    optimizer->SetRootLinkPose(predicted);
+  }
+}
+
+void Tracker::RecordMotion(const std::vector<Optimizer *> &tracking) {
+  for (Optimizer *optimizer : tracking) {
+    MotionHistory &history = motion_[optimizer];
+    const Transform3fA pose = optimizer->root_link().link2world_pose();
+    if (history.n_poses >= 1) {
+      const Transform3fA &last = history.last_link2world_pose;
+      history.velocity.head<3>() =
+          LogSO3(Eigen::Matrix3f(last.linear().transpose() * pose.linear()));
+      history.velocity.tail<3>() = pose.translation() - last.translation();
+    }
+    history.last_link2world_pose = pose;
+    history.n_poses = std::min(history.n_poses + 1, 2);
+  }
 }
 
 void Tracker::ExecuteTrackingStep(int iteration) {
@@ -272,6 +315,7 @@ void Tracker::ExecuteTrackingStep(int iteration) {
         shared.insert(m->shared_color_histograms());
     }
   CycleTimings &t = report_.timings;
+  PredictMotion(tracking);
   for (int corr = 0; corr < options_.n_corr_iterations; ++corr) {
     const int corr_save_index = iteration * options_.n_corr_iterations + corr;
     for (Optimizer *optimizer : tracking) optimizer->CalculateConsistentPoses();
@@ -307,6 +351,7 @@ void Tracker::ExecuteTrackingStep(int iteration) {
   for (Modality *m : modalities) m->CalculateResults(iteration);
   for (ColorHistograms *h : shared) h->UpdateHistograms();
   t.results += Milliseconds(start);
+  RecordMotion(tracking);
   for (Modality *m : modalities) m->VisualizeResults(iteration);
 }
 

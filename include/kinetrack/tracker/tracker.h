@@ -68,6 +68,10 @@ struct TrackerOptions {
   int visualization_time =
       0;                ///< ms modality visualizations stay (0: until a key)
   int viewer_time = 1;  ///< ms viewer windows wait for keys (0: until a key)
+  /// Fraction of the last frame's root-link motion applied as a prediction
+  /// before each tracking step (constant-velocity model; 0 = off, as in
+  /// M3T; kinetrack extension).
+  float motion_prediction = 0.0f;
 
   void Validate() const;
   template <typename Visitor>
@@ -80,6 +84,7 @@ struct TrackerOptions {
     v.Optional("cycle_duration", &cycle_duration);
     v.Optional("visualization_time", &visualization_time);
     v.Optional("viewer_time", &viewer_time);
+    v.Optional("motion_prediction", &motion_prediction);
   }
 };
 
@@ -183,6 +188,14 @@ class Tracker {
   TrackerComponents components_;
   Options options_;
   std::map<const Optimizer *, TrackingState> states_;
+  struct MotionHistory {
+    Transform3fA last_link2world_pose = Transform3fA::Identity();
+    Vector6f velocity = Vector6f::Zero();  ///< log of the last motion
+    int n_poses = 0;
+  };
+  std::map<const Optimizer *, MotionHistory> motion_;
+  void PredictMotion(const std::vector<Optimizer *> &tracking);
+  void RecordMotion(const std::vector<Optimizer *> &tracking);
   std::set<const Optimizer *> start_after_detection_;
   std::vector<Camera *> cameras_;
   std::atomic<bool> quit_{false};
