@@ -61,7 +61,7 @@ kinetrack_add_test(kinetrack_tracker_tests
   TIMEOUT 600)
 
 kinetrack_add_test(kinetrack_config_tests
-  SOURCES config/generator_test.cpp
+  SOURCES config/generator_test.cpp config/examples_test.cpp
   DEPS kinetrack::config
   FIXTURES objects
   TIMEOUT 600)
@@ -90,4 +90,18 @@ if(KINETRACK_BUILD_APPS)
            COMMAND kinetrack body ${CMAKE_CURRENT_SOURCE_DIR}/consumer/does_not_exist.yaml)
   set_tests_properties(cli.bad_config_is_one_clear_line PROPERTIES
     WILL_FAIL TRUE)
+  # `kinetrack track` on an example whose sequence the examples test renders.
+  add_test(NAME fixture.example_sequence
+           COMMAND kinetrack_config_tests --gtest_filter=Examples.SingleBody*
+           WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+  set_tests_properties(fixture.example_sequence PROPERTIES
+    FIXTURES_SETUP example_sequence FIXTURES_REQUIRED objects TIMEOUT 300)
+  add_test(NAME cli.track_example
+           COMMAND kinetrack track
+             ${CMAKE_CURRENT_BINARY_DIR}/test_tmp/examples/examples/configs/single_body_region/tracker.yaml
+             --headless --frames 12
+             --poses ${CMAKE_CURRENT_BINARY_DIR}/test_tmp/cli_track_poses.jsonl)
+  set_tests_properties(cli.track_example PROPERTIES
+    FIXTURES_REQUIRED example_sequence
+    PASS_REGULAR_EXPRESSION "tracked 12 frames")
 endif()

@@ -275,10 +275,9 @@ void Tracker::PredictMotion(const std::vector<Optimizer *> &tracking) {
     // translation of the last frame, scaled.
     const float alpha = options_.motion_prediction;
     Transform3fA predicted = history.last_link2world_pose;
-    predicted.linear() =
-        Orthonormalize(Eigen::Matrix3f(predicted.linear() *
-                                       ExpSO3(Eigen::Vector3f(
-                                           alpha * history.velocity.head<3>()))));
+    predicted.linear() = Orthonormalize(Eigen::Matrix3f(
+        predicted.linear() *
+        ExpSO3(Eigen::Vector3f(alpha * history.velocity.head<3>()))));
     predicted.translation() += alpha * history.velocity.tail<3>();
     optimizer->SetRootLinkPose(predicted);
   }

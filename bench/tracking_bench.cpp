@@ -1,0 +1,83 @@
+// SPDX-License-Identifier: MIT
+// Time per tracking step (region; region + depth; with modelled occlusions)
+// on synthetic RBOT-style sequences of real meshes, single thread, with the
+// per-phase breakdown. Sequences and models are cached in the output folder.
+//
+// usage: tracking_bench [objects_dir] [work_dir] [frames]
+//   (defaults: data/objects build/bench_tracking 200)
+#include <kinetrack/eval/rbot_evaluator.h>
+#include <kinetrack/eval/synth.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <string>
+#include <vector>
+
+using namespace kinetrack;
+namespace fs = std::filesystem;
+
+int main(int argc, char **argv) {
+  const fs::path objects_dir = argc > 1 ? argv[1] : "data/objects";
+  const fs::path work_dir = argc > 2 ? argv[2] : "build/bench_tracking";
+  const int frames = argc > 3 ? std::stoi(argv[3]) : 200;
+  try {
+    // kitchen_scale: 2k triangles; teddy_bear: 27.5k; toy_train: 40k.
+    const std::vector<std::string> objects = {"kitchen_scale", "teddy_bear",
+                                              "toy_train"};
+    SynthOptions synth;
+    synth.objects_directory = objects_dir;
+    synth.objects = objects;
+    synth.variants = {"b_dynamiclight", "d_occlusion"};
+    synth.n_frames = frames;
+    synth.supersampling = 2;
+    std::printf("rendering (once) %zu objects x 2 variants x %d frames...\n",
+                objects.size(), frames);
+    std::fflush(stdout);
+    GenerateRbotStyleDataset(synth, work_dir / "sequences");
+    const RbotDataset dataset(work_dir / "sequences");
+
+    struct Setup {
+      const char *label;
+      EvaluatedModalities modalities;
+      std::string variant;
+      bool model_occlusions;
+    };
+    const std::vector<Setup> setups = {
+        {"region", EvaluatedModalities::kRegion, "b_dynamiclight", false},
+        {"region+depth", EvaluatedModalities::kRegionAndDepth, "b_dynamiclight",
+         false},
+        {"region+depth, occluder modelled",
+         EvaluatedModalities::kRegionAndDepth, "d_occlusion", true},
+    };
+    std::printf("\n%-14s %-32s %8s %8s %8s | %8s %8s %8s %8s\n", "object",
+                "setup", "median", "p90", "success", "render", "corresp",
+                "optim", "results");
+    for (const std::string &object : objects) {
+      for (const Setup &setup : setups) {
+        EvaluationOptions options = EvaluationOptions::Tuned(setup.modalities);
+        options.model_occlusions = setup.model_occlusions;
+        options.model_directory = work_dir / "models";
+        options.n_threads = 1;
+        const EvaluationResult result =
+            EvaluateRbot(dataset, {object}, {setup.variant}, options);
+        const SequenceResult &s = result.sequences.front();
+        std::vector<double> ms;
+        for (const FrameResult &f : s.frames) ms.push_back(f.milliseconds);
+        std::sort(ms.begin(), ms.end());
+        const double n = std::max<size_t>(1, s.frames.size());
+        std::printf(
+            "%-14s %-32s %6.3f ms %6.3f ms %7.1f%% | %8.3f %8.3f %8.3f %8.3f\n",
+            object.c_str(), setup.label, s.median_milliseconds(),
+            ms[static_cast<size_t>(0.9 * (ms.size() - 1))],
+            100.0 * s.success_rate(), s.timings.rendering / n,
+            s.timings.correspondences / n, s.timings.optimization / n,
+            s.timings.results / n);
+        std::fflush(stdout);
+      }
+    }
+  } catch (const std::exception &e) {
+    std::fprintf(stderr, "tracking_bench: %s\n", e.what());
+    return 1;
+  }
+  return 0;
+}

@@ -1,0 +1,19 @@
+%YAML:1.2
+load_directory: "sequence/right"
+intrinsics:
+  f_u: 650.048
+  f_v: 647.183
+  pp_x: 324.328
+  pp_y: 257.323
+  width: 640
+  height: 512
+image_name_pre: ""
+load_index: 0
+n_leading_zeros: 4
+image_name_post: ""
+load_image_type: "png"
+camera2world_pose: !!opencv-matrix
+  rows: 4
+  cols: 4
+  dt: d
+  data: [ 0.819152, 0., -0.573576, 0.45, 0., 1, 0., 0., 0.573576, 0., 0.819152, 0.1, 0., 0., 0., 1 ]
