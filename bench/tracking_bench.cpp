@@ -41,21 +41,29 @@ int main(int argc, char **argv) {
       EvaluatedModalities modalities;
       std::string variant;
       bool model_occlusions;
+      bool silhouette_checking;
     };
     const std::vector<Setup> setups = {
-        {"region", EvaluatedModalities::kRegion, "b_dynamiclight", false},
-        {"region+depth", EvaluatedModalities::kRegionAndDepth, "b_dynamiclight",
+        {"region", EvaluatedModalities::kRegion, "b_dynamiclight", false,
          false},
+        {"region, silhouette checking", EvaluatedModalities::kRegion,
+         "b_dynamiclight", false, true},
+        {"depth", EvaluatedModalities::kDepth, "b_dynamiclight", false, false},
+        {"region+depth", EvaluatedModalities::kRegionAndDepth, "b_dynamiclight",
+         false, false},
+        {"region+depth, silhouette checking",
+         EvaluatedModalities::kRegionAndDepth, "b_dynamiclight", false, true},
         {"region+depth, occluder modelled",
-         EvaluatedModalities::kRegionAndDepth, "d_occlusion", true},
+         EvaluatedModalities::kRegionAndDepth, "d_occlusion", true, false},
     };
-    std::printf("\n%-14s %-32s %8s %8s %8s | %8s %8s %8s %8s\n", "object",
+    std::printf("\n%-14s %-34s %8s %8s %8s | %8s %8s %8s %8s\n", "object",
                 "setup", "median", "p90", "success", "render", "corresp",
                 "optim", "results");
     for (const std::string &object : objects) {
       for (const Setup &setup : setups) {
         EvaluationOptions options = EvaluationOptions::Tuned(setup.modalities);
         options.model_occlusions = setup.model_occlusions;
+        options.silhouette_checking = setup.silhouette_checking;
         options.model_directory = work_dir / "models";
         options.n_threads = 1;
         const EvaluationResult result =
@@ -66,7 +74,7 @@ int main(int argc, char **argv) {
         std::sort(ms.begin(), ms.end());
         const double n = std::max<size_t>(1, s.frames.size());
         std::printf(
-            "%-14s %-32s %6.3f ms %6.3f ms %7.1f%% | %8.3f %8.3f %8.3f %8.3f\n",
+            "%-14s %-34s %6.3f ms %6.3f ms %7.1f%% | %8.3f %8.3f %8.3f %8.3f\n",
             object.c_str(), setup.label, s.median_milliseconds(),
             ms[static_cast<size_t>(0.9 * (ms.size() - 1))],
             100.0 * s.success_rate(), s.timings.rendering / n,

@@ -142,6 +142,8 @@ struct TrackedBody {
   std::unique_ptr<DepthModel> depth_model;
   std::unique_ptr<FocusedBasicDepthRenderer> color_occlusion_renderer;
   std::unique_ptr<FocusedBasicDepthRenderer> depth_occlusion_renderer;
+  std::unique_ptr<FocusedSilhouetteRenderer> region_silhouette_renderer;
+  std::unique_ptr<FocusedSilhouetteRenderer> body_silhouette_renderer;
   std::unique_ptr<RegionModality> region;
   std::unique_ptr<DepthModality> depth;
   std::unique_ptr<Link> link;
@@ -277,6 +279,15 @@ class SequenceTracker {
                 *color_camera_, all_bodies);
         extras.model_occlusions = tracked->color_occlusion_renderer.get();
       }
+      if (options_.silhouette_checking) {
+        FocusedSilhouetteRendererOptions silhouette;
+        silhouette.id_type = 1;  // region ids
+        tracked->region_silhouette_renderer =
+            std::make_unique<FocusedSilhouetteRenderer>(
+                tracked->body->name() + "_region_silhouette", *geometry_,
+                *color_camera_, all_bodies, silhouette);
+        extras.region_checking = tracked->region_silhouette_renderer.get();
+      }
       tracked->region = std::make_unique<RegionModality>(
           tracked->body->name() + "_region", *tracked->body, *color_camera_,
           *tracked->region_model, options_.region, extras);
@@ -290,6 +301,13 @@ class SequenceTracker {
                 tracked->body->name() + "_depth_occlusions", *geometry_,
                 *depth_camera_, all_bodies);
         extras.model_occlusions = tracked->depth_occlusion_renderer.get();
+      }
+      if (options_.silhouette_checking) {
+        tracked->body_silhouette_renderer =
+            std::make_unique<FocusedSilhouetteRenderer>(
+                tracked->body->name() + "_body_silhouette", *geometry_,
+                *depth_camera_, all_bodies);
+        extras.silhouette_checking = tracked->body_silhouette_renderer.get();
       }
       DepthModalityOptions depth_options = options_.depth;
       if (options_.measure_occlusions) depth_options.measure_occlusions = true;

@@ -38,6 +38,9 @@ struct EvaluationOptions {
   /// With depth images, region lines whose depth shows something in front of
   /// the body are not used (M3T's measure_occlusions).
   bool measure_occlusions = true;
+  /// Validate region lines (region checking) and depth points (silhouette
+  /// checking) against a silhouette rendered at the current estimate.
+  bool silhouette_checking = false;
   TrackerOptions tracker;
   RegionModalityOptions region;
   DepthModalityOptions depth;
