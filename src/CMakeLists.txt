@@ -42,9 +42,13 @@ kinetrack_add_library(model
 
 kinetrack_add_library(modality
   SOURCES modality/color_histograms.cpp modality/visualization.cpp modality/region_modality.cpp
-          modality/depth_modality.cpp
+          modality/depth_modality.cpp modality/texture_modality.cpp
   PUBLIC_DEPS kinetrack::model
-  PRIVATE_DEPS opencv_imgproc opencv_highgui ${KINETRACK_OPENMP_TARGET})
+  PRIVATE_DEPS opencv_imgproc opencv_highgui opencv_features2d ${KINETRACK_OPENMP_TARGET})
+if(KINETRACK_HAVE_XFEATURES2D)
+  target_link_libraries(kinetrack_modality PRIVATE opencv_xfeatures2d)
+  target_compile_definitions(kinetrack_modality PRIVATE KINETRACK_HAVE_XFEATURES2D=1)
+endif()
 
 kinetrack_add_library(optim
   SOURCES optim/link.cpp optim/constraint.cpp optim/optimizer.cpp

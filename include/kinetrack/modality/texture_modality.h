@@ -1,0 +1,231 @@
+// SPDX-License-Identifier: MIT
+// The texture modality (ICG+, Stoiber et al., "Fusing Visual Appearance and
+// Geometry for Multi-Modality 6DoF Object Tracking", IROS 2023): keypoints
+// detected around the body in the current image are matched to those of a
+// keyframe whose 3D positions (body frame) come from the body rendered at the
+// keyframe's pose; Tukey-robust reprojection residuals give the gradient and
+// Hessian. A new keyframe is taken when the body has turned by more than
+// max_keyframe_rotation_difference or the keyframe is max_keyframe_age
+// frames old; the last n_keyframes are matched.
+#ifndef KINETRACK_MODALITY_TEXTURE_MODALITY_H_
+#define KINETRACK_MODALITY_TEXTURE_MODALITY_H_
+
+#include <kinetrack/camera/camera.h>
+#include <kinetrack/modality/modality.h>
+#include <kinetrack/render/renderer.h>
+
+#include <deque>
+#include <memory>
+#include <opencv2/core.hpp>
+#include <vector>
+
+namespace cv {
+class Feature2D;
+class DescriptorMatcher;
+class KeyPoint;
+}  // namespace cv
+
+namespace kinetrack {
+
+/// M3T's descriptor_type numbers: detector and descriptor pairs.
+enum class DescriptorType {
+  kBrisk = 0,    ///< BRISK detector and descriptor
+  kDaisy = 1,    ///< ORB detector, DAISY descriptor (OpenCV xfeatures2d)
+  kFreak = 2,    ///< ORB detector, FREAK descriptor (OpenCV xfeatures2d)
+  kSift = 3,     ///< SIFT detector and descriptor
+  kOrb = 4,      ///< ORB detector and descriptor
+  kOrbCuda = 5,  ///< ORB on the GPU (OpenCV built with CUDA)
+  kSiftCuda = 6  ///< SIFT on the GPU (OpenCV built with CUDA)
+};
+
+struct TextureModalityOptions {
+  int descriptor_type = 4;       ///< see DescriptorType (4: ORB)
+  int focused_image_size = 200;  ///< side of the crop features are found in
+  /// Ratio test: the best match must be closer than this times the second.
+  float descriptor_distance_threshold = 0.7f;
+  float tukey_norm_constant =
+      20.0f;  ///< pixels beyond which a match is ignored
+  std::vector<float> standard_deviations = {15.0f, 5.0f};  ///< pixels
+  float max_keyframe_rotation_difference = 0.174532925f;   ///< rad (10 deg)
+  int max_keyframe_age = 100;                              ///< frames
+  int n_keyframes = 1;
+  int orb_n_features = 300;
+  float orb_scale_factor = 1.2f;
+  int orb_n_levels = 3;
+  int brisk_threshold = 25;
+  int brisk_octave = 3;
+  float brisk_pattern_scale = 0.6f;
+  float daisy_radius = 7.0f;
+  int daisy_q_radius = 3;
+  int daisy_q_theta = 4;
+  int daisy_q_hist = 8;
+  bool freak_orientation_normalized = true;
+  bool freak_scale_normalized = true;
+  float freak_pattern_scale = 18.0f;
+  int freak_n_octaves = 4;
+  int sift_n_features = 0;
+  int sift_n_octave_layers = 5;
+  double sift_contrast_threshold = 0.04;
+  double sift_edge_threshold = 10.0;
+  double sift_sigma = 0.7;
+  float measured_occlusion_radius = 0.01f;     ///< m
+  float measured_occlusion_threshold = 0.03f;  ///< m
+  float modeled_occlusion_radius = 0.01f;      ///< m
+  float modeled_occlusion_threshold = 0.03f;   ///< m
+  bool visualize_correspondences_correspondence = false;
+  bool visualize_correspondences_optimization = false;
+  bool visualize_points_result = false;
+  bool visualize_points_depth_image_result = false;
+  bool visualize_points_silhouette_rendering_result = false;
+  bool visualize_points_depth_rendering_result = false;
+  float visualization_min_depth = 0.0f;
+  float visualization_max_depth = 1.0f;
+  ModalityVisualizationOptions visualization;
+
+  /// Throws Error naming the key; also for descriptor types this build of
+  /// OpenCV does not provide.
+  void Validate() const;
+  template <typename Visitor>
+  void Visit(Visitor &v) {
+    v.Optional("descriptor_type", &descriptor_type);
+    v.Optional("focused_image_size", &focused_image_size);
+    v.Optional("descriptor_distance_threshold", &descriptor_distance_threshold);
+    v.Optional("tukey_norm_constant", &tukey_norm_constant);
+    v.Optional("standard_deviations", &standard_deviations);
+    v.Optional("max_keyframe_rotation_difference",
+               &max_keyframe_rotation_difference);
+    v.Optional("max_keyframe_age", &max_keyframe_age);
+    v.Optional("n_keyframes", &n_keyframes);
+    v.Optional("orb_n_features", &orb_n_features);
+    v.Optional("orb_scale_factor", &orb_scale_factor);
+    v.Optional("orb_n_levels", &orb_n_levels);
+    v.Optional("brisk_threshold", &brisk_threshold);
+    v.Optional("brisk_octave", &brisk_octave);
+    v.Optional("brisk_pattern_scale", &brisk_pattern_scale);
+    v.Optional("daisy_radius", &daisy_radius);
+    v.Optional("daisy_q_radius", &daisy_q_radius);
+    v.Optional("daisy_q_theta", &daisy_q_theta);
+    v.Optional("daisy_q_hist", &daisy_q_hist);
+    v.Optional("freak_orientation_normalized", &freak_orientation_normalized);
+    v.Optional("freak_scale_normalized", &freak_scale_normalized);
+    v.Optional("freak_pattern_scale", &freak_pattern_scale);
+    v.Optional("freak_n_octaves", &freak_n_octaves);
+    v.Optional("sift_n_features", &sift_n_features);
+    v.Optional("sift_n_octave_layers", &sift_n_octave_layers);
+    v.Optional("sift_contrast_threshold", &sift_contrast_threshold);
+    v.Optional("sift_edge_threshold", &sift_edge_threshold);
+    v.Optional("sift_sigma", &sift_sigma);
+    v.Optional("measured_occlusion_radius", &measured_occlusion_radius);
+    v.Optional("measured_occlusion_threshold", &measured_occlusion_threshold);
+    v.Optional("modeled_occlusion_radius", &modeled_occlusion_radius);
+    v.Optional("modeled_occlusion_threshold", &modeled_occlusion_threshold);
+    v.Optional("visualize_correspondences_correspondence",
+               &visualize_correspondences_correspondence);
+    v.Optional("visualize_correspondences_optimization",
+               &visualize_correspondences_optimization);
+    v.Optional("visualize_points_result", &visualize_points_result);
+    v.Optional("visualize_points_depth_image_result",
+               &visualize_points_depth_image_result);
+    v.Optional("visualize_points_silhouette_rendering_result",
+               &visualize_points_silhouette_rendering_result);
+    v.Optional("visualize_points_depth_rendering_result",
+               &visualize_points_depth_rendering_result);
+    v.Optional("visualization_min_depth", &visualization_min_depth);
+    v.Optional("visualization_max_depth", &visualization_max_depth);
+    visualization.Visit(v);
+  }
+};
+
+/// Optional inputs (M3T's measure_occlusions and model_occlusions).
+struct TextureModalityExtras {
+  const DepthCamera *measure_occlusions = nullptr;
+  FocusedRenderer *model_occlusions = nullptr;  ///< focused depth renderer
+};
+
+class TextureModality : public Modality {
+ public:
+  using Options = TextureModalityOptions;
+  using Extras = TextureModalityExtras;
+
+  /// A keypoint of the current image matched to a keyframe point.
+  struct Correspondence {
+    Eigen::Vector3f center_f_body;  ///< keyframe point
+    Eigen::Vector2f image_point;    ///< matched keypoint, camera pixels
+  };
+  struct Keyframe {
+    std::vector<Eigen::Vector3f> points_f_body;
+    cv::Mat descriptors;  ///< one row per point
+    Eigen::Matrix3f body2camera_rotation;
+  };
+
+  /// `silhouette_renderer` (id_type body) reconstructs keyframe points; it
+  /// must reference `body`. Throws Error for inconsistent references.
+  TextureModality(std::string name, const Body &body,
+                  const ColorCamera &color_camera,
+                  FocusedSilhouetteRenderer &silhouette_renderer,
+                  const Options &options = {}, const Extras &extras = {});
+  ~TextureModality() override;
+
+  void StartModality(int iteration, int corr_iteration) override;
+  void CalculateCorrespondences(int iteration, int corr_iteration) override;
+  void CalculateGradientAndHessian(int iteration, int corr_iteration,
+                                   int opt_iteration) override;
+  void CalculateResults(int iteration) override;
+  void VisualizeCorrespondences(int save_index) override;
+  void VisualizeOptimization(int save_index) override;
+  void VisualizeResults(int save_index) override;
+
+  std::vector<Renderer *> start_modality_renderers() const override;
+  std::vector<Renderer *> correspondence_renderers() const override;
+  std::vector<const Camera *> cameras() const override;
+  int n_correspondences() const override {
+    return static_cast<int>(valid_.size());
+  }
+
+  const Options &options() const { return options_; }
+  const std::deque<Keyframe> &keyframes() const { return keyframes_; }
+  /// Matches of the last correspondence step that passed the checks.
+  const std::vector<Correspondence> &correspondences() const { return valid_; }
+  /// Keyframes taken so far (the first one at start).
+  int n_keyframes_taken() const { return n_keyframes_taken_; }
+  /// Replaces the correspondences until the next correspondence step (tests,
+  /// or matches found elsewhere).
+  void set_correspondences(std::vector<Correspondence> correspondences) {
+    matched_ = correspondences;
+    valid_ = std::move(correspondences);
+  }
+  /// Log-likelihood of the current correspondences at the current pose:
+  /// minus the Tukey losses over the variance of `corr_iteration`. Its
+  /// derivative is gradient().
+  float LogLikelihood(int corr_iteration) const;
+
+ private:
+  void UpdatePoseVariables();
+  bool RegionOfInterest(cv::Rect *roi, float *scale) const;
+  void DetectInCurrentImage(std::vector<cv::KeyPoint> *keypoints,
+                            cv::Mat *descriptors) const;
+  void TakeKeyframe();
+  bool IsUnoccluded(const Eigen::Vector3f &center_f_body) const;
+  void ShowOrSave(const std::string &title, int save_index,
+                  const cv::Mat &image) const;
+
+  const ColorCamera *color_camera_;
+  FocusedSilhouetteRenderer *silhouette_renderer_;
+  Options options_;
+  Extras extras_;
+  cv::Ptr<cv::Feature2D> detector_, descriptor_;
+  cv::Ptr<cv::DescriptorMatcher> matcher_;
+  std::deque<Keyframe> keyframes_;
+  std::vector<Correspondence> matched_, valid_;
+  Eigen::Vector3f center_f_body_ =
+      Eigen::Vector3f::Zero();  ///< bounding sphere
+  float radius_ = 0.0f;
+  Transform3fA body2camera_pose_ = Transform3fA::Identity();
+  float variance_ = 1.0f;
+  int keyframe_age_ = 0;
+  int n_keyframes_taken_ = 0;
+};
+
+}  // namespace kinetrack
+
+#endif  // KINETRACK_MODALITY_TEXTURE_MODALITY_H_

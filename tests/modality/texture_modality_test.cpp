@@ -1,0 +1,309 @@
+// SPDX-License-Identifier: MIT
+#include <gtest/gtest.h>
+#include <kinetrack/core/lie.h>
+#include <kinetrack/eval/metrics.h>
+#include <kinetrack/modality/region_modality.h>
+#include <kinetrack/modality/texture_modality.h>
+#include <kinetrack/model/region_model.h>
+
+#include <Eigen/Eigenvalues>
+
+#include "../support/synthetic_scene.h"
+#include "../support/test_support.h"
+#include "../support/tracking_loop.h"
+
+namespace kinetrack {
+namespace {
+namespace fs = std::filesystem;
+using testing::MakePose;
+using testing::Perturb;
+using testing::SyntheticScene;
+
+constexpr float kDegree = kPi / 180.0f;
+
+// The milk carton's printed label faces the camera: strong texture.
+Transform3fA FrontPose() {
+  return MakePose(0.15f, 0.35f, 0.05f, 0.0f, 0.01f, 0.55f);
+}
+
+struct TextureSetup {
+  explicit TextureSetup(SyntheticScene &scene,
+                        TextureModality::Options options = {})
+      : silhouette("silhouette", scene.geometry(), scene.color_camera(),
+                   {&scene.body()}),
+        texture("texture", scene.body(), scene.color_camera(), silhouette,
+                options) {}
+  FocusedSilhouetteRenderer silhouette;
+  TextureModality texture;
+};
+
+TEST(TextureModality, GradientAndHessianMatchFiniteDifferences) {
+  SyntheticScene scene({"milk_carton"});
+  const Transform3fA truth = FrontPose();
+  scene.Render({truth});
+  TextureSetup setup(scene);
+  TextureModality &texture = setup.texture;
+  testing::StartModalities({&texture}, 0);
+  ASSERT_GT(texture.keyframes().front().points_f_body.size(), 60u);
+  const int corr = 1;
+  const Transform3fA start = Perturb(truth, 0.03f, 0.004f, 5);
+  scene.body().set_body2world_pose(start);
+  texture.CalculateCorrespondences(0, 0);
+  texture.CalculateCorrespondences(0, corr);
+  ASSERT_GT(texture.n_correspondences(), 40);
+  texture.CalculateGradientAndHessian(0, corr, 0);
+  const Vector6f gradient = texture.gradient();
+  const Matrix6f hessian = texture.hessian();
+
+  auto objective = [&](const Vector6f &theta) {
+    scene.body().set_body2world_pose(start * PoseIncrement(theta));
+    return static_cast<double>(texture.LogLikelihood(corr));
+  };
+  const double h = 1e-4;
+  Vector6f numeric_gradient;
+  for (int i = 0; i < 6; ++i) {
+    Vector6f e = Vector6f::Zero();
+    e(i) = static_cast<float>(h);
+    numeric_gradient(i) =
+        static_cast<float>((objective(e) - objective(-e)) / (2 * h));
+  }
+  scene.body().set_body2world_pose(start);
+  EXPECT_LT((numeric_gradient - gradient).norm(), 2e-2 * gradient.norm())
+      << "analytic " << gradient.transpose() << "\nnumeric  "
+      << numeric_gradient.transpose();
+
+  // The Hessian (Gauss-Newton with Tukey weights) is checked against the
+  // exact second derivative where residuals vanish, in the next test; here
+  // it must be symmetric and negative definite.
+  EXPECT_TRUE(hessian.isApprox(hessian.transpose(), 1e-5f));
+  EXPECT_LT(
+      Eigen::SelfAdjointEigenSolver<Matrix6f>(hessian).eigenvalues().maxCoeff(),
+      0.0f);
+}
+
+TEST(TextureModality, ExactCorrespondencesGiveZeroGradientAndTheExactHessian) {
+  SyntheticScene scene({"milk_carton"});
+  const Transform3fA truth = FrontPose();
+  scene.Render({truth});
+  TextureSetup setup(scene);
+  // Points on the body projected exactly: the truth is a stationary point
+  // and the Gauss-Newton Hessian is the exact one there.
+  std::vector<TextureModality::Correspondence> exact;
+  const Intrinsics k = scene.color_camera().intrinsics();
+  for (int i = 0; i < 50; ++i) {
+    const Eigen::Vector3f p(0.04f * std::sin(i * 1.3f),
+                            0.12f * std::cos(i * 0.7f),
+                            0.04f * std::sin(i * 2.1f));
+    const Eigen::Vector3f x = truth * p;
+    exact.push_back({p, Eigen::Vector2f(x.x() * k.f_u / x.z() + k.pp_x,
+                                        x.y() * k.f_v / x.z() + k.pp_y)});
+  }
+  setup.texture.set_correspondences(exact);
+  scene.body().set_body2world_pose(truth);
+  setup.texture.CalculateGradientAndHessian(0, 1, 0);
+  EXPECT_LT(setup.texture.gradient().norm(), 1e-2f);
+  const Matrix6f hessian = setup.texture.hessian();
+  const double h = 1e-3;
+  Matrix6f numeric;
+  auto objective = [&](const Vector6f &theta) {
+    scene.body().set_body2world_pose(truth * PoseIncrement(theta));
+    return static_cast<double>(setup.texture.LogLikelihood(1));
+  };
+  for (int i = 0; i < 6; ++i)
+    for (int j = 0; j < 6; ++j) {
+      Vector6f a = Vector6f::Zero(), b = Vector6f::Zero();
+      a(i) = static_cast<float>(h);
+      b(j) = static_cast<float>(h);
+      numeric(i, j) =
+          static_cast<float>((objective(a + b) - objective(a - b) -
+                              objective(b - a) + objective(-a - b)) /
+                             (4 * h * h));
+    }
+  EXPECT_LT((numeric - hessian).norm(), 2e-2f * hessian.norm())
+      << "analytic\n"
+      << hessian << "\nnumeric\n"
+      << numeric;
+}
+
+// ORB keypoints are located to about a pixel of their pyramid level, so
+// texture alone recovers the pose to about a degree (tilt and depth are
+// the weakly observed directions); fused with region or depth it is exact.
+TEST(TextureModality, TextureAloneConvergesFromFiveDegreesAndOneCentimetre) {
+  SyntheticScene scene({"milk_carton"});
+  // Two printed faces of the carton towards the camera.
+  const Transform3fA keyframe_pose =
+      MakePose(0.15f, 0.8f, 0.05f, 0.0f, 0.01f, 0.55f);
+  scene.Render({keyframe_pose});
+  TextureSetup setup(scene);
+  testing::StartModalities({&setup.texture}, 0);
+  float sum_rotation = 0.0f, sum_translation = 0.0f;
+  const int n_trials = 6;
+  for (uint32_t seed = 1; seed <= n_trials; ++seed) {
+    // The body moved by 5 degrees and 1 cm since the keyframe.
+    const Transform3fA truth =
+        Perturb(keyframe_pose, 5.0f * kDegree, 0.01f, seed);
+    scene.Render({truth});
+    scene.body().set_body2world_pose(keyframe_pose);
+    testing::LoopOptions loop;
+    loop.n_corr_iterations = 4;
+    for (int step = 0; step < 6; ++step)
+      testing::TrackingStep(&scene.body(), {&setup.texture}, step, loop);
+    const PoseError e = ComputePoseError(scene.body().body2world_pose(), truth);
+    std::printf("trial %u: %.2f deg %.2f mm with %d correspondences\n", seed,
+                e.rotation / kDegree, 1000 * e.translation,
+                setup.texture.n_correspondences());
+    EXPECT_GT(setup.texture.n_correspondences(), 25) << "trial " << seed;
+    EXPECT_LT(e.rotation, 2.5f * kDegree) << "trial " << seed;
+    EXPECT_LT(e.translation, 0.006f) << "trial " << seed;
+    sum_rotation += e.rotation;
+    sum_translation += e.translation;
+    // Back to the keyframe for the next trial.
+    scene.body().set_body2world_pose(keyframe_pose);
+    scene.Render({keyframe_pose});
+    testing::StartModalities({&setup.texture}, 0);
+  }
+  EXPECT_LT(sum_rotation / n_trials, 1.6f * kDegree);
+  EXPECT_LT(sum_translation / n_trials, 0.0035f);
+}
+
+// In-plane rotation of 20 degrees per frame with some tilt: RBOT-protocol
+// successes (reset to the truth after a failure) of region alone and of
+// region + texture.
+TEST(TextureModality, FastInPlaneRotationTracksBetterWithTexture) {
+  SyntheticScene scene({"milk_carton"}, "home.jpg");
+  RegionModel::Options model_options;
+  model_options.model_path =
+      fs::current_path() / "test_models" / "milk_carton_region.bin";
+  model_options.n_divides = 3;
+  model_options.image_size = 600;
+  RegionModel model("model", scene.body(), model_options);
+  RegionModality region("region", scene.body(), scene.color_camera(), model);
+  TextureSetup setup(scene);
+  const int n_frames = 80;
+  auto truth = [](int frame) {
+    const float t = static_cast<float>(frame);
+    Transform3fA pose = FrontPose();
+    pose.linear() =
+        ExpSO3(Eigen::Vector3f(0.0f, 0.0f, 20.0f * kDegree * t)) *
+        pose.linear() *
+        ExpSO3(Eigen::Vector3f(0.1f * std::sin(t / 5.0f), 0.0f, 0.0f));
+    pose.translation() +=
+        Eigen::Vector3f(0.02f * std::sin(t / 7.0f), 0.0f, 0.0f);
+    return pose;
+  };
+  const SuccessCriterion criterion;
+  auto run = [&](const std::vector<Modality *> &modalities) {
+    scene.Render({truth(0)});
+    testing::StartModalities(modalities, 0);
+    int successes = 0;
+    for (int frame = 1; frame < n_frames; ++frame) {
+      const Transform3fA estimate = scene.body().body2world_pose();
+      scene.Render({truth(frame)});
+      scene.body().set_body2world_pose(estimate);
+      testing::TrackingStep(&scene.body(), modalities, frame);
+      if (criterion(
+              ComputePoseError(scene.body().body2world_pose(), truth(frame)))) {
+        ++successes;
+      } else {
+        scene.body().set_body2world_pose(truth(frame));
+        testing::StartModalities(modalities, frame);
+      }
+    }
+    return successes;
+  };
+  const int region_only = run({&region});
+  const int keyframes_before = setup.texture.n_keyframes_taken();
+  const int fused = run({&region, &setup.texture});
+  std::printf(
+      "fast in-plane rotation: region %d / %d, region + texture %d / %d, "
+      "%d keyframes\n",
+      region_only, n_frames - 1, fused, n_frames - 1,
+      setup.texture.n_keyframes_taken() - keyframes_before);
+  EXPECT_GT(fused, region_only);
+  EXPECT_GE(fused, n_frames - 3);
+  // 20 degrees per frame and a 10 degree limit: keyframes are replaced.
+  EXPECT_GT(setup.texture.n_keyframes_taken() - keyframes_before, 10);
+}
+
+TEST(TextureModality, NoKeypointsLeaveTheOtherModalitiesInCharge) {
+  SyntheticScene scene({"milk_carton"});
+  // A uniform grey image has no keypoints at all.
+  const Transform3fA truth = MakePose(0.15f, 0.8f, 0.05f, 0.0f, 0.01f, 0.55f);
+  scene.Render({truth});
+  scene.color_camera().PushImage(cv::Mat(scene.color_camera().image().size(),
+                                         CV_8UC3, cv::Scalar(128, 128, 128)));
+  TextureSetup setup(scene);
+  testing::StartModalities({&setup.texture}, 0);
+  EXPECT_TRUE(setup.texture.keyframes().front().points_f_body.empty());
+  setup.texture.CalculateCorrespondences(0, 0);
+  setup.texture.CalculateGradientAndHessian(0, 0, 0);
+  EXPECT_EQ(setup.texture.n_correspondences(), 0);
+  EXPECT_TRUE(setup.texture.gradient().isZero());
+  EXPECT_TRUE(setup.texture.hessian().isZero());
+  setup.texture.CalculateResults(0);
+
+  // With the region modality on the real image, tracking still converges.
+  scene.Render({truth});
+  RegionModel::Options model_options;
+  model_options.model_path =
+      fs::current_path() / "test_models" / "milk_carton_region.bin";
+  model_options.n_divides = 3;
+  model_options.image_size = 600;
+  RegionModel model("model", scene.body(), model_options);
+  RegionModality region("region", scene.body(), scene.color_camera(), model);
+  scene.body().set_body2world_pose(truth);
+  testing::StartModalities({&region}, 0);
+  scene.body().set_body2world_pose(Perturb(truth, 4.0f * kDegree, 0.01f, 3));
+  for (int step = 0; step < 4; ++step)
+    testing::TrackingStep(&scene.body(), {&region, &setup.texture}, step);
+  const PoseError e = ComputePoseError(scene.body().body2world_pose(), truth);
+  EXPECT_TRUE(scene.body().body2world_pose().matrix().allFinite());
+  EXPECT_LT(e.rotation, 1.5f * kDegree);
+  EXPECT_LT(e.translation, 0.005f);
+}
+
+TEST(TextureModality, RejectsUnavailableDescriptorsAndForeignRenderers) {
+  TextureModality::Options options;
+  options.descriptor_type = 5;
+  try {
+    options.Validate();
+    FAIL();
+  } catch (const Error &e) {
+    EXPECT_NE(std::string(e.what()).find("CUDA"), std::string::npos)
+        << e.what();
+    EXPECT_NE(std::string(e.what()).find("descriptor_type"), std::string::npos);
+  }
+  options.descriptor_type = 9;
+  EXPECT_THROW(options.Validate(), Error);
+  options.descriptor_type = 4;
+  options.n_keyframes = 0;
+  EXPECT_THROW(options.Validate(), Error);
+
+  SyntheticScene scene({"milk_carton", "penbox"});
+  FocusedSilhouetteRenderer other("other", scene.geometry(),
+                                  scene.color_camera(), {&scene.body(1)});
+  try {
+    TextureModality texture("texture", scene.body(0), scene.color_camera(),
+                            other);
+    FAIL();
+  } catch (const Error &e) {
+    EXPECT_NE(std::string(e.what()).find("does not reference"),
+              std::string::npos);
+  }
+  // SIFT and BRISK are built in OpenCV 4.6 and find points on the label.
+  for (const int type : {0, 3}) {
+    TextureModality::Options o;
+    o.descriptor_type = type;
+    scene.Render({FrontPose(), MakePose(0, 0, 0, 0.5f, 0.5f, -1.0f)});
+    FocusedSilhouetteRenderer silhouette(
+        "silhouette", scene.geometry(), scene.color_camera(), {&scene.body(0)});
+    TextureModality texture("texture", scene.body(0), scene.color_camera(),
+                            silhouette, o);
+    testing::StartModalities({&texture}, 0);
+    EXPECT_GT(texture.keyframes().front().points_f_body.size(), 20u)
+        << "descriptor_type " << type;
+  }
+}
+
+}  // namespace
+}  // namespace kinetrack
