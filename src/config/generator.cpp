@@ -11,6 +11,7 @@
 #include <kinetrack/io/metafile.h>
 #include <kinetrack/modality/depth_modality.h>
 #include <kinetrack/modality/region_modality.h>
+#include <kinetrack/modality/texture_modality.h>
 #include <kinetrack/tracker/pose_io.h>
 
 #include <functional>
@@ -220,8 +221,7 @@ const std::vector<ClassSpec> &Classes() {
          "depth_camera"},
         {"model_occlusions", Shape::kNested, kFocusedRenderer, false,
          "focused_depth_renderer"}},
-       NoKeys,
-       false},
+       KeysOf<TextureModality::Options>},
       {"Link",
        Metafile::kOptional,
        {{"body", Shape::kOne, kBody, false},
@@ -756,7 +756,27 @@ std::unique_ptr<ConfiguredTracker> ConfigGenerator::Generate() {
     r.modalities_.push_back(std::move(modality));
     Register("DepthModality", e.name, pointer, {{kModality, pointer}});
   });
-  ConfigureClass(spec("TextureModality"), [](Entry &) {});
+  ConfigureClass(spec("TextureModality"), [&](Entry &e) {
+    TextureModality::Options options =
+        e.metafile.empty() ? TextureModality::Options{}
+                           : ReadOptionsFromMetafile<TextureModality::Options>(
+                                 e.metafile, e.name);
+    if (headless) options.visualization.display_visualization = false;
+    TextureModality::Extras extras;
+    extras.measure_occlusions =
+        e.refs.One<DepthCamera>("measure_occlusions", kDepthCamera);
+    extras.model_occlusions =
+        e.refs.One<FocusedRenderer>("model_occlusions", kFocusedRenderer);
+    auto modality = std::make_unique<TextureModality>(
+        e.name, *e.refs.One<Body>("body", kBody),
+        *e.refs.One<ColorCamera>("color_camera", kColorCamera),
+        *e.refs.One<FocusedSilhouetteRenderer>("focused_silhouette_renderer",
+                                               kFocusedSilhouetteRenderer),
+        options, extras);
+    Modality *pointer = modality.get();
+    r.modalities_.push_back(std::move(modality));
+    Register("TextureModality", e.name, pointer, {{kModality, pointer}});
+  });
 
   // Links: children must be defined before the link naming them.
   ConfigureClass(spec("Link"), [&](Entry &e) {
@@ -955,6 +975,12 @@ Camera *ConfiguredTracker::camera(const std::string &name) const {
 Viewer *ConfiguredTracker::viewer(const std::string &name) const {
   for (const auto &viewer : viewers_)
     if (viewer->name() == name) return viewer.get();
+  return nullptr;
+}
+
+Modality *ConfiguredTracker::modality(const std::string &name) const {
+  for (const auto &modality : modalities_)
+    if (modality->name() == name) return modality.get();
   return nullptr;
 }
 

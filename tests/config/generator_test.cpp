@@ -1,5 +1,6 @@
 // SPDX-License-Identifier: MIT
 #include <gtest/gtest.h>
+#include <kinetrack/modality/texture_modality.h>
 #include <kinetrack/camera/loader_camera.h>
 #include <kinetrack/config/generator.h>
 #include <kinetrack/io/image_io.h>
@@ -201,6 +202,63 @@ TEST_F(Configurations, M3TLayoutLoadsUnchangedAndTracks) {
   EXPECT_FALSE(configured->viewer("color_viewer")->image().empty());
 }
 
+// Region + depth + texture on one body, the texture modality with a
+// metafile, measured and modeled occlusions, as M3T writes it.
+TEST_F(Configurations, TextureModalityFusesWithRegionAndDepth) {
+  const fs::path dir = testing::CreateTestDir();
+  WriteM3TConfig(dir, R"(
+FocusedSilhouetteRenderer:
+  - name: silhouette_renderer
+    renderer_geometry: renderer_geometry
+    camera: color_camera
+    referenced_bodies: [kitchen_scale]
+
+TextureModality:
+  - name: texture_modality
+    metafile_path: "texture_modality.yaml"
+    body: kitchen_scale
+    color_camera: color_camera
+    focused_silhouette_renderer: silhouette_renderer
+    measure_occlusions: {depth_camera: depth_camera}
+    model_occlusions: {focused_depth_renderer: depth_renderer}
+)");
+  WriteTextFile(dir / "texture_modality.yaml",
+                "%YAML:1.2\ndescriptor_type: 4\norb_n_features: 500\n"
+                "n_keyframes: 2\nstandard_deviations: [15.0, 5.0]\n");
+  std::string main = ReadFileToStringForTest(dir / "config.yaml");
+  const std::string list = "modalities: [region_modality, depth_modality]";
+  main.replace(main.find(list), list.size(),
+               "modalities: [region_modality, depth_modality, texture_modality]");
+  WriteTextFile(dir / "config.yaml", main);
+  auto configured = GenerateConfiguredTracker(dir / "config.yaml",
+                                              GeneratorOptions{{}, true});
+  auto *texture =
+      dynamic_cast<TextureModality *>(configured->modality("texture_modality"));
+  ASSERT_NE(texture, nullptr);
+  EXPECT_EQ(texture->options().orb_n_features, 500);
+  EXPECT_EQ(texture->options().n_keyframes, 2);
+  Tracker &tracker = configured->tracker();
+  Body &body = *configured->body("kitchen_scale");
+  tracker.ExecuteDetectionAndStartTracking();
+  float worst_rotation = 0, worst_translation = 0;
+  for (int frame = 0; frame < kFrames; ++frame) {
+    ASSERT_TRUE(tracker.RunCycle(frame).images_available);
+    worst_rotation =
+        std::max(worst_rotation,
+                 RotationDifference(TruthAt(frame), body.body2world_pose()));
+    worst_translation =
+        std::max(worst_translation,
+                 TranslationDifference(TruthAt(frame), body.body2world_pose()));
+  }
+  std::printf("region + depth + texture: worst %.3f deg, %.2f mm, %d texture "
+              "keyframes\n",
+              worst_rotation * 180 / kPi, 1000 * worst_translation,
+              texture->n_keyframes_taken());
+  EXPECT_GE(texture->n_keyframes_taken(), 1);
+  EXPECT_LT(worst_rotation, 2.0f * kPi / 180.0f);
+  EXPECT_LT(worst_translation, 0.005f);
+}
+
 struct BadCase {
   std::string description;
   std::string extra_main;    // appended to config.yaml
@@ -256,10 +314,19 @@ TEST_F(Configurations, ErrorsNameTheFileEntryAndKey) {
        "Trackers:\n",
        {"unknown class 'Trackers'", "did you mean 'Tracker'"}},
       {"not built",
-       "TextureModality:\n  - name: t\n    body: kitchen_scale\n",
+       "RealSenseColorCamera:\n  - name: t\n",
        "",
        "",
-       {"TextureModality 't'", "not available"}},
+       {"RealSenseColorCamera 't'", "not available"}},
+      {"misspelt texture key",
+       "FocusedSilhouetteRenderer:\n  - name: silhouette\n    renderer_geometry: "
+       "renderer_geometry\n    camera: color_camera\n    referenced_bodies: "
+       "[kitchen_scale]\nTextureModality:\n  - name: texture\n    "
+       "metafile_path: \"region_modality.yaml\"\n    body: kitchen_scale\n    "
+       "color_camera: color_camera\n    focused_silhouette_renderer: silhouette\n",
+       "",
+       "",
+       {"region_modality.yaml", "n_lines_max"}},
   };
   for (const BadCase &c : cases) {
     const fs::path dir = testing::CreateTestDir() / c.description;

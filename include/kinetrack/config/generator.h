@@ -40,6 +40,7 @@ class ConfiguredTracker {
   Optimizer *optimizer(const std::string &name) const;
   Camera *camera(const std::string &name) const;
   Viewer *viewer(const std::string &name) const;
+  Modality *modality(const std::string &name) const;
   const std::vector<std::unique_ptr<Body>> &bodies() const { return bodies_; }
   const std::vector<std::unique_ptr<Camera>> &cameras() const {
     return cameras_;
