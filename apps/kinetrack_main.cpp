@@ -117,7 +117,8 @@ int main(int argc, char **argv) {
                    "variants (default: all four)")
       ->delimiter(',');
   eval->add_option("--modalities", eval_arguments.modalities,
-                   "region, depth or region_depth");
+                   "region, depth, region_depth, texture, region_texture or "
+                   "region_depth_texture");
   eval->add_flag("--model-occlusions", eval_arguments.model_occlusions,
                  "d_occlusion: track the occluder too and model occlusions");
   eval->add_flag("--no-measure-occlusions",

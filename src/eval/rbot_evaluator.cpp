@@ -37,6 +37,12 @@ const char *EvaluatedModalitiesName(EvaluatedModalities modalities) {
       return "depth";
     case EvaluatedModalities::kRegionAndDepth:
       return "region_depth";
+    case EvaluatedModalities::kTexture:
+      return "texture";
+    case EvaluatedModalities::kRegionAndTexture:
+      return "region_texture";
+    case EvaluatedModalities::kRegionDepthAndTexture:
+      return "region_depth_texture";
   }
   return "?";
 }
@@ -46,8 +52,13 @@ EvaluatedModalities ParseEvaluatedModalities(const std::string &name) {
   if (name == "depth") return EvaluatedModalities::kDepth;
   if (name == "region_depth" || name == "fused")
     return EvaluatedModalities::kRegionAndDepth;
+  if (name == "texture") return EvaluatedModalities::kTexture;
+  if (name == "region_texture") return EvaluatedModalities::kRegionAndTexture;
+  if (name == "region_depth_texture")
+    return EvaluatedModalities::kRegionDepthAndTexture;
   throw Error("unknown modalities '" + name +
-              "' (expected region, depth or region_depth)");
+              "' (expected region, depth, region_depth, texture, "
+              "region_texture or region_depth_texture)");
 }
 
 EvaluationOptions EvaluationOptions::Tuned(EvaluatedModalities modalities) {
@@ -60,6 +71,7 @@ void EvaluationOptions::Validate() const {
   tracker.Validate();
   region.Validate();
   depth.Validate();
+  texture.Validate();
   optimizer.Validate();
   region_model.Validate();
   depth_model.Validate();
@@ -111,10 +123,18 @@ double EvaluationResult::MeanMilliseconds() const {
 namespace {
 
 bool UsesRegion(const EvaluationOptions &o) {
-  return o.modalities != EvaluatedModalities::kDepth;
+  return o.modalities != EvaluatedModalities::kDepth &&
+         o.modalities != EvaluatedModalities::kTexture;
 }
 bool UsesDepth(const EvaluationOptions &o) {
-  return o.modalities != EvaluatedModalities::kRegion;
+  return o.modalities == EvaluatedModalities::kDepth ||
+         o.modalities == EvaluatedModalities::kRegionAndDepth ||
+         o.modalities == EvaluatedModalities::kRegionDepthAndTexture;
+}
+bool UsesTexture(const EvaluationOptions &o) {
+  return o.modalities == EvaluatedModalities::kTexture ||
+         o.modalities == EvaluatedModalities::kRegionAndTexture ||
+         o.modalities == EvaluatedModalities::kRegionDepthAndTexture;
 }
 bool TracksOccluder(const EvaluationOptions &o, const std::string &variant) {
   return o.model_occlusions && variant == kRbotOcclusionVariant;
@@ -144,8 +164,10 @@ struct TrackedBody {
   std::unique_ptr<FocusedBasicDepthRenderer> depth_occlusion_renderer;
   std::unique_ptr<FocusedSilhouetteRenderer> region_silhouette_renderer;
   std::unique_ptr<FocusedSilhouetteRenderer> body_silhouette_renderer;
+  std::unique_ptr<FocusedSilhouetteRenderer> texture_silhouette_renderer;
   std::unique_ptr<RegionModality> region;
   std::unique_ptr<DepthModality> depth;
+  std::unique_ptr<TextureModality> texture;
   std::unique_ptr<Link> link;
   std::unique_ptr<Optimizer> optimizer;
 };
@@ -268,17 +290,16 @@ class SequenceTracker {
     std::vector<const Body *> all_bodies = geometry_->bodies();
     std::vector<Modality *> modalities;
     const bool model = occluder_ != nullptr;
+    if (model && (UsesRegion(options_) || UsesTexture(options_)))
+      tracked->color_occlusion_renderer =
+          std::make_unique<FocusedBasicDepthRenderer>(
+              tracked->body->name() + "_color_occlusions", *geometry_,
+              *color_camera_, all_bodies);
     if (UsesRegion(options_)) {
       RegionModalityExtras extras;
       if (depth_camera_ && options_.measure_occlusions)
         extras.measure_occlusions = depth_camera_.get();
-      if (model) {
-        tracked->color_occlusion_renderer =
-            std::make_unique<FocusedBasicDepthRenderer>(
-                tracked->body->name() + "_color_occlusions", *geometry_,
-                *color_camera_, all_bodies);
-        extras.model_occlusions = tracked->color_occlusion_renderer.get();
-      }
+      extras.model_occlusions = tracked->color_occlusion_renderer.get();
       if (options_.silhouette_checking) {
         FocusedSilhouetteRendererOptions silhouette;
         silhouette.id_type = 1;  // region ids
@@ -315,6 +336,22 @@ class SequenceTracker {
           tracked->body->name() + "_depth", *tracked->body, *depth_camera_,
           *tracked->depth_model, depth_options, extras);
       modalities.push_back(tracked->depth.get());
+    }
+    if (UsesTexture(options_)) {
+      // Every body in the silhouette: keypoints on the occluder are not
+      // taken as the body's.
+      tracked->texture_silhouette_renderer =
+          std::make_unique<FocusedSilhouetteRenderer>(
+              tracked->body->name() + "_texture_silhouette", *geometry_,
+              *color_camera_, all_bodies);
+      TextureModalityExtras extras;
+      if (depth_camera_ && options_.measure_occlusions)
+        extras.measure_occlusions = depth_camera_.get();
+      extras.model_occlusions = tracked->color_occlusion_renderer.get();
+      tracked->texture = std::make_unique<TextureModality>(
+          tracked->body->name() + "_texture", *tracked->body, *color_camera_,
+          *tracked->texture_silhouette_renderer, options_.texture, extras);
+      modalities.push_back(tracked->texture.get());
     }
     tracked->link = std::make_unique<Link>(tracked->body->name() + "_link",
                                            tracked->body.get(), modalities);

@@ -1,10 +1,10 @@
 // SPDX-License-Identifier: MIT
 #include <gtest/gtest.h>
-#include <kinetrack/modality/texture_modality.h>
 #include <kinetrack/camera/loader_camera.h>
 #include <kinetrack/config/generator.h>
 #include <kinetrack/io/image_io.h>
 #include <kinetrack/io/metafile.h>
+#include <kinetrack/modality/texture_modality.h>
 
 #include <fstream>
 #include <set>
@@ -227,8 +227,9 @@ TextureModality:
                 "n_keyframes: 2\nstandard_deviations: [15.0, 5.0]\n");
   std::string main = ReadFileToStringForTest(dir / "config.yaml");
   const std::string list = "modalities: [region_modality, depth_modality]";
-  main.replace(main.find(list), list.size(),
-               "modalities: [region_modality, depth_modality, texture_modality]");
+  main.replace(
+      main.find(list), list.size(),
+      "modalities: [region_modality, depth_modality, texture_modality]");
   WriteTextFile(dir / "config.yaml", main);
   auto configured = GenerateConfiguredTracker(dir / "config.yaml",
                                               GeneratorOptions{{}, true});
@@ -250,10 +251,11 @@ TextureModality:
         std::max(worst_translation,
                  TranslationDifference(TruthAt(frame), body.body2world_pose()));
   }
-  std::printf("region + depth + texture: worst %.3f deg, %.2f mm, %d texture "
-              "keyframes\n",
-              worst_rotation * 180 / kPi, 1000 * worst_translation,
-              texture->n_keyframes_taken());
+  std::printf(
+      "region + depth + texture: worst %.3f deg, %.2f mm, %d texture "
+      "keyframes\n",
+      worst_rotation * 180 / kPi, 1000 * worst_translation,
+      texture->n_keyframes_taken());
   EXPECT_GE(texture->n_keyframes_taken(), 1);
   EXPECT_LT(worst_rotation, 2.0f * kPi / 180.0f);
   EXPECT_LT(worst_translation, 0.005f);
@@ -319,11 +321,13 @@ TEST_F(Configurations, ErrorsNameTheFileEntryAndKey) {
        "",
        {"RealSenseColorCamera 't'", "not available"}},
       {"misspelt texture key",
-       "FocusedSilhouetteRenderer:\n  - name: silhouette\n    renderer_geometry: "
+       "FocusedSilhouetteRenderer:\n  - name: silhouette\n    "
+       "renderer_geometry: "
        "renderer_geometry\n    camera: color_camera\n    referenced_bodies: "
        "[kitchen_scale]\nTextureModality:\n  - name: texture\n    "
        "metafile_path: \"region_modality.yaml\"\n    body: kitchen_scale\n    "
-       "color_camera: color_camera\n    focused_silhouette_renderer: silhouette\n",
+       "color_camera: color_camera\n    focused_silhouette_renderer: "
+       "silhouette\n",
        "",
        "",
        {"region_modality.yaml", "n_lines_max"}},

@@ -105,6 +105,19 @@ TEST_F(RbotEvaluation, FusedTrackingHandlesTheOccluderModelledOrMeasured) {
   }
 }
 
+TEST_F(RbotEvaluation, TextureFusesWithRegionAndDepth) {
+  const RbotDataset dataset(root_);
+  for (const char *name : {"region_texture", "region_depth_texture"}) {
+    EvaluationOptions options = Options(ParseEvaluatedModalities(name));
+    options.model_occlusions = true;
+    const EvaluationResult result = EvaluateRbot(
+        dataset, {"kitchen_scale"}, {"a_regular", "d_occlusion"}, options);
+    std::printf("%s: %.1f%% success\n", name, 100.0 * result.SuccessRate());
+    EXPECT_STREQ(EvaluatedModalitiesName(result.modalities), name);
+    EXPECT_GE(result.SuccessRate(), 0.95) << name;
+  }
+}
+
 TEST_F(RbotEvaluation, DepthOnlyNeedsDepthImages) {
   const fs::path root = testing::CreateTestDir();
   SynthOptions options;

@@ -13,6 +13,7 @@
 #include <kinetrack/eval/rbot_dataset.h>
 #include <kinetrack/modality/depth_modality.h>
 #include <kinetrack/modality/region_modality.h>
+#include <kinetrack/modality/texture_modality.h>
 #include <kinetrack/model/model.h>
 #include <kinetrack/optim/optimizer.h>
 #include <kinetrack/tracker/tracker.h>
@@ -24,8 +25,16 @@
 
 namespace kinetrack {
 
-enum class EvaluatedModalities { kRegion, kDepth, kRegionAndDepth };
-/// "region", "depth" or "region_depth".
+enum class EvaluatedModalities {
+  kRegion,
+  kDepth,
+  kRegionAndDepth,
+  kTexture,
+  kRegionAndTexture,
+  kRegionDepthAndTexture,
+};
+/// "region", "depth", "region_depth", "texture", "region_texture" or
+/// "region_depth_texture".
 const char *EvaluatedModalitiesName(EvaluatedModalities modalities);
 /// Throws Error for anything but the names above.
 EvaluatedModalities ParseEvaluatedModalities(const std::string &name);
@@ -44,6 +53,7 @@ struct EvaluationOptions {
   TrackerOptions tracker;
   RegionModalityOptions region;
   DepthModalityOptions depth;
+  TextureModalityOptions texture;
   OptimizerOptions optimizer;
   ModelOptions region_model, depth_model;  ///< model_path is set per object
   /// Model caches: <model_directory>/<object>_{region,depth}_model.bin.
