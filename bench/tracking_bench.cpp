@@ -1,5 +1,6 @@
 // SPDX-License-Identifier: MIT
-// Time per tracking step (region; region + depth; with modelled occlusions)
+// Time per tracking step (region; depth; region + depth; with modelled
+// occlusions; texture, alone and fused, with detection and matching apart)
 // on synthetic RBOT-style sequences of real meshes, single thread, with the
 // per-phase breakdown. Sequences and models are cached in the output folder.
 //
@@ -55,10 +56,18 @@ int main(int argc, char **argv) {
          EvaluatedModalities::kRegionAndDepth, "b_dynamiclight", false, true},
         {"region+depth, occluder modelled",
          EvaluatedModalities::kRegionAndDepth, "d_occlusion", true, false},
+        {"texture (ORB)", EvaluatedModalities::kTexture, "b_dynamiclight",
+         false, false},
+        {"region+texture (ORB)", EvaluatedModalities::kRegionAndTexture,
+         "b_dynamiclight", false, false},
+        {"region+depth+texture (ORB)",
+         EvaluatedModalities::kRegionDepthAndTexture, "b_dynamiclight", false,
+         false},
     };
-    std::printf("\n%-14s %-34s %8s %8s %8s | %8s %8s %8s %8s\n", "object",
-                "setup", "median", "p90", "success", "render", "corresp",
-                "optim", "results");
+    std::printf(
+        "\n%-14s %-34s %8s %8s %8s | %8s %8s %8s %8s | %8s %8s\n", "object",
+        "setup", "median", "p90", "success", "render", "corresp", "optim",
+        "results", "tx-detect", "tx-match");
     for (const std::string &object : objects) {
       for (const Setup &setup : setups) {
         EvaluationOptions options = EvaluationOptions::Tuned(setup.modalities);
@@ -74,12 +83,14 @@ int main(int argc, char **argv) {
         std::sort(ms.begin(), ms.end());
         const double n = std::max<size_t>(1, s.frames.size());
         std::printf(
-            "%-14s %-34s %6.3f ms %6.3f ms %7.1f%% | %8.3f %8.3f %8.3f %8.3f\n",
+            "%-14s %-34s %6.3f ms %6.3f ms %7.1f%% | %8.3f %8.3f %8.3f %8.3f "
+            "| %8.3f %8.3f\n",
             object.c_str(), setup.label, s.median_milliseconds(),
             ms[static_cast<size_t>(0.9 * (ms.size() - 1))],
             100.0 * s.success_rate(), s.timings.rendering / n,
             s.timings.correspondences / n, s.timings.optimization / n,
-            s.timings.results / n);
+            s.timings.results / n, s.texture_detection / n,
+            s.texture_matching / n);
         std::fflush(stdout);
       }
     }

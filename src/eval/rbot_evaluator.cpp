@@ -253,6 +253,8 @@ class SequenceTracker {
     for (int frame = 1; frame < n_frames_; ++frame) {
       LoadImages(frame);
       const CycleTimings before = tracker_->last_report().timings;
+      const TextureModality::Timings texture_before =
+          main_.texture ? main_.texture->timings() : TextureModality::Timings{};
       const auto start = std::chrono::steady_clock::now();
       tracker_->CalculateConsistentPoses();
       tracker_->ExecuteTrackingStep(frame);
@@ -266,6 +268,12 @@ class SequenceTracker {
       result.timings.optimization += after.optimization - before.optimization;
       result.timings.results += after.results - before.results;
       result.total_milliseconds += ms;
+      if (main_.texture) {
+        result.texture_detection +=
+            main_.texture->timings().detection - texture_before.detection;
+        result.texture_matching +=
+            main_.texture->timings().matching - texture_before.matching;
+      }
 
       FrameResult f;
       f.frame = frame;

@@ -6,6 +6,7 @@
 #include <kinetrack/modality/texture_modality.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <opencv2/features2d.hpp>
 #include <opencv2/imgproc.hpp>
@@ -21,6 +22,12 @@ namespace {
 
 constexpr int kRegionMargin = 10;  // pixels around the body's projection
 constexpr int kMaxOcclusionStrides = 5;
+
+double MillisecondsSince(std::chrono::steady_clock::time_point start) {
+  return std::chrono::duration<double, std::milli>(
+             std::chrono::steady_clock::now() - start)
+      .count();
+}
 
 void Require(bool condition, const char *key, const std::string &reason) {
   if (!condition) throw Error(reason, {}, key);
@@ -255,7 +262,9 @@ void TextureModality::TakeKeyframe() {
   UpdatePoseVariables();
   std::vector<cv::KeyPoint> keypoints;
   cv::Mat descriptors;
+  const auto start = std::chrono::steady_clock::now();
   DetectInCurrentImage(&keypoints, &descriptors);
+  timings_.detection += MillisecondsSince(start);
   Keyframe keyframe;
   keyframe.body2camera_rotation = body2camera_pose_.linear();
   const Transform3fA camera2body = body2camera_pose_.inverse();
@@ -368,7 +377,10 @@ void TextureModality::CalculateCorrespondences(int /*iteration*/,
     matched_.clear();
     std::vector<cv::KeyPoint> keypoints;
     cv::Mat descriptors;
+    const auto start = std::chrono::steady_clock::now();
     DetectInCurrentImage(&keypoints, &descriptors);
+    const auto detected = std::chrono::steady_clock::now();
+    timings_.detection += MillisecondsSince(start);
     if (!keypoints.empty()) {
       for (const Keyframe &keyframe : keyframes_) {
         if (keyframe.descriptors.rows < 2) continue;
@@ -385,6 +397,7 @@ void TextureModality::CalculateCorrespondences(int /*iteration*/,
         }
       }
     }
+    timings_.matching += MillisecondsSince(detected);
   }
   valid_.clear();
   for (const Correspondence &c : matched_) {

@@ -78,6 +78,9 @@ struct SequenceResult {
   std::vector<FrameResult> frames;  ///< frames 1 .. n-1
   int n_success = 0;
   CycleTimings timings;  ///< per-phase sums over the tracked frames
+  /// Of timings.correspondences and .results: texture keypoint detection
+  /// and matching, summed over the tracked frames (0 without texture).
+  double texture_detection = 0.0, texture_matching = 0.0;
   double total_milliseconds = 0.0;
   double success_rate() const {
     return frames.empty() ? 0.0

@@ -188,6 +188,12 @@ class TextureModality : public Modality {
   const std::vector<Correspondence> &correspondences() const { return valid_; }
   /// Keyframes taken so far (the first one at start).
   int n_keyframes_taken() const { return n_keyframes_taken_; }
+  /// Milliseconds spent so far detecting keypoints (current images and
+  /// keyframes) and matching them; the rest of the work is optimization.
+  struct Timings {
+    double detection = 0.0, matching = 0.0;
+  };
+  const Timings &timings() const { return timings_; }
   /// Replaces the correspondences until the next correspondence step (tests,
   /// or matches found elsewhere).
   void set_correspondences(std::vector<Correspondence> correspondences) {
@@ -224,6 +230,7 @@ class TextureModality : public Modality {
   float variance_ = 1.0f;
   int keyframe_age_ = 0;
   int n_keyframes_taken_ = 0;
+  Timings timings_;
 };
 
 }  // namespace kinetrack
