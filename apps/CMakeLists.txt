@@ -10,3 +10,9 @@ if(KINETRACK_HAVE_VIDEOIO)
   target_link_libraries(kinetrack PRIVATE opencv_videoio)
   target_compile_definitions(kinetrack PRIVATE KINETRACK_HAVE_VIDEOIO=1)
 endif()
+
+# The C++ example of the README, built (and run by the tests) so it stays true.
+add_executable(kinetrack_example_track_region
+  ${PROJECT_SOURCE_DIR}/examples/cpp/track_region.cpp)
+target_link_libraries(kinetrack_example_track_region PRIVATE kinetrack::kinetrack)
+target_compile_options(kinetrack_example_track_region PRIVATE ${KINETRACK_WARNING_FLAGS})

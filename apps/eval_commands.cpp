@@ -46,6 +46,7 @@ EvaluationOptions MakeEvaluationOptions(const EvalArguments &arguments,
       EvaluationOptions::Tuned(ParseEvaluatedModalities(arguments.modalities));
   options.model_occlusions = arguments.model_occlusions;
   options.measure_occlusions = !arguments.no_measure_occlusions;
+  options.silhouette_checking = arguments.silhouette_checking;
   options.n_threads = arguments.threads;
   options.max_frames = arguments.frames;
   if (arguments.n_corr_iterations > 0)

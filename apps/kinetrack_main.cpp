@@ -121,6 +121,9 @@ int main(int argc, char **argv) {
                    "region_depth_texture");
   eval->add_flag("--model-occlusions", eval_arguments.model_occlusions,
                  "d_occlusion: track the occluder too and model occlusions");
+  eval->add_flag("--silhouette-checking", eval_arguments.silhouette_checking,
+                 "validate region lines and depth points against a rendered "
+                 "silhouette");
   eval->add_flag("--no-measure-occlusions",
                  eval_arguments.no_measure_occlusions,
                  "do not use depth images to detect occlusions");

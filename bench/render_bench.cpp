@@ -9,6 +9,7 @@
 #include <kinetrack/render/renderer.h>
 
 #include <cstdio>
+#include <cstdlib>
 
 #include "bench_common.h"
 
@@ -71,7 +72,8 @@ int main(int argc, char **argv) {
   const int n_frames = argc > 2 ? std::atoi(argv[2]) : 500;
   SetLogLevel(LogLevel::kWarning);
   std::string gl_reason;
-  const bool gl = IsOpenGLAvailable(&gl_reason);
+  const bool gl =
+      !std::getenv("KINETRACK_BENCH_CPU_ONLY") && IsOpenGLAvailable(&gl_reason);
   std::printf("render_bench: %d frames per case; OpenGL %s\n", n_frames,
               gl ? "available" : ("unavailable: " + gl_reason).c_str());
   struct Mesh {

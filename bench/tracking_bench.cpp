@@ -64,10 +64,9 @@ int main(int argc, char **argv) {
          EvaluatedModalities::kRegionDepthAndTexture, "b_dynamiclight", false,
          false},
     };
-    std::printf(
-        "\n%-14s %-34s %8s %8s %8s | %8s %8s %8s %8s | %8s %8s\n", "object",
-        "setup", "median", "p90", "success", "render", "corresp", "optim",
-        "results", "tx-detect", "tx-match");
+    std::printf("\n%-14s %-34s %8s %8s %8s | %8s %8s %8s %8s | %8s %8s\n",
+                "object", "setup", "median", "p90", "success", "render",
+                "corresp", "optim", "results", "tx-detect", "tx-match");
     for (const std::string &object : objects) {
       for (const Setup &setup : setups) {
         EvaluationOptions options = EvaluationOptions::Tuned(setup.modalities);

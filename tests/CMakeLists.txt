@@ -105,4 +105,12 @@ if(KINETRACK_BUILD_APPS)
   set_tests_properties(cli.track_example PROPERTIES
     FIXTURES_REQUIRED example_sequence
     PASS_REGULAR_EXPRESSION "tracked 12 frames")
+  # The README's C++ example on the same sequence.
+  add_test(NAME example.cpp_track_region
+           COMMAND kinetrack_example_track_region
+             ${CMAKE_CURRENT_BINARY_DIR}/test_tmp/examples/examples/configs/single_body_region
+             12)
+  set_tests_properties(example.cpp_track_region PROPERTIES
+    FIXTURES_REQUIRED example_sequence
+    PASS_REGULAR_EXPRESSION "tracked 12 frames")
 endif()

@@ -482,7 +482,7 @@ void TextureModality::CalculateResults(int /*iteration*/) {
   if (turned > options_.max_keyframe_rotation_difference ||
       keyframe_age_ >= options_.max_keyframe_age) {
     // Rendered here, only when a keyframe is due (most frames need none).
-    silhouette_renderer_->StartRendering();
+    silhouette_renderer_->StartRendering(/*force=*/true);
     TakeKeyframe();
   }
 }

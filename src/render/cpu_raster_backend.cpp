@@ -227,8 +227,9 @@ void CpuRasterBackend::RasterTriangle(const ScreenVertex &v0_in,
   float *inverse_depth = buffer->inverse_depth.data();
   uint32_t *primitive = buffer->primitive.data();
   const bool small = (i_max - i_min) < 4;
-  float inv_ax[3];
-  for (int k = 0; k < 3; ++k) inv_ax[k] = ax[k] != 0.0f ? 1.0f / ax[k] : 0.0f;
+  float inv_ax[3] = {0.0f, 0.0f, 0.0f};  // only wide triangles clip spans
+  if (!small)
+    for (int k = 0; k < 3; ++k) inv_ax[k] = ax[k] != 0.0f ? 1.0f / ax[k] : 0.0f;
 
   for (int j = j_min; j <= j_max; ++j) {
     float e[3];  // e_k at (i_min, j), evaluated directly (no drift)
@@ -259,9 +260,11 @@ void CpuRasterBackend::RasterTriangle(const ScreenVertex &v0_in,
     uint32_t *primitive_row = primitive + row;
     int i = lo;
 #if defined(__SSE2__)
-    // Four pixels at a time; coverage and depth test as masks (the tests are
-    // unpredictable per pixel, so branches would cost more than the work).
-    if (hi - lo >= 3) {
+    // Four pixels at a time, the last group masked to the span; coverage
+    // and depth test as masks (the tests are unpredictable per pixel, so
+    // branches would cost more than the work). Groups stay inside the row;
+    // the scalar loop below finishes one that would cross its end.
+    if (i + 3 < width) {
       const __m128 step = _mm_setr_ps(0.0f, 1.0f, 2.0f, 3.0f);
       __m128 e0 =
           _mm_add_ps(_mm_set1_ps(e[0]), _mm_mul_ps(step, _mm_set1_ps(ax[0])));
@@ -277,11 +280,13 @@ void CpuRasterBackend::RasterTriangle(const ScreenVertex &v0_in,
                    w_step = _mm_set1_ps(4.0f * w_dx);
       const __m128 zero = _mm_setzero_ps(), far = _mm_set1_ps(w_far);
       const __m128i id_vector = _mm_set1_epi32(static_cast<int>(id));
-      for (; i + 3 <= hi; i += 4) {
+      for (; i <= hi && i + 3 < width; i += 4) {
+        const __m128 in_span =
+            _mm_cmplt_ps(step, _mm_set1_ps(static_cast<float>(hi - i + 1)));
         const __m128 old_w = _mm_loadu_ps(depth_row + i);
         const __m128 inside = _mm_and_ps(
             _mm_and_ps(_mm_cmpge_ps(e0, zero), _mm_cmpge_ps(e1, zero)),
-            _mm_cmpge_ps(e2, zero));
+            _mm_and_ps(_mm_cmpge_ps(e2, zero), in_span));
         const __m128 write = _mm_and_ps(
             inside, _mm_and_ps(_mm_cmpgt_ps(wv, old_w), _mm_cmpge_ps(wv, far)));
         const int mask = _mm_movemask_ps(write);

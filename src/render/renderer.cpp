@@ -22,6 +22,10 @@ void RendererOptions::Validate() const {
   if (!ParseRenderBackendKind(render_backend, &kind))
     throw Error("must be cpu or opengl, got '" + render_backend + "'", {},
                 "render_backend");
+  if (!(std::isfinite(rerender_displacement) && rerender_displacement >= 0.0f))
+    throw Error(
+        "must be >= 0 pixels, got " + std::to_string(rerender_displacement), {},
+        "rerender_displacement");
 }
 
 void FocusedRendererOptions::Validate() const {
@@ -69,6 +73,7 @@ Renderer::Renderer(std::string name, const RendererGeometry &geometry,
   }
   view_.z_min = options.z_min;
   view_.z_max = options.z_max;
+  rerender_displacement_ = options.rerender_displacement;
   view_.intrinsics = intrinsics;
   set_camera2world_pose(camera2world_pose);
   RenderBackendKind kind = RenderBackendKind::kCpu;
@@ -83,8 +88,13 @@ void Renderer::set_camera2world_pose(const Transform3fA &camera2world_pose) {
   view_.world2camera_pose = camera2world_pose.inverse();
 }
 
-void Renderer::StartRendering() {
+void Renderer::StartRendering(bool force) {
   if (camera_) set_camera2world_pose(camera_->camera2world_pose());
+  if (!force && rerender_displacement_ > 0.0f && n_renders_ > 0 &&
+      !MovedSinceLastRender()) {
+    ++n_skipped_renders_;
+    return;
+  }
   if (PrepareView()) {
     backend_->Render(*geometry_, view_, &buffer_);
   } else {
@@ -93,6 +103,50 @@ void Renderer::StartRendering() {
   }
   AfterRender();
   ++n_renders_;
+  rendered_bodies_ = geometry_->bodies();
+  rendered_body2camera_poses_.resize(rendered_bodies_.size());
+  for (size_t i = 0; i < rendered_bodies_.size(); ++i)
+    rendered_body2camera_poses_[i] =
+        view_.world2camera_pose * rendered_bodies_[i]->body2world_pose();
+  rendered_intrinsics_ = view_.intrinsics;
+}
+
+// A bound on how far (in rendered pixels) any point of any body's bounding
+// sphere moved in the image since the last render.
+bool Renderer::MovedSinceLastRender() const {
+  if (geometry_->bodies() != rendered_bodies_) return true;
+  const Intrinsics &k = rendered_intrinsics_;
+  const float f = std::max(k.f_u, k.f_v);
+  for (size_t i = 0; i < rendered_bodies_.size(); ++i) {
+    const Body &body = *rendered_bodies_[i];
+    const Transform3fA &old_pose = rendered_body2camera_poses_[i];
+    const Transform3fA new_pose =
+        view_.world2camera_pose * body.body2world_pose();
+    const Eigen::Vector3f center = old_pose.translation();
+    const float radius = 0.5f * body.maximum_body_diameter();
+    auto in_depth_range = [&](float z) {
+      return z + radius >= view_.z_min && z - radius <= view_.z_max;
+    };
+    const float new_z = new_pose.translation().z();
+    const bool was_in = in_depth_range(center.z());
+    if (was_in != in_depth_range(new_z)) return true;
+    if (!was_in) continue;  // not drawn before or now
+    const float z_near = std::min(center.z(), new_z) - radius;
+    if (z_near < view_.z_min) return true;  // clipped by the near plane
+    // Camera-frame motion D = new * old^-1.
+    const Eigen::Matrix3f rotation =
+        new_pose.linear() * old_pose.linear().transpose();
+    // x = center + y, |y| <= radius: D x - x = (new centre - centre) +
+    // (R - I) y, and |(R - I) y| <= angle |y|.
+    const float angle = RotationAngle(rotation);
+    const float motion =
+        (new_pose.translation() - center).norm() + angle * radius;
+    // Projection u = f x / z moves by at most f / z (|dx| + |x / z| |dz|).
+    const float lateral = (center.head<2>().norm() + radius) / z_near;
+    if (f * motion * (1.0f + lateral) / z_near > rerender_displacement_)
+      return true;
+  }
+  return false;
 }
 
 namespace {

@@ -20,13 +20,13 @@ void RefinerOptions::Validate() const {
     throw Error("must be >= 0 ms", {}, "visualization_time");
 }
 
-void StartRenderers(const std::vector<Renderer *> &renderers) {
+void StartRenderers(const std::vector<Renderer *> &renderers, bool force) {
   std::vector<Renderer *> done;
   for (Renderer *renderer : renderers) {
     if (!renderer ||
         std::find(done.begin(), done.end(), renderer) != done.end())
       continue;
-    renderer->StartRendering();
+    renderer->StartRendering(force);
     done.push_back(renderer);
   }
 }
@@ -72,7 +72,7 @@ void Refiner::RefinePoses(const std::vector<Optimizer *> &optimizers) {
   for (int corr = 0; corr < options_.n_corr_iterations; ++corr) {
     for (Optimizer *optimizer : optimizers)
       optimizer->CalculateConsistentPoses();
-    StartRenderers(start_renderers);
+    StartRenderers(start_renderers, /*force=*/true);
     for (ColorHistograms *h : shared) h->ClearMemory();
     for (Modality *m : modalities) m->StartModality(0, corr);
     for (ColorHistograms *h : shared) h->InitializeHistograms();

@@ -252,7 +252,8 @@ void Tracker::ExecuteStartingStep(int iteration) {
         shared.insert(m->shared_color_histograms());
     }
   }
-  StartRenderers(renderers);
+  // Starting sets up histograms and keyframes: exact renders.
+  StartRenderers(renderers, /*force=*/true);
   for (ColorHistograms *h : shared) h->ClearMemory();
   for (Optimizer *optimizer : starting)
     for (Modality *m : optimizer->modalities()) m->StartModality(iteration, 0);

@@ -362,6 +362,72 @@ TEST(CpuRenderer, BadInputIsHandled) {
       {"stranger", "not part of its renderer geometry"}));
 }
 
+// A render is kept while nothing moved by more than rerender_displacement
+// pixels; larger motions, camera motion, geometry changes and `force`
+// render again.
+TEST(CpuRenderer, SkipsRendersWhileNothingMovedMoreThanTheThreshold) {
+  const fs::path dir = testing::CreateTestDir();
+  testing::WriteBoxObj(dir / "box.obj", 0.1f, 0.1f, 0.1f);
+  auto box = MakeBody(dir / "box.obj", "box");
+  const Transform3fA pose = Pose(0.3f, 0.2f, 0, 0.02f, 0, 0.5f);
+  box->set_body2world_pose(pose);
+  RendererGeometry geometry("g");
+  geometry.AddBody(*box);
+  FocusedSilhouetteRendererOptions options;
+  options.rerender_displacement = 0.5f;
+  FocusedSilhouetteRenderer renderer("s", geometry, kIntrinsics,
+                                     Transform3fA::Identity(), {box.get()},
+                                     options);
+  renderer.StartRendering();
+  ASSERT_EQ(renderer.n_renders(), 1);
+  const cv::Mat first = renderer.focused_silhouette_image().clone();
+  const float first_corner = renderer.corner_u();
+  // 0.05 mm and 0.02 degrees: well below half a rendered pixel.
+  Transform3fA nudged = pose;
+  nudged.translation().x() += 0.00005f;
+  nudged.linear() =
+      nudged.linear() * ExpSO3(Eigen::Vector3f(0.0f, 0.0003f, 0.0f));
+  box->set_body2world_pose(nudged);
+  renderer.StartRendering();
+  EXPECT_EQ(renderer.n_renders(), 1);
+  EXPECT_EQ(renderer.n_skipped_renders(), 1);
+  EXPECT_EQ(renderer.corner_u(), first_corner);  // crop and image kept
+  EXPECT_EQ(cv::norm(renderer.focused_silhouette_image(), first, cv::NORM_L1),
+            0.0);
+  renderer.StartRendering(/*force=*/true);
+  EXPECT_EQ(renderer.n_renders(), 2);
+  // 3 mm sideways: about 3.6 camera pixels.
+  Transform3fA moved = nudged;
+  moved.translation().x() += 0.003f;
+  box->set_body2world_pose(moved);
+  renderer.StartRendering();
+  EXPECT_EQ(renderer.n_renders(), 3);
+  // A small turn of a large lever: 0.5 degrees of a 17 cm box.
+  moved.linear() =
+      moved.linear() * ExpSO3(Eigen::Vector3f(0.0f, 0.0f, 0.0087f));
+  box->set_body2world_pose(moved);
+  renderer.StartRendering();
+  EXPECT_EQ(renderer.n_renders(), 4);
+  // Camera motion and geometry changes.
+  renderer.set_camera2world_pose(Pose(0, 0, 0, 0.01f, 0, 0));
+  renderer.StartRendering();
+  EXPECT_EQ(renderer.n_renders(), 5);
+  EXPECT_TRUE(geometry.RemoveBody("box"));
+  renderer.StartRendering();
+  EXPECT_EQ(renderer.n_renders(), 6);
+  EXPECT_EQ(CountNonZero(renderer.focused_silhouette_image()), 0);
+  // 0 renders every time.
+  options.rerender_displacement = 0.0f;
+  geometry.AddBody(*box);
+  FocusedSilhouetteRenderer always("a", geometry, kIntrinsics,
+                                   Transform3fA::Identity(), {box.get()},
+                                   options);
+  for (int i = 0; i < 3; ++i) always.StartRendering();
+  EXPECT_EQ(always.n_renders(), 3);
+  options.rerender_displacement = -1.0f;
+  EXPECT_THROW(options.Validate(), Error);
+}
+
 TEST(CpuRenderer, FollowsCameraPoseAndGeometryChanges) {
   const fs::path dir = testing::CreateTestDir();
   testing::WriteBoxObj(dir / "box.obj", 0.1f, 0.1f, 0.1f);
@@ -392,14 +458,18 @@ TEST(ColorShading, SamplesTextureWithPerspectiveCorrectCoordinates) {
   const fs::path dir = testing::CreateTestDir();
   // A 2x2 checker texture: left half blue, right half red (BGR).
   cv::Mat texture(2, 2, CV_8UC3);
-  texture.at<cv::Vec3b>(0, 0) = texture.at<cv::Vec3b>(1, 0) = cv::Vec3b(255, 0, 0);
-  texture.at<cv::Vec3b>(0, 1) = texture.at<cv::Vec3b>(1, 1) = cv::Vec3b(0, 0, 255);
+  texture.at<cv::Vec3b>(0, 0) = texture.at<cv::Vec3b>(1, 0) =
+      cv::Vec3b(255, 0, 0);
+  texture.at<cv::Vec3b>(0, 1) = texture.at<cv::Vec3b>(1, 1) =
+      cv::Vec3b(0, 0, 255);
   cv::resize(texture, texture, cv::Size(64, 64), 0, 0, cv::INTER_NEAREST);
   cv::imwrite((dir / "tex.png").string(), texture);
   testing::WriteTextFile(dir / "m.mtl", "newmtl t\nKd 1 1 1\nmap_Kd tex.png\n");
-  testing::WriteTextFile(dir / "quad.obj",
-                         "mtllib m.mtl\nv -0.1 -0.1 0\nv 0.1 -0.1 0\nv 0.1 0.1 0\nv -0.1 0.1 0\n"
-                         "vt 0 0\nvt 1 0\nvt 1 1\nvt 0 1\nusemtl t\nf 1/1 4/4 3/3\nf 1/1 3/3 2/2\n");
+  testing::WriteTextFile(
+      dir / "quad.obj",
+      "mtllib m.mtl\nv -0.1 -0.1 0\nv 0.1 -0.1 0\nv 0.1 0.1 0\nv -0.1 0.1 0\n"
+      "vt 0 0\nvt 1 0\nvt 1 1\nvt 0 1\nusemtl t\nf 1/1 4/4 3/3\nf 1/1 3/3 "
+      "2/2\n");
   Body::Options options;
   options.geometry_path = dir / "quad.obj";
   Body quad("quad", options, /*load_textures=*/true);
@@ -409,7 +479,8 @@ TEST(ColorShading, SamplesTextureWithPerspectiveCorrectCoordinates) {
   quad.set_body2world_pose(Pose(0, 0.9f, 0, 0, 0, 0.5f));
   RendererGeometry geometry("g");
   geometry.AddBody(quad);
-  FullBasicDepthRenderer renderer("r", geometry, kIntrinsics, Transform3fA::Identity());
+  FullBasicDepthRenderer renderer("r", geometry, kIntrinsics,
+                                  Transform3fA::Identity());
   renderer.StartRendering();
   ShadingOptions shading;
   shading.ambient = 1.0f;
@@ -419,11 +490,14 @@ TEST(ColorShading, SamplesTextureWithPerspectiveCorrectCoordinates) {
   ShadeColorImage(renderer, shading, &color, &alpha);
   EXPECT_EQ(cv::countNonZero(alpha), cv::countNonZero(renderer.DepthImage()));
   // The quad's centre line x = 0 projects to the principal point column.
-  const Eigen::Vector2f centre = kIntrinsics.Project(quad.body2world_pose() * Eigen::Vector3f(0, 0, 0));
+  const Eigen::Vector2f centre =
+      kIntrinsics.Project(quad.body2world_pose() * Eigen::Vector3f(0, 0, 0));
   const int row = static_cast<int>(centre.y());
-  const cv::Vec3f left = color.at<cv::Vec3f>(row, static_cast<int>(centre.x()) - 3);
-  const cv::Vec3f right = color.at<cv::Vec3f>(row, static_cast<int>(centre.x()) + 3);
-  EXPECT_GT(left[0], 0.9f);   // blue
+  const cv::Vec3f left =
+      color.at<cv::Vec3f>(row, static_cast<int>(centre.x()) - 3);
+  const cv::Vec3f right =
+      color.at<cv::Vec3f>(row, static_cast<int>(centre.x()) + 3);
+  EXPECT_GT(left[0], 0.9f);  // blue
   EXPECT_LT(left[2], 0.1f);
   EXPECT_GT(right[2], 0.9f);  // red
   EXPECT_LT(right[0], 0.1f);

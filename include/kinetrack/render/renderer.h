@@ -28,6 +28,11 @@ struct RendererOptions {
   /// kinetrack extension: "cpu" (default) or "opengl" (headless EGL; falls
   /// back to cpu with a warning where EGL is unavailable).
   std::string render_backend = "cpu";
+  /// kinetrack extension: a render is skipped (the last one kept, with its
+  /// crop) while no body's image moved by more than this many pixels of the
+  /// rendered image since the last render; 0 renders every time. Between
+  /// the last correspondence iterations poses move by far less than a pixel.
+  float rerender_displacement = 0.5f;
 
   void Validate() const;
   template <typename Visitor>
@@ -35,6 +40,7 @@ struct RendererOptions {
     v.Optional("z_min", &z_min);
     v.Optional("z_max", &z_max);
     v.Optional("render_backend", &render_backend);
+    v.Optional("rerender_displacement", &rerender_displacement);
   }
 };
 
@@ -58,8 +64,10 @@ class Renderer {
   Renderer &operator=(const Renderer &) = delete;
 
   /// Renders every body of the geometry at its current pose (reading the
-  /// camera's current pose if the renderer follows a camera).
-  void StartRendering();
+  /// camera's current pose if the renderer follows a camera), unless no
+  /// body moved by more than rerender_displacement pixels since the last
+  /// render; `force` always renders.
+  void StartRendering(bool force = false);
 
   const std::string &name() const { return name_; }
   const RendererGeometry &renderer_geometry() const { return *geometry_; }
@@ -81,8 +89,9 @@ class Renderer {
   /// renderers and equal camera_intrinsics() for full ones.
   const RasterView &view() const { return view_; }
   const VisibilityBuffer &buffer() const { return buffer_; }
-  /// Number of StartRendering() calls so far.
+  /// Renders done so far, and StartRendering() calls that kept the last one.
   int n_renders() const { return n_renders_; }
+  int n_skipped_renders() const { return n_skipped_renders_; }
 
   /// Rendered-image pixel of a camera-image point and back (identity for
   /// full renderers).
@@ -141,6 +150,13 @@ class Renderer {
   std::unique_ptr<RasterBackend> backend_;
   VisibilityBuffer buffer_;
   int n_renders_ = 0;
+  int n_skipped_renders_ = 0;
+  // What the last render saw, to decide whether the next one is needed.
+  bool MovedSinceLastRender() const;
+  float rerender_displacement_ = 0.0f;
+  std::vector<const Body *> rendered_bodies_;
+  std::vector<Transform3fA> rendered_body2camera_poses_;
+  Intrinsics rendered_intrinsics_;
 };
 
 /// Renders at the camera's full resolution.

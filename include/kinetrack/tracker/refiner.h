@@ -52,7 +52,8 @@ class Refiner {
 };
 
 /// Renders each distinct renderer once, in order.
-void StartRenderers(const std::vector<Renderer *> &renderers);
+void StartRenderers(const std::vector<Renderer *> &renderers,
+                    bool force = false);
 
 }  // namespace kinetrack
 
