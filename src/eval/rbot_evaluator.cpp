@@ -324,7 +324,11 @@ class SequenceTracker {
     }
     if (UsesDepth(options_)) {
       DepthModalityExtras extras;
-      if (model) {
+      if (model && tracked->color_occlusion_renderer) {
+        // Depth is registered to color (same intrinsics and pose): one
+        // render serves both modalities.
+        extras.model_occlusions = tracked->color_occlusion_renderer.get();
+      } else if (model) {
         tracked->depth_occlusion_renderer =
             std::make_unique<FocusedBasicDepthRenderer>(
                 tracked->body->name() + "_depth_occlusions", *geometry_,
