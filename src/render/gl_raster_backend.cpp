@@ -365,6 +365,7 @@ void GlRasterBackend::Render(const RendererGeometry &geometry,
   MakeCurrent();
   const Intrinsics &k = view.intrinsics;
   buffer->Resize(k.width, k.height);
+  buffer->MarkAllDirty();  // the read-back fills every pixel
   ResizeTargets(k.width, k.height);
   SyncGeometry(geometry);
 

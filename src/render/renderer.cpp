@@ -230,11 +230,22 @@ void Renderer::FillIdImage(IDType id_type, cv::Mat *image_out) const {
   image_out->create(buffer_.height, buffer_.width,
                     CV_8UC1);  // reuses its memory
   cv::Mat &image = *image_out;
+  // Outside the buffer's dirty rectangle every pixel is background.
+  const int u_min = std::max(buffer_.dirty_u_min, 0);
+  const int u_max = std::min(buffer_.dirty_u_max, buffer_.width - 1);
+  const int v_min = std::max(buffer_.dirty_v_min, 0);
+  const int v_max = std::min(buffer_.dirty_v_max, buffer_.height - 1);
   const uint32_t *primitive = buffer_.primitive.data();
   for (int v = 0; v < buffer_.height; ++v) {
     uint8_t *row = image.ptr<uint8_t>(v);
+    if (v < v_min || v > v_max || u_min > u_max) {
+      std::fill_n(row, buffer_.width, uint8_t{0});
+      continue;
+    }
+    std::fill_n(row, u_min, uint8_t{0});
     const uint32_t *in = primitive + v * buffer_.width;
-    for (int u = 0; u < buffer_.width; ++u) row[u] = ids[in[u] >> 24];
+    for (int u = u_min; u <= u_max; ++u) row[u] = ids[in[u] >> 24];
+    std::fill_n(row + u_max + 1, buffer_.width - 1 - u_max, uint8_t{0});
   }
 }
 
