@@ -169,6 +169,23 @@ Tracker:
     viewers: [color_viewer]
 )" + extra_main);
   }
+  // Detects, tracks the kFrames frames of the sequence and returns the
+  // worst rotation (rad) and translation (m) error of `body`.
+  static std::pair<float, float> TrackSequence(Tracker &tracker,
+                                               const Body &body) {
+    tracker.ExecuteDetectionAndStartTracking();
+    float worst_rotation = 0.0f, worst_translation = 0.0f;
+    for (int frame = 0; frame < kFrames; ++frame) {
+      EXPECT_TRUE(tracker.RunCycle(frame).images_available) << frame;
+      worst_rotation =
+          std::max(worst_rotation,
+                   RotationDifference(TruthAt(frame), body.body2world_pose()));
+      worst_translation = std::max(
+          worst_translation,
+          TranslationDifference(TruthAt(frame), body.body2world_pose()));
+    }
+    return {worst_rotation, worst_translation};
+  }
   static inline fs::path root_;
 };
 
@@ -182,17 +199,7 @@ TEST_F(Configurations, M3TLayoutLoadsUnchangedAndTracks) {
   EXPECT_TRUE(fs::exists(
       dir / "region_model.bin"));  // INFER_FROM_NAME next to the metafile
   Body &body = *configured->body("kitchen_scale");
-  tracker.ExecuteDetectionAndStartTracking();
-  float worst_rotation = 0, worst_translation = 0;
-  for (int frame = 0; frame < kFrames; ++frame) {
-    ASSERT_TRUE(tracker.RunCycle(frame).images_available);
-    worst_rotation =
-        std::max(worst_rotation,
-                 RotationDifference(TruthAt(frame), body.body2world_pose()));
-    worst_translation =
-        std::max(worst_translation,
-                 TranslationDifference(TruthAt(frame), body.body2world_pose()));
-  }
+  const auto [worst_rotation, worst_translation] = TrackSequence(tracker, body);
   EXPECT_FALSE(
       tracker.RunCycle(kFrames).images_available);  // end of the sequence
   std::printf("configured tracker: worst %.3f deg, %.2f mm\n",
@@ -240,17 +247,7 @@ TextureModality:
   EXPECT_EQ(texture->options().n_keyframes, 2);
   Tracker &tracker = configured->tracker();
   Body &body = *configured->body("kitchen_scale");
-  tracker.ExecuteDetectionAndStartTracking();
-  float worst_rotation = 0, worst_translation = 0;
-  for (int frame = 0; frame < kFrames; ++frame) {
-    ASSERT_TRUE(tracker.RunCycle(frame).images_available);
-    worst_rotation =
-        std::max(worst_rotation,
-                 RotationDifference(TruthAt(frame), body.body2world_pose()));
-    worst_translation =
-        std::max(worst_translation,
-                 TranslationDifference(TruthAt(frame), body.body2world_pose()));
-  }
+  const auto [worst_rotation, worst_translation] = TrackSequence(tracker, body);
   std::printf(
       "region + depth + texture: worst %.3f deg, %.2f mm, %d texture "
       "keyframes\n",

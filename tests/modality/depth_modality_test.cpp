@@ -19,22 +19,6 @@ using testing::MakePose;
 using testing::Perturb;
 using testing::SyntheticScene;
 
-ModelOptions DepthTestModelOptions(const std::string &name) {
-  ModelOptions options;
-  options.model_path =
-      fs::current_path() / "test_models" / (name + "_depth.bin");
-  options.n_divides = 3;
-  options.image_size = 600;
-  return options;
-}
-
-ModelOptions RegionTestModelOptions(const std::string &name) {
-  ModelOptions options = DepthTestModelOptions(name);
-  options.model_path =
-      fs::current_path() / "test_models" / (name + "_region.bin");
-  return options;
-}
-
 float Degrees(float radians) { return radians * 180.0f / kPi; }
 
 TEST(DepthModality, GradientAndHessianMatchFiniteDifferences) {
@@ -43,7 +27,7 @@ TEST(DepthModality, GradientAndHessianMatchFiniteDifferences) {
   scene.set_depth_noise(DepthNoiseOptions{});
   scene.Render({truth});
   DepthModel model("model", scene.body(),
-                   DepthTestModelOptions("kitchen_scale"));
+                   testing::CachedModelOptions("kitchen_scale", "depth"));
   DepthModality modality("depth", scene.body(), scene.depth_camera(), model);
   const Transform3fA start = Perturb(truth, 0.04f, 0.008f, 3);
   scene.body().set_body2world_pose(start);
@@ -57,13 +41,7 @@ TEST(DepthModality, GradientAndHessianMatchFiniteDifferences) {
     scene.body().set_body2world_pose(start * PoseIncrement(theta));
     return static_cast<double>(modality.LogLikelihood(corr));
   };
-  const double h = 1e-4;
-  Vector6f numeric;
-  for (int i = 0; i < 6; ++i) {
-    Vector6f e = Vector6f::Zero();
-    e(i) = static_cast<float>(h);
-    numeric(i) = static_cast<float>((objective(e) - objective(-e)) / (2 * h));
-  }
+  const Vector6f numeric = testing::NumericGradient(objective, 1e-4);
   EXPECT_LT((numeric - gradient).norm(), 1e-2f * gradient.norm())
       << "analytic " << gradient.transpose() << "\nnumeric  "
       << numeric.transpose();
@@ -99,7 +77,8 @@ TEST(DepthModality, ConvergesOnNoisyDepthFromTenDegreesAndThreeCentimetres) {
         MakePose(0.6f, -0.5f, 0.2f, 0.01f, -0.02f,
                  2.0f * scene.body().maximum_body_diameter());
     scene.Render({truth});
-    DepthModel model("model", scene.body(), DepthTestModelOptions(object));
+    DepthModel model("model", scene.body(),
+                     testing::CachedModelOptions(object, "depth"));
     DepthModality modality("depth", scene.body(), scene.depth_camera(), model);
     scene.body().set_body2world_pose(
         Perturb(truth, 10.0f * kPi / 180.0f, 0.03f, seed));
@@ -177,7 +156,8 @@ TEST(DepthModality, TracksRealCastleSequenceFromVisp) {
   const Transform3fA depth_M_color =
       PoseFromMatrix(ReadMatrix(kCastel / "depth_M_color.txt"));
   castle.set_body2world_pose(depth_M_color * color_pose);
-  DepthModel model("castle_model", castle, DepthTestModelOptions("castle"));
+  DepthModel model("castle_model", castle,
+                   testing::CachedModelOptions("castle", "depth"));
   DepthModality modality("depth", castle, camera, model);
   std::vector<Transform3fA> trajectory;
   std::vector<float> residuals;
@@ -230,9 +210,9 @@ SequenceError TrackSequence(bool use_region, bool use_depth) {
   SyntheticScene scene({"wood_toy"}, "fruits.jpg");
   scene.set_depth_noise(DepthNoiseOptions{});
   RegionModel region_model("region_model", scene.body(),
-                           RegionTestModelOptions("wood_toy"));
+                           testing::CachedModelOptions("wood_toy", "region"));
   DepthModel depth_model("depth_model", scene.body(),
-                         DepthTestModelOptions("wood_toy"));
+                         testing::CachedModelOptions("wood_toy", "depth"));
   RegionModality region("region", scene.body(), scene.color_camera(),
                         region_model);
   DepthModality depth("depth", scene.body(), scene.depth_camera(), depth_model);
@@ -293,7 +273,7 @@ TEST(DepthModality, InvalidDepthAndBadConfigurationAreHandled) {
   const Transform3fA truth = MakePose(0.5f, 0.7f, -0.2f, 0.02f, 0.03f, 0.8f);
   scene.Render({truth, MakePose(0, 0, 0, 0, 0, -3)});
   DepthModel model("model", scene.body(),
-                   DepthTestModelOptions("kitchen_scale"));
+                   testing::CachedModelOptions("kitchen_scale", "depth"));
   DepthModality modality("depth", scene.body(), scene.depth_camera(), model);
   // All depth invalid: no correspondences, zero gradient, finite pose.
   scene.depth_camera().PushImage(cv::Mat(512, 640, CV_16UC1, cv::Scalar(0)));

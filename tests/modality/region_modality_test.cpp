@@ -17,24 +17,14 @@ using testing::MakePose;
 using testing::Perturb;
 using testing::SyntheticScene;
 
-// Models at M3T's defaults but fewer views and a smaller image, cached
-// across tests in the build tree.
-ModelOptions TestModelOptions(const std::string &name) {
-  ModelOptions options;
-  options.model_path =
-      fs::current_path() / "test_models" / (name + "_region.bin");
-  options.n_divides = 3;
-  options.image_size = 600;
-  return options;
-}
-
 float Degrees(float radians) { return radians * 180.0f / kPi; }
 
 TEST(RegionModality, GradientAndHessianMatchFiniteDifferences) {
   SyntheticScene scene({"milk_carton"});
   const Transform3fA truth = MakePose(0.4f, 0.6f, 0.1f, 0.01f, -0.02f, 0.6f);
   scene.Render({truth});
-  RegionModel model("model", scene.body(), TestModelOptions("milk_carton"));
+  RegionModel model("model", scene.body(),
+                    testing::CachedModelOptions("milk_carton", "region"));
   RegionModality modality("region", scene.body(), scene.color_camera(), model);
   modality.StartModality(0, 0);
   const int corr = 2;
@@ -51,14 +41,7 @@ TEST(RegionModality, GradientAndHessianMatchFiniteDifferences) {
     scene.body().set_body2world_pose(start * PoseIncrement(theta));
     return static_cast<double>(modality.GaussianLogLikelihood(corr));
   };
-  const double h = 1e-4;
-  Vector6f numeric_gradient;
-  for (int i = 0; i < 6; ++i) {
-    Vector6f e = Vector6f::Zero();
-    e(i) = static_cast<float>(h);
-    numeric_gradient(i) =
-        static_cast<float>((objective(e) - objective(-e)) / (2 * h));
-  }
+  const Vector6f numeric_gradient = testing::NumericGradient(objective, 1e-4);
   scene.body().set_body2world_pose(start);
   EXPECT_LT((numeric_gradient - gradient).norm(), 2e-2 * gradient.norm())
       << "analytic " << gradient.transpose() << "\nnumeric  "
@@ -97,7 +80,8 @@ TEST(RegionModality, LocalIterationsFollowTheDistribution) {
   SyntheticScene scene({"milk_carton"});
   const Transform3fA truth = MakePose(0.4f, 0.6f, 0.1f, 0.01f, -0.02f, 0.6f);
   scene.Render({truth});
-  RegionModel model("model", scene.body(), TestModelOptions("milk_carton"));
+  RegionModel model("model", scene.body(),
+                    testing::CachedModelOptions("milk_carton", "region"));
   RegionModality modality("region", scene.body(), scene.color_camera(), model);
   modality.StartModality(0, 0);
   scene.body().set_body2world_pose(Perturb(truth, 0.02f, 0.003f, 9));
@@ -132,7 +116,8 @@ TEST(RegionModality, ConvergesFromTenDegreesAndTwoCentimetres) {
         MakePose(0.5f, -0.8f, 0.3f, 0.02f, 0.01f,
                  2.2f * scene.body().maximum_body_diameter());
     scene.Render({truth});
-    RegionModel model("model", scene.body(), TestModelOptions(c.object));
+    RegionModel model("model", scene.body(),
+                      testing::CachedModelOptions(c.object, "region"));
     RegionModality modality("region", scene.body(), scene.color_camera(),
                             model);
     const Transform3fA start =
@@ -154,7 +139,8 @@ TEST(RegionModality, ConvergesFromTenDegreesAndTwoCentimetres) {
 
 TEST(RegionModality, TracksOneHundredFramesOfSmoothMotion) {
   SyntheticScene scene({"teddy_bear"}, "fruits.jpg");
-  RegionModel model("model", scene.body(), TestModelOptions("teddy_bear"));
+  RegionModel model("model", scene.body(),
+                    testing::CachedModelOptions("teddy_bear", "region"));
   RegionModality modality("region", scene.body(), scene.color_camera(), model);
   // About 2.5 degrees and 4 mm per frame, changing direction smoothly.
   auto truth_at = [](int frame) {
@@ -199,7 +185,8 @@ TEST(RegionModality, BadInputKeepsPoseFiniteAndReportsNoLines) {
   SyntheticScene scene({"milk_carton"});
   const Transform3fA truth = MakePose(0.4f, 0.6f, 0.1f, 0.01f, -0.02f, 0.6f);
   scene.Render({truth});
-  RegionModel model("model", scene.body(), TestModelOptions("milk_carton"));
+  RegionModel model("model", scene.body(),
+                    testing::CachedModelOptions("milk_carton", "region"));
   RegionModality modality("region", scene.body(), scene.color_camera(), model);
   testing::StartModalities({&modality}, 0);
   // A black image.
@@ -225,7 +212,8 @@ TEST(RegionModality, BadInputKeepsPoseFiniteAndReportsNoLines) {
 
 TEST(RegionModality, RejectsInconsistentConfiguration) {
   SyntheticScene scene({"milk_carton", "wood_toy"});
-  RegionModel model("model", scene.body(0), TestModelOptions("milk_carton"));
+  RegionModel model("model", scene.body(0),
+                    testing::CachedModelOptions("milk_carton", "region"));
   EXPECT_TRUE(testing::ThrowsErrorContaining(
       [&] { RegionModality("r", scene.body(1), scene.color_camera(), model); },
       {"belongs to body 'milk_carton'"}));
@@ -283,7 +271,8 @@ OcclusionResult RunOcclusionSequence(Occlusions handling) {
                        "home.jpg");  // a look-alike occluder
   Body &tracked = scene.body(0);
   Body &occluder = scene.body(1);
-  RegionModel model("model", tracked, TestModelOptions("teddy_bear"));
+  RegionModel model("model", tracked,
+                    testing::CachedModelOptions("teddy_bear", "region"));
   RendererGeometry geometry("occlusion_geometry");
   geometry.AddBody(tracked);
   geometry.AddBody(occluder);

@@ -59,14 +59,7 @@ TEST(TextureModality, GradientAndHessianMatchFiniteDifferences) {
     scene.body().set_body2world_pose(start * PoseIncrement(theta));
     return static_cast<double>(texture.LogLikelihood(corr));
   };
-  const double h = 1e-4;
-  Vector6f numeric_gradient;
-  for (int i = 0; i < 6; ++i) {
-    Vector6f e = Vector6f::Zero();
-    e(i) = static_cast<float>(h);
-    numeric_gradient(i) =
-        static_cast<float>((objective(e) - objective(-e)) / (2 * h));
-  }
+  const Vector6f numeric_gradient = testing::NumericGradient(objective, 1e-4);
   scene.body().set_body2world_pose(start);
   EXPECT_LT((numeric_gradient - gradient).norm(), 2e-2 * gradient.norm())
       << "analytic " << gradient.transpose() << "\nnumeric  "
@@ -171,12 +164,8 @@ TEST(TextureModality, TextureAloneConvergesFromFiveDegreesAndOneCentimetre) {
 // region + texture.
 TEST(TextureModality, FastInPlaneRotationTracksBetterWithTexture) {
   SyntheticScene scene({"milk_carton"}, "home.jpg");
-  RegionModel::Options model_options;
-  model_options.model_path =
-      fs::current_path() / "test_models" / "milk_carton_region.bin";
-  model_options.n_divides = 3;
-  model_options.image_size = 600;
-  RegionModel model("model", scene.body(), model_options);
+  RegionModel model("model", scene.body(),
+                    testing::CachedModelOptions("milk_carton", "region"));
   RegionModality region("region", scene.body(), scene.color_camera(), model);
   TextureSetup setup(scene);
   const int n_frames = 80;
@@ -244,12 +233,8 @@ TEST(TextureModality, NoKeypointsLeaveTheOtherModalitiesInCharge) {
 
   // With the region modality on the real image, tracking still converges.
   scene.Render({truth});
-  RegionModel::Options model_options;
-  model_options.model_path =
-      fs::current_path() / "test_models" / "milk_carton_region.bin";
-  model_options.n_divides = 3;
-  model_options.image_size = 600;
-  RegionModel model("model", scene.body(), model_options);
+  RegionModel model("model", scene.body(),
+                    testing::CachedModelOptions("milk_carton", "region"));
   RegionModality region("region", scene.body(), scene.color_camera(), model);
   scene.body().set_body2world_pose(truth);
   testing::StartModalities({&region}, 0);

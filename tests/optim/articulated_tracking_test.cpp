@@ -23,15 +23,10 @@ TEST(ArticulatedTracking, RevoluteJointAngleIsRecovered) {
       MakePose(0, 0, 0, 0.06f, 0.0f, 0.0f);  // hinge at the carton's side
   hinge.body2joint_pose =
       MakePose(0, 0, 0, 0.07f, 0.0f, 0.0f);  // calendar beside the hinge
-  ModelOptions model_options;
-  model_options.n_divides = 3;
-  model_options.image_size = 600;
-  model_options.model_path =
-      std::filesystem::current_path() / "test_models" / "carton_hinge.bin";
-  RegionModel carton_model("carton_model", carton, model_options);
-  model_options.model_path =
-      std::filesystem::current_path() / "test_models" / "calendar_hinge.bin";
-  RegionModel calendar_model("calendar_model", calendar, model_options);
+  RegionModel carton_model("carton_model", carton,
+                           testing::CachedModelOptions("carton", "hinge"));
+  RegionModel calendar_model("calendar_model", calendar,
+                             testing::CachedModelOptions("calendar", "hinge"));
   RegionModality carton_region("carton_region", carton, scene.color_camera(),
                                carton_model);
   RegionModality calendar_region("calendar_region", calendar,

@@ -8,6 +8,16 @@
 
 namespace kinetrack::testing {
 
+ModelOptions CachedModelOptions(const std::string &name,
+                                const std::string &kind) {
+  ModelOptions options;
+  options.model_path = std::filesystem::current_path() / "test_models" /
+                       (name + "_" + kind + ".bin");
+  options.n_divides = 3;
+  options.image_size = 600;
+  return options;
+}
+
 cv::Mat BackgroundPhoto(const std::string &file) {
   return cv::imread("/usr/share/doc/opencv-doc/examples/data/" + file,
                     cv::IMREAD_COLOR);

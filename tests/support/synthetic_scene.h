@@ -7,6 +7,7 @@
 #include <kinetrack/camera/external_camera.h>
 #include <kinetrack/core/lie.h>
 #include <kinetrack/eval/rbot_dataset.h>
+#include <kinetrack/model/model.h>
 #include <kinetrack/render/synthetic_view.h>
 
 #include <memory>
@@ -17,6 +18,12 @@
 namespace kinetrack::testing {
 
 using ::kinetrack::RbotIntrinsics;
+
+/// Model options at M3T's defaults with fewer views (n_divides 3) and a
+/// smaller image (600), cached across tests and runs in the build tree as
+/// test_models/<name>_<kind>.bin (kind: "region" or "depth").
+ModelOptions CachedModelOptions(const std::string &name,
+                                const std::string &kind);
 
 /// A real photo from the Debian package opencv-doc (empty if missing).
 cv::Mat BackgroundPhoto(const std::string &file = "building.jpg");

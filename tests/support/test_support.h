@@ -7,9 +7,23 @@
 #include <kinetrack/core/types.h>
 
 #include <filesystem>
+#include <functional>
 #include <string>
 
 namespace kinetrack::testing {
+
+/// Central differences of `objective` at the zero pose increment, step `h`
+/// (the numeric gradient that modality tests compare with the analytic one).
+inline Vector6f NumericGradient(
+    const std::function<double(const Vector6f &)> &objective, double h) {
+  Vector6f gradient;
+  for (int i = 0; i < 6; ++i) {
+    Vector6f e = Vector6f::Zero();
+    e(i) = static_cast<float>(h);
+    gradient(i) = static_cast<float>((objective(e) - objective(-e)) / (2 * h));
+  }
+  return gradient;
+}
 
 /// A fresh, empty directory for the current test, under the build tree.
 std::filesystem::path CreateTestDir();

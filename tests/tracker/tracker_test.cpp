@@ -50,14 +50,6 @@ void RecordSequence(const fs::path &dir, int n_frames) {
   WriteOptionsToMetafile(depth, dir / "depth_camera.yaml");
 }
 
-ModelOptions TestModel(const std::string &file) {
-  ModelOptions options;
-  options.model_path = fs::current_path() / "test_models" / file;
-  options.n_divides = 3;
-  options.image_size = 600;
-  return options;
-}
-
 // A complete region + depth tracker over a recorded sequence.
 struct TrackingSetup {
   explicit TrackingSetup(const fs::path &sequence, const fs::path &poses_out) {
@@ -70,9 +62,11 @@ struct TrackingSetup {
         testing::ObjectsDir() / "kitchen_scale" / "kitchen_scale.obj";
     body = std::make_unique<Body>("kitchen_scale", body_options);
     region_model = std::make_unique<RegionModel>(
-        "region_model", *body, TestModel("kitchen_scale_region.bin"));
+        "region_model", *body,
+        testing::CachedModelOptions("kitchen_scale", "region"));
     depth_model = std::make_unique<DepthModel>(
-        "depth_model", *body, TestModel("kitchen_scale_depth.bin"));
+        "depth_model", *body,
+        testing::CachedModelOptions("kitchen_scale", "depth"));
     region = std::make_unique<RegionModality>("region", *body, *color_camera,
                                               *region_model);
     depth = std::make_unique<DepthModality>("depth", *body, *depth_camera,
