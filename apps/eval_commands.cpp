@@ -3,6 +3,7 @@
 #include <kinetrack/core/error.h>
 #include <kinetrack/eval/rbot_evaluator.h>
 #include <kinetrack/eval/synth.h>
+#include <kinetrack/io/metafile.h>
 
 #include <chrono>
 #include <cstdio>
@@ -55,6 +56,15 @@ EvaluationOptions MakeEvaluationOptions(const EvalArguments &arguments,
     options.tracker.n_update_iterations = arguments.n_update_iterations;
   if (arguments.motion_prediction >= 0.0f)
     options.tracker.motion_prediction = arguments.motion_prediction;
+  if (!arguments.region_options.empty())
+    options.region = ReadOptionsFromMetafile<RegionModalityOptions>(
+        arguments.region_options);
+  if (!arguments.depth_options.empty())
+    options.depth = ReadOptionsFromMetafile<DepthModalityOptions>(
+        arguments.depth_options);
+  if (!arguments.texture_options.empty())
+    options.texture = ReadOptionsFromMetafile<TextureModalityOptions>(
+        arguments.texture_options);
   if (arguments.n_divides > 0) {
     options.region_model.n_divides = arguments.n_divides;
     options.depth_model.n_divides = arguments.n_divides;

@@ -121,6 +121,12 @@ int main(int argc, char **argv) {
                    "region_depth_texture");
   eval->add_flag("--model-occlusions", eval_arguments.model_occlusions,
                  "d_occlusion: track the occluder too and model occlusions");
+  eval->add_option("--region-options", eval_arguments.region_options,
+                   "RegionModality metafile (M3T keys) to evaluate");
+  eval->add_option("--depth-options", eval_arguments.depth_options,
+                   "DepthModality metafile (M3T keys) to evaluate");
+  eval->add_option("--texture-options", eval_arguments.texture_options,
+                   "TextureModality metafile (M3T keys) to evaluate");
   eval->add_flag("--silhouette-checking", eval_arguments.silhouette_checking,
                  "validate region lines and depth points against a rendered "
                  "silhouette");
