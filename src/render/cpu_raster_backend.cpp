@@ -11,6 +11,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <limits>
 
 #if defined(__SSE2__)
 #include <emmintrin.h>
@@ -42,6 +43,7 @@ class CpuRasterBackend final : public RasterBackend {
 
   std::vector<Eigen::Vector3f> camera_vertices_;
   std::vector<ScreenVertex> screen_vertices_;
+  std::vector<int> front_triangles_;
 };
 
 inline ScreenVertex Project(const Eigen::Vector3f &p,
@@ -59,6 +61,18 @@ void CpuRasterBackend::Render(const RendererGeometry &geometry,
   const auto &bodies = geometry.bodies();
   for (size_t slot = 0; slot < bodies.size(); ++slot)
     RenderBody(*bodies[slot], static_cast<int>(slot), view, buffer);
+}
+
+// floor/ceil without libm calls (values are clamped to a safe range first).
+inline int FastFloor(float x) {
+  x = std::clamp(x, -1e8f, 1e8f);
+  const int i = static_cast<int>(x);
+  return i - (x < static_cast<float>(i));
+}
+inline int FastCeil(float x) {
+  x = std::clamp(x, -1e8f, 1e8f);
+  const int i = static_cast<int>(x);
+  return i + (x > static_cast<float>(i));
 }
 
 // True if the body's bounding sphere may be seen by the view.
@@ -100,12 +114,19 @@ void CpuRasterBackend::RenderBody(const Body &body, int slot,
   const size_t n_vertices = mesh.vertices.size();
   camera_vertices_.resize(n_vertices);
   screen_vertices_.resize(n_vertices);
+  float x_low = std::numeric_limits<float>::infinity(), x_high = -x_low;
+  float y_low = x_low, y_high = -x_low;
   for (size_t i = 0; i < n_vertices; ++i) {
     const Eigen::Vector3f p = R * mesh.vertices[i] + t;
     camera_vertices_[i] = p;
     const float w = p.z() > 0.0f ? 1.0f / p.z() : 0.0f;
-    screen_vertices_[i] = {p.x() * w * k.f_u + k.pp_x,
-                           p.y() * w * k.f_v + k.pp_y, w};
+    const ScreenVertex v = {p.x() * w * k.f_u + k.pp_x,
+                            p.y() * w * k.f_v + k.pp_y, w};
+    screen_vertices_[i] = v;
+    x_low = std::min(x_low, v.x);
+    x_high = std::max(x_high, v.x);
+    y_low = std::min(y_low, v.y);
+    y_high = std::max(y_high, v.y);
   }
 
   // Back faces: the camera lies behind the face's plane (in geometry frame).
@@ -117,15 +138,32 @@ void CpuRasterBackend::RenderBody(const Body &body, int slot,
   const float radius = 0.5f * body.maximum_body_diameter();
   const bool inside_range =
       center_z - radius >= view.z_min && center_z + radius <= view.z_max;
+  // Everything drawn lies inside the vertices' bounding box unless a
+  // triangle is clipped at the near plane (then the whole image may be).
+  if (inside_range)
+    buffer->MarkDirty(std::max(0, FastCeil(x_low)),
+                      std::min(buffer->width - 1, FastFloor(x_high)),
+                      std::max(0, FastCeil(y_low)),
+                      std::min(buffer->height - 1, FastFloor(y_high)));
+  else
+    buffer->MarkAllDirty();
   const float z_min = view.z_min, z_max = view.z_max;
   const float w_far = 1.0f / z_max;
   const int n_triangles = static_cast<int>(mesh.triangles.size());
   const Eigen::Vector3f *face_normals = mesh.face_normals.data();
   const float *face_offsets = mesh.face_offsets.data();
+  // Front faces first, compacted without branches: about half the faces
+  // are culled in no predictable order, and mispredicted branches cost more
+  // than the test.
+  front_triangles_.resize(n_triangles);
+  int n_front = 0;
   for (int index = 0; index < n_triangles; ++index) {
-    if (cull &&
-        face_normals[index].dot(camera_in_geometry) <= face_offsets[index])
-      continue;
+    front_triangles_[n_front] = index;
+    n_front += !cull || face_normals[index].dot(camera_in_geometry) >
+                            face_offsets[index];
+  }
+  for (int f = 0; f < n_front; ++f) {
+    const int index = front_triangles_[f];
     const std::array<int, 3> &triangle = mesh.triangles[index];
     const uint32_t id = VisibilityBuffer::Encode(slot, index);
     if (!inside_range) {
@@ -173,18 +211,6 @@ void CpuRasterBackend::RasterClipped(const Eigen::Vector3f &a,
                    Project(out[i + 1], view.intrinsics), id, w_far, buffer);
 }
 
-// floor/ceil without libm calls (values are clamped to a safe range first).
-inline int FastFloor(float x) {
-  x = std::clamp(x, -1e8f, 1e8f);
-  const int i = static_cast<int>(x);
-  return i - (x < static_cast<float>(i));
-}
-inline int FastCeil(float x) {
-  x = std::clamp(x, -1e8f, 1e8f);
-  const int i = static_cast<int>(x);
-  return i + (x > static_cast<float>(i));
-}
-
 void CpuRasterBackend::RasterTriangle(const ScreenVertex &v0_in,
                                       const ScreenVertex &v1_in,
                                       const ScreenVertex &v2_in, uint32_t id,
@@ -200,7 +226,6 @@ void CpuRasterBackend::RasterTriangle(const ScreenVertex &v0_in,
   const int j_min = std::max(0, FastCeil(y_low));
   const int j_max = std::min(height - 1, FastFloor(y_high));
   if (i_min > i_max || j_min > j_max) return;  // covers no pixel centre
-  buffer->MarkDirty(i_min, i_max, j_min, j_max);
 
   ScreenVertex v0 = v0_in, v1 = v1_in, v2 = v2_in;
   float area = (v1.x - v0.x) * (v2.y - v0.y) - (v1.y - v0.y) * (v2.x - v0.x);
