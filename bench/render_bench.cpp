@@ -73,7 +73,9 @@ int main(int argc, char **argv) {
   const fs::path objects = argc > 1 ? argv[1] : "data/objects";
   const int n_frames = argc > 2 ? std::atoi(argv[2]) : 500;
   SetLogLevel(LogLevel::kWarning);
-  std::string gl_reason;
+  // KINETRACK_BENCH_CPU_ONLY=1 leaves OpenGL out: llvmpipe's worker
+  // threads stay busy after its cases and slow the CPU backend's figures.
+  std::string gl_reason = "skipped (KINETRACK_BENCH_CPU_ONLY)";
   const bool gl =
       !std::getenv("KINETRACK_BENCH_CPU_ONLY") && IsOpenGLAvailable(&gl_reason);
   std::printf("render_bench: %d frames per case; OpenGL %s\n", n_frames,
