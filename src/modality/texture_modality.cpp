@@ -231,16 +231,17 @@ bool TextureModality::RegionOfInterest(cv::Rect *roi, float *scale) const {
 }
 
 void TextureModality::DetectInCurrentImage(std::vector<cv::KeyPoint> *keypoints,
-                                           cv::Mat *descriptors) const {
+                                           cv::Mat *descriptors) {
   keypoints->clear();
   *descriptors = cv::Mat();
   cv::Rect roi;
   float scale;
   if (!RegionOfInterest(&roi, &scale)) return;
-  cv::Mat crop, gray;
-  cv::resize(color_camera_->image()(roi), crop, cv::Size(), scale, scale,
+  // Member images: their buffers are reused from frame to frame.
+  cv::resize(color_camera_->image()(roi), crop_, cv::Size(), scale, scale,
              scale < 1.0f ? cv::INTER_AREA : cv::INTER_LINEAR);
-  cv::cvtColor(crop, gray, cv::COLOR_BGR2GRAY);
+  cv::cvtColor(crop_, gray_, cv::COLOR_BGR2GRAY);
+  const cv::Mat &gray = gray_;
   if (detector_ == descriptor_) {
     detector_->detectAndCompute(gray, cv::noArray(), *keypoints, *descriptors);
   } else {
@@ -375,8 +376,8 @@ void TextureModality::CalculateCorrespondences(int /*iteration*/,
   if (corr_iteration == 0) {
     // Detect once per frame, near the predicted pose; match every keyframe.
     matched_.clear();
-    std::vector<cv::KeyPoint> keypoints;
-    cv::Mat descriptors;
+    std::vector<cv::KeyPoint> &keypoints = keypoints_;
+    cv::Mat &descriptors = descriptors_;
     const auto start = std::chrono::steady_clock::now();
     DetectInCurrentImage(&keypoints, &descriptors);
     const auto detected = std::chrono::steady_clock::now();
@@ -384,9 +385,9 @@ void TextureModality::CalculateCorrespondences(int /*iteration*/,
     if (!keypoints.empty()) {
       for (const Keyframe &keyframe : keyframes_) {
         if (keyframe.descriptors.rows < 2) continue;
-        std::vector<std::vector<cv::DMatch>> matches;
-        matcher_->knnMatch(descriptors, keyframe.descriptors, matches, 2);
-        for (const std::vector<cv::DMatch> &m : matches) {
+        matches_.clear();  // knnMatch appends
+        matcher_->knnMatch(descriptors, keyframe.descriptors, matches_, 2);
+        for (const std::vector<cv::DMatch> &m : matches_) {
           if (m.size() < 2 ||
               !(m[0].distance <
                 options_.descriptor_distance_threshold * m[1].distance))

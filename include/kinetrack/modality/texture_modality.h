@@ -209,7 +209,7 @@ class TextureModality : public Modality {
   void UpdatePoseVariables();
   bool RegionOfInterest(cv::Rect *roi, float *scale) const;
   void DetectInCurrentImage(std::vector<cv::KeyPoint> *keypoints,
-                            cv::Mat *descriptors) const;
+                            cv::Mat *descriptors);
   void TakeKeyframe();
   bool IsUnoccluded(const Eigen::Vector3f &center_f_body) const;
   void ShowOrSave(const std::string &title, int save_index,
@@ -223,6 +223,10 @@ class TextureModality : public Modality {
   cv::Ptr<cv::DescriptorMatcher> matcher_;
   std::deque<Keyframe> keyframes_;
   std::vector<Correspondence> matched_, valid_;
+  // Per-frame buffers, kept so that their memory is reused.
+  cv::Mat crop_, gray_, descriptors_;
+  std::vector<cv::KeyPoint> keypoints_;
+  std::vector<std::vector<cv::DMatch>> matches_;
   Eigen::Vector3f center_f_body_ =
       Eigen::Vector3f::Zero();  ///< bounding sphere
   float radius_ = 0.0f;
