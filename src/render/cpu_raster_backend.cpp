@@ -314,17 +314,16 @@ void CpuRasterBackend::RasterTriangle(const ScreenVertex &v0_in,
             _mm_and_ps(_mm_cmpge_ps(e2, zero), in_span));
         const __m128 write = _mm_and_ps(
             inside, _mm_and_ps(_mm_cmpgt_ps(wv, old_w), _mm_cmpge_ps(wv, far)));
-        const int mask = _mm_movemask_ps(write);
-        if (mask) {
-          _mm_storeu_ps(depth_row + i, _mm_or_ps(_mm_and_ps(write, wv),
-                                                 _mm_andnot_ps(write, old_w)));
-          const __m128i write_i = _mm_castps_si128(write);
-          const __m128i old_id = _mm_loadu_si128(
-              reinterpret_cast<const __m128i *>(primitive_row + i));
-          _mm_storeu_si128(reinterpret_cast<__m128i *>(primitive_row + i),
-                           _mm_or_si128(_mm_and_si128(write_i, id_vector),
-                                        _mm_andnot_si128(write_i, old_id)));
-        }
+        // Unconditional blended stores: whether a group writes anything is
+        // as unpredictable as the per-pixel tests.
+        _mm_storeu_ps(depth_row + i, _mm_or_ps(_mm_and_ps(write, wv),
+                                               _mm_andnot_ps(write, old_w)));
+        const __m128i write_i = _mm_castps_si128(write);
+        const __m128i old_id = _mm_loadu_si128(
+            reinterpret_cast<const __m128i *>(primitive_row + i));
+        _mm_storeu_si128(reinterpret_cast<__m128i *>(primitive_row + i),
+                         _mm_or_si128(_mm_and_si128(write_i, id_vector),
+                                      _mm_andnot_si128(write_i, old_id)));
         e0 = _mm_add_ps(e0, e0_step);
         e1 = _mm_add_ps(e1, e1_step);
         e2 = _mm_add_ps(e2, e2_step);
