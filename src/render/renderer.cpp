@@ -103,6 +103,7 @@ void Renderer::StartRendering(bool force) {
   }
   AfterRender();
   ++n_renders_;
+  last_render_invalid_ = false;
   rendered_bodies_ = geometry_->bodies();
   rendered_body2camera_poses_.resize(rendered_bodies_.size());
   for (size_t i = 0; i < rendered_bodies_.size(); ++i)
@@ -114,7 +115,8 @@ void Renderer::StartRendering(bool force) {
 // A bound on how far (in rendered pixels) any point of any body's bounding
 // sphere moved in the image since the last render.
 bool Renderer::MovedSinceLastRender() const {
-  if (geometry_->bodies() != rendered_bodies_) return true;
+  if (last_render_invalid_ || geometry_->bodies() != rendered_bodies_)
+    return true;
   const Intrinsics &k = rendered_intrinsics_;
   const float f = std::max(k.f_u, k.f_v);
   for (size_t i = 0; i < rendered_bodies_.size(); ++i) {
@@ -353,6 +355,7 @@ void FocusedRenderer::AddReferencedBody(const Body &body) {
                 renderer_geometry().name() + "'");
   if (IsBodyReferenced(body.name())) return;
   referenced_bodies_.push_back(&body);
+  InvalidateLastRender();  // the crop changes
 }
 
 bool FocusedRenderer::RemoveReferencedBody(const std::string &body_name) {
@@ -361,6 +364,7 @@ bool FocusedRenderer::RemoveReferencedBody(const std::string &body_name) {
                    [&](const Body *b) { return b->name() == body_name; });
   if (it == referenced_bodies_.end()) return false;
   referenced_bodies_.erase(it);
+  InvalidateLastRender();  // the crop changes
   return true;
 }
 

@@ -408,13 +408,21 @@ TEST(CpuRenderer, SkipsRendersWhileNothingMovedMoreThanTheThreshold) {
   box->set_body2world_pose(moved);
   renderer.StartRendering();
   EXPECT_EQ(renderer.n_renders(), 4);
-  // Camera motion and geometry changes.
+  // Camera motion, a change of the focused bodies and geometry changes.
   renderer.set_camera2world_pose(Pose(0, 0, 0, 0.01f, 0, 0));
   renderer.StartRendering();
   EXPECT_EQ(renderer.n_renders(), 5);
-  EXPECT_TRUE(geometry.RemoveBody("box"));
+  EXPECT_TRUE(renderer.RemoveReferencedBody("box"));
   renderer.StartRendering();
   EXPECT_EQ(renderer.n_renders(), 6);
+  EXPECT_EQ(CountNonZero(renderer.focused_silhouette_image()), 0);
+  renderer.AddReferencedBody(*box);
+  renderer.StartRendering();
+  EXPECT_EQ(renderer.n_renders(), 7);
+  EXPECT_GT(CountNonZero(renderer.focused_silhouette_image()), 1000);
+  EXPECT_TRUE(geometry.RemoveBody("box"));
+  renderer.StartRendering();
+  EXPECT_EQ(renderer.n_renders(), 8);
   EXPECT_EQ(CountNonZero(renderer.focused_silhouette_image()), 0);
   // 0 renders every time.
   options.rerender_displacement = 0.0f;

@@ -133,6 +133,9 @@ class Renderer {
   /// buffer is cleared, e.g. when no focused body is visible).
   virtual bool PrepareView() = 0;
   virtual void AfterRender() {}
+  /// The next StartRendering() renders even if nothing moved (for changes
+  /// the motion test cannot see, such as a focused renderer's bodies).
+  void InvalidateLastRender() { last_render_invalid_ = true; }
   /// IdImage() into an existing image (no allocation once sized).
   void FillIdImage(IDType id_type, cv::Mat *image) const;
   /// Camera-frame face normal of a primitive id.
@@ -154,6 +157,7 @@ class Renderer {
   // What the last render saw, to decide whether the next one is needed.
   bool MovedSinceLastRender() const;
   float rerender_displacement_ = 0.0f;
+  bool last_render_invalid_ = false;
   std::vector<const Body *> rendered_bodies_;
   std::vector<Transform3fA> rendered_body2camera_poses_;
   Intrinsics rendered_intrinsics_;
