@@ -245,6 +245,23 @@ TEST(Examples, RegionDepthWithMeasuredOcclusions) {
   ExpectAccurate(TrackExample(dir, scene), 0.008f, 0.04f);
 }
 
+// Region + depth + texture on a textured body (the milk carton's printed
+// label), turning about two axes.
+TEST(Examples, RegionDepthTextureOnATexturedBody) {
+  Scene scene;
+  scene.objects = {"milk_carton"};
+  scene.tracked = {"milk_carton"};
+  scene.cameras = {{"color"}, {"depth", Transform3fA::Identity(), true}};
+  const Transform3fA start = ReadPose(
+      kExamples / "region_depth_texture" / "detector.yaml", "link2world_pose");
+  scene.truth = [start](int frame) {
+    return std::vector<Transform3fA>{
+        Moving(start, frame, Eigen::Vector3f(0.2f, 1.0f, 0.5f))};
+  };
+  const fs::path dir = PrepareExample("region_depth_texture", scene);
+  ExpectAccurate(TrackExample(dir, scene));
+}
+
 TEST(Examples, TwoBodiesOnOneCamera) {
   const fs::path src = kExamples / "two_bodies";
   const Transform3fA scale_start =
