@@ -247,6 +247,38 @@ TEST(TextureModality, NoKeypointsLeaveTheOtherModalitiesInCharge) {
   EXPECT_LT(e.translation, 0.005f);
 }
 
+// A textureless object (the coffee brewer has plain materials) over a
+// textured photo: the background's keypoints are not the body's, so the
+// texture modality has (almost) nothing to say and region tracking
+// converges as alone.
+TEST(TextureModality, TexturelessObjectLeavesRegionInCharge) {
+  SyntheticScene scene({"coffee_brewer"}, "home.jpg");
+  const Transform3fA truth = MakePose(0.3f, 0.6f, 0.1f, 0.0f, 0.0f, 0.6f);
+  scene.Render({truth});
+  TextureSetup setup(scene);
+  RegionModel model("model", scene.body(),
+                    testing::CachedModelOptions("coffee_brewer", "region"));
+  RegionModality region("region", scene.body(), scene.color_camera(), model);
+  scene.body().set_body2world_pose(truth);
+  testing::StartModalities({&region, &setup.texture}, 0);
+  const size_t keyframe_points =
+      setup.texture.keyframes().front().points_f_body.size();
+  std::printf("textureless body: %zu keyframe points\n", keyframe_points);
+  EXPECT_LT(keyframe_points, 15u);
+  scene.body().set_body2world_pose(Perturb(truth, 4.0f * kDegree, 0.01f, 2));
+  for (int step = 0; step < 4; ++step)
+    testing::TrackingStep(&scene.body(), {&region, &setup.texture}, step);
+  EXPECT_TRUE(scene.body().body2world_pose().matrix().allFinite());
+  const PoseError e = ComputePoseError(scene.body().body2world_pose(), truth);
+  std::printf(
+      "region + texture on a textureless body: %.2f deg %.2f mm, %d "
+      "texture correspondences\n",
+      e.rotation / kDegree, 1000 * e.translation,
+      setup.texture.n_correspondences());
+  EXPECT_LT(e.rotation, 1.5f * kDegree);
+  EXPECT_LT(e.translation, 0.005f);
+}
+
 TEST(TextureModality, RejectsUnavailableDescriptorsAndForeignRenderers) {
   TextureModality::Options options;
   options.descriptor_type = 5;
