@@ -118,21 +118,30 @@ TEST(TextureModality, ExactCorrespondencesGiveZeroGradientAndTheExactHessian) {
       << numeric;
 }
 
-// ORB keypoints are located to about a pixel of their pyramid level, so
-// texture alone recovers the pose to about a degree (tilt and depth are
-// the weakly observed directions); fused with region or depth it is exact.
-TEST(TextureModality, TextureAloneConvergesFromFiveDegreesAndOneCentimetre) {
+// Texture alone, keyframe at the start pose, the body then moved by 5
+// degrees and 1 cm. ORB keypoints are located to about a pixel of their
+// pyramid level in the focused crop: at M3T's default focused_image_size
+// (200) this object (~350 px wide) is downsampled and texture alone recovers
+// the pose to about a degree (tilt and depth are the weakly observed
+// directions); with a crop at the image's resolution (400) to a few tenths.
+struct TextureAloneResult {
+  float worst_rotation = 0.0f, worst_translation = 0.0f;
+  float mean_rotation = 0.0f, mean_translation = 0.0f;
+};
+
+TextureAloneResult TrackTextureAlone(int focused_image_size) {
   SyntheticScene scene({"milk_carton"});
   // Two printed faces of the carton towards the camera.
   const Transform3fA keyframe_pose =
       MakePose(0.15f, 0.8f, 0.05f, 0.0f, 0.01f, 0.55f);
   scene.Render({keyframe_pose});
-  TextureSetup setup(scene);
+  TextureModality::Options options;
+  options.focused_image_size = focused_image_size;
+  TextureSetup setup(scene, options);
   testing::StartModalities({&setup.texture}, 0);
-  float sum_rotation = 0.0f, sum_translation = 0.0f;
+  TextureAloneResult result;
   const int n_trials = 6;
   for (uint32_t seed = 1; seed <= n_trials; ++seed) {
-    // The body moved by 5 degrees and 1 cm since the keyframe.
     const Transform3fA truth =
         Perturb(keyframe_pose, 5.0f * kDegree, 0.01f, seed);
     scene.Render({truth});
@@ -142,21 +151,34 @@ TEST(TextureModality, TextureAloneConvergesFromFiveDegreesAndOneCentimetre) {
     for (int step = 0; step < 6; ++step)
       testing::TrackingStep(&scene.body(), {&setup.texture}, step, loop);
     const PoseError e = ComputePoseError(scene.body().body2world_pose(), truth);
-    std::printf("trial %u: %.2f deg %.2f mm with %d correspondences\n", seed,
-                e.rotation / kDegree, 1000 * e.translation,
-                setup.texture.n_correspondences());
+    std::printf(
+        "focused_image_size %d, trial %u: %.2f deg %.2f mm with %d "
+        "correspondences\n",
+        focused_image_size, seed, e.rotation / kDegree, 1000 * e.translation,
+        setup.texture.n_correspondences());
     EXPECT_GT(setup.texture.n_correspondences(), 25) << "trial " << seed;
-    EXPECT_LT(e.rotation, 2.5f * kDegree) << "trial " << seed;
-    EXPECT_LT(e.translation, 0.006f) << "trial " << seed;
-    sum_rotation += e.rotation;
-    sum_translation += e.translation;
+    result.worst_rotation = std::max(result.worst_rotation, e.rotation);
+    result.worst_translation =
+        std::max(result.worst_translation, e.translation);
+    result.mean_rotation += e.rotation / n_trials;
+    result.mean_translation += e.translation / n_trials;
     // Back to the keyframe for the next trial.
     scene.body().set_body2world_pose(keyframe_pose);
     scene.Render({keyframe_pose});
     testing::StartModalities({&setup.texture}, 0);
   }
-  EXPECT_LT(sum_rotation / n_trials, 1.6f * kDegree);
-  EXPECT_LT(sum_translation / n_trials, 0.0035f);
+  return result;
+}
+
+TEST(TextureModality, TextureAloneConvergesFromFiveDegreesAndOneCentimetre) {
+  const TextureAloneResult native = TrackTextureAlone(400);
+  EXPECT_LT(native.worst_rotation, 0.8f * kDegree);
+  EXPECT_LT(native.worst_translation, 0.0015f);
+  const TextureAloneResult fallback = TrackTextureAlone(200);  // M3T default
+  EXPECT_LT(fallback.worst_rotation, 2.5f * kDegree);
+  EXPECT_LT(fallback.worst_translation, 0.006f);
+  EXPECT_LT(fallback.mean_rotation, 1.6f * kDegree);
+  EXPECT_LT(fallback.mean_translation, 0.0035f);
 }
 
 // In-plane rotation of 20 degrees per frame with some tilt: RBOT-protocol
