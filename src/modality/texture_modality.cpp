@@ -236,9 +236,13 @@ void TextureModality::DetectInCurrentImage(std::vector<cv::KeyPoint> *keypoints,
   *descriptors = cv::Mat();
   cv::Rect roi;
   float scale;
+  const cv::Mat &image = color_camera_->image();
+  if (image.empty() || image.type() != CV_8UC3) return;  // nothing to detect
   if (!RegionOfInterest(&roi, &scale)) return;
+  roi &= cv::Rect(0, 0, image.cols, image.rows);
+  if (roi.width < 8 || roi.height < 8) return;
   // Member images: their buffers are reused from frame to frame.
-  cv::resize(color_camera_->image()(roi), crop_, cv::Size(), scale, scale,
+  cv::resize(image(roi), crop_, cv::Size(), scale, scale,
              scale < 1.0f ? cv::INTER_AREA : cv::INTER_LINEAR);
   cv::cvtColor(crop_, gray_, cv::COLOR_BGR2GRAY);
   const cv::Mat &gray = gray_;

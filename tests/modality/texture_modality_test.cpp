@@ -253,6 +253,16 @@ TEST(TextureModality, NoKeypointsLeaveTheOtherModalitiesInCharge) {
   EXPECT_TRUE(setup.texture.hessian().isZero());
   setup.texture.CalculateResults(0);
 
+  // A camera that has not delivered an image yet: no keypoints either.
+  ExternalColorCamera no_image("no_image", scene.color_camera().intrinsics());
+  FocusedSilhouetteRenderer silhouette("no_image_silhouette", scene.geometry(),
+                                       no_image, {&scene.body()});
+  TextureModality waiting("waiting", scene.body(), no_image, silhouette);
+  testing::StartModalities({&waiting}, 0);
+  waiting.CalculateCorrespondences(0, 0);
+  EXPECT_EQ(waiting.n_correspondences(), 0);
+  EXPECT_TRUE(waiting.keyframes().front().points_f_body.empty());
+
   // With the region modality on the real image, tracking still converges.
   scene.Render({truth});
   RegionModel model("model", scene.body(),
