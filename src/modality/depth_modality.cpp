@@ -240,6 +240,10 @@ void DepthModality::CalculateCorrespondences(int iteration,
       ValueForIteration(options_.considered_distances, corr_iteration);
   standard_deviation_ =
       ValueForIteration(options_.standard_deviations, corr_iteration);
+  if (depth_camera_->image().empty()) {  // the camera has no image yet
+    points_.clear();
+    return;
+  }
   const Intrinsics &k = depth_camera_->intrinsics();
   const DepthModel::View &view =
       depth_model_->GetClosestView(body2camera_pose_);

@@ -242,6 +242,7 @@ bool RegionModality::IsLineUnoccludedMeasured(
       camera.depth_scale();
   if (min_allowed <= 0.0f) return true;
   const cv::Mat &image = camera.image();
+  if (image.empty()) return true;  // no depth image yet: nothing measured
   for (int y = v_min; y <= v_max; y += stride) {
     const uint16_t *row = image.ptr<uint16_t>(y);
     for (int x = u_min; x <= u_max; x += stride)
@@ -468,6 +469,10 @@ void RegionModality::CalculateCorrespondences(int iteration,
                                               int corr_iteration) {
   UpdatePoseVariables();
   SetIteration(corr_iteration);
+  if (color_camera_->image().empty()) {  // the camera has no image yet
+    lines_.clear();
+    return;
+  }
   const Intrinsics &k = color_camera_->intrinsics();
   const RegionModel::View &view =
       region_model_->GetClosestView(body2camera_pose_);
@@ -635,6 +640,7 @@ void RegionModality::CalculateResults(int iteration) {
 
 void RegionModality::AddLinePixelColorsToHistograms(bool handle_occlusions) {
   const cv::Mat &image = color_camera_->image();
+  if (image.empty()) return;  // the camera has no image yet
   const Intrinsics &k = color_camera_->intrinsics();
   const RegionModel::View &view =
       region_model_->GetClosestView(body2camera_pose_);

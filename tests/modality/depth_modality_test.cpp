@@ -275,6 +275,17 @@ TEST(DepthModality, InvalidDepthAndBadConfigurationAreHandled) {
   DepthModel model("model", scene.body(),
                    testing::CachedModelOptions("kitchen_scale", "depth"));
   DepthModality modality("depth", scene.body(), scene.depth_camera(), model);
+  // A depth camera that has not delivered an image yet.
+  {
+    ExternalDepthCamera no_image("no_image", scene.depth_camera().intrinsics(),
+                                 scene.depth_camera().depth_scale());
+    DepthModality waiting("waiting", scene.body(), no_image, model);
+    testing::StartModalities({&waiting}, 0);
+    testing::TrackingStep(&scene.body(), {&waiting}, 0);
+    EXPECT_EQ(waiting.n_correspondences(), 0);
+    EXPECT_TRUE(testing::PosesNear(truth, scene.body().body2world_pose(), 1e-6f,
+                                   1e-6f));
+  }
   // All depth invalid: no correspondences, zero gradient, finite pose.
   scene.depth_camera().PushImage(cv::Mat(512, 640, CV_16UC1, cv::Scalar(0)));
   testing::StartModalities({&modality}, 0);

@@ -208,6 +208,27 @@ TEST(RegionModality, BadInputKeepsPoseFiniteAndReportsNoLines) {
   testing::TrackingStep(&scene.body(), {&modality}, 3);
   EXPECT_EQ(modality.n_correspondences(), 0);
   EXPECT_TRUE(scene.body().body2world_pose().matrix().allFinite());
+  // A camera that has not delivered an image yet.
+  ExternalColorCamera no_image("no_image", scene.color_camera().intrinsics());
+  RegionModality waiting("waiting", scene.body(), no_image, model);
+  scene.body().set_body2world_pose(truth);
+  testing::StartModalities({&waiting}, 0);
+  testing::TrackingStep(&scene.body(), {&waiting}, 0);
+  EXPECT_EQ(waiting.n_correspondences(), 0);
+  EXPECT_TRUE(
+      testing::PosesNear(truth, scene.body().body2world_pose(), 1e-6f, 1e-6f));
+  // A depth camera for measured occlusions that has no image yet: nothing
+  // is measured, the lines are used.
+  ExternalDepthCamera no_depth("no_depth", scene.color_camera().intrinsics(),
+                               0.001f);
+  RegionModality::Extras extras;
+  extras.measure_occlusions = &no_depth;
+  RegionModality measuring("measuring", scene.body(), scene.color_camera(),
+                           model, {}, extras);
+  scene.Render({truth});
+  testing::StartModalities({&measuring}, 0);
+  testing::TrackingStep(&scene.body(), {&measuring}, 0);
+  EXPECT_GT(measuring.n_correspondences(), 100);
 }
 
 TEST(RegionModality, RejectsInconsistentConfiguration) {
