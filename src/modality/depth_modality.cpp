@@ -11,41 +11,17 @@
 #include <cmath>
 #include <opencv2/imgproc.hpp>
 
+#include "modality_internal.h"
 #include "visualization.h"
 
 namespace kinetrack {
 namespace {
 
-constexpr int kMaxOcclusionStrides = 5;
-
-template <typename T>
-T ValueForIteration(const std::vector<T> &values, int iteration) {
-  return values[std::min<size_t>(static_cast<size_t>(std::max(iteration, 0)),
-                                 values.size() - 1)];
-}
-
-void Require(bool condition, const char *key, const std::string &reason) {
-  if (!condition) throw Error(reason, {}, key);
-}
-
-// A square window of about `diameter` pixels sampled with at most
-// `max_strides` steps per side, clamped to the image.
-struct Window {
-  int u_min, u_max, v_min, v_max, stride;
-};
-Window MakeWindow(float u, float v, float diameter, int max_strides, int width,
-                  int height) {
-  Window w;
-  w.stride = static_cast<int>(diameter / max_strides + 1.0f);
-  const int rounded = static_cast<int>(diameter / w.stride + 0.5f) * w.stride;
-  w.u_min = static_cast<int>(std::lround(u - 0.5f * rounded));
-  w.v_min = static_cast<int>(std::lround(v - 0.5f * rounded));
-  w.u_max = std::min(w.u_min + rounded, width - 1);
-  w.v_max = std::min(w.v_min + rounded, height - 1);
-  w.u_min = std::max(w.u_min, 0);
-  w.v_min = std::max(w.v_min, 0);
-  return w;
-}
+using internal::kMaxOcclusionStrides;
+using internal::MakeWindow;
+using internal::Require;
+using internal::ValueForIteration;
+using Window = internal::PixelWindow;
 
 }  // namespace
 
@@ -63,15 +39,13 @@ void DepthModalityOptions::Validate() const {
   for (float s : standard_deviations)
     Require(s > 0.0f, "standard_deviations",
             "every standard deviation must be > 0 metres");
-  for (auto [value, key] :
-       {std::pair{measured_depth_offset_radius, "measured_depth_offset_radius"},
-        {measured_occlusion_radius, "measured_occlusion_radius"},
-        {measured_occlusion_threshold, "measured_occlusion_threshold"},
-        {modeled_depth_offset_radius, "modeled_depth_offset_radius"},
-        {modeled_occlusion_radius, "modeled_occlusion_radius"},
-        {modeled_occlusion_threshold, "modeled_occlusion_threshold"}})
-    Require(std::isfinite(value) && value >= 0.0f, key,
-            "must be a distance >= 0 in metres");
+  internal::RequireDistances(
+      {{measured_depth_offset_radius, "measured_depth_offset_radius"},
+       {measured_occlusion_radius, "measured_occlusion_radius"},
+       {measured_occlusion_threshold, "measured_occlusion_threshold"},
+       {modeled_depth_offset_radius, "modeled_depth_offset_radius"},
+       {modeled_occlusion_radius, "modeled_occlusion_radius"},
+       {modeled_occlusion_threshold, "modeled_occlusion_threshold"}});
   Require(n_unoccluded_iterations >= 0, "n_unoccluded_iterations",
           "must be >= 0");
   Require(min_n_unoccluded_points >= 0, "min_n_unoccluded_points",
@@ -162,13 +136,7 @@ bool DepthModality::IsUnoccludedMeasured(float u, float v, float depth,
   const float min_allowed =
       (depth - depth_offset - threshold) / depth_camera_->depth_scale();
   if (min_allowed <= 0.0f) return true;
-  const cv::Mat &image = depth_camera_->image();
-  for (int y = w.v_min; y <= w.v_max; y += w.stride) {
-    const uint16_t *row = image.ptr<uint16_t>(y);
-    for (int x = w.u_min; x <= w.u_max; x += w.stride)
-      if (row[x] > 0 && row[x] < min_allowed) return false;
-  }
-  return true;
+  return !internal::AnyDepthBelow(depth_camera_->image(), w, min_allowed);
 }
 
 bool DepthModality::IsUnoccludedModeled(float u, float v, float depth,
@@ -184,11 +152,7 @@ bool DepthModality::IsUnoccludedModeled(float u, float v, float depth,
       MakeWindow(center.x(), center.y(),
                  2.0f * options_.modeled_occlusion_radius * meter_to_pixel,
                  kMaxOcclusionStrides, buffer.width, buffer.height);
-  float max_inverse_depth = 0.0f;
-  for (int y = w.v_min; y <= w.v_max; y += w.stride)
-    for (int x = w.u_min; x <= w.u_max; x += w.stride)
-      max_inverse_depth =
-          std::max(max_inverse_depth, buffer.inverse_depth[buffer.Index(x, y)]);
+  const float max_inverse_depth = internal::MaxInverseDepth(buffer, w);
   if (max_inverse_depth <= 0.0f) return true;
   float threshold = options_.modeled_occlusion_threshold;
   if (options_.use_depth_scaling) threshold *= depth;

@@ -14,26 +14,20 @@
 #include <limits>
 #include <opencv2/imgproc.hpp>
 
+#include "modality_internal.h"
 #include "visualization.h"
 
 namespace kinetrack {
 namespace {
 
-constexpr int kMaxOcclusionStrides =
-    5;                             // samples per side of the occlusion window
+using internal::kMaxOcclusionStrides;
+using internal::MakeWindow;
+using internal::Require;
+using internal::ValueForIteration;
+
 constexpr int kRegionStrides = 5;  // samples per side for region checking
 constexpr float kRegionOffset =
     2.0f;  // focused pixels skipped next to the contour
-
-template <typename T>
-T ValueForIteration(const std::vector<T> &values, int iteration) {
-  return values[std::min<size_t>(static_cast<size_t>(std::max(iteration, 0)),
-                                 values.size() - 1)];
-}
-
-void Require(bool condition, const char *key, const std::string &reason) {
-  if (!condition) throw Error(reason, {}, key);
-}
 
 }  // namespace
 
@@ -83,15 +77,13 @@ void RegionModalityOptions::Validate() const {
           "must be >= 0");
   Require(max_considered_line_length > 0.0f, "max_considered_line_length",
           "must be > 0");
-  for (auto [value, key] :
-       {std::pair{measured_depth_offset_radius, "measured_depth_offset_radius"},
-        {measured_occlusion_radius, "measured_occlusion_radius"},
-        {measured_occlusion_threshold, "measured_occlusion_threshold"},
-        {modeled_depth_offset_radius, "modeled_depth_offset_radius"},
-        {modeled_occlusion_radius, "modeled_occlusion_radius"},
-        {modeled_occlusion_threshold, "modeled_occlusion_threshold"}})
-    Require(std::isfinite(value) && value >= 0.0f, key,
-            "must be a distance >= 0 in metres");
+  internal::RequireDistances(
+      {{measured_depth_offset_radius, "measured_depth_offset_radius"},
+       {measured_occlusion_radius, "measured_occlusion_radius"},
+       {measured_occlusion_threshold, "measured_occlusion_threshold"},
+       {modeled_depth_offset_radius, "modeled_depth_offset_radius"},
+       {modeled_occlusion_radius, "modeled_occlusion_radius"},
+       {modeled_occlusion_threshold, "modeled_occlusion_threshold"}});
   Require(n_unoccluded_iterations >= 0, "n_unoccluded_iterations",
           "must be >= 0");
   Require(min_n_unoccluded_lines >= 0, "min_n_unoccluded_lines",
@@ -227,28 +219,14 @@ bool RegionModality::IsLineUnoccludedMeasured(
   if (p.z() <= 0.0f) return true;
   const float u = p.x() * k.f_u / p.z() + k.pp_x,
               v = p.y() * k.f_v / p.z() + k.pp_y;
-  const float diameter =
-      2.0f * options_.measured_occlusion_radius * k.f_u / p.z();
-  const int stride = static_cast<int>(diameter / kMaxOcclusionStrides + 1.0f);
-  const int rounded = static_cast<int>(diameter / stride + 0.5f) * stride;
-  const int u_min =
-      std::max(static_cast<int>(std::lround(u - 0.5f * rounded)), 0);
-  const int v_min =
-      std::max(static_cast<int>(std::lround(v - 0.5f * rounded)), 0);
-  const int u_max = std::min(u_min + rounded, k.width - 1);
-  const int v_max = std::min(v_min + rounded, k.height - 1);
+  const internal::PixelWindow w = MakeWindow(
+      u, v, 2.0f * options_.measured_occlusion_radius * k.f_u / p.z(),
+      kMaxOcclusionStrides, k.width, k.height);
   const float min_allowed =
       (p.z() - depth_offset - options_.measured_occlusion_threshold) /
       camera.depth_scale();
   if (min_allowed <= 0.0f) return true;
-  const cv::Mat &image = camera.image();
-  if (image.empty()) return true;  // no depth image yet: nothing measured
-  for (int y = v_min; y <= v_max; y += stride) {
-    const uint16_t *row = image.ptr<uint16_t>(y);
-    for (int x = u_min; x <= u_max; x += stride)
-      if (row[x] > 0 && row[x] < min_allowed) return false;
-  }
-  return true;
+  return !internal::AnyDepthBelow(camera.image(), w, min_allowed);
 }
 
 bool RegionModality::IsLineUnoccludedModeled(float u, float v, float depth,
@@ -256,24 +234,15 @@ bool RegionModality::IsLineUnoccludedModeled(float u, float v, float depth,
   const FocusedRenderer &renderer = *extras_.model_occlusions;
   const VisibilityBuffer &buffer = renderer.buffer();
   if (buffer.Empty()) return true;
-  const float diameter = 2.0f * options_.modeled_occlusion_radius *
-                         color_camera_->intrinsics().f_u / depth *
-                         renderer.scale();
-  const int stride = static_cast<int>(diameter / kMaxOcclusionStrides + 1.0f);
-  const int rounded = static_cast<int>(diameter / stride + 0.5f) * stride;
   const Eigen::Vector2f center =
       renderer.CameraToRendered(Eigen::Vector2f(u, v));
-  const int u_min =
-      std::max(static_cast<int>(std::lround(center.x() - 0.5f * rounded)), 0);
-  const int v_min =
-      std::max(static_cast<int>(std::lround(center.y() - 0.5f * rounded)), 0);
-  const int u_max = std::min(u_min + rounded, buffer.width - 1);
-  const int v_max = std::min(v_min + rounded, buffer.height - 1);
-  float max_inverse_depth = 0.0f;  // nearest rendered surface
-  for (int y = v_min; y <= v_max; y += stride)
-    for (int x = u_min; x <= u_max; x += stride)
-      max_inverse_depth =
-          std::max(max_inverse_depth, buffer.inverse_depth[buffer.Index(x, y)]);
+  const internal::PixelWindow w =
+      MakeWindow(center.x(), center.y(),
+                 2.0f * options_.modeled_occlusion_radius *
+                     color_camera_->intrinsics().f_u / depth * renderer.scale(),
+                 kMaxOcclusionStrides, buffer.width, buffer.height);
+  const float max_inverse_depth =
+      internal::MaxInverseDepth(buffer, w);  // nearest rendered surface
   if (max_inverse_depth <= 0.0f) return true;
   return 1.0f / max_inverse_depth >
          depth - depth_offset - options_.modeled_occlusion_threshold;

@@ -14,6 +14,7 @@
 #include <opencv2/xfeatures2d.hpp>
 #endif
 
+#include "modality_internal.h"
 #include "visualization.h"
 
 namespace kinetrack {
@@ -21,22 +22,13 @@ namespace kinetrack {
 namespace {
 
 constexpr int kRegionMargin = 10;  // pixels around the body's projection
-constexpr int kMaxOcclusionStrides = 5;
+using internal::Require;
+using internal::ValueForIteration;
 
 double MillisecondsSince(std::chrono::steady_clock::time_point start) {
   return std::chrono::duration<double, std::milli>(
              std::chrono::steady_clock::now() - start)
       .count();
-}
-
-void Require(bool condition, const char *key, const std::string &reason) {
-  if (!condition) throw Error(reason, {}, key);
-}
-
-template <typename T>
-T ValueForIteration(const std::vector<T> &values, int iteration) {
-  return values[std::min<size_t>(static_cast<size_t>(std::max(iteration, 0)),
-                                 values.size() - 1)];
 }
 
 const char *DescriptorName(int type) {
@@ -111,13 +103,11 @@ void TextureModalityOptions::Validate() const {
           "must be > 0");
   Require(sift_edge_threshold > 0.0, "sift_edge_threshold", "must be > 0");
   Require(sift_sigma > 0.0, "sift_sigma", "must be > 0");
-  for (auto [value, key] :
-       {std::pair{measured_occlusion_radius, "measured_occlusion_radius"},
-        {measured_occlusion_threshold, "measured_occlusion_threshold"},
-        {modeled_occlusion_radius, "modeled_occlusion_radius"},
-        {modeled_occlusion_threshold, "modeled_occlusion_threshold"}})
-    Require(std::isfinite(value) && value >= 0.0f, key,
-            "must be a distance >= 0 in metres");
+  internal::RequireDistances(
+      {{measured_occlusion_radius, "measured_occlusion_radius"},
+       {measured_occlusion_threshold, "measured_occlusion_threshold"},
+       {modeled_occlusion_radius, "modeled_occlusion_radius"},
+       {modeled_occlusion_threshold, "modeled_occlusion_threshold"}});
   visualization.Validate();
 }
 
@@ -233,14 +223,14 @@ bool TextureModality::RegionOfInterest(cv::Rect *roi, float *scale) const {
 void TextureModality::DetectInCurrentImage(std::vector<cv::KeyPoint> *keypoints,
                                            cv::Mat *descriptors) {
   keypoints->clear();
-  *descriptors = cv::Mat();
   cv::Rect roi;
   float scale;
+  // Cameras hold BGR images of their intrinsics' size, or none yet.
   const cv::Mat &image = color_camera_->image();
-  if (image.empty() || image.type() != CV_8UC3) return;  // nothing to detect
-  if (!RegionOfInterest(&roi, &scale)) return;
-  roi &= cv::Rect(0, 0, image.cols, image.rows);
-  if (roi.width < 8 || roi.height < 8) return;
+  if (image.empty() || !RegionOfInterest(&roi, &scale)) {
+    descriptors->release();
+    return;
+  }
   // Member images: their buffers are reused from frame to frame.
   cv::resize(image(roi), crop_, cv::Size(), scale, scale,
              scale < 1.0f ? cv::INTER_AREA : cv::INTER_LINEAR);
@@ -309,64 +299,43 @@ void TextureModality::StartModality(int /*iteration*/, int /*corr_iteration*/) {
 }
 
 bool TextureModality::IsUnoccluded(const Eigen::Vector3f &center_f_body) const {
+  const Eigen::Vector3f center_f_world =
+      body().body2world_pose() * center_f_body;
   if (extras_.measure_occlusions) {
     const DepthCamera &depth_camera = *extras_.measure_occlusions;
-    const Eigen::Vector3f p = depth_camera.world2camera_pose() *
-                              (body().body2world_pose() * center_f_body);
+    const Eigen::Vector3f p = depth_camera.world2camera_pose() * center_f_world;
     if (p.z() > 0.0f) {
       const Intrinsics &k = depth_camera.intrinsics();
-      const float u = p.x() * k.f_u / p.z() + k.pp_x;
-      const float v = p.y() * k.f_v / p.z() + k.pp_y;
-      const float radius = options_.measured_occlusion_radius * k.f_u / p.z();
-      const int stride =
-          std::max(1, static_cast<int>(2.0f * radius / kMaxOcclusionStrides));
+      const internal::PixelWindow w = internal::MakeWindow(
+          p.x() * k.f_u / p.z() + k.pp_x, p.y() * k.f_v / p.z() + k.pp_y,
+          2.0f * options_.measured_occlusion_radius * k.f_u / p.z(),
+          internal::kMaxOcclusionStrides, k.width, k.height);
       const float min_allowed =
           (p.z() - options_.measured_occlusion_threshold) /
           depth_camera.depth_scale();
-      const cv::Mat &image = depth_camera.image();
-      const int u0 = std::max(0, static_cast<int>(u - radius));
-      const int u1 = std::min(k.width - 1, static_cast<int>(u + radius));
-      const int v0 = std::max(0, static_cast<int>(v - radius));
-      const int v1 = std::min(k.height - 1, static_cast<int>(v + radius));
-      if (min_allowed > 0.0f && !image.empty())
-        for (int y = v0; y <= v1; y += stride) {
-          const uint16_t *row = image.ptr<uint16_t>(y);
-          for (int x = u0; x <= u1; x += stride)
-            if (row[x] > 0 && row[x] < min_allowed) return false;
-        }
+      if (min_allowed > 0.0f &&
+          internal::AnyDepthBelow(depth_camera.image(), w, min_allowed))
+        return false;
     }
   }
   if (extras_.model_occlusions) {
     const FocusedRenderer &renderer = *extras_.model_occlusions;
     const VisibilityBuffer &buffer = renderer.buffer();
-    if (!buffer.Empty()) {
-      const Eigen::Vector3f p = renderer.world2camera_pose() *
-                                (body().body2world_pose() * center_f_body);
-      if (p.z() > 0.0f) {
-        const Intrinsics &k = renderer.camera_intrinsics();
-        const Eigen::Vector2f pixel(p.x() * k.f_u / p.z() + k.pp_x,
-                                    p.y() * k.f_v / p.z() + k.pp_y);
-        const Eigen::Vector2f center = renderer.CameraToRendered(pixel);
-        const float radius = options_.modeled_occlusion_radius * k.f_u *
-                             renderer.scale() / p.z();
-        const int stride =
-            std::max(1, static_cast<int>(2.0f * radius / kMaxOcclusionStrides));
-        float max_inverse_depth = 0.0f;
-        const int u0 = std::max(0, static_cast<int>(center.x() - radius));
-        const int u1 =
-            std::min(buffer.width - 1, static_cast<int>(center.x() + radius));
-        const int v0 = std::max(0, static_cast<int>(center.y() - radius));
-        const int v1 =
-            std::min(buffer.height - 1, static_cast<int>(center.y() + radius));
-        for (int y = v0; y <= v1; y += stride)
-          for (int x = u0; x <= u1; x += stride)
-            max_inverse_depth = std::max(
-                max_inverse_depth, buffer.inverse_depth[buffer.Index(x, y)]);
-        if (max_inverse_depth > 0.0f &&
-            1.0f / max_inverse_depth <
-                p.z() - options_.modeled_occlusion_threshold)
-          return false;
-      }
+    const Eigen::Vector3f p = renderer.world2camera_pose() * center_f_world;
+    if (!buffer.Empty() && p.z() > 0.0f) {
+      const Intrinsics &k = renderer.camera_intrinsics();
+      const Eigen::Vector2f center = renderer.CameraToRendered(Eigen::Vector2f(
+          p.x() * k.f_u / p.z() + k.pp_x, p.y() * k.f_v / p.z() + k.pp_y));
+      const internal::PixelWindow w = internal::MakeWindow(
+          center.x(), center.y(),
+          2.0f * options_.modeled_occlusion_radius * k.f_u * renderer.scale() /
+              p.z(),
+          internal::kMaxOcclusionStrides, buffer.width, buffer.height);
+      const float max_inverse_depth = internal::MaxInverseDepth(buffer, w);
+      if (max_inverse_depth > 0.0f &&
+          1.0f / max_inverse_depth <
+              p.z() - options_.modeled_occlusion_threshold)
+        return false;
     }
   }
   return true;

@@ -1,0 +1,94 @@
+// SPDX-License-Identifier: MIT
+// Pieces the modalities share (private): option checks, per-iteration
+// parameters and the sampled windows of M3T's occlusion tests.
+#ifndef KINETRACK_SRC_MODALITY_MODALITY_INTERNAL_H_
+#define KINETRACK_SRC_MODALITY_MODALITY_INTERNAL_H_
+
+#include <kinetrack/core/error.h>
+#include <kinetrack/render/raster.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <initializer_list>
+#include <opencv2/core/mat.hpp>
+#include <string>
+#include <utility>
+#include <vector>
+
+namespace kinetrack::internal {
+
+/// Samples per side of an occlusion window (M3T's kMaxNOcclusionStrides).
+constexpr int kMaxOcclusionStrides = 5;
+
+/// Throws Error(reason) naming `key` unless `condition` holds.
+inline void Require(bool condition, const char *key,
+                    const std::string &reason) {
+  if (!condition) throw Error(reason, {}, key);
+}
+
+/// Every value must be a finite distance >= 0 (occlusion radii and
+/// thresholds, in metres).
+inline void RequireDistances(
+    std::initializer_list<std::pair<float, const char *>> values) {
+  for (const auto &[value, key] : values)
+    Require(std::isfinite(value) && value >= 0.0f, key,
+            "must be a distance >= 0 in metres");
+}
+
+/// The parameter of correspondence iteration `iteration`: the last one for
+/// all iterations beyond the list (M3T's scales, standard_deviations, ...).
+template <typename T>
+T ValueForIteration(const std::vector<T> &values, int iteration) {
+  return values[std::min<size_t>(static_cast<size_t>(std::max(iteration, 0)),
+                                 values.size() - 1)];
+}
+
+/// A square window of about `diameter` pixels around (u, v), sampled with
+/// at most `max_strides` steps per side, clamped to a width x height image.
+struct PixelWindow {
+  int u_min, u_max, v_min, v_max, stride;
+};
+
+inline PixelWindow MakeWindow(float u, float v, float diameter, int max_strides,
+                              int width, int height) {
+  PixelWindow w;
+  w.stride = static_cast<int>(diameter / max_strides + 1.0f);
+  const int rounded = static_cast<int>(diameter / w.stride + 0.5f) * w.stride;
+  w.u_min = static_cast<int>(std::lround(u - 0.5f * rounded));
+  w.v_min = static_cast<int>(std::lround(v - 0.5f * rounded));
+  w.u_max = std::min(w.u_min + rounded, width - 1);
+  w.v_max = std::min(w.v_min + rounded, height - 1);
+  w.u_min = std::max(w.u_min, 0);
+  w.v_min = std::max(w.v_min, 0);
+  return w;
+}
+
+/// True if a sampled pixel of the uint16 depth image measures something
+/// (value > 0) nearer than `min_allowed` (in the image's units).
+inline bool AnyDepthBelow(const cv::Mat &depth_image, const PixelWindow &w,
+                          float min_allowed) {
+  if (depth_image.empty()) return false;  // nothing measured yet
+  for (int y = w.v_min; y <= w.v_max; y += w.stride) {
+    const uint16_t *row = depth_image.ptr<uint16_t>(y);
+    for (int x = w.u_min; x <= w.u_max; x += w.stride)
+      if (row[x] > 0 && row[x] < min_allowed) return true;
+  }
+  return false;
+}
+
+/// The nearest rendered surface among the sampled pixels, as inverse depth
+/// (0: nothing rendered there).
+inline float MaxInverseDepth(const VisibilityBuffer &buffer,
+                             const PixelWindow &w) {
+  float max_inverse_depth = 0.0f;
+  for (int y = w.v_min; y <= w.v_max; y += w.stride)
+    for (int x = w.u_min; x <= w.u_max; x += w.stride)
+      max_inverse_depth =
+          std::max(max_inverse_depth, buffer.inverse_depth[buffer.Index(x, y)]);
+  return max_inverse_depth;
+}
+
+}  // namespace kinetrack::internal
+
+#endif  // KINETRACK_SRC_MODALITY_MODALITY_INTERNAL_H_
