@@ -177,16 +177,19 @@ void ExpectAccurate(const std::map<std::string, Accuracy> &accuracy,
   }
 }
 
-Scene SingleBodyScene(const std::string &name) {
+// One body starting at the example's detector pose and turning about
+// `axis`, seen by one color camera.
+Scene SingleBodyScene(const std::string &name,
+                      const std::string &object = "kitchen_scale",
+                      const Eigen::Vector3f &axis = {0.3f, 1.0f, 0.2f}) {
   Scene scene;
-  scene.objects = {"kitchen_scale"};
-  scene.tracked = {"kitchen_scale"};
+  scene.objects = {object};
+  scene.tracked = {object};
   scene.cameras = {{"color"}};
   const Transform3fA start =
       ReadPose(kExamples / name / "detector.yaml", "link2world_pose");
-  scene.truth = [start](int frame) {
-    return std::vector<Transform3fA>{
-        Moving(start, frame, Eigen::Vector3f(0.3f, 1.0f, 0.2f))};
+  scene.truth = [start, axis](int frame) {
+    return std::vector<Transform3fA>{Moving(start, frame, axis)};
   };
   return scene;
 }
@@ -248,16 +251,9 @@ TEST(Examples, RegionDepthWithMeasuredOcclusions) {
 // Region + depth + texture on a textured body (the milk carton's printed
 // label), turning about two axes.
 TEST(Examples, RegionDepthTextureOnATexturedBody) {
-  Scene scene;
-  scene.objects = {"milk_carton"};
-  scene.tracked = {"milk_carton"};
+  Scene scene = SingleBodyScene("region_depth_texture", "milk_carton",
+                                Eigen::Vector3f(0.2f, 1.0f, 0.5f));
   scene.cameras = {{"color"}, {"depth", Transform3fA::Identity(), true}};
-  const Transform3fA start = ReadPose(
-      kExamples / "region_depth_texture" / "detector.yaml", "link2world_pose");
-  scene.truth = [start](int frame) {
-    return std::vector<Transform3fA>{
-        Moving(start, frame, Eigen::Vector3f(0.2f, 1.0f, 0.5f))};
-  };
   const fs::path dir = PrepareExample("region_depth_texture", scene);
   ExpectAccurate(TrackExample(dir, scene));
 }

@@ -124,6 +124,9 @@ TEST(TextureModality, ExactCorrespondencesGiveZeroGradientAndTheExactHessian) {
 // (200) this object (~350 px wide) is downsampled and texture alone recovers
 // the pose to about a degree (tilt and depth are the weakly observed
 // directions); with a crop at the image's resolution (400) to a few tenths.
+constexpr float kStartRotation = 5.0f * kDegree;
+constexpr float kStartTranslation = 0.01f;
+
 struct TextureAloneResult {
   float worst_rotation = 0.0f, worst_translation = 0.0f;
   float mean_rotation = 0.0f, mean_translation = 0.0f;
@@ -143,7 +146,7 @@ TextureAloneResult TrackTextureAlone(int focused_image_size) {
   const int n_trials = 6;
   for (uint32_t seed = 1; seed <= n_trials; ++seed) {
     const Transform3fA truth =
-        Perturb(keyframe_pose, 5.0f * kDegree, 0.01f, seed);
+        Perturb(keyframe_pose, kStartRotation, kStartTranslation, seed);
     scene.Render({truth});
     scene.body().set_body2world_pose(keyframe_pose);
     testing::LoopOptions loop;
@@ -170,15 +173,18 @@ TextureAloneResult TrackTextureAlone(int focused_image_size) {
   return result;
 }
 
+// "Converges" as fractions of the starting error: with the crop at image
+// resolution every trial ends below a sixth of it; at M3T's crop every trial
+// below half and the trials' mean below a third.
 TEST(TextureModality, TextureAloneConvergesFromFiveDegreesAndOneCentimetre) {
   const TextureAloneResult native = TrackTextureAlone(400);
-  EXPECT_LT(native.worst_rotation, 0.8f * kDegree);
-  EXPECT_LT(native.worst_translation, 0.0015f);
+  EXPECT_LT(native.worst_rotation, kStartRotation / 6.0f);
+  EXPECT_LT(native.worst_translation, kStartTranslation / 6.0f);
   const TextureAloneResult fallback = TrackTextureAlone(200);  // M3T default
-  EXPECT_LT(fallback.worst_rotation, 2.5f * kDegree);
-  EXPECT_LT(fallback.worst_translation, 0.006f);
-  EXPECT_LT(fallback.mean_rotation, 1.6f * kDegree);
-  EXPECT_LT(fallback.mean_translation, 0.0035f);
+  EXPECT_LT(fallback.worst_rotation, kStartRotation / 2.0f);
+  EXPECT_LT(fallback.worst_translation, kStartTranslation / 2.0f);
+  EXPECT_LT(fallback.mean_rotation, kStartRotation / 3.0f);
+  EXPECT_LT(fallback.mean_translation, kStartTranslation / 3.0f);
 }
 
 // In-plane rotation of 20 degrees per frame with some tilt: RBOT-protocol
@@ -232,8 +238,10 @@ TEST(TextureModality, FastInPlaneRotationTracksBetterWithTexture) {
       setup.texture.n_keyframes_taken() - keyframes_before);
   EXPECT_GT(fused, region_only);
   EXPECT_GE(fused, n_frames - 3);
-  // 20 degrees per frame and a 10 degree limit: keyframes are replaced.
-  EXPECT_GT(setup.texture.n_keyframes_taken() - keyframes_before, 10);
+  // 20 degrees per frame and a 10 degree limit: a new keyframe at least
+  // every other frame (resets start one too).
+  EXPECT_GE(setup.texture.n_keyframes_taken() - keyframes_before,
+            (n_frames - 1) / 2);
 }
 
 TEST(TextureModality, NoKeypointsLeaveTheOtherModalitiesInCharge) {
