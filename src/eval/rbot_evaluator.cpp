@@ -29,36 +29,45 @@ namespace fs = std::filesystem;
 
 namespace kinetrack {
 
+namespace {
+
+// Every evaluated combination: its name and which modalities it runs.
+struct ModalityCombination {
+  EvaluatedModalities modalities;
+  const char *name;
+  bool region, depth, texture;
+};
+constexpr ModalityCombination kCombinations[] = {
+    {EvaluatedModalities::kRegion, "region", true, false, false},
+    {EvaluatedModalities::kDepth, "depth", false, true, false},
+    {EvaluatedModalities::kRegionAndDepth, "region_depth", true, true, false},
+    {EvaluatedModalities::kTexture, "texture", false, false, true},
+    {EvaluatedModalities::kRegionAndTexture, "region_texture", true, false,
+     true},
+    {EvaluatedModalities::kRegionDepthAndTexture, "region_depth_texture", true,
+     true, true},
+};
+
+const ModalityCombination &Combination(EvaluatedModalities modalities) {
+  for (const ModalityCombination &c : kCombinations)
+    if (c.modalities == modalities) return c;
+  return kCombinations[0];  // unreachable: every enumerator is listed
+}
+
+}  // namespace
+
 const char *EvaluatedModalitiesName(EvaluatedModalities modalities) {
-  switch (modalities) {
-    case EvaluatedModalities::kRegion:
-      return "region";
-    case EvaluatedModalities::kDepth:
-      return "depth";
-    case EvaluatedModalities::kRegionAndDepth:
-      return "region_depth";
-    case EvaluatedModalities::kTexture:
-      return "texture";
-    case EvaluatedModalities::kRegionAndTexture:
-      return "region_texture";
-    case EvaluatedModalities::kRegionDepthAndTexture:
-      return "region_depth_texture";
-  }
-  return "?";
+  return Combination(modalities).name;
 }
 
 EvaluatedModalities ParseEvaluatedModalities(const std::string &name) {
-  if (name == "region") return EvaluatedModalities::kRegion;
-  if (name == "depth") return EvaluatedModalities::kDepth;
-  if (name == "region_depth" || name == "fused")
-    return EvaluatedModalities::kRegionAndDepth;
-  if (name == "texture") return EvaluatedModalities::kTexture;
-  if (name == "region_texture") return EvaluatedModalities::kRegionAndTexture;
-  if (name == "region_depth_texture")
-    return EvaluatedModalities::kRegionDepthAndTexture;
-  throw Error("unknown modalities '" + name +
-              "' (expected region, depth, region_depth, texture, "
-              "region_texture or region_depth_texture)");
+  if (name == "fused") return EvaluatedModalities::kRegionAndDepth;
+  std::string expected;
+  for (const ModalityCombination &c : kCombinations) {
+    if (name == c.name) return c.modalities;
+    expected += (expected.empty() ? "" : ", ") + std::string(c.name);
+  }
+  throw Error("unknown modalities '" + name + "' (expected " + expected + ")");
 }
 
 EvaluationOptions EvaluationOptions::Tuned(EvaluatedModalities modalities) {
@@ -123,18 +132,13 @@ double EvaluationResult::MeanMilliseconds() const {
 namespace {
 
 bool UsesRegion(const EvaluationOptions &o) {
-  return o.modalities != EvaluatedModalities::kDepth &&
-         o.modalities != EvaluatedModalities::kTexture;
+  return Combination(o.modalities).region;
 }
 bool UsesDepth(const EvaluationOptions &o) {
-  return o.modalities == EvaluatedModalities::kDepth ||
-         o.modalities == EvaluatedModalities::kRegionAndDepth ||
-         o.modalities == EvaluatedModalities::kRegionDepthAndTexture;
+  return Combination(o.modalities).depth;
 }
 bool UsesTexture(const EvaluationOptions &o) {
-  return o.modalities == EvaluatedModalities::kTexture ||
-         o.modalities == EvaluatedModalities::kRegionAndTexture ||
-         o.modalities == EvaluatedModalities::kRegionDepthAndTexture;
+  return Combination(o.modalities).texture;
 }
 bool TracksOccluder(const EvaluationOptions &o, const std::string &variant) {
   return o.model_occlusions && variant == kRbotOcclusionVariant;
