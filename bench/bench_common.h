@@ -2,27 +2,16 @@
 #ifndef KINETRACK_BENCH_BENCH_COMMON_H_
 #define KINETRACK_BENCH_BENCH_COMMON_H_
 
+#include <kinetrack/core/stopwatch.h>
 #include <kinetrack/core/types.h>
 
-#include <chrono>
 #include <filesystem>
 #include <string>
 #include <vector>
 
 namespace kinetrack::bench {
 
-class Stopwatch {
- public:
-  Stopwatch() : start_(std::chrono::steady_clock::now()) {}
-  double ms() const {
-    return std::chrono::duration<double, std::milli>(
-               std::chrono::steady_clock::now() - start_)
-        .count();
-  }
-
- private:
-  std::chrono::steady_clock::time_point start_;
-};
+using ::kinetrack::Stopwatch;
 
 double Median(std::vector<double> values);
 double Percentile(std::vector<double> values, double fraction);

@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: MIT
 #include <kinetrack/camera/external_camera.h>
 #include <kinetrack/core/error.h>
+#include <kinetrack/core/stopwatch.h>
 #include <kinetrack/eval/rbot_evaluator.h>
 #include <kinetrack/geometry/body.h>
 #include <kinetrack/io/binary_file.h>
@@ -12,7 +13,6 @@
 #include <kinetrack/render/renderer_geometry.h>
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <memory>
@@ -259,12 +259,10 @@ class SequenceTracker {
       const CycleTimings before = tracker_->last_report().timings;
       const TextureModality::Timings texture_before =
           main_.texture ? main_.texture->timings() : TextureModality::Timings{};
-      const auto start = std::chrono::steady_clock::now();
+      const Stopwatch step;
       tracker_->CalculateConsistentPoses();
       tracker_->ExecuteTrackingStep(frame);
-      const double ms = std::chrono::duration<double, std::milli>(
-                            std::chrono::steady_clock::now() - start)
-                            .count();
+      const double ms = step.ms();
       const CycleTimings &after = tracker_->last_report().timings;
       result.timings.rendering += after.rendering - before.rendering;
       result.timings.correspondences +=

@@ -3,10 +3,10 @@
 // to keypoints of the current image; Tukey-robust reprojection terms.
 #include <kinetrack/core/error.h>
 #include <kinetrack/core/lie.h>
+#include <kinetrack/core/stopwatch.h>
 #include <kinetrack/modality/texture_modality.h>
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <opencv2/features2d.hpp>
 #include <opencv2/imgproc.hpp>
@@ -24,12 +24,6 @@ namespace {
 constexpr int kRegionMargin = 10;  // pixels around the body's projection
 using internal::Require;
 using internal::ValueForIteration;
-
-double MillisecondsSince(std::chrono::steady_clock::time_point start) {
-  return std::chrono::duration<double, std::milli>(
-             std::chrono::steady_clock::now() - start)
-      .count();
-}
 
 const char *DescriptorName(int type) {
   switch (type) {
@@ -257,9 +251,9 @@ void TextureModality::TakeKeyframe() {
   UpdatePoseVariables();
   std::vector<cv::KeyPoint> keypoints;
   cv::Mat descriptors;
-  const auto start = std::chrono::steady_clock::now();
+  const Stopwatch detection;
   DetectInCurrentImage(&keypoints, &descriptors);
-  timings_.detection += MillisecondsSince(start);
+  timings_.detection += detection.ms();
   Keyframe keyframe;
   keyframe.body2camera_rotation = body2camera_pose_.linear();
   const Transform3fA camera2body = body2camera_pose_.inverse();
@@ -351,10 +345,10 @@ void TextureModality::CalculateCorrespondences(int /*iteration*/,
     matched_.clear();
     std::vector<cv::KeyPoint> &keypoints = keypoints_;
     cv::Mat &descriptors = descriptors_;
-    const auto start = std::chrono::steady_clock::now();
+    Stopwatch watch;
     DetectInCurrentImage(&keypoints, &descriptors);
-    const auto detected = std::chrono::steady_clock::now();
-    timings_.detection += MillisecondsSince(start);
+    timings_.detection += watch.ms();
+    watch.Restart();
     if (!keypoints.empty()) {
       for (const Keyframe &keyframe : keyframes_) {
         if (keyframe.descriptors.rows < 2) continue;
@@ -371,7 +365,7 @@ void TextureModality::CalculateCorrespondences(int /*iteration*/,
         }
       }
     }
-    timings_.matching += MillisecondsSince(detected);
+    timings_.matching += watch.ms();
   }
   valid_.clear();
   for (const Correspondence &c : matched_) {

@@ -2,6 +2,7 @@
 #include <kinetrack/core/error.h>
 #include <kinetrack/core/lie.h>
 #include <kinetrack/core/logging.h>
+#include <kinetrack/core/stopwatch.h>
 #include <kinetrack/core/text.h>
 #include <kinetrack/io/metafile.h>
 #include <kinetrack/modality/color_histograms.h>
@@ -14,13 +15,6 @@
 #include <thread>
 
 namespace kinetrack {
-namespace {
-using Clock = std::chrono::steady_clock;
-double Milliseconds(Clock::time_point since) {
-  return std::chrono::duration<double, std::milli>(Clock::now() - since)
-      .count();
-}
-}  // namespace
 
 const char *TrackingStateName(TrackingState state) {
   switch (state) {
@@ -319,15 +313,15 @@ void Tracker::ExecuteTrackingStep(int iteration) {
   for (int corr = 0; corr < options_.n_corr_iterations; ++corr) {
     const int corr_save_index = iteration * options_.n_corr_iterations + corr;
     for (Optimizer *optimizer : tracking) optimizer->CalculateConsistentPoses();
-    auto start = Clock::now();
+    Stopwatch start;
     StartRenderers(correspondence_renderers);
-    t.rendering += Milliseconds(start);
-    start = Clock::now();
+    t.rendering += start.ms();
+    start.Restart();
     for (Modality *m : modalities) m->CalculateCorrespondences(iteration, corr);
-    t.correspondences += Milliseconds(start);
+    t.correspondences += start.ms();
     for (Modality *m : modalities) m->VisualizeCorrespondences(corr_save_index);
     for (int update = 0; update < options_.n_update_iterations; ++update) {
-      start = Clock::now();
+      start.Restart();
       for (Modality *m : modalities)
         m->CalculateGradientAndHessian(iteration, corr, update);
       for (Optimizer *optimizer : tracking) {
@@ -337,20 +331,20 @@ void Tracker::ExecuteTrackingStep(int iteration) {
           report_.last_rejection = optimizer->name() + ": " + summary.reason;
         }
       }
-      t.optimization += Milliseconds(start);
+      t.optimization += start.ms();
       for (Modality *m : modalities)
         m->VisualizeOptimization(
             corr_save_index * options_.n_update_iterations + update);
     }
   }
-  auto start = Clock::now();
+  Stopwatch start;
   StartRenderers(results_renderers);
-  t.rendering += Milliseconds(start);
-  start = Clock::now();
+  t.rendering += start.ms();
+  start.Restart();
   for (ColorHistograms *h : shared) h->ClearMemory();
   for (Modality *m : modalities) m->CalculateResults(iteration);
   for (ColorHistograms *h : shared) h->UpdateHistograms();
-  t.results += Milliseconds(start);
+  t.results += start.ms();
   RecordMotion(tracking);
   for (Modality *m : modalities) m->VisualizeResults(iteration);
 }
@@ -378,32 +372,32 @@ CycleReport Tracker::RunCycle(int iteration) {
   report_ = CycleReport{};
   report_.iteration = iteration;
   CycleTimings &t = report_.timings;
-  const auto cycle_start = Clock::now();
-  auto start = Clock::now();
+  Stopwatch cycle_start;
+  Stopwatch start;
   report_.images_available = UpdateCameras();
-  t.cameras = Milliseconds(start);
+  t.cameras = start.ms();
   if (!report_.images_available) {
-    t.total = Milliseconds(cycle_start);
+    t.total = cycle_start.ms();
     return report_;
   }
-  start = Clock::now();
+  start.Restart();
   UpdateSubscribers(iteration);
-  t.subscribers = Milliseconds(start);
+  t.subscribers = start.ms();
   CalculateConsistentPoses();
-  start = Clock::now();
+  start.Restart();
   ExecuteDetectingStep(iteration);
-  t.detection = Milliseconds(start);
-  start = Clock::now();
+  t.detection = start.ms();
+  start.Restart();
   ExecuteStartingStep(iteration);
-  t.starting = Milliseconds(start);
+  t.starting = start.ms();
   ExecuteTrackingStep(iteration);
-  start = Clock::now();
+  start.Restart();
   UpdatePublishers(iteration);
-  t.publishers = Milliseconds(start);
-  start = Clock::now();
+  t.publishers = start.ms();
+  start.Restart();
   UpdateViewers(iteration);
-  t.viewers = Milliseconds(start);
-  t.total = Milliseconds(cycle_start);
+  t.viewers = start.ms();
+  t.total = cycle_start.ms();
   return report_;
 }
 
@@ -421,7 +415,7 @@ StopReason Tracker::RunTrackerProcess(
   }
   for (int iteration = 0; max_cycles < 0 || iteration < max_cycles;
        ++iteration) {
-    const auto cycle_start = Clock::now();
+    const auto cycle_start = std::chrono::steady_clock::now();
     const CycleReport report = RunCycle(iteration);
     if (!report.images_available) return StopReason::kEndOfSequence;
     if (quit_) return StopReason::kQuit;
