@@ -4,8 +4,9 @@
 // on synthetic RBOT-style sequences of real meshes, single thread, with the
 // per-phase breakdown. Sequences and models are cached in the output folder.
 //
-// usage: tracking_bench [objects_dir] [work_dir] [frames]
-//   (defaults: data/objects build/bench_tracking 200)
+// usage: tracking_bench [objects_dir] [work_dir] [frames] [setup]
+//   (defaults: data/objects build/bench_tracking 200, every setup; `setup`
+//   runs only the setups whose label starts with it, e.g. "region,")
 #include <kinetrack/eval/rbot_evaluator.h>
 #include <kinetrack/eval/synth.h>
 
@@ -21,6 +22,7 @@ int main(int argc, char **argv) {
   const fs::path objects_dir = argc > 1 ? argv[1] : "data/objects";
   const fs::path work_dir = argc > 2 ? argv[2] : "build/bench_tracking";
   const int frames = argc > 3 ? std::stoi(argv[3]) : 200;
+  const std::string only = argc > 4 ? argv[4] : "";
   try {
     // kitchen_scale: 2k triangles; teddy_bear: 27.5k; toy_train: 40k.
     const std::vector<std::string> objects = {"kitchen_scale", "teddy_bear",
@@ -69,6 +71,7 @@ int main(int argc, char **argv) {
                 "corresp", "optim", "results", "tx-detect", "tx-match");
     for (const std::string &object : objects) {
       for (const Setup &setup : setups) {
+        if (std::string(setup.label).rfind(only, 0) != 0) continue;
         EvaluationOptions options = EvaluationOptions::Tuned(setup.modalities);
         options.model_occlusions = setup.model_occlusions;
         options.silhouette_checking = setup.silhouette_checking;

@@ -144,7 +144,7 @@ bool DepthModality::IsUnoccludedModeled(float u, float v, float depth,
   const FocusedRenderer &renderer = *extras_.model_occlusions;
   const VisibilityBuffer &buffer = renderer.buffer();
   if (buffer.Empty()) return true;
-  float meter_to_pixel = depth_camera_->intrinsics().f_u * renderer.scale();
+  float meter_to_pixel = renderer.camera_intrinsics().f_u * renderer.scale();
   if (!options_.use_depth_scaling) meter_to_pixel /= depth;
   const Eigen::Vector2f center =
       renderer.CameraToRendered(Eigen::Vector2f(u, v));
@@ -218,6 +218,12 @@ void DepthModality::CalculateCorrespondences(int iteration,
   const bool model_visible =
       extras_.model_occlusions &&
       extras_.model_occlusions->IsBodyVisible(body().name());
+  // Renders are looked up where they drew the model point (see
+  // RenderedBodyProjector).
+  const internal::RenderedBodyProjector silhouette_projector(
+      silhouette ? extras_.silhouette_checking : nullptr, body());
+  const internal::RenderedBodyProjector model_projector(
+      model_visible ? extras_.model_occlusions : nullptr, body());
   for (int attempt = 0; attempt < 2; ++attempt) {
     const bool handle_occlusions =
         attempt == 0 &&
@@ -235,7 +241,11 @@ void DepthModality::CalculateCorrespondences(int iteration,
       const int iu = static_cast<int>(std::lround(u)),
                 iv = static_cast<int>(std::lround(v));
       if (iu < 0 || iv < 0 || iu >= k.width || iv >= k.height) continue;
-      if (silhouette && !IsOnSilhouette(u, v)) continue;
+      float rendered_u, rendered_v, rendered_depth;
+      if (silhouette_projector.Project(model_point.center_f_body, &rendered_u,
+                                       &rendered_v, &rendered_depth) &&
+          !IsOnSilhouette(rendered_u, rendered_v))
+        continue;
       const float scaling = options_.use_depth_scaling ? depth : 1.0f;
       if (handle_occlusions && options_.measure_occlusions &&
           !IsUnoccludedMeasured(
@@ -243,9 +253,11 @@ void DepthModality::CalculateCorrespondences(int iteration,
               depth_model_->DepthOffset(
                   view, i, options_.measured_depth_offset_radius * scaling)))
         continue;
-      if (handle_occlusions && model_visible &&
+      if (handle_occlusions &&
+          model_projector.Project(model_point.center_f_body, &rendered_u,
+                                  &rendered_v, &rendered_depth) &&
           !IsUnoccludedModeled(
-              u, v, depth,
+              rendered_u, rendered_v, rendered_depth,
               depth_model_->DepthOffset(
                   view, i, options_.modeled_depth_offset_radius * scaling)))
         continue;

@@ -6,6 +6,7 @@
 
 #include <kinetrack/core/error.h>
 #include <kinetrack/render/raster.h>
+#include <kinetrack/render/renderer.h>
 
 #include <algorithm>
 #include <cmath>
@@ -88,6 +89,50 @@ inline float MaxInverseDepth(const VisibilityBuffer &buffer,
           std::max(max_inverse_depth, buffer.inverse_depth[buffer.Index(x, y)]);
   return max_inverse_depth;
 }
+
+/// A body's points where the last render of a renderer drew them: the
+/// camera pixel and depth at the body's pose of that render. Renderers skip
+/// renders while their content only moves along with the tracked body, so
+/// modalities look up renders this way rather than at the current pose.
+class RenderedBodyProjector {
+ public:
+  /// Invalid (Project() false) without a renderer or if the body was not
+  /// rendered.
+  RenderedBodyProjector(const Renderer *renderer, const Body &body) {
+    const Transform3fA *pose =
+        renderer ? renderer->RenderedBody2CameraPose(body) : nullptr;
+    if (!pose) return;
+    body2camera_pose_ = *pose;
+    intrinsics_ = renderer->camera_intrinsics();
+    valid_ = true;
+  }
+  bool valid() const { return valid_; }
+  /// False if invalid or the point lies behind the camera.
+  bool Project(const Eigen::Vector3f &point_f_body, float *u, float *v,
+               float *depth) const {
+    if (!valid_) return false;
+    const Eigen::Vector3f p = body2camera_pose_ * point_f_body;
+    if (!(p.z() > 0.0f)) return false;
+    *u = p.x() * intrinsics_.f_u / p.z() + intrinsics_.pp_x;
+    *v = p.y() * intrinsics_.f_v / p.z() + intrinsics_.pp_y;
+    *depth = p.z();
+    return true;
+  }
+  /// The image direction of a body-frame direction (normalized; zero if it
+  /// points along the viewing axis).
+  Eigen::Vector2f ImageDirection(
+      const Eigen::Vector3f &direction_f_body) const {
+    const Eigen::Vector2f d =
+        (body2camera_pose_.linear() * direction_f_body).head<2>();
+    const float norm = d.norm();
+    return norm > 1e-6f ? Eigen::Vector2f(d / norm) : Eigen::Vector2f::Zero();
+  }
+
+ private:
+  Transform3fA body2camera_pose_ = Transform3fA::Identity();
+  Intrinsics intrinsics_;
+  bool valid_ = false;
+};
 
 }  // namespace kinetrack::internal
 

@@ -455,6 +455,12 @@ void RegionModality::CalculateCorrespondences(int iteration,
   const float measured_radius = options_.measured_depth_offset_radius;
   const float modeled_radius = options_.modeled_depth_offset_radius;
   const Eigen::Matrix3f rotation = body2camera_pose_.linear();
+  // Renders are looked up where they drew the contour point (see
+  // RenderedBodyProjector).
+  const internal::RenderedBodyProjector model_projector(
+      model_visible ? extras_.model_occlusions : nullptr, body());
+  const internal::RenderedBodyProjector region_projector(
+      region_visible ? extras_.region_checking : nullptr, body());
 
   for (int attempt = 0; attempt < 2; ++attempt) {
     const bool handle_occlusions =
@@ -484,17 +490,25 @@ void RegionModality::CalculateCorrespondences(int iteration,
       const int iu = static_cast<int>(std::lround(line.center_u));
       const int iv = static_cast<int>(std::lround(line.center_v));
       if (iu < 0 || iv < 0 || iu >= k.width || iv >= k.height) continue;
-      if (region_visible &&
-          !IsRegionSufficient(line.center_u, line.center_v, n.x(), n.y()))
-        continue;
+      float rendered_u, rendered_v, rendered_z;
+      if (region_projector.Project(point.center_f_body, &rendered_u,
+                                   &rendered_v, &rendered_z)) {
+        const Eigen::Vector2f rendered_n =
+            region_projector.ImageDirection(point.normal_f_body);
+        if (!IsRegionSufficient(rendered_u, rendered_v, rendered_n.x(),
+                                rendered_n.y()))
+          continue;
+      }
       if (handle_occlusions && extras_.measure_occlusions &&
           !IsLineUnoccludedMeasured(
               point.center_f_body,
               region_model_->DepthOffset(view, i, measured_radius)))
         continue;
-      if (handle_occlusions && model_visible &&
+      if (handle_occlusions &&
+          model_projector.Project(point.center_f_body, &rendered_u, &rendered_v,
+                                  &rendered_z) &&
           !IsLineUnoccludedModeled(
-              line.center_u, line.center_v, z,
+              rendered_u, rendered_v, rendered_z,
               region_model_->DepthOffset(view, i, modeled_radius)))
         continue;
       float segments_f[kMaxFunctionLength + kMaxDistributionLength];
@@ -621,6 +635,10 @@ void RegionModality::AddLinePixelColorsToHistograms(bool handle_occlusions) {
       extras_.region_checking &&
       extras_.region_checking->IsBodyVisible(body().name());
   const Eigen::Matrix3f rotation = body2camera_pose_.linear();
+  const internal::RenderedBodyProjector model_projector(
+      model_visible ? extras_.model_occlusions : nullptr, body());
+  const internal::RenderedBodyProjector region_projector(
+      region_visible ? extras_.region_checking : nullptr, body());
   for (int i = 0; i < n_lines; ++i) {
     const RegionModel::DataPoint &point = view.data_points[i];
     const Eigen::Vector3f center_f_camera =
@@ -632,9 +650,11 @@ void RegionModality::AddLinePixelColorsToHistograms(bool handle_occlusions) {
     const int iu = static_cast<int>(std::lround(u)),
               iv = static_cast<int>(std::lround(v));
     if (iu < 0 || iv < 0 || iu >= k.width || iv >= k.height) continue;
-    if (model_visible &&
+    float rendered_u, rendered_v, rendered_z;
+    if (model_projector.Project(point.center_f_body, &rendered_u, &rendered_v,
+                                &rendered_z) &&
         !IsLineUnoccludedModeled(
-            u, v, z,
+            rendered_u, rendered_v, rendered_z,
             region_model_->DepthOffset(view, i,
                                        options_.modeled_depth_offset_radius)))
       continue;
@@ -649,8 +669,13 @@ void RegionModality::AddLinePixelColorsToHistograms(bool handle_occlusions) {
     const Eigen::Vector2f n = normal.normalized();
     float length_f = options_.max_considered_line_length;
     float length_b = options_.max_considered_line_length;
-    if (region_visible)
-      DynamicRegionDistances(u, v, n.x(), n.y(), &length_f, &length_b);
+    if (region_projector.Project(point.center_f_body, &rendered_u, &rendered_v,
+                                 &rendered_z)) {
+      const Eigen::Vector2f rendered_n =
+          region_projector.ImageDirection(point.normal_f_body);
+      DynamicRegionDistances(rendered_u, rendered_v, rendered_n.x(),
+                             rendered_n.y(), &length_f, &length_b);
+    }
     const float pixels_per_meter = k.f_u / z;
     length_f = std::min(length_f, point.foreground_distance * pixels_per_meter -
                                       2.0f * options_.unconsidered_line_length);

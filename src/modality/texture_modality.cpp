@@ -313,22 +313,24 @@ bool TextureModality::IsUnoccluded(const Eigen::Vector3f &center_f_body) const {
     }
   }
   if (extras_.model_occlusions) {
+    // Looked up where the last render drew the point (see
+    // RenderedBodyProjector).
     const FocusedRenderer &renderer = *extras_.model_occlusions;
     const VisibilityBuffer &buffer = renderer.buffer();
-    const Eigen::Vector3f p = renderer.world2camera_pose() * center_f_world;
-    if (!buffer.Empty() && p.z() > 0.0f) {
-      const Intrinsics &k = renderer.camera_intrinsics();
-      const Eigen::Vector2f center = renderer.CameraToRendered(Eigen::Vector2f(
-          p.x() * k.f_u / p.z() + k.pp_x, p.y() * k.f_v / p.z() + k.pp_y));
+    const internal::RenderedBodyProjector projector(&renderer, body());
+    float u, v, depth;
+    if (!buffer.Empty() && projector.Project(center_f_body, &u, &v, &depth)) {
+      const Eigen::Vector2f center =
+          renderer.CameraToRendered(Eigen::Vector2f(u, v));
       const internal::PixelWindow w = internal::MakeWindow(
           center.x(), center.y(),
-          2.0f * options_.modeled_occlusion_radius * k.f_u * renderer.scale() /
-              p.z(),
+          2.0f * options_.modeled_occlusion_radius *
+              renderer.camera_intrinsics().f_u * renderer.scale() / depth,
           internal::kMaxOcclusionStrides, buffer.width, buffer.height);
       const float max_inverse_depth = internal::MaxInverseDepth(buffer, w);
       if (max_inverse_depth > 0.0f &&
           1.0f / max_inverse_depth <
-              p.z() - options_.modeled_occlusion_threshold)
+              depth - options_.modeled_occlusion_threshold)
         return false;
     }
   }

@@ -9,6 +9,27 @@
 
 namespace kinetrack {
 
+namespace {
+// Exact image-coordinate bounds of a sphere (centre a along the image axis,
+// depth z, radius r) under perspective: the extreme values come from the
+// planes through the camera's other axis that touch the sphere.
+void SphereBounds(float a, float z, float r, float f, float pp, float *low,
+                  float *high) {
+  const float distance = std::sqrt(a * a + z * z);
+  const float infinity = std::numeric_limits<float>::infinity();
+  if (distance <= r) {
+    *low = -infinity;
+    *high = infinity;
+    return;
+  }
+  const float center = std::atan2(a, z);
+  const float half = std::asin(r / distance);
+  const float lo = center - half, hi = center + half;
+  *low = lo <= -kPi / 2 ? -infinity : f * std::tan(lo) + pp;
+  *high = hi >= kPi / 2 ? infinity : f * std::tan(hi) + pp;
+}
+}  // namespace
+
 void RendererOptions::Validate() const {
   if (!(std::isfinite(z_min) && z_min > 0.0f))
     throw Error(
@@ -33,6 +54,11 @@ void FocusedRendererOptions::Validate() const {
   if (image_size < 8 || image_size > 8192)
     throw Error("must be in 8..8192 pixels, got " + std::to_string(image_size),
                 {}, "image_size");
+  if (!(std::isfinite(rerender_view_angle) && rerender_view_angle >= 0.0f &&
+        rerender_view_angle <= 90.0f))
+    throw Error(
+        "must be in 0..90 degrees, got " + std::to_string(rerender_view_angle),
+        {}, "rerender_view_angle");
 }
 
 namespace {
@@ -106,24 +132,80 @@ void Renderer::StartRendering(bool force) {
   last_render_invalid_ = false;
   rendered_bodies_ = geometry_->bodies();
   rendered_body2camera_poses_.resize(rendered_bodies_.size());
-  for (size_t i = 0; i < rendered_bodies_.size(); ++i)
+  rendered_anchor_ = -1;
+  const Body *anchor = RerenderAnchor();
+  for (size_t i = 0; i < rendered_bodies_.size(); ++i) {
     rendered_body2camera_poses_[i] =
         view_.world2camera_pose * rendered_bodies_[i]->body2world_pose();
+    if (rendered_bodies_[i] == anchor) rendered_anchor_ = static_cast<int>(i);
+  }
   rendered_intrinsics_ = view_.intrinsics;
 }
 
+const Transform3fA *Renderer::RenderedBody2CameraPose(const Body &body) const {
+  for (size_t i = 0; i < rendered_bodies_.size(); ++i)
+    if (rendered_bodies_[i] == &body) return &rendered_body2camera_poses_[i];
+  return nullptr;
+}
+
 // A bound on how far (in rendered pixels) any point of any body's bounding
-// sphere moved in the image since the last render.
+// sphere moved in the image since the last render. With an anchor, poses are
+// compared after carrying the scene back along with the anchor's motion
+// (what lookups by body point follow); what remains is the motion of the
+// other bodies relative to it, their parallax and the change of the view:
+// seen from the anchor, the camera centre moved by `camera_shift`, which
+// turns the view onto it and shifts a body at distance d from the anchor's
+// centre by at most about camera_shift d / z.
 bool Renderer::MovedSinceLastRender() const {
   if (last_render_invalid_ || geometry_->bodies() != rendered_bodies_)
     return true;
   const Intrinsics &k = rendered_intrinsics_;
   const float f = std::max(k.f_u, k.f_v);
+  Transform3fA follow = Transform3fA::Identity();  // current -> rendered frame
+  Eigen::Vector3f anchor_center = Eigen::Vector3f::Zero();
+  float camera_shift = 0.0f;
+  if (rendered_anchor_ >= 0) {
+    const Transform3fA &old_anchor =
+        rendered_body2camera_poses_[rendered_anchor_];
+    follow =
+        old_anchor * (view_.world2camera_pose *
+                      rendered_bodies_[rendered_anchor_]->body2world_pose())
+                         .inverse();
+    anchor_center = old_anchor.translation();
+    camera_shift = follow.translation().norm();
+    // The turn of the direction from the anchor to the camera, plus the
+    // change of perspective (relative shape change radius / distance times
+    // the relative change of distance) as an equivalent angle.
+    const Eigen::Vector3f to_old_camera = -anchor_center;
+    const Eigen::Vector3f to_camera = follow.translation() - anchor_center;
+    const float distance = to_old_camera.norm();
+    const float new_distance = to_camera.norm();
+    if (!(distance > 0.0f && new_distance > 0.0f)) return true;
+    const float turn = std::atan2(to_old_camera.cross(to_camera).norm(),
+                                  to_old_camera.dot(to_camera));
+    const float radius =
+        0.5f * rendered_bodies_[rendered_anchor_]->maximum_body_diameter();
+    const float perspective =
+        radius / distance * std::abs(new_distance - distance) / distance;
+    if (turn + perspective > RerenderViewAngle()) return true;
+  }
+  // Whether a sphere can reach into the rendered image.
+  auto may_be_seen = [&](const Eigen::Vector3f &center, float radius) {
+    if (center.z() - radius <= view_.z_min) return true;
+    float low_u, high_u, low_v, high_v;
+    SphereBounds(center.x(), center.z(), radius, k.f_u, k.pp_x, &low_u,
+                 &high_u);
+    SphereBounds(center.y(), center.z(), radius, k.f_v, k.pp_y, &low_v,
+                 &high_v);
+    return high_u >= -0.5f && low_u <= k.width - 0.5f && high_v >= -0.5f &&
+           low_v <= k.height - 0.5f;
+  };
   for (size_t i = 0; i < rendered_bodies_.size(); ++i) {
     const Body &body = *rendered_bodies_[i];
     const Transform3fA &old_pose = rendered_body2camera_poses_[i];
-    const Transform3fA new_pose =
+    const Transform3fA current_pose =
         view_.world2camera_pose * body.body2world_pose();
+    const Transform3fA new_pose = follow * current_pose;
     const Eigen::Vector3f center = old_pose.translation();
     const float radius = 0.5f * body.maximum_body_diameter();
     auto in_depth_range = [&](float z) {
@@ -131,8 +213,13 @@ bool Renderer::MovedSinceLastRender() const {
     };
     const float new_z = new_pose.translation().z();
     const bool was_in = in_depth_range(center.z());
-    if (was_in != in_depth_range(new_z)) return true;
+    if (was_in != in_depth_range(current_pose.translation().z()) ||
+        was_in != in_depth_range(new_z))
+      return true;
     if (!was_in) continue;  // not drawn before or now
+    if (!may_be_seen(center, radius) &&
+        !may_be_seen(new_pose.translation(), radius))
+      continue;  // outside the rendered image before and after
     const float z_near = std::min(center.z(), new_z) - radius;
     if (z_near < view_.z_min) return true;  // clipped by the near plane
     // Camera-frame motion D = new * old^-1.
@@ -145,7 +232,10 @@ bool Renderer::MovedSinceLastRender() const {
         (new_pose.translation() - center).norm() + angle * radius;
     // Projection u = f x / z moves by at most f / z (|dx| + |x / z| |dz|).
     const float lateral = (center.head<2>().norm() + radius) / z_near;
-    if (f * motion * (1.0f + lateral) / z_near > rerender_displacement_)
+    const float parallax =
+        camera_shift * (center - anchor_center).norm() / z_near;
+    if (f * (motion * (1.0f + lateral) + parallax) / z_near >
+        rerender_displacement_)
       return true;
   }
   return false;
@@ -330,7 +420,8 @@ FocusedRenderer::FocusedRenderer(
     : Renderer(std::move(name), geometry, &camera, camera.intrinsics(),
                camera.camera2world_pose(), (options.Validate(), options),
                output),
-      image_size_(options.image_size) {
+      image_size_(options.image_size),
+      rerender_view_angle_(options.rerender_view_angle * kPi / 180.0f) {
   for (const Body *body : referenced_bodies) AddReferencedBody(*body);
   view_.intrinsics = {1.0f, 1.0f, 0.0f, 0.0f, image_size_, image_size_};
 }
@@ -342,7 +433,8 @@ FocusedRenderer::FocusedRenderer(
     const FocusedRendererOptions &options, RenderOutput output)
     : Renderer(std::move(name), geometry, nullptr, intrinsics,
                camera2world_pose, (options.Validate(), options), output),
-      image_size_(options.image_size) {
+      image_size_(options.image_size),
+      rerender_view_angle_(options.rerender_view_angle * kPi / 180.0f) {
   for (const Body *body : referenced_bodies) AddReferencedBody(*body);
   view_.intrinsics = {1.0f, 1.0f, 0.0f, 0.0f, image_size_, image_size_};
 }
@@ -378,27 +470,6 @@ bool FocusedRenderer::IsBodyVisible(const std::string &body_name) const {
                      [&](const Body *b) { return b->name() == body_name; });
 }
 
-namespace {
-// Exact image-coordinate bounds of a sphere (centre a along the image axis,
-// depth z, radius r) under perspective: the extreme values come from the
-// planes through the camera's other axis that touch the sphere.
-void SphereBounds(float a, float z, float r, float f, float pp, float *low,
-                  float *high) {
-  const float distance = std::sqrt(a * a + z * z);
-  const float infinity = std::numeric_limits<float>::infinity();
-  if (distance <= r) {
-    *low = -infinity;
-    *high = infinity;
-    return;
-  }
-  const float center = std::atan2(a, z);
-  const float half = std::asin(r / distance);
-  const float lo = center - half, hi = center + half;
-  *low = lo <= -kPi / 2 ? -infinity : f * std::tan(lo) + pp;
-  *high = hi >= kPi / 2 ? infinity : f * std::tan(hi) + pp;
-}
-}  // namespace
-
 bool FocusedRenderer::PrepareView() {
   const Intrinsics &k = camera_intrinsics();
   const float image_low_u = -0.5f, image_high_u = k.width - 0.5f;
@@ -430,6 +501,8 @@ bool FocusedRenderer::PrepareView() {
     high_v = std::max(high_v, body_high_v);
   }
   if (visible_bodies_.empty()) return false;
+  crop_clipped_ = low_u < image_low_u || high_u > image_high_u ||
+                  low_v < image_low_v || high_v > image_high_v;
   // Only the part inside the camera image is useful.
   low_u = std::max(low_u, image_low_u);
   high_u = std::min(high_u, image_high_u);
@@ -447,6 +520,13 @@ bool FocusedRenderer::PrepareView() {
                       image_size_,
                       image_size_};
   return true;
+}
+
+const Body *FocusedRenderer::RerenderAnchor() const {
+  if (!(rerender_view_angle_ > 0.0f) || crop_clipped_ ||
+      visible_bodies_.empty())
+    return nullptr;
+  return visible_bodies_.front();
 }
 
 // ---------------------------------------------------------------------------

@@ -3,6 +3,7 @@
 #include <kinetrack/modality/region_modality.h>
 
 #include <Eigen/Eigenvalues>
+#include <algorithm>
 #include <cstdio>
 #include <opencv2/core.hpp>
 
@@ -99,6 +100,53 @@ TEST(RegionModality, LocalIterationsFollowTheDistribution) {
   EXPECT_GT(check, 100.0);
   EXPECT_TRUE(modality.gradient().allFinite());
   EXPECT_GT(modality.gradient().norm(), 0.0f);
+}
+
+// Region checking between renders: the renderer keeps its render while the
+// body only moves across the image (the view turns by about 2 degrees), and
+// the modality looks it up where it drew each contour point, so the lines it
+// keeps are those a fresh render keeps. Looked up at the current pose, the
+// kept render would lie about 30 pixels off and reject most lines.
+TEST(RegionModality, RegionCheckingFollowsTheBodyBetweenRenders) {
+  SyntheticScene scene({"milk_carton"});
+  const Transform3fA truth = MakePose(0.4f, 0.6f, 0.1f, 0.01f, -0.02f, 0.6f);
+  scene.Render({truth});
+  RegionModel model("model", scene.body(),
+                    testing::CachedModelOptions("milk_carton", "region"));
+  FocusedSilhouetteRendererOptions region_ids;
+  region_ids.id_type = 1;
+  FocusedSilhouetteRenderer renderer("regions", scene.geometry(),
+                                     scene.color_camera(), {&scene.body()},
+                                     region_ids);
+  RegionModality::Extras extras;
+  extras.region_checking = &renderer;
+  RegionModality modality("region", scene.body(), scene.color_camera(), model,
+                          {}, extras);
+  renderer.StartRendering(/*force=*/true);
+  modality.StartModality(0, 0);
+  Transform3fA moved = truth;
+  moved.translation().x() += 0.02f;
+  scene.body().set_body2world_pose(moved);
+  renderer.StartRendering();
+  ASSERT_EQ(renderer.n_skipped_renders(), 1);
+  modality.CalculateCorrespondences(1, 0);
+  std::vector<Eigen::Vector3f> kept;
+  for (const auto &line : modality.lines()) kept.push_back(line.center_f_body);
+  renderer.StartRendering(/*force=*/true);
+  modality.CalculateCorrespondences(1, 0);
+  int same = 0;
+  for (const auto &line : modality.lines())
+    same += std::count_if(kept.begin(), kept.end(), [&](const auto &c) {
+              return c.isApprox(line.center_f_body);
+            }) > 0;
+  const int fresh = modality.n_correspondences();
+  std::printf(
+      "lines kept with the kept render %zu, with a fresh one %d, "
+      "both %d\n",
+      kept.size(), fresh, same);
+  EXPECT_GT(fresh, 150);
+  EXPECT_GE(same, 0.97 * fresh);
+  EXPECT_LE(kept.size(), 1.03 * fresh);
 }
 
 struct ConvergenceCase {

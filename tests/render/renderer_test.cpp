@@ -375,6 +375,7 @@ TEST(CpuRenderer, SkipsRendersWhileNothingMovedMoreThanTheThreshold) {
   geometry.AddBody(*box);
   FocusedSilhouetteRendererOptions options;
   options.rerender_displacement = 0.5f;
+  options.rerender_view_angle = 0.0f;  // every motion counts
   FocusedSilhouetteRenderer renderer("s", geometry, kIntrinsics,
                                      Transform3fA::Identity(), {box.get()},
                                      options);
@@ -434,6 +435,116 @@ TEST(CpuRenderer, SkipsRendersWhileNothingMovedMoreThanTheThreshold) {
   EXPECT_EQ(always.n_renders(), 3);
   options.rerender_displacement = -1.0f;
   EXPECT_THROW(options.Validate(), Error);
+}
+
+// How many of the body pixels of a fresh render at the body's current pose
+// the last render of `stale` drew with the same id, looked up by body point
+// at the poses of that render (as the modalities do).
+double FractionSeenAlikeByBodyPoint(const FocusedSilhouetteRenderer &stale,
+                                    const Body &body,
+                                    const RendererGeometry &geometry) {
+  FullSilhouetteRenderer fresh("fresh", geometry, stale.camera_intrinsics(),
+                               stale.camera2world_pose(),
+                               SilhouetteRendererOptions{});
+  fresh.StartRendering();
+  const Transform3fA body2camera =
+      stale.world2camera_pose() * body.body2world_pose();
+  const Transform3fA *rendered = stale.RenderedBody2CameraPose(body);
+  if (!rendered) return 0.0;
+  const Intrinsics &k = stale.camera_intrinsics();
+  int n = 0, alike = 0;
+  for (int v = 0; v < k.height; ++v)
+    for (int u = 0; u < k.width; ++u) {
+      const Eigen::Vector2f pixel(u, v);
+      if (fresh.Id(pixel, IDType::kBody) != body.body_id()) continue;
+      const Eigen::Vector3f point_f_body =
+          body2camera.inverse() * fresh.PointVector(pixel);
+      const Eigen::Vector3f p = *rendered * point_f_body;
+      ++n;
+      alike += stale.Id(k.Project(p), IDType::kBody) == body.body_id();
+    }
+  return n > 0 ? static_cast<double>(alike) / n : 0.0;
+}
+
+TEST(CpuRenderer, FocusedRenderersFollowTheirBodyUntilTheViewTurns) {
+  const fs::path dir = testing::CreateTestDir();
+  testing::WriteBoxObj(dir / "box.obj", 0.1f, 0.06f, 0.08f);
+  auto box = MakeBody(dir / "box.obj", "box");
+  auto other = MakeBody(dir / "box.obj", "other");
+  const Transform3fA pose = Pose(0.3f, 0.5f, 0.1f, 0.02f, 0.01f, 0.5f);
+  box->set_body2world_pose(pose);
+  other->set_body2world_pose(Pose(0, 0, 0, 2.0f, 0, 0.5f));  // out of view
+  RendererGeometry geometry("g");
+  geometry.AddBody(*box);
+  geometry.AddBody(*other);
+  FocusedSilhouetteRendererOptions options;  // rerender_view_angle 5 deg
+  FocusedSilhouetteRenderer renderer("s", geometry, kIntrinsics,
+                                     Transform3fA::Identity(), {box.get()},
+                                     options);
+  renderer.StartRendering();
+  ASSERT_EQ(renderer.n_renders(), 1);
+
+  // 3 cm across the image and 5 cm nearer (about 36 pixels and 10% larger)
+  // plus 2 degrees: the view onto the box turned by about 4 degrees, so the
+  // render is kept, and body points still find the box where it was drawn.
+  Transform3fA moved = pose;
+  moved.translation() += Eigen::Vector3f(0.03f, 0.0f, -0.05f);
+  moved.linear() = ExpSO3(Eigen::Vector3f(0.0f, 0.0f, 0.035f)) * moved.linear();
+  box->set_body2world_pose(moved);
+  renderer.StartRendering();
+  EXPECT_EQ(renderer.n_renders(), 1);
+  ASSERT_NE(renderer.RenderedBody2CameraPose(*box), nullptr);
+  EXPECT_TRUE(renderer.RenderedBody2CameraPose(*box)->isApprox(pose));
+  const double followed =
+      FractionSeenAlikeByBodyPoint(renderer, *box, geometry);
+  // Turning the body 6 degrees out of the image plane turns the view.
+  moved.linear() = ExpSO3(Eigen::Vector3f(0.105f, 0.0f, 0.0f)) * moved.linear();
+  box->set_body2world_pose(moved);
+  renderer.StartRendering();
+  EXPECT_EQ(renderer.n_renders(), 2);
+  // A fresh render differs from the full-resolution one only by resampling
+  // at the contour; the followed one by at most half a percent more.
+  const double fresh = FractionSeenAlikeByBodyPoint(renderer, *box, geometry);
+  std::printf(
+      "body pixels seen alike: kept render after about 4 degrees of view "
+      "change %.4f, fresh render %.4f\n",
+      followed, fresh);
+  EXPECT_GT(fresh, 0.99);
+  EXPECT_GT(followed, fresh - 0.005);
+
+  // A body far outside the crop may move; one moving into it may not.
+  other->set_body2world_pose(Pose(0, 0, 0, 2.5f, 0, 0.5f));
+  renderer.StartRendering();
+  EXPECT_EQ(renderer.n_renders(), 2);
+  other->set_body2world_pose(
+      Transform3fA(moved * Pose(0, 0, 0, 0.0f, 0.0f, -0.15f)));
+  renderer.StartRendering();
+  EXPECT_EQ(renderer.n_renders(), 3);
+  // Turning with the box about the camera centre (about 12 pixels across
+  // the image, no parallax), it keeps its place in the render; 3 mm apart,
+  // not.
+  const Transform3fA step = Pose(0, 0.02f, 0, 0, 0, 0);
+  box->set_body2world_pose(step * box->body2world_pose());
+  other->set_body2world_pose(step * other->body2world_pose());
+  renderer.StartRendering();
+  EXPECT_EQ(renderer.n_renders(), 3);
+  other->set_body2world_pose(Pose(0, 0, 0, 0.003f, 0, 0) *
+                             other->body2world_pose());
+  renderer.StartRendering();
+  EXPECT_EQ(renderer.n_renders(), 4);
+
+  // A crop cut by the image border does not follow the body.
+  geometry.RemoveBody("other");
+  box->set_body2world_pose(Pose(0.3f, 0.5f, 0.1f, 0.26f, 0.0f, 0.5f));
+  renderer.StartRendering();
+  EXPECT_EQ(renderer.n_renders(), 5);
+  box->set_body2world_pose(Pose(0.3f, 0.5f, 0.1f, 0.255f, 0.0f, 0.5f));
+  renderer.StartRendering();
+  EXPECT_EQ(renderer.n_renders(), 6);
+
+  options.rerender_view_angle = 91.0f;
+  EXPECT_TRUE(ThrowsErrorContaining([&] { options.Validate(); },
+                                    {"rerender_view_angle", "0..90"}));
 }
 
 TEST(CpuRenderer, FollowsCameraPoseAndGeometryChanges) {

@@ -46,11 +46,22 @@ struct RendererOptions {
 
 struct FocusedRendererOptions : RendererOptions {
   int image_size = 200;  ///< side of the square focused image, pixels
+  /// kinetrack extension: while > 0, motion that carries the scene along
+  /// with the first referenced body does not count towards
+  /// rerender_displacement (modalities look renders up by body point at the
+  /// poses of the last render, see Renderer::RenderedBody2CameraPose, which
+  /// follows it exactly). What still counts: the other bodies' motion
+  /// relative to it, their parallax, and the view onto it, which may turn by
+  /// this many degrees (the direction to the camera, seen from the body)
+  /// before a render is due. 0: every motion counts, as for full renderers.
+  /// Not applied while the crop is cut by the image border.
+  float rerender_view_angle = 5.0f;
   void Validate() const;
   template <typename Visitor>
   void Visit(Visitor &v) {
     RendererOptions::Visit(v);
     v.Optional("image_size", &image_size);
+    v.Optional("rerender_view_angle", &rerender_view_angle);
   }
 };
 
@@ -66,8 +77,15 @@ class Renderer {
   /// Renders every body of the geometry at its current pose (reading the
   /// camera's current pose if the renderer follows a camera), unless no
   /// body moved by more than rerender_displacement pixels since the last
-  /// render; `force` always renders.
+  /// render (for focused renderers: relative to their focus, see
+  /// FocusedRendererOptions::rerender_view_angle); `force` always renders.
   void StartRendering(bool force = false);
+
+  /// The body's pose in the renderer's camera frame at the last render, or
+  /// nullptr if the body was not part of it. Projecting a body point with
+  /// this pose and camera_intrinsics() gives the camera pixel at which the
+  /// last render drew it, whether or not later renders were skipped.
+  const Transform3fA *RenderedBody2CameraPose(const Body &body) const;
 
   const std::string &name() const { return name_; }
   const RendererGeometry &renderer_geometry() const { return *geometry_; }
@@ -133,6 +151,12 @@ class Renderer {
   /// buffer is cleared, e.g. when no focused body is visible).
   virtual bool PrepareView() = 0;
   virtual void AfterRender() {}
+  /// The body that skipped renders move along with (see
+  /// FocusedRendererOptions::rerender_view_angle), decided after
+  /// PrepareView(); nullptr: displacements count in the camera frame.
+  virtual const Body *RerenderAnchor() const { return nullptr; }
+  /// Radians the view onto the anchor may turn before a render is due.
+  virtual float RerenderViewAngle() const { return 0.0f; }
   /// The next StartRendering() renders even if nothing moved (for changes
   /// the motion test cannot see, such as a focused renderer's bodies).
   void InvalidateLastRender() { last_render_invalid_ = true; }
@@ -160,6 +184,7 @@ class Renderer {
   bool last_render_invalid_ = false;
   std::vector<const Body *> rendered_bodies_;
   std::vector<Transform3fA> rendered_body2camera_poses_;
+  int rendered_anchor_ = -1;  // index into rendered_bodies_, or -1
   Intrinsics rendered_intrinsics_;
 };
 
@@ -223,12 +248,16 @@ class FocusedRenderer : public Renderer {
 
  protected:
   bool PrepareView() override;
+  const Body *RerenderAnchor() const override;
+  float RerenderViewAngle() const override { return rerender_view_angle_; }
 
  private:
   static constexpr float kSafetyMargin = 1.05f;
   std::vector<const Body *> referenced_bodies_;
   std::vector<const Body *> visible_bodies_;
   int image_size_;
+  float rerender_view_angle_;  // radians
+  bool crop_clipped_ = false;  // the last crop was cut by the image border
   float corner_u_ = 0.0f, corner_v_ = 0.0f, scale_ = 1.0f;
 };
 
