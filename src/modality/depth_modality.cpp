@@ -20,6 +20,7 @@ namespace {
 using internal::kMaxOcclusionStrides;
 using internal::MakeWindow;
 using internal::Require;
+using internal::RoundToInt;
 using internal::ValueForIteration;
 using Window = internal::PixelWindow;
 
@@ -238,8 +239,7 @@ void DepthModality::CalculateCorrespondences(int iteration,
       if (!(depth > 0.0f)) continue;
       const float u = center.x() * k.f_u / depth + k.pp_x;
       const float v = center.y() * k.f_v / depth + k.pp_y;
-      const int iu = static_cast<int>(std::lround(u)),
-                iv = static_cast<int>(std::lround(v));
+      const int iu = RoundToInt(u), iv = RoundToInt(v);
       if (iu < 0 || iv < 0 || iu >= k.width || iv >= k.height) continue;
       float rendered_u, rendered_v, rendered_depth;
       if (silhouette_projector.Project(model_point.center_f_body, &rendered_u,

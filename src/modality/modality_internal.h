@@ -19,6 +19,14 @@
 
 namespace kinetrack::internal {
 
+/// The nearest integer (halves round up), as std::lround but without its
+/// library call, which showed in profiles of the per-pixel loops.
+inline int RoundToInt(float x) {
+  const float y = x + 0.5f;
+  const int i = static_cast<int>(y);
+  return i - (y < static_cast<float>(i) ? 1 : 0);
+}
+
 /// Samples per side of an occlusion window (M3T's kMaxNOcclusionStrides).
 constexpr int kMaxOcclusionStrides = 5;
 
@@ -56,8 +64,8 @@ inline PixelWindow MakeWindow(float u, float v, float diameter, int max_strides,
   PixelWindow w;
   w.stride = static_cast<int>(diameter / max_strides + 1.0f);
   const int rounded = static_cast<int>(diameter / w.stride + 0.5f) * w.stride;
-  w.u_min = static_cast<int>(std::lround(u - 0.5f * rounded));
-  w.v_min = static_cast<int>(std::lround(v - 0.5f * rounded));
+  w.u_min = RoundToInt(u - 0.5f * rounded);
+  w.v_min = RoundToInt(v - 0.5f * rounded);
   w.u_max = std::min(w.u_min + rounded, width - 1);
   w.v_max = std::min(w.v_min + rounded, height - 1);
   w.u_min = std::max(w.u_min, 0);

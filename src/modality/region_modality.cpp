@@ -23,6 +23,7 @@ namespace {
 using internal::kMaxOcclusionStrides;
 using internal::MakeWindow;
 using internal::Require;
+using internal::RoundToInt;
 using internal::ValueForIteration;
 
 constexpr int kRegionStrides = 5;  // samples per side for region checking
@@ -262,8 +263,7 @@ bool RegionModality::IsRegionSufficient(float u, float v, float normal_u,
       renderer.CameraToRendered(Eigen::Vector2f(u, v));
   const int size = image.cols;
   auto id_at = [&](float x, float y, bool *inside) -> uint8_t {
-    const int xi = static_cast<int>(std::lround(x)),
-              yi = static_cast<int>(std::lround(y));
+    const int xi = RoundToInt(x), yi = RoundToInt(y);
     *inside = xi >= 0 && yi >= 0 && xi < size && yi < size;
     return *inside ? image.at<uint8_t>(yi, xi) : 0;
   };
@@ -306,10 +306,8 @@ void RegionModality::DynamicRegionDistances(float u, float v, float normal_u,
   auto id_at = [&](float d, float sign, bool *inside) -> uint8_t {
     const float focused =
         (options_.unconsidered_line_length + d) * renderer.scale();
-    const int x =
-        static_cast<int>(std::lround(center.x() + sign * focused * normal_u));
-    const int y =
-        static_cast<int>(std::lround(center.y() + sign * focused * normal_v));
+    const int x = RoundToInt(center.x() + sign * focused * normal_u);
+    const int y = RoundToInt(center.y() + sign * focused * normal_v);
     *inside = x >= 0 && y >= 0 && x < size && y < size;
     return *inside ? image.at<uint8_t>(y, x) : 0;
   };
@@ -345,7 +343,7 @@ bool RegionModality::SampleSegments(Line *line, float *segments_f,
   const float minor = u_major ? line->normal_v : line->normal_u;
   const float center_major = u_major ? line->center_u : line->center_v;
   const float center_minor = u_major ? line->center_v : line->center_u;
-  const int start = static_cast<int>(std::lround(center_major - half));
+  const int start = RoundToInt(center_major - half);
   const int end = start + length - 1;
   const float slope = minor / major;
   const float minor_start = center_minor + slope * (start - center_major);
@@ -353,27 +351,32 @@ bool RegionModality::SampleSegments(Line *line, float *segments_f,
   const int major_limit = u_major ? width : height,
             minor_limit = u_major ? height : width;
   if (start < 0 || end >= major_limit) return false;
-  const int minor_low =
-      static_cast<int>(std::lround(std::min(minor_start, minor_end)));
-  const int minor_high =
-      static_cast<int>(std::lround(std::max(minor_start, minor_end)));
+  const int minor_low = RoundToInt(std::min(minor_start, minor_end));
+  const int minor_high = RoundToInt(std::max(minor_start, minor_end));
   if (minor_low < 0 || minor_high >= minor_limit) return false;
 
   const int n_segments = line_length_in_segments_;
-  std::fill(segments_f, segments_f + n_segments, 1.0f);
-  std::fill(segments_b, segments_b + n_segments, 1.0f);
-  const bool forward = major > 0.0f;  // pixel order runs outwards
-  for (int i = 0; i < length; ++i) {
-    const int a = start + i;
-    const int b = static_cast<int>(std::lround(minor_start + slope * i));
-    const cv::Vec3b &color =
-        u_major ? image.at<cv::Vec3b>(b, a) : image.at<cv::Vec3b>(a, b);
-    float posterior_f, posterior_b;
-    histograms_->GetPosteriors(color, &posterior_f, &posterior_b);
-    const int position = forward ? i : length - 1 - i;
-    const int segment = position / scale_;
-    segments_f[segment] *= posterior_f;
-    segments_b[segment] *= posterior_b;
+  // Pixels in outward order: i runs from the inside, along the major axis
+  // forwards or backwards; scale_ consecutive pixels form a segment.
+  const bool forward = major > 0.0f;
+  const int first = forward ? 0 : length - 1, step = forward ? 1 : -1;
+  const uchar *data = image.data;
+  const size_t row_step = image.step[0];
+  for (int s = 0, i = first; s < n_segments; ++s) {
+    float product_f = 1.0f, product_b = 1.0f;
+    for (int j = 0; j < scale_; ++j, i += step) {
+      const int a = start + i;
+      const int b = RoundToInt(minor_start + slope * i);
+      const uchar *pixel =
+          u_major ? data + b * row_step + 3 * a : data + a * row_step + 3 * b;
+      float posterior_f, posterior_b;
+      histograms_->GetPosteriors(*reinterpret_cast<const cv::Vec3b *>(pixel),
+                                 &posterior_f, &posterior_b);
+      product_f *= posterior_f;
+      product_b *= posterior_b;
+    }
+    segments_f[s] = product_f;
+    segments_b[s] = product_b;
   }
   if (scale_ > 1) {
     for (int s = 0; s < n_segments; ++s) {
@@ -487,8 +490,8 @@ void RegionModality::CalculateCorrespondences(int iteration,
           std::min(point.background_distance, point.foreground_distance) *
           k.f_u / (z * scale_);
       if (continuous < options_.min_continuous_distance) continue;
-      const int iu = static_cast<int>(std::lround(line.center_u));
-      const int iv = static_cast<int>(std::lround(line.center_v));
+      const int iu = RoundToInt(line.center_u);
+      const int iv = RoundToInt(line.center_v);
       if (iu < 0 || iv < 0 || iu >= k.width || iv >= k.height) continue;
       float rendered_u, rendered_v, rendered_z;
       if (region_projector.Project(point.center_f_body, &rendered_u,
@@ -647,8 +650,7 @@ void RegionModality::AddLinePixelColorsToHistograms(bool handle_occlusions) {
     if (!(z > 0.0f)) continue;
     const float u = center_f_camera.x() * k.f_u / z + k.pp_x;
     const float v = center_f_camera.y() * k.f_v / z + k.pp_y;
-    const int iu = static_cast<int>(std::lround(u)),
-              iv = static_cast<int>(std::lround(v));
+    const int iu = RoundToInt(u), iv = RoundToInt(v);
     if (iu < 0 || iv < 0 || iu >= k.width || iv >= k.height) continue;
     float rendered_u, rendered_v, rendered_z;
     if (model_projector.Project(point.center_f_body, &rendered_u, &rendered_v,
@@ -689,16 +691,14 @@ void RegionModality::AddLinePixelColorsToHistograms(bool handle_occlusions) {
     float pu = u - n.x() * options_.unconsidered_line_length;
     float pv = v - n.y() * options_.unconsidered_line_length;
     for (int s = 0; s < steps_f; ++s, pu -= step_u, pv -= step_v) {
-      const int x = static_cast<int>(std::lround(pu)),
-                y = static_cast<int>(std::lround(pv));
+      const int x = RoundToInt(pu), y = RoundToInt(pv);
       if (x < 0 || y < 0 || x >= k.width || y >= k.height) break;
       histograms_->AddForegroundColor(image.at<cv::Vec3b>(y, x));
     }
     pu = u + n.x() * options_.unconsidered_line_length;
     pv = v + n.y() * options_.unconsidered_line_length;
     for (int s = 0; s < steps_b; ++s, pu += step_u, pv += step_v) {
-      const int x = static_cast<int>(std::lround(pu)),
-                y = static_cast<int>(std::lround(pv));
+      const int x = RoundToInt(pu), y = RoundToInt(pv);
       if (x < 0 || y < 0 || x >= k.width || y >= k.height) break;
       histograms_->AddBackgroundColor(image.at<cv::Vec3b>(y, x));
     }
