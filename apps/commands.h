@@ -42,6 +42,7 @@ struct EvalArguments {
   std::string modalities = "region";
   bool model_occlusions = false;
   bool no_measure_occlusions = false;
+  bool no_region_checking = false;
   bool silhouette_checking = false;
   int threads = 1;
   int frames = -1;

@@ -50,6 +50,9 @@ void WriteDemoConfig(const fs::path &config, const std::string &object,
                       "%YAML:1.2\n"
                       "model_path: \"../models/" +
                           object + "_depth_model.bin\"\n");
+  WriteFileAtomically(config / "region_silhouette_renderer.yaml",
+                      "%YAML:1.2\n"
+                      "id_type: 1  # region ids, for region checking\n");
   WriteFileAtomically(config / "overlay_viewer.yaml",
                       "%YAML:1.2\n"
                       "display_images: 0\n"
@@ -90,6 +93,15 @@ void WriteDemoConfig(const fs::path &config, const std::string &object,
           object +
           "]\n"
           "\n"
+          "FocusedSilhouetteRenderer:\n"
+          "  - name: region_silhouette_renderer\n"
+          "    metafile_path: \"region_silhouette_renderer.yaml\"\n"
+          "    renderer_geometry: renderer_geometry\n"
+          "    camera: color_camera\n"
+          "    referenced_bodies: [" +
+          object +
+          "]\n"
+          "\n"
           "RegionModel:\n"
           "  - name: region_model\n"
           "    metafile_path: \"region_model.yaml\"\n"
@@ -112,6 +124,8 @@ void WriteDemoConfig(const fs::path &config, const std::string &object,
           "    color_camera: color_camera\n"
           "    region_model: region_model\n"
           "    measure_occlusions: {depth_camera: depth_camera}\n"
+          "    use_region_checking:\n"
+          "      {focused_silhouette_renderer: region_silhouette_renderer}\n"
           "\n"
           "DepthModality:\n"
           "  - name: depth_modality\n"

@@ -47,6 +47,7 @@ EvaluationOptions MakeEvaluationOptions(const EvalArguments &arguments,
       EvaluationOptions::Tuned(ParseEvaluatedModalities(arguments.modalities));
   options.model_occlusions = arguments.model_occlusions;
   options.measure_occlusions = !arguments.no_measure_occlusions;
+  options.region_checking = !arguments.no_region_checking;
   options.silhouette_checking = arguments.silhouette_checking;
   options.n_threads = arguments.threads;
   options.max_frames = arguments.frames;
@@ -60,8 +61,8 @@ EvaluationOptions MakeEvaluationOptions(const EvalArguments &arguments,
     options.region = ReadOptionsFromMetafile<RegionModalityOptions>(
         arguments.region_options);
   if (!arguments.depth_options.empty())
-    options.depth = ReadOptionsFromMetafile<DepthModalityOptions>(
-        arguments.depth_options);
+    options.depth =
+        ReadOptionsFromMetafile<DepthModalityOptions>(arguments.depth_options);
   if (!arguments.texture_options.empty())
     options.texture = ReadOptionsFromMetafile<TextureModalityOptions>(
         arguments.texture_options);

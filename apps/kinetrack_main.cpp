@@ -127,9 +127,11 @@ int main(int argc, char **argv) {
                    "DepthModality metafile (M3T keys) to evaluate");
   eval->add_option("--texture-options", eval_arguments.texture_options,
                    "TextureModality metafile (M3T keys) to evaluate");
+  eval->add_flag("--no-region-checking", eval_arguments.no_region_checking,
+                 "do not validate region lines against a rendered region "
+                 "silhouette (on by default)");
   eval->add_flag("--silhouette-checking", eval_arguments.silhouette_checking,
-                 "validate region lines and depth points against a rendered "
-                 "silhouette");
+                 "validate depth points against a rendered body silhouette");
   eval->add_flag("--no-measure-occlusions",
                  eval_arguments.no_measure_occlusions,
                  "do not use depth images to detect occlusions");

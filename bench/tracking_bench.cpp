@@ -44,29 +44,29 @@ int main(int argc, char **argv) {
       EvaluatedModalities modalities;
       std::string variant;
       bool model_occlusions;
-      bool silhouette_checking;
+      bool region_checking;      // region lines against a region silhouette
+      bool silhouette_checking;  // depth points against a body silhouette
     };
+    using M = EvaluatedModalities;
     const std::vector<Setup> setups = {
-        {"region", EvaluatedModalities::kRegion, "b_dynamiclight", false,
+        {"region, no checking", M::kRegion, "b_dynamiclight", false, false,
          false},
-        {"region, silhouette checking", EvaluatedModalities::kRegion,
-         "b_dynamiclight", false, true},
-        {"depth", EvaluatedModalities::kDepth, "b_dynamiclight", false, false},
-        {"region+depth", EvaluatedModalities::kRegionAndDepth, "b_dynamiclight",
-         false, false},
-        {"region+depth, silhouette checking",
-         EvaluatedModalities::kRegionAndDepth, "b_dynamiclight", false, true},
-        {"region+depth, occluder modelled",
-         EvaluatedModalities::kRegionAndDepth, "d_occlusion", true, false},
-        {"texture (ORB)", EvaluatedModalities::kTexture, "b_dynamiclight",
-         false, false},
-        {"region+texture (ORB)", EvaluatedModalities::kRegionAndTexture,
-         "b_dynamiclight", false, false},
-        {"region+depth+texture (ORB)",
-         EvaluatedModalities::kRegionDepthAndTexture, "b_dynamiclight", false,
+        {"region (region checking)", M::kRegion, "b_dynamiclight", false, true,
          false},
+        {"depth", M::kDepth, "b_dynamiclight", false, false, false},
+        {"region+depth (region checking)", M::kRegionAndDepth, "b_dynamiclight",
+         false, true, false},
+        {"region+depth, + silhouette checking", M::kRegionAndDepth,
+         "b_dynamiclight", false, true, true},
+        {"region+depth, occluder modelled", M::kRegionAndDepth, "d_occlusion",
+         true, true, false},
+        {"texture (ORB)", M::kTexture, "b_dynamiclight", false, false, false},
+        {"region+texture (ORB)", M::kRegionAndTexture, "b_dynamiclight", false,
+         true, false},
+        {"region+depth+texture (ORB)", M::kRegionDepthAndTexture,
+         "b_dynamiclight", false, true, false},
     };
-    std::printf("\n%-14s %-34s %8s %8s %8s | %8s %8s %8s %8s | %8s %8s\n",
+    std::printf("\n%-14s %-36s %8s %8s %8s | %8s %8s %8s %8s | %8s %8s\n",
                 "object", "setup", "median", "p90", "success", "render",
                 "corresp", "optim", "results", "tx-detect", "tx-match");
     for (const std::string &object : objects) {
@@ -74,6 +74,7 @@ int main(int argc, char **argv) {
         if (std::string(setup.label).rfind(only, 0) != 0) continue;
         EvaluationOptions options = EvaluationOptions::Tuned(setup.modalities);
         options.model_occlusions = setup.model_occlusions;
+        options.region_checking = setup.region_checking;
         options.silhouette_checking = setup.silhouette_checking;
         options.model_directory = work_dir / "models";
         options.n_threads = 1;
@@ -85,7 +86,7 @@ int main(int argc, char **argv) {
         std::sort(ms.begin(), ms.end());
         const double n = std::max<size_t>(1, s.frames.size());
         std::printf(
-            "%-14s %-34s %6.3f ms %6.3f ms %7.1f%% | %8.3f %8.3f %8.3f %8.3f "
+            "%-14s %-36s %6.3f ms %6.3f ms %7.1f%% | %8.3f %8.3f %8.3f %8.3f "
             "| %8.3f %8.3f\n",
             object.c_str(), setup.label, s.median_milliseconds(),
             ms[static_cast<size_t>(0.9 * (ms.size() - 1))],

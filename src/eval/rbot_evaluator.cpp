@@ -310,7 +310,7 @@ class SequenceTracker {
       if (depth_camera_ && options_.measure_occlusions)
         extras.measure_occlusions = depth_camera_.get();
       extras.model_occlusions = tracked->color_occlusion_renderer.get();
-      if (options_.silhouette_checking) {
+      if (options_.region_checking) {
         FocusedSilhouetteRendererOptions silhouette;
         silhouette.id_type = 1;  // region ids
         tracked->region_silhouette_renderer =

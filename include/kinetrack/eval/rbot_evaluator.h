@@ -47,8 +47,13 @@ struct EvaluationOptions {
   /// With depth images, region lines whose depth shows something in front of
   /// the body are not used (M3T's measure_occlusions).
   bool measure_occlusions = true;
-  /// Validate region lines (region checking) and depth points (silhouette
-  /// checking) against a silhouette rendered at the current estimate.
+  /// Validate region lines against a region-id silhouette rendered close to
+  /// the current estimate (M3T's use_region_checking). On by default: on the
+  /// dev sets +0.6% success (+1.2% at 1.8x speed) for about 0.15 ms per
+  /// frame (docs/eval.md).
+  bool region_checking = true;
+  /// Validate depth points against a body-id silhouette (M3T's
+  /// use_silhouette_checking); off by default (+0.1% for 0.2 ms).
   bool silhouette_checking = false;
   TrackerOptions tracker;
   RegionModalityOptions region;
