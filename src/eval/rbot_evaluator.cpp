@@ -296,29 +296,50 @@ class SequenceTracker {
   }
 
  private:
+  // The renderers reference every body of the scene, so with the occluder
+  // tracked too both bodies' renderers would draw the same crop: the
+  // occluder's modalities use the main body's (the tracker renders each
+  // renderer once per correspondence iteration for both).
+  template <typename R, typename... Args>
+  R *SharedOrNewRenderer(std::unique_ptr<R> TrackedBody::*member,
+                         TrackedBody *tracked, Args &&...args) {
+    if (tracked != &main_ && main_.*member) return (main_.*member).get();
+    tracked->*member = std::make_unique<R>(std::forward<Args>(args)...);
+    return (tracked->*member).get();
+  }
+
   void SetUpModalities(TrackedBody *tracked) {
     std::vector<const Body *> all_bodies = geometry_->bodies();
     std::vector<Modality *> modalities;
     const bool model = occluder_ != nullptr;
-    if (model && (UsesRegion(options_) || UsesTexture(options_)))
-      tracked->color_occlusion_renderer =
-          std::make_unique<FocusedBasicDepthRenderer>(
-              tracked->body->name() + "_color_occlusions", *geometry_,
-              *color_camera_, all_bodies);
+    const std::string &name = tracked->body->name();
+    FocusedSilhouetteRenderer *region_silhouette = nullptr;
+    if (UsesRegion(options_) && options_.region_checking) {
+      FocusedSilhouetteRendererOptions silhouette;
+      silhouette.id_type = 1;  // region ids
+      region_silhouette =
+          SharedOrNewRenderer(&TrackedBody::region_silhouette_renderer, tracked,
+                              name + "_region_silhouette", *geometry_,
+                              *color_camera_, all_bodies, silhouette);
+    }
+    // Modelled occlusions in the color camera: the region silhouette's
+    // depth where there is one (one render for both), else a depth render.
+    FocusedRenderer *color_occlusions = nullptr;
+    if (model && (UsesRegion(options_) || UsesTexture(options_))) {
+      if (region_silhouette)
+        color_occlusions = region_silhouette;
+      else
+        color_occlusions = SharedOrNewRenderer(
+            &TrackedBody::color_occlusion_renderer, tracked,
+            name + "_color_occlusions", *geometry_, *color_camera_, all_bodies,
+            FocusedRendererOptions{});
+    }
     if (UsesRegion(options_)) {
       RegionModalityExtras extras;
       if (depth_camera_ && options_.measure_occlusions)
         extras.measure_occlusions = depth_camera_.get();
-      extras.model_occlusions = tracked->color_occlusion_renderer.get();
-      if (options_.region_checking) {
-        FocusedSilhouetteRendererOptions silhouette;
-        silhouette.id_type = 1;  // region ids
-        tracked->region_silhouette_renderer =
-            std::make_unique<FocusedSilhouetteRenderer>(
-                tracked->body->name() + "_region_silhouette", *geometry_,
-                *color_camera_, all_bodies, silhouette);
-        extras.region_checking = tracked->region_silhouette_renderer.get();
-      }
+      extras.model_occlusions = color_occlusions;
+      extras.region_checking = region_silhouette;
       tracked->region = std::make_unique<RegionModality>(
           tracked->body->name() + "_region", *tracked->body, *color_camera_,
           *tracked->region_model, options_.region, extras);
@@ -326,24 +347,21 @@ class SequenceTracker {
     }
     if (UsesDepth(options_)) {
       DepthModalityExtras extras;
-      if (model && tracked->color_occlusion_renderer) {
+      if (model && color_occlusions) {
         // Depth is registered to color (same intrinsics and pose): one
         // render serves both modalities.
-        extras.model_occlusions = tracked->color_occlusion_renderer.get();
+        extras.model_occlusions = color_occlusions;
       } else if (model) {
-        tracked->depth_occlusion_renderer =
-            std::make_unique<FocusedBasicDepthRenderer>(
-                tracked->body->name() + "_depth_occlusions", *geometry_,
-                *depth_camera_, all_bodies);
-        extras.model_occlusions = tracked->depth_occlusion_renderer.get();
+        extras.model_occlusions = SharedOrNewRenderer(
+            &TrackedBody::depth_occlusion_renderer, tracked,
+            name + "_depth_occlusions", *geometry_, *depth_camera_, all_bodies,
+            FocusedRendererOptions{});
       }
-      if (options_.silhouette_checking) {
-        tracked->body_silhouette_renderer =
-            std::make_unique<FocusedSilhouetteRenderer>(
-                tracked->body->name() + "_body_silhouette", *geometry_,
-                *depth_camera_, all_bodies);
-        extras.silhouette_checking = tracked->body_silhouette_renderer.get();
-      }
+      if (options_.silhouette_checking)
+        extras.silhouette_checking = SharedOrNewRenderer(
+            &TrackedBody::body_silhouette_renderer, tracked,
+            name + "_body_silhouette", *geometry_, *depth_camera_, all_bodies,
+            FocusedSilhouetteRendererOptions{});
       DepthModalityOptions depth_options = options_.depth;
       if (options_.measure_occlusions) depth_options.measure_occlusions = true;
       tracked->depth = std::make_unique<DepthModality>(
@@ -361,7 +379,7 @@ class SequenceTracker {
       TextureModalityExtras extras;
       if (depth_camera_ && options_.measure_occlusions)
         extras.measure_occlusions = depth_camera_.get();
-      extras.model_occlusions = tracked->color_occlusion_renderer.get();
+      extras.model_occlusions = color_occlusions;
       tracked->texture = std::make_unique<TextureModality>(
           tracked->body->name() + "_texture", *tracked->body, *color_camera_,
           *tracked->texture_silhouette_renderer, options_.texture, extras);
