@@ -40,15 +40,7 @@ void DepthModalityOptions::Validate() const {
   for (float s : standard_deviations)
     Require(s > 0.0f, "standard_deviations",
             "every standard deviation must be > 0 metres");
-  internal::RequireDistances(
-      {{measured_depth_offset_radius, "measured_depth_offset_radius"},
-       {measured_occlusion_radius, "measured_occlusion_radius"},
-       {measured_occlusion_threshold, "measured_occlusion_threshold"},
-       {modeled_depth_offset_radius, "modeled_depth_offset_radius"},
-       {modeled_occlusion_radius, "modeled_occlusion_radius"},
-       {modeled_occlusion_threshold, "modeled_occlusion_threshold"}});
-  Require(n_unoccluded_iterations >= 0, "n_unoccluded_iterations",
-          "must be >= 0");
+  internal::RequireOcclusionOptions(*this);
   Require(min_n_unoccluded_points >= 0, "min_n_unoccluded_points",
           "must be >= 0");
   visualization.Validate();

@@ -78,15 +78,7 @@ void RegionModalityOptions::Validate() const {
           "must be >= 0");
   Require(max_considered_line_length > 0.0f, "max_considered_line_length",
           "must be > 0");
-  internal::RequireDistances(
-      {{measured_depth_offset_radius, "measured_depth_offset_radius"},
-       {measured_occlusion_radius, "measured_occlusion_radius"},
-       {measured_occlusion_threshold, "measured_occlusion_threshold"},
-       {modeled_depth_offset_radius, "modeled_depth_offset_radius"},
-       {modeled_occlusion_radius, "modeled_occlusion_radius"},
-       {modeled_occlusion_threshold, "modeled_occlusion_threshold"}});
-  Require(n_unoccluded_iterations >= 0, "n_unoccluded_iterations",
-          "must be >= 0");
+  internal::RequireOcclusionOptions(*this);
   Require(min_n_unoccluded_lines >= 0, "min_n_unoccluded_lines",
           "must be >= 0");
   visualization.Validate();
