@@ -112,7 +112,11 @@ void DepthModality::StartModality(int iteration, int /*corr_iteration*/) {
   first_iteration_ = iteration;
 }
 
-bool DepthModality::IsOnSilhouette(float u, float v) const {
+bool DepthModality::IsOnSilhouette(
+    const internal::RenderedBodyProjector &projector,
+    const Eigen::Vector3f &center_f_body) const {
+  float u, v, depth;
+  if (!projector.Project(center_f_body, &u, &v, &depth)) return true;
   const FocusedSilhouetteRenderer &renderer = *extras_.silhouette_checking;
   return renderer.Id(Eigen::Vector2f(u, v), IDType::kBody) == body().body_id();
 }
@@ -132,8 +136,11 @@ bool DepthModality::IsUnoccludedMeasured(float u, float v, float depth,
   return !internal::AnyDepthBelow(depth_camera_->image(), w, min_allowed);
 }
 
-bool DepthModality::IsUnoccludedModeled(float u, float v, float depth,
-                                        float depth_offset) const {
+bool DepthModality::IsUnoccludedModeled(
+    const internal::RenderedBodyProjector &projector,
+    const Eigen::Vector3f &center_f_body, float depth_offset) const {
+  float u, v, depth;
+  if (!projector.Project(center_f_body, &u, &v, &depth)) return true;
   const FocusedRenderer &renderer = *extras_.model_occlusions;
   const VisibilityBuffer &buffer = renderer.buffer();
   if (buffer.Empty()) return true;
@@ -233,10 +240,7 @@ void DepthModality::CalculateCorrespondences(int iteration,
       const float v = center.y() * k.f_v / depth + k.pp_y;
       const int iu = RoundToInt(u), iv = RoundToInt(v);
       if (iu < 0 || iv < 0 || iu >= k.width || iv >= k.height) continue;
-      float rendered_u, rendered_v, rendered_depth;
-      if (silhouette_projector.Project(model_point.center_f_body, &rendered_u,
-                                       &rendered_v, &rendered_depth) &&
-          !IsOnSilhouette(rendered_u, rendered_v))
+      if (!IsOnSilhouette(silhouette_projector, model_point.center_f_body))
         continue;
       const float scaling = options_.use_depth_scaling ? depth : 1.0f;
       if (handle_occlusions && options_.measure_occlusions &&
@@ -245,11 +249,9 @@ void DepthModality::CalculateCorrespondences(int iteration,
               depth_model_->DepthOffset(
                   view, i, options_.measured_depth_offset_radius * scaling)))
         continue;
-      if (handle_occlusions &&
-          model_projector.Project(model_point.center_f_body, &rendered_u,
-                                  &rendered_v, &rendered_depth) &&
+      if (handle_occlusions && model_projector.valid() &&
           !IsUnoccludedModeled(
-              rendered_u, rendered_v, rendered_depth,
+              model_projector, model_point.center_f_body,
               depth_model_->DepthOffset(
                   view, i, options_.modeled_depth_offset_radius * scaling)))
         continue;

@@ -222,8 +222,11 @@ bool RegionModality::IsLineUnoccludedMeasured(
   return !internal::AnyDepthBelow(camera.image(), w, min_allowed);
 }
 
-bool RegionModality::IsLineUnoccludedModeled(float u, float v, float depth,
-                                             float depth_offset) const {
+bool RegionModality::IsLineUnoccludedModeled(
+    const internal::RenderedBodyProjector &projector,
+    const Eigen::Vector3f &center_f_body, float depth_offset) const {
+  float u, v, depth;
+  if (!projector.Project(center_f_body, &u, &v, &depth)) return true;
   const FocusedRenderer &renderer = *extras_.model_occlusions;
   const VisibilityBuffer &buffer = renderer.buffer();
   if (buffer.Empty()) return true;
@@ -241,8 +244,13 @@ bool RegionModality::IsLineUnoccludedModeled(float u, float v, float depth,
          depth - depth_offset - options_.modeled_occlusion_threshold;
 }
 
-bool RegionModality::IsRegionSufficient(float u, float v, float normal_u,
-                                        float normal_v) const {
+bool RegionModality::IsRegionSufficient(
+    const internal::RenderedBodyProjector &projector,
+    const RegionModel::DataPoint &point) const {
+  float u, v, depth;
+  if (!projector.Project(point.center_f_body, &u, &v, &depth)) return true;
+  const Eigen::Vector2f normal = projector.ImageDirection(point.normal_f_body);
+  const float normal_u = normal.x(), normal_v = normal.y();
   const FocusedSilhouetteRenderer &renderer = *extras_.region_checking;
   const cv::Mat &image = renderer.focused_silhouette_image();
   if (image.empty()) return true;
@@ -279,9 +287,14 @@ bool RegionModality::IsRegionSufficient(float u, float v, float normal_u,
   return true;
 }
 
-void RegionModality::DynamicRegionDistances(float u, float v, float normal_u,
-                                            float normal_v, float *foreground,
-                                            float *background) const {
+void RegionModality::DynamicRegionDistances(
+    const internal::RenderedBodyProjector &projector,
+    const RegionModel::DataPoint &point, float *foreground,
+    float *background) const {
+  float u, v, depth;
+  if (!projector.Project(point.center_f_body, &u, &v, &depth)) return;
+  const Eigen::Vector2f normal = projector.ImageDirection(point.normal_f_body);
+  const float normal_u = normal.x(), normal_v = normal.y();
   const FocusedSilhouetteRenderer &renderer = *extras_.region_checking;
   const cv::Mat &image = renderer.focused_silhouette_image();
   if (image.empty()) return;
@@ -485,25 +498,15 @@ void RegionModality::CalculateCorrespondences(int iteration,
       const int iu = RoundToInt(line.center_u);
       const int iv = RoundToInt(line.center_v);
       if (iu < 0 || iv < 0 || iu >= k.width || iv >= k.height) continue;
-      float rendered_u, rendered_v, rendered_z;
-      if (region_projector.Project(point.center_f_body, &rendered_u,
-                                   &rendered_v, &rendered_z)) {
-        const Eigen::Vector2f rendered_n =
-            region_projector.ImageDirection(point.normal_f_body);
-        if (!IsRegionSufficient(rendered_u, rendered_v, rendered_n.x(),
-                                rendered_n.y()))
-          continue;
-      }
+      if (!IsRegionSufficient(region_projector, point)) continue;
       if (handle_occlusions && extras_.measure_occlusions &&
           !IsLineUnoccludedMeasured(
               point.center_f_body,
               region_model_->DepthOffset(view, i, measured_radius)))
         continue;
-      if (handle_occlusions &&
-          model_projector.Project(point.center_f_body, &rendered_u, &rendered_v,
-                                  &rendered_z) &&
+      if (handle_occlusions && model_projector.valid() &&
           !IsLineUnoccludedModeled(
-              rendered_u, rendered_v, rendered_z,
+              model_projector, point.center_f_body,
               region_model_->DepthOffset(view, i, modeled_radius)))
         continue;
       float segments_f[kMaxFunctionLength + kMaxDistributionLength];
@@ -644,11 +647,9 @@ void RegionModality::AddLinePixelColorsToHistograms(bool handle_occlusions) {
     const float v = center_f_camera.y() * k.f_v / z + k.pp_y;
     const int iu = RoundToInt(u), iv = RoundToInt(v);
     if (iu < 0 || iv < 0 || iu >= k.width || iv >= k.height) continue;
-    float rendered_u, rendered_v, rendered_z;
-    if (model_projector.Project(point.center_f_body, &rendered_u, &rendered_v,
-                                &rendered_z) &&
+    if (model_projector.valid() &&
         !IsLineUnoccludedModeled(
-            rendered_u, rendered_v, rendered_z,
+            model_projector, point.center_f_body,
             region_model_->DepthOffset(view, i,
                                        options_.modeled_depth_offset_radius)))
       continue;
@@ -663,13 +664,7 @@ void RegionModality::AddLinePixelColorsToHistograms(bool handle_occlusions) {
     const Eigen::Vector2f n = normal.normalized();
     float length_f = options_.max_considered_line_length;
     float length_b = options_.max_considered_line_length;
-    if (region_projector.Project(point.center_f_body, &rendered_u, &rendered_v,
-                                 &rendered_z)) {
-      const Eigen::Vector2f rendered_n =
-          region_projector.ImageDirection(point.normal_f_body);
-      DynamicRegionDistances(rendered_u, rendered_v, rendered_n.x(),
-                             rendered_n.y(), &length_f, &length_b);
-    }
+    DynamicRegionDistances(region_projector, point, &length_f, &length_b);
     const float pixels_per_meter = k.f_u / z;
     length_f = std::min(length_f, point.foreground_distance * pixels_per_meter -
                                       2.0f * options_.unconsidered_line_length);

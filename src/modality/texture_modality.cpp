@@ -292,7 +292,9 @@ void TextureModality::StartModality(int /*iteration*/, int /*corr_iteration*/) {
   TakeKeyframe();
 }
 
-bool TextureModality::IsUnoccluded(const Eigen::Vector3f &center_f_body) const {
+bool TextureModality::IsUnoccluded(
+    const Eigen::Vector3f &center_f_body,
+    const internal::RenderedBodyProjector &model_projector) const {
   const Eigen::Vector3f center_f_world =
       body().body2world_pose() * center_f_body;
   if (extras_.measure_occlusions) {
@@ -312,14 +314,11 @@ bool TextureModality::IsUnoccluded(const Eigen::Vector3f &center_f_body) const {
         return false;
     }
   }
-  if (extras_.model_occlusions) {
-    // Looked up where the last render drew the point (see
-    // RenderedBodyProjector).
+  float u, v, depth;
+  if (model_projector.Project(center_f_body, &u, &v, &depth)) {
     const FocusedRenderer &renderer = *extras_.model_occlusions;
     const VisibilityBuffer &buffer = renderer.buffer();
-    const internal::RenderedBodyProjector projector(&renderer, body());
-    float u, v, depth;
-    if (!buffer.Empty() && projector.Project(center_f_body, &u, &v, &depth)) {
+    if (!buffer.Empty()) {
       const Eigen::Vector2f center =
           renderer.CameraToRendered(Eigen::Vector2f(u, v));
       const internal::PixelWindow w = internal::MakeWindow(
@@ -370,9 +369,12 @@ void TextureModality::CalculateCorrespondences(int /*iteration*/,
     timings_.matching += watch.ms();
   }
   valid_.clear();
+  // Modeled occlusions are looked up where the last render drew the point.
+  const internal::RenderedBodyProjector model_projector(
+      extras_.model_occlusions, body());
   for (const Correspondence &c : matched_) {
     if ((body2camera_pose_ * c.center_f_body).z() <= 0.0f) continue;
-    if (!IsUnoccluded(c.center_f_body)) continue;
+    if (!IsUnoccluded(c.center_f_body, model_projector)) continue;
     valid_.push_back(c);
   }
 }

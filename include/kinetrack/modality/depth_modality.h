@@ -9,6 +9,9 @@
 #include <kinetrack/model/depth_model.h>
 
 namespace kinetrack {
+namespace internal {
+class RenderedBodyProjector;
+}  // namespace internal
 
 /// M3T's DepthModality keys and defaults.
 struct DepthModalityOptions {
@@ -130,10 +133,14 @@ class DepthModality : public Modality {
  private:
   void UpdatePoseVariables();
   int NumberOfPoints(const DepthModel::View &view) const;
-  bool IsOnSilhouette(float u, float v) const;
+  // Render lookups take the model point: they look where the last render
+  // drew it (and pass where the body was not rendered).
+  bool IsOnSilhouette(const internal::RenderedBodyProjector &projector,
+                      const Eigen::Vector3f &center_f_body) const;
   bool IsUnoccludedMeasured(float u, float v, float depth,
                             float depth_offset) const;
-  bool IsUnoccludedModeled(float u, float v, float depth,
+  bool IsUnoccludedModeled(const internal::RenderedBodyProjector &projector,
+                           const Eigen::Vector3f &center_f_body,
                            float depth_offset) const;
   bool FindCorrespondence(const Eigen::Vector3f &center_f_camera, float u,
                           float v, Eigen::Vector3f *correspondence) const;

@@ -15,6 +15,9 @@
 #include <optional>
 
 namespace kinetrack {
+namespace internal {
+class RenderedBodyProjector;
+}  // namespace internal
 
 struct RegionModalityLimits {
   static constexpr int kMaxFunctionLength = 32;
@@ -212,11 +215,15 @@ class RegionModality : public Modality {
   int NumberOfLines(const RegionModel::View &view) const;
   bool IsLineUnoccludedMeasured(const Eigen::Vector3f &center_f_body,
                                 float depth_offset) const;
-  bool IsLineUnoccludedModeled(float u, float v, float depth,
+  // Render lookups take the model point: they look where the last render
+  // drew it (and pass where the body was not rendered).
+  bool IsLineUnoccludedModeled(const internal::RenderedBodyProjector &projector,
+                               const Eigen::Vector3f &center_f_body,
                                float depth_offset) const;
-  bool IsRegionSufficient(float u, float v, float normal_u,
-                          float normal_v) const;
-  void DynamicRegionDistances(float u, float v, float normal_u, float normal_v,
+  bool IsRegionSufficient(const internal::RenderedBodyProjector &projector,
+                          const RegionModel::DataPoint &point) const;
+  void DynamicRegionDistances(const internal::RenderedBodyProjector &projector,
+                              const RegionModel::DataPoint &point,
                               float *foreground, float *background) const;
   bool SampleSegments(Line *line, float *segments_f, float *segments_b) const;
   void ComputeDistribution(const float *segments_f, const float *segments_b,

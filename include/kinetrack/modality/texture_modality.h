@@ -26,6 +26,9 @@ class KeyPoint;
 }  // namespace cv
 
 namespace kinetrack {
+namespace internal {
+class RenderedBodyProjector;
+}  // namespace internal
 
 /// M3T's descriptor_type numbers: detector and descriptor pairs.
 enum class DescriptorType {
@@ -211,7 +214,9 @@ class TextureModality : public Modality {
   void DetectInCurrentImage(std::vector<cv::KeyPoint> *keypoints,
                             cv::Mat *descriptors);
   void TakeKeyframe();
-  bool IsUnoccluded(const Eigen::Vector3f &center_f_body) const;
+  bool IsUnoccluded(
+      const Eigen::Vector3f &center_f_body,
+      const internal::RenderedBodyProjector &model_projector) const;
   void ShowOrSave(const std::string &title, int save_index,
                   const cv::Mat &image) const;
 
