@@ -20,12 +20,25 @@ using testing::SyntheticScene;
 
 float Degrees(float radians) { return radians * 180.0f / kPi; }
 
-TEST(RegionModality, GradientAndHessianMatchFiniteDifferences) {
-  SyntheticScene scene({"milk_carton"});
+// The milk carton rendered over the default photo at a fixed pose, with its
+// (cached) region model: the scene of the single-frame tests.
+struct RenderedMilkCarton {
+  RenderedMilkCarton()
+      : scene({"milk_carton"}),
+        model("model", scene.body(),
+              testing::CachedModelOptions("milk_carton", "region")) {
+    scene.Render({truth});
+  }
+  SyntheticScene scene;
   const Transform3fA truth = MakePose(0.4f, 0.6f, 0.1f, 0.01f, -0.02f, 0.6f);
-  scene.Render({truth});
-  RegionModel model("model", scene.body(),
-                    testing::CachedModelOptions("milk_carton", "region"));
+  RegionModel model;
+};
+
+TEST(RegionModality, GradientAndHessianMatchFiniteDifferences) {
+  RenderedMilkCarton carton;
+  SyntheticScene &scene = carton.scene;
+  const Transform3fA &truth = carton.truth;
+  const RegionModel &model = carton.model;
   RegionModality modality("region", scene.body(), scene.color_camera(), model);
   modality.StartModality(0, 0);
   const int corr = 2;
@@ -78,11 +91,10 @@ TEST(RegionModality, GradientAndHessianMatchFiniteDifferences) {
 }
 
 TEST(RegionModality, LocalIterationsFollowTheDistribution) {
-  SyntheticScene scene({"milk_carton"});
-  const Transform3fA truth = MakePose(0.4f, 0.6f, 0.1f, 0.01f, -0.02f, 0.6f);
-  scene.Render({truth});
-  RegionModel model("model", scene.body(),
-                    testing::CachedModelOptions("milk_carton", "region"));
+  RenderedMilkCarton carton;
+  SyntheticScene &scene = carton.scene;
+  const Transform3fA &truth = carton.truth;
+  const RegionModel &model = carton.model;
   RegionModality modality("region", scene.body(), scene.color_camera(), model);
   modality.StartModality(0, 0);
   scene.body().set_body2world_pose(Perturb(truth, 0.02f, 0.003f, 9));
@@ -108,11 +120,10 @@ TEST(RegionModality, LocalIterationsFollowTheDistribution) {
 // keeps are those a fresh render keeps. Looked up at the current pose, the
 // kept render would lie about 30 pixels off and reject most lines.
 TEST(RegionModality, RegionCheckingFollowsTheBodyBetweenRenders) {
-  SyntheticScene scene({"milk_carton"});
-  const Transform3fA truth = MakePose(0.4f, 0.6f, 0.1f, 0.01f, -0.02f, 0.6f);
-  scene.Render({truth});
-  RegionModel model("model", scene.body(),
-                    testing::CachedModelOptions("milk_carton", "region"));
+  RenderedMilkCarton carton;
+  SyntheticScene &scene = carton.scene;
+  const Transform3fA &truth = carton.truth;
+  const RegionModel &model = carton.model;
   FocusedSilhouetteRendererOptions region_ids;
   region_ids.id_type = 1;
   FocusedSilhouetteRenderer renderer("regions", scene.geometry(),
@@ -230,11 +241,10 @@ TEST(RegionModality, TracksOneHundredFramesOfSmoothMotion) {
 }
 
 TEST(RegionModality, BadInputKeepsPoseFiniteAndReportsNoLines) {
-  SyntheticScene scene({"milk_carton"});
-  const Transform3fA truth = MakePose(0.4f, 0.6f, 0.1f, 0.01f, -0.02f, 0.6f);
-  scene.Render({truth});
-  RegionModel model("model", scene.body(),
-                    testing::CachedModelOptions("milk_carton", "region"));
+  RenderedMilkCarton carton;
+  SyntheticScene &scene = carton.scene;
+  const Transform3fA &truth = carton.truth;
+  const RegionModel &model = carton.model;
   RegionModality modality("region", scene.body(), scene.color_camera(), model);
   testing::StartModalities({&modality}, 0);
   // A black image.
