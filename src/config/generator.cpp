@@ -302,6 +302,81 @@ const std::vector<std::string> &InlineKeys(const std::string &class_name) {
              : none;
 }
 
+// What each class's entries can be referenced as, and how its metafile is
+// checked without building anything (read and validate the Options).
+struct ClassTraits {
+  uint32_t categories;
+  void (*check_metafile)(const fs::path &path, const std::string &name);
+};
+
+template <typename Options>
+void CheckMetafile(const fs::path &path, const std::string &name) {
+  ReadOptionsFromMetafile<Options>(path, name);
+}
+void CheckBodyMetafile(const fs::path &path, const std::string &name) {
+  const auto options = ReadOptionsFromMetafile<Body::Options>(path, name);
+  std::error_code error;
+  if (!fs::is_regular_file(options.geometry_path, error))
+    throw Error("geometry file '" + options.geometry_path.string() +
+                    "' does not exist",
+                path, "geometry_path");
+}
+
+const ClassTraits &TraitsOf(const std::string &class_name) {
+  static const std::map<std::string, ClassTraits> traits = {
+      {"Body", {kBody, CheckBodyMetafile}},
+      {"ColorHistograms",
+       {kColorHistograms, CheckMetafile<ColorHistograms::Options>}},
+      {"RendererGeometry", {kRendererGeometry, nullptr}},
+      {"LoaderColorCamera",
+       {kColorCamera | kCamera, CheckMetafile<LoaderColorCamera::Options>}},
+      {"LoaderDepthCamera",
+       {kDepthCamera | kCamera, CheckMetafile<LoaderDepthCamera::Options>}},
+      {"RealSenseColorCamera", {kColorCamera | kCamera, nullptr}},
+      {"RealSenseDepthCamera", {kDepthCamera | kCamera, nullptr}},
+      {"AzureKinectColorCamera", {kColorCamera | kCamera, nullptr}},
+      {"AzureKinectDepthCamera", {kDepthCamera | kCamera, nullptr}},
+      {"FocusedBasicDepthRenderer",
+       {kRenderer | kFocusedRenderer, CheckMetafile<FocusedRendererOptions>}},
+      {"FullBasicDepthRenderer", {kRenderer, CheckMetafile<RendererOptions>}},
+      {"FocusedSilhouetteRenderer",
+       {kRenderer | kFocusedRenderer | kFocusedSilhouetteRenderer,
+        CheckMetafile<FocusedSilhouetteRenderer::Options>}},
+      {"FullSilhouetteRenderer",
+       {kRenderer, CheckMetafile<FullSilhouetteRenderer::Options>}},
+      {"FocusedNormalRenderer",
+       {kRenderer | kFocusedRenderer, CheckMetafile<FocusedRendererOptions>}},
+      {"FullNormalRenderer", {kRenderer, CheckMetafile<RendererOptions>}},
+      {"RegionModel", {kRegionModel, CheckMetafile<RegionModel::Options>}},
+      {"DepthModel", {kDepthModel, CheckMetafile<DepthModel::Options>}},
+      {"RegionModality",
+       {kModality, CheckMetafile<RegionModality::Options>}},
+      {"DepthModality", {kModality, CheckMetafile<DepthModality::Options>}},
+      {"TextureModality",
+       {kModality, CheckMetafile<TextureModality::Options>}},
+      {"Link", {kLink, CheckMetafile<Link::Options>}},
+      {"Constraint", {kConstraint, CheckMetafile<Constraint::Options>}},
+      {"SoftConstraint",
+       {kSoftConstraint, CheckMetafile<SoftConstraint::Options>}},
+      {"Optimizer", {kOptimizer, CheckMetafile<Optimizer::Options>}},
+      {"StaticDetector", {kDetector, CheckMetafile<StaticDetector::Options>}},
+      {"ManualDetector", {kDetector, CheckMetafile<ManualDetector::Options>}},
+      {"Refiner", {kRefiner, CheckMetafile<Refiner::Options>}},
+      {"ImageColorViewer",
+       {kViewer, CheckMetafile<ImageColorViewer::Options>}},
+      {"ImageDepthViewer",
+       {kViewer, CheckMetafile<ImageDepthViewer::Options>}},
+      {"NormalColorViewer",
+       {kViewer, CheckMetafile<NormalColorViewer::Options>}},
+      {"NormalDepthViewer",
+       {kViewer, CheckMetafile<NormalDepthViewer::Options>}},
+      {"JsonPosePublisher", {kPublisher, nullptr}},
+      {"CommandSubscriber", {kSubscriber, nullptr}},
+      {"Tracker", {0, CheckMetafile<Tracker::Options>}},
+  };
+  return traits.at(class_name);
+}
+
 std::vector<ConfigClassSchema> ConfigSchema() {
   std::vector<ConfigClassSchema> schema;
   for (const ClassSpec &spec : Classes()) {
@@ -362,8 +437,17 @@ class ConfigGenerator {
     std::string label;  // "RegionModality 'region'"
     std::string name;
     fs::path metafile;
+    // Reference key -> names, as written.
+    std::map<std::string, std::vector<std::string>> ref_names;
     Refs refs;
     MetafileReader *reader;
+  };
+  // What the check pass knows of an entry (nothing is built then).
+  struct Declared {
+    std::string class_name;
+    uint32_t categories = 0;
+    std::map<std::string, std::vector<std::string>> ref_names;
+    int id_type = -1;  // silhouette renderers
   };
 
   // `categories` pairs each category the object can be referenced as with
@@ -379,17 +463,30 @@ class ConfigGenerator {
     }
     objects_.emplace(name, std::move(entry));
   }
+  // The name table both passes resolve against: class and categories.
+  const Declared *Find(const std::string &name, Category category,
+                       const std::string &label, const std::string &key) const;
   const Object *Resolve(const std::string &name, Category category,
                         const std::string &label, const std::string &key) const;
   [[noreturn]] void Fail(const std::string &label, const std::string &key,
                          const std::string &reason) const;
+  void ParseEntry(const ClassSpec &spec, MetafileReader &item,
+                  std::set<std::string> *names, Entry *entry) const;
   void ConfigureClass(const ClassSpec &spec,
                       const std::function<void(Entry &)> &build);
-  void CheckTopLevel() const;
+  // The check pass: every entry, reference, key and metafile of the whole
+  // configuration, before anything is built; throws one Error listing all.
+  void CheckConfiguration();
+  void CheckEntry(const ClassSpec &spec, const Entry &entry);
+  void Warn(const std::string &message);
   ModelProgress Progress(const std::string &model) const;
 
   GeneratorOptions options_;
   MetafileReader reader_;
+  std::multimap<std::string, Declared> declared_;
+  std::map<std::string, std::string> entry_labels_;  // key prefix -> label
+  std::vector<std::string> problems_;
+  std::vector<std::string> warnings_;
   std::multimap<std::string, Object> objects_;
   std::unique_ptr<ConfiguredTracker> result_;
 };
@@ -401,12 +498,20 @@ void ConfigGenerator::Fail(const std::string &label, const std::string &key,
       reader_.path());
 }
 
-const ConfigGenerator::Object *ConfigGenerator::Resolve(
+void ConfigGenerator::Warn(const std::string &message) {
+  if (std::find(warnings_.begin(), warnings_.end(), message) !=
+      warnings_.end())
+    return;
+  warnings_.push_back(message);
+  KINETRACK_LOG(kWarning) << message;
+}
+
+const ConfigGenerator::Declared *ConfigGenerator::Find(
     const std::string &name, Category category, const std::string &label,
     const std::string &key) const {
   std::vector<std::string> candidates;
   std::string wrong_kind;
-  const auto range = objects_.equal_range(name);
+  const auto range = declared_.equal_range(name);
   for (auto it = range.first; it != range.second; ++it) {
     if (it->second.categories & category) return &it->second;
     wrong_kind = it->second.class_name;
@@ -415,7 +520,7 @@ const ConfigGenerator::Object *ConfigGenerator::Resolve(
     Fail(label, key,
          "'" + name + "' is a " + wrong_kind + ", not a " +
              CategoryName(category));
-  for (const auto &[candidate, object] : objects_)
+  for (const auto &[candidate, object] : declared_)
     if (object.categories & category) candidates.push_back(candidate);
   Fail(label, key,
        std::string("no ") + CategoryName(category) + " named '" + name + "'" +
@@ -424,15 +529,14 @@ const ConfigGenerator::Object *ConfigGenerator::Resolve(
                                : "; defined: " + Join(candidates)));
 }
 
-void ConfigGenerator::CheckTopLevel() const {
-  std::vector<std::string> known;
-  for (const ClassSpec &spec : Classes()) known.push_back(spec.name);
-  for (const std::string &key : reader_.Keys()) {
-    if (std::find(known.begin(), known.end(), key) != known.end()) continue;
-    throw Error("unknown class '" + key + "'" + DidYouMean(key, known) +
-                    "; known classes: " + Join(known),
-                reader_.path());
-  }
+const ConfigGenerator::Object *ConfigGenerator::Resolve(
+    const std::string &name, Category category, const std::string &label,
+    const std::string &key) const {
+  const auto range = objects_.equal_range(name);
+  for (auto it = range.first; it != range.second; ++it)
+    if (it->second.categories & category) return &it->second;
+  Find(name, category, label, key);  // throws the same message as the check
+  Fail(label, key, "'" + name + "' was not built");
 }
 
 ModelProgress ConfigGenerator::Progress(const std::string &model) const {
@@ -442,93 +546,95 @@ ModelProgress ConfigGenerator::Progress(const std::string &model) const {
       [callback, model](int done, int total) { callback(model, done, total); };
 }
 
+void ConfigGenerator::ParseEntry(const ClassSpec &spec, MetafileReader &item,
+                                 std::set<std::string> *names,
+                                 Entry *entry) const {
+  entry->reader = &item;
+  std::string name;
+  try {
+    item.Required("name", &name);
+  } catch (const Error &) {
+    Fail(std::string(spec.name) + " entry", "name",
+         "every entry needs a name");
+  }
+  entry->name = name;
+  entry->label = std::string(spec.name) + " '" + name + "'";
+  if (!spec.built)
+    Fail(entry->label, "",
+         std::string("class ") + spec.name +
+             " is not available in this build of kinetrack" +
+             (std::string(spec.name).find("RealSense") != std::string::npos
+                  ? " (install librealsense2-dev and configure with "
+                    "KINETRACK_WITH_REALSENSE=ON)"
+              : std::string(spec.name).find("Azure") != std::string::npos
+                  ? " (install the Azure Kinect SDK and configure with "
+                    "KINETRACK_WITH_AZURE_KINECT=ON)"
+                  : " (it arrives with a later version)"));
+  if (!names->insert(name).second)
+    Fail(entry->label, "name",
+         "another " + std::string(spec.name) + " has this name");
+  if (spec.metafile != Metafile::kNone) {
+    std::filesystem::path metafile;
+    item.Optional("metafile_path", &metafile);
+    if (spec.metafile == Metafile::kRequired && metafile.empty())
+      Fail(entry->label, "metafile_path",
+           "is required for " + std::string(spec.name));
+    entry->metafile = metafile;
+  }
+  for (const std::string &key : InlineKeys(spec.name)) item.Ignore(key.c_str());
+  for (const RefSpec &ref : spec.refs) {
+    std::vector<std::string> targets;
+    if (ref.shape == Shape::kNested) {
+      item.Ignore(ref.key);
+      if (!item.Has(ref.key)) {
+        if (ref.required) Fail(entry->label, ref.key, "is required");
+        continue;
+      }
+      MetafileReader nested = item.Child(ref.key);
+      std::string target;
+      try {
+        nested.Required(ref.inner_key, &target);
+        nested.Finish();
+      } catch (const Error &error) {
+        Fail(entry->label, error.key(),
+             error.reason() + " (expected " + ref.key + ": {" + ref.inner_key +
+                 ": <name>})");
+      }
+      targets.push_back(target);
+    } else {
+      try {
+        if (ref.shape == Shape::kOne) {
+          std::string target;
+          if (ref.required)
+            item.Required(ref.key, &target);
+          else
+            item.Optional(ref.key, &target);
+          if (!target.empty()) targets.push_back(target);
+        } else {
+          if (ref.required)
+            item.Required(ref.key, &targets);
+          else
+            item.Optional(ref.key, &targets);
+        }
+      } catch (const Error &error) {
+        Fail(entry->label, ref.key, error.reason());
+      }
+    }
+    entry->ref_names[ref.key] = targets;
+  }
+  item.Finish();  // judged by the audit (CheckConfiguration)
+}
+
 void ConfigGenerator::ConfigureClass(
     const ClassSpec &spec, const std::function<void(Entry &)> &build) {
   std::set<std::string> names;
   for (MetafileReader &item : reader_.Items(spec.name)) {
     Entry entry;
-    entry.reader = &item;
-    std::string name;
-    try {
-      item.Required("name", &name);
-    } catch (const Error &) {
-      Fail(std::string(spec.name) + " entry", "name",
-           "every entry needs a name");
-    }
-    entry.name = name;
-    entry.label = std::string(spec.name) + " '" + name + "'";
-    if (!spec.built)
-      Fail(entry.label, "",
-           std::string("class ") + spec.name +
-               " is not available in this build of kinetrack" +
-               (std::string(spec.name).find("RealSense") != std::string::npos
-                    ? " (install librealsense2-dev and configure with "
-                      "KINETRACK_WITH_REALSENSE=ON)"
-                : std::string(spec.name).find("Azure") != std::string::npos
-                    ? " (install the Azure Kinect SDK and configure with "
-                      "KINETRACK_WITH_AZURE_KINECT=ON)"
-                    : " (it arrives with a later version)"));
-    if (!names.insert(name).second)
-      Fail(entry.label, "name",
-           "another " + std::string(spec.name) + " has this name");
-    if (spec.metafile != Metafile::kNone) {
-      std::filesystem::path metafile;
-      item.Optional("metafile_path", &metafile);
-      if (spec.metafile == Metafile::kRequired && metafile.empty())
-        Fail(entry.label, "metafile_path",
-             "is required for " + std::string(spec.name));
-      entry.metafile = metafile;
-    }
-    for (const std::string &key : InlineKeys(spec.name))
-      item.Ignore(key.c_str());
-    for (const RefSpec &ref : spec.refs) {
-      std::vector<std::string> targets;
-      if (ref.shape == Shape::kNested) {
-        item.Ignore(ref.key);
-        if (!item.Has(ref.key)) {
-          if (ref.required) Fail(entry.label, ref.key, "is required");
-          continue;
-        }
-        MetafileReader nested = item.Child(ref.key);
-        std::string target;
-        try {
-          nested.Required(ref.inner_key, &target);
-          nested.Finish();
-        } catch (const Error &error) {
-          Fail(entry.label, error.key(),
-               error.reason() + " (expected " + ref.key + ": {" +
-                   ref.inner_key + ": <name>})");
-        }
-        targets.push_back(target);
-      } else {
-        try {
-          if (ref.shape == Shape::kOne) {
-            std::string target;
-            if (ref.required)
-              item.Required(ref.key, &target);
-            else
-              item.Optional(ref.key, &target);
-            if (!target.empty()) targets.push_back(target);
-          } else {
-            if (ref.required)
-              item.Required(ref.key, &targets);
-            else
-              item.Optional(ref.key, &targets);
-          }
-        } catch (const Error &error) {
-          Fail(entry.label, ref.key, error.reason());
-        }
-      }
-      for (const std::string &target : targets)
+    ParseEntry(spec, item, &names, &entry);
+    for (const RefSpec &ref : spec.refs)
+      for (const std::string &target : entry.ref_names[ref.key])
         entry.refs.values[ref.key].push_back(
             Resolve(target, ref.target, entry.label, ref.key));
-    }
-    try {
-      item.Finish();
-    } catch (const Error &error) {
-      Fail(entry.label, error.key().substr(error.key().rfind('.') + 1),
-           error.reason());
-    }
     try {
       build(entry);
     } catch (const Error &error) {
@@ -539,11 +645,200 @@ void ConfigGenerator::ConfigureClass(
   }
 }
 
+// ---------------------------------------------------------------------------
+// The check pass
+
+void ConfigGenerator::CheckEntry(const ClassSpec &spec, const Entry &e) {
+  const std::string class_name = spec.name;
+  const ClassTraits &traits = TraitsOf(class_name);
+  Declared declared;
+  declared.class_name = class_name;
+  declared.categories = traits.categories;
+  declared.ref_names = e.ref_names;
+  // References: each must name an entry of the right kind defined before.
+  std::map<std::string, const Declared *> one;
+  for (const RefSpec &ref : spec.refs) {
+    const auto it = e.ref_names.find(ref.key);
+    if (it == e.ref_names.end()) continue;
+    for (const std::string &target : it->second)
+      one[ref.key] = Find(target, ref.target, e.label, ref.key);
+  }
+  auto name_of = [&](const char *key) -> std::string {
+    const auto it = e.ref_names.find(key);
+    return it == e.ref_names.end() || it->second.empty() ? ""
+                                                         : it->second.front();
+  };
+  // The metafile's keys and values.
+  if (traits.check_metafile && !e.metafile.empty()) {
+    try {
+      traits.check_metafile(e.metafile, e.name);
+    } catch (const Error &error) {
+      throw error.file().empty() ? error.WithFile(e.metafile) : error;
+    }
+  }
+  if (class_name == "FocusedSilhouetteRenderer" ||
+      class_name == "FullSilhouetteRenderer")
+    declared.id_type =
+        e.metafile.empty()
+            ? 0
+            : ReadOptionsFromMetafile<FocusedSilhouetteRenderer::Options>(
+                  e.metafile, e.name)
+                  .id_type;
+  // Relations the constructors check, checked here by name so that they
+  // are reported before any model is loaded or generated.
+  const std::string body = name_of("body");
+  auto references_body = [&](const char *key) {
+    const auto it = one.find(key);
+    if (it == one.end() || body.empty()) return;
+    const auto &list = it->second->ref_names;
+    const auto bodies = list.find("referenced_bodies");
+    if (bodies == list.end() ||
+        std::find(bodies->second.begin(), bodies->second.end(), body) ==
+            bodies->second.end())
+      Fail(e.label, key,
+           "renderer '" + name_of(key) + "' must reference body '" + body +
+               "' (add it to its referenced_bodies)");
+  };
+  if (class_name == "RegionModality" || class_name == "DepthModality" ||
+      class_name == "TextureModality") {
+    references_body("model_occlusions");
+    references_body("use_region_checking");
+    references_body("use_silhouette_checking");
+    references_body("focused_silhouette_renderer");
+  }
+  if (class_name == "RegionModality" && one.count("use_region_checking") &&
+      one["use_region_checking"]->id_type == 0)
+    Warn(reader_.path().string() + ": " + e.label +
+         ", key 'use_region_checking': renderer '" +
+         name_of("use_region_checking") +
+         "' renders body ids (id_type: 0), not region ids; region checking "
+         "compares body ids (M3T warns the same way; set id_type: 1)");
+  if (class_name == "DepthModality" && one.count("use_silhouette_checking") &&
+      one["use_silhouette_checking"]->id_type == 1)
+    Warn(reader_.path().string() + ": " + e.label +
+         ", key 'use_silhouette_checking': renderer '" +
+         name_of("use_silhouette_checking") +
+         "' renders region ids (id_type: 1); silhouette checking compares "
+         "region ids (set id_type: 0 for body ids)");
+  if (class_name == "Link") {
+    const std::string link_body = name_of("body");
+    const auto modalities = e.ref_names.find("modalities");
+    if (modalities != e.ref_names.end()) {
+      std::set<std::string> seen;
+      for (const std::string &modality : modalities->second) {
+        if (!seen.insert(modality).second)
+          Fail(e.label, "modalities",
+               "modality '" + modality + "' is listed twice");
+        const Declared *m = Find(modality, kModality, e.label, "modalities");
+        const auto b = m->ref_names.find("body");
+        const std::string modality_body =
+            b == m->ref_names.end() || b->second.empty() ? ""
+                                                         : b->second.front();
+        if (link_body.empty())
+          Fail(e.label, "modalities",
+               "modality '" + modality +
+                   "' needs a body, but the link has none (a virtual link "
+                   "cannot be observed)");
+        if (modality_body != link_body)
+          Fail(e.label, "modalities",
+               "modality '" + modality + "' is of body '" + modality_body +
+                   "', not of the link's body '" + link_body + "'");
+      }
+    }
+  }
+  declared_.emplace(e.name, std::move(declared));
+}
+
+void ConfigGenerator::CheckConfiguration() {
+  auto note = [&](const Error &error) { problems_.push_back(error.what()); };
+  for (const ClassSpec &spec : Classes()) reader_.Ignore(spec.name);
+  reader_.Finish();  // top-level keys go to the audit
+  int n_trackers = 0;
+  for (const ClassSpec &spec : Classes()) {
+    std::vector<MetafileReader> items;
+    try {
+      items = reader_.Items(spec.name);
+    } catch (const Error &error) {
+      note(error);
+      continue;
+    }
+    std::set<std::string> names;
+    for (size_t i = 0; i < items.size(); ++i) {
+      Entry entry;
+      try {
+        ParseEntry(spec, items[i], &names, &entry);
+        entry_labels_[std::string(spec.name) + "[" + std::to_string(i) +
+                      "]."] = entry.label;
+        if (std::string(spec.name) == "Tracker" && ++n_trackers > 1)
+          Fail(entry.label, "", "a configuration holds exactly one Tracker");
+        CheckEntry(spec, entry);
+      } catch (const Error &error) {
+        if (!error.file().empty() && error.file() != reader_.path())
+          note(entry.label.empty() ? error : error.WithContext(entry.label));
+        else
+          note(error);
+      }
+    }
+  }
+  if (n_trackers == 0)
+    problems_.push_back(
+        Error("the configuration has no Tracker entry", reader_.path()).what());
+  // Keys that nothing read, each once.
+  std::vector<std::string> known_classes;
+  for (const ClassSpec &spec : Classes()) known_classes.push_back(spec.name);
+  const fs::path config = reader_.path();
+  for (const UnknownKey &unknown : MetafileKeyAudit::Current()->Findings()) {
+    std::error_code ec;
+    const bool in_config = fs::equivalent(unknown.file, config, ec);
+    std::string text;
+    const size_t dot = unknown.key.rfind('.');
+    const std::string prefix =
+        dot == std::string::npos ? "" : unknown.key.substr(0, dot + 1);
+    const std::string key = unknown.key.substr(prefix.size());
+    if (in_config && prefix.empty()) {
+      // A top-level key of the configuration: a class, or an M3T-style
+      // parameter for entries that name this file as their metafile.
+      text = config.string() + ": " +
+             (unknown.error ? "unknown class '" + key + "'" +
+                                  DidYouMean(key, known_classes) +
+                                  (DidYouMean(key, known_classes).empty()
+                                       ? "; known classes: " +
+                                             Join(known_classes)
+                                       : "")
+                            : "top-level key '" + key +
+                                  "' is neither a class nor read by an entry "
+                                  "that names this file as its metafile; it "
+                                  "has no effect");
+    } else if (in_config && entry_labels_.count(prefix)) {
+      UnknownKey local = unknown;
+      local.key = key;
+      text = config.string() + ": " + entry_labels_[prefix] + ", " +
+             local.Reason();
+    } else {
+      text = unknown.file.string() + ": " + unknown.Reason();
+    }
+    if (unknown.error)
+      problems_.push_back(text);
+    else
+      Warn(text);
+  }
+  if (problems_.size() == 1) throw Error(problems_.front());
+  if (!problems_.empty()) {
+    std::string report = std::to_string(problems_.size()) +
+                         " problems (nothing was built or generated):";
+    for (const std::string &problem : problems_) report += "\n  - " + problem;
+    throw Error(report);
+  }
+}
+
 std::unique_ptr<ConfiguredTracker> ConfigGenerator::Generate() {
-  CheckTopLevel();
+  // One audit for both passes; only the check pass reports its findings.
+  MetafileKeyAudit audit(options_.unknown_keys);
+  CheckConfiguration();
   result_.reset(new ConfiguredTracker());
   ConfiguredTracker &r = *result_;
   r.config_path_ = reader_.path();
+  r.warnings_ = warnings_;
   const auto &classes = Classes();
   auto spec = [&](const char *name) -> const ClassSpec & {
     for (const ClassSpec &c : classes)

@@ -1,5 +1,6 @@
 // SPDX-License-Identifier: MIT
 #include <kinetrack/core/lie.h>
+#include <kinetrack/core/logging.h>
 #include <kinetrack/core/text.h>
 #include <kinetrack/io/binary_file.h>
 #include <kinetrack/io/metafile.h>
@@ -166,14 +167,110 @@ cv::FileNode MetafileReader::Get(const std::string &key) const {
 }
 
 void MetafileReader::Finish() const {
-  const std::vector<std::string> known(known_keys_.begin(), known_keys_.end());
+  if (MetafileKeyAudit *audit = MetafileKeyAudit::Current()) {
+    audit->Record(file_, key_prefix_, Keys(), known_keys_);
+    return;
+  }
   for (const std::string &key : Keys()) {
     if (known_keys_.count(key)) continue;
-    std::string reason = "unknown key" + DidYouMean(key, known);
-    if (DidYouMean(key, known).empty() && !known.empty())
-      reason += "; valid keys are: " + Join(known);
-    throw Error(reason, file_, Qualified(key));
+    const UnknownKey unknown = ClassifyUnknownKey(
+        file_, Qualified(key), key, known_keys_, UnknownKeyPolicy::kM3T);
+    if (unknown.error) throw Error(unknown.Reason(), file_, Qualified(key));
+    KINETRACK_LOG(kWarning) << file_.string() << ": " << unknown.Reason();
   }
+}
+
+namespace {
+// Keys that M3T's own files still carry from older versions; M3T ignores
+// them, and so do we (with a warning naming the key that replaced them).
+const std::map<std::string, std::string> &ObsoleteM3TKeys() {
+  static const std::map<std::string, std::string> keys = {
+      {"n_lines", "n_lines_max"},
+      {"n_points", "n_points_max"},
+      {"min_n_unoccluded_lines", "min_n_unoccluded_points"},
+      {"min_n_unoccluded_points", "min_n_unoccluded_lines"},
+  };
+  return keys;
+}
+}  // namespace
+
+UnknownKey ClassifyUnknownKey(const fs::path &file,
+                              const std::string &qualified_key,
+                              const std::string &key,
+                              const std::set<std::string> &known,
+                              UnknownKeyPolicy policy) {
+  UnknownKey unknown;
+  unknown.file = file;
+  unknown.key = qualified_key;
+  int best = std::numeric_limits<int>::max();
+  for (const std::string &candidate : known) {
+    const int distance = EditDistance(key, candidate);
+    if (distance < best) {
+      best = distance;
+      unknown.nearest = candidate;
+    }
+  }
+  const auto obsolete = ObsoleteM3TKeys().find(key);
+  if (obsolete != ObsoleteM3TKeys().end() && known.count(obsolete->second)) {
+    unknown.nearest = obsolete->second;
+    unknown.note = "an older M3T name of '" + obsolete->second +
+                   "', which M3T ignores too";
+    unknown.error = policy == UnknownKeyPolicy::kStrict;
+    return unknown;
+  }
+  // Within two edits (and less than half the key): a misspelling.
+  const bool misspelling =
+      best <= 2 && 2 * best < static_cast<int>(key.size());
+  if (!misspelling && best > 2 * static_cast<int>(key.size()) / 3 + 2)
+    unknown.nearest.clear();  // nothing close enough to suggest
+  unknown.error = misspelling || policy == UnknownKeyPolicy::kStrict;
+  if (misspelling) unknown.note = "likely a misspelling";
+  return unknown;
+}
+
+std::string UnknownKey::Reason() const {
+  const std::string hint =
+      nearest.empty() ? "" : " (did you mean '" + nearest + "'?)";
+  if (!note.empty() && note != "likely a misspelling")
+    return "key '" + key + "' has no effect: " + note;
+  if (error) return "unknown key '" + key + "'" + hint;
+  return "key '" + key + "' has no effect (nothing reads it)" + hint;
+}
+
+namespace {
+thread_local MetafileKeyAudit *current_audit = nullptr;
+}
+
+MetafileKeyAudit::MetafileKeyAudit(UnknownKeyPolicy policy)
+    : policy_(policy), previous_(current_audit) {
+  current_audit = this;
+}
+
+MetafileKeyAudit::~MetafileKeyAudit() { current_audit = previous_; }
+
+MetafileKeyAudit *MetafileKeyAudit::Current() { return current_audit; }
+
+void MetafileKeyAudit::Record(const fs::path &file, const std::string &prefix,
+                              const std::vector<std::string> &present,
+                              const std::set<std::string> &known) {
+  std::error_code error;
+  fs::path canonical = fs::weakly_canonical(file, error);
+  if (error) canonical = file;
+  const auto key = std::make_pair(canonical.string(), prefix);
+  auto [it, inserted] = index_.emplace(key, mappings_.size());
+  if (inserted) mappings_.push_back({file, prefix, present, {}});
+  mappings_[it->second].known.insert(known.begin(), known.end());
+}
+
+std::vector<UnknownKey> MetafileKeyAudit::Findings() const {
+  std::vector<UnknownKey> findings;
+  for (const Mapping &mapping : mappings_)
+    for (const std::string &key : mapping.present)
+      if (!mapping.known.count(key))
+        findings.push_back(ClassifyUnknownKey(mapping.file,
+                                              mapping.prefix + key, key,
+                                              mapping.known, policy_));
+  return findings;
 }
 
 double MetafileReader::ReadNumber(const std::string &key,

@@ -95,10 +95,10 @@ RegionModality::RegionModality(std::string name, const Body &body,
       extras_(extras) {
   options_.Validate();
   const std::string who = "region modality '" + this->name() + "'";
-  if (&region_model.body() != &body)
-    throw Error(who + ": its region model '" + region_model.name() +
-                "' belongs to body '" + region_model.body().name() +
-                "', not '" + body.name() + "'");
+  // A region model of another body is M3T's multi-region pattern (its pen
+  // demo: the modalities of body 'stabilo' use the region models of the
+  // sub-bodies 'stabilo_tip' and 'stabilo_body'): the model's points are
+  // taken in this body's frame, so the sub-bodies must share its body frame.
   const float max_radius = region_model.options().max_radius_depth_offset;
   if (extras_.measure_occlusions &&
       options_.measured_depth_offset_radius > max_radius)
@@ -117,10 +117,12 @@ RegionModality::RegionModality(std::string name, const Body &body,
                   body.name() + "'");
   }
   if (extras_.region_checking) {
-    if (extras_.region_checking->id_type() != IDType::kRegion)
-      throw Error(who + ": its region-checking renderer '" +
-                  extras_.region_checking->name() +
-                  "' must render region ids (id_type: 1)");
+    // M3T warns about body ids here and carries on; so do we (the generator
+    // warns), comparing the ids the renderer draws.
+    checked_silhouette_id_ =
+        extras_.region_checking->id_type() == IDType::kRegion
+            ? static_cast<uint8_t>(body.region_id())
+            : static_cast<uint8_t>(body.body_id());
     if (!extras_.region_checking->IsBodyReferenced(body.name()))
       throw Error(who + ": its region-checking renderer '" +
                   extras_.region_checking->name() + "' must reference body '" +
@@ -254,7 +256,7 @@ bool RegionModality::IsRegionSufficient(
   const FocusedSilhouetteRenderer &renderer = *extras_.region_checking;
   const cv::Mat &image = renderer.focused_silhouette_image();
   if (image.empty()) return true;
-  const uint8_t region = body().region_id();
+  const uint8_t region = checked_silhouette_id_;
   const float needed =
       options_.min_continuous_distance * scale_ * renderer.scale();
   const float stride =
@@ -298,7 +300,7 @@ void RegionModality::DynamicRegionDistances(
   const FocusedSilhouetteRenderer &renderer = *extras_.region_checking;
   const cv::Mat &image = renderer.focused_silhouette_image();
   if (image.empty()) return;
-  const uint8_t region = body().region_id();
+  const uint8_t region = checked_silhouette_id_;
   const float stride =
       options_.max_considered_line_length / kRegionStrides;  // camera pixels
   const Eigen::Vector2f center =

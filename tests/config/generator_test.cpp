@@ -322,16 +322,17 @@ TEST_F(Configurations, ErrorsNameTheFileEntryAndKey) {
        "renderer_geometry: "
        "renderer_geometry\n    camera: color_camera\n    referenced_bodies: "
        "[kitchen_scale]\nTextureModality:\n  - name: texture\n    "
-       "metafile_path: \"region_modality.yaml\"\n    body: kitchen_scale\n    "
+       "metafile_path: \"texture.yaml\"\n    body: kitchen_scale\n    "
        "color_camera: color_camera\n    focused_silhouette_renderer: "
        "silhouette\n",
        "",
        "",
-       {"region_modality.yaml", "n_lines_max"}},
+       {"texture.yaml", "'orb_n_feature'", "did you mean 'orb_n_features'"}},
   };
   for (const BadCase &c : cases) {
     const fs::path dir = testing::CreateTestDir() / c.description;
     WriteM3TConfig(dir, c.extra_main);
+    WriteTextFile(dir / "texture.yaml", "%YAML:1.2\norb_n_feature: 500\n");
     std::string main = ReadFileToStringForTest(dir / "config.yaml");
     if (!c.replace_from.empty()) {
       const size_t at = main.find(c.replace_from);

@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: MIT
 #include <gtest/gtest.h>
 #include <kinetrack/core/lie.h>
+#include <kinetrack/core/logging.h>
 #include <kinetrack/io/metafile.h>
 
 #include "../support/test_support.h"
@@ -163,10 +164,65 @@ TEST(MetafileReader, RejectsMisspelledKeyWithSuggestion) {
   EXPECT_TRUE(ThrowsErrorContaining(
       [&] { ReadOptionsFromMetafile<AllTypes>(dir / "m.yaml"); },
       {"m.yaml", "'scale'", "unknown key", "did you mean 'scales'"}));
+  // A key close to no valid key has no effect: a warning (M3T ignores such
+  // keys), or an error under the strict policy.
   WriteTextFile(dir / "n.yaml", "%YAML:1.2\ncount: 1\nzzzzzzzzzzzz: 1\n");
-  EXPECT_TRUE(ThrowsErrorContaining(
-      [&] { ReadOptionsFromMetafile<AllTypes>(dir / "n.yaml"); },
-      {"unknown key", "valid keys are:", "scales"}));
+  std::vector<std::string> warnings;
+  SetLogSink([&](LogLevel level, const std::string &message) {
+    if (level == LogLevel::kWarning) warnings.push_back(message);
+  });
+  EXPECT_NO_THROW(ReadOptionsFromMetafile<AllTypes>(dir / "n.yaml"));
+  ResetLogSink();
+  ASSERT_EQ(warnings.size(), 1u);
+  EXPECT_NE(warnings[0].find("'zzzzzzzzzzzz' has no effect"), std::string::npos)
+      << warnings[0];
+  {
+    MetafileKeyAudit audit(UnknownKeyPolicy::kStrict);
+    ReadOptionsFromMetafile<AllTypes>(dir / "n.yaml");
+    const auto findings = audit.Findings();
+    ASSERT_EQ(findings.size(), 1u);
+    EXPECT_TRUE(findings[0].error);
+    EXPECT_EQ(findings[0].key, "zzzzzzzzzzzz");
+  }
+}
+
+// A second class reading the same file (M3T's shared metafiles).
+struct OtherOptions {
+  int other_class_key = 0;
+  int n_lines_max = 0;
+  template <typename V>
+  void Visit(V &v) {
+    v.Optional("other_class_key", &other_class_key);
+    v.Optional("n_lines_max", &n_lines_max);
+  }
+  void Validate() const {}
+};
+
+TEST(MetafileKeyAudit, AKeyReadByAnyReaderOfTheFileHasAnEffect) {
+  // M3T's configs name one file as the metafile of several entries, each
+  // reading only its own keys: judged together, only keys no reader asked
+  // for are reported, once each.
+  const fs::path dir = testing::CreateTestDir();
+  WriteTextFile(dir / "shared.yaml",
+                "%YAML:1.2\ncount: 1\nother_class_key: 2\nn_lines: 200\n"
+                "scalez: [1]\n");
+  MetafileKeyAudit audit(UnknownKeyPolicy::kM3T);
+  EXPECT_EQ(ReadOptionsFromMetafile<AllTypes>(dir / "shared.yaml").count, 1);
+  EXPECT_EQ(
+      ReadOptionsFromMetafile<OtherOptions>(dir / "shared.yaml").other_class_key,
+      2);
+  ReadOptionsFromMetafile<OtherOptions>(dir / "shared.yaml");
+  const auto findings = audit.Findings();
+  ASSERT_EQ(findings.size(), 2u);
+  // n_lines: an obsolete M3T key, ignored with a note naming its successor.
+  EXPECT_EQ(findings[0].key, "n_lines");
+  EXPECT_FALSE(findings[0].error);
+  EXPECT_NE(findings[0].Reason().find("n_lines_max"), std::string::npos);
+  // scalez: one edit from 'scales', a misspelling and so an error.
+  EXPECT_EQ(findings[1].key, "scalez");
+  EXPECT_TRUE(findings[1].error);
+  EXPECT_NE(findings[1].Reason().find("did you mean 'scales'"),
+            std::string::npos);
 }
 
 TEST(MetafileReader, RejectsWrongTypesNamingFileKeyAndExpectation) {
@@ -196,8 +252,8 @@ TEST(MetafileReader, RejectsWrongTypesNamingFileKeyAndExpectation) {
       {"count: 1\nintrinsics: {f_u: 1, f_v: 1, pp_x: 1, pp_y: 1, width: 10}\n",
        {"'intrinsics.height'", "required key is missing"}},
       {"count: 1\nintrinsics: {f_u: 1, f_v: 1, pp_x: 1, pp_y: 1, width: 10, "
-       "height: 10, fx: 3}\n",
-       {"'intrinsics.fx'", "unknown key"}},
+       "height: 10, f_uu: 3}\n",
+       {"'intrinsics.f_uu'", "unknown key", "did you mean 'f_u'"}},
       {"count: 1\nintrinsics: {f_u: -1, f_v: 1, pp_x: 1, pp_y: 1, width: 10, "
        "height: 10}\n",
        {"'intrinsics'", "f_u and f_v must be > 0"}},

@@ -293,9 +293,10 @@ TEST(RegionModality, RejectsInconsistentConfiguration) {
   SyntheticScene scene({"milk_carton", "wood_toy"});
   RegionModel model("model", scene.body(0),
                     testing::CachedModelOptions("milk_carton", "region"));
-  EXPECT_TRUE(testing::ThrowsErrorContaining(
-      [&] { RegionModality("r", scene.body(1), scene.color_camera(), model); },
-      {"belongs to body 'milk_carton'"}));
+  // A region model of another body is M3T's multi-region pattern (pen
+  // demo): accepted, its points taken in the modality's body frame.
+  EXPECT_NO_THROW(
+      RegionModality("r", scene.body(1), scene.color_camera(), model));
   RegionModality::Options options;
   options.scales = {};
   EXPECT_TRUE(testing::ThrowsErrorContaining(
@@ -318,12 +319,46 @@ TEST(RegionModality, RejectsInconsistentConfiguration) {
                                      {&scene.body(0)});
   RegionModality::Extras extras;
   extras.region_checking = &body_ids;
-  EXPECT_TRUE(testing::ThrowsErrorContaining(
-      [&] {
-        RegionModality("r", scene.body(0), scene.color_camera(), model, {},
-                       extras);
-      },
-      {"id_type: 1"}));
+  // Body ids for region checking: M3T warns and carries on, and so do we
+  // (RegionCheckingWithBodyIdsComparesBodyIds).
+  EXPECT_NO_THROW(RegionModality("r", scene.body(0), scene.color_camera(),
+                                 model, {}, extras));
+}
+
+TEST(RegionModality, RegionCheckingWithBodyIdsComparesBodyIds) {
+  RenderedMilkCarton carton;
+  SyntheticScene &scene = carton.scene;
+  // Region id unlike the body id, so a comparison with the wrong id fails.
+  scene.body().set_region_id(static_cast<uint8_t>(scene.body().body_id() + 1));
+  FocusedSilhouetteRenderer body_ids("bodies", scene.geometry(),
+                                     scene.color_camera(), {&scene.body()});
+  FocusedSilhouetteRendererOptions region_options;
+  region_options.id_type = 1;
+  FocusedSilhouetteRenderer region_ids("regions", scene.geometry(),
+                                       scene.color_camera(), {&scene.body()},
+                                       region_options);
+  RegionModality::Extras by_body, by_region;
+  by_body.region_checking = &body_ids;
+  by_region.region_checking = &region_ids;
+  RegionModality with_body_ids("b", scene.body(), scene.color_camera(),
+                               carton.model, {}, by_body);
+  RegionModality with_region_ids("r", scene.body(), scene.color_camera(),
+                                 carton.model, {}, by_region);
+  body_ids.StartRendering(/*force=*/true);
+  region_ids.StartRendering(/*force=*/true);
+  with_body_ids.StartModality(0, 0);
+  with_region_ids.StartModality(0, 0);
+  with_body_ids.CalculateCorrespondences(1, 0);
+  with_region_ids.CalculateCorrespondences(1, 0);
+  std::printf("region checking: %d lines with body ids, %d with region ids\n",
+              with_body_ids.n_correspondences(),
+              with_region_ids.n_correspondences());
+  // One body alone: body and region ids mark the same pixels, so the same
+  // lines pass (compared with the region id, the body-id render would pass
+  // none).
+  EXPECT_GT(with_region_ids.n_correspondences(), 150);
+  EXPECT_EQ(with_body_ids.n_correspondences(),
+            with_region_ids.n_correspondences());
 }
 
 }  // namespace

@@ -3,8 +3,10 @@
 // list of entries with a name, an optional (or required) metafile_path and
 // references to other entries by name. Metafile paths are relative to the
 // file that names them; parameters in metafiles have the code's names.
-// Unknown classes and keys, missing or wrong-kind references, duplicate
-// names and cycles are errors naming the file, the entry and the key.
+// Missing or wrong-kind references, duplicate names, cycles and likely
+// misspellings of classes and keys are errors naming the file, the entry and
+// the key; keys that nothing reads are warnings (M3T ignores them), or errors
+// with GeneratorOptions::unknown_keys = kStrict.
 #ifndef KINETRACK_CONFIG_GENERATOR_H_
 #define KINETRACK_CONFIG_GENERATOR_H_
 
@@ -29,6 +31,9 @@ struct GeneratorOptions {
       model_progress;
   /// Never open windows (viewers and visualizations save or do nothing).
   bool headless = false;
+  /// Keys that nothing reads: kM3T warns once per key (errors for likely
+  /// misspellings), kStrict makes each one an error (docs/config.md).
+  UnknownKeyPolicy unknown_keys = UnknownKeyPolicy::kM3T;
 };
 
 /// Owns everything a configuration file describes.
@@ -36,6 +41,9 @@ class ConfiguredTracker {
  public:
   Tracker &tracker() const { return *tracker_; }
   const std::filesystem::path &config_path() const { return config_path_; }
+  /// What the whole-configuration check reported without failing (keys that
+  /// have no effect, M3T-compatible choices), each once, as logged.
+  const std::vector<std::string> &warnings() const { return warnings_; }
   Body *body(const std::string &name) const;
   Optimizer *optimizer(const std::string &name) const;
   Camera *camera(const std::string &name) const;
@@ -65,6 +73,7 @@ class ConfiguredTracker {
  private:
   friend class ConfigGenerator;
   std::filesystem::path config_path_;
+  std::vector<std::string> warnings_;
   std::vector<std::unique_ptr<Body>> bodies_;
   std::vector<std::unique_ptr<ColorHistograms>> color_histograms_;
   std::vector<std::unique_ptr<RendererGeometry>> renderer_geometries_;
@@ -86,7 +95,10 @@ class ConfiguredTracker {
 };
 
 /// Builds the tracker a configuration file describes (exactly one Tracker
-/// entry). Throws Error on any inconsistency.
+/// entry). The whole configuration is checked first, without loading or
+/// generating any model: every entry, reference, key and metafile value; all
+/// problems found are thrown as one Error listing each of them. Only then are
+/// objects built and models loaded or generated.
 std::unique_ptr<ConfiguredTracker> GenerateConfiguredTracker(
     const std::filesystem::path &path, const GeneratorOptions &options = {});
 

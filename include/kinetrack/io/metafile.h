@@ -12,9 +12,12 @@
 //
 // The same list drives reading (MetafileReader), writing (MetafileWriter) and
 // documentation checks (KeyLister), so the three cannot drift apart.
-// Reading is strict: a key the Options struct does not know is an error that
-// suggests the nearest valid key; a value of the wrong type is an error that
-// names the file, the key and the expected type.
+// A value of the wrong type is an error that names the file, the key and the
+// expected type. A key the Options struct does not know follows the unknown-
+// key policy (docs/config.md, "Unknown keys"): under kM3T (the default, so
+// that M3T's own files run unchanged) a likely misspelling of a valid key is
+// an error and any other unknown key a warning, reported once; under kStrict
+// every unknown key is an error.
 #ifndef KINETRACK_IO_METAFILE_H_
 #define KINETRACK_IO_METAFILE_H_
 
@@ -23,6 +26,7 @@
 #include <kinetrack/core/types.h>
 
 #include <filesystem>
+#include <map>
 #include <memory>
 #include <opencv2/core/persistence.hpp>
 #include <set>
@@ -33,6 +37,68 @@ namespace kinetrack {
 
 /// The literal M3T uses for "derive this path from the object's name".
 inline constexpr const char *kInferFromName = "INFER_FROM_NAME";
+
+/// How keys that no reader asks for are treated.
+enum class UnknownKeyPolicy {
+  /// M3T's behaviour, with a safety net: a key that nothing reads is a
+  /// warning (M3T ignores it silently), unless it is within two edits of a
+  /// key that is valid in its place, which is an error naming that key.
+  kM3T,
+  /// Every key that nothing reads is an error (for CI of users' configs).
+  kStrict,
+};
+
+/// One key that no reader of its mapping asked for.
+struct UnknownKey {
+  std::filesystem::path file;
+  std::string key;      ///< qualified, e.g. "Body[0].metafile_pat"
+  std::string nearest;  ///< nearest valid key, empty if none is close
+  std::string note;     ///< e.g. "M3T's older name of 'n_lines_max'"
+  bool error = false;   ///< a likely misspelling, or the strict policy
+  /// "key 'x' has no effect (...)" / "unknown key 'x' (did you mean ...)".
+  std::string Reason() const;
+};
+
+/// Classifies `key` of a mapping whose valid keys are `known`.
+UnknownKey ClassifyUnknownKey(const std::filesystem::path &file,
+                              const std::string &qualified_key,
+                              const std::string &key,
+                              const std::set<std::string> &known,
+                              UnknownKeyPolicy policy);
+
+/// While alive, collects the keys of every mapping that MetafileReader::
+/// Finish() sees on this thread instead of judging each reader alone, so that
+/// a file read by several objects (M3T configs name themselves as the
+/// metafile of several entries) is judged once: a key counts as used if any
+/// reader of that mapping asked for it. Findings() then lists each unused key
+/// once. Scopes nest; the innermost is current.
+class MetafileKeyAudit {
+ public:
+  explicit MetafileKeyAudit(UnknownKeyPolicy policy);
+  ~MetafileKeyAudit();
+  MetafileKeyAudit(const MetafileKeyAudit &) = delete;
+  MetafileKeyAudit &operator=(const MetafileKeyAudit &) = delete;
+
+  void Record(const std::filesystem::path &file, const std::string &prefix,
+              const std::vector<std::string> &present,
+              const std::set<std::string> &known);
+  /// Unused keys in the order their files were first read.
+  std::vector<UnknownKey> Findings() const;
+  UnknownKeyPolicy policy() const { return policy_; }
+  static MetafileKeyAudit *Current();
+
+ private:
+  struct Mapping {
+    std::filesystem::path file;
+    std::string prefix;
+    std::vector<std::string> present;
+    std::set<std::string> known;
+  };
+  UnknownKeyPolicy policy_;
+  std::vector<Mapping> mappings_;
+  std::map<std::pair<std::string, std::string>, size_t> index_;
+  MetafileKeyAudit *previous_;
+};
 
 /// Reads the mapping at the root of a metafile, or a nested mapping of it.
 class MetafileReader {
@@ -82,8 +148,9 @@ class MetafileReader {
   /// Marks keys as known without reading them (for keys handled elsewhere).
   void Ignore(const char *key) { known_keys_.insert(key); }
 
-  /// Throws Error for the first key in the file that no Required/Optional
-  /// call asked for, naming the nearest known key.
+  /// Judges the keys that no Required/Optional/Ignore call asked for: with a
+  /// MetafileKeyAudit alive, hands them to it; otherwise applies kM3T at once
+  /// (throws Error for a likely misspelling, logs a warning for the rest).
   void Finish() const;
 
   // Typed reads. Return false if the key is absent; throw Error with file and

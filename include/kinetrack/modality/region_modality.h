@@ -237,6 +237,9 @@ class RegionModality : public Modality {
   const RegionModel *region_model_;
   Options options_;
   Extras extras_;
+  // The id that region checking expects on the body's side of the contour:
+  // its region id, or its body id if the renderer draws body ids.
+  uint8_t checked_silhouette_id_ = 0;
   std::unique_ptr<ColorHistograms> own_histograms_;
   ColorHistograms *histograms_;
   float max_contour_length_ = 0.0f;
