@@ -478,6 +478,7 @@ class ConfigGenerator {
   // configuration, before anything is built; throws one Error listing all.
   void CheckConfiguration();
   void CheckEntry(const ClassSpec &spec, const Entry &entry);
+  void Declare(const ClassSpec &spec, const Entry &entry, Declared declared);
   void Warn(const std::string &message);
   ModelProgress Progress(const std::string &model) const;
 
@@ -655,13 +656,26 @@ void ConfigGenerator::CheckEntry(const ClassSpec &spec, const Entry &e) {
   declared.class_name = class_name;
   declared.categories = traits.categories;
   declared.ref_names = e.ref_names;
+  // Each check that fails is noted and the next one runs, so that one entry
+  // reports all of its problems; the entry is declared in any case, so that
+  // entries naming it do not report it again.
+  auto attempt = [&](const std::function<void()> &check) {
+    try {
+      check();
+    } catch (const Error &error) {
+      if (!error.file().empty() && error.file() != reader_.path())
+        problems_.push_back(error.WithContext(e.label).what());
+      else
+        problems_.push_back(error.what());
+    }
+  };
   // References: each must name an entry of the right kind defined before.
   std::map<std::string, const Declared *> one;
   for (const RefSpec &ref : spec.refs) {
     const auto it = e.ref_names.find(ref.key);
     if (it == e.ref_names.end()) continue;
     for (const std::string &target : it->second)
-      one[ref.key] = Find(target, ref.target, e.label, ref.key);
+      attempt([&] { one[ref.key] = Find(target, ref.target, e.label, ref.key); });
   }
   auto name_of = [&](const char *key) -> std::string {
     const auto it = e.ref_names.find(key);
@@ -669,21 +683,25 @@ void ConfigGenerator::CheckEntry(const ClassSpec &spec, const Entry &e) {
                                                          : it->second.front();
   };
   // The metafile's keys and values.
-  if (traits.check_metafile && !e.metafile.empty()) {
-    try {
-      traits.check_metafile(e.metafile, e.name);
-    } catch (const Error &error) {
-      throw error.file().empty() ? error.WithFile(e.metafile) : error;
-    }
-  }
+  if (traits.check_metafile && !e.metafile.empty())
+    attempt([&] {
+      try {
+        traits.check_metafile(e.metafile, e.name);
+      } catch (const Error &error) {
+        throw error.file().empty() ? error.WithFile(e.metafile) : error;
+      }
+    });
   if (class_name == "FocusedSilhouetteRenderer" ||
-      class_name == "FullSilhouetteRenderer")
-    declared.id_type =
-        e.metafile.empty()
-            ? 0
-            : ReadOptionsFromMetafile<FocusedSilhouetteRenderer::Options>(
-                  e.metafile, e.name)
-                  .id_type;
+      class_name == "FullSilhouetteRenderer") {
+    declared.id_type = 0;
+    if (!e.metafile.empty())
+      attempt([&] {
+        declared.id_type =
+            ReadOptionsFromMetafile<FocusedSilhouetteRenderer::Options>(
+                e.metafile, e.name)
+                .id_type;
+      });
+  }
   // Relations the constructors check, checked here by name so that they
   // are reported before any model is loaded or generated.
   const std::string body = name_of("body");
@@ -700,12 +718,11 @@ void ConfigGenerator::CheckEntry(const ClassSpec &spec, const Entry &e) {
                "' (add it to its referenced_bodies)");
   };
   if (class_name == "RegionModality" || class_name == "DepthModality" ||
-      class_name == "TextureModality") {
-    references_body("model_occlusions");
-    references_body("use_region_checking");
-    references_body("use_silhouette_checking");
-    references_body("focused_silhouette_renderer");
-  }
+      class_name == "TextureModality")
+    for (const char *key : {"model_occlusions", "use_region_checking",
+                            "use_silhouette_checking",
+                            "focused_silhouette_renderer"})
+      attempt([&] { references_body(key); });
   if (class_name == "RegionModality" && one.count("use_region_checking") &&
       one["use_region_checking"]->id_type == 0)
     Warn(reader_.path().string() + ": " + e.label +
@@ -720,7 +737,7 @@ void ConfigGenerator::CheckEntry(const ClassSpec &spec, const Entry &e) {
          name_of("use_silhouette_checking") +
          "' renders region ids (id_type: 1); silhouette checking compares "
          "region ids (set id_type: 0 for body ids)");
-  if (class_name == "Link") {
+  if (class_name == "Link") attempt([&] {
     const std::string link_body = name_of("body");
     const auto modalities = e.ref_names.find("modalities");
     if (modalities != e.ref_names.end()) {
@@ -745,8 +762,19 @@ void ConfigGenerator::CheckEntry(const ClassSpec &spec, const Entry &e) {
                    "', not of the link's body '" + link_body + "'");
       }
     }
-  }
-  declared_.emplace(e.name, std::move(declared));
+  });
+  Declare(spec, e, std::move(declared));
+}
+
+void ConfigGenerator::Declare(const ClassSpec &spec, const Entry &entry,
+                              Declared declared) {
+  const auto range = declared_.equal_range(entry.name);
+  for (auto it = range.first; it != range.second; ++it)
+    if (it->second.class_name == spec.name) return;
+  declared.class_name = spec.name;
+  declared.categories = TraitsOf(spec.name).categories;
+  declared.ref_names = entry.ref_names;
+  declared_.emplace(entry.name, std::move(declared));
 }
 
 void ConfigGenerator::CheckConfiguration() {
@@ -777,6 +805,8 @@ void ConfigGenerator::CheckConfiguration() {
           note(entry.label.empty() ? error : error.WithContext(entry.label));
         else
           note(error);
+        // Declared all the same: entries naming it report nothing more.
+        if (!entry.name.empty()) Declare(spec, entry, {});
       }
     }
   }
@@ -798,17 +828,20 @@ void ConfigGenerator::CheckConfiguration() {
     if (in_config && prefix.empty()) {
       // A top-level key of the configuration: a class, or an M3T-style
       // parameter for entries that name this file as their metafile.
-      text = config.string() + ": " +
-             (unknown.error ? "unknown class '" + key + "'" +
-                                  DidYouMean(key, known_classes) +
-                                  (DidYouMean(key, known_classes).empty()
-                                       ? "; known classes: " +
-                                             Join(known_classes)
-                                       : "")
-                            : "top-level key '" + key +
-                                  "' is neither a class nor read by an entry "
-                                  "that names this file as its metafile; it "
-                                  "has no effect");
+      const bool near_class =
+          std::find(known_classes.begin(), known_classes.end(),
+                    unknown.nearest) != known_classes.end() ||
+          !DidYouMean(key, known_classes).empty();
+      if (unknown.error && (near_class || unknown.nearest.empty()))
+        text = config.string() + ": unknown class '" + key + "'" +
+               (near_class ? DidYouMean(key, known_classes)
+                           : "; known classes: " + Join(known_classes));
+      else if (unknown.error)
+        text = config.string() + ": top-level " + unknown.Reason();
+      else
+        text = config.string() + ": top-level " + unknown.Reason() +
+               "; it is neither a class nor read by an entry that names this "
+               "file as its metafile";
     } else if (in_config && entry_labels_.count(prefix)) {
       UnknownKey local = unknown;
       local.key = key;

@@ -2,11 +2,15 @@
 #include <gtest/gtest.h>
 #include <kinetrack/camera/loader_camera.h>
 #include <kinetrack/config/generator.h>
+#include <kinetrack/core/logging.h>
 #include <kinetrack/io/image_io.h>
 #include <kinetrack/io/metafile.h>
+#include <kinetrack/modality/depth_modality.h>
 #include <kinetrack/modality/texture_modality.h>
 
 #include <fstream>
+#include <functional>
+#include <map>
 #include <set>
 #include <sstream>
 
@@ -447,6 +451,263 @@ TEST(ConfigSchema, EveryClassHasKeysAndTheDocumentListsThemAll) {
     EXPECT_TRUE(names.count(name))
         << "docs/config.md documents unknown class " << name;
   }
+}
+
+}  // namespace
+}  // namespace kinetrack
+
+namespace kinetrack {
+namespace {
+
+// The layout of M3T's own tracker test: the main file names itself as the
+// metafile of some entries and carries their parameters at the top level
+// (keys that are not classes), and metafiles hold keys that M3T ignores.
+TEST_F(Configurations, M3TSelfReferencingConfigRunsUnchanged) {
+  const fs::path dir = testing::CreateTestDir();
+  WriteM3TConfig(dir,
+                 "\nmeasure_occlusions: 1\ndisplay_images: 0\nn_points: 200\n"
+                 "min_n_unoccluded_lines: 0\n",
+                 "n_lines: 200\n");
+  std::string main = ReadFileToStringForTest(dir / "config.yaml");
+  auto insert_after = [&](const std::string &anchor, const std::string &text) {
+    const size_t at = main.find(anchor);
+    ASSERT_NE(at, std::string::npos) << anchor;
+    main.insert(at + anchor.size(), text);
+  };
+  insert_after("  - name: depth_modality\n",
+               "    metafile_path: \"config.yaml\"\n");
+  insert_after("  - name: color_viewer\n", "    metafile_path: \"config.yaml\"\n");
+  WriteTextFile(dir / "config.yaml", main);
+
+  std::vector<std::string> logged;
+  SetLogSink([&](LogLevel level, const std::string &message) {
+    if (level == LogLevel::kWarning) logged.push_back(message);
+  });
+  auto configured = GenerateConfiguredTracker(dir / "config.yaml",
+                                              GeneratorOptions{{}, true});
+  ResetLogSink();
+  // The depth modality read its parameter from the main file.
+  auto *depth =
+      dynamic_cast<DepthModality *>(configured->modality("depth_modality"));
+  ASSERT_NE(depth, nullptr);
+  EXPECT_TRUE(depth->options().measure_occlusions);
+  // Each key without effect is reported once, naming what replaced it.
+  const auto &warnings = configured->warnings();
+  for (const std::string &w : warnings) std::printf("warning: %s\n", w.c_str());
+  auto count = [&](const std::string &fragment) {
+    return std::count_if(warnings.begin(), warnings.end(), [&](auto &w) {
+      return w.find(fragment) != std::string::npos;
+    });
+  };
+  EXPECT_EQ(count("'n_points' has no effect"), 1);
+  EXPECT_EQ(count("n_points_max"), 1);
+  EXPECT_EQ(count("'n_lines' has no effect"), 1);
+  EXPECT_EQ(count("'min_n_unoccluded_lines' has no effect"), 1);
+  EXPECT_EQ(warnings.size(), 3u);  // nothing else: every other key is read
+  EXPECT_EQ(logged.size(), warnings.size());
+  const auto [worst_rotation, worst_translation] =
+      TrackSequence(configured->tracker(), *configured->body("kitchen_scale"));
+  EXPECT_LT(worst_rotation, 2.0f * kPi / 180.0f);
+  EXPECT_LT(worst_translation, 0.005f);
+
+  // --strict: each of them is an error, all listed at once.
+  GeneratorOptions strict{{}, true};
+  strict.unknown_keys = UnknownKeyPolicy::kStrict;
+  EXPECT_TRUE(ThrowsErrorContaining(
+      [&] { GenerateConfiguredTracker(dir / "config.yaml", strict); },
+      {"3 problems", "'n_points'", "'n_lines'", "'min_n_unoccluded_lines'"}));
+  // A likely misspelling of a parameter at the top level stays an error.
+  WriteTextFile(dir / "config.yaml", main + "measure_ocllusions: 1\n");
+  EXPECT_TRUE(ThrowsErrorContaining(
+      [&] { GenerateConfiguredTracker(dir / "config.yaml", {{}, true}); },
+      {"config.yaml", "'measure_ocllusions'",
+       "did you mean 'measure_occlusions'"}));
+}
+
+// Everything that can be checked without models is checked first, and all
+// problems are reported together: no model is generated for a config that
+// cannot run.
+TEST_F(Configurations, WholeConfigurationIsCheckedBeforeAnyModel) {
+  const fs::path dir = testing::CreateTestDir();
+  WriteM3TConfig(dir, "", "function_amplitude: 0.7\n");
+  std::string main = ReadFileToStringForTest(dir / "config.yaml");
+  auto replace = [&](const std::string &from, const std::string &to) {
+    const size_t at = main.find(from);
+    ASSERT_NE(at, std::string::npos) << from;
+    main.replace(at, from.size(), to);
+  };
+  replace("    depth_model: depth_model\n", "    depth_model: depth_modle\n");
+  replace("    root_link: kitchen_scale_link\n", "");
+  replace("    referenced_bodies: [kitchen_scale]\n", "    referenced_bodies: []\n");
+  WriteTextFile(dir / "config.yaml", main);
+  try {
+    GenerateConfiguredTracker(dir / "config.yaml", {{}, true});
+    ADD_FAILURE() << "accepted";
+  } catch (const Error &error) {
+    const std::string text = error.what();
+    std::printf("%s\n", text.c_str());
+    for (const char *fragment :
+         {"4 problems", "region_modality.yaml", "'function_amplitude'",
+          "no DepthModel named 'depth_modle'", "did you mean 'depth_model'",
+          "Optimizer 'optimizer', key 'root_link'",
+          "renderer 'depth_renderer' must reference body 'kitchen_scale'"})
+      EXPECT_NE(text.find(fragment), std::string::npos)
+          << "lacks '" << fragment << "'";
+  }
+  EXPECT_FALSE(fs::exists(dir / "region_model.bin"));
+  EXPECT_FALSE(fs::exists(dir / "depth_model.bin"));
+}
+
+// Keeps the triangles of `mesh` whose centroid satisfies `keep`.
+Mesh SubMesh(const Mesh &mesh,
+             const std::function<bool(const Eigen::Vector3f &)> &keep) {
+  Mesh part;
+  std::map<int, int> index;
+  for (const auto &triangle : mesh.triangles) {
+    const Eigen::Vector3f centroid =
+        (mesh.vertices[triangle[0]] + mesh.vertices[triangle[1]] +
+         mesh.vertices[triangle[2]]) /
+        3.0f;
+    if (!keep(centroid)) continue;
+    std::array<int, 3> kept;
+    for (int i = 0; i < 3; ++i) {
+      const auto [it, inserted] =
+          index.emplace(triangle[i], static_cast<int>(part.vertices.size()));
+      if (inserted) part.vertices.push_back(mesh.vertices[triangle[i]]);
+      kept[i] = it->second;
+    }
+    part.triangles.push_back(kept);
+  }
+  part.ComputeNormals();
+  return part;
+}
+
+// M3T's pen demo: the modalities of the tracked body use the region models
+// of its sub-bodies (here the upper and lower half of the kitchen scale),
+// each model knowing the other part as a fixed body; all three bodies share
+// one metafile whose geometry is inferred from the body's name.
+TEST_F(Configurations, PenDemoMultiRegionPatternTracks) {
+  const fs::path dir = testing::CreateTestDir();
+  WriteM3TConfig(dir);
+  const fs::path object =
+      testing::ObjectsDir() / "kitchen_scale" / "kitchen_scale.obj";
+  const Mesh whole = ReadObjMesh(object);
+  const float middle = whole.Bounds().center().y();
+  WriteObjMesh(whole, dir / "scale.obj");
+  WriteObjMesh(SubMesh(whole, [&](auto &c) { return c.y() > middle; }),
+               dir / "scale_top.obj");
+  WriteObjMesh(SubMesh(whole, [&](auto &c) { return c.y() <= middle; }),
+               dir / "scale_base.obj");
+  WriteTextFile(dir / "scale_body.yaml",
+                "%YAML:1.2\ngeometry_path: INFER_FROM_NAME\n"
+                "geometry_unit_in_meter: 1.0\ngeometry_counterclockwise: 1\n"
+                "geometry_enable_culling: 1\n");
+  WriteTextFile(dir / "detector.yaml",
+                "%YAML:1.2\nlink2world_pose: " + PoseYaml(TruthAt(0)));
+  WriteTextFile(dir / "pen.yaml", R"(%YAML:1.2
+LoaderColorCamera:
+  - name: color_camera
+    metafile_path: color_camera.yaml
+
+LoaderDepthCamera:
+  - name: depth_camera
+    metafile_path: depth_camera.yaml
+
+RendererGeometry:
+  - name: renderer_geometry
+    bodies: [scale]
+
+Body:
+  - name: scale
+    metafile_path: scale_body.yaml
+  - name: scale_base
+    metafile_path: scale_body.yaml
+  - name: scale_top
+    metafile_path: scale_body.yaml
+
+RegionModel:
+  - name: scale_top_region_model
+    metafile_path: region_model.yaml
+    body: scale_top
+    fixed_bodies: [scale_base]
+  - name: scale_base_region_model
+    metafile_path: region_model.yaml
+    body: scale_base
+    fixed_bodies: [scale_top]
+
+DepthModel:
+  - name: scale_depth_model
+    metafile_path: depth_model.yaml
+    body: scale
+
+RegionModality:
+  - name: scale_top_region_modality
+    metafile_path: region_modality.yaml
+    body: scale
+    color_camera: color_camera
+    region_model: scale_top_region_model
+    measure_occlusions: {depth_camera: depth_camera}
+  - name: scale_base_region_modality
+    metafile_path: region_modality.yaml
+    body: scale
+    color_camera: color_camera
+    region_model: scale_base_region_model
+    measure_occlusions: {depth_camera: depth_camera}
+
+DepthModality:
+  - name: scale_depth_modality
+    metafile_path: pen.yaml
+    body: scale
+    depth_camera: depth_camera
+    depth_model: scale_depth_model
+
+Link:
+  - name: scale_link
+    body: scale
+    modalities: [scale_top_region_modality, scale_base_region_modality, scale_depth_modality]    #optional
+
+Optimizer:
+  - name: scale_optimizer
+    root_link: scale_link
+
+StaticDetector:
+  - name: scale_detector
+    metafile_path: detector.yaml
+    optimizer: scale_optimizer
+
+Tracker:
+  - name: tracker
+    metafile_path: pen.yaml
+    detectors: [scale_detector]
+    optimizers: [scale_optimizer]
+
+measure_occlusions: 1
+measured_occlusion_threshold: 0.01
+n_corr_iterations: 5
+)");
+  auto configured =
+      GenerateConfiguredTracker(dir / "pen.yaml", GeneratorOptions{{}, true});
+  EXPECT_TRUE(configured->warnings().empty());
+  // Each model holds only its part's contour: both together see the body.
+  const Body &scale = *configured->body("scale");
+  const auto [worst_rotation, worst_translation] =
+      TrackSequence(configured->tracker(), scale);
+  int top_lines = 0, base_lines = 0;
+  for (const auto &modality : configured->modalities()) {
+    if (modality->name() == "scale_top_region_modality")
+      top_lines = modality->n_correspondences();
+    if (modality->name() == "scale_base_region_modality")
+      base_lines = modality->n_correspondences();
+  }
+  std::printf(
+      "pen-demo pattern: worst %.3f deg, %.2f mm; last frame %d top and %d "
+      "base lines\n",
+      worst_rotation * 180 / kPi, 1000 * worst_translation, top_lines,
+      base_lines);
+  EXPECT_GT(top_lines, 20);
+  EXPECT_GT(base_lines, 20);
+  EXPECT_LT(worst_rotation, 2.0f * kPi / 180.0f);
+  EXPECT_LT(worst_translation, 0.005f);
 }
 
 }  // namespace
