@@ -278,7 +278,7 @@ TEST(Examples, TwoBodiesOnOneCamera) {
 }
 
 TEST(Examples, MultiRegionBodyWithFixedBodies) {
-  const fs::path src = kExamples / "multi_region_fixed_bodies";
+  const fs::path src = kExamples / "multi_region_linked_bodies";
   const Transform3fA start = ReadPose(src / "detector.yaml", "link2world_pose");
   const Transform3fA calendar2carton =
       ReadPose(src / "calendar_link.yaml", "body2joint_pose");
@@ -291,7 +291,7 @@ TEST(Examples, MultiRegionBodyWithFixedBodies) {
         Moving(start, frame, Eigen::Vector3f(0.2f, 1.0f, 0.4f));
     return std::vector<Transform3fA>{carton, carton * calendar2carton};
   };
-  const fs::path dir = PrepareExample("multi_region_fixed_bodies", scene);
+  const fs::path dir = PrepareExample("multi_region_linked_bodies", scene);
   ExpectAccurate(TrackExample(dir, scene));
 }
 

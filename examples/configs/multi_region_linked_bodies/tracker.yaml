@@ -1,8 +1,11 @@
 %YAML:1.2
 # One rigid object made of two parts of different colours (a milk carton
-# with a calendar fixed to its side), each with its own region model and
-# region id, as in M3T's pen demo: the parts' models know each other
-# (fixed_bodies), and a link without free directions joins them.
+# with a calendar fixed to its side), tracked as two bodies, each with its
+# own region model and region id: the parts' models know each other
+# (fixed_bodies), and a link without free directions joins them. M3T's pen
+# demo writes the same object differently: one body for the whole object
+# whose modalities use the region models of its sub-bodies (docs/config.md,
+# "Multi-region bodies"); kinetrack runs both.
 LoaderColorCamera:
   - name: color_camera
     metafile_path: "color_camera.yaml"
