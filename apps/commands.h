@@ -15,6 +15,11 @@ struct TrackArguments {
   int frames = -1;
   std::filesystem::path poses;
   std::filesystem::path save_overlays;
+  /// Every key that nothing reads is an error (default: a warning).
+  bool strict = false;
+  /// Run cycles as fast as possible even where the tracker's
+  /// synchronize_cameras: 0 asks for one cycle every cycle_duration ms.
+  bool no_pacing = false;
 };
 int RunTrack(const TrackArguments &arguments);
 

@@ -74,6 +74,12 @@ int main(int argc, char **argv) {
   track->add_option(
       "--save-overlays", track_arguments.save_overlays,
       "write images with the estimate overlaid to this directory");
+  track->add_flag("--strict", track_arguments.strict,
+                  "every configuration key that nothing reads is an error "
+                  "(default: a warning, as M3T ignores such keys)");
+  track->add_flag("--no-pacing", track_arguments.no_pacing,
+                  "ignore the tracker's cycle_duration pacing "
+                  "(synchronize_cameras: 0) and run as fast as possible");
   CLI::App *schema = app.add_subcommand(
       "schema", "print every configuration class and key (Markdown)");
 

@@ -4,8 +4,10 @@
 #include <kinetrack/core/error.h>
 #include <kinetrack/tracker/pose_io.h>
 
+#include <chrono>
 #include <cstdio>
 #include <map>
+#include <thread>
 
 #include "cli_common.h"
 #include "commands.h"
@@ -17,6 +19,7 @@ int RunTrack(const TrackArguments &arguments) {
   std::map<std::string, ProgressBar> bars;
   GeneratorOptions options;
   options.headless = arguments.headless;
+  if (arguments.strict) options.unknown_keys = UnknownKeyPolicy::kStrict;
   options.model_progress = [&](const std::string &model, int done, int total) {
     bars.try_emplace(model, "model " + model).first->second.Update(done, total);
   };
@@ -29,23 +32,39 @@ int RunTrack(const TrackArguments &arguments) {
     components.publishers.push_back(publisher.get());
   }
   std::vector<std::unique_ptr<Viewer>> overlays;
+  std::unique_ptr<RendererGeometry> overlay_geometry;
   if (!arguments.save_overlays.empty()) {
-    for (const auto &geometry : configured->renderer_geometries()) {
-      for (const auto &camera : configured->cameras()) {
-        if (camera->kind() != Camera::Kind::kColor) continue;
-        NormalColorViewer::Options viewer_options;
-        viewer_options.display_images = false;
-        viewer_options.save_images = true;
-        viewer_options.save_directory = arguments.save_overlays;
-        overlays.push_back(std::make_unique<NormalColorViewer>(
-            camera->name() + "_overlay",
-            static_cast<const ColorCamera &>(*camera), *geometry,
-            viewer_options));
-        components.viewers.push_back(overlays.back().get());
-      }
-      break;  // the first geometry holds the tracked bodies in M3T-style
-              // configs
+    // The first geometry holds the tracked bodies in M3T-style configs;
+    // without one, the overlay draws the bodies of the tracker's links.
+    const RendererGeometry *geometry =
+        configured->renderer_geometries().empty()
+            ? nullptr
+            : configured->renderer_geometries().front().get();
+    if (!geometry) {
+      overlay_geometry = std::make_unique<RendererGeometry>("overlay_geometry");
+      for (const Optimizer *optimizer : components.optimizers)
+        for (const Link *link : optimizer->links())
+          if (link->body() && !overlay_geometry->HasBody(link->body()->name()))
+            overlay_geometry->AddBody(*link->body());
+      geometry = overlay_geometry.get();
     }
+    for (const auto &camera : configured->cameras()) {
+      if (camera->kind() != Camera::Kind::kColor) continue;
+      NormalColorViewer::Options viewer_options;
+      viewer_options.display_images = false;
+      viewer_options.save_images = true;
+      viewer_options.save_directory = arguments.save_overlays;
+      overlays.push_back(std::make_unique<NormalColorViewer>(
+          camera->name() + "_overlay",
+          static_cast<const ColorCamera &>(*camera), *geometry,
+          viewer_options));
+      components.viewers.push_back(overlays.back().get());
+    }
+    if (overlays.empty())
+      throw Error(
+          "--save-overlays draws on color images, and the configuration has "
+          "no color camera",
+          arguments.config);
   }
   Tracker tracker(configured->tracker().name(), components,
                   configured->tracker().options());
@@ -56,8 +75,15 @@ int RunTrack(const TrackArguments &arguments) {
   const bool live = IsTerminal(stderr);
   double total_ms = 0.0;
   int n_cycles = 0;
+  // The tracker's pacing, as M3T's tracker process: cameras that are not
+  // synchronized are read once every cycle_duration ms (live cameras, or a
+  // recording replayed in real time).
+  const Tracker::Options &tracker_options = configured->tracker().options();
+  const bool paced =
+      !tracker_options.synchronize_cameras && !arguments.no_pacing;
   for (int iteration = 0; arguments.frames < 0 || iteration < arguments.frames;
        ++iteration) {
+    const auto cycle_start = std::chrono::steady_clock::now();
     const CycleReport report = tracker.RunCycle(iteration);
     if (!report.images_available) break;
     ++n_cycles;
@@ -74,6 +100,10 @@ int RunTrack(const TrackArguments &arguments) {
                    report.timings.rendering, report.timings.correspondences,
                    report.timings.optimization);
     if (tracker.quit_requested() || InterruptRequested()) break;
+    if (paced)
+      std::this_thread::sleep_until(
+          cycle_start +
+          std::chrono::milliseconds(tracker_options.cycle_duration));
   }
   if (live) std::fprintf(stderr, "\n");
   std::printf("tracked %d frames, %.2f ms per cycle on average%s\n", n_cycles,
@@ -82,7 +112,9 @@ int RunTrack(const TrackArguments &arguments) {
   if (!arguments.poses.empty())
     std::printf("poses: %s\n", arguments.poses.string().c_str());
   if (!arguments.save_overlays.empty())
-    std::printf("overlays: %s\n", arguments.save_overlays.string().c_str());
+    std::printf("overlays: %s (%d images)\n",
+                arguments.save_overlays.string().c_str(),
+                n_cycles * static_cast<int>(overlays.size()));
   return 0;
 }
 

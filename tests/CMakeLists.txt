@@ -105,6 +105,13 @@ if(KINETRACK_BUILD_APPS)
   set_tests_properties(cli.track_example PROPERTIES
     FIXTURES_REQUIRED example_sequence
     PASS_REGULAR_EXPRESSION "tracked 12 frames")
+  add_test(NAME cli.track_overlays_and_pacing
+           COMMAND ${CMAKE_COMMAND} -DKINETRACK=$<TARGET_FILE:kinetrack>
+             -DEXAMPLE=${CMAKE_CURRENT_BINARY_DIR}/test_tmp/examples/examples/configs/single_body_region
+             -DOUT=${CMAKE_CURRENT_BINARY_DIR}/test_tmp/examples/examples/cli_track_overlays
+             -P ${CMAKE_CURRENT_SOURCE_DIR}/cli/track_overlays_and_pacing.cmake)
+  set_tests_properties(cli.track_overlays_and_pacing PROPERTIES
+    FIXTURES_REQUIRED example_sequence TIMEOUT 120)
   # The README's C++ example on the same sequence.
   add_test(NAME example.cpp_track_region
            COMMAND kinetrack_example_track_region
