@@ -110,6 +110,7 @@ int DepthModality::NumberOfPoints(const DepthModel::View &view) const {
 
 void DepthModality::StartModality(int iteration, int /*corr_iteration*/) {
   first_iteration_ = iteration;
+  view_index_ = -1;
 }
 
 bool DepthModality::IsOnSilhouette(
@@ -209,8 +210,8 @@ void DepthModality::CalculateCorrespondences(int iteration,
     return;
   }
   const Intrinsics &k = depth_camera_->intrinsics();
-  const DepthModel::View &view =
-      depth_model_->GetClosestView(body2camera_pose_);
+  view_index_ = depth_model_->ClosestViewIndex(body2camera_pose_, view_index_);
+  const DepthModel::View &view = depth_model_->view(view_index_);
   const int n_points = NumberOfPoints(view);
   const bool silhouette =
       extras_.silhouette_checking &&

@@ -207,7 +207,8 @@ int RegionModality::NumberOfLines(const RegionModel::View &view) const {
 // Validity checks
 
 bool RegionModality::IsLineUnoccludedMeasured(
-    const Eigen::Vector3f &center_f_body, float depth_offset) const {
+    const Eigen::Vector3f &center_f_body, float depth_offset,
+    float threshold_shift) const {
   const DepthCamera &camera = *extras_.measure_occlusions;
   const Intrinsics &k = camera.intrinsics();
   const Eigen::Vector3f p = body2depth_camera_pose_ * center_f_body;
@@ -217,9 +218,10 @@ bool RegionModality::IsLineUnoccludedMeasured(
   const internal::PixelWindow w = MakeWindow(
       u, v, 2.0f * options_.measured_occlusion_radius * k.f_u / p.z(),
       kMaxOcclusionStrides, k.width, k.height);
-  const float min_allowed =
-      (p.z() - depth_offset - options_.measured_occlusion_threshold) /
-      camera.depth_scale();
+  const float min_allowed = (p.z() - depth_offset -
+                             options_.measured_occlusion_threshold +
+                             threshold_shift) /
+                            camera.depth_scale();
   if (min_allowed <= 0.0f) return true;
   return !internal::AnyDepthBelow(camera.image(), w, min_allowed);
 }
@@ -437,6 +439,8 @@ void RegionModality::ComputeDistribution(const float *segments_f,
 
 void RegionModality::StartModality(int iteration, int /*corr_iteration*/) {
   first_iteration_ = iteration;
+  view_index_ = -1;
+  measured_view_ = -1;
   UpdatePoseVariables();
   const bool handle_occlusions = options_.n_unoccluded_iterations == 0;
   if (!extras_.shared_color_histograms) histograms_->ClearMemory();
@@ -453,8 +457,8 @@ void RegionModality::CalculateCorrespondences(int iteration,
     return;
   }
   const Intrinsics &k = color_camera_->intrinsics();
-  const RegionModel::View &view =
-      region_model_->GetClosestView(body2camera_pose_);
+  view_index_ = region_model_->ClosestViewIndex(body2camera_pose_, view_index_);
+  const RegionModel::View &view = region_model_->view(view_index_);
   const int n_lines = NumberOfLines(view);
   const bool model_visible =
       extras_.model_occlusions &&
@@ -476,6 +480,8 @@ void RegionModality::CalculateCorrespondences(int iteration,
     const bool handle_occlusions =
         attempt == 0 &&
         iteration - first_iteration_ >= options_.n_unoccluded_iterations;
+    if (handle_occlusions && extras_.measure_occlusions)
+      occluded_now_.assign(n_lines, 0);
     lines_.resize(n_lines);
     line_valid_.assign(n_lines, 0);
     for (int i = 0; i < n_lines; ++i) {
@@ -501,11 +507,23 @@ void RegionModality::CalculateCorrespondences(int iteration,
       const int iv = RoundToInt(line.center_v);
       if (iu < 0 || iv < 0 || iu >= k.width || iv >= k.height) continue;
       if (!IsRegionSufficient(region_projector, point)) continue;
-      if (handle_occlusions && extras_.measure_occlusions &&
-          !IsLineUnoccludedMeasured(
-              point.center_f_body,
-              region_model_->DepthOffset(view, i, measured_radius)))
-        continue;
+      if (handle_occlusions && extras_.measure_occlusions) {
+        // Hysteresis: a line measured occluded at the last pass stays so
+        // until the depth clears the threshold by half the band, and vice
+        // versa, so that an occluder near the threshold does not flip lines
+        // in and out as the pose moves by a millimetre.
+        const bool was_occluded = measured_view_ == view_index_ &&
+                                  i < static_cast<int>(measured_occluded_.size()) &&
+                                  measured_occluded_[i];
+        const float shift = (was_occluded ? 0.5f : -0.5f) *
+                            kOcclusionHysteresis *
+                            options_.measured_occlusion_threshold;
+        const bool unoccluded = IsLineUnoccludedMeasured(
+            point.center_f_body,
+            region_model_->DepthOffset(view, i, measured_radius), shift);
+        occluded_now_[i] = !unoccluded;
+        if (!unoccluded) continue;
+      }
       if (handle_occlusions && model_projector.valid() &&
           !IsLineUnoccludedModeled(
               model_projector, point.center_f_body,
@@ -525,6 +543,10 @@ void RegionModality::CalculateCorrespondences(int iteration,
         ++n_valid;
       }
     lines_.resize(n_valid);
+    if (handle_occlusions && extras_.measure_occlusions) {
+      measured_occluded_.swap(occluded_now_);
+      measured_view_ = view_index_;
+    }
     if (n_valid >= options_.min_n_unoccluded_lines || !handle_occlusions) break;
   }
 }
@@ -625,8 +647,8 @@ void RegionModality::AddLinePixelColorsToHistograms(bool handle_occlusions) {
   const cv::Mat &image = color_camera_->image();
   if (image.empty()) return;  // the camera has no image yet
   const Intrinsics &k = color_camera_->intrinsics();
-  const RegionModel::View &view =
-      region_model_->GetClosestView(body2camera_pose_);
+  view_index_ = region_model_->ClosestViewIndex(body2camera_pose_, view_index_);
+  const RegionModel::View &view = region_model_->view(view_index_);
   const int n_lines = NumberOfLines(view);
   const bool model_visible =
       handle_occlusions && extras_.model_occlusions &&

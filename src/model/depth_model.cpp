@@ -222,6 +222,12 @@ void DepthModel::Deserialize(const std::string &payload) {
   if (!reader.AtEnd()) throw Error("corrupt model: trailing data", cache_file_);
 }
 
+int DepthModel::ClosestViewIndex(const Transform3fA &body2camera_pose,
+                              int previous_index) const {
+  return ClosestView(view_directions_, ViewDirection(body2camera_pose),
+                     previous_index, ViewHysteresisMargin(views_.size()));
+}
+
 int DepthModel::ClosestViewIndex(const Transform3fA &body2camera_pose) const {
   return ClosestView(view_directions_, ViewDirection(body2camera_pose));
 }

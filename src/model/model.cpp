@@ -1,4 +1,6 @@
 // SPDX-License-Identifier: MIT
+#include <algorithm>
+#include <cmath>
 #include <kinetrack/core/error.h>
 #include <kinetrack/model/model.h>
 
@@ -99,6 +101,26 @@ std::vector<Transform3fA> GeodesicCamera2BodyPoses(int n_divides,
     poses.push_back(pose);
   }
   return poses;
+}
+
+int ClosestView(const std::vector<Eigen::Vector3f> &view_directions,
+                const Eigen::Vector3f &direction, int previous, float margin) {
+  const int best = ClosestView(view_directions, direction);
+  if (previous < 0 || previous >= static_cast<int>(view_directions.size()) ||
+      previous == best)
+    return best;
+  const float best_angle = std::acos(
+      std::clamp(view_directions[best].dot(direction), -1.0f, 1.0f));
+  const float previous_angle = std::acos(
+      std::clamp(view_directions[previous].dot(direction), -1.0f, 1.0f));
+  return previous_angle <= best_angle + margin ? previous : best;
+}
+
+float ViewHysteresisMargin(size_t n_views) {
+  if (n_views == 0) return 0.0f;
+  // n views share the sphere's 4 pi steradians.
+  return 0.3f * std::sqrt(4.0f * static_cast<float>(M_PI) /
+                          static_cast<float>(n_views));
 }
 
 int ClosestView(const std::vector<Eigen::Vector3f> &view_directions,

@@ -1,11 +1,15 @@
 // SPDX-License-Identifier: MIT
 #include <gtest/gtest.h>
+#include <kinetrack/camera/external_camera.h>
 #include <kinetrack/io/binary_file.h>
+#include <kinetrack/io/obj_mesh.h>
 #include <kinetrack/modality/depth_modality.h>
 #include <kinetrack/modality/region_modality.h>
 
 #include <cstdio>
 #include <fstream>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include "../support/cao_mesh.h"
 #include "../support/synthetic_scene.h"
@@ -198,6 +202,141 @@ TEST(DepthModality, TracksRealCastleSequenceFromVisp) {
   // The castle is filmed by a hand-held camera: no jumps between frames.
   EXPECT_LT(Degrees(worst_step_rotation), 3.0f);
   EXPECT_LT(worst_step_translation, 0.01f);
+}
+
+// Region + depth on one real RGB-D frame of the castel sequence (colour
+// and depth from separate cameras of an SR300, not registered to each
+// other), repeated 60 times: a still image must give a still pose, also once
+// measured occlusion handling starts (after n_unoccluded_iterations = 10
+// frames). A wooden stick stands 4 cm in front of the castle's left wall, so
+// measured occlusion handling rightly drops the ~35 lines there when it
+// starts; the pose then settles again.
+struct StillFrameResult {
+  // Worst deviation over frames 10..59 from the pose of frame 9 (converged,
+  // occlusion handling not yet started), and over frames 15..59 from the
+  // pose of frame 14 (after it started; printed, not asserted: the region
+  // modality's coarse first scale makes this jitter depend on details).
+  float drift_rotation = 0.0f, drift_translation = 0.0f;
+  float settled_rotation = 0.0f, settled_translation = 0.0f;
+  float start_rotation = 0.0f, start_translation = 0.0f;  // frame 9 vs .pos
+  int lines_before = 0, lines_after = 0;  // region lines at frames 9 and 59
+};
+
+StillFrameResult TrackStillCastleFrame(bool use_region,
+                                       bool measure_occlusions) {
+  const fs::path dir = testing::CreateTestDir();
+  WriteObjMesh(testing::ReadCaoMesh(kCastel / "chateau.cao"),
+               dir / "castle.obj");
+  Body::Options body_options;
+  body_options.geometry_path = dir / "castle.obj";
+  body_options.geometry_enable_culling = false;  // open CAD surfaces
+  Body castle("castle", body_options);
+  // The colour camera is the world frame; the depth camera sits where
+  // depth_M_color puts it (intrinsics from chateau.xml, chateau_depth.xml).
+  const Intrinsics color_intrinsics{615.1674804688f, 615.1675415039f,
+                                    312.1889953613f, 243.4373779297f, 640, 480};
+  const Intrinsics depth_intrinsics{476.0536193848f, 476.0534973145f,
+                                    311.4845581055f, 246.2832336426f, 640, 480};
+  const Transform3fA depth_M_color =
+      PoseFromMatrix(ReadMatrix(kCastel / "depth_M_color.txt"));
+  ExternalColorCamera color_camera("color_camera", color_intrinsics);
+  ExternalDepthCamera depth_camera("depth_camera", depth_intrinsics,
+                                   0.000124987f, depth_M_color.inverse());
+  const cv::Mat gray = cv::imread(
+      (kCastel / "castel" / "image_0000.pgm").string(), cv::IMREAD_GRAYSCALE);
+  cv::Mat color;
+  cv::cvtColor(gray, color, cv::COLOR_GRAY2BGR);
+  color_camera.PushImage(color);
+  depth_camera.PushImage(
+      ReadVispDepth(kCastel / "castel" / "depth_image_0000.bin"));
+  std::ifstream pose_file(kCastel / "chateau.0.pos");
+  Eigen::Matrix<float, 6, 1> pose_vector;
+  for (int i = 0; i < 6; ++i) pose_file >> pose_vector(i);
+  Transform3fA start = Transform3fA::Identity();
+  start.translation() = pose_vector.head<3>();
+  start.linear() = ExpSO3<float>(pose_vector.tail<3>());
+  castle.set_body2world_pose(start);
+  RegionModel region_model("castle_region_model", castle,
+                           testing::CachedModelOptions("castle", "region"));
+  DepthModel depth_model("castle_depth_model", castle,
+                         testing::CachedModelOptions("castle", "depth"));
+  RegionModality::Extras extras;
+  if (measure_occlusions) extras.measure_occlusions = &depth_camera;
+  RegionModality region("region", castle, color_camera, region_model, {},
+                        extras);
+  DepthModality depth("depth", castle, depth_camera, depth_model);
+  std::vector<Modality *> modalities = {&depth};
+  if (use_region) modalities.push_back(&region);
+  testing::StartModalities(modalities, 0);
+  StillFrameResult result;
+  Transform3fA converged, settled;
+  for (int frame = 0; frame < 60; ++frame) {
+    testing::TrackingStep(&castle, modalities, frame);
+    const Transform3fA pose = castle.body2world_pose();
+    if (frame == 9) {
+      converged = pose;
+      result.start_rotation = RotationDifference(start, pose);
+      result.start_translation = TranslationDifference(start, pose);
+      result.lines_before = region.n_correspondences();
+    }
+    if (frame == 14) settled = pose;
+    if (frame > 9) {
+      result.drift_rotation = std::max(result.drift_rotation,
+                                       RotationDifference(converged, pose));
+      result.drift_translation = std::max(
+          result.drift_translation, TranslationDifference(converged, pose));
+    }
+    if (frame > 14) {
+      result.settled_rotation = std::max(result.settled_rotation,
+                                         RotationDifference(settled, pose));
+      result.settled_translation = std::max(
+          result.settled_translation, TranslationDifference(settled, pose));
+    }
+  }
+  result.lines_after = region.n_correspondences();
+  return result;
+}
+
+TEST(RegionAndDepth, StillRealFrameStaysStillWhenOcclusionHandlingStarts) {
+  if (!fs::exists(kCastel / "castel" / "image_0000.pgm"))
+    GTEST_SKIP() << kCastel << " is missing (install visp-images-data)";
+  // Depth alone: ICP on a fixed image reaches a fixed point. (Before the
+  // models' view lookup had hysteresis it cycled through three poses, 0.2
+  // deg / 0.6 mm apart, switching views at a view border.)
+  const StillFrameResult depth = TrackStillCastleFrame(false, false);
+  std::printf("castel frame 0 x60, depth alone: drift %.3f deg / %.3f mm\n",
+              Degrees(depth.drift_rotation), 1000 * depth.drift_translation);
+  EXPECT_LT(Degrees(depth.drift_rotation), 0.05f);
+  EXPECT_LT(depth.drift_translation, 0.0001f);
+  for (bool measure : {false, true}) {
+    const StillFrameResult r = TrackStillCastleFrame(true, measure);
+    std::printf(
+        "castel frame 0 x60, region + depth, measured occlusions %s: "
+        "converged %.2f deg / %.2f mm from the recorded start pose; from "
+        "frame 9 on within %.3f deg / %.3f mm, from frame 14 on within %.3f "
+        "deg / %.3f mm; region lines %d -> %d\n",
+        measure ? "on " : "off", Degrees(r.start_rotation),
+        1000 * r.start_translation, Degrees(r.drift_rotation),
+        1000 * r.drift_translation, Degrees(r.settled_rotation),
+        1000 * r.settled_translation, r.lines_before, r.lines_after);
+    // The recorded start pose is ViSP's, with its own model fit.
+    EXPECT_LT(Degrees(r.start_rotation), 2.0f);
+    EXPECT_LT(r.start_translation, 0.01f);
+    if (!measure) {
+      EXPECT_LT(Degrees(r.drift_rotation), 0.5f);
+      EXPECT_LT(r.drift_translation, 0.001f);
+      EXPECT_EQ(r.lines_after, r.lines_before);
+    } else {
+      // The lines in front of the stick go, and only those (a fifth).
+      EXPECT_LT(r.lines_after, 0.9 * r.lines_before);
+      EXPECT_GT(r.lines_after, 0.7 * r.lines_before);
+      // The pose moves once, by what those lines pulled, and jitters by a
+      // few tenths of a degree after that (before the views' hysteresis it
+      // jumped by 2.6 deg / 6.6 mm at frame 26, 3.0 deg / 7.9 mm worst).
+      EXPECT_LT(Degrees(r.drift_rotation), 1.5f);
+      EXPECT_LT(r.drift_translation, 0.003f);
+    }
+  }
 }
 
 // Region + depth on a noisy RGB-D sequence beats either alone.

@@ -59,6 +59,43 @@ TEST(Geodesic, PointCountsAndLookup) {
   }
 }
 
+// The view lookup with hysteresis keeps the previous view while it is
+// within the margin of the closest, and switches beyond it.
+TEST(ViewLookup, HysteresisKeepsThePreviousViewNearABorder) {
+  const std::vector<Eigen::Vector3f> directions = GeodesicPoints(3);
+  const float margin = ViewHysteresisMargin(directions.size());
+  // Mean neighbour angle of 642 views: sqrt(4 pi / 642) = 8.0 deg.
+  EXPECT_NEAR(margin * 180.0f / kPi, 0.3f * 8.02f, 0.05f);
+  // Walk from view a towards its nearest neighbour b along the great circle.
+  const int a = 0;
+  int b = -1;
+  float best = -2.0f;
+  for (size_t i = 1; i < directions.size(); ++i)
+    if (directions[i].dot(directions[a]) > best) {
+      best = directions[i].dot(directions[a]);
+      b = static_cast<int>(i);
+    }
+  const float spacing = std::acos(best);
+  const Eigen::Vector3f axis =
+      directions[a].cross(directions[b]).normalized();
+  auto at = [&](float angle) {
+    return (Eigen::AngleAxisf(angle, axis) * directions[a]).eval();
+  };
+  // Just past the midpoint, b is closest; a is kept while within the margin.
+  const Eigen::Vector3f past_middle = at(0.5f * spacing + 0.2f * margin);
+  EXPECT_EQ(ClosestView(directions, past_middle), b);
+  EXPECT_EQ(ClosestView(directions, past_middle, a, margin), a);
+  EXPECT_EQ(ClosestView(directions, past_middle, -1, margin), b);
+  // Beyond half the margin past the midpoint (a is then `margin` farther
+  // than b along this circle), b is taken.
+  const Eigen::Vector3f beyond = at(0.5f * spacing + 0.6f * margin);
+  EXPECT_EQ(ClosestView(directions, beyond, a, margin), b);
+  // Once switched, b is kept on the way back to the midpoint.
+  EXPECT_EQ(ClosestView(directions, at(0.5f * spacing - 0.2f * margin), b,
+                        margin),
+            b);
+}
+
 TEST(RegionModel, ContourPointsLieOnSilhouetteBoundaryWithOutwardNormals) {
   auto body = RealBody("milk_carton");
   RegionModel model("region", *body, SmallOptions());

@@ -148,6 +148,9 @@ class DepthModality : public Modality {
 
   const DepthCamera *depth_camera_;
   const DepthModel *depth_model_;
+  // The model view of the last lookup: kept while still about as close as
+  // the closest one (ClosestView's hysteresis), -1 after a start.
+  int view_index_ = -1;
   Options options_;
   Extras extras_;
   float max_surface_area_ = 0.0f;

@@ -213,8 +213,11 @@ class RegionModality : public Modality {
   void UpdatePoseVariables();
   void SetIteration(int corr_iteration);
   int NumberOfLines(const RegionModel::View &view) const;
+  // `threshold_shift` (m) moves measured_occlusion_threshold's boundary:
+  // positive flags more lines occluded.
   bool IsLineUnoccludedMeasured(const Eigen::Vector3f &center_f_body,
-                                float depth_offset) const;
+                                float depth_offset,
+                                float threshold_shift = 0.0f) const;
   // Render lookups take the model point: they look where the last render
   // drew it (and pass where the body was not rendered).
   bool IsLineUnoccludedModeled(const internal::RenderedBodyProjector &projector,
@@ -235,6 +238,14 @@ class RegionModality : public Modality {
 
   const ColorCamera *color_camera_;
   const RegionModel *region_model_;
+  // The model view of the last lookup: kept while still about as close as
+  // the closest one (ClosestView's hysteresis), -1 after a start.
+  int view_index_ = -1;
+  // Measured-occlusion state of the last pass, per line of view
+  // measured_view_ (the hysteresis of CalculateCorrespondences).
+  static constexpr float kOcclusionHysteresis = 0.25f;  // of the threshold
+  int measured_view_ = -1;
+  std::vector<uint8_t> measured_occluded_, occluded_now_;
   Options options_;
   Extras extras_;
   // The id that region checking expects on the body's side of the contour:

@@ -44,6 +44,10 @@ class DepthModel {
 
   const View &GetClosestView(const Transform3fA &body2camera_pose) const;
   int ClosestViewIndex(const Transform3fA &body2camera_pose) const;
+  /// With hysteresis around `previous_index` (see ClosestView in model.h).
+  int ClosestViewIndex(const Transform3fA &body2camera_pose,
+                       int previous_index) const;
+  const View &view(int index) const { return views_[index]; }
   float DepthOffset(const View &view, int point_index, float radius) const;
 
   const std::string &name() const { return name_; }

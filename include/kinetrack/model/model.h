@@ -68,6 +68,19 @@ std::vector<Transform3fA> GeodesicCamera2BodyPoses(int n_divides, float radius);
 int ClosestView(const std::vector<Eigen::Vector3f> &view_directions,
                 const Eigen::Vector3f &direction);
 
+/// ClosestView with hysteresis: `previous` (a view index, or -1 for none)
+/// is kept while its direction is within `margin` radians of being as close
+/// as the closest one. Sparse views are samples: at the border between two
+/// views their point sets differ, and a tracker that switches back and forth
+/// there never settles (a still image gave a 3-frame cycle of 0.2 deg).
+int ClosestView(const std::vector<Eigen::Vector3f> &view_directions,
+                const Eigen::Vector3f &direction, int previous, float margin);
+
+/// The hysteresis margin the modalities use: 0.3 of the mean angle between
+/// neighbouring views (2.4 deg at n_divides 3, 1.2 deg at 4), so that the
+/// view used is never much farther than the closest one.
+float ViewHysteresisMargin(size_t n_views);
+
 /// The body origin-to-camera direction in the body frame, for view lookup.
 Eigen::Vector3f ViewDirection(const Transform3fA &body2camera_pose);
 

@@ -69,6 +69,10 @@ class RegionModel {
   /// The view whose direction is closest to the camera's as seen from the body.
   const View &GetClosestView(const Transform3fA &body2camera_pose) const;
   int ClosestViewIndex(const Transform3fA &body2camera_pose) const;
+  /// With hysteresis around `previous_index` (see ClosestView in model.h).
+  int ClosestViewIndex(const Transform3fA &body2camera_pose,
+                       int previous_index) const;
+  const View &view(int index) const { return views_[index]; }
   /// Depth offset of a data point for a radius in metres (clamped to the
   /// largest stored radius).
   float DepthOffset(const View &view, int point_index, float radius) const;
