@@ -466,8 +466,13 @@ const RegionModel::View &RegionModel::GetClosestView(
 float RegionModel::DepthOffset(const View &view, int point_index,
                                float radius) const {
   const int n = n_depth_offsets();
+  // Rounded, as M3T does: offset i holds the surface within (i + 1) strides,
+  // and truncating made 0.01 / 0.002 (4.9999995 in float) read the offset
+  // of 8 mm instead of 10-12 mm, so measured and modeled occlusion handling
+  // took the body's own surface for occluders near depth edges.
   const int index = std::clamp(
-      static_cast<int>(radius / options_.stride_depth_offset), 0, n - 1);
+      static_cast<int>(radius / options_.stride_depth_offset + 0.5f), 0,
+      n - 1);
   return view.depth_offsets[static_cast<size_t>(point_index) * n + index];
 }
 

@@ -96,6 +96,42 @@ TEST(ViewLookup, HysteresisKeepsThePreviousViewNearABorder) {
             b);
 }
 
+// Offset i holds the nearest surface within (i + 1) strides of a point; a
+// radius picks the nearest i, as M3T rounds (0.01 / 0.002 is 4.9999995 in
+// float: truncation read the 8 mm offset for a 10 mm radius).
+TEST(RegionModel, DepthOffsetRadiusIsRoundedToTheNearestStride) {
+  auto body = RealBody("milk_carton");
+  ModelOptions options = SmallOptions();
+  options.max_radius_depth_offset = 0.05f;
+  options.stride_depth_offset = 0.002f;
+  RegionModel model("region", *body, options);
+  const int n = model.n_depth_offsets();
+  ASSERT_EQ(n, 26);
+  int n_checked = 0;
+  for (const RegionModel::View &view : model.views()) {
+    auto stored = [&](int point, int i) {
+      return view.depth_offsets[static_cast<size_t>(point) * n + i];
+    };
+    for (int point = 0; point < static_cast<int>(view.data_points.size());
+         ++point) {
+      // The nearest surface within a larger disc can only be nearer.
+      for (int i = 1; i < n; ++i)
+        ASSERT_GE(stored(point, i), stored(point, i - 1));
+      EXPECT_EQ(model.DepthOffset(view, point, 1.0f), stored(point, n - 1));
+      // Points where the offsets of 8, 10 and 12 mm differ tell rounding
+      // from truncation.
+      if (stored(point, 4) == stored(point, 5) ||
+          stored(point, 5) == stored(point, 6))
+        continue;
+      ++n_checked;
+      EXPECT_EQ(model.DepthOffset(view, point, 0.01f), stored(point, 5));
+      EXPECT_EQ(model.DepthOffset(view, point, 0.0109f), stored(point, 5));
+      EXPECT_EQ(model.DepthOffset(view, point, 0.0111f), stored(point, 6));
+    }
+  }
+  EXPECT_GT(n_checked, 10);
+}
+
 TEST(RegionModel, ContourPointsLieOnSilhouetteBoundaryWithOutwardNormals) {
   auto body = RealBody("milk_carton");
   RegionModel model("region", *body, SmallOptions());
