@@ -13,6 +13,7 @@
 #include <opencv2/imgproc.hpp>
 #include <random>
 
+#include "m3t_model_file.h"
 #include "model_internal.h"
 
 #if defined(_OPENMP)
@@ -320,6 +321,22 @@ RegionModel::RegionModel(std::string name, const Body &body,
       KINETRACK_LOG(kWarning) << "region model '" << name_
                               << "': " << error.what() << "; regenerating";
       views_.clear();
+    }
+  }
+  if (views_.empty() && cache_file_ != options_.model_path &&
+      internal::LooksLikeM3TModel(options_.model_path, 'r')) {
+    std::string reason;
+    if (internal::ImportM3TRegionModel(options_.model_path, body, related, options_, &views_,
+                     &reason)) {
+      source_ = ModelSource::kImportedFromM3T;
+      KINETRACK_LOG(kInfo) << "region model '" << name_ << "': imported M3T's "
+                           << options_.model_path.string();
+      internal::WriteCache(cache_file_, key, Serialize(), name_);
+    } else {
+      KINETRACK_LOG(kWarning)
+          << "region model '" << name_ << "': not using M3T's model file "
+          << options_.model_path.string() << " (" << reason
+          << "); generating the model";
     }
   }
   if (views_.empty()) {

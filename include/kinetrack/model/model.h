@@ -53,7 +53,13 @@ struct ModelOptions {
 using ModelProgress = std::function<void(int done, int total)>;
 
 /// How a model was obtained (for logs and tests).
-enum class ModelSource { kGenerated, kLoadedFromCache };
+enum class ModelSource {
+  kGenerated,
+  kLoadedFromCache,
+  /// Read from a model file that M3T wrote at model_path, after checking that
+  /// it was made from the same body and parameters (then cached as ours).
+  kImportedFromM3T,
+};
 
 /// Unit vectors of a geodesic sphere: an icosahedron whose triangles are
 /// split into four `n_divides` times (10 * 4^n + 2 points).
