@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 #include <kinetrack/camera/loader_camera.h>
 #include <kinetrack/config/generator.h>
+#include <kinetrack/core/lie.h>
 #include <kinetrack/core/logging.h>
 #include <kinetrack/io/image_io.h>
 #include <kinetrack/io/metafile.h>
@@ -12,8 +13,11 @@
 #include <functional>
 #include <map>
 #include <set>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 #include <sstream>
 
+#include "../support/cao_mesh.h"
 #include "../support/synthetic_scene.h"
 #include "../support/test_support.h"
 
@@ -708,6 +712,196 @@ n_corr_iterations: 5
   EXPECT_GT(base_lines, 20);
   EXPECT_LT(worst_rotation, 2.0f * kPi / 180.0f);
   EXPECT_LT(worst_translation, 0.005f);
+}
+
+}  // namespace
+}  // namespace kinetrack
+
+namespace kinetrack {
+namespace {
+
+// M3T's own test layout (data/_sequence with tracker_test/tracker_config.yaml)
+// re-created from real RGB-D frames: the castel sequence of visp-images-data,
+// colour and depth from separate cameras (depth camera2world_pose from
+// depth_M_color), one frame repeated 60 times. Region + depth with the
+// region modality measuring occlusions, as M3T's config does: the pose
+// settles on the still frame and stays (a stick in front of the castle's
+// left wall is a real occluder, so the pose moves once when occlusion
+// handling starts at frame 10).
+TEST(M3TSequenceLayout, RealRgbdStillFrameThroughAnM3TConfig) {
+  const fs::path castel = testing::kCastel / "castel";
+  if (!fs::exists(castel / "image_0000.pgm"))
+    GTEST_SKIP() << castel << " is missing (install visp-images-data)";
+  const fs::path dir = testing::CreateTestDir();
+  const fs::path sequence = dir / "_sequence", body_dir = dir / "_body",
+                 test_dir = dir / "tracker_test";
+  fs::create_directories(test_dir);
+  WriteObjMesh(testing::ReadCaoMesh(testing::kCastel / "chateau.cao"),
+               body_dir / "castle.obj");
+  const cv::Mat gray = cv::imread((castel / "image_0000.pgm").string(),
+                                  cv::IMREAD_GRAYSCALE);
+  cv::Mat color;
+  cv::cvtColor(gray, color, cv::COLOR_GRAY2BGR);
+  const cv::Mat depth = testing::ReadVispDepth(castel / "depth_image_0000.bin");
+  constexpr int kFirst = 200, kFrames = 60;
+  for (int i = kFirst; i < kFirst + kFrames; ++i) {
+    WriteImage(sequence / ("color_camera_image_" + std::to_string(i) + ".png"),
+               color);
+    WriteImage(sequence / ("depth_camera_image_" + std::to_string(i) + ".png"),
+               depth);
+  }
+  auto intrinsics_yaml = [](const Intrinsics &k) {
+    std::ostringstream out;
+    out << "intrinsics:\n  f_u: " << k.f_u << "\n  f_v: " << k.f_v
+        << "\n  pp_x: " << k.pp_x << "\n  pp_y: " << k.pp_y
+        << "\n  width: " << k.width << "\n  height: " << k.height << "\n";
+    return out.str();
+  };
+  const std::string saving =
+      "save_directory: \"./test/\"\nsave_index: 0\nsave_image_type: "
+      "\"png\"\nsave_images: 0\n";
+  const Transform3fA depth_M_color = PoseFromMatrix(
+      testing::ReadMatrix(testing::kCastel / "depth_M_color.txt"));
+  WriteTextFile(sequence / "color_camera.yaml",
+                "%YAML:1.2\nload_directory: \"./\"\n" +
+                    intrinsics_yaml(testing::CastelColorIntrinsics()) +
+                    "camera2world_pose: " + PoseYaml(Transform3fA::Identity()) +
+                    saving +
+                    "image_name_pre: \"color_camera_image_\"\nload_index: "
+                    "200\nn_leading_zeros: 0\nimage_name_post: \"\"\n"
+                    "load_image_type: \"png\"\n");
+  std::ostringstream depth_scale;
+  depth_scale << testing::kCastelDepthScale;
+  WriteTextFile(sequence / "depth_camera.yaml",
+                "%YAML:1.2\nload_directory: \"./\"\n" +
+                    intrinsics_yaml(testing::CastelDepthIntrinsics()) +
+                    "camera2world_pose: " + PoseYaml(depth_M_color.inverse()) +
+                    "depth_scale: " + depth_scale.str() + "\n" + saving +
+                    "image_name_pre: \"depth_camera_image_\"\nload_index: "
+                    "200\nn_leading_zeros: 0\nimage_name_post: \"\"\n"
+                    "load_image_type: \"png\"\n");
+  WriteTextFile(body_dir / "castle.yaml",
+                "%YAML:1.2\ngeometry_path: \"INFER_FROM_NAME\"\n"
+                "geometry_unit_in_meter: 1.0\ngeometry_counterclockwise: 1\n"
+                "geometry_enable_culling: 0\ngeometry2body_pose: " +
+                    PoseYaml(Transform3fA::Identity()));
+  const std::string model =
+      "%YAML:1.2\nmodel_path: \"INFER_FROM_NAME\"\nsphere_radius: 0.8\n"
+      "n_divides: 3\nn_points: 200\nmax_radius_depth_offset: 0.05\n"
+      "stride_depth_offset: 0.002\nuse_random_seed: 0\nimage_size: 600\n";
+  WriteTextFile(body_dir / "castle_region_model.yaml", model);
+  WriteTextFile(body_dir / "castle_depth_model.yaml", model);
+  WriteTextFile(body_dir / "castle_static_detector.yaml",
+                "%YAML:1.2\nlink2world_pose: " +
+                    PoseYaml(testing::CastelStartPose()));
+  WriteTextFile(test_dir / "tracker.yaml",
+                "%YAML:1.2\nn_corr_iterations: 5\nn_update_iterations: 2\n"
+                "synchronize_cameras: 1\nvisualization_time: 1\n"
+                "viewer_time: 1\n");
+  WriteTextFile(test_dir / "tracker_config.yaml", R"(%YAML:1.2
+LoaderColorCamera:
+  - name: "color_camera"
+    metafile_path: "../_sequence/color_camera.yaml"
+
+LoaderDepthCamera:
+  - name: "depth_camera"
+    metafile_path: "../_sequence/depth_camera.yaml"
+
+NormalColorViewer:
+  - name: "normal_viewer"
+    metafile_path: "tracker_config.yaml"
+    color_camera: "color_camera"
+    renderer_geometry: "renderer_geometry"
+
+RendererGeometry:
+  - name: "renderer_geometry"
+    bodies: ["castle"]
+
+Body:
+  - name: "castle"
+    metafile_path: "../_body/castle.yaml"
+
+RegionModel:
+  - name: "castle_region_model"
+    metafile_path: "../_body/castle_region_model.yaml"
+    body: "castle"
+
+DepthModel:
+  - name: "castle_depth_model"
+    metafile_path: "../_body/castle_depth_model.yaml"
+    body: "castle"
+
+RegionModality:
+  - name: "castle_region_modality"
+    body: "castle"
+    color_camera: "color_camera"
+    region_model: "castle_region_model"
+    measure_occlusions: {depth_camera: "depth_camera"}
+
+DepthModality:
+  - name: "castle_depth_modality"
+    metafile_path: "tracker_config.yaml"
+    body: "castle"
+    depth_camera: "depth_camera"
+    depth_model: "castle_depth_model"
+
+Link:
+  - name: "castle_link"
+    body: "castle"
+    modalities: ["castle_region_modality", "castle_depth_modality"]
+
+Optimizer:
+  - name: "castle_optimizer"
+    root_link: "castle_link"
+
+StaticDetector:
+  - name: "castle_detector"
+    metafile_path: "../_body/castle_static_detector.yaml"
+    optimizer: "castle_optimizer"
+
+Tracker:
+  - name: "tracker"
+    metafile_path: "tracker.yaml"
+    viewers: ["normal_viewer"]
+    detectors: ["castle_detector"]
+    optimizers: ["castle_optimizer"]
+
+measure_occlusions: 1
+display_images: 0
+)");
+  auto configured = GenerateConfiguredTracker(test_dir / "tracker_config.yaml",
+                                              GeneratorOptions{{}, true});
+  EXPECT_TRUE(configured->warnings().empty());
+  Tracker &tracker = configured->tracker();
+  const Body &castle = *configured->body("castle");
+  tracker.ExecuteDetectionAndStartTracking();
+  Transform3fA converged;
+  float drift_rotation = 0.0f, drift_translation = 0.0f;
+  for (int frame = 0; frame < kFrames; ++frame) {
+    ASSERT_TRUE(tracker.RunCycle(frame).images_available) << frame;
+    const Transform3fA pose = castle.body2world_pose();
+    if (frame == 9) converged = pose;
+    if (frame > 9) {
+      drift_rotation =
+          std::max(drift_rotation, RotationDifference(converged, pose));
+      drift_translation =
+          std::max(drift_translation, TranslationDifference(converged, pose));
+    }
+  }
+  EXPECT_FALSE(tracker.RunCycle(kFrames).images_available);
+  const float start_rotation =
+      RotationDifference(testing::CastelStartPose(), converged);
+  const float start_translation =
+      TranslationDifference(testing::CastelStartPose(), converged);
+  std::printf(
+      "M3T layout on castel frame 0 x%d: converged %.2f deg / %.2f mm from "
+      "the recorded start, then within %.3f deg / %.3f mm\n",
+      kFrames, start_rotation * 180 / kPi, 1000 * start_translation,
+      drift_rotation * 180 / kPi, 1000 * drift_translation);
+  EXPECT_LT(start_rotation, 2.0f * kPi / 180.0f);
+  EXPECT_LT(start_translation, 0.01f);
+  EXPECT_LT(drift_rotation, 1.5f * kPi / 180.0f);
+  EXPECT_LT(drift_translation, 0.003f);
 }
 
 }  // namespace

@@ -100,36 +100,10 @@ TEST(DepthModality, ConvergesOnNoisyDepthFromTenDegreesAndThreeCentimetres) {
   }
 }
 
-// The RGB-D sequence mbt-depth/castel of the Debian package visp-images-data
-// (a model castle filmed with an Intel SR300). Depth frames are
-// depth_image_NNNN.bin: a little-endian uint32 height and width, then
-// height x width little-endian uint16 values in units of 0.000124987 m (the
-// SR300's depth unit; 0 = no measurement). The depth camera's intrinsics are
-// in chateau_depth.xml (px, py, u0, v0), the initial colour-camera pose of
-// the castle in chateau.0.pos (translation, then axis-angle theta-u), and
-// the colour-to-depth transformation in depth_M_color.txt.
-const fs::path kCastel =
-    "/usr/share/visp-images-data/ViSP-images/mbt-depth/castel";
-
-cv::Mat ReadVispDepth(const fs::path &path) {
-  const std::string bytes = ReadFileToString(path);
-  BinaryReader reader(bytes, path);
-  const uint32_t height = reader.Read<uint32_t>(),
-                 width = reader.Read<uint32_t>();
-  cv::Mat depth(static_cast<int>(height), static_cast<int>(width), CV_16UC1);
-  for (uint32_t v = 0; v < height; ++v)
-    for (uint32_t u = 0; u < width; ++u)
-      depth.at<uint16_t>(v, u) = reader.Read<uint16_t>();
-  return depth;
-}
-
-Eigen::Matrix4f ReadMatrix(const fs::path &path) {
-  std::ifstream in(path);
-  Eigen::Matrix4f m;
-  for (int r = 0; r < 4; ++r)
-    for (int c = 0; c < 4; ++c) in >> m(r, c);
-  return m;
-}
+using testing::CastelStartPose;
+using testing::kCastel;
+using testing::ReadMatrix;
+using testing::ReadVispDepth;
 
 TEST(DepthModality, TracksRealCastleSequenceFromVisp) {
   if (!fs::exists(kCastel / "castel" / "depth_image_0000.bin"))
@@ -143,20 +117,10 @@ TEST(DepthModality, TracksRealCastleSequenceFromVisp) {
   body_options.geometry_path = dir / "castle.obj";
   body_options.geometry_enable_culling = false;  // open CAD surfaces
   Body castle("castle", body_options);
-  const Intrinsics intrinsics{476.0536193848f,
-                              476.0534973145f,
-                              311.4845581055f,
-                              246.2832336426f,
-                              640,
-                              480};
-  ExternalDepthCamera camera("depth_camera", intrinsics, 0.000124987f);
+  ExternalDepthCamera camera("depth_camera", testing::CastelDepthIntrinsics(),
+                             testing::kCastelDepthScale);
   // Initial pose in the depth camera: depth_M_color * color_M_object.
-  std::ifstream pose_file(kCastel / "chateau.0.pos");
-  Eigen::Matrix<float, 6, 1> pose_vector;
-  for (int i = 0; i < 6; ++i) pose_file >> pose_vector(i);
-  Transform3fA color_pose = Transform3fA::Identity();
-  color_pose.translation() = pose_vector.head<3>();
-  color_pose.linear() = ExpSO3<float>(pose_vector.tail<3>());
+  const Transform3fA color_pose = CastelStartPose();
   const Transform3fA depth_M_color =
       PoseFromMatrix(ReadMatrix(kCastel / "depth_M_color.txt"));
   castle.set_body2world_pose(depth_M_color * color_pose);
@@ -233,15 +197,14 @@ StillFrameResult TrackStillCastleFrame(bool use_region,
   Body castle("castle", body_options);
   // The colour camera is the world frame; the depth camera sits where
   // depth_M_color puts it (intrinsics from chateau.xml, chateau_depth.xml).
-  const Intrinsics color_intrinsics{615.1674804688f, 615.1675415039f,
-                                    312.1889953613f, 243.4373779297f, 640, 480};
-  const Intrinsics depth_intrinsics{476.0536193848f, 476.0534973145f,
-                                    311.4845581055f, 246.2832336426f, 640, 480};
   const Transform3fA depth_M_color =
       PoseFromMatrix(ReadMatrix(kCastel / "depth_M_color.txt"));
-  ExternalColorCamera color_camera("color_camera", color_intrinsics);
-  ExternalDepthCamera depth_camera("depth_camera", depth_intrinsics,
-                                   0.000124987f, depth_M_color.inverse());
+  ExternalColorCamera color_camera("color_camera",
+                                   testing::CastelColorIntrinsics());
+  ExternalDepthCamera depth_camera("depth_camera",
+                                   testing::CastelDepthIntrinsics(),
+                                   testing::kCastelDepthScale,
+                                   depth_M_color.inverse());
   const cv::Mat gray = cv::imread(
       (kCastel / "castel" / "image_0000.pgm").string(), cv::IMREAD_GRAYSCALE);
   cv::Mat color;
@@ -249,12 +212,7 @@ StillFrameResult TrackStillCastleFrame(bool use_region,
   color_camera.PushImage(color);
   depth_camera.PushImage(
       ReadVispDepth(kCastel / "castel" / "depth_image_0000.bin"));
-  std::ifstream pose_file(kCastel / "chateau.0.pos");
-  Eigen::Matrix<float, 6, 1> pose_vector;
-  for (int i = 0; i < 6; ++i) pose_file >> pose_vector(i);
-  Transform3fA start = Transform3fA::Identity();
-  start.translation() = pose_vector.head<3>();
-  start.linear() = ExpSO3<float>(pose_vector.tail<3>());
+  const Transform3fA start = CastelStartPose();
   castle.set_body2world_pose(start);
   RegionModel region_model("castle_region_model", castle,
                            testing::CachedModelOptions("castle", "region"));

@@ -2,7 +2,10 @@
 #include "cao_mesh.h"
 
 #include <kinetrack/core/error.h>
+#include <kinetrack/core/lie.h>
 #include <kinetrack/io/binary_file.h>
+
+#include <fstream>
 
 #include <regex>
 #include <sstream>
@@ -134,6 +137,48 @@ Mesh ReadCaoMesh(const fs::path &path) {
   if (mesh.triangles.empty()) throw Error(".cao model has no faces", path);
   mesh.ComputeNormals();
   return mesh;
+}
+
+Intrinsics CastelColorIntrinsics() {
+  return {615.1674804688f, 615.1675415039f, 312.1889953613f, 243.4373779297f,
+          640, 480};
+}
+
+Intrinsics CastelDepthIntrinsics() {
+  return {476.0536193848f, 476.0534973145f, 311.4845581055f, 246.2832336426f,
+          640, 480};
+}
+
+cv::Mat ReadVispDepth(const fs::path &path) {
+  const std::string bytes = ReadFileToString(path);
+  BinaryReader reader(bytes, path);
+  const uint32_t height = reader.Read<uint32_t>(),
+                 width = reader.Read<uint32_t>();
+  cv::Mat depth(static_cast<int>(height), static_cast<int>(width), CV_16UC1);
+  for (uint32_t v = 0; v < height; ++v)
+    for (uint32_t u = 0; u < width; ++u)
+      depth.at<uint16_t>(v, u) = reader.Read<uint16_t>();
+  return depth;
+}
+
+Eigen::Matrix4f ReadMatrix(const fs::path &path) {
+  std::ifstream in(path);
+  Eigen::Matrix4f m;
+  for (int r = 0; r < 4; ++r)
+    for (int c = 0; c < 4; ++c) in >> m(r, c);
+  if (!in) throw Error("expected 16 numbers", path);
+  return m;
+}
+
+Transform3fA CastelStartPose() {
+  std::ifstream in(kCastel / "chateau.0.pos");
+  Eigen::Matrix<float, 6, 1> pose_vector;
+  for (int i = 0; i < 6; ++i) in >> pose_vector(i);
+  if (!in) throw Error("expected 6 numbers", kCastel / "chateau.0.pos");
+  Transform3fA pose = Transform3fA::Identity();
+  pose.translation() = pose_vector.head<3>();
+  pose.linear() = ExpSO3<float>(pose_vector.tail<3>());
+  return pose;
 }
 
 }  // namespace kinetrack::testing
