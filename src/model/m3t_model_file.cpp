@@ -134,12 +134,72 @@ std::vector<int> MatchViews(const std::vector<Eigen::Vector3f> &orientations,
   return index;
 }
 
-template <typename Point>
-bool FiniteAll(const Point &p) {
-  return p.center_f_body.allFinite() && p.normal_f_body.allFinite();
+// Reads the views that follow the header and bodies: n_points points of
+// `n_floats` floats each (the first `n_floats - kM3TMaxDepthOffsets` are the
+// point's own, the rest its depth offsets), the orientation and one float
+// (`area`); stores them in kinetrack's view order.
+template <typename View, typename MakePoint>
+void ReadViews(BinaryReader &reader, int n_points, const ModelOptions &options,
+               int n_floats, MakePoint make_point, float View::*area,
+               std::vector<View> *views) {
+  const uint64_t n_views = reader.Read<uint64_t>();
+  if (n_views > 100000) throw Mismatch{"implausible view count"};
+  const int n_offsets = options.n_depth_offsets();
+  if (n_offsets > kM3TMaxDepthOffsets)
+    throw Mismatch{"more depth offsets than M3T stores"};
+  const int n_own = n_floats - kM3TMaxDepthOffsets;
+  std::vector<View> file_views(n_views);
+  std::vector<Eigen::Vector3f> orientations(n_views);
+  std::vector<float> values(n_floats);
+  for (uint64_t j = 0; j < n_views; ++j) {
+    View &view = file_views[j];
+    for (int p = 0; p < n_points; ++p) {
+      for (float &value : values) value = reader.Read<float>();
+      if (p >= options.n_points) continue;  // M3T keeps the first ones
+      const auto point = make_point(values.data());
+      if (!point.center_f_body.allFinite() || !point.normal_f_body.allFinite())
+        throw Mismatch{"view " + std::to_string(j) +
+                       " holds a non-finite point"};
+      view.data_points.push_back(point);
+      view.depth_offsets.insert(view.depth_offsets.end(),
+                                values.begin() + n_own,
+                                values.begin() + n_own + n_offsets);
+    }
+    for (int c = 0; c < 3; ++c) orientations[j][c] = reader.Read<float>();
+    view.*area = reader.Read<float>();
+  }
+  if (!reader.AtEnd()) throw Mismatch{"trailing bytes after the views"};
+  const std::vector<int> index = MatchViews(orientations, options.n_divides);
+  const std::vector<Eigen::Vector3f> ours = GeodesicPoints(options.n_divides);
+  views->assign(n_views, {});
+  for (uint64_t j = 0; j < n_views; ++j) {
+    file_views[j].orientation = ours[index[j]];
+    (*views)[index[j]] = std::move(file_views[j]);
+  }
 }
 
-std::string ReadAll(const fs::path &path) { return ReadFileToString(path); }
+// Runs an import over the file's bytes, after its header and main body; a
+// mismatch or a damaged file leaves `views` empty and says why.
+template <typename View, typename Import>
+bool TryImport(const fs::path &path, char type, int version, const Body &body,
+               const ModelOptions &options, Import import,
+               std::vector<View> *views, std::string *reason) {
+  try {
+    const std::string bytes = ReadFileToString(path);
+    BinaryReader reader(bytes, path);
+    int n_points = 0;
+    ReadHeader(reader, type, version, options, &n_points);
+    ReadBody(reader, body);
+    import(reader, n_points);
+    return true;
+  } catch (const Mismatch &mismatch) {
+    *reason = mismatch.reason;
+  } catch (const Error &error) {
+    *reason = error.reason();
+  }
+  views->clear();
+  return false;
+}
 
 }  // namespace
 
@@ -160,71 +220,37 @@ bool ImportM3TRegionModel(const fs::path &path, const Body &body,
                           const ModelOptions &options,
                           std::vector<RegionModel::View> *views,
                           std::string *reason) {
-  try {
-    const std::string bytes = ReadAll(path);
-    BinaryReader reader(bytes, path);
-    int n_points = 0;
-    ReadHeader(reader, 'r', kM3TRegionModelVersion, options, &n_points);
-    ReadBody(reader, body);
-    const uint64_t total = reader.Read<uint64_t>();
-    const size_t expected =
-        related.fixed_bodies.size() + related.fixed_same_region_bodies.size() +
-        related.movable_bodies.size() +
-        related.movable_same_region_bodies.size();
-    if (total != expected)
-      throw Mismatch{"the file has " + std::to_string(total) +
-                     " related bodies, the configuration " +
-                     std::to_string(expected)};
-    ReadBodies(reader, related.fixed_bodies, "fixed_bodies");
-    ReadBodies(reader, related.fixed_same_region_bodies,
-               "fixed_same_region_bodies");
-    ReadBodies(reader, related.movable_bodies, "movable_bodies");
-    ReadBodies(reader, related.movable_same_region_bodies,
-               "movable_same_region_bodies");
-    const uint64_t n_views = reader.Read<uint64_t>();
-    if (n_views > 100000) throw Mismatch{"implausible view count"};
-    const int n_offsets = options.n_depth_offsets();
-    if (n_offsets > kM3TMaxDepthOffsets)
-      throw Mismatch{"more depth offsets than M3T stores"};
-    std::vector<RegionModel::View> file_views(n_views);
-    std::vector<Eigen::Vector3f> orientations(n_views);
-    for (uint64_t j = 0; j < n_views; ++j) {
-      RegionModel::View &view = file_views[j];
-      for (int p = 0; p < n_points; ++p) {
-        float values[8 + kM3TMaxDepthOffsets];
-        for (float &value : values) value = reader.Read<float>();
-        if (p >= options.n_points) continue;  // M3T keeps the first ones
-        RegionModel::DataPoint point;
-        point.center_f_body = {values[0], values[1], values[2]};
-        point.normal_f_body = {values[3], values[4], values[5]};
-        point.foreground_distance = values[6];
-        point.background_distance = values[7];
-        if (!FiniteAll(point) || !std::isfinite(point.foreground_distance))
-          throw Mismatch{"view " + std::to_string(j) +
-                         " holds a non-finite point"};
-        view.data_points.push_back(point);
-        view.depth_offsets.insert(view.depth_offsets.end(), values + 8,
-                                  values + 8 + n_offsets);
-      }
-      for (int c = 0; c < 3; ++c) orientations[j][c] = reader.Read<float>();
-      view.contour_length = reader.Read<float>();
-    }
-    if (!reader.AtEnd()) throw Mismatch{"trailing bytes after the views"};
-    const std::vector<int> index = MatchViews(orientations, options.n_divides);
-    const std::vector<Eigen::Vector3f> ours = GeodesicPoints(options.n_divides);
-    views->assign(n_views, {});
-    for (uint64_t j = 0; j < n_views; ++j) {
-      file_views[j].orientation = ours[index[j]];
-      (*views)[index[j]] = std::move(file_views[j]);
-    }
-    return true;
-  } catch (const Mismatch &mismatch) {
-    *reason = mismatch.reason;
-  } catch (const Error &error) {
-    *reason = error.reason();
-  }
-  views->clear();
-  return false;
+  return TryImport(
+      path, 'r', kM3TRegionModelVersion, body, options,
+      [&](BinaryReader &reader, int n_points) {
+        const uint64_t total = reader.Read<uint64_t>();
+        const size_t expected = related.fixed_bodies.size() +
+                                related.fixed_same_region_bodies.size() +
+                                related.movable_bodies.size() +
+                                related.movable_same_region_bodies.size();
+        if (total != expected)
+          throw Mismatch{"the file has " + std::to_string(total) +
+                         " related bodies, the configuration " +
+                         std::to_string(expected)};
+        ReadBodies(reader, related.fixed_bodies, "fixed_bodies");
+        ReadBodies(reader, related.fixed_same_region_bodies,
+                   "fixed_same_region_bodies");
+        ReadBodies(reader, related.movable_bodies, "movable_bodies");
+        ReadBodies(reader, related.movable_same_region_bodies,
+                   "movable_same_region_bodies");
+        ReadViews(
+            reader, n_points, options, 8 + kM3TMaxDepthOffsets,
+            [](const float *v) {
+              RegionModel::DataPoint point;
+              point.center_f_body = {v[0], v[1], v[2]};
+              point.normal_f_body = {v[3], v[4], v[5]};
+              point.foreground_distance = v[6];
+              point.background_distance = v[7];
+              return point;
+            },
+            &RegionModel::View::contour_length, views);
+      },
+      views, reason);
 }
 
 bool ImportM3TDepthModel(const fs::path &path, const Body &body,
@@ -232,54 +258,19 @@ bool ImportM3TDepthModel(const fs::path &path, const Body &body,
                          const ModelOptions &options,
                          std::vector<DepthModel::View> *views,
                          std::string *reason) {
-  try {
-    const std::string bytes = ReadAll(path);
-    BinaryReader reader(bytes, path);
-    int n_points = 0;
-    ReadHeader(reader, 'd', kM3TDepthModelVersion, options, &n_points);
-    ReadBody(reader, body);
-    ReadBodies(reader, occlusion_bodies, "occlusion_bodies");
-    const uint64_t n_views = reader.Read<uint64_t>();
-    if (n_views > 100000) throw Mismatch{"implausible view count"};
-    const int n_offsets = options.n_depth_offsets();
-    if (n_offsets > kM3TMaxDepthOffsets)
-      throw Mismatch{"more depth offsets than M3T stores"};
-    std::vector<DepthModel::View> file_views(n_views);
-    std::vector<Eigen::Vector3f> orientations(n_views);
-    for (uint64_t j = 0; j < n_views; ++j) {
-      DepthModel::View &view = file_views[j];
-      for (int p = 0; p < n_points; ++p) {
-        float values[6 + kM3TMaxDepthOffsets];
-        for (float &value : values) value = reader.Read<float>();
-        if (p >= options.n_points) continue;
-        DepthModel::DataPoint point{{values[0], values[1], values[2]},
-                                    {values[3], values[4], values[5]}};
-        if (!FiniteAll(point))
-          throw Mismatch{"view " + std::to_string(j) +
-                         " holds a non-finite point"};
-        view.data_points.push_back(point);
-        view.depth_offsets.insert(view.depth_offsets.end(), values + 6,
-                                  values + 6 + n_offsets);
-      }
-      for (int c = 0; c < 3; ++c) orientations[j][c] = reader.Read<float>();
-      view.surface_area = reader.Read<float>();
-    }
-    if (!reader.AtEnd()) throw Mismatch{"trailing bytes after the views"};
-    const std::vector<int> index = MatchViews(orientations, options.n_divides);
-    const std::vector<Eigen::Vector3f> ours = GeodesicPoints(options.n_divides);
-    views->assign(n_views, {});
-    for (uint64_t j = 0; j < n_views; ++j) {
-      file_views[j].orientation = ours[index[j]];
-      (*views)[index[j]] = std::move(file_views[j]);
-    }
-    return true;
-  } catch (const Mismatch &mismatch) {
-    *reason = mismatch.reason;
-  } catch (const Error &error) {
-    *reason = error.reason();
-  }
-  views->clear();
-  return false;
+  return TryImport(
+      path, 'd', kM3TDepthModelVersion, body, options,
+      [&](BinaryReader &reader, int n_points) {
+        ReadBodies(reader, occlusion_bodies, "occlusion_bodies");
+        ReadViews(
+            reader, n_points, options, 6 + kM3TMaxDepthOffsets,
+            [](const float *v) {
+              return DepthModel::DataPoint{{v[0], v[1], v[2]},
+                                           {v[3], v[4], v[5]}};
+            },
+            &DepthModel::View::surface_area, views);
+      },
+      views, reason);
 }
 
 }  // namespace kinetrack::internal

@@ -30,6 +30,21 @@ using testing::ReadFileToStringForTest;
 using testing::ThrowsErrorContaining;
 using testing::WriteTextFile;
 
+// A model metafile in M3T's layout (642 views, models next to it).
+constexpr const char *kModelMetafile =
+    "%YAML:1.2\nmodel_path: \"INFER_FROM_NAME\"\nsphere_radius: 0.8\n"
+    "n_divides: 3\nn_points: 200\nmax_radius_depth_offset: 0.05\n"
+    "stride_depth_offset: 0.002\nuse_random_seed: 0\nimage_size: 600\n";
+
+// An M3T metafile's intrinsics block.
+std::string IntrinsicsYaml(const Intrinsics &k) {
+  std::ostringstream out;
+  out << "intrinsics:\n  f_u: " << k.f_u << "\n  f_v: " << k.f_v
+      << "\n  pp_x: " << k.pp_x << "\n  pp_y: " << k.pp_y
+      << "\n  width: " << k.width << "\n  height: " << k.height << "\n";
+  return out.str();
+}
+
 Transform3fA TruthAt(int frame) {
   const float t = 0.07f * frame;
   return MakePose(0.3f + 0.5f * std::sin(t), -0.4f + 0.7f * std::sin(0.6f * t),
@@ -62,22 +77,17 @@ class Configurations : public ::testing::Test {
                              const std::string &modality_extra = "") {
     const fs::path object =
         testing::ObjectsDir() / "kitchen_scale" / "kitchen_scale.obj";
-    const Intrinsics k = testing::RbotIntrinsics();
-    std::ostringstream intrinsics;
-    intrinsics << "intrinsics:\n  f_u: " << k.f_u << "\n  f_v: " << k.f_v
-               << "\n  pp_x: " << k.pp_x << "\n  pp_y: " << k.pp_y
-               << "\n  width: " << k.width << "\n  height: " << k.height
-               << "\n";
+    const std::string intrinsics = IntrinsicsYaml(testing::RbotIntrinsics());
     WriteTextFile(dir / "color_camera.yaml",
                   "%YAML:1.2\nload_directory: \"" + (root_ / "color").string() +
-                      "\"\n" + intrinsics.str() + "camera2world_pose: " +
+                      "\"\n" + intrinsics + "camera2world_pose: " +
                       PoseYaml(Transform3fA::Identity()) +
                       "image_name_pre: \"\"\nload_index: 0\nn_leading_zeros: "
                       "4\nimage_name_post: \"\"\n"
                       "load_image_type: \"png\"\n");
     WriteTextFile(dir / "depth_camera.yaml",
                   "%YAML:1.2\nload_directory: \"" + (root_ / "depth").string() +
-                      "\"\n" + intrinsics.str() + "camera2world_pose: " +
+                      "\"\n" + intrinsics + "camera2world_pose: " +
                       PoseYaml(Transform3fA::Identity()) +
                       "depth_scale: 0.001\nimage_name_pre: \"\"\nload_index: "
                       "0\nn_leading_zeros: 4\n"
@@ -88,10 +98,7 @@ class Configurations : public ::testing::Test {
             "\"\ngeometry_unit_in_meter: 1.0\ngeometry_counterclockwise: 1\n"
             "geometry_enable_culling: 1\ngeometry2body_pose: " +
             PoseYaml(Transform3fA::Identity()));
-    const std::string model =
-        "%YAML:1.2\nmodel_path: \"INFER_FROM_NAME\"\nsphere_radius: 0.8\n"
-        "n_divides: 3\nn_points: 200\nmax_radius_depth_offset: 0.05\n"
-        "stride_depth_offset: 0.002\nuse_random_seed: 0\nimage_size: 600\n";
+    const std::string model = kModelMetafile;
     WriteTextFile(dir / "region_model.yaml", model);
     WriteTextFile(dir / "depth_model.yaml", model);
     WriteTextFile(dir / "region_modality.yaml",
@@ -750,13 +757,6 @@ TEST(M3TSequenceLayout, RealRgbdStillFrameThroughAnM3TConfig) {
     WriteImage(sequence / ("depth_camera_image_" + std::to_string(i) + ".png"),
                depth);
   }
-  auto intrinsics_yaml = [](const Intrinsics &k) {
-    std::ostringstream out;
-    out << "intrinsics:\n  f_u: " << k.f_u << "\n  f_v: " << k.f_v
-        << "\n  pp_x: " << k.pp_x << "\n  pp_y: " << k.pp_y
-        << "\n  width: " << k.width << "\n  height: " << k.height << "\n";
-    return out.str();
-  };
   const std::string saving =
       "save_directory: \"./test/\"\nsave_index: 0\nsave_image_type: "
       "\"png\"\nsave_images: 0\n";
@@ -764,7 +764,7 @@ TEST(M3TSequenceLayout, RealRgbdStillFrameThroughAnM3TConfig) {
       testing::ReadMatrix(testing::kCastel / "depth_M_color.txt"));
   WriteTextFile(sequence / "color_camera.yaml",
                 "%YAML:1.2\nload_directory: \"./\"\n" +
-                    intrinsics_yaml(testing::CastelColorIntrinsics()) +
+                    IntrinsicsYaml(testing::CastelColorIntrinsics()) +
                     "camera2world_pose: " + PoseYaml(Transform3fA::Identity()) +
                     saving +
                     "image_name_pre: \"color_camera_image_\"\nload_index: "
@@ -774,7 +774,7 @@ TEST(M3TSequenceLayout, RealRgbdStillFrameThroughAnM3TConfig) {
   depth_scale << testing::kCastelDepthScale;
   WriteTextFile(sequence / "depth_camera.yaml",
                 "%YAML:1.2\nload_directory: \"./\"\n" +
-                    intrinsics_yaml(testing::CastelDepthIntrinsics()) +
+                    IntrinsicsYaml(testing::CastelDepthIntrinsics()) +
                     "camera2world_pose: " + PoseYaml(depth_M_color.inverse()) +
                     "depth_scale: " + depth_scale.str() + "\n" + saving +
                     "image_name_pre: \"depth_camera_image_\"\nload_index: "
@@ -785,10 +785,7 @@ TEST(M3TSequenceLayout, RealRgbdStillFrameThroughAnM3TConfig) {
                 "geometry_unit_in_meter: 1.0\ngeometry_counterclockwise: 1\n"
                 "geometry_enable_culling: 0\ngeometry2body_pose: " +
                     PoseYaml(Transform3fA::Identity()));
-  const std::string model =
-      "%YAML:1.2\nmodel_path: \"INFER_FROM_NAME\"\nsphere_radius: 0.8\n"
-      "n_divides: 3\nn_points: 200\nmax_radius_depth_offset: 0.05\n"
-      "stride_depth_offset: 0.002\nuse_random_seed: 0\nimage_size: 600\n";
+  const std::string model = kModelMetafile;
   WriteTextFile(body_dir / "castle_region_model.yaml", model);
   WriteTextFile(body_dir / "castle_depth_model.yaml", model);
   WriteTextFile(body_dir / "castle_static_detector.yaml",

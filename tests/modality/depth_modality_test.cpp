@@ -105,18 +105,22 @@ using testing::kCastel;
 using testing::ReadMatrix;
 using testing::ReadVispDepth;
 
+// The castle's CAD model as a body (open surfaces: no culling).
+Body CastleBody(const fs::path &dir) {
+  WriteObjMesh(testing::ReadCaoMesh(kCastel / "chateau.cao"),
+               dir / "castle.obj");
+  Body::Options body_options;
+  body_options.geometry_path = dir / "castle.obj";
+  body_options.geometry_enable_culling = false;
+  return Body("castle", body_options);
+}
+
 TEST(DepthModality, TracksRealCastleSequenceFromVisp) {
   if (!fs::exists(kCastel / "castel" / "depth_image_0000.bin"))
     GTEST_SKIP()
         << kCastel
         << " is missing (install visp-images-data; scripts/setup does)";
-  const fs::path dir = testing::CreateTestDir();
-  WriteObjMesh(testing::ReadCaoMesh(kCastel / "chateau.cao"),
-               dir / "castle.obj");
-  Body::Options body_options;
-  body_options.geometry_path = dir / "castle.obj";
-  body_options.geometry_enable_culling = false;  // open CAD surfaces
-  Body castle("castle", body_options);
+  Body castle = CastleBody(testing::CreateTestDir());
   ExternalDepthCamera camera("depth_camera", testing::CastelDepthIntrinsics(),
                              testing::kCastelDepthScale);
   // Initial pose in the depth camera: depth_M_color * color_M_object.
@@ -188,13 +192,7 @@ struct StillFrameResult {
 
 StillFrameResult TrackStillCastleFrame(bool use_region,
                                        bool measure_occlusions) {
-  const fs::path dir = testing::CreateTestDir();
-  WriteObjMesh(testing::ReadCaoMesh(kCastel / "chateau.cao"),
-               dir / "castle.obj");
-  Body::Options body_options;
-  body_options.geometry_path = dir / "castle.obj";
-  body_options.geometry_enable_culling = false;  // open CAD surfaces
-  Body castle("castle", body_options);
+  Body castle = CastleBody(testing::CreateTestDir());
   // The colour camera is the world frame; the depth camera sits where
   // depth_M_color puts it (intrinsics from chateau.xml, chateau_depth.xml).
   const Transform3fA depth_M_color =
