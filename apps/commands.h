@@ -42,6 +42,8 @@ int RunSynth(const SynthArguments &arguments);
 
 struct EvalArguments {
   std::filesystem::path dataset;
+  /// kinetrack (default) or m3t-rbot (M3T's RBOT evaluator, key by key).
+  std::string preset = "kinetrack";
   std::vector<std::string> objects;
   std::vector<std::string> variants;
   std::string modalities = "region";

@@ -43,12 +43,18 @@ int RunSynth(const SynthArguments &arguments) {
 
 EvaluationOptions MakeEvaluationOptions(const EvalArguments &arguments,
                                         const fs::path &dataset_root) {
+  // The preset gives every default; flags only switch things off (or the
+  // silhouette checking on) relative to it.
   EvaluationOptions options =
-      EvaluationOptions::Tuned(ParseEvaluatedModalities(arguments.modalities));
+      EvaluationOptions::Preset(ParseEvaluationPreset(arguments.preset),
+                                ParseEvaluatedModalities(arguments.modalities));
   options.model_occlusions = arguments.model_occlusions;
-  options.measure_occlusions = !arguments.no_measure_occlusions;
-  options.region_checking = !arguments.no_region_checking;
-  options.silhouette_checking = arguments.silhouette_checking;
+  options.measure_occlusions =
+      options.measure_occlusions && !arguments.no_measure_occlusions;
+  options.region_checking =
+      options.region_checking && !arguments.no_region_checking;
+  options.silhouette_checking =
+      options.silhouette_checking || arguments.silhouette_checking;
   options.n_threads = arguments.threads;
   options.max_frames = arguments.frames;
   if (arguments.n_corr_iterations > 0)
@@ -108,6 +114,13 @@ int RunEval(const EvalArguments &arguments) {
     variants.assign(kRbotVariants.begin(), kRbotVariants.end());
   const EvaluationOptions options =
       MakeEvaluationOptions(arguments, dataset.root());
+  std::printf(
+      "eval: preset %s, %s, %d x %d iterations, region checking %s, "
+      "measured occlusions %s\n",
+      arguments.preset.c_str(), EvaluatedModalitiesName(options.modalities),
+      options.tracker.n_corr_iterations, options.tracker.n_update_iterations,
+      options.region_checking ? "on" : "off",
+      options.measure_occlusions ? "on" : "off");
 
   {
     std::string current;

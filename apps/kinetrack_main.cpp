@@ -122,6 +122,9 @@ int main(int argc, char **argv) {
   eval->add_option("--variants", eval_arguments.variants,
                    "variants (default: all four)")
       ->delimiter(',');
+  eval->add_option("--preset", eval_arguments.preset,
+                   "kinetrack (default) or m3t-rbot: M3T's RBOT evaluator "
+                   "settings, key by key (docs/eval.md)");
   eval->add_option("--modalities", eval_arguments.modalities,
                    "region, depth, region_depth, texture, region_texture or "
                    "region_depth_texture");

@@ -76,6 +76,98 @@ EvaluationOptions EvaluationOptions::Tuned(EvaluatedModalities modalities) {
   return options;
 }
 
+const char *EvaluationPresetName(EvaluationPreset preset) {
+  return preset == EvaluationPreset::kM3TRbot ? "m3t-rbot" : "kinetrack";
+}
+
+EvaluationPreset ParseEvaluationPreset(const std::string &name) {
+  for (EvaluationPreset preset :
+       {EvaluationPreset::kKinetrack, EvaluationPreset::kM3TRbot})
+    if (name == EvaluationPresetName(preset)) return preset;
+  throw Error("unknown preset '" + name + "' (expected kinetrack or m3t-rbot)",
+              {}, "preset");
+}
+
+EvaluationOptions EvaluationOptions::Preset(EvaluationPreset preset,
+                                            EvaluatedModalities modalities) {
+  EvaluationOptions options = Tuned(modalities);
+  if (preset == EvaluationPreset::kKinetrack) return options;
+  // M3T's RBOT evaluator: its region modality setter,
+  RegionModalityOptions &r = options.region;
+  r.n_lines_max = 200;
+  r.use_adaptive_coverage = false;
+  r.min_continuous_distance = 3.0f;
+  r.function_length = 8;
+  r.distribution_length = 12;
+  r.function_amplitude = 0.36f;
+  r.function_slope = 0.0f;
+  r.learning_rate = 1.3f;
+  r.scales = {5, 2, 2, 1};
+  r.standard_deviations = {20.0f, 7.0f, 3.0f, 1.5f};
+  r.n_histogram_bins = 32;
+  r.learning_rate_f = 0.2f;
+  r.learning_rate_b = 0.2f;
+  r.unconsidered_line_length = 0.5f;
+  r.max_considered_line_length = 20.0f;
+  r.modeled_depth_offset_radius = 0.0f;
+  r.modeled_occlusion_radius = 0.0f;
+  r.modeled_occlusion_threshold = 0.03f;
+  // its texture modality setter,
+  TextureModalityOptions &t = options.texture;
+  t.descriptor_type = 4;  // ORB
+  t.focused_image_size = 200;
+  t.descriptor_distance_threshold = 0.7f;
+  t.tukey_norm_constant = 20.0f;
+  t.standard_deviations = {5.0f, 1.0f};
+  t.max_keyframe_rotation_difference = 10.0f * kPi / 180.0f;
+  t.max_keyframe_age = 1000;
+  t.n_keyframes = 1;
+  t.orb_n_features = 300;
+  t.orb_scale_factor = 1.2f;
+  t.orb_n_levels = 3;
+  t.brisk_threshold = 35;
+  t.brisk_octave = 3;
+  t.brisk_pattern_scale = 0.6f;
+  t.daisy_radius = 8.0f;
+  t.daisy_q_radius = 3;
+  t.daisy_q_theta = 4;
+  t.daisy_q_hist = 8;
+  t.freak_orientation_normalized = true;
+  t.freak_scale_normalized = true;
+  t.freak_pattern_scale = 16.0f;
+  t.freak_n_octaves = 4;
+  t.sift_n_features = 0;
+  t.sift_n_octave_layers = 3;
+  t.sift_contrast_threshold = 0.04;
+  t.sift_edge_threshold = 10.0;
+  t.sift_sigma = 0.7;
+  t.modeled_occlusion_radius = 0.0f;
+  t.modeled_occlusion_threshold = 0.03f;
+  // its optimizer and tracker setters,
+  options.optimizer.tikhonov_parameter_rotation = 1000.0f;
+  options.optimizer.tikhonov_parameter_translation = 30000.0f;
+  options.tracker.n_corr_iterations = 7;
+  options.tracker.n_update_iterations = 2;
+  options.tracker.motion_prediction = 0.0f;
+  // its region models (sphere 0.8 m, n_divides 4, 200 points, depth offsets
+  // to 1 cm in 2 mm strides, fixed seed, 2000-pixel views),
+  for (ModelOptions *model : {&options.region_model, &options.depth_model}) {
+    model->sphere_radius = 0.8f;
+    model->n_divides = 4;
+    model->n_points = 200;
+    model->max_radius_depth_offset = 0.01f;
+    model->stride_depth_offset = 0.002f;
+    model->use_random_seed = false;
+    model->image_size = 2000;
+  }
+  // and no checks it does not make: no region checking, no occlusion
+  // measurement (its RBOT runs have no depth).
+  options.region_checking = false;
+  options.silhouette_checking = false;
+  options.measure_occlusions = false;
+  return options;
+}
+
 void EvaluationOptions::Validate() const {
   tracker.Validate();
   region.Validate();

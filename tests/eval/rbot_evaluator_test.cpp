@@ -143,3 +143,74 @@ TEST_F(RbotEvaluation, DepthOnlyNeedsDepthImages) {
 
 }  // namespace
 }  // namespace kinetrack
+
+namespace kinetrack {
+namespace {
+
+// --preset m3t-rbot is M3T's RBOT evaluator (examples/evaluate_rbot_dataset
+// .cpp and rbot_evaluator.cpp): each setter value it calls, key by key.
+TEST(EvaluationPresets, M3TRbotIsM3TsRbotEvaluatorKeyByKey) {
+  const EvaluationOptions o = EvaluationOptions::Preset(
+      EvaluationPreset::kM3TRbot, EvaluatedModalities::kRegion);
+  const RegionModalityOptions &r = o.region;
+  EXPECT_EQ(r.n_lines_max, 200);
+  EXPECT_FALSE(r.use_adaptive_coverage);
+  EXPECT_EQ(r.min_continuous_distance, 3.0f);
+  EXPECT_EQ(r.function_length, 8);
+  EXPECT_EQ(r.distribution_length, 12);
+  EXPECT_EQ(r.function_amplitude, 0.36f);
+  EXPECT_EQ(r.function_slope, 0.0f);
+  EXPECT_EQ(r.learning_rate, 1.3f);
+  EXPECT_EQ(r.scales, (std::vector<int>{5, 2, 2, 1}));
+  EXPECT_EQ(r.standard_deviations,
+            (std::vector<float>{20.0f, 7.0f, 3.0f, 1.5f}));
+  EXPECT_EQ(r.n_histogram_bins, 32);
+  EXPECT_EQ(r.learning_rate_f, 0.2f);
+  EXPECT_EQ(r.learning_rate_b, 0.2f);
+  EXPECT_EQ(r.unconsidered_line_length, 0.5f);
+  EXPECT_EQ(r.max_considered_line_length, 20.0f);
+  EXPECT_EQ(r.modeled_depth_offset_radius, 0.0f);
+  EXPECT_EQ(r.modeled_occlusion_radius, 0.0f);
+  EXPECT_EQ(r.modeled_occlusion_threshold, 0.03f);
+  const TextureModalityOptions &t = o.texture;
+  EXPECT_EQ(t.descriptor_type, 4);
+  EXPECT_EQ(t.focused_image_size, 200);
+  EXPECT_EQ(t.standard_deviations, (std::vector<float>{5.0f, 1.0f}));
+  EXPECT_NEAR(t.max_keyframe_rotation_difference, 0.174533f, 1e-6f);
+  EXPECT_EQ(t.max_keyframe_age, 1000);
+  EXPECT_EQ(t.n_keyframes, 1);
+  EXPECT_EQ(t.orb_n_features, 300);
+  EXPECT_EQ(t.brisk_threshold, 35);
+  EXPECT_EQ(t.daisy_radius, 8.0f);
+  EXPECT_EQ(t.freak_pattern_scale, 16.0f);
+  EXPECT_EQ(t.sift_n_octave_layers, 3);
+  EXPECT_EQ(t.modeled_occlusion_radius, 0.0f);
+  EXPECT_EQ(o.optimizer.tikhonov_parameter_rotation, 1000.0f);
+  EXPECT_EQ(o.optimizer.tikhonov_parameter_translation, 30000.0f);
+  EXPECT_EQ(o.tracker.n_corr_iterations, 7);
+  EXPECT_EQ(o.tracker.n_update_iterations, 2);
+  EXPECT_EQ(o.region_model.sphere_radius, 0.8f);
+  EXPECT_EQ(o.region_model.n_divides, 4);
+  EXPECT_EQ(o.region_model.n_points, 200);
+  EXPECT_EQ(o.region_model.max_radius_depth_offset, 0.01f);
+  EXPECT_EQ(o.region_model.stride_depth_offset, 0.002f);
+  EXPECT_EQ(o.region_model.image_size, 2000);
+  EXPECT_FALSE(o.region_checking);
+  EXPECT_FALSE(o.measure_occlusions);
+  EXPECT_NO_THROW(o.region.Validate());
+  EXPECT_NO_THROW(o.texture.Validate());
+  EXPECT_NO_THROW(o.region_model.Validate());
+  // The default preset is kinetrack's own settings.
+  const EvaluationOptions k = EvaluationOptions::Preset(
+      EvaluationPreset::kKinetrack, EvaluatedModalities::kRegion);
+  EXPECT_EQ(k.region.scales, EvaluationOptions::Tuned(
+                                 EvaluatedModalities::kRegion).region.scales);
+  EXPECT_TRUE(k.region_checking);
+  EXPECT_EQ(ParseEvaluationPreset("m3t-rbot"), EvaluationPreset::kM3TRbot);
+  EXPECT_TRUE(testing::ThrowsErrorContaining(
+      [] { ParseEvaluationPreset("m3t"); },
+      {"unknown preset 'm3t'", "kinetrack or m3t-rbot"}));
+}
+
+}  // namespace
+}  // namespace kinetrack

@@ -39,6 +39,19 @@ const char *EvaluatedModalitiesName(EvaluatedModalities modalities);
 /// Throws Error for anything but the names above.
 EvaluatedModalities ParseEvaluatedModalities(const std::string &name);
 
+/// Named evaluation settings (`kinetrack eval --preset`).
+enum class EvaluationPreset {
+  kKinetrack,  ///< kinetrack's defaults (the classes' defaults, region checking)
+  /// M3T's RBOT evaluator (examples/evaluate_rbot_dataset.cpp and
+  /// rbot_evaluator.cpp of DLR-RM/3DObjectTracking), key by key: the
+  /// reference run beside kinetrack's figures.
+  kM3TRbot,
+};
+/// "kinetrack" or "m3t-rbot"; ParseEvaluationPreset throws Error naming the
+/// valid names.
+const char *EvaluationPresetName(EvaluationPreset preset);
+EvaluationPreset ParseEvaluationPreset(const std::string &name);
+
 struct EvaluationOptions {
   EvaluatedModalities modalities = EvaluatedModalities::kRegion;
   /// In d_occlusion, also track the occluding object and let each body's
@@ -68,6 +81,9 @@ struct EvaluationOptions {
   int max_frames = -1;  ///< per sequence, -1: all
   /// Defaults tuned on kinetrack's synthetic dev sets (see docs/eval.md).
   static EvaluationOptions Tuned(EvaluatedModalities modalities);
+  /// The settings of a preset.
+  static EvaluationOptions Preset(EvaluationPreset preset,
+                                  EvaluatedModalities modalities);
   void Validate() const;
 };
 
