@@ -35,6 +35,7 @@ struct SynthArguments {
   int frames = 300;
   unsigned seed = 1;
   float speed = 1.0f;
+  float bursts = 0.0f;  ///< fraction of frames in motion bursts
   bool no_depth = false;
   int supersampling = 3;
 };

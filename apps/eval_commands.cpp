@@ -25,6 +25,7 @@ int RunSynth(const SynthArguments &arguments) {
   options.n_frames = arguments.frames;
   options.seed = arguments.seed;
   options.speed = arguments.speed;
+  options.burst_fraction = arguments.bursts;
   options.depth = !arguments.no_depth;
   options.supersampling = arguments.supersampling;
   const auto start = std::chrono::steady_clock::now();

@@ -106,6 +106,10 @@ int main(int argc, char **argv) {
   synth->add_option("--seed", synth_arguments.seed, "random seed");
   synth->add_option("--speed", synth_arguments.speed,
                     "motion speed factor (1: mean 2.3 deg and 6 mm per frame)");
+  synth->add_option("--bursts", synth_arguments.bursts,
+                    "fraction of frames in motion bursts of 3-6 frames at up "
+                    "to 3x the speed outside them (0: none; the mean motion "
+                    "stays the same)");
   synth->add_flag("--no-depth", synth_arguments.no_depth,
                   "do not render depth images");
   synth->add_option("--supersampling", synth_arguments.supersampling,

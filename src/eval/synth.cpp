@@ -87,6 +87,47 @@ void TrajectoryOptions::Validate() const {
     throw Error("expected a value in [0, 1)", "", "lateral_range");
   if (!(depth_range >= 0.0f && depth_range < 0.8f))
     throw Error("expected a value in [0, 0.8)", "", "depth_range");
+  if (!(burst_fraction >= 0.0f && burst_fraction <= 0.5f))
+    throw Error("expected a fraction in [0, 0.5]", "", "burst_fraction");
+  if (!(burst_peak >= 1.0f && burst_peak <= 10.0f))
+    throw Error("expected a factor in [1, 10]", "", "burst_peak");
+}
+
+std::vector<float> BurstSpeedMultipliers(const TrajectoryOptions &options) {
+  const int n = options.n_frames;
+  std::vector<float> raw(n, 1.0f);
+  if (options.burst_fraction > 0.0f) {
+    // Bursts start at random frames until the requested share is covered.
+    std::mt19937 rng(options.seed ^ 0x9e3779b9u);
+    std::uniform_int_distribution<int> start(1, std::max(1, n - 2));
+    std::uniform_int_distribution<int> length(3, 6);
+    std::vector<bool> in_burst(n, false);
+    int covered = 0, tries = 0;
+    while (covered < options.burst_fraction * (n - 1) && tries++ < 10 * n) {
+      const int first = start(rng), frames = length(rng);
+      if (first + frames > n) continue;
+      bool free = true;
+      for (int i = std::max(1, first - 1); i < std::min(n, first + frames + 1);
+           ++i)
+        free = free && !in_burst[i];
+      if (!free) continue;
+      for (int k = 0; k < frames; ++k) {
+        // A smooth rise and fall: sin^2 over the burst, peak in the middle.
+        const float phase = kPi * (k + 1.0f) / (frames + 1.0f);
+        const float bump = std::sin(phase) * std::sin(phase);
+        raw[first + k] = 1.0f + (options.burst_peak - 1.0f) * bump;
+        in_burst[first + k] = true;
+      }
+      covered += frames;
+    }
+  }
+  // Mean 1 over frames 1..n-1.
+  double sum = 0.0;
+  for (int i = 1; i < n; ++i) sum += raw[i];
+  const float mean = static_cast<float>(sum / std::max(1, n - 1));
+  for (int i = 1; i < n; ++i) raw[i] /= mean;
+  raw[0] = 0.0f;
+  return raw;
 }
 
 std::vector<Transform3fA> GenerateTrajectory(const TrajectoryOptions &options,
@@ -122,14 +163,18 @@ std::vector<Transform3fA> GenerateTrajectory(const TrajectoryOptions &options,
   // scaled time, which changes the stretch of the signal it covers, so its
   // scale is found by a few fixed-point iterations.
   const int n = options.n_frames;
+  // Frame times: with bursts, time runs faster for a few frames.
+  const std::vector<float> multipliers = BurstSpeedMultipliers(options);
+  std::vector<float> times(n, 0.0f);
+  for (int i = 1; i < n; ++i) times[i] = times[i - 1] + multipliers[i];
   const float target_translation =
       options.speed * options.mean_translation_per_frame;
   float translation_scale = 1.0f;
   for (int iteration = 0; iteration < 8; ++iteration) {
     double sum = 0.0;
     for (int i = 1; i < n; ++i)
-      sum += (position(i * translation_scale) -
-              position((i - 1) * translation_scale))
+      sum += (position(times[i] * translation_scale) -
+              position(times[i - 1] * translation_scale))
                  .norm();
     const float mean = static_cast<float>(sum / (n - 1));
     if (!(mean > 1e-9f)) break;
@@ -137,7 +182,7 @@ std::vector<Transform3fA> GenerateTrajectory(const TrajectoryOptions &options,
   }
   double rotation_sum = 0.0;
   for (int i = 1; i < n; ++i)
-    rotation_sum += angular_velocity(static_cast<float>(i)).norm();
+    rotation_sum += multipliers[i] * angular_velocity(times[i]).norm();
   const float rotation_scale =
       options.speed * options.mean_rotation_per_frame /
       std::max(1e-9f, static_cast<float>(rotation_sum / (n - 1)));
@@ -150,12 +195,12 @@ std::vector<Transform3fA> GenerateTrajectory(const TrajectoryOptions &options,
       // Angular velocity about body axes, integrated with the exponential
       // map (time runs at its own scale so that the rate stays smooth).
       const Eigen::Vector3f w =
-          angular_velocity(static_cast<float>(i)) * rotation_scale;
+          angular_velocity(times[i]) * (rotation_scale * multipliers[i]);
       rotation = Orthonormalize(Eigen::Matrix3f(rotation * ExpSO3(w)));
     }
     Transform3fA pose = Transform3fA::Identity();
     pose.linear() = rotation;
-    pose.translation() = position(i * translation_scale);
+    pose.translation() = position(times[i] * translation_scale);
     poses.push_back(pose);
   }
   return poses;
@@ -212,6 +257,8 @@ std::vector<Transform3fA> GenerateOccluderTrajectory(
 void SynthOptions::Validate() const {
   if (objects.empty())
     throw Error("at least one object expected", "", "objects");
+  if (!(burst_fraction >= 0.0f && burst_fraction <= 0.5f))
+    throw Error("expected a fraction in [0, 0.5]", "", "bursts");
   for (const std::string &variant : variants)
     if (std::find(kRbotVariants.begin(), kRbotVariants.end(), variant) ==
         kRbotVariants.end())
@@ -347,6 +394,8 @@ std::string Stamp(const SynthOptions &options, const SequenceTask &task) {
       options.depth_noise.edge_threshold, options.depth_noise.edge_dropout,
       options.depth_noise.random_dropout, options.depth_noise.depth_scale);
   std::string stamp = text;
+  if (options.burst_fraction > 0.0f)  // absent without bursts: older stamps hold
+    stamp += " bursts=" + std::to_string(options.burst_fraction);
   for (const fs::path &background : options.backgrounds)
     stamp += " " + background.string();
   return stamp + "\n";
@@ -506,6 +555,7 @@ void GenerateRbotStyleDataset(const SynthOptions &options_in,
     TrajectoryOptions trajectory;
     trajectory.n_frames = options.n_frames;
     trajectory.speed = options.speed;
+    trajectory.burst_fraction = options.burst_fraction;
     trajectory.seed = Mix(options.seed, object, 1);
     trajectory.distance =
         std::clamp(options.distance_per_diameter * Diameter(body),

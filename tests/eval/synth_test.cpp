@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: MIT
 #include <gtest/gtest.h>
 #include <kinetrack/camera/loader_camera.h>
+#include <kinetrack/core/lie.h>
 #include <kinetrack/eval/metrics.h>
 #include <kinetrack/eval/rbot_dataset.h>
 #include <kinetrack/eval/synth.h>
@@ -66,6 +67,48 @@ TEST(Trajectory, MeanMotionMatchesTheTargetTimesSpeedAndStaysInView) {
       GenerateTrajectory(a, k)[100].isApprox(GenerateTrajectory(a, k)[100]));
   EXPECT_FALSE(GenerateTrajectory(a, k)[100].isApprox(
       GenerateTrajectory(b, k)[100], 1e-3f));
+}
+
+// Bursts: the mean motion stays the target, a tenth of the frames move
+// faster, the fastest about 2.7x the mean (3x the motion outside bursts).
+TEST(Trajectory, BurstsKeepTheMeanAndPeakAtAboutThreeTimesIt) {
+  const Intrinsics k = RbotIntrinsics();
+  TrajectoryOptions options;
+  options.n_frames = 400;
+  options.speed = 1.8f;
+  options.burst_fraction = 0.1f;
+  const std::vector<float> m = BurstSpeedMultipliers(options);
+  ASSERT_EQ(m.size(), 400u);
+  double sum = 0.0;
+  int fast = 0;
+  float peak = 0.0f;
+  for (size_t i = 1; i < m.size(); ++i) {
+    sum += m[i];
+    fast += m[i] > 1.2f;
+    peak = std::max(peak, m[i]);
+  }
+  EXPECT_NEAR(sum / 399.0, 1.0, 1e-4);
+  EXPECT_NEAR(peak, 3.0f / 1.11f, 0.15f);  // 3x the base of ~1/1.11
+  EXPECT_GT(fast, 20);   // of the ~40 burst frames, the middle ones
+  EXPECT_LT(fast, 60);
+  const auto poses = GenerateTrajectory(options, k);
+  const Motion mean = MeanMotion(poses);
+  EXPECT_NEAR(mean.rotation, 1.8f * options.mean_rotation_per_frame,
+              0.01 * 1.8f * options.mean_rotation_per_frame);
+  EXPECT_NEAR(mean.translation, 1.8f * options.mean_translation_per_frame,
+              0.05 * 1.8f * options.mean_translation_per_frame);
+  // The fastest frame turns about the peak times the mean.
+  float fastest = 0.0f;
+  for (size_t i = 1; i < poses.size(); ++i)
+    fastest = std::max(fastest, RotationDifference(poses[i - 1], poses[i]));
+  std::printf("bursts: peak multiplier %.2f, fastest frame %.1f deg (mean "
+              "%.1f)\n",
+              peak, fastest * 180 / kPi, mean.rotation * 180 / kPi);
+  EXPECT_GT(fastest, 2.0f * mean.rotation);
+  // Without bursts every multiplier is 1.
+  options.burst_fraction = 0.0f;
+  for (size_t i = 1; i < 400; ++i)
+    ASSERT_EQ(BurstSpeedMultipliers(options)[i], 1.0f);
 }
 
 TEST(Trajectory, OccluderPassesInFrontAndAlternatelyHidesAndFreesTheBody) {

@@ -31,9 +31,19 @@ struct TrajectoryOptions {
   /// `distance`; depth range as a fraction of `distance`.
   float lateral_range = 0.45f;
   float depth_range = 0.2f;
+  /// Motion bursts, as hand-held cameras and thrown objects make them: the
+  /// fraction of frames that lie in a burst (0: none). A burst lasts 3 to 6
+  /// frames, during which the speed rises smoothly to `burst_peak` times
+  /// the speed outside bursts; the mean motion per frame stays the target.
+  float burst_fraction = 0.0f;
+  float burst_peak = 3.0f;
   uint32_t seed = 1;
   void Validate() const;
 };
+
+/// Per-frame speed multipliers (mean 1) with the bursts of `options`; frame
+/// 0 has none (it is the start pose). All ones without bursts.
+std::vector<float> BurstSpeedMultipliers(const TrajectoryOptions &options);
 
 std::vector<Transform3fA> GenerateTrajectory(const TrajectoryOptions &options,
                                              const Intrinsics &intrinsics);
@@ -66,6 +76,8 @@ struct SynthOptions {
   int n_frames = 300;
   uint32_t seed = 1;
   float speed = 1.0f;
+  /// Motion bursts (TrajectoryOptions::burst_fraction), 0: none.
+  float burst_fraction = 0.0f;
   /// Body distance = distance_per_diameter x the mesh's diameter, clamped.
   float distance_per_diameter = 3.0f;
   float min_distance = 0.35f, max_distance = 1.5f;  ///< m
