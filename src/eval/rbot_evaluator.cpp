@@ -70,9 +70,42 @@ EvaluatedModalities ParseEvaluatedModalities(const std::string &name) {
   throw Error("unknown modalities '" + name + "' (expected " + expected + ")");
 }
 
+namespace {
+// The region modality's parameters of M3T's RBOT evaluator (its
+// evaluate_rbot_dataset.cpp): sharper step function, wider first scale,
+// finer histograms than the RegionModality defaults (M3T's header values).
+void UseM3TRbotRegionParameters(RegionModalityOptions *r) {
+  r->n_lines_max = 200;
+  r->use_adaptive_coverage = false;
+  r->min_continuous_distance = 3.0f;
+  r->function_length = 8;
+  r->distribution_length = 12;
+  r->function_amplitude = 0.36f;
+  r->function_slope = 0.0f;
+  r->learning_rate = 1.3f;
+  r->scales = {5, 2, 2, 1};
+  r->standard_deviations = {20.0f, 7.0f, 3.0f, 1.5f};
+  r->n_histogram_bins = 32;
+  r->learning_rate_f = 0.2f;
+  r->learning_rate_b = 0.2f;
+  r->unconsidered_line_length = 0.5f;
+  r->max_considered_line_length = 20.0f;
+}
+}  // namespace
+
 EvaluationOptions EvaluationOptions::Tuned(EvaluatedModalities modalities) {
   EvaluationOptions options;
   options.modalities = modalities;
+  // Measured on two dev sets (docs/eval.md, "Defaults"): M3T's RBOT region
+  // parameters with 7 x 2 iterations beat the RegionModality defaults with
+  // 5 x 2 (98.6 -> 99.0% at 1x, 98.4 -> 98.9% at 1.8x with bursts), as
+  // M3T's full RBOT settings did on the held-out set (95.1 -> 98.0% at 1x,
+  // 92.2 -> 93.2% at 1.8x). kinetrack keeps its own additions on top:
+  // region checking, measured occlusions, the views' and occlusions'
+  // hysteresis.
+  UseM3TRbotRegionParameters(&options.region);
+  options.tracker.n_corr_iterations = 7;
+  options.tracker.n_update_iterations = 2;
   return options;
 }
 
@@ -94,21 +127,7 @@ EvaluationOptions EvaluationOptions::Preset(EvaluationPreset preset,
   if (preset == EvaluationPreset::kKinetrack) return options;
   // M3T's RBOT evaluator: its region modality setter,
   RegionModalityOptions &r = options.region;
-  r.n_lines_max = 200;
-  r.use_adaptive_coverage = false;
-  r.min_continuous_distance = 3.0f;
-  r.function_length = 8;
-  r.distribution_length = 12;
-  r.function_amplitude = 0.36f;
-  r.function_slope = 0.0f;
-  r.learning_rate = 1.3f;
-  r.scales = {5, 2, 2, 1};
-  r.standard_deviations = {20.0f, 7.0f, 3.0f, 1.5f};
-  r.n_histogram_bins = 32;
-  r.learning_rate_f = 0.2f;
-  r.learning_rate_b = 0.2f;
-  r.unconsidered_line_length = 0.5f;
-  r.max_considered_line_length = 20.0f;
+  UseM3TRbotRegionParameters(&r);
   r.modeled_depth_offset_radius = 0.0f;
   r.modeled_occlusion_radius = 0.0f;
   r.modeled_occlusion_threshold = 0.03f;
