@@ -36,6 +36,7 @@ struct SynthArguments {
   unsigned seed = 1;
   float speed = 1.0f;
   float bursts = 0.0f;  ///< fraction of frames in motion bursts
+  bool video_backgrounds = false;
   bool no_depth = false;
   int supersampling = 3;
 };

@@ -26,6 +26,7 @@ int RunSynth(const SynthArguments &arguments) {
   options.seed = arguments.seed;
   options.speed = arguments.speed;
   options.burst_fraction = arguments.bursts;
+  options.video_backgrounds = arguments.video_backgrounds;
   options.depth = !arguments.no_depth;
   options.supersampling = arguments.supersampling;
   const auto start = std::chrono::steady_clock::now();

@@ -110,6 +110,9 @@ int main(int argc, char **argv) {
                     "fraction of frames in motion bursts of 3-6 frames at up "
                     "to 3x the speed outside them (0: none; the mean motion "
                     "stays the same)");
+  synth->add_flag("--video-backgrounds", synth_arguments.video_backgrounds,
+                  "play opencv-doc's sample videos behind the objects instead "
+                  "of panning over photos");
   synth->add_flag("--no-depth", synth_arguments.no_depth,
                   "do not render depth images");
   synth->add_option("--supersampling", synth_arguments.supersampling,

@@ -68,7 +68,7 @@ kinetrack_add_library(config
 kinetrack_add_library(eval
   SOURCES eval/metrics.cpp eval/rbot_dataset.cpp eval/synth.cpp eval/rbot_evaluator.cpp
   PUBLIC_DEPS kinetrack::tracker
-  PRIVATE_DEPS opencv_imgproc opencv_imgcodecs ${KINETRACK_OPENMP_TARGET})
+  PRIVATE_DEPS opencv_imgproc opencv_imgcodecs opencv_videoio ${KINETRACK_OPENMP_TARGET})
 
 # The umbrella target users link: kinetrack::kinetrack.
 add_library(kinetrack_umbrella INTERFACE)

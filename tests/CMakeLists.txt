@@ -70,7 +70,7 @@ target_compile_definitions(kinetrack_config_tests PRIVATE KINETRACK_SOURCE_DIR="
 
 kinetrack_add_test(kinetrack_eval_tests
   SOURCES eval/metrics_test.cpp eval/synth_test.cpp eval/rbot_evaluator_test.cpp
-  DEPS kinetrack::eval
+  DEPS kinetrack::eval opencv_videoio
   FIXTURES objects
   TIMEOUT 600)
 

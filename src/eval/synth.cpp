@@ -18,6 +18,7 @@
 #include <mutex>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
+#include <opencv2/videoio.hpp>
 #include <random>
 
 #ifdef _OPENMP
@@ -301,26 +302,58 @@ std::vector<fs::path> DefaultBackgroundPhotos() {
   return present;
 }
 
+std::vector<fs::path> DefaultBackgroundVideos() {
+  const fs::path opencv = "/usr/share/doc/opencv-doc/examples/data";
+  std::vector<fs::path> present;
+  for (const char *name : {"vtest.avi", "Megamind.avi", "tree.avi"})
+    if (fs::exists(opencv / name)) present.push_back(opencv / name);
+  return present;
+}
+
+bool IsVideoFile(const fs::path &path) {
+  std::string extension = path.extension().string();
+  for (char &c : extension) c = static_cast<char>(std::tolower(c));
+  return extension == ".avi" || extension == ".mp4" || extension == ".mkv" ||
+         extension == ".mov";
+}
+
 namespace {
 
 struct SequenceTask {
   std::string object, variant;
 };
 
-// The background photo panning slowly, as seen by a hand-held camera.
+// The background panning slowly, as seen by a hand-held camera: a photo, or
+// a video played frame by frame (looping at its end; frames are asked for
+// in order, so it reads ahead one frame at a time).
 class MovingBackground {
  public:
-  MovingBackground(const cv::Mat &photo, const Intrinsics &intrinsics,
+  MovingBackground(const fs::path &path, const Intrinsics &intrinsics,
                    uint32_t seed)
-      : size_(intrinsics.width, intrinsics.height), rng_(seed) {
-    const double scale =
-        1.35 * std::max(static_cast<double>(size_.width) / photo.cols,
-                        static_cast<double>(size_.height) / photo.rows);
-    cv::resize(photo, photo_, cv::Size(), scale, scale, cv::INTER_AREA);
+      : path_(path), size_(intrinsics.width, intrinsics.height), rng_(seed) {
+    cv::Mat first;
+    std::error_code error;
+    if (!fs::is_regular_file(path, error))
+      throw Error(std::string("cannot read the background ") +
+                      (IsVideoFile(path) ? "video" : "photo") +
+                      ": no such file",
+                  path);
+    if (IsVideoFile(path)) {
+      video_ = std::make_unique<cv::VideoCapture>(path.string());
+      if (!video_->isOpened() || !video_->read(first) || first.empty())
+        throw Error("cannot read the background video", path);
+    } else {
+      first = cv::imread(path.string(), cv::IMREAD_COLOR);
+      if (first.empty()) throw Error("cannot read the background photo", path);
+    }
+    scale_ = 1.35 * std::max(static_cast<double>(size_.width) / first.cols,
+                             static_cast<double>(size_.height) / first.rows);
+    cv::resize(first, photo_, cv::Size(), scale_, scale_, cv::INTER_AREA);
     x_ = std::make_unique<SmoothSignal>(rng_, 600.0f, 3);
     y_ = std::make_unique<SmoothSignal>(rng_, 600.0f, 3);
   }
-  cv::Mat At(int frame) const {
+  cv::Mat At(int frame) {
+    if (video_) Advance(frame);
     const float margin_x = 0.5f * (photo_.cols - size_.width) - 1.0f;
     const float margin_y = 0.5f * (photo_.rows - size_.height) - 1.0f;
     const cv::Point2f center(0.5f * photo_.cols + margin_x * (*x_)(frame),
@@ -331,9 +364,31 @@ class MovingBackground {
   }
 
  private:
+  void Advance(int frame) {
+    if (frame < video_frame_) {  // asked for an earlier frame: start again
+      video_ = std::make_unique<cv::VideoCapture>(path_.string());
+      video_frame_ = -1;
+    }
+    cv::Mat next;
+    while (video_frame_ < frame) {
+      if (!video_->read(next) || next.empty()) {  // the end: loop
+        video_ = std::make_unique<cv::VideoCapture>(path_.string());
+        if (!video_->read(next) || next.empty())
+          throw Error("cannot read the background video", path_);
+      }
+      ++video_frame_;
+    }
+    if (!next.empty())
+      cv::resize(next, photo_, photo_.size(), 0.0, 0.0, cv::INTER_AREA);
+  }
+
+  fs::path path_;
   cv::Size size_;
   std::mt19937 rng_;
+  double scale_ = 1.0;
   cv::Mat photo_;
+  std::unique_ptr<cv::VideoCapture> video_;
+  int video_frame_ = 0;  // the video frame photo_ holds
   std::unique_ptr<SmoothSignal> x_, y_;
 };
 
@@ -460,11 +515,8 @@ void RenderSequence(const SynthOptions &options, const fs::path &root,
   SyntheticViewRenderer renderer(geometry, intrinsics, view_options);
 
   const uint32_t object_seed = Mix(options.seed, task.object);
-  const fs::path photo_path = backgrounds[object_seed % backgrounds.size()];
-  const cv::Mat photo = cv::imread(photo_path.string(), cv::IMREAD_COLOR);
-  if (photo.empty())
-    throw Error("cannot read the background photo", photo_path);
-  const MovingBackground background(photo, intrinsics, object_seed + 7);
+  MovingBackground background(backgrounds[object_seed % backgrounds.size()],
+                              intrinsics, object_seed + 7);
 
   const fs::path frames = root / task.object / "frames";
   const fs::path depth_directory = root / task.object / "depth";
@@ -526,11 +578,14 @@ void GenerateRbotStyleDataset(const SynthOptions &options_in,
   SynthOptions options = options_in;
   options.Validate();
   if (options.backgrounds.empty())
-    options.backgrounds = DefaultBackgroundPhotos();
+    options.backgrounds = options.video_backgrounds ? DefaultBackgroundVideos()
+                                                    : DefaultBackgroundPhotos();
   if (options.backgrounds.empty())
     throw Error(
-        "no background photos found (install opencv-doc or python3-skimage, "
-        "or pass background photos)",
+        std::string("no background ") +
+            (options.video_backgrounds ? "videos" : "photos") +
+            " found (install opencv-doc or python3-skimage, or pass "
+            "backgrounds)",
         "/usr/share/doc/opencv-doc/examples/data");
   fs::create_directories(root);
 

@@ -9,6 +9,7 @@
 #include <kinetrack/io/image_io.h>
 
 #include <opencv2/core.hpp>
+#include <opencv2/videoio.hpp>
 
 #include "../support/test_support.h"
 
@@ -250,6 +251,59 @@ TEST_F(Synth, RejectsUnknownVariantsAndMissingObjects) {
   } catch (const Error &e) {
     EXPECT_NE(std::string(e.what()).find("extract_objects"), std::string::npos);
   }
+}
+
+}  // namespace
+}  // namespace kinetrack
+
+namespace kinetrack {
+namespace {
+
+// Video backgrounds play frame by frame behind the object and loop at the
+// end: a 5-frame video whose frame k is uniformly grey level 30 + 40 k shows
+// that level in frame k (mod 5) of the sequence, away from the body.
+TEST(SynthVideoBackgrounds, PlayTheVideoFrameByFrameAndLoop) {
+  const fs::path dir = testing::CreateTestDir();
+  const fs::path video = dir / "grey.avi";
+  {
+    cv::VideoWriter writer(video.string(),
+                           cv::VideoWriter::fourcc('M', 'J', 'P', 'G'), 30.0,
+                           cv::Size(320, 256));
+    ASSERT_TRUE(writer.isOpened());
+    for (int k = 0; k < 5; ++k)
+      writer.write(cv::Mat(256, 320, CV_8UC3, cv::Scalar::all(30 + 40 * k)));
+  }
+  SynthOptions options;
+  options.objects_directory = testing::ObjectsDir();
+  options.objects = {"penbox"};
+  options.variants = {"a_regular"};
+  options.n_frames = 12;
+  options.supersampling = 1;
+  options.depth = false;
+  options.video_backgrounds = true;
+  options.backgrounds = {video};
+  GenerateRbotStyleDataset(options, dir / "video");
+  const RbotDataset dataset(dir / "video");
+  for (int frame = 0; frame < 12; ++frame) {
+    const cv::Mat image =
+        ReadImage(dataset.FramePath("penbox", "a_regular", frame));
+    const cv::Scalar corner = cv::mean(image(cv::Rect(0, 0, 40, 30)));
+    EXPECT_NEAR(corner[1], 30 + 40 * (frame % 5), 4.0) << "frame " << frame;
+  }
+  // Deterministic: a second run writes the same frames.
+  GenerateRbotStyleDataset(options, dir / "again");
+  for (int frame : {0, 11})
+    EXPECT_EQ(
+        cv::norm(ReadImage(dataset.FramePath("penbox", "a_regular", frame)),
+                 ReadImage(RbotDataset(dir / "again")
+                               .FramePath("penbox", "a_regular", frame)),
+                 cv::NORM_L1),
+        0.0);
+  // A video that cannot be read is an error naming it.
+  options.backgrounds = {dir / "missing.avi"};
+  EXPECT_TRUE(testing::ThrowsErrorContaining(
+      [&] { GenerateRbotStyleDataset(options, dir / "bad"); },
+      {"missing.avi", "cannot read the background video"}));
 }
 
 }  // namespace

@@ -45,6 +45,9 @@ struct TrajectoryOptions {
 /// 0 has none (it is the start pose). All ones without bursts.
 std::vector<float> BurstSpeedMultipliers(const TrajectoryOptions &options);
 
+/// True for the file names synth plays as videos.
+bool IsVideoFile(const std::filesystem::path &path);
+
 std::vector<Transform3fA> GenerateTrajectory(const TrajectoryOptions &options,
                                              const Intrinsics &intrinsics);
 
@@ -85,14 +88,20 @@ struct SynthOptions {
   int supersampling = 3;
   float noise_sigma = 20.0f;  ///< c_noisy: Gaussian noise, 8-bit units
   DepthNoiseOptions depth_noise;
-  /// Background photos; empty: DefaultBackgroundPhotos().
+  /// Background photos or videos (.avi, .mp4, .mkv, .mov: played frame by
+  /// frame, looping); empty: DefaultBackgroundPhotos(), or
+  /// DefaultBackgroundVideos() with `video_backgrounds`.
   std::vector<std::filesystem::path> backgrounds;
+  bool video_backgrounds = false;
   void Validate() const;
 };
 
 /// Real photos shipped by Debian packages (opencv-doc, python3-skimage) that
 /// are present on this machine.
 std::vector<std::filesystem::path> DefaultBackgroundPhotos();
+/// The sample videos of opencv-doc that exist here (real footage: people
+/// walking, a film scene, a tree in the wind).
+std::vector<std::filesystem::path> DefaultBackgroundVideos();
 
 /// Progress: sequences finished and their total.
 using SynthProgress = std::function<void(int done, int total)>;
