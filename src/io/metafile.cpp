@@ -188,7 +188,6 @@ const std::map<std::string, std::string> &ObsoleteM3TKeys() {
       {"n_lines", "n_lines_max"},
       {"n_points", "n_points_max"},
       {"min_n_unoccluded_lines", "min_n_unoccluded_points"},
-      {"min_n_unoccluded_points", "min_n_unoccluded_lines"},
   };
   return keys;
 }
@@ -202,14 +201,6 @@ UnknownKey ClassifyUnknownKey(const fs::path &file,
   UnknownKey unknown;
   unknown.file = file;
   unknown.key = qualified_key;
-  int best = std::numeric_limits<int>::max();
-  for (const std::string &candidate : known) {
-    const int distance = EditDistance(key, candidate);
-    if (distance < best) {
-      best = distance;
-      unknown.nearest = candidate;
-    }
-  }
   const auto obsolete = ObsoleteM3TKeys().find(key);
   if (obsolete != ObsoleteM3TKeys().end() && known.count(obsolete->second)) {
     unknown.nearest = obsolete->second;
@@ -218,21 +209,22 @@ UnknownKey ClassifyUnknownKey(const fs::path &file,
     unknown.error = policy == UnknownKeyPolicy::kStrict;
     return unknown;
   }
-  // Within two edits (and less than half the key): a misspelling.
-  const bool misspelling =
-      best <= 2 && 2 * best < static_cast<int>(key.size());
-  if (!misspelling && best > 2 * static_cast<int>(key.size()) / 3 + 2)
-    unknown.nearest.clear();  // nothing close enough to suggest
+  // The suggestion as everywhere else (NearestWord); within two edits, and
+  // fewer than half the key's letters, it is taken for a misspelling.
+  unknown.nearest =
+      NearestWord(key, std::vector<std::string>(known.begin(), known.end()));
+  const int distance =
+      unknown.nearest.empty() ? -1 : EditDistance(key, unknown.nearest);
+  const bool misspelling = distance >= 0 && distance <= 2 &&
+                           2 * distance < static_cast<int>(key.size());
   unknown.error = misspelling || policy == UnknownKeyPolicy::kStrict;
-  if (misspelling) unknown.note = "likely a misspelling";
   return unknown;
 }
 
 std::string UnknownKey::Reason() const {
   const std::string hint =
       nearest.empty() ? "" : " (did you mean '" + nearest + "'?)";
-  if (!note.empty() && note != "likely a misspelling")
-    return "key '" + key + "' has no effect: " + note;
+  if (!note.empty()) return "key '" + key + "' has no effect: " + note;
   if (error) return "unknown key '" + key + "'" + hint;
   return "key '" + key + "' has no effect (nothing reads it)" + hint;
 }

@@ -53,7 +53,7 @@ struct UnknownKey {
   std::filesystem::path file;
   std::string key;      ///< qualified, e.g. "Body[0].metafile_pat"
   std::string nearest;  ///< nearest valid key, empty if none is close
-  std::string note;     ///< e.g. "M3T's older name of 'n_lines_max'"
+  std::string note;     ///< e.g. "an older M3T name of 'n_lines_max'..."
   bool error = false;   ///< a likely misspelling, or the strict policy
   /// "key 'x' has no effect (...)" / "unknown key 'x' (did you mean ...)".
   std::string Reason() const;
