@@ -447,7 +447,7 @@ class ConfigGenerator {
     std::string class_name;
     uint32_t categories = 0;
     std::map<std::string, std::vector<std::string>> ref_names;
-    int id_type = -1;  // silhouette renderers
+    int id_type = -1;  // focused silhouette renderers
   };
 
   // `categories` pairs each category the object can be referenced as with
@@ -682,26 +682,23 @@ void ConfigGenerator::CheckEntry(const ClassSpec &spec, const Entry &e) {
     return it == e.ref_names.end() || it->second.empty() ? ""
                                                          : it->second.front();
   };
-  // The metafile's keys and values.
+  // The metafile's keys and values (a focused silhouette renderer's id type
+  // is kept: region checking wants region ids).
+  if (class_name == "FocusedSilhouetteRenderer") declared.id_type = 0;
   if (traits.check_metafile && !e.metafile.empty())
     attempt([&] {
       try {
-        traits.check_metafile(e.metafile, e.name);
+        if (class_name == "FocusedSilhouetteRenderer")
+          declared.id_type =
+              ReadOptionsFromMetafile<FocusedSilhouetteRenderer::Options>(
+                  e.metafile, e.name)
+                  .id_type;
+        else
+          traits.check_metafile(e.metafile, e.name);
       } catch (const Error &error) {
         throw error.file().empty() ? error.WithFile(e.metafile) : error;
       }
     });
-  if (class_name == "FocusedSilhouetteRenderer" ||
-      class_name == "FullSilhouetteRenderer") {
-    declared.id_type = 0;
-    if (!e.metafile.empty())
-      attempt([&] {
-        declared.id_type =
-            ReadOptionsFromMetafile<FocusedSilhouetteRenderer::Options>(
-                e.metafile, e.name)
-                .id_type;
-      });
-  }
   // Relations the constructors check, checked here by name so that they
   // are reported before any model is loaded or generated.
   const std::string body = name_of("body");
@@ -730,13 +727,6 @@ void ConfigGenerator::CheckEntry(const ClassSpec &spec, const Entry &e) {
          name_of("use_region_checking") +
          "' renders body ids (id_type: 0), not region ids; region checking "
          "compares body ids (M3T warns the same way; set id_type: 1)");
-  if (class_name == "DepthModality" && one.count("use_silhouette_checking") &&
-      one["use_silhouette_checking"]->id_type == 1)
-    Warn(reader_.path().string() + ": " + e.label +
-         ", key 'use_silhouette_checking': renderer '" +
-         name_of("use_silhouette_checking") +
-         "' renders region ids (id_type: 1); silhouette checking compares "
-         "region ids (set id_type: 0 for body ids)");
   if (class_name == "Link") attempt([&] {
     const std::string link_body = name_of("body");
     const auto modalities = e.ref_names.find("modalities");

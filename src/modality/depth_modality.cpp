@@ -67,10 +67,8 @@ DepthModality::DepthModality(std::string name, const Body &body,
                 extras_.model_occlusions->name() + "' must reference body '" +
                 body.name() + "'");
   if (extras_.silhouette_checking) {
-    if (extras_.silhouette_checking->id_type() != IDType::kBody)
-      throw Error(who + ": its silhouette renderer '" +
-                  extras_.silhouette_checking->name() +
-                  "' must render body ids (id_type: 0)");
+    // Either id type serves: silhouette checking reads body ids from the
+    // renderer's visibility buffer (IsOnSilhouette), whatever it draws.
     if (!extras_.silhouette_checking->IsBodyReferenced(body.name()))
       throw Error(who + ": its silhouette renderer '" +
                   extras_.silhouette_checking->name() +

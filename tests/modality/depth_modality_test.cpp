@@ -363,6 +363,38 @@ TEST(DepthModality, FusedWithRegionBeatsEitherAlone) {
   EXPECT_LT(fused.translation, region.translation);
 }
 
+// Silhouette checking reads body ids from the render's visibility buffer,
+// so a renderer that draws region ids serves as well (M3T warns and carries
+// on); the region id is set unlike the body id.
+TEST(DepthModality, SilhouetteCheckingWorksWithEitherIdType) {
+  SyntheticScene scene({"kitchen_scale"});
+  scene.body().set_region_id(static_cast<uint8_t>(scene.body().body_id() + 1));
+  scene.Render({MakePose(0.5f, 0.7f, -0.2f, 0.02f, 0.03f, 0.8f)});
+  DepthModel model("model", scene.body(),
+                   testing::CachedModelOptions("kitchen_scale", "depth"));
+  FocusedSilhouetteRendererOptions region_options;
+  region_options.id_type = 1;
+  FocusedSilhouetteRenderer body_ids("bodies", scene.geometry(),
+                                     scene.depth_camera(), {&scene.body()});
+  FocusedSilhouetteRenderer region_ids("regions", scene.geometry(),
+                                       scene.depth_camera(), {&scene.body()},
+                                       region_options);
+  DepthModality::Extras by_body, by_region;
+  by_body.silhouette_checking = &body_ids;
+  by_region.silhouette_checking = &region_ids;
+  DepthModality a("a", scene.body(), scene.depth_camera(), model, {}, by_body);
+  DepthModality b("b", scene.body(), scene.depth_camera(), model, {},
+                  by_region);
+  body_ids.StartRendering(/*force=*/true);
+  region_ids.StartRendering(/*force=*/true);
+  a.StartModality(0, 0);
+  b.StartModality(0, 0);
+  a.CalculateCorrespondences(1, 0);
+  b.CalculateCorrespondences(1, 0);
+  EXPECT_GT(a.n_correspondences(), 100);
+  EXPECT_EQ(a.n_correspondences(), b.n_correspondences());
+}
+
 TEST(DepthModality, InvalidDepthAndBadConfigurationAreHandled) {
   SyntheticScene scene({"kitchen_scale", "old_jar"});
   const Transform3fA truth = MakePose(0.5f, 0.7f, -0.2f, 0.02f, 0.03f, 0.8f);
