@@ -28,6 +28,7 @@
 #ifndef KINETRACK_SRC_MODEL_M3T_MODEL_FILE_H_
 #define KINETRACK_SRC_MODEL_M3T_MODEL_FILE_H_
 
+#include <kinetrack/core/logging.h>
 #include <kinetrack/model/depth_model.h>
 #include <kinetrack/model/region_model.h>
 
@@ -58,6 +59,27 @@ bool ImportM3TDepthModel(const std::filesystem::path &path, const Body &body,
                          const ModelOptions &options,
                          std::vector<DepthModel::View> *views,
                          std::string *reason);
+
+/// The models' import step: if `model_path` holds an M3T model of `type`
+/// ('r' or 'd'), runs `import(&reason)` and logs the outcome for the `kind`
+/// ("region", "depth") model `name`; true if the views came from the file.
+template <typename Import>
+bool ImportM3TModelFile(const char *kind, const std::string &name,
+                        const std::filesystem::path &model_path, char type,
+                        Import import) {
+  if (!LooksLikeM3TModel(model_path, type)) return false;
+  std::string reason;
+  if (import(&reason)) {
+    KINETRACK_LOG(kInfo) << kind << " model '" << name << "': imported M3T's "
+                         << model_path.string();
+    return true;
+  }
+  KINETRACK_LOG(kWarning) << kind << " model '" << name
+                          << "': not using M3T's model file "
+                          << model_path.string() << " (" << reason
+                          << "); generating the model";
+  return false;
+}
 
 }  // namespace kinetrack::internal
 

@@ -324,20 +324,13 @@ RegionModel::RegionModel(std::string name, const Body &body,
     }
   }
   if (views_.empty() && cache_file_ != options_.model_path &&
-      internal::LooksLikeM3TModel(options_.model_path, 'r')) {
-    std::string reason;
-    if (internal::ImportM3TRegionModel(options_.model_path, body, related, options_, &views_,
-                     &reason)) {
-      source_ = ModelSource::kImportedFromM3T;
-      KINETRACK_LOG(kInfo) << "region model '" << name_ << "': imported M3T's "
-                           << options_.model_path.string();
-      internal::WriteCache(cache_file_, key, Serialize(), name_);
-    } else {
-      KINETRACK_LOG(kWarning)
-          << "region model '" << name_ << "': not using M3T's model file "
-          << options_.model_path.string() << " (" << reason
-          << "); generating the model";
-    }
+      internal::ImportM3TModelFile(
+          "region", name_, options_.model_path, 'r', [&](std::string *reason) {
+            return internal::ImportM3TRegionModel(options_.model_path, body, related,
+                                                options_, &views_, reason);
+          })) {
+    source_ = ModelSource::kImportedFromM3T;
+    internal::WriteCache(cache_file_, key, Serialize(), name_);
   }
   if (views_.empty()) {
     Generate(related, progress);
