@@ -346,9 +346,10 @@ class MovingBackground {
       first = cv::imread(path.string(), cv::IMREAD_COLOR);
       if (first.empty()) throw Error("cannot read the background photo", path);
     }
-    scale_ = 1.35 * std::max(static_cast<double>(size_.width) / first.cols,
-                             static_cast<double>(size_.height) / first.rows);
-    cv::resize(first, photo_, cv::Size(), scale_, scale_, cv::INTER_AREA);
+    const double scale =
+        1.35 * std::max(static_cast<double>(size_.width) / first.cols,
+                        static_cast<double>(size_.height) / first.rows);
+    cv::resize(first, photo_, cv::Size(), scale, scale, cv::INTER_AREA);
     x_ = std::make_unique<SmoothSignal>(rng_, 600.0f, 3);
     y_ = std::make_unique<SmoothSignal>(rng_, 600.0f, 3);
   }
@@ -385,7 +386,6 @@ class MovingBackground {
   fs::path path_;
   cv::Size size_;
   std::mt19937 rng_;
-  double scale_ = 1.0;
   cv::Mat photo_;
   std::unique_ptr<cv::VideoCapture> video_;
   int video_frame_ = 0;  // the video frame photo_ holds

@@ -82,16 +82,24 @@ TEST(Trajectory, BurstsKeepTheMeanAndPeakAtAboutThreeTimesIt) {
   ASSERT_EQ(m.size(), 400u);
   double sum = 0.0;
   int fast = 0;
-  float peak = 0.0f;
+  float peak = 0.0f, base = 1e9f;
   for (size_t i = 1; i < m.size(); ++i) {
     sum += m[i];
     fast += m[i] > 1.2f;
     peak = std::max(peak, m[i]);
+    base = std::min(base, m[i]);  // outside bursts
   }
   EXPECT_NEAR(sum / 399.0, 1.0, 1e-4);
-  EXPECT_NEAR(peak, 3.0f / 1.11f, 0.15f);  // 3x the base of ~1/1.11
-  EXPECT_GT(fast, 20);   // of the ~40 burst frames, the middle ones
-  EXPECT_LT(fast, 60);
+  // A burst's bump is sin^2 over its 3 to 6 frames: it reaches 1 in the
+  // middle of an odd-length burst and at least sin^2(3 pi / 7) in a 6-frame
+  // one, so peak / base lies in [1 + (burst_peak - 1) 0.95, burst_peak].
+  const float least = std::sin(3.0f * kPi / 7.0f) * std::sin(3.0f * kPi / 7.0f);
+  EXPECT_LE(peak / base, options.burst_peak + 1e-4f);
+  EXPECT_GE(peak / base, 1.0f + (options.burst_peak - 1.0f) * least - 1e-4f);
+  // About burst_fraction of 399 frames lie in bursts (whole bursts are
+  // added, so up to one burst more); those above 1.2 are most of them.
+  EXPECT_GT(fast, 0.5 * 0.1 * 399);
+  EXPECT_LT(fast, 0.1 * 399 + 6);
   const auto poses = GenerateTrajectory(options, k);
   const Motion mean = MeanMotion(poses);
   EXPECT_NEAR(mean.rotation, 1.8f * options.mean_rotation_per_frame,
