@@ -47,27 +47,40 @@ inline void WriteM3TOffsets(BinaryWriter *w, const std::vector<float> &offsets,
     w->Write<float>(i < n ? offsets[point * n + i] : 65.535f);
 }
 
+// The views, reversed, each point as center, normal, `write_extra(point)`
+// and 30 offsets, then the orientation and `area(view)`.
+template <typename Model, typename WriteExtra, typename Area>
+void WriteM3TViews(BinaryWriter *w, const Model &model, WriteExtra write_extra,
+                   Area area) {
+  const auto &views = model.views();
+  w->Write<uint64_t>(views.size());
+  const int n = model.n_depth_offsets();
+  for (auto view = views.rbegin(); view != views.rend(); ++view) {
+    for (size_t p = 0; p < view->data_points.size(); ++p) {
+      const auto &point = view->data_points[p];
+      for (int c = 0; c < 3; ++c) w->Write<float>(point.center_f_body[c]);
+      for (int c = 0; c < 3; ++c) w->Write<float>(point.normal_f_body[c]);
+      write_extra(point);
+      WriteM3TOffsets(w, view->depth_offsets, p, n);
+    }
+    for (int c = 0; c < 3; ++c) w->Write<float>(-view->orientation[c]);
+    w->Write<float>(area(*view));
+  }
+}
+
 inline void WriteM3TRegionModelFile(const std::filesystem::path &path,
                                     const RegionModel &model) {
   BinaryWriter w;
   WriteM3TModelHeader(&w, 'r', 10, model.options());
   WriteM3TBodyData(&w, model.body());
   for (int group = 0; group < 5; ++group) w.Write<uint64_t>(0);  // related
-  const auto &views = model.views();
-  w.Write<uint64_t>(views.size());
-  const int n = model.n_depth_offsets();
-  for (auto view = views.rbegin(); view != views.rend(); ++view) {
-    for (size_t p = 0; p < view->data_points.size(); ++p) {
-      const auto &point = view->data_points[p];
-      for (int c = 0; c < 3; ++c) w.Write<float>(point.center_f_body[c]);
-      for (int c = 0; c < 3; ++c) w.Write<float>(point.normal_f_body[c]);
-      w.Write<float>(point.foreground_distance);
-      w.Write<float>(point.background_distance);
-      WriteM3TOffsets(&w, view->depth_offsets, p, n);
-    }
-    for (int c = 0; c < 3; ++c) w.Write<float>(-view->orientation[c]);
-    w.Write<float>(view->contour_length);
-  }
+  WriteM3TViews(
+      &w, model,
+      [&](const RegionModel::DataPoint &point) {
+        w.Write<float>(point.foreground_distance);
+        w.Write<float>(point.background_distance);
+      },
+      [](const RegionModel::View &view) { return view.contour_length; });
   WriteFileAtomically(path, w.buffer());
 }
 
@@ -77,19 +90,9 @@ inline void WriteM3TDepthModelFile(const std::filesystem::path &path,
   WriteM3TModelHeader(&w, 'd', 9, model.options());
   WriteM3TBodyData(&w, model.body());
   w.Write<uint64_t>(0);  // occlusion bodies
-  const auto &views = model.views();
-  w.Write<uint64_t>(views.size());
-  const int n = model.n_depth_offsets();
-  for (auto view = views.rbegin(); view != views.rend(); ++view) {
-    for (size_t p = 0; p < view->data_points.size(); ++p) {
-      const auto &point = view->data_points[p];
-      for (int c = 0; c < 3; ++c) w.Write<float>(point.center_f_body[c]);
-      for (int c = 0; c < 3; ++c) w.Write<float>(point.normal_f_body[c]);
-      WriteM3TOffsets(&w, view->depth_offsets, p, n);
-    }
-    for (int c = 0; c < 3; ++c) w.Write<float>(-view->orientation[c]);
-    w.Write<float>(view->surface_area);
-  }
+  WriteM3TViews(
+      &w, model, [](const DepthModel::DataPoint &) {},
+      [](const DepthModel::View &view) { return view.surface_area; });
   WriteFileAtomically(path, w.buffer());
 }
 
