@@ -36,6 +36,9 @@ struct SynthArguments {
   unsigned seed = 1;
   float speed = 1.0f;
   float bursts = 0.0f;  ///< fraction of frames in motion bursts
+  /// Body distance = this x the mesh's diameter, clamped to the range.
+  float distance_per_diameter = 3.0f;
+  float min_distance = 0.35f, max_distance = 1.5f;  ///< m
   bool video_backgrounds = false;
   bool no_depth = false;
   int supersampling = 3;

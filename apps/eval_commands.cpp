@@ -26,6 +26,9 @@ int RunSynth(const SynthArguments &arguments) {
   options.seed = arguments.seed;
   options.speed = arguments.speed;
   options.burst_fraction = arguments.bursts;
+  options.distance_per_diameter = arguments.distance_per_diameter;
+  options.min_distance = arguments.min_distance;
+  options.max_distance = arguments.max_distance;
   options.video_backgrounds = arguments.video_backgrounds;
   options.depth = !arguments.no_depth;
   options.supersampling = arguments.supersampling;

@@ -110,6 +110,14 @@ int main(int argc, char **argv) {
                     "fraction of frames in motion bursts of 3-6 frames at up "
                     "to 3x the speed outside them (0: none; the mean motion "
                     "stays the same)");
+  synth->add_option("--distance-per-diameter",
+                    synth_arguments.distance_per_diameter,
+                    "mean body distance in mesh diameters (larger: smaller "
+                    "objects in the image)");
+  synth->add_option("--min-distance", synth_arguments.min_distance,
+                    "nearest mean body distance, m");
+  synth->add_option("--max-distance", synth_arguments.max_distance,
+                    "farthest mean body distance, m");
   synth->add_flag("--video-backgrounds", synth_arguments.video_backgrounds,
                   "play opencv-doc's sample videos behind the objects instead "
                   "of panning over photos");

@@ -272,6 +272,8 @@ void SynthOptions::Validate() const {
   if (supersampling < 1 || supersampling > 8)
     throw Error("expected 1..8", "", "supersampling");
   if (!(noise_sigma >= 0.0f)) throw Error("must be >= 0", "", "noise_sigma");
+  if (!(distance_per_diameter > 0.0f))
+    throw Error("must be positive", "", "distance_per_diameter");
   if (!(min_distance > 0.0f && max_distance >= min_distance))
     throw Error("expected 0 < min_distance <= max_distance", "",
                 "min_distance");
