@@ -63,7 +63,8 @@ struct EvalArguments {
   int n_divides = 0;
   float motion_prediction = -1.0f;
   /// M3T-format metafiles with modality parameters (empty: the defaults).
-  std::filesystem::path region_options, depth_options, texture_options;
+  std::filesystem::path region_options, depth_options, texture_options,
+      optimizer_options;
   std::filesystem::path models;
   std::filesystem::path output;
 };

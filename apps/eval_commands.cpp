@@ -68,15 +68,19 @@ EvaluationOptions MakeEvaluationOptions(const EvalArguments &arguments,
     options.tracker.n_update_iterations = arguments.n_update_iterations;
   if (arguments.motion_prediction >= 0.0f)
     options.tracker.motion_prediction = arguments.motion_prediction;
+  // Metafile keys override the preset's values; keys left out keep them.
   if (!arguments.region_options.empty())
-    options.region = ReadOptionsFromMetafile<RegionModalityOptions>(
-        arguments.region_options);
+    options.region =
+        ReadOptionsFromMetafile(arguments.region_options, {}, options.region);
   if (!arguments.depth_options.empty())
     options.depth =
-        ReadOptionsFromMetafile<DepthModalityOptions>(arguments.depth_options);
+        ReadOptionsFromMetafile(arguments.depth_options, {}, options.depth);
   if (!arguments.texture_options.empty())
-    options.texture = ReadOptionsFromMetafile<TextureModalityOptions>(
-        arguments.texture_options);
+    options.texture = ReadOptionsFromMetafile(arguments.texture_options, {},
+                                              options.texture);
+  if (!arguments.optimizer_options.empty())
+    options.optimizer = ReadOptionsFromMetafile(arguments.optimizer_options,
+                                                {}, options.optimizer);
   if (arguments.n_divides > 0) {
     options.region_model.n_divides = arguments.n_divides;
     options.depth_model.n_divides = arguments.n_divides;

@@ -146,11 +146,18 @@ int main(int argc, char **argv) {
   eval->add_flag("--model-occlusions", eval_arguments.model_occlusions,
                  "d_occlusion: track the occluder too and model occlusions");
   eval->add_option("--region-options", eval_arguments.region_options,
-                   "RegionModality metafile (M3T keys) to evaluate");
+                   "RegionModality metafile (M3T keys): its keys override "
+                   "the preset's");
   eval->add_option("--depth-options", eval_arguments.depth_options,
-                   "DepthModality metafile (M3T keys) to evaluate");
+                   "DepthModality metafile (M3T keys): its keys override "
+                   "the preset's");
   eval->add_option("--texture-options", eval_arguments.texture_options,
-                   "TextureModality metafile (M3T keys) to evaluate");
+                   "TextureModality metafile (M3T keys): its keys override "
+                   "the preset's");
+  eval->add_option("--optimizer-options", eval_arguments.optimizer_options,
+                   "Optimizer metafile (M3T keys, e.g. "
+                   "tikhonov_parameter_rotation): its keys override the "
+                   "preset's");
   eval->add_flag("--no-region-checking", eval_arguments.no_region_checking,
                  "do not validate region lines against a rendered region "
                  "silhouette (on by default)");

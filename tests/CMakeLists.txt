@@ -56,8 +56,8 @@ kinetrack_add_test(kinetrack_optim_tests
   TIMEOUT 600)
 
 kinetrack_add_test(kinetrack_tracker_tests
-  SOURCES tracker/tracker_test.cpp
-  DEPS kinetrack::tracker
+  SOURCES tracker/tracker_test.cpp tracker/motion_prediction_test.cpp
+  DEPS kinetrack::tracker kinetrack::eval
   FIXTURES objects
   TIMEOUT 600)
 

@@ -106,6 +106,10 @@ EvaluationOptions EvaluationOptions::Tuned(EvaluatedModalities modalities) {
   UseM3TRbotRegionParameters(&options.region);
   options.tracker.n_corr_iterations = 7;
   options.tracker.n_update_iterations = 2;
+  // Half the last frame's motion as a prediction (gated, see Tracker): on
+  // the hard dev sets of docs/eval.md +1.6 and +1.9 points; 0.3, 0.7 and
+  // 1.0 were within 0.6 points of it or worse.
+  options.tracker.motion_prediction = 0.5f;
   return options;
 }
 

@@ -261,11 +261,26 @@ void Tracker::ExecuteStartingStep(int iteration) {
   SetState(starting, TrackingState::kTracking);
 }
 
+namespace {
+// Motion prediction gates, per frame: about twice the fastest burst motion
+// of the hardest dev sets (16 deg and 40 mm for a 17 cm body, docs/eval.md).
+constexpr float kMaxPredictedRotation = 0.6f;
+constexpr float kMaxPredictedTranslationRatio = 0.5f;
+}  // namespace
+
 void Tracker::PredictMotion(const std::vector<Optimizer *> &tracking) {
   if (options_.motion_prediction <= 0.0f) return;
   for (Optimizer *optimizer : tracking) {
     const MotionHistory &history = motion_[optimizer];
     if (history.n_poses < 2) continue;
+    // Gate: a last motion no tracked object makes in one frame is taken for
+    // a bad step (a jump to a wrong pose), not extrapolated.
+    if (history.velocity.head<3>().norm() > kMaxPredictedRotation) continue;
+    const Body *body = optimizer->root_link().body();
+    if (body && history.velocity.tail<3>().norm() >
+                    kMaxPredictedTranslationRatio *
+                        body->maximum_body_diameter())
+      continue;
     // Constant velocity: the body-frame rotation and the world-frame
     // translation of the last frame, scaled.
     const float alpha = options_.motion_prediction;

@@ -359,11 +359,14 @@ class KeyLister {
 
 /// Reads an Options struct from a metafile: unknown keys are rejected and
 /// Options::Validate() runs; every error names `path`.
+/// Keys the file leaves out keep their values in `base` (the Options
+/// defaults in the first form).
 template <typename Options>
 Options ReadOptionsFromMetafile(const std::filesystem::path &path,
-                                const std::string &entry_name = {}) {
+                                const std::string &entry_name,
+                                const Options &base) {
   MetafileReader reader(path, entry_name);
-  Options options;
+  Options options = base;
   options.Visit(reader);
   reader.Finish();
   try {
@@ -372,6 +375,12 @@ Options ReadOptionsFromMetafile(const std::filesystem::path &path,
     throw error.WithFile(path);
   }
   return options;
+}
+
+template <typename Options>
+Options ReadOptionsFromMetafile(const std::filesystem::path &path,
+                                const std::string &entry_name = {}) {
+  return ReadOptionsFromMetafile(path, entry_name, Options{});
 }
 
 /// Writes an Options struct as a metafile.
