@@ -124,10 +124,11 @@ int RunEval(const EvalArguments &arguments) {
   const EvaluationOptions options =
       MakeEvaluationOptions(arguments, dataset.root());
   std::printf(
-      "eval: preset %s, %s, %d x %d iterations, region checking %s, "
-      "measured occlusions %s\n",
+      "eval: preset %s, %s, %d x %d iterations, motion prediction %.2g, "
+      "region checking %s, measured occlusions %s\n",
       arguments.preset.c_str(), EvaluatedModalitiesName(options.modalities),
       options.tracker.n_corr_iterations, options.tracker.n_update_iterations,
+      options.tracker.motion_prediction,
       options.region_checking ? "on" : "off",
       options.measure_occlusions ? "on" : "off");
 
