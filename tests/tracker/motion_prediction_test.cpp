@@ -96,8 +96,12 @@ std::vector<Transform3fA> ConstantVelocityThenStop(int moving, int still,
 }
 
 TEST(MotionPrediction, FollowsFastConstantMotionThePlainTrackerLoses) {
-  // 23 deg and 60 mm per frame, as in the fastest bursts; at the dev sets'
-  // mean motion (5 deg, 14 mm) both trackers converge from the last pose.
+  // 23 deg and 60 mm per frame, faster than the dev sets' bursts (16 deg):
+  // of the speeds tried (x 0.6 to 2.5 for kitchen_scale, creamer and
+  // tv_remote) only such motion makes the plain tracker lose frames on
+  // rendered constant motion (at x 1.6-2.0 it loses one, at the dev sets'
+  // mean motion none); the dev sets' gain (docs/eval.md) comes from their
+  // bursts.
   const std::vector<Transform3fA> truth =
       ConstantVelocityThenStop(12, 0, 0.7f, 2.5f);
   const RunErrors plain = Track("kitchen_scale", truth, 0.0f);
@@ -129,6 +133,73 @@ TEST(MotionPrediction, RecoversWhenTheBodyStopsSuddenly) {
   const PoseError &last = predicted.frames.back();
   EXPECT_LT(last.rotation, 2.0f * kPi / 180.0f);
   EXPECT_LT(last.translation, 0.005f);
+}
+
+// The prediction itself, without rendering: an optimizer without
+// modalities keeps whatever pose the tracker gives it, so the pose after a
+// step is exactly the prediction.
+class PredictionGate : public ::testing::Test {
+ protected:
+  PredictionGate()
+      : body_("kitchen_scale", BodyOptions()),
+        link_("link", &body_, {}),
+        optimizer_("optimizer", link_) {}
+  static Body::Options BodyOptions() {
+    Body::Options options;
+    options.geometry_path =
+        testing::ObjectsDir() / "kitchen_scale" / "kitchen_scale.obj";
+    return options;
+  }
+  // Starts at `start`, is moved to `moved` (as a tracking step would), and
+  // returns the pose the next step predicts.
+  Transform3fA PredictAfter(const Transform3fA &start,
+                            const Transform3fA &moved) {
+    TrackerOptions options;
+    options.motion_prediction = 0.5f;
+    TrackerComponents components;
+    components.optimizers = {&optimizer_};
+    Tracker tracker("tracker", components, options);
+    optimizer_.SetRootLinkPose(start, true);
+    tracker.StartTracking();
+    tracker.ExecuteStartingStep(0);
+    optimizer_.SetRootLinkPose(moved);
+    tracker.ExecuteTrackingStep(1);  // records start -> moved
+    tracker.ExecuteTrackingStep(2);  // predicts from it
+    return body_.body2world_pose();
+  }
+  Body body_;
+  Link link_;
+  Optimizer optimizer_;
+};
+
+TEST_F(PredictionGate, HalfTheLastMotionIsAppliedBeforeTheStep) {
+  const Transform3fA start = MakePose(0.4f, -0.6f, 0.2f, -0.1f, 0.02f, 0.6f);
+  const Eigen::Vector3f turn(0.0f, 0.0f, 0.2f);  // body frame, rad
+  const Eigen::Vector3f shift(0.01f, -0.004f, 0.002f);  // world frame, m
+  Transform3fA moved = start;
+  moved.linear() = start.linear() * ExpSO3(turn);
+  moved.translation() += shift;
+  Transform3fA expected = moved;
+  expected.linear() = moved.linear() * ExpSO3(Eigen::Vector3f(0.5f * turn));
+  expected.translation() += 0.5f * shift;
+  const Transform3fA predicted = PredictAfter(start, moved);
+  EXPECT_LT((predicted.matrix() - expected.matrix()).cwiseAbs().maxCoeff(),
+            1e-5f);
+}
+
+TEST_F(PredictionGate, ImplausibleLastMotionsAreNotExtrapolated) {
+  // Beyond the gates (0.6 rad, half the body's diameter per frame) the
+  // last motion is taken for a bad step: the next step starts where it is.
+  const Transform3fA start = MakePose(0.4f, -0.6f, 0.2f, -0.1f, 0.02f, 0.6f);
+  Transform3fA turned = start;
+  turned.linear() = start.linear() * ExpSO3(Eigen::Vector3f(0.0f, 0.65f, 0.0f));
+  Transform3fA shifted = start;
+  shifted.translation().x() += 0.55f * body_.maximum_body_diameter();
+  for (const Transform3fA &moved : {turned, shifted}) {
+    const Transform3fA predicted = PredictAfter(start, moved);
+    EXPECT_LT((predicted.matrix() - moved.matrix()).cwiseAbs().maxCoeff(),
+              1e-6f);
+  }
 }
 
 }  // namespace
