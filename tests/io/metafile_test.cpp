@@ -124,6 +124,26 @@ TEST(MetafileReader, KeepsDefaultsForAbsentKeysAndAcceptsPlainYaml) {
   EXPECT_TRUE(options.model_path.empty());
 }
 
+TEST(MetafileReader, OverridesOnlyTheFilesKeysOfAGivenBase) {
+  // The evaluator's --region-options and friends: a preset's values stay
+  // where the file says nothing.
+  const fs::path dir = testing::CreateTestDir();
+  WriteTextFile(dir / "override.yaml", "count: 2\nratio: 0.75\n");
+  AllTypes base;
+  base.label = "preset";
+  base.ratio = 0.1f;
+  base.scales = {5, 2, 2, 1};
+  const AllTypes options =
+      ReadOptionsFromMetafile(dir / "override.yaml", {}, base);
+  EXPECT_EQ(options.count, 2);
+  EXPECT_EQ(options.ratio, 0.75f);
+  EXPECT_EQ(options.label, "preset");
+  EXPECT_EQ(options.scales, (std::vector<float>{5, 2, 2, 1}));
+  // Validation runs on the result.
+  WriteTextFile(dir / "bad.yaml", "count: -1\n");
+  EXPECT_THROW(ReadOptionsFromMetafile(dir / "bad.yaml", {}, base), Error);
+}
+
 TEST(MetafileWriter, RoundTripsEveryType) {
   const fs::path dir = testing::CreateTestDir();
   WriteTextFile(dir / "in" / "thing.yaml", FullYaml());
