@@ -119,7 +119,7 @@ int ClosestView(const std::vector<Eigen::Vector3f> &view_directions,
 float ViewHysteresisMargin(size_t n_views) {
   if (n_views == 0) return 0.0f;
   // n views share the sphere's 4 pi steradians.
-  return 0.3f * std::sqrt(4.0f * static_cast<float>(M_PI) /
+  return 0.3f * std::sqrt(4.0f * kPi /
                           static_cast<float>(n_views));
 }
 
