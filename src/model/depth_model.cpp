@@ -99,30 +99,16 @@ DepthModel::DepthModel(std::string name, const Body &body,
         << " is not a kinetrack model; keeping it and caching in "
         << cache_file_.string();
   const internal::ModelKey key = MakeKey(body, options_, occlusion_bodies);
-  if (auto payload = internal::ReadCache(cache_file_, key, name_)) {
-    try {
-      Deserialize(*payload);
-      source_ = ModelSource::kLoadedFromCache;
-    } catch (const Error &error) {
-      KINETRACK_LOG(kWarning) << "depth model '" << name_
-                              << "': " << error.what() << "; regenerating";
-      views_.clear();
-    }
-  }
-  if (views_.empty() && cache_file_ != options_.model_path &&
-      internal::ImportM3TModelFile(
-          "depth", name_, options_.model_path, 'd', [&](std::string *reason) {
-            return internal::ImportM3TDepthModel(options_.model_path, body, occlusion_bodies,
-                                                options_, &views_, reason);
-          })) {
-    source_ = ModelSource::kImportedFromM3T;
-    internal::WriteCache(cache_file_, key, Serialize(), name_);
-  }
-  if (views_.empty()) {
-    Generate(occlusion_bodies, progress);
-    source_ = ModelSource::kGenerated;
-    internal::WriteCache(cache_file_, key, Serialize(), name_);
-  }
+  source_ = internal::LoadImportOrGenerate(
+      "depth", name_, options_.model_path, cache_file_, 'd', key, &views_,
+      [&](const std::string &payload) { Deserialize(payload); },
+      [&] { return Serialize(); },
+      [&](std::string *reason) {
+        return internal::ImportM3TDepthModel(options_.model_path, body,
+                                             occlusion_bodies, options_,
+                                             &views_, reason);
+      },
+      [&] { Generate(occlusion_bodies, progress); });
   for (const View &view : views_) view_directions_.push_back(view.orientation);
 }
 

@@ -4,10 +4,14 @@
 #ifndef KINETRACK_SRC_MODEL_MODEL_INTERNAL_H_
 #define KINETRACK_SRC_MODEL_MODEL_INTERNAL_H_
 
+#include <kinetrack/core/error.h>
+#include <kinetrack/core/logging.h>
 #include <kinetrack/io/binary_file.h>
 #include <kinetrack/model/model.h>
 #include <kinetrack/render/raster.h>
 #include <kinetrack/render/renderer_geometry.h>
+
+#include "m3t_model_file.h"
 
 #include <memory>
 #include <optional>
@@ -99,6 +103,42 @@ std::optional<std::string> ReadCache(const std::filesystem::path &file,
 /// still valid in memory).
 void WriteCache(const std::filesystem::path &file, const ModelKey &key,
                 const std::string &payload, const std::string &model_name);
+
+/// Fills a model's `views` from the first source that has them: the
+/// kinetrack cache at `cache_file` (a bad payload is logged and the model
+/// regenerated), M3T's model file at `model_path` of `m3t_type` ('r' or
+/// 'd'; only when the cache lives beside it, see CacheFileFor), or
+/// generation. A cache is written for the last two. `deserialize(payload)`
+/// throws Error on a bad payload, `serialize()` returns one,
+/// `import_m3t(&reason)` and `generate()` fill `views`.
+template <typename Views, typename Deserialize, typename Serialize,
+          typename Import, typename Generate>
+ModelSource LoadImportOrGenerate(const char *kind, const std::string &name,
+                                 const std::filesystem::path &model_path,
+                                 const std::filesystem::path &cache_file,
+                                 char m3t_type, const ModelKey &key,
+                                 Views *views, Deserialize deserialize,
+                                 Serialize serialize, Import import_m3t,
+                                 Generate generate) {
+  if (auto payload = ReadCache(cache_file, key, name)) {
+    try {
+      deserialize(*payload);
+      return ModelSource::kLoadedFromCache;
+    } catch (const Error &error) {
+      KINETRACK_LOG(kWarning) << kind << " model '" << name
+                              << "': " << error.what() << "; regenerating";
+      views->clear();
+    }
+  }
+  ModelSource source = ModelSource::kGenerated;
+  if (cache_file != model_path &&
+      ImportM3TModelFile(kind, name, model_path, m3t_type, import_m3t))
+    source = ModelSource::kImportedFromM3T;
+  else
+    generate();
+  WriteCache(cache_file, key, serialize(), name);
+  return source;
+}
 
 }  // namespace kinetrack::internal
 

@@ -313,30 +313,16 @@ RegionModel::RegionModel(std::string name, const Body &body,
         << " is not a kinetrack model; keeping it and caching in "
         << cache_file_.string();
   const internal::ModelKey key = MakeKey(body, options_, related);
-  if (auto payload = internal::ReadCache(cache_file_, key, name_)) {
-    try {
-      Deserialize(*payload);
-      source_ = ModelSource::kLoadedFromCache;
-    } catch (const Error &error) {
-      KINETRACK_LOG(kWarning) << "region model '" << name_
-                              << "': " << error.what() << "; regenerating";
-      views_.clear();
-    }
-  }
-  if (views_.empty() && cache_file_ != options_.model_path &&
-      internal::ImportM3TModelFile(
-          "region", name_, options_.model_path, 'r', [&](std::string *reason) {
-            return internal::ImportM3TRegionModel(options_.model_path, body, related,
-                                                options_, &views_, reason);
-          })) {
-    source_ = ModelSource::kImportedFromM3T;
-    internal::WriteCache(cache_file_, key, Serialize(), name_);
-  }
-  if (views_.empty()) {
-    Generate(related, progress);
-    source_ = ModelSource::kGenerated;
-    internal::WriteCache(cache_file_, key, Serialize(), name_);
-  }
+  source_ = internal::LoadImportOrGenerate(
+      "region", name_, options_.model_path, cache_file_, 'r', key, &views_,
+      [&](const std::string &payload) { Deserialize(payload); },
+      [&] { return Serialize(); },
+      [&](std::string *reason) {
+        return internal::ImportM3TRegionModel(options_.model_path, body,
+                                              related, options_, &views_,
+                                              reason);
+      },
+      [&] { Generate(related, progress); });
   view_directions_.clear();
   for (const View &view : views_) view_directions_.push_back(view.orientation);
 }
