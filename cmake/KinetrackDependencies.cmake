@@ -2,8 +2,8 @@
 # Finds every dependency once; all come from Debian 12 packages (scripts/setup).
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
-find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs highgui calib3d features2d
-             OPTIONAL_COMPONENTS xfeatures2d videoio)
+find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs highgui calib3d features2d videoio
+             OPTIONAL_COMPONENTS xfeatures2d)
 find_package(tinyobjloader REQUIRED)
 find_package(Threads REQUIRED)
 

@@ -20,9 +20,10 @@ kinetrack_add_library(geometry
   PUBLIC_DEPS kinetrack::io)
 
 kinetrack_add_library(camera
-  SOURCES camera/camera.cpp camera/loader_camera.cpp
-  PUBLIC_DEPS kinetrack::io opencv_imgproc
-  PRIVATE_DEPS opencv_imgcodecs)
+  SOURCES camera/camera.cpp camera/loader_camera.cpp camera/calibration.cpp
+          camera/frame_grabber.cpp camera/video_camera.cpp
+  PUBLIC_DEPS kinetrack::io opencv_imgproc Threads::Threads
+  PRIVATE_DEPS opencv_imgcodecs opencv_calib3d opencv_videoio)
 
 set(KINETRACK_GL_TARGETS "")
 if(KINETRACK_HAVE_OPENGL)

@@ -29,8 +29,8 @@ kinetrack_add_test(kinetrack_geometry_tests
   DEPS kinetrack::geometry
   FIXTURES objects)
 kinetrack_add_test(kinetrack_camera_tests
-  SOURCES camera/loader_camera_test.cpp
-  DEPS kinetrack::camera opencv_imgcodecs)
+  SOURCES camera/loader_camera_test.cpp camera/video_camera_test.cpp
+  DEPS kinetrack::camera opencv_imgcodecs opencv_videoio opencv_calib3d)
 
 kinetrack_add_test(kinetrack_render_tests
   SOURCES render/renderer_test.cpp render/backend_agreement_test.cpp

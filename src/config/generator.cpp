@@ -4,6 +4,7 @@
 // references and documents the format (ConfigSchema).
 #include <kinetrack/build_config.h>
 #include <kinetrack/camera/loader_camera.h>
+#include <kinetrack/camera/video_camera.h>
 #include <kinetrack/config/generator.h>
 #include <kinetrack/core/error.h>
 #include <kinetrack/core/logging.h>
@@ -137,6 +138,10 @@ const std::vector<ClassSpec> &Classes() {
        Metafile::kRequired,
        {},
        KeysOf<LoaderDepthCamera::Options>},
+      {"VideoColorCamera",
+       Metafile::kRequired,
+       {},
+       KeysOf<VideoColorCamera::Options>},
       {"RealSenseColorCamera", Metafile::kOptional, {}, NoKeys, false},
       {"RealSenseDepthCamera", Metafile::kOptional, {}, NoKeys, false},
       {"AzureKinectColorCamera", Metafile::kOptional, {}, NoKeys, false},
@@ -332,6 +337,8 @@ const ClassTraits &TraitsOf(const std::string &class_name) {
        {kColorCamera | kCamera, CheckMetafile<LoaderColorCamera::Options>}},
       {"LoaderDepthCamera",
        {kDepthCamera | kCamera, CheckMetafile<LoaderDepthCamera::Options>}},
+      {"VideoColorCamera",
+       {kColorCamera | kCamera, CheckMetafile<VideoColorCamera::Options>}},
       {"RealSenseColorCamera", {kColorCamera | kCamera, nullptr}},
       {"RealSenseDepthCamera", {kDepthCamera | kCamera, nullptr}},
       {"AzureKinectColorCamera", {kColorCamera | kCamera, nullptr}},
@@ -560,17 +567,27 @@ void ConfigGenerator::ParseEntry(const ClassSpec &spec, MetafileReader &item,
   }
   entry->name = name;
   entry->label = std::string(spec.name) + " '" + name + "'";
-  if (!spec.built)
+  if (!spec.built) {
+    const std::string class_name = spec.name;
+    const bool realsense = class_name.find("RealSense") != std::string::npos;
+    const bool azure = class_name.find("Azure") != std::string::npos;
+    const bool depth = class_name.find("Depth") != std::string::npos;
+    std::string hint = " (it arrives with a later version)";
+    if (realsense || azure)
+      hint = std::string(" (its SDK, ") +
+             (realsense ? "librealsense2" : "the Azure Kinect SDK k4a") +
+             ", is not in Debian; build with it and " +
+             (realsense ? "KINETRACK_WITH_REALSENSE" : "KINETRACK_WITH_AZURE_KINECT") +
+             "=ON, or use " +
+             (depth ? "OpenNI2DepthCamera for OpenNI2 RGB-D devices"
+                    : "VideoColorCamera for its colour stream (a UVC/V4L2 "
+                      "device) or OpenNI2ColorCamera") +
+             ", or push images from ROS or Python into an External" +
+             (depth ? "Depth" : "Color") + "Camera)";
     Fail(entry->label, "",
-         std::string("class ") + spec.name +
-             " is not available in this build of kinetrack" +
-             (std::string(spec.name).find("RealSense") != std::string::npos
-                  ? " (install librealsense2-dev and configure with "
-                    "KINETRACK_WITH_REALSENSE=ON)"
-              : std::string(spec.name).find("Azure") != std::string::npos
-                  ? " (install the Azure Kinect SDK and configure with "
-                    "KINETRACK_WITH_AZURE_KINECT=ON)"
-                  : " (it arrives with a later version)"));
+         "class " + class_name + " is not available in this build of kinetrack" +
+             hint);
+  }
   if (!names->insert(name).second)
     Fail(entry->label, "name",
          "another " + std::string(spec.name) + " has this name");
@@ -916,6 +933,13 @@ std::unique_ptr<ConfiguredTracker> ConfigGenerator::Generate() {
     Register(
         "LoaderDepthCamera", e.name, camera,
         {{kDepthCamera, camera}, {kCamera, static_cast<Camera *>(camera)}});
+  });
+  ConfigureClass(spec("VideoColorCamera"), [&](Entry &e) {
+    r.cameras_.push_back(VideoColorCamera::FromMetafile(e.name, e.metafile));
+    auto *camera = static_cast<ColorCamera *>(r.cameras_.back().get());
+    Register(
+        "VideoColorCamera", e.name, camera,
+        {{kColorCamera, camera}, {kCamera, static_cast<Camera *>(camera)}});
   });
   for (const char *name : {"RealSenseColorCamera", "RealSenseDepthCamera",
                            "AzureKinectColorCamera", "AzureKinectDepthCamera"})
