@@ -704,7 +704,9 @@ std::string KeyLister::Format(const Transform3fA &value) {
 std::string KeyLister::Format(const Eigen::MatrixXf &value) {
   return value.size() == 0 ? "(none)" : "(matrix)";
 }
-std::string KeyLister::Format(const Intrinsics &) { return "(required)"; }
+std::string KeyLister::Format(const Intrinsics &value) {
+  return value.width > 0 ? value.ToString() : "(none)";
+}
 std::string KeyLister::Format(const std::vector<Eigen::Vector3f> &value) {
   return value.empty() ? "[]" : "(points)";
 }

@@ -15,6 +15,7 @@
 #include <set>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
+#include <opencv2/videoio.hpp>
 #include <sstream>
 
 #include "../support/cao_mesh.h"
@@ -222,6 +223,99 @@ TEST_F(Configurations, M3TLayoutLoadsUnchangedAndTracks) {
   EXPECT_LT(worst_rotation, 2.0f * kPi / 180.0f);
   EXPECT_LT(worst_translation, 0.005f);
   EXPECT_FALSE(configured->viewer("color_viewer")->image().empty());
+}
+
+// The recorded colour frames as a lossless video (FFV1), a lossy one (MJPG)
+// and an image pattern, read by a VideoColorCamera in place of the loader:
+// the same poses (lossless: identical; lossy: within 1 mm / 0.5 deg).
+TEST_F(Configurations, VideoColorCameraTracksLikeTheLoader) {
+  const fs::path dir = testing::CreateTestDir();
+  WriteM3TConfig(dir);
+  const std::string config = ReadFileToStringForTest(dir / "config.yaml");
+  std::vector<cv::Mat> frames;
+  for (int frame = 0; frame < kFrames; ++frame) {
+    char name[64];
+    std::snprintf(name, sizeof(name), "%04d.png", frame);
+    frames.push_back(ReadImage(root_ / "color" / name));
+  }
+  for (const char *fourcc : {"FFV1", "MJPG"}) {
+    // MJPG by OpenCV's own encoder at quality 100 (webcams deliver 80-95).
+    const bool mjpg = std::string(fourcc) == "MJPG";
+    cv::VideoWriter writer(
+        (dir / (std::string(fourcc) + ".avi")).string(),
+        mjpg ? cv::CAP_OPENCV_MJPEG : cv::CAP_FFMPEG,
+        cv::VideoWriter::fourcc(fourcc[0], fourcc[1], fourcc[2], fourcc[3]),
+        30.0, frames[0].size(),
+        mjpg ? std::vector<int>{cv::VIDEOWRITER_PROP_QUALITY, 100}
+             : std::vector<int>{});
+    ASSERT_TRUE(writer.isOpened()) << fourcc;
+    for (const cv::Mat &frame : frames) writer.write(frame);
+  }
+  const std::string intrinsics = IntrinsicsYaml(testing::RbotIntrinsics());
+  WriteTextFile(dir / "ffv1_camera.yaml",
+                "%YAML:1.2\nvideo_path: FFV1.avi\n" + intrinsics);
+  WriteTextFile(dir / "mjpg_camera.yaml",
+                "%YAML:1.2\nvideo_path: MJPG.avi\n" + intrinsics);
+  WriteTextFile(dir / "pattern_camera.yaml",
+                "%YAML:1.2\nimage_pattern: \"" + (root_ / "color").string() +
+                    "/%04d.png\"\n" + intrinsics);
+  auto track = [&](const std::string &camera_block) {
+    std::string text = config;
+    const std::string loader =
+        "LoaderColorCamera:\n  - name: color_camera\n    metafile_path: "
+        "\"color_camera.yaml\"\n";
+    const size_t at = text.find(loader);
+    EXPECT_NE(at, std::string::npos);
+    text.replace(at, loader.size(), camera_block);
+    WriteTextFile(dir / "video_config.yaml", text);
+    auto configured = GenerateConfiguredTracker(dir / "video_config.yaml",
+                                                GeneratorOptions{{}, true});
+    Tracker &tracker = configured->tracker();
+    const Body &body = *configured->body("kitchen_scale");
+    tracker.ExecuteDetectionAndStartTracking();
+    std::vector<Transform3fA> poses;
+    for (int frame = 0; frame < kFrames; ++frame) {
+      EXPECT_TRUE(tracker.RunCycle(frame).images_available) << frame;
+      poses.push_back(body.body2world_pose());
+    }
+    EXPECT_FALSE(tracker.RunCycle(kFrames).images_available);
+    return poses;
+  };
+  auto video_block = [](const std::string &metafile) {
+    return "VideoColorCamera:\n  - name: color_camera\n    metafile_path: \"" +
+           metafile + "\"\n";
+  };
+  const auto loader_poses =
+      track("LoaderColorCamera:\n  - name: color_camera\n    metafile_path: "
+            "\"color_camera.yaml\"\n");
+  const auto ffv1_poses = track(video_block("ffv1_camera.yaml"));
+  const auto pattern_poses = track(video_block("pattern_camera.yaml"));
+  const auto mjpg_poses = track(video_block("mjpg_camera.yaml"));
+  // Lossy frames move the estimate by about the tracker's own precision:
+  // compare the mean difference, and the errors to the ground truth.
+  float mean_rotation = 0.0f, mean_translation = 0.0f;
+  float png_error = 0.0f, mjpg_error = 0.0f;
+  for (int frame = 0; frame < kFrames; ++frame) {
+    EXPECT_TRUE(ffv1_poses[frame].isApprox(loader_poses[frame], 0.0f)) << frame;
+    EXPECT_TRUE(pattern_poses[frame].isApprox(loader_poses[frame], 0.0f))
+        << frame;
+    mean_rotation +=
+        RotationDifference(mjpg_poses[frame], loader_poses[frame]) / kFrames;
+    mean_translation +=
+        TranslationDifference(mjpg_poses[frame], loader_poses[frame]) / kFrames;
+    png_error = std::max(png_error, TranslationDifference(TruthAt(frame),
+                                                          loader_poses[frame]));
+    mjpg_error = std::max(
+        mjpg_error, TranslationDifference(TruthAt(frame), mjpg_poses[frame]));
+  }
+  std::printf(
+      "MJPG against the PNG loader: mean %.3f deg, %.3f mm; worst error to "
+      "the truth %.2f mm (PNG %.2f mm)\n",
+      mean_rotation * 180 / kPi, 1000 * mean_translation, 1000 * mjpg_error,
+      1000 * png_error);
+  EXPECT_LT(mean_rotation, 0.5f * kPi / 180.0f);
+  EXPECT_LT(mean_translation, 0.001f);
+  EXPECT_LT(mjpg_error, 0.005f);  // the bound the loader run is held to
 }
 
 // Region + depth + texture on one body, the texture modality with a
