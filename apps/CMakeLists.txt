@@ -1,7 +1,7 @@
 # SPDX-License-Identifier: MIT
 find_package(CLI11 REQUIRED)
 add_executable(kinetrack kinetrack_main.cpp cli_common.cpp track_command.cpp schema_command.cpp
-  eval_commands.cpp demo_command.cpp)
+  eval_commands.cpp demo_command.cpp camera_commands.cpp)
 target_link_libraries(kinetrack PRIVATE kinetrack::kinetrack CLI11::CLI11)
 target_compile_options(kinetrack PRIVATE ${KINETRACK_WARNING_FLAGS})
 install(TARGETS kinetrack RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

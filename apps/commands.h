@@ -20,8 +20,33 @@ struct TrackArguments {
   /// Run cycles as fast as possible even where the tracker's
   /// synchronize_cameras: 0 asks for one cycle every cycle_duration ms.
   bool no_pacing = false;
+  /// Replaces every camera by the recording `kinetrack record` wrote here.
+  std::filesystem::path replay;
 };
 int RunTrack(const TrackArguments &arguments);
+
+struct RecordArguments {
+  std::filesystem::path config;
+  std::filesystem::path output;
+  int frames = -1;  ///< < 0: until a camera ends or Ctrl-C
+};
+int RunRecord(const RecordArguments &arguments);
+
+struct CalibrateArguments {
+  std::filesystem::path source;  ///< a folder of images or a video file
+  int device = -1;               ///< or a live camera
+  std::string board = "chessboard";
+  int squares_x = 10, squares_y = 7;
+  float square_size = 0.025f, marker_size = 0.018f;
+  std::string dictionary = "DICT_5X5_100";
+  int every = 15;       ///< video and devices: one view every N frames
+  int max_views = 40;   ///< stop after this many views with the board
+  std::filesystem::path output = "calibration.yaml";
+  bool overwrite = false;
+  std::filesystem::path save_board;  ///< write the board image for printing
+  int board_pixels = 100;            ///< pixels per square of that image
+};
+int RunCalibrate(const CalibrateArguments &arguments);
 
 /// Prints every configuration class and key as Markdown.
 int RunSchema();

@@ -80,6 +80,56 @@ int main(int argc, char **argv) {
   track->add_flag("--no-pacing", track_arguments.no_pacing,
                   "ignore the tracker's cycle_duration pacing "
                   "(synchronize_cameras: 0) and run as fast as possible");
+  track->add_option("--replay", track_arguments.replay,
+                    "replace every camera by the recording `kinetrack record` "
+                    "wrote into this folder");
+
+  cli::RecordArguments record_arguments;
+  CLI::App *record = app.add_subcommand(
+      "record", "record the frames of a configuration's cameras for replay");
+  record->add_option("config", record_arguments.config,
+                     "configuration file (.yaml, M3T format)")
+      ->required();
+  record->add_option("--out", record_arguments.output,
+                     "new folder for the frames and loader metafiles")
+      ->required();
+  record->add_option("--frames", record_arguments.frames,
+                     "stop after N frames (default: until a camera ends or "
+                     "Ctrl-C)");
+
+  cli::CalibrateArguments calibrate_arguments;
+  CLI::App *calibrate = app.add_subcommand(
+      "calibrate",
+      "intrinsics and distortion from chessboard or ChArUco board views");
+  calibrate->add_option("source", calibrate_arguments.source,
+                        "a folder of images or a video file");
+  calibrate->add_option("--device", calibrate_arguments.device,
+                        "a live camera (index) instead of source");
+  calibrate->add_option("--board", calibrate_arguments.board,
+                        "chessboard or charuco");
+  calibrate->add_option("--squares-x", calibrate_arguments.squares_x,
+                        "squares along the board's width (inner corners + 1)");
+  calibrate->add_option("--squares-y", calibrate_arguments.squares_y,
+                        "squares along the board's height");
+  calibrate->add_option("--square-size", calibrate_arguments.square_size,
+                        "square side, m");
+  calibrate->add_option("--marker-size", calibrate_arguments.marker_size,
+                        "ChArUco marker side, m");
+  calibrate->add_option("--dictionary", calibrate_arguments.dictionary,
+                        "ChArUco dictionary, e.g. DICT_5X5_100");
+  calibrate->add_option("--every", calibrate_arguments.every,
+                        "video or device: one view every N frames");
+  calibrate->add_option("--max-views", calibrate_arguments.max_views,
+                        "stop after N views with the board");
+  calibrate->add_option("--out", calibrate_arguments.output,
+                        "calibration file to write (.yaml)");
+  calibrate->add_flag("--overwrite", calibrate_arguments.overwrite,
+                      "replace an existing calibration file");
+  calibrate->add_option("--save-board", calibrate_arguments.save_board,
+                        "write an image of the board (for printing)");
+  calibrate->add_option("--board-pixels", calibrate_arguments.board_pixels,
+                        "pixels per square of --save-board");
+
   CLI::App *schema = app.add_subcommand(
       "schema", "print every configuration class and key (Markdown)");
 
@@ -208,6 +258,14 @@ int main(int argc, char **argv) {
     if (*body) return RunBody(body_metafile, body_name);
     if (*track) return cli::RunTrack(track_arguments);
     if (*schema) return cli::RunSchema();
+    if (*record) return cli::RunRecord(record_arguments);
+    if (*calibrate) {
+      if (calibrate_arguments.source.empty() &&
+          calibrate_arguments.device < 0 &&
+          calibrate_arguments.save_board.empty())
+        throw Error("give a folder of images, a video file or --device N");
+      return cli::RunCalibrate(calibrate_arguments);
+    }
     if (*synth) return cli::RunSynth(synth_arguments);
     if (*eval) return cli::RunEval(eval_arguments);
     if (*demo) return cli::RunDemo(demo_arguments);

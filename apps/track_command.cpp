@@ -1,5 +1,6 @@
 // SPDX-License-Identifier: MIT
 // kinetrack track CONFIG.yaml: runs a generated tracker.
+#include <kinetrack/camera/video_camera.h>
 #include <kinetrack/config/generator.h>
 #include <kinetrack/core/error.h>
 #include <kinetrack/tracker/pose_io.h>
@@ -20,6 +21,7 @@ int RunTrack(const TrackArguments &arguments) {
   GeneratorOptions options;
   options.headless = arguments.headless;
   if (arguments.strict) options.unknown_keys = UnknownKeyPolicy::kStrict;
+  options.replay_directory = arguments.replay;
   options.model_progress = [&](const std::string &model, int done, int total) {
     bars.try_emplace(model, "model " + model).first->second.Update(done, total);
   };
@@ -109,6 +111,17 @@ int RunTrack(const TrackArguments &arguments) {
   std::printf("tracked %d frames, %.2f ms per cycle on average%s\n", n_cycles,
               n_cycles ? total_ms / n_cycles : 0.0,
               InterruptRequested() ? " (interrupted)" : "");
+  for (const auto &camera : configured->cameras())
+    if (const auto *video = dynamic_cast<const VideoColorCamera *>(camera.get());
+        video && video->options().live()) {
+      const FrameGrabberCounts counts = video->counts();
+      std::printf("camera %s: %lld frames captured at %.1f fps, %lld tracked, "
+                  "%lld dropped (the tracker was busy)\n",
+                  camera->name().c_str(),
+                  static_cast<long long>(counts.captured), counts.capture_rate,
+                  static_cast<long long>(counts.delivered),
+                  static_cast<long long>(counts.dropped));
+    }
   if (!arguments.poses.empty())
     std::printf("poses: %s\n", arguments.poses.string().c_str());
   if (!arguments.save_overlays.empty())

@@ -3,13 +3,17 @@
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs highgui calib3d features2d videoio
-             OPTIONAL_COMPONENTS xfeatures2d)
+             OPTIONAL_COMPONENTS xfeatures2d aruco)
 find_package(tinyobjloader REQUIRED)
 find_package(Threads REQUIRED)
 
 set(KINETRACK_HAVE_XFEATURES2D OFF)
 if(TARGET opencv_xfeatures2d)
   set(KINETRACK_HAVE_XFEATURES2D ON)
+endif()
+set(KINETRACK_HAVE_ARUCO OFF)
+if(TARGET opencv_aruco)
+  set(KINETRACK_HAVE_ARUCO ON)
 endif()
 set(KINETRACK_HAVE_VIDEOIO OFF)
 if(TARGET opencv_videoio)

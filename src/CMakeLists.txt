@@ -21,9 +21,15 @@ kinetrack_add_library(geometry
 
 kinetrack_add_library(camera
   SOURCES camera/camera.cpp camera/loader_camera.cpp camera/calibration.cpp
-          camera/frame_grabber.cpp camera/video_camera.cpp
+          camera/frame_grabber.cpp camera/video_camera.cpp camera/calibrate.cpp
   PUBLIC_DEPS kinetrack::io opencv_imgproc Threads::Threads
   PRIVATE_DEPS opencv_imgcodecs opencv_calib3d opencv_videoio)
+if(KINETRACK_HAVE_ARUCO)
+  target_link_libraries(kinetrack_camera PRIVATE opencv_aruco)
+  target_compile_definitions(kinetrack_camera PRIVATE KINETRACK_HAVE_ARUCO=1)
+else()
+  target_compile_definitions(kinetrack_camera PRIVATE KINETRACK_HAVE_ARUCO=0)
+endif()
 
 set(KINETRACK_GL_TARGETS "")
 if(KINETRACK_HAVE_OPENGL)

@@ -29,7 +29,7 @@ kinetrack_add_test(kinetrack_geometry_tests
   DEPS kinetrack::geometry
   FIXTURES objects)
 kinetrack_add_test(kinetrack_camera_tests
-  SOURCES camera/loader_camera_test.cpp camera/video_camera_test.cpp
+  SOURCES camera/loader_camera_test.cpp camera/video_camera_test.cpp camera/calibrate_test.cpp
   DEPS kinetrack::camera opencv_imgcodecs opencv_videoio opencv_calib3d)
 
 kinetrack_add_test(kinetrack_render_tests
@@ -111,6 +111,13 @@ if(KINETRACK_BUILD_APPS)
              -DOUT=${CMAKE_CURRENT_BINARY_DIR}/test_tmp/examples/examples/cli_track_overlays
              -P ${CMAKE_CURRENT_SOURCE_DIR}/cli/track_overlays_and_pacing.cmake)
   set_tests_properties(cli.track_overlays_and_pacing PROPERTIES
+    FIXTURES_REQUIRED example_sequence TIMEOUT 120)
+  add_test(NAME cli.record_and_replay
+           COMMAND ${CMAKE_COMMAND} -DKINETRACK=$<TARGET_FILE:kinetrack>
+             -DCONFIG=${CMAKE_CURRENT_BINARY_DIR}/test_tmp/examples/examples/configs/single_body_region/tracker.yaml
+             -DOUT=${CMAKE_CURRENT_BINARY_DIR}/test_tmp/cli_record
+             -P ${CMAKE_CURRENT_SOURCE_DIR}/cli/record_and_replay.cmake)
+  set_tests_properties(cli.record_and_replay PROPERTIES
     FIXTURES_REQUIRED example_sequence TIMEOUT 120)
   # The README's C++ example on the same sequence.
   add_test(NAME example.cpp_track_region

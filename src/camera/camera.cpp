@@ -158,4 +158,32 @@ cv::Mat DepthCamera::NormalizedDepthImage(float min_depth,
   return normalized;
 }
 
+int RecordCameras(const std::vector<Camera *> &cameras,
+                  const fs::path &directory, int max_frames,
+                  const std::function<bool()> &interrupted) {
+  if (cameras.empty()) throw Error("there is no camera to record");
+  std::error_code error;
+  if (fs::exists(directory, error) &&
+      (!fs::is_directory(directory, error) ||
+       !fs::is_empty(directory, error)))
+    throw Error(
+        "exists and is not an empty directory; recordings never overwrite "
+        "files (choose a new folder)",
+        directory);
+  for (Camera *camera : cameras) {
+    camera->StartSavingImages(directory, 0, "png");
+    camera->SaveCurrentImage();
+  }
+  int n_frames = 1;
+  while (max_frames < 0 || n_frames < max_frames) {
+    if (interrupted && interrupted()) break;
+    bool all = true;
+    for (Camera *camera : cameras) all = camera->UpdateImage(true) && all;
+    if (!all) break;
+    ++n_frames;
+  }
+  for (Camera *camera : cameras) camera->StopSavingImages();
+  return n_frames;
+}
+
 }  // namespace kinetrack

@@ -702,7 +702,17 @@ void ConfigGenerator::CheckEntry(const ClassSpec &spec, const Entry &e) {
   // The metafile's keys and values (a focused silhouette renderer's id type
   // is kept: region checking wants region ids).
   if (class_name == "FocusedSilhouetteRenderer") declared.id_type = 0;
-  if (traits.check_metafile && !e.metafile.empty())
+  const bool replayed_camera =
+      !options_.replay_directory.empty() && (traits.categories & kCamera);
+  if (replayed_camera)
+    attempt([&] {
+      const fs::path replay = options_.replay_directory / (e.name + ".yaml");
+      if (traits.categories & kDepthCamera)
+        ReadOptionsFromMetafile<LoaderDepthCamera::Options>(replay, e.name);
+      else
+        ReadOptionsFromMetafile<LoaderColorCamera::Options>(replay, e.name);
+    });
+  else if (traits.check_metafile && !e.metafile.empty())
     attempt([&] {
       try {
         if (class_name == "FocusedSilhouetteRenderer")
@@ -920,30 +930,42 @@ std::unique_ptr<ConfiguredTracker> ConfigGenerator::Generate() {
     Register("RendererGeometry", e.name, geometry,
              {{kRendererGeometry, geometry}});
   });
-  ConfigureClass(spec("LoaderColorCamera"), [&](Entry &e) {
-    r.cameras_.push_back(LoaderColorCamera::FromMetafile(e.name, e.metafile));
-    auto *camera = static_cast<ColorCamera *>(r.cameras_.back().get());
-    Register(
-        "LoaderColorCamera", e.name, camera,
-        {{kColorCamera, camera}, {kCamera, static_cast<Camera *>(camera)}});
+  // Cameras, or the recordings that replace them.
+  auto add_camera = [&](const char *class_name, bool color,
+                        const std::function<std::unique_ptr<Camera>(Entry &)>
+                            &make) {
+    ConfigureClass(spec(class_name), [&, class_name, color](Entry &e) {
+      const fs::path replay = options_.replay_directory / (e.name + ".yaml");
+      if (options_.replay_directory.empty())
+        r.cameras_.push_back(make(e));
+      else if (color)
+        r.cameras_.push_back(LoaderColorCamera::FromMetafile(e.name, replay));
+      else
+        r.cameras_.push_back(LoaderDepthCamera::FromMetafile(e.name, replay));
+      Camera *camera = r.cameras_.back().get();
+      if (color)
+        Register(class_name, e.name, camera,
+                 {{kColorCamera, static_cast<ColorCamera *>(camera)},
+                  {kCamera, camera}});
+      else
+        Register(class_name, e.name, camera,
+                 {{kDepthCamera, static_cast<DepthCamera *>(camera)},
+                  {kCamera, camera}});
+    });
+  };
+  add_camera("LoaderColorCamera", true, [](Entry &e) {
+    return LoaderColorCamera::FromMetafile(e.name, e.metafile);
   });
-  ConfigureClass(spec("LoaderDepthCamera"), [&](Entry &e) {
-    r.cameras_.push_back(LoaderDepthCamera::FromMetafile(e.name, e.metafile));
-    auto *camera = static_cast<DepthCamera *>(r.cameras_.back().get());
-    Register(
-        "LoaderDepthCamera", e.name, camera,
-        {{kDepthCamera, camera}, {kCamera, static_cast<Camera *>(camera)}});
+  add_camera("LoaderDepthCamera", false, [](Entry &e) {
+    return LoaderDepthCamera::FromMetafile(e.name, e.metafile);
   });
-  ConfigureClass(spec("VideoColorCamera"), [&](Entry &e) {
-    r.cameras_.push_back(VideoColorCamera::FromMetafile(e.name, e.metafile));
-    auto *camera = static_cast<ColorCamera *>(r.cameras_.back().get());
-    Register(
-        "VideoColorCamera", e.name, camera,
-        {{kColorCamera, camera}, {kCamera, static_cast<Camera *>(camera)}});
+  add_camera("VideoColorCamera", true, [](Entry &e) {
+    return VideoColorCamera::FromMetafile(e.name, e.metafile);
   });
   for (const char *name : {"RealSenseColorCamera", "RealSenseDepthCamera",
                            "AzureKinectColorCamera", "AzureKinectDepthCamera"})
     ConfigureClass(spec(name), [](Entry &) {});
+  if (options_.cameras_only) return std::move(result_);
 
   // Renderers.
   auto full = [&](const char *class_name, RenderOutput output) {

@@ -318,6 +318,80 @@ TEST_F(Configurations, VideoColorCameraTracksLikeTheLoader) {
   EXPECT_LT(mjpg_error, 0.005f);  // the bound the loader run is held to
 }
 
+// kinetrack record: a configuration's cameras (here a VideoColorCamera over
+// an image pattern and a depth loader) recorded, then replayed in place of
+// them: bit-identical frames and identical poses.
+TEST_F(Configurations, RecordThenReplayGivesIdenticalFramesAndPoses) {
+  const fs::path dir = testing::CreateTestDir();
+  WriteM3TConfig(dir);
+  std::string text = ReadFileToStringForTest(dir / "config.yaml");
+  const std::string loader =
+      "LoaderColorCamera:\n  - name: color_camera\n    metafile_path: "
+      "\"color_camera.yaml\"\n";
+  text.replace(text.find(loader), loader.size(),
+               "VideoColorCamera:\n  - name: color_camera\n    "
+               "metafile_path: \"pattern_camera.yaml\"\n");
+  WriteTextFile(dir / "video_config.yaml", text);
+  WriteTextFile(dir / "pattern_camera.yaml",
+                "%YAML:1.2\nimage_pattern: \"" + (root_ / "color").string() +
+                    "/%04d.png\"\n" +
+                    IntrinsicsYaml(testing::RbotIntrinsics()));
+  constexpr int kRecorded = 8;
+  {
+    GeneratorOptions options{{}, true};
+    options.cameras_only = true;
+    auto cameras = GenerateConfiguredTracker(dir / "video_config.yaml", options);
+    std::vector<Camera *> list;
+    for (const auto &camera : cameras->cameras()) list.push_back(camera.get());
+    ASSERT_EQ(list.size(), 2u);
+    EXPECT_EQ(RecordCameras(list, dir / "recording", kRecorded), kRecorded);
+    // Never into a folder that holds files.
+    EXPECT_TRUE(testing::ThrowsErrorContaining(
+        [&] { RecordCameras(list, dir / "recording", 2); },
+        {"recording", "not an empty directory"}));
+  }
+  for (int frame = 0; frame < kRecorded; ++frame) {
+    char source[64], recorded[64];
+    std::snprintf(source, sizeof(source), "%04d.png", frame);
+    std::snprintf(recorded, sizeof(recorded), "_image_%d.png", frame);
+    for (const char *camera : {"color_camera", "depth_camera"}) {
+      const cv::Mat a = ReadImage(root_ /
+                                  (std::string(camera) == "color_camera"
+                                       ? "color"
+                                       : "depth") /
+                                  source);
+      const cv::Mat b =
+          ReadImage(dir / "recording" / (std::string(camera) + recorded));
+      ASSERT_EQ(a.size(), b.size());
+      EXPECT_EQ(cv::norm(a, b, cv::NORM_INF), 0.0) << camera << " " << frame;
+    }
+  }
+  auto track = [&](const fs::path &replay) {
+    GeneratorOptions options{{}, true};
+    options.replay_directory = replay;
+    auto configured = GenerateConfiguredTracker(dir / "video_config.yaml", options);
+    Tracker &tracker = configured->tracker();
+    tracker.ExecuteDetectionAndStartTracking();
+    std::vector<Transform3fA> poses;
+    for (int frame = 0; frame < kRecorded; ++frame) {
+      EXPECT_TRUE(tracker.RunCycle(frame).images_available) << frame;
+      poses.push_back(configured->body("kitchen_scale")->body2world_pose());
+    }
+    if (!replay.empty()) EXPECT_FALSE(tracker.RunCycle(kRecorded).images_available);
+    return poses;
+  };
+  const auto live = track({});
+  const auto replayed = track(dir / "recording");
+  for (int frame = 0; frame < kRecorded; ++frame)
+    EXPECT_TRUE(replayed[frame].isApprox(live[frame], 0.0f)) << frame;
+  // A replay folder without the camera's metafile: an error before tracking.
+  GeneratorOptions options{{}, true};
+  options.replay_directory = dir / "missing";
+  EXPECT_TRUE(testing::ThrowsErrorContaining(
+      [&] { GenerateConfiguredTracker(dir / "video_config.yaml", options); },
+      {"missing", "color_camera.yaml"}));
+}
+
 // Region + depth + texture on one body, the texture modality with a
 // metafile, measured and modeled occlusions, as M3T writes it.
 TEST_F(Configurations, TextureModalityFusesWithRegionAndDepth) {

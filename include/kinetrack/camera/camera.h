@@ -8,7 +8,9 @@
 
 #include <filesystem>
 #include <opencv2/core/mat.hpp>
+#include <functional>
 #include <string>
+#include <vector>
 
 namespace kinetrack {
 
@@ -59,6 +61,9 @@ class Camera {
   void StartSavingImages(const std::filesystem::path &directory, int index = 0,
                          const std::string &image_type = "png");
   void StopSavingImages();
+  /// Saves the current image now (while saving is on), e.g. the first image
+  /// a camera took when it was constructed.
+  void SaveCurrentImage() { SaveImageIfDesired(); }
   const ImageSaveOptions &save_options() const { return save_options_; }
 
  protected:
@@ -118,6 +123,16 @@ class DepthCamera : public Camera {
  private:
   float depth_scale_;
 };
+
+/// Records what `cameras` deliver into `directory` (which must not exist or
+/// be empty, so that nothing is overwritten): every camera's current image
+/// and then up to `max_frames` - 1 more (< 0: until a camera has no more),
+/// each camera's images as <name>_image_<k>.png with the loader metafile
+/// <name>.yaml that replays them. Stops early when `interrupted` returns
+/// true. Returns the number of frames recorded.
+int RecordCameras(const std::vector<Camera *> &cameras,
+                  const std::filesystem::path &directory, int max_frames,
+                  const std::function<bool()> &interrupted = {});
 
 }  // namespace kinetrack
 

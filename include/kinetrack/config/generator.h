@@ -34,6 +34,14 @@ struct GeneratorOptions {
   /// Keys that nothing reads: kM3T warns once per key (errors for likely
   /// misspellings), kStrict makes each one an error (docs/config.md).
   UnknownKeyPolicy unknown_keys = UnknownKeyPolicy::kM3T;
+  /// Replays a recording (`kinetrack record`, `kinetrack track --replay`):
+  /// every camera <name> of the configuration, whatever its class, becomes a
+  /// LoaderColorCamera or LoaderDepthCamera over <replay_directory>/<name>.yaml,
+  /// the loader metafile the recording wrote.
+  std::filesystem::path replay_directory;
+  /// Builds the bodies and cameras only (`kinetrack record`): no renderer,
+  /// model, modality or tracker; tracker() must not be called.
+  bool cameras_only = false;
 };
 
 /// Owns everything a configuration file describes.
