@@ -45,6 +45,18 @@ if(KINETRACK_WITH_OPENGL)
   endif()
 endif()
 
+set(KINETRACK_HAVE_OPENNI2 OFF)
+if(KINETRACK_WITH_OPENNI2)
+  find_path(OPENNI2_INCLUDE_DIR OpenNI.h PATH_SUFFIXES openni2)
+  find_library(OPENNI2_LIBRARY NAMES OpenNI2)
+  if(OPENNI2_INCLUDE_DIR AND OPENNI2_LIBRARY)
+    set(KINETRACK_HAVE_OPENNI2 ON)
+  else()
+    message(STATUS "kinetrack: KINETRACK_WITH_OPENNI2 is ON but libopenni2-dev was not found; "
+                   "OpenNI2 cameras report that they are not built")
+  endif()
+endif()
+
 set(KINETRACK_HAVE_REALSENSE OFF)
 if(KINETRACK_WITH_REALSENSE)
   find_package(realsense2 QUIET)

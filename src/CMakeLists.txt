@@ -22,6 +22,7 @@ kinetrack_add_library(geometry
 kinetrack_add_library(camera
   SOURCES camera/camera.cpp camera/loader_camera.cpp camera/calibration.cpp
           camera/frame_grabber.cpp camera/video_camera.cpp camera/calibrate.cpp
+          camera/openni2_camera.cpp
   PUBLIC_DEPS kinetrack::io opencv_imgproc Threads::Threads
   PRIVATE_DEPS opencv_imgcodecs opencv_calib3d opencv_videoio)
 if(KINETRACK_HAVE_ARUCO)
@@ -29,6 +30,13 @@ if(KINETRACK_HAVE_ARUCO)
   target_compile_definitions(kinetrack_camera PRIVATE KINETRACK_HAVE_ARUCO=1)
 else()
   target_compile_definitions(kinetrack_camera PRIVATE KINETRACK_HAVE_ARUCO=0)
+endif()
+if(KINETRACK_HAVE_OPENNI2)
+  target_include_directories(kinetrack_camera PRIVATE ${OPENNI2_INCLUDE_DIR})
+  target_link_libraries(kinetrack_camera PRIVATE ${OPENNI2_LIBRARY})
+  target_compile_definitions(kinetrack_camera PRIVATE KINETRACK_HAVE_OPENNI2=1)
+else()
+  target_compile_definitions(kinetrack_camera PRIVATE KINETRACK_HAVE_OPENNI2=0)
 endif()
 
 set(KINETRACK_GL_TARGETS "")

@@ -4,6 +4,7 @@
 // references and documents the format (ConfigSchema).
 #include <kinetrack/build_config.h>
 #include <kinetrack/camera/loader_camera.h>
+#include <kinetrack/camera/openni2_camera.h>
 #include <kinetrack/camera/video_camera.h>
 #include <kinetrack/config/generator.h>
 #include <kinetrack/core/error.h>
@@ -142,6 +143,14 @@ const std::vector<ClassSpec> &Classes() {
        Metafile::kRequired,
        {},
        KeysOf<VideoColorCamera::Options>},
+      {"OpenNI2ColorCamera",
+       Metafile::kOptional,
+       {},
+       KeysOf<OpenNI2ColorCamera::Options>},
+      {"OpenNI2DepthCamera",
+       Metafile::kOptional,
+       {},
+       KeysOf<OpenNI2DepthCamera::Options>},
       {"RealSenseColorCamera", Metafile::kOptional, {}, NoKeys, false},
       {"RealSenseDepthCamera", Metafile::kOptional, {}, NoKeys, false},
       {"AzureKinectColorCamera", Metafile::kOptional, {}, NoKeys, false},
@@ -339,6 +348,10 @@ const ClassTraits &TraitsOf(const std::string &class_name) {
        {kDepthCamera | kCamera, CheckMetafile<LoaderDepthCamera::Options>}},
       {"VideoColorCamera",
        {kColorCamera | kCamera, CheckMetafile<VideoColorCamera::Options>}},
+      {"OpenNI2ColorCamera",
+       {kColorCamera | kCamera, CheckMetafile<OpenNI2ColorCamera::Options>}},
+      {"OpenNI2DepthCamera",
+       {kDepthCamera | kCamera, CheckMetafile<OpenNI2DepthCamera::Options>}},
       {"RealSenseColorCamera", {kColorCamera | kCamera, nullptr}},
       {"RealSenseDepthCamera", {kDepthCamera | kCamera, nullptr}},
       {"AzureKinectColorCamera", {kColorCamera | kCamera, nullptr}},
@@ -961,6 +974,18 @@ std::unique_ptr<ConfiguredTracker> ConfigGenerator::Generate() {
   });
   add_camera("VideoColorCamera", true, [](Entry &e) {
     return VideoColorCamera::FromMetafile(e.name, e.metafile);
+  });
+  add_camera("OpenNI2ColorCamera", true, [](Entry &e) -> std::unique_ptr<Camera> {
+    return e.metafile.empty()
+               ? std::make_unique<OpenNI2ColorCamera>(
+                     e.name, OpenNI2ColorCamera::Options{})
+               : OpenNI2ColorCamera::FromMetafile(e.name, e.metafile);
+  });
+  add_camera("OpenNI2DepthCamera", false, [](Entry &e) -> std::unique_ptr<Camera> {
+    return e.metafile.empty()
+               ? std::make_unique<OpenNI2DepthCamera>(
+                     e.name, OpenNI2DepthCamera::Options{})
+               : OpenNI2DepthCamera::FromMetafile(e.name, e.metafile);
   });
   for (const char *name : {"RealSenseColorCamera", "RealSenseDepthCamera",
                            "AzureKinectColorCamera", "AzureKinectDepthCamera"})

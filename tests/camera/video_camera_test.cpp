@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 #include <kinetrack/camera/calibration.h>
 #include <kinetrack/camera/frame_grabber.h>
+#include <kinetrack/camera/openni2_camera.h>
 #include <kinetrack/camera/video_camera.h>
 #include <kinetrack/io/image_io.h>
 
@@ -422,6 +423,37 @@ TEST(CameraCalibration, BadFilesNameTheFileAndKey) {
                "distortion_coefficients", "4, 5, 8, 12 or 14");
   expect_error(size + k + "distortion_model: kannala\n", "distortion_model",
                "expected plumb_bob");
+}
+
+}  // namespace
+}  // namespace kinetrack
+
+namespace kinetrack {
+namespace {
+
+// No RGB-D device is attached to test machines: each OpenNI2 camera is one
+// clear error naming its class and name, at once (never a hang).
+TEST(OpenNI2Camera, WithoutADeviceIsOneClearErrorNamingTheCamera) {
+  const auto start = std::chrono::steady_clock::now();
+  EXPECT_TRUE(testing::ThrowsErrorContaining(
+      [] { OpenNI2ColorCamera("color", OpenNI2ColorCamera::Options{}); },
+      {"OpenNI2ColorCamera 'color'",
+       OpenNI2Available() ? "no OpenNI2 device found" : "no OpenNI2 support"}));
+  EXPECT_TRUE(testing::ThrowsErrorContaining(
+      [] { OpenNI2DepthCamera("depth", OpenNI2DepthCamera::Options{}); },
+      {"OpenNI2DepthCamera 'depth'"}));
+  EXPECT_LT(std::chrono::steady_clock::now() - start, std::chrono::seconds(5));
+  const fs::path dir = testing::CreateTestDir();
+  testing::WriteTextFile(dir / "camera.yaml",
+                         "%YAML:1.2\noni_path: missing.oni\n");
+  EXPECT_TRUE(testing::ThrowsErrorContaining(
+      [&] { OpenNI2DepthCamera::FromMetafile("depth", dir / "camera.yaml"); },
+      {(dir / "camera.yaml").string(), "oni_path", "recording not found"}));
+  testing::WriteTextFile(dir / "camera.yaml",
+                         "%YAML:1.2\nwidth: 640\nheight: 0\n");
+  EXPECT_TRUE(testing::ThrowsErrorContaining(
+      [&] { OpenNI2ColorCamera::FromMetafile("color", dir / "camera.yaml"); },
+      {"width", "must be > 0"}));
 }
 
 }  // namespace
