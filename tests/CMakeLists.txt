@@ -63,7 +63,7 @@ kinetrack_add_test(kinetrack_tracker_tests
 
 kinetrack_add_test(kinetrack_config_tests
   SOURCES config/generator_test.cpp config/examples_test.cpp
-  DEPS kinetrack::config opencv_videoio
+  DEPS kinetrack::config opencv_videoio opencv_calib3d
   FIXTURES objects
   TIMEOUT 600)
 target_compile_definitions(kinetrack_config_tests PRIVATE KINETRACK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

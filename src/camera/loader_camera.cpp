@@ -14,7 +14,7 @@ void LoaderCameraOptions::Validate() const {
   if (load_directory.empty())
     throw Error("must name the directory holding the images", {},
                 "load_directory");
-  intrinsics.Validate();
+  intrinsics_source().Validate();
   if (!IsRigid(camera2world_pose.matrix()))
     throw Error("must be a rigid transformation", {}, "camera2world_pose");
   if (load_index < 0)
@@ -69,6 +69,17 @@ cv::Mat LoadFirstImage(const LoaderCameraOptions &options,
   return ReadImage(path);
 }
 
+// Undistorts a loaded image (when the calibration has distortion) after
+// checking its size, so that a wrong size names the image, not the maps.
+cv::Mat LoadImage(const Undistorter &undistorter, cv::Mat image,
+                  const Intrinsics &intrinsics) {
+  if (image.cols != intrinsics.width || image.rows != intrinsics.height)
+    return image;  // SetImage reports the size
+  cv::Mat undistorted;
+  undistorter.Apply(image, &undistorted);
+  return undistorted;
+}
+
 template <typename Camera>
 std::unique_ptr<Camera> FromMetafileImpl(const std::string &name,
                                          const fs::path &path) {
@@ -84,11 +95,20 @@ std::unique_ptr<Camera> FromMetafileImpl(const std::string &name,
 }  // namespace
 
 LoaderColorCamera::LoaderColorCamera(std::string name, const Options &options)
-    : ColorCamera(std::move(name), (options.Validate(), options.intrinsics),
+    : LoaderColorCamera(std::move(name), options,
+                        (options.Validate(),
+                         options.intrinsics_source().Resolve())) {}
+
+LoaderColorCamera::LoaderColorCamera(std::string name, const Options &options,
+                                     const CameraCalibration &calibration)
+    : ColorCamera(std::move(name), calibration.intrinsics,
                   options.camera2world_pose, options.save),
       options_(options),
+      undistorter_(calibration, Undistorter::Interpolation::kLinear),
       next_load_index_(options.load_index) {
-  SetImage(LoadFirstImage(options_, this->name()),
+  options_.intrinsics = calibration.intrinsics;
+  SetImage(LoadImage(undistorter_, LoadFirstImage(options_, this->name()),
+                     calibration.intrinsics),
            options_.ImagePath(next_load_index_));
   ++next_load_index_;
 }
@@ -102,7 +122,8 @@ bool LoaderColorCamera::UpdateImage(bool /*synchronized*/) {
   const fs::path path = options_.ImagePath(next_load_index_);
   std::error_code error;
   if (!fs::exists(path, error)) return false;  // end of the recorded sequence
-  SetImage(ReadImage(path), path);
+  SetImage(LoadImage(undistorter_, ReadImage(path), options_.intrinsics),
+           path);
   ++next_load_index_;
   return true;
 }
@@ -118,11 +139,20 @@ void LoaderDepthCamera::Options::Validate() const {
 }
 
 LoaderDepthCamera::LoaderDepthCamera(std::string name, const Options &options)
-    : DepthCamera(std::move(name), (options.Validate(), options.intrinsics),
-                  options.depth_scale, options.camera2world_pose, options.save),
+    : LoaderDepthCamera(std::move(name), options,
+                        (options.Validate(),
+                         options.intrinsics_source().Resolve())) {}
+
+LoaderDepthCamera::LoaderDepthCamera(std::string name, const Options &options,
+                                     const CameraCalibration &calibration)
+    : DepthCamera(std::move(name), calibration.intrinsics, options.depth_scale,
+                  options.camera2world_pose, options.save),
       options_(options),
+      undistorter_(calibration, Undistorter::Interpolation::kNearest),
       next_load_index_(options.load_index) {
-  SetImage(LoadFirstImage(options_, this->name()),
+  options_.intrinsics = calibration.intrinsics;
+  SetImage(LoadImage(undistorter_, LoadFirstImage(options_, this->name()),
+                     calibration.intrinsics),
            options_.ImagePath(next_load_index_));
   ++next_load_index_;
 }
@@ -136,7 +166,8 @@ bool LoaderDepthCamera::UpdateImage(bool /*synchronized*/) {
   const fs::path path = options_.ImagePath(next_load_index_);
   std::error_code error;
   if (!fs::exists(path, error)) return false;
-  SetImage(ReadImage(path), path);
+  SetImage(LoadImage(undistorter_, ReadImage(path), options_.intrinsics),
+           path);
   ++next_load_index_;
   return true;
 }

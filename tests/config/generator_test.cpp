@@ -14,6 +14,7 @@
 #include <map>
 #include <set>
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/calib3d.hpp>
 #include <opencv2/imgproc.hpp>
 #include <opencv2/videoio.hpp>
 #include <sstream>
@@ -36,6 +37,12 @@ constexpr const char *kModelMetafile =
     "%YAML:1.2\nmodel_path: \"INFER_FROM_NAME\"\nsphere_radius: 0.8\n"
     "n_divides: 3\nn_points: 200\nmax_radius_depth_offset: 0.05\n"
     "stride_depth_offset: 0.002\nuse_random_seed: 0\nimage_size: 600\n";
+
+GeneratorOptions HeadlessOptions() {
+  GeneratorOptions options;
+  options.headless = true;
+  return options;
+}
 
 // An M3T metafile's intrinsics block.
 std::string IntrinsicsYaml(const Intrinsics &k) {
@@ -209,7 +216,7 @@ TEST_F(Configurations, M3TLayoutLoadsUnchangedAndTracks) {
   const fs::path dir = testing::CreateTestDir();
   WriteM3TConfig(dir);
   auto configured = GenerateConfiguredTracker(dir / "config.yaml",
-                                              GeneratorOptions{{}, true});
+                                              HeadlessOptions());
   Tracker &tracker = configured->tracker();
   EXPECT_EQ(tracker.components().optimizers.size(), 1u);
   EXPECT_TRUE(fs::exists(
@@ -269,7 +276,7 @@ TEST_F(Configurations, VideoColorCameraTracksLikeTheLoader) {
     text.replace(at, loader.size(), camera_block);
     WriteTextFile(dir / "video_config.yaml", text);
     auto configured = GenerateConfiguredTracker(dir / "video_config.yaml",
-                                                GeneratorOptions{{}, true});
+                                                HeadlessOptions());
     Tracker &tracker = configured->tracker();
     const Body &body = *configured->body("kitchen_scale");
     tracker.ExecuteDetectionAndStartTracking();
@@ -318,6 +325,68 @@ TEST_F(Configurations, VideoColorCameraTracksLikeTheLoader) {
   EXPECT_LT(mjpg_error, 0.005f);  // the bound the loader run is held to
 }
 
+// Lens distortion: the recorded frames distorted with known coefficients
+// (barrel, k1 -0.25), read by a loader camera that knows them: the camera
+// undistorts, and tracking is as accurate as on the pinhole frames.
+TEST_F(Configurations, DistortedFramesAreUndistortedAndTrackAsWell) {
+  const fs::path dir = testing::CreateTestDir();
+  WriteM3TConfig(dir);
+  const Intrinsics k = testing::RbotIntrinsics();
+  const std::vector<double> coefficients = {-0.25, 0.08, 0.0008, -0.0005, 0.0};
+  // Each distorted pixel samples the pinhole image where its ray goes.
+  std::vector<cv::Point2f> distorted_pixels, ideal_pixels;
+  for (int v = 0; v < k.height; ++v)
+    for (int u = 0; u < k.width; ++u) distorted_pixels.emplace_back(u, v);
+  const cv::Matx33d camera_matrix(k.f_u, 0, k.pp_x, 0, k.f_v, k.pp_y, 0, 0, 1);
+  cv::undistortPoints(distorted_pixels, ideal_pixels, camera_matrix,
+                      coefficients, cv::noArray(), camera_matrix);
+  cv::Mat map_x(k.height, k.width, CV_32FC1), map_y(k.height, k.width, CV_32FC1);
+  for (int v = 0; v < k.height; ++v)
+    for (int u = 0; u < k.width; ++u) {
+      map_x.at<float>(v, u) = ideal_pixels[v * k.width + u].x;
+      map_y.at<float>(v, u) = ideal_pixels[v * k.width + u].y;
+    }
+  for (int frame = 0; frame < kFrames; ++frame) {
+    char name[64];
+    std::snprintf(name, sizeof(name), "%04d.png", frame);
+    cv::Mat distorted;
+    cv::remap(ReadImage(root_ / "color" / name), distorted, map_x, map_y,
+              cv::INTER_LINEAR);
+    WriteImage(dir / "distorted" / name, distorted);
+  }
+  std::ostringstream distortion;
+  distortion << "distortion_coefficients: [";
+  for (size_t n = 0; n < coefficients.size(); ++n)
+    distortion << (n ? ", " : "") << coefficients[n];
+  distortion << "]\n";
+  std::string camera = ReadFileToStringForTest(dir / "color_camera.yaml");
+  camera.replace(camera.find((root_ / "color").string()),
+                 (root_ / "color").string().size(),
+                 (dir / "distorted").string());
+  auto track = [&](const std::string &camera_text) {
+    WriteTextFile(dir / "color_camera.yaml", camera_text);
+    auto configured = GenerateConfiguredTracker(dir / "config.yaml",
+                                                HeadlessOptions());
+    return TrackSequence(configured->tracker(),
+                         *configured->body("kitchen_scale"));
+  };
+  const auto [pinhole_rotation, pinhole_translation] =
+      track(ReadFileToStringForTest(dir / "color_camera.yaml"));
+  const auto [raw_rotation, raw_translation] = track(camera);
+  const auto [undistorted_rotation, undistorted_translation] =
+      track(camera + distortion.str());
+  std::printf(
+      "worst error: pinhole frames %.2f deg %.2f mm; distorted frames read "
+      "as pinhole %.2f deg %.2f mm; undistorted by the camera %.2f deg %.2f "
+      "mm\n",
+      pinhole_rotation * 180 / kPi, 1000 * pinhole_translation,
+      raw_rotation * 180 / kPi, 1000 * raw_translation,
+      undistorted_rotation * 180 / kPi, 1000 * undistorted_translation);
+  EXPECT_LT(undistorted_rotation, pinhole_rotation + 0.3f * kPi / 180.0f);
+  EXPECT_LT(undistorted_translation, pinhole_translation + 0.001f);
+  EXPECT_GT(raw_translation, undistorted_translation);
+}
+
 // kinetrack record: a configuration's cameras (here a VideoColorCamera over
 // an image pattern and a depth loader) recorded, then replayed in place of
 // them: bit-identical frames and identical poses.
@@ -338,7 +407,7 @@ TEST_F(Configurations, RecordThenReplayGivesIdenticalFramesAndPoses) {
                     IntrinsicsYaml(testing::RbotIntrinsics()));
   constexpr int kRecorded = 8;
   {
-    GeneratorOptions options{{}, true};
+    GeneratorOptions options = HeadlessOptions();
     options.cameras_only = true;
     auto cameras = GenerateConfiguredTracker(dir / "video_config.yaml", options);
     std::vector<Camera *> list;
@@ -367,7 +436,7 @@ TEST_F(Configurations, RecordThenReplayGivesIdenticalFramesAndPoses) {
     }
   }
   auto track = [&](const fs::path &replay) {
-    GeneratorOptions options{{}, true};
+    GeneratorOptions options = HeadlessOptions();
     options.replay_directory = replay;
     auto configured = GenerateConfiguredTracker(dir / "video_config.yaml", options);
     Tracker &tracker = configured->tracker();
@@ -377,7 +446,9 @@ TEST_F(Configurations, RecordThenReplayGivesIdenticalFramesAndPoses) {
       EXPECT_TRUE(tracker.RunCycle(frame).images_available) << frame;
       poses.push_back(configured->body("kitchen_scale")->body2world_pose());
     }
-    if (!replay.empty()) EXPECT_FALSE(tracker.RunCycle(kRecorded).images_available);
+    if (!replay.empty()) {
+      EXPECT_FALSE(tracker.RunCycle(kRecorded).images_available);
+    }
     return poses;
   };
   const auto live = track({});
@@ -385,7 +456,7 @@ TEST_F(Configurations, RecordThenReplayGivesIdenticalFramesAndPoses) {
   for (int frame = 0; frame < kRecorded; ++frame)
     EXPECT_TRUE(replayed[frame].isApprox(live[frame], 0.0f)) << frame;
   // A replay folder without the camera's metafile: an error before tracking.
-  GeneratorOptions options{{}, true};
+  GeneratorOptions options = HeadlessOptions();
   options.replay_directory = dir / "missing";
   EXPECT_TRUE(testing::ThrowsErrorContaining(
       [&] { GenerateConfiguredTracker(dir / "video_config.yaml", options); },
@@ -422,7 +493,7 @@ TextureModality:
       "modalities: [region_modality, depth_modality, texture_modality]");
   WriteTextFile(dir / "config.yaml", main);
   auto configured = GenerateConfiguredTracker(dir / "config.yaml",
-                                              GeneratorOptions{{}, true});
+                                              HeadlessOptions());
   auto *texture =
       dynamic_cast<TextureModality *>(configured->modality("texture_modality"));
   ASSERT_NE(texture, nullptr);
@@ -663,7 +734,7 @@ TEST_F(Configurations, M3TSelfReferencingConfigRunsUnchanged) {
     if (level == LogLevel::kWarning) logged.push_back(message);
   });
   auto configured = GenerateConfiguredTracker(dir / "config.yaml",
-                                              GeneratorOptions{{}, true});
+                                              HeadlessOptions());
   ResetLogSink();
   // The depth modality read its parameter from the main file.
   auto *depth =
@@ -865,7 +936,7 @@ measured_occlusion_threshold: 0.01
 n_corr_iterations: 5
 )");
   auto configured =
-      GenerateConfiguredTracker(dir / "pen.yaml", GeneratorOptions{{}, true});
+      GenerateConfiguredTracker(dir / "pen.yaml", HeadlessOptions());
   EXPECT_TRUE(configured->warnings().empty());
   // Each model holds only its part's contour: both together see the body.
   const Body &scale = *configured->body("scale");
@@ -1035,7 +1106,7 @@ measure_occlusions: 1
 display_images: 0
 )");
   auto configured = GenerateConfiguredTracker(test_dir / "tracker_config.yaml",
-                                              GeneratorOptions{{}, true});
+                                              HeadlessOptions());
   EXPECT_TRUE(configured->warnings().empty());
   Tracker &tracker = configured->tracker();
   const Body &castle = *configured->body("castle");

@@ -3,6 +3,7 @@
 #ifndef KINETRACK_CAMERA_LOADER_CAMERA_H_
 #define KINETRACK_CAMERA_LOADER_CAMERA_H_
 
+#include <kinetrack/camera/calibration.h>
 #include <kinetrack/camera/camera.h>
 
 #include <memory>
@@ -14,7 +15,12 @@ namespace kinetrack {
 /// n_leading_zeros digits><image_name_post>.<load_image_type>.
 struct LoaderCameraOptions {
   std::filesystem::path load_directory;  ///< required; relative to the metafile
-  Intrinsics intrinsics;                 ///< required
+  /// Required, unless calibration_path names a calibration file. With
+  /// distortion (distortion_coefficients or the file's), images are
+  /// undistorted to these pinhole intrinsics as they are loaded.
+  Intrinsics intrinsics;
+  std::vector<float> distortion_coefficients;
+  std::filesystem::path calibration_path;
   Transform3fA camera2world_pose = Transform3fA::Identity();
   std::string image_name_pre;
   int load_index = 0;  ///< index of the first image
@@ -27,7 +33,9 @@ struct LoaderCameraOptions {
   template <typename Visitor>
   void Visit(Visitor &v) {
     v.Required("load_directory", &load_directory);
-    v.Required("intrinsics", &intrinsics);
+    v.Optional("intrinsics", &intrinsics);
+    v.Optional("distortion_coefficients", &distortion_coefficients);
+    v.Optional("calibration_path", &calibration_path);
     v.Optional("camera2world_pose", &camera2world_pose);
     v.Optional("image_name_pre", &image_name_pre);
     v.Optional("load_index", &load_index);
@@ -38,6 +46,9 @@ struct LoaderCameraOptions {
   }
   /// The file of image `index`.
   std::filesystem::path ImagePath(int index) const;
+  CameraIntrinsicsSource intrinsics_source() const {
+    return {intrinsics, distortion_coefficients, calibration_path};
+  }
 };
 
 class LoaderColorCamera : public ColorCamera {
@@ -54,7 +65,10 @@ class LoaderColorCamera : public ColorCamera {
   int next_load_index() const { return next_load_index_; }
 
  private:
+  LoaderColorCamera(std::string name, const Options &options,
+                    const CameraCalibration &calibration);
   Options options_;
+  Undistorter undistorter_;
   int next_load_index_;
 };
 
@@ -80,7 +94,10 @@ class LoaderDepthCamera : public DepthCamera {
   int next_load_index() const { return next_load_index_; }
 
  private:
+  LoaderDepthCamera(std::string name, const Options &options,
+                    const CameraCalibration &calibration);
   Options options_;
+  Undistorter undistorter_;
   int next_load_index_;
 };
 
