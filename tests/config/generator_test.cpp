@@ -596,12 +596,12 @@ TEST_F(Configurations, ErrorsNameTheFileEntryAndKey) {
     }
     EXPECT_TRUE(ThrowsErrorContaining(
         [&] {
-          GenerateConfiguredTracker(dir / "config.yaml", {{}, true});
+          GenerateConfiguredTracker(dir / "config.yaml", HeadlessOptions());
         },
         std::initializer_list<std::string>{}))
         << c.description;
     try {
-      GenerateConfiguredTracker(dir / "config.yaml", {{}, true});
+      GenerateConfiguredTracker(dir / "config.yaml", HeadlessOptions());
     } catch (const Error &error) {
       for (const std::string &fragment : c.fragments)
         EXPECT_NE(std::string(error.what()).find(fragment), std::string::npos)
@@ -761,7 +761,7 @@ TEST_F(Configurations, M3TSelfReferencingConfigRunsUnchanged) {
   EXPECT_LT(worst_translation, 0.005f);
 
   // --strict: each of them is an error, all listed at once.
-  GeneratorOptions strict{{}, true};
+  GeneratorOptions strict = HeadlessOptions();
   strict.unknown_keys = UnknownKeyPolicy::kStrict;
   EXPECT_TRUE(ThrowsErrorContaining(
       [&] { GenerateConfiguredTracker(dir / "config.yaml", strict); },
@@ -769,7 +769,7 @@ TEST_F(Configurations, M3TSelfReferencingConfigRunsUnchanged) {
   // A likely misspelling of a parameter at the top level stays an error.
   WriteTextFile(dir / "config.yaml", main + "measure_ocllusions: 1\n");
   EXPECT_TRUE(ThrowsErrorContaining(
-      [&] { GenerateConfiguredTracker(dir / "config.yaml", {{}, true}); },
+      [&] { GenerateConfiguredTracker(dir / "config.yaml", HeadlessOptions()); },
       {"config.yaml", "'measure_ocllusions'",
        "did you mean 'measure_occlusions'"}));
 }
@@ -791,7 +791,7 @@ TEST_F(Configurations, WholeConfigurationIsCheckedBeforeAnyModel) {
   replace("    referenced_bodies: [kitchen_scale]\n", "    referenced_bodies: []\n");
   WriteTextFile(dir / "config.yaml", main);
   try {
-    GenerateConfiguredTracker(dir / "config.yaml", {{}, true});
+    GenerateConfiguredTracker(dir / "config.yaml", HeadlessOptions());
     ADD_FAILURE() << "accepted";
   } catch (const Error &error) {
     const std::string text = error.what();
