@@ -158,6 +158,22 @@ cv::Mat DepthCamera::NormalizedDepthImage(float min_depth,
   return normalized;
 }
 
+bool UpdateCameraImages(const std::vector<Camera *> &cameras,
+                        bool synchronized,
+                        const std::function<bool(const Camera &)> &skip) {
+  double reference_time = 0.0;
+  for (Camera *camera : cameras) {
+    if (skip && skip(*camera)) continue;
+    const bool paired = synchronized && camera->live() && reference_time > 0.0;
+    if (!(paired ? camera->UpdateImageNear(reference_time)
+                 : camera->UpdateImage(synchronized)))
+      return false;
+    if (synchronized && camera->live() && reference_time == 0.0)
+      reference_time = camera->timestamp();
+  }
+  return true;
+}
+
 int RecordCameras(const std::vector<Camera *> &cameras,
                   const fs::path &directory, int max_frames,
                   const std::function<bool()> &interrupted) {
@@ -177,9 +193,7 @@ int RecordCameras(const std::vector<Camera *> &cameras,
   int n_frames = 1;
   while (max_frames < 0 || n_frames < max_frames) {
     if (interrupted && interrupted()) break;
-    bool all = true;
-    for (Camera *camera : cameras) all = camera->UpdateImage(true) && all;
-    if (!all) break;
+    if (!UpdateCameraImages(cameras, true)) break;
     ++n_frames;
   }
   for (Camera *camera : cameras) camera->StopSavingImages();

@@ -277,6 +277,23 @@ bool VideoColorCamera::UpdateImage(bool synchronized) {
   return true;
 }
 
+bool VideoColorCamera::UpdateImageNear(double timestamp) {
+  if (!grabber_) return UpdateImage(true);
+  GrabbedFrame frame;
+  const auto timeout = std::chrono::milliseconds(
+      static_cast<int64_t>(options_.timeout * 1000.0f));
+  if (!grabber_->TakeNearest(timestamp, timeout, &frame)) {
+    const std::string failure = grabber_->failure();
+    if (!failure.empty())
+      throw Error("camera '" + name() + "' (" + options_.DescribeSource() +
+                  "): " + failure);
+    return false;
+  }
+  timestamp_ = frame.timestamp;
+  Deliver(std::move(frame.image));
+  return true;
+}
+
 FrameGrabberCounts VideoColorCamera::counts() const {
   if (grabber_) return grabber_->counts();
   FrameGrabberCounts counts;

@@ -190,15 +190,13 @@ bool Tracker::HandleKey(int key) {
 }
 
 bool Tracker::UpdateCameras() {
-  for (Camera *camera : cameras_) {
-    // A camera delivers its first image when it is built; the first cycle
-    // uses it.
-    if (camera->n_images() == 1 && report_.iteration == 0 &&
-        !camera->image().empty())
-      continue;
-    if (!camera->UpdateImage(options_.synchronize_cameras)) return false;
-  }
-  return true;
+  // A camera delivers its first image when it is built; the first cycle uses
+  // it. Live cameras are paired by capture time (UpdateCameraImages).
+  return UpdateCameraImages(
+      cameras_, options_.synchronize_cameras, [&](const Camera &camera) {
+        return camera.n_images() == 1 && report_.iteration == 0 &&
+               !camera.image().empty();
+      });
 }
 
 void Tracker::UpdateSubscribers(int iteration) {

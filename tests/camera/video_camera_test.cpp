@@ -183,6 +183,38 @@ TEST(VideoColorCamera, RealTimePlaybackDropsTheFramesASlowConsumerMisses) {
               static_cast<long long>(counts.dropped), counts.capture_rate);
 }
 
+// Two live cameras (real-time playback at 100 and 40 fps) updated as the
+// tracker updates them: the second one's frame is the one captured nearest
+// to the first one's.
+TEST(VideoColorCamera, LiveCamerasArePairedByCaptureTime) {
+  const fs::path dir = testing::CreateTestDir();
+  WriteVideo(dir / "frames.avi", "FFV1", 120);
+  auto make = [&](float fps) {
+    VideoColorCamera::Options options;
+    options.video_path = dir / "frames.avi";
+    options.calibration.intrinsics = TestIntrinsics();
+    options.real_time = true;
+    options.fps = fps;
+    return std::make_unique<VideoColorCamera>("camera", options);
+  };
+  auto fast = make(100.0f);
+  auto slow = make(40.0f);
+  std::vector<Camera *> cameras = {fast.get(), slow.get()};
+  double worst = 0.0;
+  for (int cycle = 0; cycle < 12; ++cycle) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(13));
+    ASSERT_TRUE(UpdateCameraImages(cameras, true));
+    ASSERT_TRUE(fast->live() && slow->live());
+    worst = std::max(worst, std::abs(fast->timestamp() - slow->timestamp()));
+  }
+  std::printf("paired capture times differ by at most %.1f ms (40 fps: "
+              "frames 25 ms apart)\n",
+              1000.0 * worst);
+  // Nearest pairing keeps it near half the slow interval (12.5 ms); the bound
+  // leaves room for scheduling delays on a loaded machine.
+  EXPECT_LE(worst, 0.025);
+}
+
 TEST(FrameGrabber, SlowConsumerGetsTheNewestFrameAndDropsAreCounted) {
   std::atomic<int> produced{0};
   FrameGrabber grabber(

@@ -43,6 +43,14 @@ class Camera {
   /// exists but is unreadable or has the wrong size or type. `synchronized`
   /// makes live cameras wait for a fresh frame.
   virtual bool UpdateImage(bool synchronized) = 0;
+  /// Live cameras grab in a thread of their own (FrameGrabber).
+  virtual bool live() const { return false; }
+  /// Capture time of the current image in steady-clock seconds (0: unknown).
+  virtual double timestamp() const { return 0.0; }
+  /// Live cameras: takes the kept frame captured nearest to `timestamp`
+  /// (another camera's), so that the cameras of one cycle are paired by
+  /// time. Other cameras: UpdateImage(true).
+  virtual bool UpdateImageNear(double /*timestamp*/) { return UpdateImage(true); }
 
   const std::string &name() const { return name_; }
   Kind kind() const { return kind_; }
@@ -123,6 +131,15 @@ class DepthCamera : public Camera {
  private:
   float depth_scale_;
 };
+
+/// Fetches the next image of each camera (Camera::UpdateImage), skipping
+/// those in `skip`. With `synchronized`, the first live camera takes its
+/// newest frame and every other live camera the frame captured nearest to
+/// it (UpdateImageNear), so that one cycle sees one moment. False once a
+/// camera has no more images.
+bool UpdateCameraImages(const std::vector<Camera *> &cameras,
+                        bool synchronized,
+                        const std::function<bool(const Camera &)> &skip = {});
 
 /// Records what `cameras` deliver into `directory` (which must not exist or
 /// be empty, so that nothing is overwritten): every camera's current image

@@ -83,10 +83,12 @@ class VideoColorCamera : public ColorCamera {
   /// the newest frame; with `synchronized`, waits for a fresh one. Throws
   /// Error when a live source stopped delivering.
   bool UpdateImage(bool synchronized) override;
+  bool live() const override { return grabber_ != nullptr; }
+  /// Capture time of the current image (steady clock seconds).
+  double timestamp() const override { return timestamp_; }
+  bool UpdateImageNear(double timestamp) override;
 
   const Options &options() const { return options_; }
-  /// Capture time of the current image (steady clock seconds).
-  double timestamp() const { return timestamp_; }
   /// Frames captured, delivered and dropped (live and real-time sources);
   /// for frame-by-frame files every read frame counts as delivered.
   FrameGrabberCounts counts() const;
