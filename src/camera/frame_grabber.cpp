@@ -2,6 +2,7 @@
 #include <kinetrack/camera/frame_grabber.h>
 #include <kinetrack/core/error.h>
 
+#include <algorithm>
 #include <cmath>
 
 namespace kinetrack {
@@ -35,20 +36,22 @@ FrameGrabber::~FrameGrabber() {
 
 void FrameGrabber::Run() {
   int64_t sequence_number = 0;
+  // Paced sources read frame k at start + k x interval (a fixed schedule, so
+  // that the time a read takes does not slow the rate); a read that ends
+  // late starts the next one at once.
+  auto due = std::chrono::steady_clock::now();
+  const auto interval = std::chrono::duration_cast<std::chrono::nanoseconds>(
+      std::chrono::duration<double>(min_frame_interval_s_));
   for (;;) {
     {
-      std::lock_guard<std::mutex> lock(mutex_);
-      if (stop_) return;
-    }
-    if (min_frame_interval_s_ > 0.0 && sequence_number > 0) {
-      const auto due =
-          last_capture_ + std::chrono::duration_cast<std::chrono::nanoseconds>(
-                              std::chrono::duration<double>(
-                                  min_frame_interval_s_));
       std::unique_lock<std::mutex> lock(mutex_);
-      // Wakes early only to stop.
-      frame_arrived_.wait_until(lock, due, [this] { return stop_; });
       if (stop_) return;
+      if (min_frame_interval_s_ > 0.0) {
+        // Wakes early only to stop.
+        frame_arrived_.wait_until(lock, due, [this] { return stop_; });
+        if (stop_) return;
+        due = std::max(due + interval, std::chrono::steady_clock::now());
+      }
     }
     GrabbedFrame frame;
     std::string failure;

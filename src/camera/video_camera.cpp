@@ -122,21 +122,10 @@ VideoColorCamera::VideoColorCamera(std::string name, const Options &options,
   Open();
   const std::string prefix = "camera '" + this->name() + "' (" +
                              options_.DescribeSource() + ")";
-  if (options_.live()) {
-    double interval = 0.0;
-    if (options_.real_time) {
-      double fps = options_.fps > 0.0f ? options_.fps
-                                       : capture_->get(cv::CAP_PROP_FPS);
-      if (!(fps > 0.0 && fps < 1000.0)) fps = 30.0;
-      interval = 1.0 / fps;
-    }
-    grabber_ = std::make_unique<FrameGrabber>(
-        this->name(),
-        [this](GrabbedFrame *frame, std::string *failure) {
-          return ReadFrame(&frame->image, failure);
-        },
-        4, interval);
-  }
+  // Devices and streams grab from now on; a file played in real time starts
+  // playing at the first UpdateImage after this first frame (StartGrabber),
+  // so that model generation does not play it away.
+  if (options_.live() && !options_.real_time) StartGrabber();
   // The first frame: a source that delivers nothing is a config error.
   if (!UpdateImage(true))
     throw Error(prefix + " delivered no frame" +
@@ -147,6 +136,23 @@ VideoColorCamera::VideoColorCamera(std::string name, const Options &options,
 }
 
 VideoColorCamera::~VideoColorCamera() { grabber_.reset(); }
+
+void VideoColorCamera::StartGrabber() {
+  n_before_grabber_ = n_images();
+  double interval = 0.0;
+  if (options_.real_time) {
+    double fps =
+        options_.fps > 0.0f ? options_.fps : capture_->get(cv::CAP_PROP_FPS);
+    if (!(fps > 0.0 && fps < 1000.0)) fps = 30.0;
+    interval = 1.0 / fps;
+  }
+  grabber_ = std::make_unique<FrameGrabber>(
+      name(),
+      [this](GrabbedFrame *frame, std::string *failure) {
+        return ReadFrame(&frame->image, failure);
+      },
+      4, interval);
+}
 
 std::unique_ptr<VideoColorCamera> VideoColorCamera::FromMetafile(
     const std::string &name, const fs::path &path) {
@@ -250,6 +256,7 @@ void VideoColorCamera::Deliver(cv::Mat frame) {
 }
 
 bool VideoColorCamera::UpdateImage(bool synchronized) {
+  if (!grabber_ && options_.real_time && n_images() > 0) StartGrabber();
   if (!grabber_) {
     cv::Mat frame;
     std::string failure;
@@ -278,6 +285,7 @@ bool VideoColorCamera::UpdateImage(bool synchronized) {
 }
 
 bool VideoColorCamera::UpdateImageNear(double timestamp) {
+  if (!grabber_ && options_.real_time && n_images() > 0) StartGrabber();
   if (!grabber_) return UpdateImage(true);
   GrabbedFrame frame;
   const auto timeout = std::chrono::milliseconds(
@@ -295,7 +303,12 @@ bool VideoColorCamera::UpdateImageNear(double timestamp) {
 }
 
 FrameGrabberCounts VideoColorCamera::counts() const {
-  if (grabber_) return grabber_->counts();
+  if (grabber_) {
+    FrameGrabberCounts counts = grabber_->counts();
+    counts.captured += n_before_grabber_;
+    counts.delivered += n_before_grabber_;
+    return counts;
+  }
   FrameGrabberCounts counts;
   counts.captured = counts.delivered = n_images();
   return counts;

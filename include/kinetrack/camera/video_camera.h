@@ -83,7 +83,7 @@ class VideoColorCamera : public ColorCamera {
   /// the newest frame; with `synchronized`, waits for a fresh one. Throws
   /// Error when a live source stopped delivering.
   bool UpdateImage(bool synchronized) override;
-  bool live() const override { return grabber_ != nullptr; }
+  bool live() const override { return options_.live(); }
   /// Capture time of the current image (steady clock seconds).
   double timestamp() const override { return timestamp_; }
   bool UpdateImageNear(double timestamp) override;
@@ -100,6 +100,7 @@ class VideoColorCamera : public ColorCamera {
   VideoColorCamera(std::string name, const Options &options,
                    const CameraCalibration &calibration);
   void Open();
+  void StartGrabber();
   bool ReadFrame(cv::Mat *frame, std::string *failure);
   void Deliver(cv::Mat frame);
 
@@ -110,6 +111,7 @@ class VideoColorCamera : public ColorCamera {
   std::unique_ptr<FrameGrabber> grabber_;
   double timestamp_ = 0.0;
   int64_t n_read_ = 0;
+  int n_before_grabber_ = 0;  // frames read before the grabber started
 };
 
 }  // namespace kinetrack
