@@ -112,6 +112,18 @@ if(KINETRACK_BUILD_APPS)
              -P ${CMAKE_CURRENT_SOURCE_DIR}/cli/track_overlays_and_pacing.cmake)
   set_tests_properties(cli.track_overlays_and_pacing PROPERTIES
     FIXTURES_REQUIRED example_sequence TIMEOUT 120)
+  add_test(NAME fixture.calibration_views
+           COMMAND kinetrack_camera_tests --gtest_filter=Calibrate.Chessboard*
+           WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+  set_tests_properties(fixture.calibration_views PROPERTIES
+    FIXTURES_SETUP calibration_views)
+  add_test(NAME cli.calibrate
+           COMMAND kinetrack calibrate ${CMAKE_CURRENT_BINARY_DIR}/test_tmp/calibration_views
+             --squares-x 10 --squares-y 7 --square-size 0.03 --overwrite
+             --out ${CMAKE_CURRENT_BINARY_DIR}/test_tmp/cli_calibration.yaml)
+  set_tests_properties(cli.calibrate PROPERTIES
+    FIXTURES_REQUIRED calibration_views
+    PASS_REGULAR_EXPRESSION "board found in 12 of 12 views.*RMS reprojection error 0\\.0.*f_u 600\\.")
   add_test(NAME cli.record_and_replay
            COMMAND ${CMAKE_COMMAND} -DKINETRACK=$<TARGET_FILE:kinetrack>
              -DCONFIG=${CMAKE_CURRENT_BINARY_DIR}/test_tmp/examples/examples/configs/single_body_region/tracker.yaml

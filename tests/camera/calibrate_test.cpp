@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 #include <kinetrack/camera/calibrate.h>
 #include <kinetrack/core/lie.h>
+#include <kinetrack/io/image_io.h>
 
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgproc.hpp>
@@ -55,7 +56,10 @@ Intrinsics TrueIntrinsics() {
   return k;
 }
 
-void CalibrateFromRenderedViews(const CalibrationBoard &board) {
+// Also writes the views into `views_dir` when given (for the CLI test).
+void CalibrateFromRenderedViews(const CalibrationBoard &board,
+                                const std::filesystem::path *views_dir =
+                                    nullptr) {
   const cv::Mat board_image = board.Draw(kPixelsPerSquare);
   const Intrinsics truth = TrueIntrinsics();
   std::vector<CalibrationView> views;
@@ -75,6 +79,7 @@ void CalibrateFromRenderedViews(const CalibrationBoard &board) {
         ViewOfBoard(board, board_image, truth, t[0], t[1], t[2], dx, dy, distance);
     ASSERT_TRUE(DetectBoard(board, image, &view)) << view.name;
     views.push_back(view);
+    if (views_dir) WriteImage(*views_dir / (view.name + ".png"), image);
   }
   // One view from another camera (a 15% longer lens): an outlier.
   Intrinsics other = truth;
@@ -114,7 +119,12 @@ TEST(Calibrate, ChessboardViewsRecoverTheIntrinsics) {
   board.squares_x = 10;
   board.squares_y = 7;
   board.square_size = 0.03f;
-  CalibrateFromRenderedViews(board);
+  // The views are kept for `kinetrack calibrate` (test cli.calibrate).
+  const std::filesystem::path views_dir =
+      std::filesystem::current_path() / "test_tmp" / "calibration_views";
+  std::filesystem::remove_all(views_dir);
+  std::filesystem::create_directories(views_dir);
+  CalibrateFromRenderedViews(board, &views_dir);
 }
 
 TEST(Calibrate, CharucoViewsRecoverTheIntrinsics) {
