@@ -5,6 +5,8 @@
 #include <kinetrack/io/image_io.h>
 #include <kinetrack/io/metafile.h>
 
+#include "camera_internal.h"
+
 #include <cmath>
 
 namespace kinetrack {
@@ -80,18 +82,6 @@ cv::Mat LoadImage(const Undistorter &undistorter, cv::Mat image,
   return undistorted;
 }
 
-template <typename Camera>
-std::unique_ptr<Camera> FromMetafileImpl(const std::string &name,
-                                         const fs::path &path) {
-  const auto options =
-      ReadOptionsFromMetafile<typename Camera::Options>(path, name);
-  try {
-    return std::make_unique<Camera>(name, options);
-  } catch (const Error &error) {
-    // Image errors name the image; option errors get the metafile.
-    throw error.WithFile(path);
-  }
-}
 }  // namespace
 
 LoaderColorCamera::LoaderColorCamera(std::string name, const Options &options)
@@ -115,7 +105,7 @@ LoaderColorCamera::LoaderColorCamera(std::string name, const Options &options,
 
 std::unique_ptr<LoaderColorCamera> LoaderColorCamera::FromMetafile(
     const std::string &name, const fs::path &path) {
-  return FromMetafileImpl<LoaderColorCamera>(name, path);
+  return internal::CameraFromMetafile<LoaderColorCamera>(name, path);
 }
 
 bool LoaderColorCamera::UpdateImage(bool /*synchronized*/) {
@@ -159,7 +149,7 @@ LoaderDepthCamera::LoaderDepthCamera(std::string name, const Options &options,
 
 std::unique_ptr<LoaderDepthCamera> LoaderDepthCamera::FromMetafile(
     const std::string &name, const fs::path &path) {
-  return FromMetafileImpl<LoaderDepthCamera>(name, path);
+  return internal::CameraFromMetafile<LoaderDepthCamera>(name, path);
 }
 
 bool LoaderDepthCamera::UpdateImage(bool /*synchronized*/) {

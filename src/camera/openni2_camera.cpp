@@ -5,6 +5,8 @@
 #include <kinetrack/core/logging.h>
 #include <kinetrack/io/metafile.h>
 
+#include "camera_internal.h"
+
 #include <cmath>
 #include <map>
 #include <mutex>
@@ -289,20 +291,6 @@ class OpenNI2Stream {
 
 }  // namespace internal
 
-namespace {
-template <typename Camera>
-std::unique_ptr<Camera> FromMetafileImpl(const std::string &name,
-                                         const fs::path &path) {
-  const auto options =
-      ReadOptionsFromMetafile<typename Camera::Options>(path, name);
-  try {
-    return std::make_unique<Camera>(name, options);
-  } catch (const Error &error) {
-    throw error.WithFile(path);
-  }
-}
-}  // namespace
-
 OpenNI2ColorCamera::OpenNI2ColorCamera(std::string name, const Options &options)
     : OpenNI2ColorCamera(
           name, options,
@@ -324,7 +312,7 @@ OpenNI2ColorCamera::~OpenNI2ColorCamera() = default;
 
 std::unique_ptr<OpenNI2ColorCamera> OpenNI2ColorCamera::FromMetafile(
     const std::string &name, const fs::path &path) {
-  return FromMetafileImpl<OpenNI2ColorCamera>(name, path);
+  return internal::CameraFromMetafile<OpenNI2ColorCamera>(name, path);
 }
 
 bool OpenNI2ColorCamera::UpdateImage(bool /*synchronized*/) {
@@ -355,7 +343,7 @@ OpenNI2DepthCamera::~OpenNI2DepthCamera() = default;
 
 std::unique_ptr<OpenNI2DepthCamera> OpenNI2DepthCamera::FromMetafile(
     const std::string &name, const fs::path &path) {
-  return FromMetafileImpl<OpenNI2DepthCamera>(name, path);
+  return internal::CameraFromMetafile<OpenNI2DepthCamera>(name, path);
 }
 
 bool OpenNI2DepthCamera::UpdateImage(bool /*synchronized*/) {

@@ -5,6 +5,8 @@
 #include <kinetrack/core/logging.h>
 #include <kinetrack/io/metafile.h>
 
+#include "camera_internal.h"
+
 #include <cmath>
 #include <opencv2/imgproc.hpp>
 #include <opencv2/videoio.hpp>
@@ -156,12 +158,7 @@ void VideoColorCamera::StartGrabber() {
 
 std::unique_ptr<VideoColorCamera> VideoColorCamera::FromMetafile(
     const std::string &name, const fs::path &path) {
-  const auto options = ReadOptionsFromMetafile<Options>(path, name);
-  try {
-    return std::make_unique<VideoColorCamera>(name, options);
-  } catch (const Error &error) {
-    throw error.WithFile(path);
-  }
+  return internal::CameraFromMetafile<VideoColorCamera>(name, path);
 }
 
 void VideoColorCamera::Open() {
