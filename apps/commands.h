@@ -81,6 +81,7 @@ struct EvalArguments {
   bool no_measure_occlusions = false;
   bool no_region_checking = false;
   bool silhouette_checking = false;
+  bool no_reset = false;
   int threads = 1;
   int frames = -1;
   int n_corr_iterations = 0;

@@ -62,6 +62,7 @@ EvaluationOptions MakeEvaluationOptions(const EvalArguments &arguments,
       options.silhouette_checking || arguments.silhouette_checking;
   options.n_threads = arguments.threads;
   options.max_frames = arguments.frames;
+  options.reset_on_failure = !arguments.no_reset;
   if (arguments.n_corr_iterations > 0)
     options.tracker.n_corr_iterations = arguments.n_corr_iterations;
   if (arguments.n_update_iterations > 0)
@@ -112,6 +113,15 @@ void PrintEvaluation(const EvaluationResult &result) {
       result.MedianMilliseconds(), result.MeanMilliseconds(),
       sum.rendering / frames, sum.correspondences / frames,
       sum.optimization / frames, sum.results / frames);
+  const LossDetectionSummary loss = SummarizeLossDetection(result.sequences);
+  std::printf(
+      "loss detection: %d losses (%d lost frames), %d flagged lost within 3 "
+      "frames (%.0f%%); %.2f false alarms per 1000 frames; %d recovered, "
+      "after %.1f frames on average\n",
+      loss.n_losses, loss.n_lost_frames, loss.n_losses_flagged,
+      loss.n_losses ? 100.0 * loss.n_losses_flagged / loss.n_losses : 0.0,
+      loss.n_frames ? 1000.0 * loss.n_false_alarm_frames / loss.n_frames : 0.0,
+      loss.n_recovered, loss.mean_frames_to_recover);
 }
 
 int RunEval(const EvalArguments &arguments) {

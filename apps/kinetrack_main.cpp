@@ -216,6 +216,10 @@ int main(int argc, char **argv) {
   eval->add_flag("--no-measure-occlusions",
                  eval_arguments.no_measure_occlusions,
                  "do not use depth images to detect occlusions");
+  eval->add_flag("--no-reset", eval_arguments.no_reset,
+                 "no restart at the true pose after a failed frame: the "
+                 "tracker runs from the first frame's pose only; prints how "
+                 "well it knows it is lost");
   eval->add_option("--threads", eval_arguments.threads,
                    "sequences tracked at once (0: one per core)");
   eval->add_option("--frames", eval_arguments.frames,

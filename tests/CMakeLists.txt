@@ -56,7 +56,8 @@ kinetrack_add_test(kinetrack_optim_tests
   TIMEOUT 600)
 
 kinetrack_add_test(kinetrack_tracker_tests
-  SOURCES tracker/tracker_test.cpp tracker/motion_prediction_test.cpp
+  SOURCES tracker/tracker_test.cpp tracker/motion_prediction_test.cpp tracker/quality_test.cpp
+          tracker/marker_detector_test.cpp
   DEPS kinetrack::tracker kinetrack::eval
   FIXTURES objects
   TIMEOUT 600)

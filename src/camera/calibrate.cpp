@@ -54,6 +54,68 @@ cv::Ptr<cv::aruco::CharucoBoard> MakeCharucoBoard(const CalibrationBoard &b) {
 #endif
 }  // namespace
 
+std::vector<std::string> ArucoDictionaryNames() {
+  std::vector<std::string> names;
+#if KINETRACK_HAVE_ARUCO
+  for (const auto &[name, id] : Dictionaries()) names.push_back(name);
+#endif
+  return names;
+}
+
+bool DetectArucoMarker(const cv::Mat &image, const std::string &dictionary,
+                       int marker_id, std::vector<cv::Point2f> *corners) {
+#if KINETRACK_HAVE_ARUCO
+  const auto it = Dictionaries().find(dictionary);
+  if (it == Dictionaries().end())
+    throw Error("unknown dictionary '" + dictionary + "'", {}, "dictionary");
+  cv::Mat grey;
+  if (image.channels() == 3)
+    cv::cvtColor(image, grey, cv::COLOR_BGR2GRAY);
+  else
+    grey = image;
+  const auto parameters = cv::aruco::DetectorParameters::create();
+  parameters->cornerRefinementMethod = cv::aruco::CORNER_REFINE_SUBPIX;
+  std::vector<std::vector<cv::Point2f>> found;
+  std::vector<int> ids;
+  cv::aruco::detectMarkers(grey, cv::aruco::getPredefinedDictionary(it->second),
+                           found, ids, parameters);
+  for (size_t n = 0; n < ids.size(); ++n)
+    if (ids[n] == marker_id) {
+      *corners = found[n];
+      return true;
+    }
+  return false;
+#else
+  (void)image;
+  (void)dictionary;
+  (void)marker_id;
+  (void)corners;
+  throw Error("ArUco markers need OpenCV's aruco module, which this build lacks");
+#endif
+}
+
+cv::Mat DrawArucoMarker(const std::string &dictionary, int marker_id,
+                        int pixels, int margin) {
+#if KINETRACK_HAVE_ARUCO
+  const auto it = Dictionaries().find(dictionary);
+  if (it == Dictionaries().end())
+    throw Error("unknown dictionary '" + dictionary + "'", {}, "dictionary");
+  cv::Mat marker;
+  cv::aruco::drawMarker(cv::aruco::getPredefinedDictionary(it->second),
+                        marker_id, pixels, marker, 1);
+  cv::Mat image(pixels + 2 * margin, pixels + 2 * margin, CV_8UC1,
+                cv::Scalar(255));
+  marker.copyTo(image(cv::Rect(margin, margin, pixels, pixels)));
+  return image;
+#else
+  (void)dictionary;
+  (void)marker_id;
+  (void)pixels;
+  (void)margin;
+  throw Error("ArUco markers need OpenCV's aruco module, which this build lacks");
+#endif
+}
+
 void CalibrationBoard::Validate() const {
   if (squares_x < 3 || squares_y < 3)
     throw Error("a board needs at least 3 x 3 squares, got " +

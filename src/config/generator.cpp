@@ -262,6 +262,11 @@ const std::vector<ClassSpec> &Classes() {
        Metafile::kRequired,
        {{"optimizer", Shape::kOne, kOptimizer, true}},
        KeysOf<StaticDetector::Options>},
+      {"MarkerDetector",
+       Metafile::kRequired,
+       {{"optimizer", Shape::kOne, kOptimizer, true},
+        {"color_camera", Shape::kOne, kColorCamera, true}},
+       KeysOf<MarkerDetector::Options>},
       {"ManualDetector",
        Metafile::kRequired,
        {{"optimizer", Shape::kOne, kOptimizer, true},
@@ -380,6 +385,7 @@ const ClassTraits &TraitsOf(const std::string &class_name) {
        {kSoftConstraint, CheckMetafile<SoftConstraint::Options>}},
       {"Optimizer", {kOptimizer, CheckMetafile<Optimizer::Options>}},
       {"StaticDetector", {kDetector, CheckMetafile<StaticDetector::Options>}},
+      {"MarkerDetector", {kDetector, CheckMetafile<MarkerDetector::Options>}},
       {"ManualDetector", {kDetector, CheckMetafile<ManualDetector::Options>}},
       {"Refiner", {kRefiner, CheckMetafile<Refiner::Options>}},
       {"ImageColorViewer",
@@ -1225,6 +1231,14 @@ std::unique_ptr<ConfiguredTracker> ConfigGenerator::Generate() {
     Detector *pointer = detector.get();
     r.detectors_.push_back(std::move(detector));
     Register("StaticDetector", e.name, pointer, {{kDetector, pointer}});
+  });
+  ConfigureClass(spec("MarkerDetector"), [&](Entry &e) {
+    auto detector = MarkerDetector::FromMetafile(
+        e.name, e.metafile, *e.refs.One<Optimizer>("optimizer", kOptimizer),
+        *e.refs.One<ColorCamera>("color_camera", kColorCamera));
+    Detector *pointer = detector.get();
+    r.detectors_.push_back(std::move(detector));
+    Register("MarkerDetector", e.name, pointer, {{kDetector, pointer}});
   });
   ConfigureClass(spec("ManualDetector"), [&](Entry &e) {
     auto detector = ManualDetector::FromMetafile(

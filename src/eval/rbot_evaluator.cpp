@@ -397,11 +397,15 @@ class SequenceTracker {
       f.error = ComputePoseError(main_.body->body2world_pose(), truth_[frame]);
       f.success = options_.criterion(f.error);
       f.milliseconds = ms;
+      f.quality = tracker_->quality(*main_.optimizer);
+      f.flagged_lost =
+          tracker_->state(*main_.optimizer) == TrackingState::kLost;
       result.frames.push_back(f);
       if (f.success) ++result.n_success;
       // The restart after a failure is part of the protocol, not of the
       // tracker's time per frame.
-      if (!f.success) Reset(&main_, truth_[frame], frame);
+      if (!f.success && options_.reset_on_failure)
+        Reset(&main_, truth_[frame], frame);
       if (occluder_ &&
           !options_.criterion(ComputePoseError(
               occluder_->body->body2world_pose(), occluder_truth_[frame])))
@@ -664,10 +668,52 @@ void WriteEvaluationJson(const EvaluationResult &result, const fs::path &path) {
     out << "],\n     \"rotation_error_deg\": [";
     for (size_t f = 0; f < s.frames.size(); ++f)
       out << (f ? "," : "") << s.frames[f].error.rotation * 57.2957795f;
+    out << "],\n     \"quality\": [";
+    for (size_t f = 0; f < s.frames.size(); ++f)
+      out << (f ? "," : "") << s.frames[f].quality;
+    out << "],\n     \"flagged_lost\": [";
+    for (size_t f = 0; f < s.frames.size(); ++f)
+      out << (f ? "," : "") << (s.frames[f].flagged_lost ? 1 : 0);
     out << "]}";
   }
   out << "\n  ]\n}\n";
   WriteFileAtomically(path, out.str());
+}
+
+LossDetectionSummary SummarizeLossDetection(
+    const std::vector<SequenceResult> &sequences) {
+  LossDetectionSummary summary;
+  int recover_sum = 0;
+  for (const SequenceResult &s : sequences) {
+    const int n = static_cast<int>(s.frames.size());
+    summary.n_frames += n;
+    for (int i = 0; i < n;) {
+      const FrameResult &f = s.frames[i];
+      if (f.success) {
+        summary.n_false_alarm_frames += f.flagged_lost;
+        ++i;
+        continue;
+      }
+      int end = i;
+      while (end < n && !s.frames[end].success) ++end;
+      ++summary.n_losses;
+      summary.n_lost_frames += end - i;
+      for (int j = i; j < std::min(end, i + 3); ++j)
+        if (s.frames[j].flagged_lost) {
+          ++summary.n_losses_flagged;
+          break;
+        }
+      if (end < n) {
+        ++summary.n_recovered;
+        recover_sum += end - i;
+      }
+      i = end;
+    }
+  }
+  if (summary.n_recovered)
+    summary.mean_frames_to_recover =
+        static_cast<double>(recover_sum) / summary.n_recovered;
+  return summary;
 }
 
 void PlotSequenceErrors(const SequenceResult &sequence,

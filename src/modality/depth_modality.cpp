@@ -109,6 +109,7 @@ int DepthModality::NumberOfPoints(const DepthModel::View &view) const {
 void DepthModality::StartModality(int iteration, int /*corr_iteration*/) {
   first_iteration_ = iteration;
   view_index_ = -1;
+  quality_ = -1.0f;
 }
 
 bool DepthModality::IsOnSilhouette(
@@ -205,6 +206,7 @@ void DepthModality::CalculateCorrespondences(int iteration,
       ValueForIteration(options_.standard_deviations, corr_iteration);
   if (depth_camera_->image().empty()) {  // the camera has no image yet
     points_.clear();
+    n_points_in_image_ = 0;
     return;
   }
   const Intrinsics &k = depth_camera_->intrinsics();
@@ -227,6 +229,7 @@ void DepthModality::CalculateCorrespondences(int iteration,
     const bool handle_occlusions =
         attempt == 0 &&
         iteration - first_iteration_ >= options_.n_unoccluded_iterations;
+    n_points_in_image_ = 0;
     points_.resize(n_points);
     point_valid_.assign(n_points, 0);
     for (int i = 0; i < n_points; ++i) {
@@ -241,6 +244,7 @@ void DepthModality::CalculateCorrespondences(int iteration,
       if (iu < 0 || iv < 0 || iu >= k.width || iv >= k.height) continue;
       if (!IsOnSilhouette(silhouette_projector, model_point.center_f_body))
         continue;
+      ++n_points_in_image_;
       const float scaling = options_.use_depth_scaling ? depth : 1.0f;
       if (handle_occlusions && options_.measure_occlusions &&
           !IsUnoccludedMeasured(
@@ -296,6 +300,27 @@ void DepthModality::CalculateGradientAndHessian(int /*iteration*/,
   }
   gradient_ = gradient;
   hessian_ = hessian;
+}
+
+float DepthModality::CalculateQuality() const {
+  constexpr float kInlierDistance = 0.01f;  // m
+  constexpr float kFullCoveragePoints = 30.0f;
+  if (n_points_in_image_ <= 0) return 0.0f;
+  const Transform3fA camera2body =
+      (depth_camera_->world2camera_pose() * body().body2world_pose()).inverse();
+  int n_inliers = 0;
+  for (const Point &point : points_)
+    if (std::abs(point.normal_f_body.dot(
+            point.center_f_body - camera2body * point.correspondence_f_camera)) <
+        kInlierDistance)
+      ++n_inliers;
+  const float fraction = static_cast<float>(n_inliers) / n_points_in_image_;
+  return std::min(1.0f, fraction) *
+         std::min(1.0f, n_points_in_image_ / kFullCoveragePoints);
+}
+
+void DepthModality::CalculateResults(int /*iteration*/) {
+  quality_ = CalculateQuality();
 }
 
 float DepthModality::LogLikelihood(int corr_iteration) const {

@@ -439,6 +439,7 @@ void RegionModality::ComputeDistribution(const float *segments_f,
 
 void RegionModality::StartModality(int iteration, int /*corr_iteration*/) {
   first_iteration_ = iteration;
+  quality_ = -1.0f;
   view_index_ = -1;
   measured_view_ = -1;
   UpdatePoseVariables();
@@ -635,8 +636,34 @@ float RegionModality::GaussianLogLikelihood(int corr_iteration) const {
   return sum;
 }
 
+float RegionModality::CalculateQuality() const {
+  const int d_length = options_.distribution_length;
+  if (lines_.empty() || d_length <= 0) return 0.0f;
+  constexpr float kHalfWidth = 1.5f;  // segments
+  constexpr float kFullCoverageLines = 30.0f;
+  const float centre = 0.5f * static_cast<float>(d_length - 1);
+  float sum = 0.0f;
+  for (const Line &line : lines_) {
+    const float predicted = PredictedContourPosition(line);
+    float mass = 0.0f;
+    for (int j = 0; j < d_length; ++j) {
+      const float w = 1.0f - std::abs(j - centre - predicted) / kHalfWidth;
+      if (w > 0.0f) mass += w * line.distribution[j];
+    }
+    sum += mass;
+  }
+  // A flat distribution puts kHalfWidth / d_length of its mass there.
+  const float flat = std::min(0.9f, kHalfWidth / d_length);
+  const float agreement = std::clamp(
+      (sum / lines_.size() - flat) / (1.0f - flat), 0.0f, 1.0f);
+  const float coverage =
+      std::min(1.0f, static_cast<float>(lines_.size()) / kFullCoverageLines);
+  return agreement * coverage;
+}
+
 void RegionModality::CalculateResults(int iteration) {
   UpdatePoseVariables();
+  quality_ = CalculateQuality();
   if (!extras_.shared_color_histograms) histograms_->ClearMemory();
   AddLinePixelColorsToHistograms(iteration - first_iteration_ >=
                                  options_.n_unoccluded_iterations);

@@ -1,4 +1,5 @@
 // SPDX-License-Identifier: MIT
+#include <kinetrack/camera/calibrate.h>
 #include <kinetrack/core/error.h>
 #include <kinetrack/core/lie.h>
 #include <kinetrack/core/logging.h>
@@ -138,6 +139,80 @@ bool ManualDetector::DetectPoses() {
       body2camera.translation().z() <= 0.0f)
     return false;
   optimizer().SetRootLinkPose(camera_->camera2world_pose() * body2camera,
+                              options_.reset_joint_poses);
+  return true;
+}
+
+void MarkerDetectorOptions::Validate() const {
+  const std::vector<std::string> names = ArucoDictionaryNames();
+  if (names.empty())
+    throw Error(
+        "needs OpenCV's aruco module (libopencv-contrib-dev), which this "
+        "build lacks",
+        {}, "dictionary");
+  if (std::find(names.begin(), names.end(), dictionary) == names.end()) {
+    std::string list;
+    for (const std::string &name : names) list += (list.empty() ? "" : ", ") + name;
+    throw Error("unknown dictionary '" + dictionary + "' (expected one of " +
+                    list + ")",
+                {}, "dictionary");
+  }
+  if (marker_id < 0)
+    throw Error("must be >= 0, got " + std::to_string(marker_id), {},
+                "marker_id");
+  if (!(marker_size > 0.0f && std::isfinite(marker_size)))
+    throw Error("must be > 0 metres", {}, "marker_size");
+  if (!IsRigid(marker2body_pose.matrix()))
+    throw Error("must be a rigid transformation", {}, "marker2body_pose");
+  if (!(max_reprojection_error > 0.0f))
+    throw Error("must be > 0 pixels", {}, "max_reprojection_error");
+}
+
+MarkerDetector::MarkerDetector(std::string name, Optimizer &optimizer,
+                               const ColorCamera &camera,
+                               const Options &options)
+    : Detector(std::move(name), optimizer),
+      camera_(&camera),
+      options_((options.Validate(), options)) {}
+
+std::unique_ptr<MarkerDetector> MarkerDetector::FromMetafile(
+    const std::string &name, const std::filesystem::path &path,
+    Optimizer &optimizer, const ColorCamera &camera) {
+  return std::make_unique<MarkerDetector>(
+      name, optimizer, camera, ReadOptionsFromMetafile<Options>(path, name));
+}
+
+bool MarkerDetector::DetectPoses() {
+  const cv::Mat &image = camera_->image();
+  if (image.empty()) return false;
+  std::vector<cv::Point2f> corners;
+  if (!DetectArucoMarker(image, options_.dictionary, options_.marker_id,
+                         &corners))
+    return false;
+  const float h = 0.5f * options_.marker_size;
+  const std::vector<cv::Point3f> object = {
+      {-h, h, 0.0f}, {h, h, 0.0f}, {h, -h, 0.0f}, {-h, -h, 0.0f}};
+  const Intrinsics &k = camera_->intrinsics();
+  const cv::Matx33d camera_matrix(k.f_u, 0, k.pp_x, 0, k.f_v, k.pp_y, 0, 0, 1);
+  cv::Vec3d rvec, tvec;
+  if (!cv::solvePnP(object, corners, camera_matrix, cv::noArray(), rvec, tvec,
+                    false, cv::SOLVEPNP_IPPE_SQUARE))
+    return false;
+  std::vector<cv::Point2f> projected;
+  cv::projectPoints(object, rvec, tvec, camera_matrix, cv::noArray(),
+                    projected);
+  for (size_t n = 0; n < 4; ++n)
+    if (cv::norm(projected[n] - corners[n]) > options_.max_reprojection_error)
+      return false;
+  Transform3fA marker2camera = Transform3fA::Identity();
+  marker2camera.linear() = ExpSO3(Eigen::Vector3f(rvec[0], rvec[1], rvec[2]));
+  marker2camera.translation() << tvec[0], tvec[1], tvec[2];
+  if (!marker2camera.matrix().allFinite() ||
+      marker2camera.translation().z() <= 0.0f)
+    return false;
+  marker2camera_ = marker2camera;
+  optimizer().SetRootLinkPose(camera_->camera2world_pose() * marker2camera *
+                                  options_.marker2body_pose.inverse(),
                               options_.reset_joint_poses);
   return true;
 }

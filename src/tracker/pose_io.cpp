@@ -41,7 +41,8 @@ void JsonPosePublisher::UpdatePublisher(int iteration, const Tracker &tracker) {
   for (const Optimizer *optimizer : tracker.components().optimizers) {
     out << (first_optimizer ? "" : ", ") << "{\"name\": \"" << optimizer->name()
         << "\", \"state\": \"" << TrackingStateName(tracker.state(*optimizer))
-        << "\", \"links\": [";
+        << "\", \"quality\": " << tracker.quality(*optimizer)
+        << ", \"links\": [";
     first_optimizer = false;
     bool first_link = true;
     for (const Link *link : optimizer->links()) {

@@ -26,6 +26,8 @@ const char *TrackingStateName(TrackingState state) {
       return "starting";
     case TrackingState::kTracking:
       return "tracking";
+    case TrackingState::kLost:
+      return "lost";
   }
   return "unknown";
 }
@@ -44,6 +46,14 @@ void TrackerOptions::Validate() const {
   if (!(motion_prediction >= 0.0f && motion_prediction <= 1.0f))
     throw Error("must be in [0, 1], got " + std::to_string(motion_prediction),
                 {}, "motion_prediction");
+  if (!(lost_quality_threshold >= 0.0f && lost_quality_threshold <= 1.0f))
+    throw Error(
+        "must be in [0, 1], got " + std::to_string(lost_quality_threshold), {},
+        "lost_quality_threshold");
+  if (n_lost_frames < 0)
+    throw Error("must be >= 0 (0: never lost), got " +
+                    std::to_string(n_lost_frames),
+                {}, "n_lost_frames");
 }
 
 Tracker::Tracker(std::string name, const TrackerComponents &components,
@@ -251,6 +261,11 @@ void Tracker::ExecuteStartingStep(int iteration) {
     for (Modality *m : optimizer->modalities()) m->StartModality(iteration, 0);
   for (ColorHistograms *h : shared) h->InitializeHistograms();
   for (Optimizer *optimizer : starting) {
+    QualityHistory &quality = quality_[optimizer];
+    if (quality.relocalizing) ++quality.n_recoveries;
+    quality.relocalizing = false;
+    quality.n_poor_frames = 0;
+    quality.quality = -1.0f;
     MotionHistory &history = motion_[optimizer];
     history = MotionHistory{};
     history.last_link2world_pose = optimizer->root_link().link2world_pose();
@@ -307,7 +322,9 @@ void Tracker::RecordMotion(const std::vector<Optimizer *> &tracking) {
 }
 
 void Tracker::ExecuteTrackingStep(int iteration) {
-  const std::vector<Optimizer *> tracking = InState(TrackingState::kTracking);
+  std::vector<Optimizer *> tracking = InState(TrackingState::kTracking);
+  for (Optimizer *optimizer : InState(TrackingState::kLost))
+    tracking.push_back(optimizer);
   if (tracking.empty()) return;
   std::vector<Modality *> modalities;
   std::vector<Renderer *> correspondence_renderers, results_renderers;
@@ -358,8 +375,84 @@ void Tracker::ExecuteTrackingStep(int iteration) {
   for (Modality *m : modalities) m->CalculateResults(iteration);
   for (ColorHistograms *h : shared) h->UpdateHistograms();
   t.results += start.ms();
+  UpdateQuality(tracking);
   RecordMotion(tracking);
   for (Modality *m : modalities) m->VisualizeResults(iteration);
+}
+
+void Tracker::UpdateQuality(const std::vector<Optimizer *> &tracking) {
+  for (Optimizer *optimizer : tracking) {
+    QualityHistory &history = quality_[optimizer];
+    // Mean over each body's modalities, then the weakest body.
+    std::vector<std::pair<std::string, float>> bodies;
+    std::vector<int> counts;
+    for (const Modality *m : optimizer->modalities()) {
+      const float q = m->quality();
+      if (q < 0.0f) continue;
+      size_t i = 0;
+      while (i < bodies.size() && bodies[i].first != m->body().name()) ++i;
+      if (i == bodies.size()) {
+        bodies.emplace_back(m->body().name(), 0.0f);
+        counts.push_back(0);
+      }
+      bodies[i].second += q;
+      ++counts[i];
+    }
+    float quality = bodies.empty() ? -1.0f : 1.0f;
+    for (size_t i = 0; i < bodies.size(); ++i) {
+      bodies[i].second /= counts[i];
+      quality = std::min(quality, bodies[i].second);
+    }
+    history.quality = quality;
+    history.bodies = std::move(bodies);
+    if (options_.n_lost_frames == 0 || quality < 0.0f) continue;
+    const bool poor = quality < options_.lost_quality_threshold;
+    history.n_poor_frames = poor ? history.n_poor_frames + 1 : 0;
+    TrackingState &state = states_[optimizer];
+    if (state == TrackingState::kTracking &&
+        history.n_poor_frames >= options_.n_lost_frames) {
+      state = TrackingState::kLost;
+      ++history.n_losses;
+    } else if (state == TrackingState::kLost && !poor) {
+      state = TrackingState::kTracking;
+    }
+  }
+}
+
+// Lost optimizers with detectors detect again, then start tracking.
+void Tracker::StartRelocalization() {
+  if (!options_.relocalize) return;
+  for (Optimizer *optimizer : InState(TrackingState::kLost)) {
+    const bool has_detector = std::any_of(
+        components_.detectors.begin(), components_.detectors.end(),
+        [&](const Detector *d) { return &d->optimizer() == optimizer; });
+    if (!has_detector) continue;
+    states_[optimizer] = TrackingState::kDetecting;
+    start_after_detection_.insert(optimizer);
+    quality_[optimizer].relocalizing = true;
+  }
+}
+
+float Tracker::quality(const Optimizer &optimizer) const {
+  const auto it = quality_.find(&optimizer);
+  return it == quality_.end() ? -1.0f : it->second.quality;
+}
+
+std::vector<std::pair<std::string, float>> Tracker::body_qualities(
+    const Optimizer &optimizer) const {
+  const auto it = quality_.find(&optimizer);
+  return it == quality_.end() ? std::vector<std::pair<std::string, float>>{}
+                              : it->second.bodies;
+}
+
+int Tracker::n_losses(const Optimizer &optimizer) const {
+  const auto it = quality_.find(&optimizer);
+  return it == quality_.end() ? 0 : it->second.n_losses;
+}
+
+int Tracker::n_recoveries(const Optimizer &optimizer) const {
+  const auto it = quality_.find(&optimizer);
+  return it == quality_.end() ? 0 : it->second.n_recoveries;
 }
 
 void Tracker::UpdatePublishers(int iteration) {
@@ -398,6 +491,7 @@ CycleReport Tracker::RunCycle(int iteration) {
   t.subscribers = start.ms();
   CalculateConsistentPoses();
   start.Restart();
+  StartRelocalization();
   ExecuteDetectingStep(iteration);
   t.detection = start.ms();
   start.Restart();

@@ -32,8 +32,21 @@ struct CalibrationBoard {
 
 /// "chessboard" or "charuco".
 CalibrationBoard::Kind ParseBoardKind(const std::string &name);
-/// True if this build has OpenCV's aruco module (ChArUco boards).
+/// True if this build has OpenCV's aruco module (ChArUco boards, markers).
 bool CharucoAvailable();
+/// OpenCV's predefined ArUco dictionaries by name (DICT_4X4_50, ...); empty
+/// without the aruco module.
+std::vector<std::string> ArucoDictionaryNames();
+
+/// Finds ArUco marker `marker_id` of `dictionary` in an image and returns
+/// its four corners (top-left, top-right, bottom-right, bottom-left of the
+/// marker as printed), refined to subpixels. False if it is not seen.
+bool DetectArucoMarker(const cv::Mat &image, const std::string &dictionary,
+                       int marker_id, std::vector<cv::Point2f> *corners);
+/// An image of the marker, `pixels` wide including its black border, with a
+/// white margin of `margin` pixels (for printing and rendering).
+cv::Mat DrawArucoMarker(const std::string &dictionary, int marker_id,
+                        int pixels, int margin);
 
 struct CalibrationView {
   std::string name;  ///< file name or frame number, for messages

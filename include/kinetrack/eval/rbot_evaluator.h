@@ -77,6 +77,10 @@ struct EvaluationOptions {
   /// Model caches: <model_directory>/<object>_{region,depth}_model.bin.
   std::filesystem::path model_directory;
   SuccessCriterion criterion;
+  /// RBOT's protocol restarts the tracker at the true pose after every
+  /// failed frame; false runs each sequence from the first frame's pose
+  /// only, as a robot would (`kinetrack eval --no-reset`).
+  bool reset_on_failure = true;
   int n_threads = 1;    ///< sequences tracked at once; 0: one per core
   int max_frames = -1;  ///< per sequence, -1: all
   /// Defaults tuned on kinetrack's synthetic dev sets (see docs/eval.md).
@@ -92,7 +96,26 @@ struct FrameResult {
   PoseError error;
   bool success = false;
   double milliseconds = 0.0;  ///< tracking step (images already loaded)
+  float quality = -1.0f;      ///< the tracker's quality of the step
+  bool flagged_lost = false;  ///< the tracker's state was `lost` after it
 };
+
+/// How well the tracker knows when it is lost, over sequences (frames that
+/// fail the criterion count as truly lost).
+struct LossDetectionSummary {
+  int n_frames = 0, n_lost_frames = 0;
+  /// Losses (runs of lost frames) and those flagged within 3 frames of
+  /// their start, or before they ended if shorter.
+  int n_losses = 0, n_losses_flagged = 0;
+  /// Frames flagged lost whose pose was fine.
+  int n_false_alarm_frames = 0;
+  /// Mean length of the lost runs that ended in a success (frames to
+  /// recover; no-reset runs only).
+  double mean_frames_to_recover = 0.0;
+  int n_recovered = 0;
+};
+LossDetectionSummary SummarizeLossDetection(
+    const std::vector<struct SequenceResult> &sequences);
 
 struct SequenceResult {
   std::string object, variant;

@@ -107,7 +107,7 @@ class DepthModality : public Modality {
   void CalculateCorrespondences(int iteration, int corr_iteration) override;
   void CalculateGradientAndHessian(int iteration, int corr_iteration,
                                    int opt_iteration) override;
-  void CalculateResults(int /*iteration*/) override {}
+  void CalculateResults(int iteration) override;
   void VisualizeCorrespondences(int save_index) override;
   void VisualizeOptimization(int save_index) override;
   void VisualizeResults(int save_index) override;
@@ -119,6 +119,12 @@ class DepthModality : public Modality {
   int n_correspondences() const override {
     return static_cast<int>(points_.size());
   }
+  /// The fraction of the last step's model points inside the image whose
+  /// correspondence lies within 1 cm of the surface at the final pose
+  /// (occluded points and points without a correspondence count against
+  /// it), scaled down when fewer than 30 points were inside the image.
+  float quality() const override { return quality_; }
+  float CalculateQuality() const;
 
   const Options &options() const { return options_; }
   const DepthModel &depth_model() const { return *depth_model_; }
@@ -160,6 +166,8 @@ class DepthModality : public Modality {
   int first_iteration_ = 0;
   std::vector<Point> points_;
   std::vector<uint8_t> point_valid_;
+  int n_points_in_image_ = 0;
+  float quality_ = -1.0f;
 };
 
 }  // namespace kinetrack

@@ -88,6 +88,11 @@ class Modality {
 
   /// Correspondences (lines, points) found by the last correspondence step.
   virtual int n_correspondences() const = 0;
+  /// How well the images support the body's pose after the last tracking
+  /// step, in [0, 1] (1: every correspondence agrees), from this modality's
+  /// own evidence (docs/tracker.md, "Tracking quality"); -1 when the
+  /// modality has none (not tracked yet, or it does not estimate one).
+  virtual float quality() const { return -1.0f; }
 
   const std::string &name() const { return name_; }
   const Body &body() const { return *body_; }

@@ -194,6 +194,13 @@ class RegionModality : public Modality {
   int n_correspondences() const override {
     return static_cast<int>(lines_.size());
   }
+  /// The mean over the last step's lines of the posterior mass of the
+  /// contour within 1.5 segments of where the final pose puts it (1: every
+  /// line peaks there; a flat distribution scores 0), scaled down when fewer
+  /// than 30 lines were found.
+  float quality() const override { return quality_; }
+  /// The same for the current lines and pose (computed, not cached).
+  float CalculateQuality() const;
 
   const Options &options() const { return options_; }
   const RegionModel &region_model() const { return *region_model_; }
@@ -272,6 +279,7 @@ class RegionModality : public Modality {
 
   std::vector<Line> lines_;
   std::vector<uint8_t> line_valid_;
+  float quality_ = -1.0f;
 };
 
 }  // namespace kinetrack

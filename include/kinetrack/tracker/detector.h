@@ -65,6 +65,54 @@ class StaticDetector : public Detector {
   Options options_;
 };
 
+/// An ArUco marker fixed on the root link's body (kinetrack extension).
+struct MarkerDetectorOptions {
+  std::string dictionary = "DICT_4X4_50";  ///< OpenCV predefined dictionary
+  int marker_id = 0;
+  float marker_size = 0.05f;  ///< side of the black square, m
+  /// Pose of the marker in the body frame: the marker frame has its origin
+  /// at the marker's centre, x to the right and y up as printed, z out of
+  /// the paper (OpenCV's convention).
+  Transform3fA marker2body_pose = Transform3fA::Identity();
+  /// Reject a detection whose corners reproject worse than this, pixels.
+  float max_reprojection_error = 2.0f;
+  bool reset_joint_poses = true;
+
+  void Validate() const;
+  template <typename Visitor>
+  void Visit(Visitor &v) {
+    v.Optional("dictionary", &dictionary);
+    v.Required("marker_id", &marker_id);
+    v.Required("marker_size", &marker_size);
+    v.Optional("marker2body_pose", &marker2body_pose);
+    v.Optional("max_reprojection_error", &max_reprojection_error);
+    v.Optional("reset_joint_poses", &reset_joint_poses);
+  }
+};
+
+/// Finds the marker in the colour camera's image and puts the root link's
+/// body where the marker says (PnP on its four corners, IPPE).
+class MarkerDetector : public Detector {
+ public:
+  using Options = MarkerDetectorOptions;
+  MarkerDetector(std::string name, Optimizer &optimizer,
+                 const ColorCamera &camera, const Options &options);
+  static std::unique_ptr<MarkerDetector> FromMetafile(
+      const std::string &name, const std::filesystem::path &path,
+      Optimizer &optimizer, const ColorCamera &camera);
+  /// False (the pose untouched) when the marker is not seen or its corners
+  /// do not fit a square of marker_size.
+  bool DetectPoses() override;
+  const Options &options() const { return options_; }
+  /// The marker's pose in the camera frame from the last detection.
+  const Transform3fA &marker2camera_pose() const { return marker2camera_; }
+
+ private:
+  const ColorCamera *camera_;
+  Options options_;
+  Transform3fA marker2camera_ = Transform3fA::Identity();
+};
+
 /// M3T's ManualDetector keys.
 struct ManualDetectorOptions {
   /// At least four points of the root link's body, in its frame (metres).

@@ -72,6 +72,18 @@ struct TrackerOptions {
   /// before each tracking step (constant-velocity model; 0 = off, as in
   /// M3T; kinetrack extension).
   float motion_prediction = 0.0f;
+  /// Loss detection (kinetrack extension): an optimizer whose tracking
+  /// quality (Tracker::quality) stays below lost_quality_threshold for
+  /// n_lost_frames frames in a row goes to state `lost`, and back to
+  /// `tracking` once it reaches the threshold again. Lost optimizers keep
+  /// being tracked (the object may come back near its last pose) unless
+  /// `relocalize` is set. n_lost_frames 0: never lost.
+  float lost_quality_threshold = 0.25f;
+  int n_lost_frames = 3;
+  /// Lost optimizers that have detectors run them every frame (state
+  /// `detecting`) until one finds the object, then start tracking again
+  /// (kinetrack extension; M3T detects only when asked).
+  bool relocalize = false;
 
   void Validate() const;
   template <typename Visitor>
@@ -85,6 +97,9 @@ struct TrackerOptions {
     v.Optional("visualization_time", &visualization_time);
     v.Optional("viewer_time", &viewer_time);
     v.Optional("motion_prediction", &motion_prediction);
+    v.Optional("lost_quality_threshold", &lost_quality_threshold);
+    v.Optional("n_lost_frames", &n_lost_frames);
+    v.Optional("relocalize", &relocalize);
   }
 };
 
@@ -98,7 +113,7 @@ struct TrackerComponents {
   std::vector<Viewer *> viewers;
 };
 
-enum class TrackingState { kIdle, kDetecting, kStarting, kTracking };
+enum class TrackingState { kIdle, kDetecting, kStarting, kTracking, kLost };
 const char *TrackingStateName(TrackingState state);
 
 /// Time spent in each phase of one cycle, milliseconds.
@@ -169,6 +184,16 @@ class Tracker {
 
   TrackingState state(const Optimizer &optimizer) const;
   TrackingState state(const std::string &optimizer_name) const;
+  /// Tracking quality of the optimizer's last tracking step in [0, 1]: the
+  /// lowest over its bodies of the mean quality of each body's modalities
+  /// (Modality::quality); -1 before any step or without evidence.
+  float quality(const Optimizer &optimizer) const;
+  /// The same per body of the optimizer (body name, quality).
+  std::vector<std::pair<std::string, float>> body_qualities(
+      const Optimizer &optimizer) const;
+  /// Times the optimizer went lost, and times relocalisation restarted it.
+  int n_losses(const Optimizer &optimizer) const;
+  int n_recoveries(const Optimizer &optimizer) const;
   const std::string &name() const { return name_; }
   const Options &options() const { return options_; }
   const TrackerComponents &components() const { return components_; }
@@ -194,6 +219,17 @@ class Tracker {
     int n_poses = 0;
   };
   std::map<const Optimizer *, MotionHistory> motion_;
+  struct QualityHistory {
+    float quality = -1.0f;
+    std::vector<std::pair<std::string, float>> bodies;
+    int n_poor_frames = 0;
+    int n_losses = 0;
+    int n_recoveries = 0;
+    bool relocalizing = false;
+  };
+  std::map<const Optimizer *, QualityHistory> quality_;
+  void UpdateQuality(const std::vector<Optimizer *> &tracking);
+  void StartRelocalization();
   void PredictMotion(const std::vector<Optimizer *> &tracking);
   void RecordMotion(const std::vector<Optimizer *> &tracking);
   std::set<const Optimizer *> start_after_detection_;

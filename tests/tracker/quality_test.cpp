@@ -1,0 +1,185 @@
+// SPDX-License-Identifier: MIT
+// Tracking quality and loss detection: a real textured object over a real
+// photo, tracked from the true pose (never flagged) and from a wrong one
+// (flagged lost within 3 frames); an object that leaves the image goes
+// lost and is found again by relocalisation.
+#include <gtest/gtest.h>
+#include <kinetrack/eval/metrics.h>
+#include <kinetrack/modality/depth_modality.h>
+#include <kinetrack/modality/region_modality.h>
+#include <kinetrack/tracker/detector.h>
+#include <kinetrack/tracker/tracker.h>
+
+#include <cstdio>
+
+#include "../support/synthetic_scene.h"
+#include "../support/test_support.h"
+
+namespace kinetrack {
+namespace {
+using testing::MakePose;
+
+Transform3fA TruthAt(int frame) {
+  const float t = 0.15f * frame;
+  return MakePose(0.4f + 0.3f * std::sin(t), -0.5f + 0.4f * std::sin(0.7f * t),
+                  0.2f * std::cos(t), 0.03f * std::sin(0.8f * t),
+                  0.02f * std::cos(0.5f * t), 0.6f + 0.03f * std::sin(t));
+}
+
+struct Rig {
+  explicit Rig(bool with_depth)
+      : scene({"kitchen_scale"}, "building.jpg"),
+        body("kitchen_scale",
+             [] {
+               Body::Options o;
+               o.geometry_path = testing::ObjectsDir() / "kitchen_scale" /
+                                 "kitchen_scale.obj";
+               return o;
+             }()),
+        region_model("region_model", body,
+                     testing::CachedModelOptions("kitchen_scale", "region")),
+        depth_model("depth_model", body,
+                    testing::CachedModelOptions("kitchen_scale", "depth")),
+        region("region", body, scene.color_camera(), region_model),
+        depth("depth", body, scene.depth_camera(), depth_model),
+        link("link", &body,
+             with_depth ? std::vector<Modality *>{&region, &depth}
+                        : std::vector<Modality *>{&region}),
+        optimizer("optimizer", link),
+        detector("detector", optimizer, [] {
+          StaticDetector::Options o;
+          o.link2world_pose = TruthAt(0);
+          return o;
+        }()) {
+    scene.set_depth_noise(DepthNoiseOptions{});
+  }
+  std::unique_ptr<Tracker> MakeTracker(bool relocalize) {
+    TrackerOptions options;
+    options.n_corr_iterations = 7;
+    options.relocalize = relocalize;
+    TrackerComponents components;
+    components.optimizers = {&optimizer};
+    components.detectors = {&detector};
+    return std::make_unique<Tracker>("tracker", components, options);
+  }
+  testing::SyntheticScene scene;
+  Body body;
+  RegionModel region_model;
+  DepthModel depth_model;
+  RegionModality region;
+  DepthModality depth;
+  Link link;
+  Optimizer optimizer;
+  StaticDetector detector;
+};
+
+// Tracks frames 1..n from `start`; returns the states and qualities.
+struct Run {
+  std::vector<TrackingState> states;
+  std::vector<float> qualities;
+  float worst_rotation = 0.0f;
+};
+Run TrackFrom(Rig &rig, Tracker &tracker, const Transform3fA &start, int n) {
+  rig.scene.Render({TruthAt(0)});
+  rig.optimizer.SetRootLinkPose(start, true);
+  tracker.StartTracking();
+  tracker.ExecuteStartingStep(0);
+  Run run;
+  for (int frame = 1; frame <= n; ++frame) {
+    rig.scene.Render({TruthAt(frame)});
+    tracker.CalculateConsistentPoses();
+    tracker.ExecuteTrackingStep(frame);
+    run.states.push_back(tracker.state(rig.optimizer));
+    run.qualities.push_back(tracker.quality(rig.optimizer));
+    run.worst_rotation =
+        std::max(run.worst_rotation,
+                 RotationDifference(rig.body.body2world_pose(), TruthAt(frame)));
+  }
+  return run;
+}
+
+void ExpectGoodTrackNotFlaggedAndWrongStartFlagged(bool with_depth) {
+  Rig rig(with_depth);
+  auto tracker = rig.MakeTracker(false);
+  const Run good = TrackFrom(rig, *tracker, TruthAt(0), 15);
+  EXPECT_LT(good.worst_rotation, 3.0f * kPi / 180.0f);
+  const float threshold = tracker->options().lost_quality_threshold;
+  float lowest_good = 1.0f;
+  for (size_t n = 0; n < good.states.size(); ++n) {
+    EXPECT_EQ(good.states[n], TrackingState::kTracking) << "frame " << n + 1;
+    lowest_good = std::min(lowest_good, good.qualities[n]);
+  }
+  // Started 40 degrees and 6 cm off: the tracker cannot converge.
+  const Run wrong =
+      TrackFrom(rig, *tracker, testing::Perturb(TruthAt(0), 0.7f, 0.06f, 7), 6);
+  float highest_wrong = 0.0f;
+  for (float q : wrong.qualities) highest_wrong = std::max(highest_wrong, q);
+  std::printf("%s: quality on the good track >= %.2f; from a wrong start <= "
+              "%.2f (threshold %.2f), lost at frame %d\n",
+              with_depth ? "region + depth" : "region",
+              lowest_good, highest_wrong, threshold,
+              static_cast<int>(std::find(wrong.states.begin(),
+                                         wrong.states.end(),
+                                         TrackingState::kLost) -
+                               wrong.states.begin()) +
+                  1);
+  EXPECT_GE(lowest_good, threshold + 0.1f);
+  ASSERT_GE(wrong.states.size(), 3u);
+  EXPECT_EQ(wrong.states[2], TrackingState::kLost);  // within 3 frames
+  EXPECT_EQ(tracker->n_losses(rig.optimizer), 1);
+}
+
+TEST(TrackingQuality, RegionFlagsAWrongStartAndNotAGoodTrack) {
+  ExpectGoodTrackNotFlaggedAndWrongStartFlagged(false);
+}
+
+TEST(TrackingQuality, RegionAndDepthFlagAWrongStartAndNotAGoodTrack) {
+  ExpectGoodTrackNotFlaggedAndWrongStartFlagged(true);
+}
+
+// The object slides out of the image, stays out, and comes back to where
+// the detector's home pose is: the tracker goes lost, relocalises (the
+// static detector, M3T's, gives the home pose each frame while lost) and
+// tracks again.
+TEST(TrackingQuality, ObjectLeavesTheImageGoesLostAndIsFoundAgain) {
+  Rig rig(true);
+  auto tracker = rig.MakeTracker(true);
+  auto truth = [](int frame) {
+    // 0-5 at home, 6-11 out to the right, 12-17 out of the image, 18-23 back.
+    Transform3fA pose = TruthAt(0);
+    const float out = 0.45f;  // m to the right: far outside the image
+    float x = 0.0f;
+    if (frame > 5 && frame <= 11) x = out * (frame - 5) / 6.0f;
+    if (frame > 11 && frame <= 17) x = out;
+    if (frame > 17 && frame <= 23) x = out * (23 - frame) / 6.0f;
+    pose.translation().x() += x;
+    return pose;
+  };
+  rig.scene.Render({truth(0)});
+  rig.optimizer.SetRootLinkPose(truth(0), true);
+  tracker->StartTracking();
+  bool was_lost = false;
+  std::string states;
+  for (int frame = 0; frame <= 30; ++frame) {
+    rig.scene.Render({truth(frame)});
+    tracker->RunCycle(frame);
+    const TrackingState state = tracker->state(rig.optimizer);
+    was_lost |= state == TrackingState::kLost ||
+                state == TrackingState::kDetecting;
+    states += TrackingStateName(state)[0];
+  }
+  std::printf("states per frame (t tracking, l lost, d detecting, s "
+              "starting): %s; %d losses, %d recoveries\n",
+              states.c_str(), tracker->n_losses(rig.optimizer),
+              tracker->n_recoveries(rig.optimizer));
+  EXPECT_TRUE(was_lost);
+  EXPECT_GE(tracker->n_recoveries(rig.optimizer), 1);
+  EXPECT_EQ(tracker->state(rig.optimizer), TrackingState::kTracking);
+  const PoseError error =
+      ComputePoseError(rig.body.body2world_pose(), truth(30));
+  EXPECT_LT(error.rotation, 3.0f * kPi / 180.0f);
+  EXPECT_LT(error.translation, 0.01f);
+}
+
+}  // namespace
+}  // namespace kinetrack
