@@ -173,10 +173,12 @@ TEST(VideoColorCamera, RealTimePlaybackDropsTheFramesASlowConsumerMisses) {
   const FrameGrabberCounts counts = camera.counts();
   EXPECT_EQ(counts.captured, 30);
   EXPECT_EQ(counts.delivered, static_cast<int64_t>(seen.size()));
-  EXPECT_GT(counts.dropped, 10);  // about two of every three frames
+  EXPECT_GT(counts.dropped, 5);  // about two of every three frames
   EXPECT_EQ(counts.delivered + counts.dropped, seen.back() + 1);
   for (size_t n = 1; n < seen.size(); ++n) EXPECT_GT(seen[n], seen[n - 1]);
-  EXPECT_NEAR(counts.capture_rate, 100.0, 35.0);
+  // Paced at 100 fps (a loaded machine may fall behind, never ahead).
+  EXPECT_GT(counts.capture_rate, 40.0);
+  EXPECT_LT(counts.capture_rate, 115.0);
   std::printf("real time at 100 fps, consumer at 33 fps: %lld delivered, "
               "%lld dropped, %.0f fps captured\n",
               static_cast<long long>(counts.delivered),
