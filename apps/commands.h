@@ -90,7 +90,7 @@ struct EvalArguments {
   float motion_prediction = -1.0f;
   /// M3T-format metafiles with modality parameters (empty: the defaults).
   std::filesystem::path region_options, depth_options, texture_options,
-      optimizer_options;
+      optimizer_options, tracker_options;
   std::filesystem::path models;
   std::filesystem::path output;
 };

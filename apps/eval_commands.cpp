@@ -79,6 +79,9 @@ EvaluationOptions MakeEvaluationOptions(const EvalArguments &arguments,
   if (!arguments.texture_options.empty())
     options.texture = ReadOptionsFromMetafile(arguments.texture_options, {},
                                               options.texture);
+  if (!arguments.tracker_options.empty())
+    options.tracker = ReadOptionsFromMetafile(arguments.tracker_options, {},
+                                              options.tracker);
   if (!arguments.optimizer_options.empty())
     options.optimizer = ReadOptionsFromMetafile(arguments.optimizer_options,
                                                 {}, options.optimizer);

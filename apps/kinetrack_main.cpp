@@ -208,6 +208,10 @@ int main(int argc, char **argv) {
                    "Optimizer metafile (M3T keys, e.g. "
                    "tikhonov_parameter_rotation): its keys override the "
                    "preset's");
+  eval->add_option("--tracker-options", eval_arguments.tracker_options,
+                   "Tracker metafile (M3T keys and kinetrack's, e.g. "
+                   "motion_prediction, retry_quality_ratio): its keys "
+                   "override the preset's");
   eval->add_flag("--no-region-checking", eval_arguments.no_region_checking,
                  "do not validate region lines against a rendered region "
                  "silhouette (on by default)");

@@ -78,7 +78,7 @@ struct TrackerOptions {
   /// `tracking` once it reaches the threshold again. Lost optimizers keep
   /// being tracked (the object may come back near its last pose) unless
   /// `relocalize` is set. n_lost_frames 0: never lost.
-  float lost_quality_threshold = 0.25f;
+  float lost_quality_threshold = 0.2f;
   int n_lost_frames = 3;
   /// Lost optimizers that have detectors run them every frame (state
   /// `detecting`) until one finds the object, then start tracking again
