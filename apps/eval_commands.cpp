@@ -128,6 +128,18 @@ void PrintEvaluation(const EvaluationResult &result) {
 }
 
 int RunEval(const EvalArguments &arguments) {
+  // The output folder is checked before the evaluation, not after it.
+  if (!arguments.output.empty()) {
+    std::error_code error;
+    if (fs::exists(arguments.output, error) &&
+        !fs::is_directory(arguments.output, error))
+      throw Error("--out must be a folder; this is an existing file",
+                  arguments.output);
+    fs::create_directories(arguments.output, error);
+    if (error)
+      throw Error("--out: cannot create the folder: " + error.message(),
+                  arguments.output);
+  }
   const RbotDataset dataset(arguments.dataset);
   std::vector<std::string> objects = arguments.objects;
   if (objects.empty()) objects = dataset.info().objects;

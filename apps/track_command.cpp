@@ -14,9 +14,38 @@
 #include "commands.h"
 
 namespace kinetrack::cli {
+namespace fs = std::filesystem;
+
+namespace {
+// --poses must not replace an input: the configuration itself or a file of
+// the kinds configurations read (metafiles, models, meshes, images).
+void CheckPosesPath(const TrackArguments &arguments) {
+  const fs::path &poses = arguments.poses;
+  if (poses.empty() || poses == "-") return;
+  std::error_code error;
+  if (fs::exists(poses, error) && fs::equivalent(poses, arguments.config, error))
+    throw Error("--poses names the configuration file; it would be overwritten",
+                poses);
+  if (fs::is_directory(poses, error))
+    throw Error("--poses names a directory; give a file such as poses.jsonl",
+                poses);
+  std::string extension = poses.extension().string();
+  for (char &c : extension) c = static_cast<char>(std::tolower(c));
+  for (const char *input :
+       {".yaml", ".yml", ".bin", ".obj", ".mtl", ".png", ".jpg", ".ply"})
+    if (extension == input && fs::exists(poses, error))
+      throw Error(std::string("--poses would overwrite an existing ") + input +
+                      " file, the kind a configuration reads; poses are JSON "
+                      "lines (e.g. poses.jsonl)",
+                  poses);
+}
+}  // namespace
 
 int RunTrack(const TrackArguments &arguments) {
   InstallInterruptHandler();
+  CheckPosesPath(arguments);
+  // With the poses on standard output, status lines go to standard error.
+  std::FILE *status = arguments.poses == "-" ? stderr : stdout;
   std::map<std::string, ProgressBar> bars;
   GeneratorOptions options;
   options.headless = arguments.headless;
@@ -108,14 +137,15 @@ int RunTrack(const TrackArguments &arguments) {
           std::chrono::milliseconds(tracker_options.cycle_duration));
   }
   if (live) std::fprintf(stderr, "\n");
-  std::printf("tracked %d frames, %.2f ms per cycle on average%s\n", n_cycles,
+  if (publisher) publisher->Close();
+  std::fprintf(status, "tracked %d frames, %.2f ms per cycle on average%s\n", n_cycles,
               n_cycles ? total_ms / n_cycles : 0.0,
               InterruptRequested() ? " (interrupted)" : "");
   for (const auto &camera : configured->cameras())
     if (const auto *video = dynamic_cast<const VideoColorCamera *>(camera.get());
         video && video->options().live()) {
       const FrameGrabberCounts counts = video->counts();
-      std::printf("camera %s: %lld frames captured at %.1f fps, %lld tracked, "
+      std::fprintf(status, "camera %s: %lld frames captured at %.1f fps, %lld tracked, "
                   "%lld dropped (the tracker was busy)\n",
                   camera->name().c_str(),
                   static_cast<long long>(counts.captured), counts.capture_rate,
@@ -123,9 +153,9 @@ int RunTrack(const TrackArguments &arguments) {
                   static_cast<long long>(counts.dropped));
     }
   if (!arguments.poses.empty())
-    std::printf("poses: %s\n", arguments.poses.string().c_str());
+    std::fprintf(status, "poses: %s\n", arguments.poses.string().c_str());
   if (!arguments.save_overlays.empty())
-    std::printf("overlays: %s (%d images)\n",
+    std::fprintf(status, "overlays: %s (%d images)\n",
                 arguments.save_overlays.string().c_str(),
                 n_cycles * static_cast<int>(overlays.size()));
   return 0;

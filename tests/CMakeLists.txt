@@ -125,6 +125,12 @@ if(KINETRACK_BUILD_APPS)
   set_tests_properties(cli.calibrate PROPERTIES
     FIXTURES_REQUIRED calibration_views
     PASS_REGULAR_EXPRESSION "board found in 12 of 12 views.*RMS reprojection error 0\\.0.*f_u 600\\.")
+  add_test(NAME cli.poses_output_is_checked
+           COMMAND ${CMAKE_COMMAND} -DKINETRACK=$<TARGET_FILE:kinetrack>
+             -DCONFIG=${CMAKE_CURRENT_BINARY_DIR}/test_tmp/examples/examples/configs/single_body_region/tracker.yaml
+             -P ${CMAKE_CURRENT_SOURCE_DIR}/cli/poses_output.cmake)
+  set_tests_properties(cli.poses_output_is_checked PROPERTIES
+    FIXTURES_REQUIRED example_sequence TIMEOUT 120)
   add_test(NAME cli.record_and_replay
            COMMAND ${CMAKE_COMMAND} -DKINETRACK=$<TARGET_FILE:kinetrack>
              -DCONFIG=${CMAKE_CURRENT_BINARY_DIR}/test_tmp/examples/examples/configs/single_body_region/tracker.yaml

@@ -677,7 +677,14 @@ void ConfigGenerator::ConfigureClass(
     } catch (const Error &error) {
       if (!error.file().empty() && error.file() != reader_.path())
         throw;  // names its metafile
-      Fail(entry.label, error.key(), error.reason());
+      // Objects name themselves ("tracker 't': ..."); the label does that.
+      std::string reason = error.reason();
+      const std::string own = entry.name.empty() ? "" : "'" + entry.name + "': ";
+      const size_t at = own.empty() ? std::string::npos : reason.find(own);
+      if (at != std::string::npos && at < 40 &&
+          reason.find(' ') == reason.rfind(' ', at))
+        reason.erase(0, at + own.size());
+      Fail(entry.label, error.key(), reason);
     }
   }
 }

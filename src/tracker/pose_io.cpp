@@ -14,7 +14,7 @@ namespace kinetrack {
 
 JsonPosePublisher::JsonPosePublisher(std::string name,
                                      const std::filesystem::path &path)
-    : Publisher(std::move(name)) {
+    : Publisher(std::move(name)), path_(path) {
   if (path == "-") {
     file_ = stdout;
     return;
@@ -31,6 +31,18 @@ JsonPosePublisher::JsonPosePublisher(std::string name,
 
 JsonPosePublisher::~JsonPosePublisher() {
   if (owns_file_ && file_) std::fclose(file_);
+}
+
+void JsonPosePublisher::Close() {
+  if (!file_) return;
+  const bool flushed = std::fflush(file_) == 0 && !std::ferror(file_);
+  const int saved = errno;
+  const bool closed = !owns_file_ || std::fclose(file_) == 0;
+  file_ = nullptr;
+  if (!flushed || !closed)
+    throw Error(std::string("could not write the poses: ") +
+                    std::strerror(flushed ? errno : saved),
+                path_ == "-" ? "standard output" : path_);
 }
 
 void JsonPosePublisher::UpdatePublisher(int iteration, const Tracker &tracker) {
@@ -58,8 +70,12 @@ void JsonPosePublisher::UpdatePublisher(int iteration, const Tracker &tracker) {
   }
   out << "]}\n";
   const std::string line = out.str();
-  std::fwrite(line.data(), 1, line.size(), file_);
-  std::fflush(file_);
+  if (!file_) throw Error("the pose file is closed", path_);
+  if (std::fwrite(line.data(), 1, line.size(), file_) != line.size() ||
+      std::fflush(file_) != 0)
+    throw Error(std::string("could not write the poses: ") +
+                    std::strerror(errno),
+                path_ == "-" ? "standard output" : path_);
   ++n_records_;
 }
 

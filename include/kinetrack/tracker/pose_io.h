@@ -20,10 +20,15 @@ class JsonPosePublisher : public Publisher {
  public:
   JsonPosePublisher(std::string name, const std::filesystem::path &path);
   ~JsonPosePublisher() override;
+  /// Throws Error when a line cannot be written (a full disk, a closed
+  /// pipe): poses are never lost silently.
   void UpdatePublisher(int iteration, const Tracker &tracker) override;
   int n_records() const { return n_records_; }
+  /// Flushes and closes the file; throws Error if that fails.
+  void Close();
 
  private:
+  std::filesystem::path path_;
   std::FILE *file_ = nullptr;
   bool owns_file_ = false;
   int n_records_ = 0;
