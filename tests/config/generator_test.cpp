@@ -325,6 +325,32 @@ TEST_F(Configurations, VideoColorCameraTracksLikeTheLoader) {
   EXPECT_LT(mjpg_error, 0.005f);  // the bound the loader run is held to
 }
 
+// An object's own error names it once, after the entry's label (it used to
+// read "Tracker 'tracker': tracker 'tracker': ...").
+TEST_F(Configurations, ObjectErrorsNameTheEntryOnce) {
+  const fs::path dir = testing::CreateTestDir();
+  WriteM3TConfig(dir);
+  std::string text = ReadFileToStringForTest(dir / "config.yaml");
+  text.replace(text.find("Optimizer:\n"), 11,
+               "Optimizer:\n  - name: optimizer2\n    root_link: "
+               "kitchen_scale_link\n");
+  text.replace(text.find("    optimizers: [optimizer]\n"), 28,
+               "    optimizers: [optimizer2]\n");
+  WriteTextFile(dir / "config.yaml", text);
+  try {
+    GenerateConfiguredTracker(dir / "config.yaml", HeadlessOptions());
+    FAIL() << "a detector of an optimizer the tracker does not run was accepted";
+  } catch (const Error &error) {
+    const std::string message = error.what();
+    EXPECT_NE(message.find("Tracker 'tracker': detector 'detector' sets "
+                           "optimizer 'optimizer'"),
+              std::string::npos)
+        << message;
+    EXPECT_EQ(message.find("tracker 'tracker': "), std::string::npos)
+        << message;
+  }
+}
+
 // Lens distortion: the recorded frames distorted with known coefficients
 // (barrel, k1 -0.25), read by a loader camera that knows them: the camera
 // undistorts, and tracking is as accurate as on the pinhole frames.
