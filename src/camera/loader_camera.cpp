@@ -108,10 +108,26 @@ std::unique_ptr<LoaderColorCamera> LoaderColorCamera::FromMetafile(
   return internal::CameraFromMetafile<LoaderColorCamera>(name, path);
 }
 
+namespace {
+// The end of a recording, or a gap in it (an error: tracking would stop
+// early without a word).
+bool NextImageExists(const LoaderCameraOptions &options, int index,
+                     const std::string &name) {
+  std::error_code error;
+  if (fs::exists(options.ImagePath(index), error)) return true;
+  if (fs::exists(options.ImagePath(index + 1), error))
+    throw Error("camera '" + name + "': image " + std::to_string(index) +
+                    " is missing in the middle of the recording (image " +
+                    std::to_string(index + 1) + " exists)",
+                options.ImagePath(index));
+  return false;
+}
+}  // namespace
+
 bool LoaderColorCamera::UpdateImage(bool /*synchronized*/) {
   const fs::path path = options_.ImagePath(next_load_index_);
-  std::error_code error;
-  if (!fs::exists(path, error)) return false;  // end of the recorded sequence
+  if (!NextImageExists(options_, next_load_index_, name()))
+    return false;  // end of the recorded sequence
   SetImage(LoadImage(undistorter_, ReadImage(path), options_.intrinsics),
            path);
   ++next_load_index_;
@@ -154,8 +170,7 @@ std::unique_ptr<LoaderDepthCamera> LoaderDepthCamera::FromMetafile(
 
 bool LoaderDepthCamera::UpdateImage(bool /*synchronized*/) {
   const fs::path path = options_.ImagePath(next_load_index_);
-  std::error_code error;
-  if (!fs::exists(path, error)) return false;
+  if (!NextImageExists(options_, next_load_index_, name())) return false;
   SetImage(LoadImage(undistorter_, ReadImage(path), options_.intrinsics),
            path);
   ++next_load_index_;

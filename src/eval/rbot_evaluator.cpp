@@ -573,6 +573,30 @@ EvaluationResult EvaluateRbot(const RbotDataset &dataset,
   for (const std::string &object : objects)
     if (!fs::exists(dataset.MeshPath(object)))
       throw Error("object mesh not found", dataset.MeshPath(object));
+  // Every sequence is checked before any model is generated or frame
+  // tracked, so that a missing variant fails at once, not at the end.
+  for (const std::string &object : objects) {
+    const size_t n_poses = dataset.ReadFirstPoses(object).size();
+    for (const std::string &variant : variants) {
+      const int n = dataset.CountFrames(object, variant);
+      if (n < 2)
+        throw Error("sequence " + object + "/" + variant +
+                        " has no frames to track (variant missing?)",
+                    dataset.FramePath(object, variant, n));
+      if (static_cast<int>(n_poses) == n && n < dataset.info().n_frames &&
+          fs::exists(dataset.FramePath(object, variant, n)))
+        throw Error("the ground truth holds " + std::to_string(n_poses) +
+                        " poses, fewer than the frames of " + object + "/" +
+                        variant,
+                    fs::exists(dataset.root() / object / "poses_first.txt")
+                        ? dataset.root() / object / "poses_first.txt"
+                        : dataset.root() / "poses_first.txt");
+      if (fs::exists(dataset.FramePath(object, variant, n + 1)))
+        throw Error("frame " + std::to_string(n) + " of " + object + "/" +
+                        variant + " is missing in the middle of the sequence",
+                    dataset.FramePath(object, variant, n));
+    }
+  }
   // Models first (generation uses all cores), then sequences in parallel.
   PrepareEvaluationModels(dataset, objects, variants, options);
   struct Task {

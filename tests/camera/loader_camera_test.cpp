@@ -55,6 +55,24 @@ TEST(LoaderColorCamera, ReadsM3TMetafileAndReportsEndOfSequence) {
   EXPECT_EQ(camera->n_images(), 2);
 }
 
+// A gap in a recording is an error naming the missing image, not a silent
+// end of the sequence.
+TEST(LoaderColorCamera, AGapInTheRecordingIsAnError) {
+  const fs::path dir = testing::CreateTestDir();
+  WriteColorFrames(dir, 4);
+  fs::remove(dir / "frames" / "a_regular0002.png");
+  LoaderColorCamera::Options options;
+  options.load_directory = dir / "frames";
+  options.intrinsics = {40.0f, 40.5f, 15.5f, 11.5f, kWidth, kHeight};
+  options.image_name_pre = "a_regular";
+  options.n_leading_zeros = 4;
+  LoaderColorCamera camera("color_camera", options);
+  EXPECT_TRUE(camera.UpdateImage(true));  // image 1
+  EXPECT_TRUE(ThrowsErrorContaining([&] { camera.UpdateImage(true); },
+                                    {"a_regular0002.png", "image 2 is missing",
+                                     "image 3 exists"}));
+}
+
 TEST(LoaderColorCamera, ConvertsBgraAndRejectsWrongSizeOrChannels) {
   const fs::path dir = testing::CreateTestDir();
   LoaderColorCamera::Options options;

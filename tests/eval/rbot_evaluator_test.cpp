@@ -141,6 +141,46 @@ TEST_F(RbotEvaluation, DepthOnlyNeedsDepthImages) {
   EXPECT_THROW(ParseEvaluatedModalities("regoin"), Error);
 }
 
+// Sequences are checked before any model or frame: a missing variant, a
+// frame missing in the middle and a ground truth shorter than the frames are
+// each one error at once (they used to fail at the end, or cut the sequence
+// short without a word).
+TEST_F(RbotEvaluation, BrokenSequencesAreErrorsBeforeAnyWork) {
+  const fs::path root = testing::CreateTestDir();
+  SynthOptions options;
+  options.objects_directory = testing::ObjectsDir();
+  options.objects = {"kitchen_scale"};
+  options.variants = {"a_regular"};
+  options.n_frames = 5;
+  options.supersampling = 1;
+  options.depth = false;
+  GenerateRbotStyleDataset(options, root);
+  EvaluationOptions evaluation = Options(EvaluatedModalities::kRegion);
+  evaluation.model_directory = root / "models";
+  auto expect_error = [&](const std::vector<std::string> &variants,
+                          const std::string &fragment) {
+    EXPECT_TRUE(testing::ThrowsErrorContaining(
+        [&] {
+          EvaluateRbot(RbotDataset(root), {"kitchen_scale"}, variants,
+                       evaluation);
+        },
+        {fragment}));
+    EXPECT_FALSE(fs::exists(root / "models")) << "work started: " << fragment;
+  };
+  expect_error({"a_regular", "b_dynamiclight"}, "no frames to track");
+  const RbotDataset dataset(root);
+  const fs::path frame2 = dataset.FramePath("kitchen_scale", "a_regular", 2);
+  fs::rename(frame2, root / "frame2.png");
+  expect_error({"a_regular"}, "frame 2 of kitchen_scale/a_regular is missing");
+  fs::rename(root / "frame2.png", frame2);
+  // Ground truth of 3 poses for 5 frames.
+  const fs::path poses = root / "kitchen_scale" / "poses_first.txt";
+  std::vector<Transform3fA> truth = ReadRbotPoses(poses);
+  truth.resize(3);
+  WriteRbotPoses(poses, truth);
+  expect_error({"a_regular"}, "ground truth holds 3 poses");
+}
+
 }  // namespace
 }  // namespace kinetrack
 
