@@ -589,6 +589,25 @@ void GenerateRbotStyleDataset(const SynthOptions &options_in,
             " found (install opencv-doc or python3-skimage, or pass "
             "backgrounds)",
         "/usr/share/doc/opencv-doc/examples/data");
+  // Only into a new or empty folder, or one kinetrack synth wrote (its
+  // dataset.yaml, also after an interrupted run): never over a user's files.
+  {
+    std::error_code error;
+    if (fs::exists(root, error) && !fs::is_directory(root, error))
+      throw Error("exists and is not a folder", root);
+    if (fs::is_directory(root, error) && !fs::is_empty(root, error)) {
+      const fs::path info = root / "dataset.yaml";
+      const std::string text =
+          fs::is_regular_file(info, error) ? ReadFileToString(info) : "";
+      if (text.find("n_frames:") == std::string::npos ||
+          text.find("occluder_path:") == std::string::npos)
+        throw Error(
+            "the folder holds files that kinetrack synth did not write (no "
+            "dataset.yaml of a synthetic dataset); choose a new or empty "
+            "folder",
+            root);
+    }
+  }
   fs::create_directories(root);
 
   // Meshes (millimetres, as RBOT) and trajectories, per object.
@@ -660,6 +679,16 @@ void GenerateRbotStyleDataset(const SynthOptions &options_in,
       const int i = task_object[t];
       RenderSequence(options, root, tasks[t], first[i], second[i],
                      options.backgrounds);
+      // Frames of an earlier, longer run of this sequence would be read as
+      // part of it: remove them.
+      for (const char *folder : {"frames", "depth"})
+        for (int index = options.n_frames;; ++index) {
+          char name[64];
+          std::snprintf(name, sizeof(name), "%s%04d.png",
+                        tasks[t].variant.c_str(), index);
+          std::error_code error;
+          if (!fs::remove(root / tasks[t].object / folder / name, error)) break;
+        }
       WriteFileAtomically(
           root / tasks[t].object / "frames" / (tasks[t].variant + ".stamp"),
           Stamp(options, tasks[t]));

@@ -242,6 +242,32 @@ TEST_F(Synth, IsDeterministicAndKeepsFinishedSequences) {
   EXPECT_NE(ReadFileToString(a / frame), ReadFileToString(b / frame));
 }
 
+// Never over a user's files; a shorter rerun leaves no stale frames of the
+// longer one behind.
+TEST_F(Synth, NeverOverwritesAUsersFolderAndRemovesStaleFrames) {
+  const fs::path user = testing::CreateTestDir();
+  testing::WriteTextFile(user / "dataset.yaml", "%YAML:1.2\nmine: 1\n");
+  SynthOptions options = SmallOptions();
+  options.variants = {"a_regular"};
+  options.depth = false;
+  EXPECT_TRUE(testing::ThrowsErrorContaining(
+      [&] { GenerateRbotStyleDataset(options, user); },
+      {"did not write", "new or empty folder"}));
+  EXPECT_EQ(testing::ReadFileToStringForTest(user / "dataset.yaml"),
+            "%YAML:1.2\nmine: 1\n");
+  const fs::path root = testing::CreateTestDir() / "set";
+  options.n_frames = 5;
+  GenerateRbotStyleDataset(options, root);
+  const fs::path frame4 = root / "kitchen_scale" / "frames" / "a_regular0004.png";
+  ASSERT_TRUE(fs::exists(frame4));
+  options.n_frames = 3;  // the same folder again, shorter
+  GenerateRbotStyleDataset(options, root);
+  EXPECT_TRUE(fs::exists(root / "kitchen_scale" / "frames" / "a_regular0002.png"));
+  EXPECT_FALSE(fs::exists(root / "kitchen_scale" / "frames" / "a_regular0003.png"));
+  EXPECT_FALSE(fs::exists(frame4));
+  EXPECT_EQ(RbotDataset(root).CountFrames("kitchen_scale", "a_regular"), 3);
+}
+
 TEST_F(Synth, RejectsUnknownVariantsAndMissingObjects) {
   SynthOptions options = SmallOptions();
   options.variants = {"e_blurry"};
