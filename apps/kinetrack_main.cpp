@@ -68,7 +68,10 @@ int main(int argc, char **argv) {
                    "configuration file (.yaml, M3T format)")
       ->required();
   track->add_flag("--headless", track_arguments.headless, "never open windows");
-  track->add_option("--frames", track_arguments.frames, "stop after N frames");
+  // --frames N is the same everywhere: N >= 1 frames; left out: all.
+  const CLI::Range at_least_one(1, 1 << 30, "N >= 1 (leave --frames out for all)");
+  track->add_option("--frames", track_arguments.frames, "stop after N frames")
+      ->check(at_least_one);
   track->add_option("--poses", track_arguments.poses,
                     "write poses as JSON lines to this file ('-': stdout)");
   track->add_option(
@@ -95,7 +98,8 @@ int main(int argc, char **argv) {
       ->required();
   record->add_option("--frames", record_arguments.frames,
                      "stop after N frames (default: until a camera ends or "
-                     "Ctrl-C)");
+                     "Ctrl-C)")
+      ->check(at_least_one);
 
   cli::CalibrateArguments calibrate_arguments;
   CLI::App *calibrate = app.add_subcommand(
@@ -152,7 +156,8 @@ int main(int argc, char **argv) {
       ->delimiter(',');
   synth->add_option("--occluder", synth_arguments.occluder,
                     "object that occludes in d_occlusion");
-  synth->add_option("--frames", synth_arguments.frames, "frames per sequence");
+  synth->add_option("--frames", synth_arguments.frames, "frames per sequence")
+      ->check(at_least_one);
   synth->add_option("--seed", synth_arguments.seed, "random seed");
   synth->add_option("--speed", synth_arguments.speed,
                     "motion speed factor (1: mean 2.3 deg and 6 mm per frame)");
@@ -227,7 +232,8 @@ int main(int argc, char **argv) {
   eval->add_option("--threads", eval_arguments.threads,
                    "sequences tracked at once (0: one per core)");
   eval->add_option("--frames", eval_arguments.frames,
-                   "at most N frames per sequence");
+                   "at most N frames per sequence")
+      ->check(at_least_one);
   eval->add_option("--n-corr-iterations", eval_arguments.n_corr_iterations,
                    "override the tracker's correspondence iterations");
   eval->add_option("--n-update-iterations", eval_arguments.n_update_iterations,
@@ -248,7 +254,8 @@ int main(int argc, char **argv) {
   demo->add_option("--objects", demo_arguments.objects_directory,
                    "directory of extracted real meshes");
   demo->add_option("--object", demo_arguments.object, "object to track");
-  demo->add_option("--frames", demo_arguments.frames, "frames to track");
+  demo->add_option("--frames", demo_arguments.frames, "frames to track")
+      ->check(at_least_one);
   demo->add_option("--out", demo_arguments.output,
                    "folder for the sequence, config, overlays and video");
 

@@ -86,6 +86,10 @@ add_test(NAME install.consumer_project
 set_tests_properties(install.consumer_project PROPERTIES TIMEOUT 600 LABELS install)
 
 if(KINETRACK_BUILD_APPS)
+  add_test(NAME cli.frames_zero_is_an_error
+           COMMAND kinetrack track nothing.yaml --frames 0)
+  set_tests_properties(cli.frames_zero_is_an_error PROPERTIES
+    PASS_REGULAR_EXPRESSION "--frames: Value 0 not in range 1")
   add_test(NAME cli.help COMMAND kinetrack --help)
   set_tests_properties(cli.help PROPERTIES PASS_REGULAR_EXPRESSION "demo")
   add_test(NAME cli.bad_config_is_one_clear_line
