@@ -35,6 +35,15 @@ Camera::Camera(std::string name, Kind kind, const Intrinsics &intrinsics,
       kind_(kind),
       save_options_(save_options) {
   intrinsics_.Validate();
+  // A principal point outside the image is a typo (pixels swapped with
+  // millimetres, width with height), not a camera.
+  const Intrinsics &k = intrinsics_;
+  if (k.pp_x < 0.0f || k.pp_x > k.width || k.pp_y < 0.0f || k.pp_y > k.height)
+    throw Error("camera '" + name_ + "': the principal point (" +
+                    std::to_string(k.pp_x) + ", " + std::to_string(k.pp_y) +
+                    ") lies outside its " + std::to_string(k.width) + "x" +
+                    std::to_string(k.height) + " image",
+                {}, "intrinsics");
   save_options_.Validate();
   set_camera2world_pose(camera2world_pose);
 }

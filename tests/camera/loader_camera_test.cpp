@@ -73,6 +73,22 @@ TEST(LoaderColorCamera, AGapInTheRecordingIsAnError) {
                                      "image 3 exists"}));
 }
 
+TEST(LoaderColorCamera, APrincipalPointOutsideTheImageIsAnError) {
+  const fs::path dir = testing::CreateTestDir();
+  WriteColorFrames(dir, 1);
+  WriteTextFile(dir / "color_camera.yaml",
+                "%YAML:1.2\nload_directory: frames\nimage_name_pre: "
+                "a_regular\nn_leading_zeros: 4\nintrinsics: {f_u: 40, f_v: "
+                "40, pp_x: 155, pp_y: 11.5, width: 32, height: 24}\n");
+  EXPECT_TRUE(ThrowsErrorContaining(
+      [&] {
+        LoaderColorCamera::FromMetafile("color_camera",
+                                        dir / "color_camera.yaml");
+      },
+      {"color_camera.yaml", "intrinsics", "principal point (155",
+       "outside its 32x24 image"}));
+}
+
 TEST(LoaderColorCamera, ConvertsBgraAndRejectsWrongSizeOrChannels) {
   const fs::path dir = testing::CreateTestDir();
   LoaderColorCamera::Options options;
