@@ -8,7 +8,7 @@ set(KINETRACK_TEST_OBJECTS_DIR "${KINETRACK_TEST_DATA_DIR}/objects")
 add_library(kinetrack_test_support STATIC support/test_support.cpp support/synthetic_scene.cpp
             support/cao_mesh.cpp)
 target_link_libraries(kinetrack_test_support PUBLIC kinetrack::render kinetrack::eval GTest::gtest
-                      PRIVATE opencv_imgcodecs)
+                      PRIVATE opencv_imgcodecs opencv_imgproc opencv_calib3d)
 target_include_directories(kinetrack_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(kinetrack_test_support PRIVATE
   KINETRACK_TEST_OBJECTS_DIR="${KINETRACK_TEST_OBJECTS_DIR}")

@@ -64,6 +64,14 @@ void WritePattern(const fs::path &dir, int n) {
   }
 }
 
+// A camera over `video` with the test intrinsics.
+VideoColorCamera::Options VideoOptions(const fs::path &video) {
+  VideoColorCamera::Options options;
+  options.video_path = video;
+  options.calibration.intrinsics = TestIntrinsics();
+  return options;
+}
+
 double MaxDifference(const cv::Mat &a, const cv::Mat &b) {
   double max = 0.0;
   cv::Mat diff;
@@ -100,9 +108,7 @@ TEST(VideoColorCamera, LosslessVideoAndImagePatternDeliverTheFramesExactly) {
 TEST(VideoColorCamera, LossyVideoStaysCloseAndLoopStartsOver) {
   const fs::path dir = testing::CreateTestDir();
   WriteVideo(dir / "frames.avi", "MJPG", 3);
-  VideoColorCamera::Options options;
-  options.video_path = dir / "frames.avi";
-  options.calibration.intrinsics = TestIntrinsics();
+  VideoColorCamera::Options options = VideoOptions(dir / "frames.avi");
   options.loop = true;
   VideoColorCamera camera("color_camera", options);
   for (int i = 1; i < 7; ++i) ASSERT_TRUE(camera.UpdateImage(true)) << i;
@@ -157,9 +163,7 @@ TEST(VideoColorCamera, MetafileErrorsNameTheKey) {
 TEST(VideoColorCamera, RealTimePlaybackDropsTheFramesASlowConsumerMisses) {
   const fs::path dir = testing::CreateTestDir();
   WriteVideo(dir / "frames.avi", "FFV1", 30);
-  VideoColorCamera::Options options;
-  options.video_path = dir / "frames.avi";
-  options.calibration.intrinsics = TestIntrinsics();
+  VideoColorCamera::Options options = VideoOptions(dir / "frames.avi");
   options.real_time = true;
   options.fps = 100.0f;  // one frame per 10 ms
   VideoColorCamera camera("color_camera", options);
@@ -192,9 +196,7 @@ TEST(VideoColorCamera, LiveCamerasArePairedByCaptureTime) {
   const fs::path dir = testing::CreateTestDir();
   WriteVideo(dir / "frames.avi", "FFV1", 120);
   auto make = [&](float fps) {
-    VideoColorCamera::Options options;
-    options.video_path = dir / "frames.avi";
-    options.calibration.intrinsics = TestIntrinsics();
+    VideoColorCamera::Options options = VideoOptions(dir / "frames.avi");
     options.real_time = true;
     options.fps = fps;
     return std::make_unique<VideoColorCamera>("camera", options);
@@ -313,23 +315,8 @@ TEST(Undistorter, RecoversThePinholeImageFromADistortedOne) {
           static_cast<uint8_t>(128 + 100 * std::sin(0.05 * u)),
           static_cast<uint8_t>(128 + 100 * std::cos(0.07 * v)),
           static_cast<uint8_t>(128 + 100 * std::sin(0.03 * (u + v))));
-  // Distort: each distorted pixel samples the ideal image where its ray goes.
-  std::vector<cv::Point2f> distorted_pixels;
-  for (int v = 0; v < k.height; ++v)
-    for (int u = 0; u < k.width; ++u) distorted_pixels.emplace_back(u, v);
-  const cv::Matx33d camera_matrix(k.f_u, 0, k.pp_x, 0, k.f_v, k.pp_y, 0, 0, 1);
-  std::vector<cv::Point2f> ideal_pixels;
-  cv::undistortPoints(distorted_pixels, ideal_pixels, camera_matrix,
-                      calibration.distortion_coefficients, cv::noArray(),
-                      camera_matrix);
-  cv::Mat map_x(k.height, k.width, CV_32FC1), map_y(k.height, k.width, CV_32FC1);
-  for (int v = 0; v < k.height; ++v)
-    for (int u = 0; u < k.width; ++u) {
-      map_x.at<float>(v, u) = ideal_pixels[v * k.width + u].x;
-      map_y.at<float>(v, u) = ideal_pixels[v * k.width + u].y;
-    }
-  cv::Mat distorted;
-  cv::remap(ideal, distorted, map_x, map_y, cv::INTER_LINEAR);
+  const cv::Mat distorted =
+      testing::LensDistorter(k, calibration.distortion_coefficients).Apply(ideal);
   const Undistorter undistorter(calibration, Undistorter::Interpolation::kLinear);
   EXPECT_EQ(undistorter.output_intrinsics(), calibration.intrinsics);
   cv::Mat undistorted;

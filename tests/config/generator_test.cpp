@@ -359,26 +359,12 @@ TEST_F(Configurations, DistortedFramesAreUndistortedAndTrackAsWell) {
   WriteM3TConfig(dir);
   const Intrinsics k = testing::RbotIntrinsics();
   const std::vector<double> coefficients = {-0.25, 0.08, 0.0008, -0.0005, 0.0};
-  // Each distorted pixel samples the pinhole image where its ray goes.
-  std::vector<cv::Point2f> distorted_pixels, ideal_pixels;
-  for (int v = 0; v < k.height; ++v)
-    for (int u = 0; u < k.width; ++u) distorted_pixels.emplace_back(u, v);
-  const cv::Matx33d camera_matrix(k.f_u, 0, k.pp_x, 0, k.f_v, k.pp_y, 0, 0, 1);
-  cv::undistortPoints(distorted_pixels, ideal_pixels, camera_matrix,
-                      coefficients, cv::noArray(), camera_matrix);
-  cv::Mat map_x(k.height, k.width, CV_32FC1), map_y(k.height, k.width, CV_32FC1);
-  for (int v = 0; v < k.height; ++v)
-    for (int u = 0; u < k.width; ++u) {
-      map_x.at<float>(v, u) = ideal_pixels[v * k.width + u].x;
-      map_y.at<float>(v, u) = ideal_pixels[v * k.width + u].y;
-    }
+  const testing::LensDistorter distorter(k, coefficients);
   for (int frame = 0; frame < kFrames; ++frame) {
     char name[64];
     std::snprintf(name, sizeof(name), "%04d.png", frame);
-    cv::Mat distorted;
-    cv::remap(ReadImage(root_ / "color" / name), distorted, map_x, map_y,
-              cv::INTER_LINEAR);
-    WriteImage(dir / "distorted" / name, distorted);
+    WriteImage(dir / "distorted" / name,
+               distorter.Apply(ReadImage(root_ / "color" / name)));
   }
   std::ostringstream distortion;
   distortion << "distortion_coefficients: [";

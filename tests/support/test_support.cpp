@@ -3,6 +3,9 @@
 
 #include <kinetrack/core/lie.h>
 
+#include <opencv2/calib3d.hpp>
+#include <opencv2/imgproc.hpp>
+
 #include <fstream>
 #include <sstream>
 
@@ -76,6 +79,28 @@ std::string ReadFileToStringForTest(const fs::path &path) {
 fs::path ObjectsDir() {
   if (const char *env = std::getenv("KINETRACK_OBJECTS_DIR")) return env;
   return fs::path(KINETRACK_TEST_OBJECTS_DIR);
+}
+
+LensDistorter::LensDistorter(const Intrinsics &k,
+                             const std::vector<double> &coefficients)
+    : map_x_(k.height, k.width, CV_32FC1), map_y_(k.height, k.width, CV_32FC1) {
+  std::vector<cv::Point2f> distorted_pixels, ideal_pixels;
+  for (int v = 0; v < k.height; ++v)
+    for (int u = 0; u < k.width; ++u) distorted_pixels.emplace_back(u, v);
+  const cv::Matx33d camera_matrix(k.f_u, 0, k.pp_x, 0, k.f_v, k.pp_y, 0, 0, 1);
+  cv::undistortPoints(distorted_pixels, ideal_pixels, camera_matrix,
+                      coefficients, cv::noArray(), camera_matrix);
+  for (int v = 0; v < k.height; ++v)
+    for (int u = 0; u < k.width; ++u) {
+      map_x_.at<float>(v, u) = ideal_pixels[v * k.width + u].x;
+      map_y_.at<float>(v, u) = ideal_pixels[v * k.width + u].y;
+    }
+}
+
+cv::Mat LensDistorter::Apply(const cv::Mat &ideal) const {
+  cv::Mat distorted;
+  cv::remap(ideal, distorted, map_x_, map_y_, cv::INTER_LINEAR);
+  return distorted;
 }
 
 }  // namespace kinetrack::testing

@@ -4,11 +4,15 @@
 #define KINETRACK_TESTS_SUPPORT_TEST_SUPPORT_H_
 
 #include <gtest/gtest.h>
+#include <kinetrack/core/intrinsics.h>
 #include <kinetrack/core/types.h>
+
+#include <opencv2/core/mat.hpp>
 
 #include <filesystem>
 #include <functional>
 #include <string>
+#include <vector>
 
 namespace kinetrack::testing {
 
@@ -55,6 +59,20 @@ std::string ReadFileToStringForTest(const std::filesystem::path &path);
 /// Directory of real meshes extracted from the Debian package
 /// sweethome3d-furniture by scripts/extract_objects (a CTest fixture).
 std::filesystem::path ObjectsDir();
+
+/// Distorts ideal pinhole images of a camera with OpenCV's distortion
+/// `coefficients` (k1 k2 p1 p2 [k3]): each distorted pixel samples the ideal
+/// image where its ray goes. The inverse of kinetrack::Undistorter; maps are
+/// computed once.
+class LensDistorter {
+ public:
+  LensDistorter(const Intrinsics &intrinsics,
+                const std::vector<double> &coefficients);
+  cv::Mat Apply(const cv::Mat &ideal) const;
+
+ private:
+  cv::Mat map_x_, map_y_;
+};
 
 }  // namespace kinetrack::testing
 
