@@ -79,8 +79,8 @@ void FrameGrabber::Run() {
   }
 }
 
-void FrameGrabber::Deliver(const GrabbedFrame &frame,
-                           std::unique_lock<std::mutex> &) {
+// Called with mutex_ held.
+void FrameGrabber::MarkDelivered(const GrabbedFrame &frame) {
   if (frame.sequence_number > last_delivered_) {
     ++counts_.delivered;
     last_delivered_ = frame.sequence_number;
@@ -104,9 +104,10 @@ bool FrameGrabber::TakeNewest(bool wait, std::chrono::milliseconds timeout,
   } else if (frames_.empty()) {
     return false;
   }
+  // Shared, not copied: every capture reads into a new buffer and kept
+  // frames are never written to.
   *frame = frames_.back();
-  frame->image = frames_.back().image.clone();
-  Deliver(*frame, lock);
+  MarkDelivered(*frame);
   return true;
 }
 
@@ -129,8 +130,7 @@ bool FrameGrabber::TakeNearest(double timestamp,
         std::abs(best->timestamp - timestamp))
       best = &candidate;
   *frame = *best;
-  frame->image = best->image.clone();
-  Deliver(*frame, lock);
+  MarkDelivered(*frame);
   return true;
 }
 

@@ -104,9 +104,9 @@ VideoColorCamera::VideoColorCamera(std::string name, const Options &options)
 
 VideoColorCamera::VideoColorCamera(std::string name, const Options &options,
                                    const CameraCalibration &calibration)
-    : ColorCamera(std::move(name),
-                  Undistorter(calibration, Undistorter::Interpolation::kLinear)
-                      .output_intrinsics(),
+    // The undistorted images keep the calibration's camera matrix and size
+    // (Undistorter::output_intrinsics).
+    : ColorCamera(std::move(name), calibration.intrinsics,
                   options.camera2world_pose, options.save),
       options_(options),
       calibration_(calibration),

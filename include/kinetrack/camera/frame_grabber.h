@@ -34,9 +34,10 @@ struct FrameGrabberCounts {
 
 class FrameGrabber {
  public:
-  /// Reads the next frame into `frame`; returns false when the source has
-  /// ended (end of a file) or failed (`*failure` then says why). Runs on the
-  /// grabber's thread only.
+  /// Reads the next frame into `frame` (a new image buffer each call: taken
+  /// frames share it with the consumer instead of being copied); returns
+  /// false when the source has ended (end of a file) or failed (`*failure`
+  /// then says why). Runs on the grabber's thread only.
   using Source =
       std::function<bool(GrabbedFrame *frame, std::string *failure)>;
 
@@ -70,7 +71,7 @@ class FrameGrabber {
 
  private:
   void Run();
-  void Deliver(const GrabbedFrame &frame, std::unique_lock<std::mutex> &lock);
+  void MarkDelivered(const GrabbedFrame &frame);
 
   std::string name_;
   Source source_;
