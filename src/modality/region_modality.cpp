@@ -553,9 +553,13 @@ void RegionModality::CalculateCorrespondences(int iteration,
 }
 
 float RegionModality::PredictedContourPosition(const Line &line) const {
+  return PredictedContourPosition(
+      line, color_camera_->world2camera_pose() * body().body2world_pose());
+}
+
+float RegionModality::PredictedContourPosition(
+    const Line &line, const Transform3fA &body2camera) const {
   const Intrinsics &k = color_camera_->intrinsics();
-  const Transform3fA body2camera =
-      color_camera_->world2camera_pose() * body().body2world_pose();
   const Eigen::Vector3f p = body2camera * line.center_f_body;
   const float u = p.x() * k.f_u / p.z() + k.pp_x;
   const float v = p.y() * k.f_v / p.z() + k.pp_y;
@@ -642,9 +646,11 @@ float RegionModality::CalculateQuality() const {
   constexpr float kHalfWidth = 1.5f;  // segments
   constexpr float kFullCoverageLines = 30.0f;
   const float centre = 0.5f * static_cast<float>(d_length - 1);
+  const Transform3fA body2camera =
+      color_camera_->world2camera_pose() * body().body2world_pose();
   float sum = 0.0f;
   for (const Line &line : lines_) {
-    const float predicted = PredictedContourPosition(line);
+    const float predicted = PredictedContourPosition(line, body2camera);
     float mass = 0.0f;
     for (int j = 0; j < d_length; ++j) {
       const float w = 1.0f - std::abs(j - centre - predicted) / kHalfWidth;

@@ -383,9 +383,12 @@ void Tracker::ExecuteTrackingStep(int iteration) {
 void Tracker::UpdateQuality(const std::vector<Optimizer *> &tracking) {
   for (Optimizer *optimizer : tracking) {
     QualityHistory &history = quality_[optimizer];
-    // Mean over each body's modalities, then the weakest body.
-    std::vector<std::pair<std::string, float>> bodies;
-    std::vector<int> counts;
+    // Mean over each body's modalities, then the weakest body. The entries
+    // persist across frames (no allocation once every body was seen); a
+    // body without evidence this frame reads -1.
+    auto &bodies = history.bodies;
+    auto &counts = history.counts;
+    for (size_t i = 0; i < bodies.size(); ++i) bodies[i].second = counts[i] = 0;
     for (const Modality *m : optimizer->modalities()) {
       const float q = m->quality();
       if (q < 0.0f) continue;
@@ -398,13 +401,17 @@ void Tracker::UpdateQuality(const std::vector<Optimizer *> &tracking) {
       bodies[i].second += q;
       ++counts[i];
     }
-    float quality = bodies.empty() ? -1.0f : 1.0f;
+    float quality = -1.0f;
     for (size_t i = 0; i < bodies.size(); ++i) {
+      if (counts[i] == 0) {
+        bodies[i].second = -1.0f;
+        continue;
+      }
       bodies[i].second /= counts[i];
-      quality = std::min(quality, bodies[i].second);
+      quality = quality < 0.0f ? bodies[i].second
+                               : std::min(quality, bodies[i].second);
     }
     history.quality = quality;
-    history.bodies = std::move(bodies);
     if (options_.n_lost_frames == 0 || quality < 0.0f) continue;
     const bool poor = quality < options_.lost_quality_threshold;
     history.n_poor_frames = poor ? history.n_poor_frames + 1 : 0;

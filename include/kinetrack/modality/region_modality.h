@@ -216,6 +216,8 @@ class RegionModality : public Modality {
 
  private:
   struct Step;  // per correspondence-iteration constants
+  float PredictedContourPosition(const Line &line,
+                                 const Transform3fA &body2camera) const;
   std::vector<Renderer *> Renderers() const;
   void UpdatePoseVariables();
   void SetIteration(int corr_iteration);

@@ -188,7 +188,8 @@ class Tracker {
   /// lowest over its bodies of the mean quality of each body's modalities
   /// (Modality::quality); -1 before any step or without evidence.
   float quality(const Optimizer &optimizer) const;
-  /// The same per body of the optimizer (body name, quality).
+  /// The same per body of the optimizer (body name, quality; -1 for a body
+  /// without evidence in the last step).
   std::vector<std::pair<std::string, float>> body_qualities(
       const Optimizer &optimizer) const;
   /// Times the optimizer went lost, and times relocalisation restarted it.
@@ -222,6 +223,7 @@ class Tracker {
   struct QualityHistory {
     float quality = -1.0f;
     std::vector<std::pair<std::string, float>> bodies;
+    std::vector<int> counts;  // modalities with evidence, per body
     int n_poor_frames = 0;
     int n_losses = 0;
     int n_recoveries = 0;
