@@ -14,6 +14,7 @@ set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 
 option(KINETRACK_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(KINETRACK_BUILD_APPS "Build the kinetrack command-line tool" ON)
+option(KINETRACK_BUILD_PYTHON "Build the kinetrack Python module (needs pybind11-dev, python3-dev, python3-numpy)" ON)
 option(KINETRACK_BUILD_BENCH "Build the benchmark programs in bench/" ON)
 option(KINETRACK_WITH_OPENGL "Build the headless OpenGL (EGL + libepoxy) renderer backend" ON)
 option(KINETRACK_WITH_OPENNI2 "Build the OpenNI2 RGB-D cameras (needs libopenni2-dev)" ON)
@@ -30,6 +31,9 @@ include(KinetrackDependencies)
 add_subdirectory(src)
 if(KINETRACK_BUILD_APPS)
   add_subdirectory(apps)
+endif()
+if(KINETRACK_HAVE_PYTHON)
+  add_subdirectory(python)
 endif()
 if(KINETRACK_BUILD_BENCH AND EXISTS "${PROJECT_SOURCE_DIR}/bench/CMakeLists.txt")
   add_subdirectory(bench)
@@ -58,4 +62,5 @@ install(FILES "${PROJECT_BINARY_DIR}/kinetrackConfig.cmake"
 message(STATUS "kinetrack ${PROJECT_VERSION}: build type ${CMAKE_BUILD_TYPE}, "
                "tests ${KINETRACK_BUILD_TESTS}, OpenGL ${KINETRACK_HAVE_OPENGL}, "
                "OpenMP ${KINETRACK_HAVE_OPENMP}, RealSense ${KINETRACK_HAVE_REALSENSE}, "
-               "Azure Kinect ${KINETRACK_HAVE_AZURE_KINECT}, xfeatures2d ${KINETRACK_HAVE_XFEATURES2D}")
+               "Azure Kinect ${KINETRACK_HAVE_AZURE_KINECT}, xfeatures2d ${KINETRACK_HAVE_XFEATURES2D}, "
+               "Python ${KINETRACK_HAVE_PYTHON}")

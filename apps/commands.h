@@ -3,6 +3,8 @@
 #ifndef KINETRACK_APPS_COMMANDS_H_
 #define KINETRACK_APPS_COMMANDS_H_
 
+#include <kinetrack/eval/evaluation_settings.h>
+
 #include <filesystem>
 #include <string>
 #include <vector>
@@ -72,26 +74,11 @@ int RunSynth(const SynthArguments &arguments);
 
 struct EvalArguments {
   std::filesystem::path dataset;
-  /// kinetrack (default) or m3t-rbot (M3T's RBOT evaluator, key by key).
-  std::string preset = "kinetrack";
   std::vector<std::string> objects;
   std::vector<std::string> variants;
-  std::string modalities = "region";
-  bool model_occlusions = false;
-  bool no_measure_occlusions = false;
-  bool no_region_checking = false;
-  bool silhouette_checking = false;
-  bool no_reset = false;
-  int threads = 1;
-  int frames = -1;
-  int n_corr_iterations = 0;
-  int n_update_iterations = 0;
-  int n_divides = 0;
-  float motion_prediction = -1.0f;
-  /// M3T-format metafiles with modality parameters (empty: the defaults).
-  std::filesystem::path region_options, depth_options, texture_options,
-      optimizer_options, tracker_options;
-  std::filesystem::path models;
+  EvaluationSettings settings;
+  std::string shard;  ///< "K/N", empty: the whole evaluation
+  std::vector<std::filesystem::path> merge;
   std::filesystem::path output;
 };
 int RunEval(const EvalArguments &arguments);

@@ -1,7 +1,9 @@
 // SPDX-License-Identifier: MIT
 // `kinetrack synth` and `kinetrack eval`.
 #include <kinetrack/core/error.h>
+#include <kinetrack/eval/evaluation_settings.h>
 #include <kinetrack/eval/rbot_evaluator.h>
+#include <kinetrack/io/binary_file.h>
 #include <kinetrack/eval/synth.h>
 #include <kinetrack/io/metafile.h>
 
@@ -46,55 +48,6 @@ int RunSynth(const SynthArguments &arguments) {
   return 0;
 }
 
-EvaluationOptions MakeEvaluationOptions(const EvalArguments &arguments,
-                                        const fs::path &dataset_root) {
-  // The preset gives every default; flags only switch things off (or the
-  // silhouette checking on) relative to it.
-  EvaluationOptions options =
-      EvaluationOptions::Preset(ParseEvaluationPreset(arguments.preset),
-                                ParseEvaluatedModalities(arguments.modalities));
-  options.model_occlusions = arguments.model_occlusions;
-  options.measure_occlusions =
-      options.measure_occlusions && !arguments.no_measure_occlusions;
-  options.region_checking =
-      options.region_checking && !arguments.no_region_checking;
-  options.silhouette_checking =
-      options.silhouette_checking || arguments.silhouette_checking;
-  options.n_threads = arguments.threads;
-  options.max_frames = arguments.frames;
-  options.reset_on_failure = !arguments.no_reset;
-  if (arguments.n_corr_iterations > 0)
-    options.tracker.n_corr_iterations = arguments.n_corr_iterations;
-  if (arguments.n_update_iterations > 0)
-    options.tracker.n_update_iterations = arguments.n_update_iterations;
-  if (arguments.motion_prediction >= 0.0f)
-    options.tracker.motion_prediction = arguments.motion_prediction;
-  // Metafile keys override the preset's values; keys left out keep them.
-  if (!arguments.region_options.empty())
-    options.region =
-        ReadOptionsFromMetafile(arguments.region_options, {}, options.region);
-  if (!arguments.depth_options.empty())
-    options.depth =
-        ReadOptionsFromMetafile(arguments.depth_options, {}, options.depth);
-  if (!arguments.texture_options.empty())
-    options.texture = ReadOptionsFromMetafile(arguments.texture_options, {},
-                                              options.texture);
-  if (!arguments.tracker_options.empty())
-    options.tracker = ReadOptionsFromMetafile(arguments.tracker_options, {},
-                                              options.tracker);
-  if (!arguments.optimizer_options.empty())
-    options.optimizer = ReadOptionsFromMetafile(arguments.optimizer_options,
-                                                {}, options.optimizer);
-  if (arguments.n_divides > 0) {
-    options.region_model.n_divides = arguments.n_divides;
-    options.depth_model.n_divides = arguments.n_divides;
-  }
-  options.model_directory = arguments.models.empty()
-                                ? dataset_root / "kinetrack_models"
-                                : arguments.models;
-  return options;
-}
-
 void PrintEvaluation(const EvaluationResult &result) {
   std::printf("\nsuccess rate (%s%s):\n%s",
               EvaluatedModalitiesName(result.modalities),
@@ -127,76 +80,132 @@ void PrintEvaluation(const EvaluationResult &result) {
       loss.n_recovered, loss.mean_frames_to_recover);
 }
 
-int RunEval(const EvalArguments &arguments) {
-  // The output folder is checked before the evaluation, not after it.
-  if (!arguments.output.empty()) {
-    std::error_code error;
-    if (fs::exists(arguments.output, error) &&
-        !fs::is_directory(arguments.output, error))
-      throw Error("--out must be a folder; this is an existing file",
-                  arguments.output);
-    fs::create_directories(arguments.output, error);
-    if (error)
-      throw Error("--out: cannot create the folder: " + error.message(),
-                  arguments.output);
+namespace {
+
+constexpr const char *kPartFile = "part.kteval";
+
+// --out is checked (and made) before the evaluation, not after it.
+void PrepareOutputFolder(const fs::path &output) {
+  if (output.empty()) return;
+  std::error_code error;
+  if (fs::exists(output, error) && !fs::is_directory(output, error))
+    throw Error("--out must be a folder; this is an existing file", output);
+  fs::create_directories(output, error);
+  if (error)
+    throw Error("--out: cannot create the folder: " + error.message(), output);
+}
+
+void WriteReports(const EvaluationResult &result,
+                  const SuccessCriterion &criterion, const fs::path &output) {
+  WriteEvaluationCsv(result, output / "results.csv");
+  WriteEvaluationJson(result, output / "results.json");
+  fs::create_directories(output / "plots");
+  for (const SequenceResult &s : result.sequences)
+    PlotSequenceErrors(
+        s, criterion, output / "plots" / (s.object + "_" + s.variant + ".png"));
+}
+
+void ParseShard(const std::string &text, EvaluationSettings *settings) {
+  if (text.empty()) return;
+  int shard = 0, n_shards = 0;
+  char tail = 0;
+  if (std::sscanf(text.c_str(), "%d/%d%c", &shard, &n_shards, &tail) != 2 ||
+      n_shards < 1 || shard < 1 || shard > n_shards)
+    throw Error("--shard must be K/N with 1 <= K <= N, e.g. 2/8; got '" +
+                text + "'");
+  settings->shard = shard;
+  settings->n_shards = n_shards;
+}
+
+int RunMerge(const EvalArguments &arguments) {
+  if (!arguments.dataset.empty() || !arguments.shard.empty() ||
+      !arguments.objects.empty() || !arguments.variants.empty())
+    throw Error(
+        "--merge joins finished shards; it takes no dataset, --shard, "
+        "--objects or --variants (the shards carry their settings)");
+  PrepareOutputFolder(arguments.output);
+  std::vector<EvaluationPart> parts;
+  std::vector<fs::path> sources;
+  for (const fs::path &folder : arguments.merge) {
+    const fs::path file =
+        fs::is_directory(folder) ? folder / kPartFile : folder;
+    if (!fs::exists(file))
+      throw Error("no " + std::string(kPartFile) +
+                      " here: not the --out folder of a `kinetrack eval "
+                      "--shard` run, or the run did not finish",
+                  file);
+    parts.push_back(ParseEvaluationPart(ReadFileToString(file), file));
+    sources.push_back(file);
   }
+  const EvaluationResult result = MergeEvaluationParts(parts, sources);
+  PrintEvaluation(result);
+  std::printf("merged %zu shards: %zu sequences\n", parts.size(),
+              result.sequences.size());
+  if (!arguments.output.empty()) {
+    WriteReports(result, SuccessCriterion{}, arguments.output);
+    std::printf("wrote results.csv, results.json and plots/ to %s\n",
+                arguments.output.string().c_str());
+  }
+  return 0;
+}
+
+}  // namespace
+
+int RunEval(const EvalArguments &arguments) {
+  if (!arguments.merge.empty()) return RunMerge(arguments);
+  if (arguments.dataset.empty())
+    throw Error("eval needs a dataset folder (or --merge with shard folders)");
+  EvaluationSettings settings = arguments.settings;
+  ParseShard(arguments.shard, &settings);
+  if (settings.n_shards > 1 && arguments.output.empty())
+    throw Error("--shard needs --out: the shard's part is written there for "
+                "--merge");
+  PrepareOutputFolder(arguments.output);
   const RbotDataset dataset(arguments.dataset);
-  std::vector<std::string> objects = arguments.objects;
-  if (objects.empty()) objects = dataset.info().objects;
-  std::vector<std::string> variants = arguments.variants;
-  if (variants.empty())
-    variants.assign(kRbotVariants.begin(), kRbotVariants.end());
-  const EvaluationOptions options =
-      MakeEvaluationOptions(arguments, dataset.root());
+  const EvaluationOptions options = MakeEvaluationOptions(settings, dataset.root());
   std::printf(
       "eval: preset %s, %s, %d x %d iterations, motion prediction %.2g, "
-      "region checking %s, measured occlusions %s\n",
-      arguments.preset.c_str(), EvaluatedModalitiesName(options.modalities),
+      "region checking %s, measured occlusions %s%s\n",
+      settings.preset.c_str(), EvaluatedModalitiesName(options.modalities),
       options.tracker.n_corr_iterations, options.tracker.n_update_iterations,
       options.tracker.motion_prediction,
       options.region_checking ? "on" : "off",
-      options.measure_occlusions ? "on" : "off");
+      options.measure_occlusions ? "on" : "off",
+      settings.n_shards > 1 ? (", shard " + arguments.shard).c_str() : "");
 
-  {
-    std::string current;
-    ProgressBar bar("models");
-    std::mutex mutex;
-    PrepareEvaluationModels(dataset, objects, variants, options,
-                            [&](const std::string &model, int done, int total) {
-                              std::lock_guard<std::mutex> lock(mutex);
-                              if (model != current) {
-                                current = model;
-                                bar = ProgressBar(model);
-                              }
-                              bar.Update(done, total);
-                            });
-  }
+  std::string current;
+  ProgressBar bar("models");
+  std::mutex mutex;
   const auto start = std::chrono::steady_clock::now();
-  const EvaluationResult result = EvaluateRbot(
-      dataset, objects, variants, options,
+  const EvaluationPart part = EvaluateShard(
+      dataset, arguments.objects, arguments.variants, settings,
       [](const SequenceResult &s, int done, int total) {
         std::printf("[%2d/%2d] %-16s %-15s %6.1f%% success  %.3f ms/frame\n",
                     done, total, s.object.c_str(), s.variant.c_str(),
                     100.0 * s.success_rate(), s.median_milliseconds());
         std::fflush(stdout);
+      },
+      [&](const std::string &model, int done, int total) {
+        std::lock_guard<std::mutex> lock(mutex);
+        if (model != current) {
+          current = model;
+          bar = ProgressBar(model);
+        }
+        bar.Update(done, total);
       });
   const double seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start)
           .count();
+  const EvaluationResult &result = part.result;
   PrintEvaluation(result);
   std::printf("evaluated %zu sequences in %.1f s with %d thread(s)\n",
               result.sequences.size(), seconds, options.n_threads);
   if (!arguments.output.empty()) {
-    fs::create_directories(arguments.output);
-    WriteEvaluationCsv(result, arguments.output / "results.csv");
-    WriteEvaluationJson(result, arguments.output / "results.json");
-    fs::create_directories(arguments.output / "plots");
-    for (const SequenceResult &s : result.sequences)
-      PlotSequenceErrors(
-          s, options.criterion,
-          arguments.output / "plots" / (s.object + "_" + s.variant + ".png"));
-    std::printf("wrote results.csv, results.json and plots/ to %s\n",
-                arguments.output.string().c_str());
+    WriteReports(result, options.criterion, arguments.output);
+    WriteFileAtomically(arguments.output / kPartFile,
+                        SerializeEvaluationPart(part));
+    std::printf("wrote results.csv, results.json, plots/ and %s to %s\n",
+                kPartFile, arguments.output.string().c_str());
   }
   return 0;
 }

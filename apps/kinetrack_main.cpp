@@ -184,68 +184,76 @@ int main(int argc, char **argv) {
   cli::EvalArguments eval_arguments;
   CLI::App *eval = app.add_subcommand(
       "eval", "evaluate on an RBOT-layout dataset (RBOT protocol)");
-  eval->add_option("dataset", eval_arguments.dataset, "dataset folder")
-      ->required();
+  eval->add_option("dataset", eval_arguments.dataset,
+                   "dataset folder (not with --merge)");
   eval->add_option("--objects", eval_arguments.objects,
                    "objects (default: all)")
       ->delimiter(',');
   eval->add_option("--variants", eval_arguments.variants,
                    "variants (default: all four)")
       ->delimiter(',');
-  eval->add_option("--preset", eval_arguments.preset,
+  eval->add_option("--preset", eval_arguments.settings.preset,
                    "kinetrack (default) or m3t-rbot: M3T's RBOT evaluator "
                    "settings, key by key (docs/eval.md)");
-  eval->add_option("--modalities", eval_arguments.modalities,
+  eval->add_option("--modalities", eval_arguments.settings.modalities,
                    "region, depth, region_depth, texture, region_texture or "
                    "region_depth_texture");
-  eval->add_flag("--model-occlusions", eval_arguments.model_occlusions,
+  eval->add_flag("--model-occlusions", eval_arguments.settings.model_occlusions,
                  "d_occlusion: track the occluder too and model occlusions");
-  eval->add_option("--region-options", eval_arguments.region_options,
+  eval->add_option("--region-options", eval_arguments.settings.region_options,
                    "RegionModality metafile (M3T keys): its keys override "
                    "the preset's");
-  eval->add_option("--depth-options", eval_arguments.depth_options,
+  eval->add_option("--depth-options", eval_arguments.settings.depth_options,
                    "DepthModality metafile (M3T keys): its keys override "
                    "the preset's");
-  eval->add_option("--texture-options", eval_arguments.texture_options,
+  eval->add_option("--texture-options", eval_arguments.settings.texture_options,
                    "TextureModality metafile (M3T keys): its keys override "
                    "the preset's");
-  eval->add_option("--optimizer-options", eval_arguments.optimizer_options,
+  eval->add_option("--optimizer-options", eval_arguments.settings.optimizer_options,
                    "Optimizer metafile (M3T keys, e.g. "
                    "tikhonov_parameter_rotation): its keys override the "
                    "preset's");
-  eval->add_option("--tracker-options", eval_arguments.tracker_options,
+  eval->add_option("--tracker-options", eval_arguments.settings.tracker_options,
                    "Tracker metafile (M3T keys and kinetrack's, e.g. "
                    "motion_prediction, retry_quality_ratio): its keys "
                    "override the preset's");
-  eval->add_flag("--no-region-checking", eval_arguments.no_region_checking,
+  eval->add_flag("--no-region-checking", eval_arguments.settings.no_region_checking,
                  "do not validate region lines against a rendered region "
                  "silhouette (on by default)");
-  eval->add_flag("--silhouette-checking", eval_arguments.silhouette_checking,
+  eval->add_flag("--silhouette-checking", eval_arguments.settings.silhouette_checking,
                  "validate depth points against a rendered body silhouette");
   eval->add_flag("--no-measure-occlusions",
-                 eval_arguments.no_measure_occlusions,
+                 eval_arguments.settings.no_measure_occlusions,
                  "do not use depth images to detect occlusions");
-  eval->add_flag("--no-reset", eval_arguments.no_reset,
+  eval->add_flag("--no-reset", eval_arguments.settings.no_reset,
                  "no restart at the true pose after a failed frame: the "
                  "tracker runs from the first frame's pose only; prints how "
                  "well it knows it is lost");
-  eval->add_option("--threads", eval_arguments.threads,
+  eval->add_option("--threads", eval_arguments.settings.threads,
                    "sequences tracked at once (0: one per core)");
-  eval->add_option("--frames", eval_arguments.frames,
+  eval->add_option("--frames", eval_arguments.settings.frames,
                    "at most N frames per sequence")
       ->check(at_least_one);
-  eval->add_option("--n-corr-iterations", eval_arguments.n_corr_iterations,
+  eval->add_option("--n-corr-iterations", eval_arguments.settings.n_corr_iterations,
                    "override the tracker's correspondence iterations");
-  eval->add_option("--n-update-iterations", eval_arguments.n_update_iterations,
+  eval->add_option("--n-update-iterations", eval_arguments.settings.n_update_iterations,
                    "override the tracker's update iterations");
-  eval->add_option("--motion-prediction", eval_arguments.motion_prediction,
+  eval->add_option("--motion-prediction", eval_arguments.settings.motion_prediction,
                    "override the tracker's motion_prediction (0..1)");
-  eval->add_option("--n-divides", eval_arguments.n_divides,
+  eval->add_option("--n-divides", eval_arguments.settings.n_divides,
                    "override the models' sphere subdivisions");
-  eval->add_option("--models", eval_arguments.models,
+  eval->add_option("--models", eval_arguments.settings.models,
                    "model cache folder (default: DATASET/kinetrack_models)");
   eval->add_option("--out", eval_arguments.output,
                    "write results.csv, results.json and plots here");
+  eval->add_option("--shard", eval_arguments.shard,
+                   "K/N: evaluate every N-th sequence of objects x variants "
+                   "from the K-th (for job arrays); --out then also holds "
+                   "part.kteval for --merge");
+  eval->add_option("--merge", eval_arguments.merge,
+                   "join the --out folders of the shards of one evaluation "
+                   "(all N of them, once each) into the unsharded result")
+      ->expected(1, -1);
 
   cli::DemoArguments demo_arguments;
   CLI::App *demo = app.add_subcommand(

@@ -87,3 +87,42 @@ endif()
 
 configure_file("${PROJECT_SOURCE_DIR}/cmake/build_config.h.in"
                "${PROJECT_BINARY_DIR}/include/kinetrack/build_config.h" @ONLY)
+
+# Python bindings: pybind11 and the interpreter it was packaged for. Debian's
+# pybind11-dev is built for /usr/bin/python3, which is preferred over other
+# interpreters on PATH (pyenv shims and the like) unless Python_EXECUTABLE
+# is given.
+set(KINETRACK_HAVE_PYTHON OFF)
+if(KINETRACK_BUILD_PYTHON)
+  if(NOT DEFINED Python_EXECUTABLE AND EXISTS /usr/bin/python3)
+    set(Python_EXECUTABLE /usr/bin/python3)
+  endif()
+  find_package(Python 3.8 COMPONENTS Interpreter Development.Module)
+  if(Python_FOUND)
+    set(PYBIND11_FINDPYTHON ON)
+    find_package(pybind11 2.6 CONFIG QUIET)
+  endif()
+  if(Python_FOUND AND pybind11_FOUND)
+    execute_process(COMMAND "${Python_EXECUTABLE}" -c "import numpy"
+                    RESULT_VARIABLE KINETRACK_NUMPY_MISSING OUTPUT_QUIET ERROR_QUIET)
+    if(KINETRACK_NUMPY_MISSING)
+      message(STATUS "kinetrack: numpy is missing for ${Python_EXECUTABLE} "
+                     "(apt-get install python3-numpy); the Python module is not built")
+    else()
+      set(KINETRACK_HAVE_PYTHON ON)
+      if(NOT KINETRACK_PYTHON_INSTALL_DIR)
+        # The folder this interpreter searches under the install prefix
+        # (Debian's dist-packages for /usr/local, site-packages elsewhere).
+        execute_process(
+          COMMAND "${Python_EXECUTABLE}" -c
+            "import os, sys; v = 'python%d.%d' % sys.version_info[:2]; p = sys.argv[1]; c = [os.path.join('lib', v, d) for d in ('dist-packages', 'site-packages')]; print(next((d for d in c if os.path.join(p, d) in sys.path), c[1]))"
+            "${CMAKE_INSTALL_PREFIX}"
+          OUTPUT_VARIABLE KINETRACK_PYTHON_INSTALL_DIR OUTPUT_STRIP_TRAILING_WHITESPACE)
+      endif()
+    endif()
+  else()
+    message(STATUS "kinetrack: pybind11 or the Python headers were not found "
+                   "(apt-get install pybind11-dev python3-dev python3-numpy); "
+                   "the Python module is not built")
+  endif()
+endif()

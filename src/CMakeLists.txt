@@ -22,7 +22,7 @@ kinetrack_add_library(geometry
 kinetrack_add_library(camera
   SOURCES camera/camera.cpp camera/loader_camera.cpp camera/calibration.cpp
           camera/frame_grabber.cpp camera/video_camera.cpp camera/calibrate.cpp
-          camera/openni2_camera.cpp
+          camera/openni2_camera.cpp camera/external_camera.cpp
   PUBLIC_DEPS kinetrack::io opencv_imgproc Threads::Threads
   PRIVATE_DEPS opencv_imgcodecs opencv_calib3d opencv_videoio)
 if(KINETRACK_HAVE_ARUCO)
@@ -82,6 +82,7 @@ kinetrack_add_library(config
 
 kinetrack_add_library(eval
   SOURCES eval/metrics.cpp eval/rbot_dataset.cpp eval/synth.cpp eval/rbot_evaluator.cpp
+          eval/evaluation_result.cpp eval/evaluation_settings.cpp
   PUBLIC_DEPS kinetrack::tracker
   PRIVATE_DEPS opencv_imgproc opencv_imgcodecs opencv_videoio ${KINETRACK_OPENMP_TARGET})
 

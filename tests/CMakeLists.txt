@@ -151,3 +151,15 @@ if(KINETRACK_BUILD_APPS)
     FIXTURES_REQUIRED example_sequence
     PASS_REGULAR_EXPRESSION "tracked 12 frames")
 endif()
+
+# The Python module's tests (unittest), one CTest test per file.
+if(KINETRACK_HAVE_PYTHON AND KINETRACK_BUILD_APPS)
+  foreach(python_test tracker eval dask)
+    add_test(NAME python.${python_test}
+             COMMAND ${Python_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/python/test_${python_test}.py
+             WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+    set_tests_properties(python.${python_test} PROPERTIES
+      FIXTURES_REQUIRED objects TIMEOUT 600 LABELS python
+      ENVIRONMENT "PYTHONPATH=${PROJECT_BINARY_DIR}/python:${CMAKE_CURRENT_SOURCE_DIR}/python;KINETRACK_CLI=$<TARGET_FILE:kinetrack>;KINETRACK_TEST_OBJECTS_DIR=${KINETRACK_TEST_OBJECTS_DIR}")
+  endforeach()
+endif()

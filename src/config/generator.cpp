@@ -3,6 +3,7 @@
 // (kClasses below); the same table checks configuration files, resolves
 // references and documents the format (ConfigSchema).
 #include <kinetrack/build_config.h>
+#include <kinetrack/camera/external_camera.h>
 #include <kinetrack/camera/loader_camera.h>
 #include <kinetrack/camera/openni2_camera.h>
 #include <kinetrack/camera/video_camera.h>
@@ -143,6 +144,14 @@ const std::vector<ClassSpec> &Classes() {
        Metafile::kRequired,
        {},
        KeysOf<VideoColorCamera::Options>},
+      {"ExternalColorCamera",
+       Metafile::kRequired,
+       {},
+       KeysOf<ExternalColorCamera::Options>},
+      {"ExternalDepthCamera",
+       Metafile::kRequired,
+       {},
+       KeysOf<ExternalDepthCamera::Options>},
       {"OpenNI2ColorCamera",
        Metafile::kOptional,
        {},
@@ -353,6 +362,10 @@ const ClassTraits &TraitsOf(const std::string &class_name) {
        {kDepthCamera | kCamera, CheckMetafile<LoaderDepthCamera::Options>}},
       {"VideoColorCamera",
        {kColorCamera | kCamera, CheckMetafile<VideoColorCamera::Options>}},
+      {"ExternalColorCamera",
+       {kColorCamera | kCamera, CheckMetafile<ExternalColorCamera::Options>}},
+      {"ExternalDepthCamera",
+       {kDepthCamera | kCamera, CheckMetafile<ExternalDepthCamera::Options>}},
       {"OpenNI2ColorCamera",
        {kColorCamera | kCamera, CheckMetafile<OpenNI2ColorCamera::Options>}},
       {"OpenNI2DepthCamera",
@@ -987,6 +1000,12 @@ std::unique_ptr<ConfiguredTracker> ConfigGenerator::Generate() {
   });
   add_camera("VideoColorCamera", true, [](Entry &e) {
     return VideoColorCamera::FromMetafile(e.name, e.metafile);
+  });
+  add_camera("ExternalColorCamera", true, [](Entry &e) {
+    return ExternalColorCamera::FromMetafile(e.name, e.metafile);
+  });
+  add_camera("ExternalDepthCamera", false, [](Entry &e) {
+    return ExternalDepthCamera::FromMetafile(e.name, e.metafile);
   });
   add_camera("OpenNI2ColorCamera", true, [](Entry &e) -> std::unique_ptr<Camera> {
     return e.metafile.empty()

@@ -204,45 +204,6 @@ void EvaluationOptions::Validate() const {
     throw Error("a folder for model caches is needed", "", "model_directory");
 }
 
-double SequenceResult::median_milliseconds() const {
-  if (frames.empty()) return 0.0;
-  std::vector<double> ms;
-  for (const FrameResult &f : frames) ms.push_back(f.milliseconds);
-  std::nth_element(ms.begin(), ms.begin() + ms.size() / 2, ms.end());
-  return ms[ms.size() / 2];
-}
-
-double EvaluationResult::SuccessRate(const std::string &object,
-                                     const std::string &variant) const {
-  size_t n = 0, success = 0;
-  for (const SequenceResult &s : sequences) {
-    if ((!object.empty() && s.object != object) ||
-        (!variant.empty() && s.variant != variant))
-      continue;
-    n += s.frames.size();
-    success += s.n_success;
-  }
-  return n == 0 ? 0.0 : static_cast<double>(success) / n;
-}
-
-double EvaluationResult::MedianMilliseconds() const {
-  std::vector<double> ms;
-  for (const SequenceResult &s : sequences)
-    for (const FrameResult &f : s.frames) ms.push_back(f.milliseconds);
-  if (ms.empty()) return 0.0;
-  std::nth_element(ms.begin(), ms.begin() + ms.size() / 2, ms.end());
-  return ms[ms.size() / 2];
-}
-
-double EvaluationResult::MeanMilliseconds() const {
-  double total = 0.0;
-  size_t n = 0;
-  for (const SequenceResult &s : sequences) {
-    total += s.total_milliseconds;
-    n += s.frames.size();
-  }
-  return n == 0 ? 0.0 : total / n;
-}
 
 namespace {
 
@@ -569,7 +530,26 @@ EvaluationResult EvaluateRbot(const RbotDataset &dataset,
                               const std::vector<std::string> &variants,
                               const EvaluationOptions &options,
                               const EvaluationProgress &progress) {
+  std::vector<std::pair<std::string, std::string>> sequences;
+  for (const std::string &object : objects)
+    for (const std::string &variant : variants)
+      sequences.emplace_back(object, variant);
+  return EvaluateRbotSequences(dataset, sequences, options, progress);
+}
+
+EvaluationResult EvaluateRbotSequences(
+    const RbotDataset &dataset,
+    const std::vector<std::pair<std::string, std::string>> &sequences,
+    const EvaluationOptions &options, const EvaluationProgress &progress,
+    const ModelGenerationProgress &model_progress) {
   options.Validate();
+  std::vector<std::string> objects, variants;
+  for (const auto &[object, variant] : sequences) {
+    if (std::find(objects.begin(), objects.end(), object) == objects.end())
+      objects.push_back(object);
+    if (std::find(variants.begin(), variants.end(), variant) == variants.end())
+      variants.push_back(variant);
+  }
   for (const std::string &object : objects)
     if (!fs::exists(dataset.MeshPath(object)))
       throw Error("object mesh not found", dataset.MeshPath(object));
@@ -577,7 +557,8 @@ EvaluationResult EvaluateRbot(const RbotDataset &dataset,
   // tracked, so that a missing variant fails at once, not at the end.
   for (const std::string &object : objects) {
     const size_t n_poses = dataset.ReadFirstPoses(object).size();
-    for (const std::string &variant : variants) {
+    for (const auto &[sequence_object, variant] : sequences) {
+      if (sequence_object != object) continue;
       const int n = dataset.CountFrames(object, variant);
       if (n < 2)
         throw Error("sequence " + object + "/" + variant +
@@ -598,14 +579,12 @@ EvaluationResult EvaluateRbot(const RbotDataset &dataset,
     }
   }
   // Models first (generation uses all cores), then sequences in parallel.
-  PrepareEvaluationModels(dataset, objects, variants, options);
+  PrepareEvaluationModels(dataset, objects, variants, options, model_progress);
   struct Task {
     std::string object, variant;
   };
   std::vector<Task> tasks;
-  for (const std::string &object : objects)
-    for (const std::string &variant : variants)
-      tasks.push_back({object, variant});
+  for (const auto &[object, variant] : sequences) tasks.push_back({object, variant});
 
   EvaluationResult result;
   result.modalities = options.modalities;
@@ -638,198 +617,6 @@ EvaluationResult EvaluateRbot(const RbotDataset &dataset,
   }
   if (!failure.empty()) throw Error("evaluation: " + failure);
   return result;
-}
-
-void WriteEvaluationCsv(const EvaluationResult &result, const fs::path &path) {
-  std::ostringstream out;
-  out << "object,variant,modalities,model_occlusions,frames,successes,"
-         "success_rate,mean_ms,median_ms,rendering_ms,correspondences_ms,"
-         "optimization_ms,results_ms\n";
-  char line[512];
-  for (const SequenceResult &s : result.sequences) {
-    const double n = std::max<size_t>(1, s.frames.size());
-    std::snprintf(line, sizeof(line),
-                  "%s,%s,%s,%d,%zu,%d,%.6f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f\n",
-                  s.object.c_str(), s.variant.c_str(),
-                  EvaluatedModalitiesName(result.modalities),
-                  result.model_occlusions ? 1 : 0, s.frames.size(), s.n_success,
-                  s.success_rate(), s.mean_milliseconds(),
-                  s.median_milliseconds(), s.timings.rendering / n,
-                  s.timings.correspondences / n, s.timings.optimization / n,
-                  s.timings.results / n);
-    out << line;
-  }
-  WriteFileAtomically(path, out.str());
-}
-
-void WriteEvaluationJson(const EvaluationResult &result, const fs::path &path) {
-  std::ostringstream out;
-  out.precision(7);
-  out << "{\n  \"modalities\": \"" << EvaluatedModalitiesName(result.modalities)
-      << "\",\n  \"model_occlusions\": "
-      << (result.model_occlusions ? "true" : "false")
-      << ",\n  \"success_rate\": " << result.SuccessRate()
-      << ",\n  \"mean_ms\": " << result.MeanMilliseconds()
-      << ",\n  \"median_ms\": " << result.MedianMilliseconds()
-      << ",\n  \"sequences\": [";
-  for (size_t i = 0; i < result.sequences.size(); ++i) {
-    const SequenceResult &s = result.sequences[i];
-    const double n = std::max<size_t>(1, s.frames.size());
-    out << (i ? "," : "") << "\n    {\"object\": \"" << s.object
-        << "\", \"variant\": \"" << s.variant
-        << "\", \"frames\": " << s.frames.size()
-        << ", \"successes\": " << s.n_success
-        << ", \"success_rate\": " << s.success_rate()
-        << ", \"mean_ms\": " << s.mean_milliseconds()
-        << ", \"median_ms\": " << s.median_milliseconds()
-        << ", \"phase_ms\": {\"rendering\": " << s.timings.rendering / n
-        << ", \"correspondences\": " << s.timings.correspondences / n
-        << ", \"optimization\": " << s.timings.optimization / n
-        << ", \"results\": " << s.timings.results / n << "}"
-        << ",\n     \"translation_error_mm\": [";
-    for (size_t f = 0; f < s.frames.size(); ++f)
-      out << (f ? "," : "") << 1000.0f * s.frames[f].error.translation;
-    out << "],\n     \"rotation_error_deg\": [";
-    for (size_t f = 0; f < s.frames.size(); ++f)
-      out << (f ? "," : "") << s.frames[f].error.rotation * 57.2957795f;
-    out << "],\n     \"quality\": [";
-    for (size_t f = 0; f < s.frames.size(); ++f)
-      out << (f ? "," : "") << s.frames[f].quality;
-    out << "],\n     \"flagged_lost\": [";
-    for (size_t f = 0; f < s.frames.size(); ++f)
-      out << (f ? "," : "") << (s.frames[f].flagged_lost ? 1 : 0);
-    out << "]}";
-  }
-  out << "\n  ]\n}\n";
-  WriteFileAtomically(path, out.str());
-}
-
-LossDetectionSummary SummarizeLossDetection(
-    const std::vector<SequenceResult> &sequences) {
-  LossDetectionSummary summary;
-  int recover_sum = 0;
-  for (const SequenceResult &s : sequences) {
-    const int n = static_cast<int>(s.frames.size());
-    summary.n_frames += n;
-    for (int i = 0; i < n;) {
-      const FrameResult &f = s.frames[i];
-      if (f.success) {
-        summary.n_false_alarm_frames += f.flagged_lost;
-        ++i;
-        continue;
-      }
-      int end = i;
-      while (end < n && !s.frames[end].success) ++end;
-      ++summary.n_losses;
-      summary.n_lost_frames += end - i;
-      for (int j = i; j < std::min(end, i + 3); ++j)
-        if (s.frames[j].flagged_lost) {
-          ++summary.n_losses_flagged;
-          break;
-        }
-      if (end < n) {
-        ++summary.n_recovered;
-        recover_sum += end - i;
-      }
-      i = end;
-    }
-  }
-  if (summary.n_recovered)
-    summary.mean_frames_to_recover =
-        static_cast<double>(recover_sum) / summary.n_recovered;
-  return summary;
-}
-
-void PlotSequenceErrors(const SequenceResult &sequence,
-                        const SuccessCriterion &criterion,
-                        const fs::path &path) {
-  const int width = 900, panel = 220, margin = 40;
-  cv::Mat image(2 * panel + 3 * margin, width, CV_8UC3,
-                cv::Scalar(255, 255, 255));
-  const int n = std::max<int>(1, static_cast<int>(sequence.frames.size()));
-  auto draw_panel = [&](int top, const char *label, float threshold,
-                        float scale, auto value) {
-    const float y_max = 2.0f * threshold;
-    const cv::Rect area(margin + 20, top, width - 2 * margin - 20, panel);
-    cv::rectangle(image, area, cv::Scalar(180, 180, 180));
-    const int threshold_y = area.y + area.height -
-                            static_cast<int>(area.height * threshold / y_max);
-    cv::line(image, {area.x, threshold_y}, {area.x + area.width, threshold_y},
-             cv::Scalar(0, 0, 220), 1);
-    cv::Point previous(-1, -1);
-    for (int i = 0; i < static_cast<int>(sequence.frames.size()); ++i) {
-      const FrameResult &f = sequence.frames[i];
-      const float v = std::min(value(f) * scale, y_max);
-      const cv::Point p(
-          area.x + area.width * i / n,
-          area.y + area.height - static_cast<int>(area.height * v / y_max));
-      if (previous.x >= 0) cv::line(image, previous, p, cv::Scalar(160, 80, 0));
-      if (!f.success) cv::circle(image, p, 2, cv::Scalar(0, 0, 255), -1);
-      previous = p;
-    }
-    char text[128];
-    std::snprintf(text, sizeof(text), "%s (threshold %.0f)", label, threshold);
-    cv::putText(image, text, {area.x + 4, area.y + 16},
-                cv::FONT_HERSHEY_SIMPLEX, 0.45, cv::Scalar(0, 0, 0), 1,
-                cv::LINE_AA);
-  };
-  draw_panel(margin, "translation error [mm]",
-             1000.0f * criterion.max_translation, 1000.0f,
-             [](const FrameResult &f) { return f.error.translation; });
-  draw_panel(2 * margin + panel, "rotation error [deg]",
-             criterion.max_rotation * 57.2957795f, 57.2957795f,
-             [](const FrameResult &f) { return f.error.rotation; });
-  char title[256];
-  std::snprintf(title, sizeof(title), "%s %s: %.1f%% success, %.2f ms/frame",
-                sequence.object.c_str(), sequence.variant.c_str(),
-                100.0 * sequence.success_rate(),
-                sequence.median_milliseconds());
-  cv::putText(image, title, {margin, 25}, cv::FONT_HERSHEY_SIMPLEX, 0.55,
-              cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
-  WriteImage(path, image);
-}
-
-std::string FormatSuccessTable(const EvaluationResult &result) {
-  std::vector<std::string> objects, variants;
-  for (const SequenceResult &s : result.sequences) {
-    if (std::find(objects.begin(), objects.end(), s.object) == objects.end())
-      objects.push_back(s.object);
-    if (std::find(variants.begin(), variants.end(), s.variant) ==
-        variants.end())
-      variants.push_back(s.variant);
-  }
-  std::ostringstream out;
-  char cell[64];
-  std::snprintf(cell, sizeof(cell), "%-16s", "object");
-  out << cell;
-  for (const std::string &v : variants) {
-    std::snprintf(cell, sizeof(cell), " %15s", v.c_str());
-    out << cell;
-  }
-  out << "         all\n";
-  for (const std::string &o : objects) {
-    std::snprintf(cell, sizeof(cell), "%-16s", o.c_str());
-    out << cell;
-    for (const std::string &v : variants) {
-      std::snprintf(cell, sizeof(cell), " %14.1f%%",
-                    100.0 * result.SuccessRate(o, v));
-      out << cell;
-    }
-    std::snprintf(cell, sizeof(cell), " %10.1f%%\n",
-                  100.0 * result.SuccessRate(o));
-    out << cell;
-  }
-  std::snprintf(cell, sizeof(cell), "%-16s", "all");
-  out << cell;
-  for (const std::string &v : variants) {
-    std::snprintf(cell, sizeof(cell), " %14.1f%%",
-                  100.0 * result.SuccessRate("", v));
-    out << cell;
-  }
-  std::snprintf(cell, sizeof(cell), " %10.1f%%\n",
-                100.0 * result.SuccessRate());
-  out << cell;
-  return out.str();
 }
 
 }  // namespace kinetrack

@@ -4,7 +4,12 @@
 #include <kinetrack/core/error.h>
 #include <kinetrack/core/logging.h>
 
+#include <fcntl.h>
+#include <sys/file.h>
+#include <unistd.h>
+
 #include <algorithm>
+#include <cerrno>
 #include <cmath>
 #include <cstring>
 #include <limits>
@@ -244,6 +249,33 @@ void WriteCache(const fs::path &file, const ModelKey &key,
     KINETRACK_LOG(kWarning)
         << "model '" << model_name << "': could not save the cache ("
         << error.what() << "); it will be generated again next time";
+  }
+}
+
+CacheLock::CacheLock(const fs::path &cache_file, const std::string &model_name) {
+  std::error_code error;
+  if (!cache_file.parent_path().empty())
+    fs::create_directories(cache_file.parent_path(), error);
+  const std::string path = cache_file.string() + ".lock";
+  fd_ = ::open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+  if (fd_ < 0) {
+    KINETRACK_LOG(kInfo) << "model '" << model_name << "': no lock file "
+                         << path << " (" << std::strerror(errno)
+                         << "); generating without one";
+    return;
+  }
+  if (::flock(fd_, LOCK_EX | LOCK_NB) == 0) return;
+  KINETRACK_LOG(kInfo) << "model '" << model_name
+                       << "': another process is generating "
+                       << cache_file.string() << "; waiting for it";
+  while (::flock(fd_, LOCK_EX) != 0 && errno == EINTR) {
+  }
+}
+
+CacheLock::~CacheLock() {
+  if (fd_ >= 0) {
+    ::flock(fd_, LOCK_UN);
+    ::close(fd_);
   }
 }
 

@@ -104,6 +104,22 @@ std::optional<std::string> ReadCache(const std::filesystem::path &file,
 void WriteCache(const std::filesystem::path &file, const ModelKey &key,
                 const std::string &payload, const std::string &model_name);
 
+/// While alive, holds an exclusive lock on <cache_file>.lock (flock), so
+/// that of two processes or threads that need the same missing cache one
+/// generates it and the other waits, then loads it. Without a lockable
+/// file (a read-only folder) it holds nothing and says so in a log line.
+class CacheLock {
+ public:
+  CacheLock(const std::filesystem::path &cache_file,
+            const std::string &model_name);
+  ~CacheLock();
+  CacheLock(const CacheLock &) = delete;
+  CacheLock &operator=(const CacheLock &) = delete;
+
+ private:
+  int fd_ = -1;
+};
+
 /// Fills a model's `views` from the first source that has them: the
 /// kinetrack cache at `cache_file` (a bad payload is logged and the model
 /// regenerated), M3T's model file at `model_path` of `m3t_type` ('r' or
@@ -127,6 +143,17 @@ ModelSource LoadImportOrGenerate(const char *kind, const std::string &name,
     } catch (const Error &error) {
       KINETRACK_LOG(kWarning) << kind << " model '" << name
                               << "': " << error.what() << "; regenerating";
+      views->clear();
+    }
+  }
+  // Another process may be generating this cache: wait for it, then look
+  // again before generating.
+  const CacheLock lock(cache_file, name);
+  if (auto payload = ReadCache(cache_file, key, name)) {
+    try {
+      deserialize(*payload);
+      return ModelSource::kLoadedFromCache;
+    } catch (const Error &) {
       views->clear();
     }
   }

@@ -1,5 +1,6 @@
 // SPDX-License-Identifier: MIT
 #include <gtest/gtest.h>
+
 #include <kinetrack/core/lie.h>
 #include <kinetrack/core/logging.h>
 #include <kinetrack/io/binary_file.h>
@@ -9,6 +10,7 @@
 
 #include <fstream>
 #include <random>
+#include <thread>
 
 #include "../support/test_support.h"
 
@@ -314,6 +316,27 @@ TEST(ModelCache, RoundTripIsBitIdenticalAndDeterministic) {
   DepthModel depth_loaded("depth", *body, SmallOptions(dir / "depth.bin"));
   EXPECT_EQ(depth_loaded.source(), ModelSource::kLoadedFromCache);
   ExpectSameViews(depth, depth_loaded);
+}
+
+// Two trackers (threads here; Dask worker processes in practice) that need
+// the same missing cache: one generates it, the other waits and loads it.
+TEST(ModelCache, ConcurrentUsersGenerateOneCacheOnce) {
+  const fs::path dir = testing::CreateTestDir();
+  auto body = RealBody("wood_toy");
+  std::unique_ptr<RegionModel> models[2];
+  std::thread threads[2];
+  for (int i = 0; i < 2; ++i)
+    threads[i] = std::thread([&, i] {
+      models[i] = std::make_unique<RegionModel>("region", *body,
+                                                SmallOptions(dir / "region.bin"));
+    });
+  for (std::thread &thread : threads) thread.join();
+  const int n_generated = (models[0]->source() == ModelSource::kGenerated) +
+                          (models[1]->source() == ModelSource::kGenerated);
+  EXPECT_EQ(n_generated, 1);
+  EXPECT_TRUE(models[0]->source() == ModelSource::kLoadedFromCache ||
+              models[1]->source() == ModelSource::kLoadedFromCache);
+  ExpectSameViews(*models[0], *models[1]);
 }
 
 TEST(ModelCache, RebuildsOnChangedMeshScaleOrParameter) {

@@ -9,6 +9,7 @@
 #ifndef KINETRACK_EVAL_RBOT_EVALUATOR_H_
 #define KINETRACK_EVAL_RBOT_EVALUATOR_H_
 
+#include <kinetrack/eval/evaluation_result.h>
 #include <kinetrack/eval/metrics.h>
 #include <kinetrack/eval/rbot_dataset.h>
 #include <kinetrack/modality/depth_modality.h>
@@ -25,19 +26,6 @@
 
 namespace kinetrack {
 
-enum class EvaluatedModalities {
-  kRegion,
-  kDepth,
-  kRegionAndDepth,
-  kTexture,
-  kRegionAndTexture,
-  kRegionDepthAndTexture,
-};
-/// "region", "depth", "region_depth", "texture", "region_texture" or
-/// "region_depth_texture".
-const char *EvaluatedModalitiesName(EvaluatedModalities modalities);
-/// Throws Error for anything but the names above.
-EvaluatedModalities ParseEvaluatedModalities(const std::string &name);
 
 /// Named evaluation settings (`kinetrack eval --preset`).
 enum class EvaluationPreset {
@@ -91,62 +79,6 @@ struct EvaluationOptions {
   void Validate() const;
 };
 
-struct FrameResult {
-  int frame = 0;
-  PoseError error;
-  bool success = false;
-  double milliseconds = 0.0;  ///< tracking step (images already loaded)
-  float quality = -1.0f;      ///< the tracker's quality of the step
-  bool flagged_lost = false;  ///< the tracker's state was `lost` after it
-};
-
-/// How well the tracker knows when it is lost, over sequences (frames that
-/// fail the criterion count as truly lost).
-struct LossDetectionSummary {
-  int n_frames = 0, n_lost_frames = 0;
-  /// Losses (runs of lost frames) and those flagged within 3 frames of
-  /// their start, or before they ended if shorter.
-  int n_losses = 0, n_losses_flagged = 0;
-  /// Frames flagged lost whose pose was fine.
-  int n_false_alarm_frames = 0;
-  /// Mean length of the lost runs that ended in a success (frames to
-  /// recover; no-reset runs only).
-  double mean_frames_to_recover = 0.0;
-  int n_recovered = 0;
-};
-LossDetectionSummary SummarizeLossDetection(
-    const std::vector<struct SequenceResult> &sequences);
-
-struct SequenceResult {
-  std::string object, variant;
-  std::vector<FrameResult> frames;  ///< frames 1 .. n-1
-  int n_success = 0;
-  CycleTimings timings;  ///< per-phase sums over the tracked frames
-  /// Of timings.correspondences and .results: texture keypoint detection
-  /// and matching, summed over the tracked frames (0 without texture).
-  double texture_detection = 0.0, texture_matching = 0.0;
-  double total_milliseconds = 0.0;
-  double success_rate() const {
-    return frames.empty() ? 0.0
-                          : static_cast<double>(n_success) / frames.size();
-  }
-  double mean_milliseconds() const {
-    return frames.empty() ? 0.0 : total_milliseconds / frames.size();
-  }
-  double median_milliseconds() const;
-};
-
-struct EvaluationResult {
-  EvaluatedModalities modalities = EvaluatedModalities::kRegion;
-  bool model_occlusions = false;
-  std::vector<SequenceResult> sequences;  ///< objects x variants, in order
-  /// Frame-weighted success over the sequences matching the filters (empty:
-  /// any).
-  double SuccessRate(const std::string &object = "",
-                     const std::string &variant = "") const;
-  double MedianMilliseconds() const;  ///< over all tracked frames
-  double MeanMilliseconds() const;
-};
 
 using EvaluationProgress =
     std::function<void(const SequenceResult &finished, int done, int total)>;
@@ -168,19 +100,13 @@ EvaluationResult EvaluateRbot(const RbotDataset &dataset,
                               const std::vector<std::string> &variants,
                               const EvaluationOptions &options,
                               const EvaluationProgress &progress = {});
+/// The same for a list of (object, variant) sequences, in that order.
+EvaluationResult EvaluateRbotSequences(
+    const RbotDataset &dataset,
+    const std::vector<std::pair<std::string, std::string>> &sequences,
+    const EvaluationOptions &options, const EvaluationProgress &progress = {},
+    const ModelGenerationProgress &model_progress = {});
 
-/// Per sequence rows: success, timings.
-void WriteEvaluationCsv(const EvaluationResult &result,
-                        const std::filesystem::path &path);
-/// Summary, per-sequence results and per-frame errors.
-void WriteEvaluationJson(const EvaluationResult &result,
-                         const std::filesystem::path &path);
-/// A PNG of per-frame translation and rotation errors with the thresholds.
-void PlotSequenceErrors(const SequenceResult &sequence,
-                        const SuccessCriterion &criterion,
-                        const std::filesystem::path &path);
-/// A text table: objects as rows, variants as columns, success in percent.
-std::string FormatSuccessTable(const EvaluationResult &result);
 
 }  // namespace kinetrack
 

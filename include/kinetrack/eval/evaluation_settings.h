@@ -1,0 +1,73 @@
+// SPDX-License-Identifier: MIT
+// The settings of an evaluation as `kinetrack eval`, Python's kinetrack.eval
+// and Dask workers name them (a preset, switches, metafiles of parameters),
+// turned into EvaluationOptions in one place so that every entry point
+// evaluates the same tracker for the same settings.
+#ifndef KINETRACK_EVAL_EVALUATION_SETTINGS_H_
+#define KINETRACK_EVAL_EVALUATION_SETTINGS_H_
+
+#include <kinetrack/eval/rbot_evaluator.h>
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+namespace kinetrack {
+
+struct EvaluationSettings {
+  /// kinetrack (default) or m3t-rbot (M3T's RBOT evaluator, key by key).
+  std::string preset = "kinetrack";
+  std::string modalities = "region";
+  bool model_occlusions = false;
+  bool no_measure_occlusions = false;
+  bool no_region_checking = false;
+  bool silhouette_checking = false;
+  bool no_reset = false;
+  int threads = 1;
+  int frames = -1;
+  int n_corr_iterations = 0;    ///< 0: the preset's
+  int n_update_iterations = 0;  ///< 0: the preset's
+  int n_divides = 0;            ///< 0: the preset's
+  float motion_prediction = -1.0f;  ///< < 0: the preset's
+  /// M3T-format metafiles with parameters (empty: the preset's); keys they
+  /// leave out keep the preset's values.
+  std::filesystem::path region_options, depth_options, texture_options,
+      optimizer_options, tracker_options;
+  /// Model caches (empty: <dataset>/kinetrack_models).
+  std::filesystem::path models;
+  /// This run evaluates shard `shard` of `n_shards` (every n_shards-th
+  /// sequence of objects x variants).
+  int shard = 1, n_shards = 1;
+};
+
+/// The preset's options with the settings applied. Throws Error for an
+/// unknown preset or modality name, an unreadable options metafile or a
+/// value out of range.
+EvaluationOptions MakeEvaluationOptions(const EvaluationSettings &settings,
+                                        const std::filesystem::path &dataset_root);
+
+/// One line naming every setting that changes results (not threads, shards
+/// or where models are cached): options metafiles by a hash of their text.
+/// Parts of one evaluation carry it so that parts of different ones are
+/// never merged.
+std::string DescribeEvaluationSettings(const EvaluationSettings &settings,
+                                       const std::filesystem::path &dataset_root);
+
+/// "object/variant" for objects x variants, in the evaluation's order.
+std::vector<std::string> EvaluationSequenceNames(
+    const std::vector<std::string> &objects,
+    const std::vector<std::string> &variants);
+
+/// Evaluates this settings' shard of objects x variants (all objects of the
+/// dataset and the four RBOT variants where the lists are empty) and returns
+/// it as a part of the whole evaluation (EvaluationPart).
+EvaluationPart EvaluateShard(const RbotDataset &dataset,
+                             std::vector<std::string> objects,
+                             std::vector<std::string> variants,
+                             const EvaluationSettings &settings,
+                             const EvaluationProgress &progress = {},
+                             const ModelGenerationProgress &model_progress = {});
+
+}  // namespace kinetrack
+
+#endif  // KINETRACK_EVAL_EVALUATION_SETTINGS_H_

@@ -1,0 +1,143 @@
+// SPDX-License-Identifier: MIT
+#include <kinetrack/core/error.h>
+#include <kinetrack/eval/evaluation_settings.h>
+#include <kinetrack/io/binary_file.h>
+#include <kinetrack/io/metafile.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <set>
+
+namespace fs = std::filesystem;
+
+namespace kinetrack {
+
+EvaluationOptions MakeEvaluationOptions(const EvaluationSettings &settings,
+                                        const fs::path &dataset_root) {
+  // The preset gives every default; switches only turn things off (or the
+  // silhouette checking on) relative to it.
+  EvaluationOptions options =
+      EvaluationOptions::Preset(ParseEvaluationPreset(settings.preset),
+                                ParseEvaluatedModalities(settings.modalities));
+  options.model_occlusions = settings.model_occlusions;
+  options.measure_occlusions =
+      options.measure_occlusions && !settings.no_measure_occlusions;
+  options.region_checking =
+      options.region_checking && !settings.no_region_checking;
+  options.silhouette_checking =
+      options.silhouette_checking || settings.silhouette_checking;
+  options.n_threads = settings.threads;
+  options.max_frames = settings.frames;
+  options.reset_on_failure = !settings.no_reset;
+  if (settings.n_corr_iterations > 0)
+    options.tracker.n_corr_iterations = settings.n_corr_iterations;
+  if (settings.n_update_iterations > 0)
+    options.tracker.n_update_iterations = settings.n_update_iterations;
+  if (settings.motion_prediction >= 0.0f)
+    options.tracker.motion_prediction = settings.motion_prediction;
+  // Metafile keys override the preset's values; keys left out keep them.
+  if (!settings.region_options.empty())
+    options.region =
+        ReadOptionsFromMetafile(settings.region_options, {}, options.region);
+  if (!settings.depth_options.empty())
+    options.depth =
+        ReadOptionsFromMetafile(settings.depth_options, {}, options.depth);
+  if (!settings.texture_options.empty())
+    options.texture =
+        ReadOptionsFromMetafile(settings.texture_options, {}, options.texture);
+  if (!settings.tracker_options.empty())
+    options.tracker =
+        ReadOptionsFromMetafile(settings.tracker_options, {}, options.tracker);
+  if (!settings.optimizer_options.empty())
+    options.optimizer = ReadOptionsFromMetafile(settings.optimizer_options, {},
+                                                options.optimizer);
+  if (settings.n_divides > 0) {
+    options.region_model.n_divides = settings.n_divides;
+    options.depth_model.n_divides = settings.n_divides;
+  }
+  options.model_directory = settings.models.empty()
+                                ? dataset_root / "kinetrack_models"
+                                : settings.models;
+  options.Validate();
+  return options;
+}
+
+std::string DescribeEvaluationSettings(const EvaluationSettings &settings,
+                                       const fs::path &dataset_root) {
+  auto file = [](const char *key, const fs::path &path) -> std::string {
+    if (path.empty()) return "";
+    Hasher hasher;
+    hasher.Add(ReadFileToString(path));
+    char digest[32];
+    std::snprintf(digest, sizeof(digest), "%016llx",
+                  static_cast<unsigned long long>(hasher.digest()));
+    return std::string(" ") + key + "=" + digest;
+  };
+  char numbers[160];
+  std::snprintf(numbers, sizeof(numbers),
+                " frames=%d n_corr_iterations=%d n_update_iterations=%d "
+                "n_divides=%d motion_prediction=%a",
+                settings.frames, settings.n_corr_iterations,
+                settings.n_update_iterations, settings.n_divides,
+                static_cast<double>(settings.motion_prediction));
+  return "dataset=" + fs::weakly_canonical(dataset_root).string() +
+         " preset=" + settings.preset + " modalities=" + settings.modalities +
+         " model_occlusions=" + std::to_string(settings.model_occlusions) +
+         " no_measure_occlusions=" +
+         std::to_string(settings.no_measure_occlusions) +
+         " no_region_checking=" + std::to_string(settings.no_region_checking) +
+         " silhouette_checking=" +
+         std::to_string(settings.silhouette_checking) +
+         " no_reset=" + std::to_string(settings.no_reset) + numbers +
+         file("region_options", settings.region_options) +
+         file("depth_options", settings.depth_options) +
+         file("texture_options", settings.texture_options) +
+         file("optimizer_options", settings.optimizer_options) +
+         file("tracker_options", settings.tracker_options);
+}
+
+std::vector<std::string> EvaluationSequenceNames(
+    const std::vector<std::string> &objects,
+    const std::vector<std::string> &variants) {
+  std::vector<std::string> names;
+  for (const std::string &object : objects)
+    for (const std::string &variant : variants)
+      names.push_back(object + "/" + variant);
+  return names;
+}
+
+EvaluationPart EvaluateShard(const RbotDataset &dataset,
+                             std::vector<std::string> objects,
+                             std::vector<std::string> variants,
+                             const EvaluationSettings &settings,
+                             const EvaluationProgress &progress,
+                             const ModelGenerationProgress &model_progress) {
+  if (objects.empty()) objects = dataset.info().objects;
+  if (variants.empty()) variants.assign(kRbotVariants.begin(), kRbotVariants.end());
+  for (const auto *list : {&objects, &variants}) {
+    std::set<std::string> seen;
+    for (const std::string &name : *list)
+      if (!seen.insert(name).second)
+        throw Error("'" + name + "' is listed twice", dataset.root());
+  }
+  const EvaluationOptions options =
+      MakeEvaluationOptions(settings, dataset.root());
+  EvaluationPart part;
+  part.settings = DescribeEvaluationSettings(settings, dataset.root());
+  part.all_sequences = EvaluationSequenceNames(objects, variants);
+  part.shard = settings.shard;
+  part.n_shards = settings.n_shards;
+  const std::vector<int> share = ShardSequenceIndices(
+      static_cast<int>(part.all_sequences.size()), settings.shard,
+      settings.n_shards);
+  std::vector<std::pair<std::string, std::string>> selected;
+  for (int index : share)
+    selected.emplace_back(objects[index / variants.size()],
+                          variants[index % variants.size()]);
+  // Only this shard's objects' models are generated.
+  part.result = EvaluateRbotSequences(dataset, selected, options, progress,
+                                      model_progress);
+  return part;
+}
+
+}  // namespace kinetrack

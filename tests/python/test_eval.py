@@ -1,0 +1,162 @@
+# SPDX-License-Identifier: MIT
+"""kinetrack.synth / evaluate / eval against `kinetrack eval`, shards and
+their merge, lossless pickles."""
+
+import csv
+import json
+import os
+import pickle
+import tempfile
+import unittest
+
+import kinetrack
+import support
+
+OBJECTS = ["creamer", "tv_remote"]
+VARIANTS = ["a_regular", "c_noisy"]
+# Columns and JSON fields that hold timings (they differ between runs).
+TIMING_COLUMNS = {"mean_ms", "median_ms", "rendering_ms", "correspondences_ms",
+                  "optimization_ms", "results_ms"}
+TIMING_FIELDS = {"mean_ms", "median_ms", "phase_ms"}
+
+
+def read_csv(path):
+    with open(path) as f:
+        return [{k: v for k, v in row.items() if k not in TIMING_COLUMNS}
+                for row in csv.DictReader(f)]
+
+
+def read_json(path):
+    with open(path) as f:
+        data = json.load(f)
+
+    def strip(d):
+        return {k: v for k, v in d.items() if k not in TIMING_FIELDS}
+
+    data = strip(data)
+    data["sequences"] = [strip(s) for s in data["sequences"]]
+    return data
+
+
+def without_timings(rows):
+    return [{k: v for k, v in row.items() if k not in TIMING_COLUMNS}
+            for row in rows]
+
+
+class EvalTest(unittest.TestCase):
+    @classmethod
+    def setUpClass(cls):
+        cls.tmp = tempfile.TemporaryDirectory(prefix="kinetrack_py_eval_")
+        root = cls.tmp.name
+        cls.dataset = support.make_dataset(os.path.join(root, "dataset"),
+                                           frames=10, objects=OBJECTS,
+                                           variants=VARIANTS)
+        cls.cli_out = os.path.join(root, "cli")
+        support.run_cli("eval", cls.dataset, "--variants", ",".join(VARIANTS),
+                        "--n-divides", "1", "--out", cls.cli_out)
+
+    @classmethod
+    def tearDownClass(cls):
+        cls.tmp.cleanup()
+
+    def test_rows_equal_the_command_line_csv(self):
+        rows = kinetrack.eval(self.dataset, variants=VARIANTS, n_divides=1)
+        self.assertEqual(len(rows), 4)
+        self.assertEqual([(r["object"], r["variant"]) for r in rows],
+                         [(o, v) for o in OBJECTS for v in VARIANTS])
+        self.assertIsInstance(rows[0]["frames"], int)
+        self.assertEqual(rows[0]["frames"], 9)
+        self.assertIsInstance(rows[0]["success_rate"], float)
+        expected = read_csv(os.path.join(self.cli_out, "results.csv"))
+        mine = [{k: str(v) if not isinstance(v, float) else f"{v:.6f}"
+                 for k, v in row.items()} for row in without_timings(rows)]
+        self.assertEqual(mine, expected)
+
+    def test_written_results_equal_the_command_line_ones(self):
+        out = os.path.join(self.tmp.name, "python_out")
+        result = kinetrack.evaluate(self.dataset, variants=VARIANTS,
+                                    n_divides=1, out=out)
+        self.assertEqual(read_csv(os.path.join(out, "results.csv")),
+                         read_csv(os.path.join(self.cli_out, "results.csv")))
+        self.assertEqual(read_json(os.path.join(out, "results.json")),
+                         read_json(os.path.join(self.cli_out, "results.json")))
+        frames = result.frames()
+        self.assertEqual(len(frames), 4)
+        self.assertEqual(len(frames[0]["translation_error_m"]), 9)
+        self.assertAlmostEqual(
+            result.success_rate(),
+            sum(f["success"].sum() for f in frames) / 36.0)
+
+    def test_pickles_are_lossless(self):
+        result = kinetrack.evaluate(self.dataset, objects=["creamer"],
+                                    variants=["a_regular"], n_divides=1)
+        copy = pickle.loads(pickle.dumps(result))
+        self.assertEqual(copy._part.serialize(), result._part.serialize())
+        self.assertEqual(copy.rows(), result.rows())
+
+    def test_shards_merge_into_the_unsharded_run(self):
+        folders = []
+        for k in (1, 2, 3):
+            folder = os.path.join(self.tmp.name, f"shard{k}")
+            support.run_cli("eval", self.dataset, "--variants", ",".join(VARIANTS),
+                            "--n-divides", "1", "--shard", f"{k}/3", "--out", folder)
+            folders.append(folder)
+        merged = os.path.join(self.tmp.name, "merged")
+        support.run_cli("eval", "--merge", *folders, "--out", merged)
+        self.assertEqual(read_csv(os.path.join(merged, "results.csv")),
+                         read_csv(os.path.join(self.cli_out, "results.csv")))
+        self.assertEqual(read_json(os.path.join(merged, "results.json")),
+                         read_json(os.path.join(self.cli_out, "results.json")))
+        # A missing and a duplicated shard are errors naming them.
+        missing = support.subprocess.run(
+            [support.CLI, "eval", "--merge", folders[0], folders[2]],
+            capture_output=True, text=True)
+        self.assertEqual(missing.returncode, 1)
+        self.assertIn("shard 2/3 is missing", missing.stderr)
+        twice = support.subprocess.run(
+            [support.CLI, "eval", "--merge", folders[0], folders[1], folders[1],
+             folders[2]], capture_output=True, text=True)
+        self.assertEqual(twice.returncode, 1)
+        self.assertIn("shard 2/3 is given twice", twice.stderr)
+        # Python shards merge the same way.
+        parts = [kinetrack.evaluate(self.dataset, variants=VARIANTS, n_divides=1,
+                                    shard=(k, 3)) for k in (1, 2, 3)]
+        self.assertEqual([len(p.rows()) for p in parts], [2, 1, 1])
+        joined = kinetrack.EvaluationResult.merge(parts)
+        self.assertEqual(without_timings(joined.rows()),
+                         without_timings(kinetrack.eval(
+                             self.dataset, variants=VARIANTS, n_divides=1)))
+        with self.assertRaises(kinetrack.Error):
+            kinetrack.EvaluationResult.merge(parts[:2])
+
+    def test_options_dicts_equal_options_metafiles(self):
+        path = os.path.join(self.tmp.name, "region.yaml")
+        with open(path, "w") as f:
+            f.write("%YAML:1.2\nn_lines_max: 60\nfunction_amplitude: 0.3\n")
+        from_file = kinetrack.evaluate(
+            self.dataset, objects=["tv_remote"], variants=["c_noisy"],
+            n_divides=1, region_options=path)
+        from_dict = kinetrack.evaluate(
+            self.dataset, objects=["tv_remote"], variants=["c_noisy"],
+            n_divides=1,
+            region_options={"n_lines_max": 60, "function_amplitude": 0.3})
+        self.assertEqual(without_timings(from_file.rows()),
+                         without_timings(from_dict.rows()))
+        self.assertEqual([f["translation_error_m"].tolist()
+                          for f in from_file.frames()],
+                         [f["translation_error_m"].tolist()
+                          for f in from_dict.frames()])
+        with self.assertRaises(kinetrack.Error) as error:
+            kinetrack.evaluate(self.dataset, objects=["tv_remote"],
+                               variants=["c_noisy"], n_divides=1,
+                               region_options={"n_lines_mx": 60})
+        self.assertIn("n_lines_mx", str(error.exception))
+        with self.assertRaises(kinetrack.Error) as error:
+            kinetrack.evaluate(self.dataset, variants=["b_dynamiclight"])
+        self.assertIn("b_dynamiclight", str(error.exception))
+        with self.assertRaises(TypeError):
+            kinetrack.evaluate(self.dataset, no_such_setting=1)
+
+
+if __name__ == "__main__":
+    unittest.main()
