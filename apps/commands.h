@@ -83,6 +83,13 @@ struct EvalArguments {
 };
 int RunEval(const EvalArguments &arguments);
 
+struct StudyArguments {
+  std::filesystem::path grid;
+  std::filesystem::path output;
+  int threads = -1;  ///< < 0: the grid's
+};
+int RunStudy(const StudyArguments &arguments);
+
 struct DemoArguments {
   std::filesystem::path objects_directory = "data/objects";
   std::filesystem::path output = "kinetrack_demo";

@@ -3,6 +3,7 @@
 #include <kinetrack/core/error.h>
 #include <kinetrack/eval/evaluation_settings.h>
 #include <kinetrack/eval/rbot_evaluator.h>
+#include <kinetrack/eval/study.h>
 #include <kinetrack/io/binary_file.h>
 #include <kinetrack/eval/synth.h>
 #include <kinetrack/io/metafile.h>
@@ -10,6 +11,7 @@
 #include <chrono>
 #include <cstdio>
 #include <mutex>
+#include <optional>
 
 #include "cli_common.h"
 #include "commands.h"
@@ -207,6 +209,62 @@ int RunEval(const EvalArguments &arguments) {
     std::printf("wrote results.csv, results.json, plots/ and %s to %s\n",
                 kPartFile, arguments.output.string().c_str());
   }
+  return 0;
+}
+
+int RunStudy(const StudyArguments &arguments) {
+  PrepareOutputFolder(arguments.output);
+  StudyPlan plan = PlanStudy(arguments.grid, arguments.output);
+  if (arguments.threads >= 0)
+    for (EvaluationSettings &settings : plan.settings)
+      settings.threads = arguments.threads;
+  const RbotDataset dataset(plan.options.dataset);
+  std::printf("study: %zu settings x %zu parameters on %s\n",
+              plan.settings.size(), plan.parameters.size(),
+              dataset.root().string().c_str());
+  std::vector<EvaluationResult> results;
+  const auto start = std::chrono::steady_clock::now();
+  for (size_t s = 0; s < plan.settings.size(); ++s) {
+    const fs::path folder = arguments.output / ("setting_" + std::to_string(s));
+    const fs::path part_file = folder / kPartFile;
+    std::string values;
+    for (size_t p = 0; p < plan.parameters.size(); ++p)
+      values += (p ? " " : "") + plan.parameters[p].key + "=" +
+                plan.parameters[p].values[plan.combinations[s][p]];
+    // A setting finished by an earlier, interrupted run of the same study
+    // is kept (its part names the same settings and sequences).
+    std::optional<EvaluationPart> part;
+    if (fs::exists(part_file)) {
+      EvaluationPart previous =
+          ParseEvaluationPart(ReadFileToString(part_file), part_file);
+      if (previous.settings ==
+          DescribeEvaluationSettings(plan.settings[s], dataset.root()))
+        part = std::move(previous);
+    }
+    const bool reused = part.has_value();
+    if (!part)
+      part = EvaluateShard(dataset, plan.options.objects, plan.options.variants,
+                           plan.settings[s]);
+    std::printf("[%zu/%zu] %s: %.1f%% success, %.3f ms/frame%s\n", s + 1,
+                plan.settings.size(), values.c_str(),
+                100.0 * part->result.SuccessRate(),
+                part->result.MeanMilliseconds(),
+                reused ? " (from an earlier run)" : "");
+    std::fflush(stdout);
+    if (!reused) {
+      WriteReports(part->result, SuccessCriterion{}, folder);
+      WriteFileAtomically(part_file, SerializeEvaluationPart(*part));
+    }
+    results.push_back(part->result);
+  }
+  WriteStudyReport(plan, results, arguments.output);
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start)
+          .count();
+  std::printf("\n%s\nstudy of %zu settings in %.1f s: %s/study.csv, study.md, "
+              "study.png\n",
+              FormatStudyTable(plan, results).c_str(), plan.settings.size(),
+              seconds, arguments.output.string().c_str());
   return 0;
 }
 

@@ -255,6 +255,19 @@ int main(int argc, char **argv) {
                    "(all N of them, once each) into the unsharded result")
       ->expected(1, -1);
 
+  cli::StudyArguments study_arguments;
+  CLI::App *study = app.add_subcommand(
+      "study", "a parameter study: every combination of a grid of metafile "
+               "values, evaluated (docs/eval.md, \"Parameter studies\")");
+  study->add_option("grid", study_arguments.grid, "the grid file (YAML)")
+      ->required();
+  study->add_option("--out", study_arguments.output,
+                    "folder for study.csv, study.md, study.png and one "
+                    "results folder per setting")
+      ->required();
+  study->add_option("--threads", study_arguments.threads,
+                    "sequences tracked at once (default: the grid's)");
+
   cli::DemoArguments demo_arguments;
   CLI::App *demo = app.add_subcommand(
       "demo",
@@ -291,6 +304,7 @@ int main(int argc, char **argv) {
     }
     if (*synth) return cli::RunSynth(synth_arguments);
     if (*eval) return cli::RunEval(eval_arguments);
+    if (*study) return cli::RunStudy(study_arguments);
     if (*demo) return cli::RunDemo(demo_arguments);
   } catch (const Error &error) {
     std::fprintf(stderr, "kinetrack: error: %s\n", error.what());

@@ -8,6 +8,7 @@
 #include <kinetrack/core/error.h>
 #include <kinetrack/core/lie.h>
 #include <kinetrack/eval/evaluation_settings.h>
+#include <kinetrack/eval/study.h>
 #include <kinetrack/eval/synth.h>
 #include <kinetrack/io/binary_file.h>
 #include <kinetrack/io/image_io.h>
@@ -394,6 +395,33 @@ EvaluationSettings MakeSettings(const py::dict &kwargs) {
   return s;
 }
 
+py::dict SettingsToDict(const EvaluationSettings &s) {
+  py::dict d;
+  d["preset"] = s.preset;
+  d["modalities"] = s.modalities;
+  d["model_occlusions"] = s.model_occlusions;
+  d["measure_occlusions"] = !s.no_measure_occlusions;
+  d["region_checking"] = !s.no_region_checking;
+  d["silhouette_checking"] = s.silhouette_checking;
+  d["reset_on_failure"] = !s.no_reset;
+  d["threads"] = s.threads;
+  d["frames"] = s.frames;
+  d["n_corr_iterations"] = s.n_corr_iterations;
+  d["n_update_iterations"] = s.n_update_iterations;
+  d["n_divides"] = s.n_divides;
+  d["motion_prediction"] = s.motion_prediction;
+  auto path = [](const fs::path &p) -> py::object {
+    return p.empty() ? py::object(py::none()) : py::object(py::str(p.string()));
+  };
+  d["region_options"] = path(s.region_options);
+  d["depth_options"] = path(s.depth_options);
+  d["texture_options"] = path(s.texture_options);
+  d["optimizer_options"] = path(s.optimizer_options);
+  d["tracker_options"] = path(s.tracker_options);
+  d["models"] = path(s.models);
+  return d;
+}
+
 }  // namespace
 }  // namespace kinetrack::python
 
@@ -538,6 +566,10 @@ PYBIND11_MODULE(_kinetrack, m) {
            })
       .def("table",
            [](const PyEvaluationPart &p) { return FormatSuccessTable(p.part.result); })
+      .def("mean_ms",
+           [](const PyEvaluationPart &p) { return p.part.result.MeanMilliseconds(); })
+      .def("median_ms",
+           [](const PyEvaluationPart &p) { return p.part.result.MedianMilliseconds(); })
       .def("frames",
            [](const PyEvaluationPart &p) {
              py::list sequences;
@@ -622,6 +654,40 @@ PYBIND11_MODULE(_kinetrack, m) {
     py::gil_scoped_release release;
     GenerateRbotStyleDataset(o, output);
   });
+
+  py::class_<StudyPlan>(m, "_StudyPlan")
+      .def(py::init([](const fs::path &grid, const fs::path &out) {
+             return PlanStudy(grid, out);
+           }))
+      .def("n_settings", [](const StudyPlan &p) { return p.settings.size(); })
+      .def("dataset", [](const StudyPlan &p) { return p.options.dataset; })
+      .def("objects", [](const StudyPlan &p) { return p.options.objects; })
+      .def("variants", [](const StudyPlan &p) { return p.options.variants; })
+      .def("settings",
+           [](const StudyPlan &p, size_t i) {
+             if (i >= p.settings.size()) throw py::index_error();
+             return SettingsToDict(p.settings[i]);
+           })
+      .def("values",
+           [](const StudyPlan &p, size_t i) {
+             if (i >= p.settings.size()) throw py::index_error();
+             std::vector<std::pair<std::string, std::string>> values;
+             for (size_t k = 0; k < p.parameters.size(); ++k)
+               values.emplace_back(p.parameters[k].name(),
+                                   p.parameters[k].values[p.combinations[i][k]]);
+             return values;
+           })
+      .def("write_report",
+           [](const StudyPlan &p, const std::vector<PyEvaluationPart *> &parts,
+              const fs::path &out) {
+             std::vector<EvaluationResult> results;
+             for (const PyEvaluationPart *part : parts)
+               results.push_back(part->part.result);
+             if (results.size() != p.settings.size())
+               throw py::value_error("one result per setting");
+             WriteStudyReport(p, results, out);
+             return FormatStudyTable(p, results);
+           });
 
   m.def("_dataset_objects", [](const fs::path &dataset) {
     return RbotDataset(dataset).info().objects;

@@ -28,7 +28,7 @@ from ._kinetrack import Error, read_image
 
 __all__ = [
     "Error", "Tracker", "StepReport", "Config", "EvaluationResult",
-    "synth", "evaluate", "eval", "read_image", "config_schema",
+    "synth", "evaluate", "eval", "study", "read_image", "config_schema",
 ]
 
 PathLike = Union[str, "os.PathLike[str]"]
@@ -639,3 +639,51 @@ def eval(dataset: PathLike, **settings: Any) -> List[Dict[str, Any]]:  # noqa: A
     """:func:`evaluate`, returning the rows of results.csv as a list of
     dicts (one per sequence): ``pandas.DataFrame(kinetrack.eval(...))``."""
     return evaluate(dataset, **settings).rows()
+
+
+def study(grid: PathLike, *, out: PathLike, client: Any = None,
+          threads: Optional[int] = None) -> List[Dict[str, Any]]:
+    """A parameter study, as ``kinetrack study GRID.yaml --out OUT``: every
+    combination of the grid's values is evaluated, locally or on a Dask
+    ``client`` (one task per setting and sequence; workers need the dataset
+    and `out` at the same paths). Writes out/study.csv, study.md, study.png
+    and out/setting_<i>/ (each setting's results, as ``kinetrack eval``).
+
+    Returns one dict per setting: "setting", the swept keys
+    ("RegionModality.n_lines_max", ...), frames, success_rate, mean_ms,
+    median_ms.
+
+    Raises:
+      kinetrack.Error: a bad grid file, or a setting whose value the
+        evaluation rejects (before any evaluation runs).
+    """
+    out = os.path.abspath(os.fspath(out))
+    plan = _kinetrack._StudyPlan(os.fspath(grid), out)
+    settings = [plan.settings(i) for i in range(plan.n_settings())]
+    if threads is not None:
+        for s in settings:
+            s["threads"] = threads
+    dataset = plan.dataset()
+    objects = plan.objects() or None
+    variants = plan.variants() or None
+    if client is not None:
+        from . import dask as _dask
+        results = _dask.evaluate(dataset, settings, client, objects=objects,
+                                 variants=variants)
+    else:
+        results = [evaluate(dataset, objects=objects, variants=variants, **s)
+                   for s in settings]
+    for index, result in enumerate(results):
+        result.write(os.path.join(out, f"setting_{index}"))
+    plan.write_report([r._part for r in results], out)
+    rows = []
+    for index, result in enumerate(results):
+        row: Dict[str, Any] = {"setting": index}
+        for name, value in plan.values(index):
+            row[name] = _number(value.strip('"'))
+        row["frames"] = sum(len(f["frame"]) for f in result.frames())
+        row["success_rate"] = result.success_rate()
+        row["mean_ms"] = result._part.mean_ms()
+        row["median_ms"] = result._part.median_ms()
+        rows.append(row)
+    return rows

@@ -473,13 +473,23 @@ class SequenceTracker {
         options_.optimizer);
   }
 
+  // Frames are decoded into the same buffers every frame (the cameras hold
+  // them until the next push), so a sequence allocates no image memory per
+  // frame: with glibc trimming freed memory eagerly (Dask's workers set
+  // MALLOC_TRIM_THRESHOLD_=64 KiB) fresh megabyte buffers per frame made
+  // evaluations 50% slower.
   void LoadImages(int frame) {
-    color_camera_->PushImage(
-        ReadImage(dataset_.FramePath(object_, variant_, frame)));
-    if (depth_camera_)
-      depth_camera_->PushImage(
-          ReadImage(dataset_.DepthPath(object_, variant_, frame)));
+    ReadImageInto(dataset_.FramePath(object_, variant_, frame), &color_image_,
+                  &file_bytes_);
+    color_camera_->PushImage(color_image_);
+    if (depth_camera_) {
+      ReadImageInto(dataset_.DepthPath(object_, variant_, frame), &depth_image_,
+                    &file_bytes_);
+      depth_camera_->PushImage(depth_image_);
+    }
   }
+  cv::Mat color_image_, depth_image_;
+  std::vector<unsigned char> file_bytes_;
 
   void Reset(TrackedBody *tracked, const Transform3fA &truth, int frame) {
     tracked->optimizer->SetRootLinkPose(truth, true);

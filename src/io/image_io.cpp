@@ -3,6 +3,8 @@
 #include <kinetrack/io/binary_file.h>
 #include <kinetrack/io/image_io.h>
 
+#include <cstdio>
+
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 
@@ -22,6 +24,34 @@ cv::Mat ReadImage(const fs::path &path) {
     throw Error("image cannot be decoded (corrupt or unsupported format)",
                 path);
   return image;
+}
+
+void ReadImageInto(const fs::path &path, cv::Mat *image,
+                   std::vector<unsigned char> *buffer) {
+  std::FILE *file = std::fopen(path.c_str(), "rb");
+  if (!file) {
+    std::error_code error;
+    if (!fs::exists(path, error)) throw Error("image file does not exist", path);
+    throw Error("image file cannot be opened", path);
+  }
+  buffer->clear();
+  unsigned char chunk[1 << 16];
+  size_t n = 0;
+  while ((n = std::fread(chunk, 1, sizeof(chunk), file)) > 0)
+    buffer->insert(buffer->end(), chunk, chunk + n);
+  const bool read_error = std::ferror(file);
+  std::fclose(file);
+  if (read_error) throw Error("image file cannot be read", path);
+  bool decoded = false;
+  try {
+    decoded = !buffer->empty() &&
+              !cv::imdecode(*buffer, cv::IMREAD_UNCHANGED, image).empty();
+  } catch (const cv::Exception &exception) {
+    throw Error("image cannot be decoded: " + exception.err, path);
+  }
+  if (!decoded)
+    throw Error("image cannot be decoded (corrupt or unsupported format)",
+                path);
 }
 
 void WriteImage(const fs::path &path, const cv::Mat &image) {

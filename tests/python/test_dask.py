@@ -59,6 +59,19 @@ class DaskTest(unittest.TestCase):
             study = kinetrack.dask.evaluate(
                 self.dataset, [SETTINGS, dict(SETTINGS, n_corr_iterations=2)],
                 client, objects=["tv_remote"], variants=["c_noisy"])
+            # The same through a grid file, on the cluster and locally.
+            grid = os.path.join(self.tmp.name, "grid.yaml")
+            with open(grid, "w") as f:
+                f.write(f'%YAML:1.2\ndataset: "{self.dataset}"\n'
+                        "objects: [ tv_remote ]\nvariants: [ c_noisy ]\n"
+                        "n_divides: 1\n"
+                        "grid:\n  Tracker: { n_corr_iterations: [ 5, 2 ] }\n")
+            on_dask = kinetrack.study(grid, out=os.path.join(self.tmp.name, "sd"),
+                                      client=client)
+        local = kinetrack.study(grid, out=os.path.join(self.tmp.name, "sl"))
+        self.assertEqual([without_timings([r]) for r in on_dask],
+                         [without_timings([r]) for r in local])
+        self.assertEqual(on_dask[1]["success_rate"], study[1].success_rate())
         self.assert_same_as_single_process(out)
         self.assertEqual(len(result.rows()), 4)
         self.assertEqual(len(study), 2)

@@ -16,7 +16,7 @@ OBJECTS = ["creamer", "tv_remote"]
 VARIANTS = ["a_regular", "c_noisy"]
 # Columns and JSON fields that hold timings (they differ between runs).
 TIMING_COLUMNS = {"mean_ms", "median_ms", "rendering_ms", "correspondences_ms",
-                  "optimization_ms", "results_ms"}
+                  "optimization_ms", "results_ms"}  # also a study's mean/median_ms
 TIMING_FIELDS = {"mean_ms", "median_ms", "phase_ms"}
 
 
@@ -156,6 +156,71 @@ class EvalTest(unittest.TestCase):
         self.assertIn("b_dynamiclight", str(error.exception))
         with self.assertRaises(TypeError):
             kinetrack.evaluate(self.dataset, no_such_setting=1)
+
+
+    def write_grid(self, name, grid):
+        path = os.path.join(self.tmp.name, name)
+        with open(path, "w") as f:
+            f.write("%YAML:1.2\n"
+                    f'dataset: "{self.dataset}"\n'
+                    "objects: [ tv_remote ]\n"
+                    "variants: [ a_regular, c_noisy ]\n"
+                    "n_divides: 1\n" + grid)
+        return path
+
+    def test_study_sweeps_the_grid_from_the_cli_and_python(self):
+        grid = self.write_grid("grid.yaml", (
+            "grid:\n"
+            "  RegionModality: { n_lines_max: [ 60, 200 ] }\n"
+            "  Tracker: { n_corr_iterations: [ 2, 5 ] }\n"))
+        cli_out = os.path.join(self.tmp.name, "study_cli")
+        support.run_cli("study", grid, "--out", cli_out)
+        rows = kinetrack.study(grid, out=os.path.join(self.tmp.name, "study_py"))
+        self.assertEqual([(r["RegionModality.n_lines_max"],
+                           r["Tracker.n_corr_iterations"]) for r in rows],
+                         [(60, 2), (60, 5), (200, 2), (200, 5)])
+        with open(os.path.join(cli_out, "study.csv")) as f:
+            cli_rows = list(csv.DictReader(f))
+        self.assertEqual([float(r["success_rate"]) for r in cli_rows],
+                         [round(r["success_rate"], 6) for r in rows])
+        self.assertTrue(os.path.exists(os.path.join(cli_out, "study.png")))
+        # Each setting is the evaluation of its values.
+        direct = kinetrack.evaluate(
+            self.dataset, objects=["tv_remote"], variants=["a_regular", "c_noisy"],
+            n_divides=1, region_options={"n_lines_max": 200},
+            tracker_options={"n_corr_iterations": 2})
+        self.assertAlmostEqual(rows[2]["success_rate"], direct.success_rate())
+        self.assertEqual(
+            read_csv(os.path.join(cli_out, "setting_2", "results.csv")),
+            [{k: (f"{v:.6f}" if isinstance(v, float) else str(v))
+              for k, v in r.items()} for r in without_timings(direct.rows())])
+        # A second run keeps the finished settings.
+        again = support.run_cli("study", grid, "--out", cli_out)
+        self.assertEqual(again.stdout.count("(from an earlier run)"), 4)
+
+    def test_a_bad_study_fails_before_any_evaluation(self):
+        grid = self.write_grid("bad_grid.yaml", (
+            "grid:\n"
+            "  RegionModality: { n_lines_max: [ 60, -5 ] }\n"))
+        out = os.path.join(self.tmp.name, "bad_study")
+        bad = support.subprocess.run([support.CLI, "study", grid, "--out", out],
+                                     capture_output=True, text=True)
+        self.assertEqual(bad.returncode, 1)
+        self.assertIn("setting 1", bad.stderr)
+        self.assertIn("n_lines_max", bad.stderr)
+        self.assertFalse(os.path.exists(os.path.join(out, "setting_0")))
+        misspelled = self.write_grid("misspelled_grid.yaml", (
+            "grid:\n"
+            "  RegionModality: { n_lines_mx: [ 60 ] }\n"))
+        with self.assertRaises(kinetrack.Error) as error:
+            kinetrack.study(misspelled, out=out)
+        self.assertIn("n_lines_mx", str(error.exception))
+        unknown_class = self.write_grid("class_grid.yaml", (
+            "grid:\n"
+            "  RegionModel: { n_divides: [ 1, 2 ] }\n"))
+        with self.assertRaises(kinetrack.Error) as error:
+            kinetrack.study(unknown_class, out=out)
+        self.assertIn("unknown class 'RegionModel'", str(error.exception))
 
 
 if __name__ == "__main__":
