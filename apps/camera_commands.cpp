@@ -18,11 +18,13 @@ namespace kinetrack::cli {
 namespace fs = std::filesystem;
 
 int RunRecord(const RecordArguments &arguments) {
-  InstallInterruptHandler();
   GeneratorOptions options;
   options.headless = true;
   options.cameras_only = true;
   auto configured = GenerateConfiguredTracker(arguments.config, options);
+  // Ctrl-C ends the recording gracefully from here on; before, it ends the
+  // process at once (nothing is written yet).
+  InstallInterruptHandler();
   std::vector<Camera *> cameras;
   std::string names;
   for (const auto &camera : configured->cameras()) {

@@ -42,6 +42,8 @@ class ProgressBar {
 
 /// Set by SIGINT/SIGTERM; long-running commands poll it and end cleanly.
 std::atomic<bool> &InterruptRequested();
+/// From then on SIGINT and SIGTERM set InterruptRequested() instead of
+/// ending the process; install it only around loops that poll the flag.
 void InstallInterruptHandler();
 
 }  // namespace kinetrack::cli

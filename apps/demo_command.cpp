@@ -193,7 +193,6 @@ bool WriteVideo(const fs::path &overlays, int n_frames, const fs::path &video) {
 }  // namespace
 
 int RunDemo(const DemoArguments &arguments) {
-  InstallInterruptHandler();
   if (!fs::is_directory(arguments.objects_directory))
     throw Error(
         "objects directory not found; run scripts/demo, which extracts real "
@@ -255,6 +254,7 @@ int RunDemo(const DemoArguments &arguments) {
   int n_frames = 0, n_success = 0;
   std::vector<double> step_ms;
   std::vector<float> translation_errors, rotation_errors;
+  InstallInterruptHandler();  // rendering and generation end at once
   for (int i = 0; i < arguments.frames && !InterruptRequested(); ++i) {
     const CycleReport report = tracker.RunCycle(i);
     if (!report.images_available) break;

@@ -42,7 +42,6 @@ void CheckPosesPath(const TrackArguments &arguments) {
 }  // namespace
 
 int RunTrack(const TrackArguments &arguments) {
-  InstallInterruptHandler();
   CheckPosesPath(arguments);
   // With the poses on standard output, status lines go to standard error.
   std::FILE *status = arguments.poses == "-" ? stderr : stdout;
@@ -55,6 +54,11 @@ int RunTrack(const TrackArguments &arguments) {
     bars.try_emplace(model, "model " + model).first->second.Update(done, total);
   };
   auto configured = GenerateConfiguredTracker(arguments.config, options);
+  // Ctrl-C (SIGINT, SIGTERM) ends the tracking loop gracefully, with the
+  // poses written. During the configuration check and model generation it
+  // ends the process at once: caches are written atomically, so nothing is
+  // left half-written, and a blocked read cannot keep it alive.
+  InstallInterruptHandler();
   // Extra publishers and viewers asked for on the command line.
   TrackerComponents components = configured->tracker().components();
   std::unique_ptr<JsonPosePublisher> publisher;

@@ -30,6 +30,7 @@ kinetrack_add_test(kinetrack_geometry_tests
   FIXTURES objects)
 kinetrack_add_test(kinetrack_camera_tests
   SOURCES camera/loader_camera_test.cpp camera/video_camera_test.cpp camera/calibrate_test.cpp
+          camera/external_camera_test.cpp
   DEPS kinetrack::camera opencv_imgcodecs opencv_videoio opencv_calib3d)
 
 kinetrack_add_test(kinetrack_render_tests

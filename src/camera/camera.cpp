@@ -9,6 +9,8 @@
 
 #include <opencv2/imgproc.hpp>
 
+#include <algorithm>
+
 namespace kinetrack {
 namespace fs = std::filesystem;
 
@@ -95,10 +97,45 @@ void Camera::CheckAndConvert(cv::Mat *image, const fs::path &source) const {
         source);
 }
 
+namespace {
+// Depth images that cannot be what the camera's settings say: no valid
+// pixel at all, or a median depth that only a depth_scale off by 1000 (or
+// a colour image saved as depth) explains. Warned once per camera.
+void WarnAboutImplausibleDepth(const std::string &camera, const cv::Mat &depth,
+                               float depth_scale, const fs::path &source) {
+  std::vector<uint16_t> samples;
+  for (int y = 0; y < depth.rows; y += 4) {
+    const uint16_t *row = depth.ptr<uint16_t>(y);
+    for (int x = 0; x < depth.cols; x += 4)
+      if (row[x]) samples.push_back(row[x]);
+  }
+  if (samples.empty()) {
+    KINETRACK_LOG(kWarning) << "camera '" << camera << "': depth image "
+                            << source.string()
+                            << " has no valid (non-zero) pixel";
+    return;
+  }
+  std::nth_element(samples.begin(), samples.begin() + samples.size() / 2,
+                   samples.end());
+  const float median = samples[samples.size() / 2] * depth_scale;
+  if (median > 20.0f || median < 0.02f)
+    KINETRACK_LOG(kWarning)
+        << "camera '" << camera << "': the median depth of " << source.string()
+        << " is " << median << " m with depth_scale " << depth_scale
+        << " m per unit; is depth_scale right (0.001 for millimetres)?";
+}
+}  // namespace
+
 void Camera::SetImage(cv::Mat image, const fs::path &source) {
   CheckAndConvert(&image, source);
   image_ = std::move(image);
   ++n_images_;
+  if (kind_ == Kind::kDepth && !depth_checked_) {
+    depth_checked_ = true;
+    WarnAboutImplausibleDepth(name_, image_,
+                              static_cast<const DepthCamera *>(this)->depth_scale(),
+                              source);
+  }
   SaveImageIfDesired();
 }
 

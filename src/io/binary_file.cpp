@@ -11,11 +11,30 @@
 namespace kinetrack {
 namespace fs = std::filesystem;
 
+std::string DescribeFileType(const fs::path &path) {
+  std::error_code error;
+  const fs::file_status status = fs::status(path, error);
+  switch (status.type()) {
+    case fs::file_type::regular: return "a regular file";
+    case fs::file_type::directory: return "a directory";
+    case fs::file_type::fifo: return "a FIFO (named pipe)";
+    case fs::file_type::socket: return "a socket";
+    case fs::file_type::block: return "a block device";
+    case fs::file_type::character: return "a character device";
+    case fs::file_type::not_found: return "nothing (it does not exist)";
+    default: return "a special file";
+  }
+}
+
 std::string ReadFileToString(const fs::path &path) {
   std::error_code error;
   if (!fs::exists(path, error)) throw Error("file does not exist", path);
   if (fs::is_directory(path, error))
     throw Error("expected a file, found a directory", path);
+  // A FIFO, device or socket would block or never end: refused.
+  if (!fs::is_regular_file(path, error))
+    throw Error("expected a regular file, found " + DescribeFileType(path),
+                path);
   std::ifstream stream(path, std::ios::binary);
   if (!stream)
     throw Error("file cannot be opened for reading (permissions?)", path);

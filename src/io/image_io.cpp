@@ -14,6 +14,8 @@ namespace fs = std::filesystem;
 cv::Mat ReadImage(const fs::path &path) {
   std::error_code error;
   if (!fs::exists(path, error)) throw Error("image file does not exist", path);
+  if (!fs::is_regular_file(path, error))
+    throw Error("expected an image file, found " + DescribeFileType(path), path);
   cv::Mat image;
   try {
     image = cv::imread(path.string(), cv::IMREAD_UNCHANGED);
@@ -28,6 +30,9 @@ cv::Mat ReadImage(const fs::path &path) {
 
 void ReadImageInto(const fs::path &path, cv::Mat *image,
                    std::vector<unsigned char> *buffer) {
+  std::error_code error;
+  if (fs::exists(path, error) && !fs::is_regular_file(path, error))
+    throw Error("expected an image file, found " + DescribeFileType(path), path);
   std::FILE *file = std::fopen(path.c_str(), "rb");
   if (!file) {
     std::error_code error;

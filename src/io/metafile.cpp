@@ -5,9 +5,13 @@
 #include <kinetrack/io/binary_file.h>
 #include <kinetrack/io/metafile.h>
 
+#include <algorithm>
+
 #include <cmath>
 #include <fstream>
 #include <limits>
+#include <set>
+#include <mutex>
 #include <opencv2/core.hpp>
 #include <regex>
 #include <sstream>
@@ -80,9 +84,119 @@ MetafileReader MetafileReader::FromString(const std::string &text,
   return Open(text, path, std::move(entry_name));
 }
 
+namespace {
+// What OpenCV's parser cannot take safely: NUL bytes (it stops reading at
+// the first one, silently dropping the rest) and deep nesting (its
+// recursive parser overflows the stack, around 50,000 levels).
+constexpr int kMaxNesting = 200;
+
+int LineOf(const std::string &text, size_t offset) {
+  return 1 + static_cast<int>(std::count(text.begin(), text.begin() + offset, '\n'));
+}
+
+void CheckMetafileText(const std::string &text, const fs::path &path) {
+  const size_t nul = text.find('\0');
+  if (nul != std::string::npos)
+    throw Error("contains a NUL byte (line " + std::to_string(LineOf(text, nul)) +
+                    "); a metafile is YAML text, and everything after the NUL "
+                    "would be ignored",
+                path);
+  // Flow nesting ([ { ) outside quotes and comments, and block nesting
+  // (indentation, and "- " items opened on one line).
+  int flow = 0;
+  char quote = 0;
+  bool comment = false;
+  bool line_start = true;
+  int block = 0;
+  for (size_t i = 0; i < text.size(); ++i) {
+    const char c = text[i];
+    if (c == '\n') {
+      comment = false;
+      line_start = true;
+      block = 0;
+      if (quote == '\'') quote = 0;
+      continue;
+    }
+    if (comment) continue;
+    if (line_start) {
+      if (c == ' ') {
+        ++block;
+      } else if (c == '-' && i + 1 < text.size() && text[i + 1] == ' ') {
+        block += 2;
+        ++i;
+      } else {
+        line_start = false;
+      }
+      if (block / 2 > kMaxNesting)
+        throw Error("nests deeper than " + std::to_string(kMaxNesting) +
+                        " levels (line " + std::to_string(LineOf(text, i)) +
+                        "); no configuration needs that",
+                    path);
+      if (line_start) continue;
+    }
+    if (quote) {
+      if (c == '\\' && quote == '"') ++i;
+      else if (c == quote) quote = 0;
+      continue;
+    }
+    if (c == '"' || c == '\'') quote = c;
+    else if (c == '#') comment = true;
+    else if (c == '[' || c == '{') {
+      if (++flow > kMaxNesting)
+        throw Error("nests deeper than " + std::to_string(kMaxNesting) +
+                        " levels (line " + std::to_string(LineOf(text, i)) +
+                        "); no configuration needs that",
+                    path);
+    } else if ((c == ']' || c == '}') && flow > 0) {
+      --flow;
+    }
+  }
+}
+}  // namespace
+
+namespace {
+// Keys given twice in one mapping: OpenCV (and so M3T) uses the first and
+// drops the rest unread. Reported once per file and key: a warning, or an
+// error under the strict policy.
+void ReportDuplicateKeys(const cv::FileNode &node, const std::string &prefix,
+                         const fs::path &path, int depth) {
+  if (depth > 64) return;
+  if (node.isMap()) {
+    std::set<std::string> seen;
+    for (auto it = node.begin(); it != node.end(); ++it) {
+      const cv::FileNode child = *it;
+      const std::string key = child.name();
+      const std::string qualified = prefix.empty() ? key : prefix + "." + key;
+      if (!seen.insert(key).second) {
+        const std::string reason =
+            "key '" + qualified +
+            "' is given twice; the first is used and this one is ignored, as "
+            "M3T does (merge them into one)";
+        const MetafileKeyAudit *audit = MetafileKeyAudit::Current();
+        if (audit && audit->policy() == UnknownKeyPolicy::kStrict)
+          throw Error(reason, path);
+        static std::mutex mutex;
+        static std::set<std::pair<std::string, std::string>> reported;
+        std::lock_guard<std::mutex> lock(mutex);
+        if (reported.emplace(path.string(), qualified).second)
+          KINETRACK_LOG(kWarning) << path.string() << ": " << reason;
+        continue;
+      }
+      ReportDuplicateKeys(child, qualified, path, depth + 1);
+    }
+  } else if (node.isSeq()) {
+    for (size_t i = 0; i < node.size(); ++i)
+      ReportDuplicateKeys(node[static_cast<int>(i)],
+                          prefix + "[" + std::to_string(i) + "]", path,
+                          depth + 1);
+  }
+}
+}  // namespace
+
 MetafileReader MetafileReader::Open(const std::string &text,
                                     const fs::path &path,
                                     std::string entry_name) {
+  CheckMetafileText(text, path);
   // OpenCV needs the %YAML directive; accept plain YAML files by adding it.
   std::string content = text;
   int line_offset = 0;
@@ -106,6 +220,7 @@ MetafileReader MetafileReader::Open(const std::string &text,
         path);
   fs::path absolute =
       path.empty() ? path : fs::absolute(path).lexically_normal();
+  ReportDuplicateKeys(root, "", absolute, 0);
   return MetafileReader(storage, root, absolute, "", std::move(entry_name));
 }
 

@@ -180,12 +180,16 @@ bool HasModelMagic(const fs::path &file) {
 
 fs::path CacheFileFor(const fs::path &model_path) {
   std::error_code error;
-  if (model_path.empty() || !fs::exists(model_path, error) ||
-      HasModelMagic(model_path))
-    return model_path;
+  if (model_path.empty() || !fs::exists(model_path, error)) return model_path;
   if (fs::is_directory(model_path, error))
     throw Error("model_path names a directory; give a file such as <name>.bin",
                 model_path, "model_path");
+  // Opening a FIFO or device to look for the magic would block.
+  if (!fs::is_regular_file(model_path, error))
+    throw Error("model_path names " + DescribeFileType(model_path) +
+                    ", not a file; give a file such as <name>.bin",
+                model_path, "model_path");
+  if (HasModelMagic(model_path)) return model_path;
   fs::path sibling = model_path;
   sibling.replace_filename(model_path.stem().string() + ".kinetrack" +
                            model_path.extension().string());
@@ -196,6 +200,11 @@ std::optional<std::string> ReadCache(const fs::path &file, const ModelKey &key,
                                      const std::string &model_name) {
   std::error_code error;
   if (file.empty() || !fs::exists(file, error)) return std::nullopt;
+  // Not a cache to regenerate over: the key names something else.
+  if (!fs::is_regular_file(file, error))
+    throw Error("model_path names " + DescribeFileType(file) +
+                    ", not a file; give a file such as <name>.bin",
+                file, "model_path");
   try {
     const std::string content = ReadFileToString(file);
     BinaryReader reader(content, file);

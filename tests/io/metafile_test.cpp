@@ -4,6 +4,8 @@
 #include <kinetrack/core/logging.h>
 #include <kinetrack/io/metafile.h>
 
+#include <sys/stat.h>
+
 #include "../support/test_support.h"
 
 namespace kinetrack {
@@ -320,6 +322,57 @@ TEST(MetafileReader, ReportsMissingFilesAndSyntaxErrorsWithLine) {
   EXPECT_TRUE(ThrowsErrorContaining(
       [&] { ReadOptionsFromMetafile<AllTypes>(dir / "infer.yaml"); },
       {"'model_path'", "INFER_FROM_NAME needs the name"}));
+}
+
+// Inputs OpenCV's parser mishandles: a NUL byte (it silently stops there),
+// nesting deep enough to overflow its recursive parser (flow or block
+// style), a FIFO (reading would block forever), a key given twice (the
+// first wins unread, as in M3T: a warning, an error when strict).
+TEST(MetafileReader, RefusesInputsTheParserMishandles) {
+  const fs::path dir = testing::CreateTestDir();
+  WriteTextFile(dir / "nul.yaml",
+                std::string("%YAML:1.2\ncount: 1\n") + '\0' + "ratio: 2\n");
+  EXPECT_TRUE(ThrowsErrorContaining(
+      [&] { MetafileReader reader(dir / "nul.yaml"); },
+      {"nul.yaml", "NUL byte (line 3)"}));
+  WriteTextFile(dir / "deep.yaml", "%YAML:1.2\ncount: " +
+                                       std::string(50000, '[') +
+                                       std::string(50000, ']') + "\n");
+  EXPECT_TRUE(ThrowsErrorContaining(
+      [&] { MetafileReader reader(dir / "deep.yaml"); },
+      {"deep.yaml", "nests deeper than 200 levels (line 2)"}));
+  std::string dashes = "%YAML:1.2\ncount:\n";
+  for (int i = 0; i < 50000; ++i) dashes += "- ";
+  dashes += "1\n";
+  WriteTextFile(dir / "dashes.yaml", dashes);
+  EXPECT_TRUE(ThrowsErrorContaining(
+      [&] { MetafileReader reader(dir / "dashes.yaml"); },
+      {"dashes.yaml", "nests deeper than 200 levels (line 3)"}));
+  // Brackets inside quotes and comments are not nesting.
+  WriteTextFile(dir / "quoted.yaml",
+                "%YAML:1.2\nlabel: \"" + std::string(300, '[') +
+                    "\"\n# " + std::string(300, '{') + "\ncount: 4\n");
+  EXPECT_EQ(ReadOptionsFromMetafile<AllTypes>(dir / "quoted.yaml").count, 4);
+  const fs::path fifo = dir / "fifo.yaml";
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+  EXPECT_TRUE(ThrowsErrorContaining([&] { MetafileReader reader(fifo); },
+                                    {"fifo.yaml", "FIFO (named pipe)"}));
+
+  WriteTextFile(dir / "twice.yaml", "%YAML:1.2\ncount: 1\nratio: 2\ncount: 7\n");
+  std::vector<std::string> warnings;
+  SetLogSink([&](LogLevel level, const std::string &message) {
+    if (level == LogLevel::kWarning) warnings.push_back(message);
+  });
+  const AllTypes read = ReadOptionsFromMetafile<AllTypes>(dir / "twice.yaml");
+  ResetLogSink();
+  EXPECT_EQ(read.count, 1);  // the first, as M3T reads it
+  ASSERT_EQ(warnings.size(), 1u);
+  EXPECT_NE(warnings[0].find("key 'count' is given twice"), std::string::npos)
+      << warnings[0];
+  MetafileKeyAudit strict(UnknownKeyPolicy::kStrict);
+  EXPECT_TRUE(ThrowsErrorContaining(
+      [&] { ReadOptionsFromMetafile<AllTypes>(dir / "twice.yaml"); },
+      {"twice.yaml", "key 'count' is given twice"}));
 }
 
 TEST(KeyLister, ListsDeclaredKeysInOrder) {

@@ -12,6 +12,8 @@
 #include <random>
 #include <thread>
 
+#include <sys/stat.h>
+
 #include "../support/test_support.h"
 
 namespace kinetrack {
@@ -337,6 +339,18 @@ TEST(ModelCache, ConcurrentUsersGenerateOneCacheOnce) {
   EXPECT_TRUE(models[0]->source() == ModelSource::kLoadedFromCache ||
               models[1]->source() == ModelSource::kLoadedFromCache);
   ExpectSameViews(*models[0], *models[1]);
+}
+
+// A model_path that names a FIFO (or a device) is an error, not a cache to
+// read (it would block) or to replace by a regenerated one.
+TEST(ModelCache, AModelPathThatIsNotAFileIsAnError) {
+  const fs::path dir = testing::CreateTestDir();
+  auto body = RealBody("wood_toy");
+  ASSERT_EQ(::mkfifo((dir / "region.bin").c_str(), 0600), 0);
+  EXPECT_TRUE(testing::ThrowsErrorContaining(
+      [&] { RegionModel model("region", *body, SmallOptions(dir / "region.bin")); },
+      {"region.bin", "FIFO (named pipe)", "model_path"}));
+  EXPECT_EQ(fs::status(dir / "region.bin").type(), fs::file_type::fifo);
 }
 
 TEST(ModelCache, RebuildsOnChangedMeshScaleOrParameter) {

@@ -99,6 +99,7 @@ class Camera {
   ImageSaveOptions save_options_;
   cv::Mat image_;
   int n_images_ = 0;
+  bool depth_checked_ = false;  // plausibility of the first depth image
 };
 
 class ColorCamera : public Camera {

@@ -32,7 +32,11 @@ template <typename T, size_t N>
 struct IsPlainBytes<std::array<T, N>> : IsPlainBytes<T> {};
 
 /// The whole file; throws Error naming the file if it cannot be read.
+/// Throws Error for a missing file, a directory or anything but a regular
+/// file (a FIFO would block forever).
 std::string ReadFileToString(const std::filesystem::path &path);
+/// "a FIFO (named pipe)", "a directory", ... for messages.
+std::string DescribeFileType(const std::filesystem::path &path);
 
 /// A unique name next to `path` (same directory, so rename is atomic).
 std::filesystem::path TemporarySiblingPath(const std::filesystem::path &path);
