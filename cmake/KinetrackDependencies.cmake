@@ -3,7 +3,7 @@
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs highgui calib3d features2d videoio
-             OPTIONAL_COMPONENTS xfeatures2d aruco)
+             OPTIONAL_COMPONENTS xfeatures2d aruco surface_matching)
 find_package(tinyobjloader REQUIRED)
 find_package(Threads REQUIRED)
 
@@ -14,6 +14,10 @@ endif()
 set(KINETRACK_HAVE_ARUCO OFF)
 if(TARGET opencv_aruco)
   set(KINETRACK_HAVE_ARUCO ON)
+endif()
+set(KINETRACK_HAVE_SURFACE_MATCHING OFF)
+if(TARGET opencv_surface_matching)
+  set(KINETRACK_HAVE_SURFACE_MATCHING ON)
 endif()
 set(KINETRACK_HAVE_VIDEOIO OFF)
 if(TARGET opencv_videoio)

@@ -85,6 +85,14 @@ py::array MatToArray(const cv::Mat &mat) {
   return array;
 }
 
+// The names of owned or referenced components, in order.
+template <typename Components>
+std::vector<std::string> NamesOf(const Components &components) {
+  std::vector<std::string> names;
+  for (const auto &component : components) names.push_back(component->name());
+  return names;
+}
+
 std::string Layout(const Camera &camera, const char *kind) {
   const Intrinsics &in = camera.intrinsics();
   return std::string(kind) + " (" + std::to_string(in.height) + ", " +
@@ -301,7 +309,8 @@ class PyTracker {
   std::vector<std::string> LinkNames() const {
     std::vector<std::string> names;
     for (Optimizer *optimizer : tracker().components().optimizers)
-      for (Link *link : optimizer->links()) names.push_back(link->name());
+      for (const std::string &name : NamesOf(optimizer->links()))
+        names.push_back(name);
     return names;
   }
 
@@ -474,25 +483,12 @@ PYBIND11_MODULE(_kinetrack, m) {
              return info;
            })
       .def("camera_names",
-           [](const PyTracker &t) {
-             std::vector<std::string> names;
-             for (const auto &camera : t.configured_->cameras())
-               names.push_back(camera->name());
-             return names;
-           })
+           [](const PyTracker &t) { return NamesOf(t.configured_->cameras()); })
       .def("body_names",
-           [](const PyTracker &t) {
-             std::vector<std::string> names;
-             for (const auto &body : t.configured_->bodies())
-               names.push_back(body->name());
-             return names;
-           })
+           [](const PyTracker &t) { return NamesOf(t.configured_->bodies()); })
       .def("optimizer_names",
            [](const PyTracker &t) {
-             std::vector<std::string> names;
-             for (Optimizer *o : t.tracker().components().optimizers)
-               names.push_back(o->name());
-             return names;
+             return NamesOf(t.tracker().components().optimizers);
            })
       .def("link_names", &PyTracker::LinkNames)
       .def("body2world_pose",

@@ -72,9 +72,15 @@ kinetrack_add_library(optim
 
 kinetrack_add_library(tracker
   SOURCES tracker/detector.cpp tracker/refiner.cpp tracker/viewer.cpp tracker/tracker.cpp
-          tracker/pose_io.cpp
+          tracker/pose_io.cpp tracker/depth_global_detector.cpp
   PUBLIC_DEPS kinetrack::optim
   PRIVATE_DEPS opencv_calib3d opencv_highgui opencv_imgproc)
+if(KINETRACK_HAVE_SURFACE_MATCHING)
+  target_link_libraries(kinetrack_tracker PRIVATE opencv_surface_matching)
+  target_compile_definitions(kinetrack_tracker PRIVATE KINETRACK_HAVE_SURFACE_MATCHING=1)
+else()
+  target_compile_definitions(kinetrack_tracker PRIVATE KINETRACK_HAVE_SURFACE_MATCHING=0)
+endif()
 
 kinetrack_add_library(config
   SOURCES config/generator.cpp

@@ -10,6 +10,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include <algorithm>
+#include <cmath>
 
 namespace kinetrack {
 namespace fs = std::filesystem;
@@ -125,6 +126,15 @@ void WarnAboutImplausibleDepth(const std::string &camera, const cv::Mat &depth,
         << " m per unit; is depth_scale right (0.001 for millimetres)?";
 }
 }  // namespace
+
+void ValidateDepthScale(float depth_scale) {
+  if (!(std::isfinite(depth_scale) && depth_scale > 0.0f))
+    throw Error(
+        "must be a positive number of metres per depth unit (0.001 for "
+        "millimetres), got " +
+            std::to_string(depth_scale),
+        {}, "depth_scale");
+}
 
 void Camera::SetImage(cv::Mat image, const fs::path &source) {
   CheckAndConvert(&image, source);

@@ -69,12 +69,7 @@ void ExternalColorCamera::PushImage(const cv::Mat &image) {
 
 void ExternalDepthCamera::Options::Validate() const {
   ExternalCameraOptions::Validate();
-  if (!(std::isfinite(depth_scale) && depth_scale > 0.0f))
-    throw Error(
-        "must be a positive number of metres per depth unit (0.001 for "
-        "millimetres), got " +
-            std::to_string(depth_scale),
-        {}, "depth_scale");
+  ValidateDepthScale(depth_scale);
 }
 
 ExternalDepthCamera::ExternalDepthCamera(std::string name,

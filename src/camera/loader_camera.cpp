@@ -136,12 +136,7 @@ bool LoaderColorCamera::UpdateImage(bool /*synchronized*/) {
 
 void LoaderDepthCamera::Options::Validate() const {
   LoaderCameraOptions::Validate();
-  if (!(std::isfinite(depth_scale) && depth_scale > 0.0f))
-    throw Error(
-        "must be a positive number of metres per depth unit (0.001 for "
-        "millimetres), got " +
-            std::to_string(depth_scale),
-        {}, "depth_scale");
+  ValidateDepthScale(depth_scale);
 }
 
 LoaderDepthCamera::LoaderDepthCamera(std::string name, const Options &options)

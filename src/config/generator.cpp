@@ -276,6 +276,11 @@ const std::vector<ClassSpec> &Classes() {
        {{"optimizer", Shape::kOne, kOptimizer, true},
         {"color_camera", Shape::kOne, kColorCamera, true}},
        KeysOf<MarkerDetector::Options>},
+      {"DepthGlobalDetector",
+       Metafile::kOptional,
+       {{"optimizer", Shape::kOne, kOptimizer, true},
+        {"depth_camera", Shape::kOne, kDepthCamera, true}},
+       KeysOf<DepthGlobalDetector::Options>},
       {"ManualDetector",
        Metafile::kRequired,
        {{"optimizer", Shape::kOne, kOptimizer, true},
@@ -399,6 +404,8 @@ const ClassTraits &TraitsOf(const std::string &class_name) {
       {"Optimizer", {kOptimizer, CheckMetafile<Optimizer::Options>}},
       {"StaticDetector", {kDetector, CheckMetafile<StaticDetector::Options>}},
       {"MarkerDetector", {kDetector, CheckMetafile<MarkerDetector::Options>}},
+      {"DepthGlobalDetector",
+       {kDetector, CheckMetafile<DepthGlobalDetector::Options>}},
       {"ManualDetector", {kDetector, CheckMetafile<ManualDetector::Options>}},
       {"Refiner", {kRefiner, CheckMetafile<Refiner::Options>}},
       {"ImageColorViewer",
@@ -1265,6 +1272,14 @@ std::unique_ptr<ConfiguredTracker> ConfigGenerator::Generate() {
     Detector *pointer = detector.get();
     r.detectors_.push_back(std::move(detector));
     Register("MarkerDetector", e.name, pointer, {{kDetector, pointer}});
+  });
+  ConfigureClass(spec("DepthGlobalDetector"), [&](Entry &e) {
+    auto detector = DepthGlobalDetector::FromMetafile(
+        e.name, e.metafile, *e.refs.One<Optimizer>("optimizer", kOptimizer),
+        *e.refs.One<DepthCamera>("depth_camera", kDepthCamera));
+    Detector *pointer = detector.get();
+    r.detectors_.push_back(std::move(detector));
+    Register("DepthGlobalDetector", e.name, pointer, {{kDetector, pointer}});
   });
   ConfigureClass(spec("ManualDetector"), [&](Entry &e) {
     auto detector = ManualDetector::FromMetafile(

@@ -112,6 +112,10 @@ class ColorCamera : public Camera {
   void WriteReplayMetafile() const override;
 };
 
+/// Throws Error (key depth_scale) unless `depth_scale` is a positive,
+/// finite number of metres per depth unit.
+void ValidateDepthScale(float depth_scale);
+
 class DepthCamera : public Camera {
  public:
   /// Metres per depth unit (0.001 for millimetres).

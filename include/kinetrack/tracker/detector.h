@@ -113,6 +113,94 @@ class MarkerDetector : public Detector {
   Transform3fA marker2camera_ = Transform3fA::Identity();
 };
 
+/// True if this build has OpenCV's surface_matching module (point-pair
+/// features), which DepthGlobalDetector needs.
+bool DepthGlobalDetectorAvailable();
+
+/// Keys of DepthGlobalDetector (kinetrack extension).
+struct DepthGlobalDetectorOptions {
+  /// Model points sampled on the mesh (area-uniform, seeded).
+  int n_model_points = 3000;
+  /// Point-pair feature discretisation (Drost et al. 2010; OpenCV's
+  /// PPF3DDetector): sampling and distance steps relative to the model's
+  /// diameter, and angle bins.
+  float sampling_step = 0.07f;
+  float distance_step = 0.05f;
+  int n_angles = 30;
+  /// Every scene_stride-th depth pixel (in x and y) becomes a scene point;
+  /// of those, a fraction scene_reference_fraction votes as reference.
+  int scene_stride = 3;
+  float scene_reference_fraction = 0.2f;
+  float max_depth = 3.0f;  ///< m; farther scene points are dropped
+  /// Point-to-plane ICP of each candidate against the depth image.
+  int icp_iterations = 20;
+  /// Candidates verified against the depth image, best first.
+  int n_candidates = 8;
+  /// A model point that faces the camera and projects into the image is an
+  /// inlier if its depth is within inlier_distance of the measured depth;
+  /// a candidate needs at least min_inlier_fraction of such points.
+  float inlier_distance = 0.01f;
+  float min_inlier_fraction = 0.5f;
+  bool reset_joint_poses = true;
+
+  void Validate() const;
+  template <typename Visitor>
+  void Visit(Visitor &v) {
+    v.Optional("n_model_points", &n_model_points);
+    v.Optional("sampling_step", &sampling_step);
+    v.Optional("distance_step", &distance_step);
+    v.Optional("n_angles", &n_angles);
+    v.Optional("scene_stride", &scene_stride);
+    v.Optional("scene_reference_fraction", &scene_reference_fraction);
+    v.Optional("max_depth", &max_depth);
+    v.Optional("icp_iterations", &icp_iterations);
+    v.Optional("n_candidates", &n_candidates);
+    v.Optional("inlier_distance", &inlier_distance);
+    v.Optional("min_inlier_fraction", &min_inlier_fraction);
+    v.Optional("reset_joint_poses", &reset_joint_poses);
+  }
+};
+
+namespace internal {
+class PointPairModel;
+}
+
+/// Finds the root link's body in the depth image alone, without a start
+/// pose or a marker: point-pair features (Drost et al. 2010) vote for
+/// body2camera candidates, ICP refines the best, and each is verified
+/// against the depth image (the fraction of the body's visible surface
+/// that the measured depth confirms); the best verified one is set. The
+/// depth modality refines it further once tracking starts.
+class DepthGlobalDetector : public Detector {
+ public:
+  using Options = DepthGlobalDetectorOptions;
+  /// Trains the point-pair model of the root link's body (about a second).
+  /// Throws Error if the optimizer's root link has no body or the build has
+  /// no surface_matching module.
+  DepthGlobalDetector(std::string name, Optimizer &optimizer,
+                      const DepthCamera &camera, const Options &options);
+  ~DepthGlobalDetector() override;
+  static std::unique_ptr<DepthGlobalDetector> FromMetafile(
+      const std::string &name, const std::filesystem::path &path,
+      Optimizer &optimizer, const DepthCamera &camera);
+  /// False (the pose untouched) when no candidate is verified.
+  bool DetectPoses() override;
+  const Options &options() const { return options_; }
+  /// The last detection: its inlier fraction (0 if none) and body2camera.
+  float last_inlier_fraction() const { return last_inlier_fraction_; }
+  const Transform3fA &body2camera_pose() const { return body2camera_; }
+
+ private:
+  const DepthCamera *camera_;
+  Options options_;
+  Transform3fA RefineAgainstDepth(Transform3fA body2camera,
+                                  const cv::Mat &depth, const Intrinsics &k,
+                                  float scale) const;
+  std::unique_ptr<internal::PointPairModel> model_;
+  float last_inlier_fraction_ = 0.0f;
+  Transform3fA body2camera_ = Transform3fA::Identity();
+};
+
 /// M3T's ManualDetector keys.
 struct ManualDetectorOptions {
   /// At least four points of the root link's body, in its frame (metres).

@@ -1,0 +1,291 @@
+// SPDX-License-Identifier: MIT
+// DepthGlobalDetector: point-pair features (OpenCV surface_matching) on the
+// depth image, ICP, and a check of each candidate against the depth image.
+#include <kinetrack/core/error.h>
+#include <kinetrack/core/logging.h>
+#include <kinetrack/core/stopwatch.h>
+#include <kinetrack/io/metafile.h>
+#include <kinetrack/tracker/detector.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <random>
+
+#if KINETRACK_HAVE_SURFACE_MATCHING
+#include <opencv2/surface_matching.hpp>
+#include <opencv2/surface_matching/ppf_helpers.hpp>
+#endif
+
+namespace kinetrack {
+
+bool DepthGlobalDetectorAvailable() { return KINETRACK_HAVE_SURFACE_MATCHING; }
+
+void DepthGlobalDetectorOptions::Validate() const {
+  auto positive = [](float value, const char *key) {
+    if (!(std::isfinite(value) && value > 0.0f))
+      throw Error("must be a positive number, got " + std::to_string(value),
+                  {}, key);
+  };
+  if (n_model_points < 100)
+    throw Error("must be at least 100", {}, "n_model_points");
+  positive(sampling_step, "sampling_step");
+  positive(distance_step, "distance_step");
+  if (sampling_step > 0.5f) throw Error("must be <= 0.5", {}, "sampling_step");
+  if (n_angles < 4) throw Error("must be at least 4", {}, "n_angles");
+  if (scene_stride < 1) throw Error("must be at least 1", {}, "scene_stride");
+  if (!(scene_reference_fraction > 0.0f && scene_reference_fraction <= 1.0f))
+    throw Error("must be in (0, 1]", {}, "scene_reference_fraction");
+  positive(max_depth, "max_depth");
+  if (icp_iterations < 0) throw Error("must be >= 0", {}, "icp_iterations");
+  if (n_candidates < 1) throw Error("must be at least 1", {}, "n_candidates");
+  positive(inlier_distance, "inlier_distance");
+  if (!(min_inlier_fraction > 0.0f && min_inlier_fraction <= 1.0f))
+    throw Error("must be in (0, 1]", {}, "min_inlier_fraction");
+}
+
+namespace internal {
+
+// The body's surface as oriented points (body frame, metres) and, where the
+// module exists, the trained point-pair model.
+class PointPairModel {
+ public:
+  std::vector<Eigen::Vector3f> points, normals;
+#if KINETRACK_HAVE_SURFACE_MATCHING
+  cv::Mat cloud;  // N x 6, CV_32F
+  std::unique_ptr<cv::ppf_match_3d::PPF3DDetector> detector;
+#endif
+};
+
+}  // namespace internal
+
+namespace {
+
+// Area-uniform samples of the mesh with their face normals, body frame.
+void SampleSurface(const Body &body, int n, std::vector<Eigen::Vector3f> *points,
+                   std::vector<Eigen::Vector3f> *normals) {
+  const Mesh &mesh = body.mesh();
+  std::vector<double> cumulative;
+  double total = 0.0;
+  for (const auto &t : mesh.triangles) {
+    const Eigen::Vector3f &a = mesh.vertices[t[0]], &b = mesh.vertices[t[1]],
+                          &c = mesh.vertices[t[2]];
+    total += 0.5 * (b - a).cross(c - a).norm();
+    cumulative.push_back(total);
+  }
+  if (total <= 0.0)
+    throw Error("body '" + body.name() + "' has no surface to detect");
+  std::mt19937 random(12345);
+  std::uniform_real_distribution<double> uniform(0.0, 1.0);
+  const Transform3fA geometry2body = body.options().geometry2body_pose;
+  for (int i = 0; i < n; ++i) {
+    const size_t face =
+        std::lower_bound(cumulative.begin(), cumulative.end(),
+                         uniform(random) * total) -
+        cumulative.begin();
+    const auto &t = mesh.triangles[std::min(face, mesh.triangles.size() - 1)];
+    double u = uniform(random), v = uniform(random);
+    if (u + v > 1.0) {
+      u = 1.0 - u;
+      v = 1.0 - v;
+    }
+    const Eigen::Vector3f p =
+        mesh.vertices[t[0]] +
+        static_cast<float>(u) * (mesh.vertices[t[1]] - mesh.vertices[t[0]]) +
+        static_cast<float>(v) * (mesh.vertices[t[2]] - mesh.vertices[t[0]]);
+    points->push_back(geometry2body * p);
+    normals->push_back(
+        (geometry2body.linear() * mesh.face_normals[face]).normalized());
+  }
+}
+
+}  // namespace
+
+// Point-to-plane ICP of the model's camera-facing points against the depth
+// image, associating each point with the pixel it projects to (as the depth
+// modality does), with a rejection distance that shrinks from 3 cm to
+// inlier_distance. Returns the refined body2camera.
+Transform3fA DepthGlobalDetector::RefineAgainstDepth(
+    Transform3fA body2camera, const cv::Mat &depth, const Intrinsics &k,
+    float scale) const {
+  const int n_iterations = options_.icp_iterations;
+  for (int iteration = 0; iteration < n_iterations; ++iteration) {
+    const float t = n_iterations > 1
+                        ? static_cast<float>(iteration) / (n_iterations - 1)
+                        : 1.0f;
+    const float threshold = 0.03f + t * (options_.inlier_distance - 0.03f);
+    Eigen::Matrix<float, 6, 6> hessian = Eigen::Matrix<float, 6, 6>::Zero();
+    Eigen::Matrix<float, 6, 1> gradient = Eigen::Matrix<float, 6, 1>::Zero();
+    int n_used = 0;
+    for (size_t i = 0; i < model_->points.size(); ++i) {
+      const Eigen::Vector3f p = body2camera * model_->points[i];
+      const Eigen::Vector3f n = body2camera.linear() * model_->normals[i];
+      if (p.z() <= 0.0f || n.dot(p) >= 0.0f) continue;
+      const int u = static_cast<int>(std::lround(p.x() * k.f_u / p.z() + k.pp_x));
+      const int v = static_cast<int>(std::lround(p.y() * k.f_v / p.z() + k.pp_y));
+      if (u < 0 || v < 0 || u >= depth.cols || v >= depth.rows) continue;
+      const uint16_t raw = depth.at<uint16_t>(v, u);
+      if (raw == 0) continue;
+      const float z = raw * scale;
+      const Eigen::Vector3f measured((u - k.pp_x) * z / k.f_u,
+                                     (v - k.pp_y) * z / k.f_v, z);
+      const float residual = n.dot(p - measured);
+      if (std::abs(residual) > threshold) continue;
+      Eigen::Matrix<float, 6, 1> jacobian;
+      jacobian << p.cross(n), n;
+      hessian.noalias() += jacobian * jacobian.transpose();
+      gradient.noalias() += jacobian * residual;
+      ++n_used;
+    }
+    if (n_used < 12) break;
+    hessian.diagonal().array() += 1e-6f * n_used;
+    const Eigen::Matrix<float, 6, 1> step = hessian.ldlt().solve(-gradient);
+    if (!step.allFinite()) break;
+    Transform3fA delta = Transform3fA::Identity();
+    const float angle = step.head<3>().norm();
+    if (angle > 1e-9f)
+      delta.linear() =
+          Eigen::AngleAxisf(angle, step.head<3>() / angle).toRotationMatrix();
+    delta.translation() = step.tail<3>();
+    body2camera = delta * body2camera;
+    if (angle < 1e-5f && step.tail<3>().norm() < 1e-6f && t >= 1.0f) break;
+  }
+  return body2camera;
+}
+
+DepthGlobalDetector::DepthGlobalDetector(std::string name,
+                                         Optimizer &optimizer,
+                                         const DepthCamera &camera,
+                                         const Options &options)
+    : Detector(std::move(name), optimizer),
+      camera_(&camera),
+      options_((options.Validate(), options)),
+      model_(std::make_unique<internal::PointPairModel>()) {
+  const Body *body = optimizer.root_link().body();
+  if (!body)
+    throw Error("detector '" + this->name() + "': the root link of optimizer '" +
+                optimizer.name() + "' has no body to detect");
+#if KINETRACK_HAVE_SURFACE_MATCHING
+  SampleSurface(*body, options_.n_model_points, &model_->points,
+                &model_->normals);
+  model_->cloud.create(static_cast<int>(model_->points.size()), 6, CV_32F);
+  for (int i = 0; i < model_->cloud.rows; ++i) {
+    float *row = model_->cloud.ptr<float>(i);
+    for (int k = 0; k < 3; ++k) {
+      row[k] = model_->points[i][k];
+      row[3 + k] = model_->normals[i][k];
+    }
+  }
+  model_->detector = std::make_unique<cv::ppf_match_3d::PPF3DDetector>(
+      options_.sampling_step, options_.distance_step, options_.n_angles);
+  model_->detector->trainModel(model_->cloud);
+#else
+  throw Error("detector '" + this->name() +
+              "': DepthGlobalDetector needs OpenCV's surface_matching module "
+              "(Debian libopencv-contrib-dev), which this build lacks");
+#endif
+}
+
+DepthGlobalDetector::~DepthGlobalDetector() = default;
+
+std::unique_ptr<DepthGlobalDetector> DepthGlobalDetector::FromMetafile(
+    const std::string &name, const std::filesystem::path &path,
+    Optimizer &optimizer, const DepthCamera &camera) {
+  const Options options =
+      path.empty() ? Options{} : ReadOptionsFromMetafile<Options>(path, name);
+  return std::make_unique<DepthGlobalDetector>(name, optimizer, camera, options);
+}
+
+bool DepthGlobalDetector::DetectPoses() {
+  last_inlier_fraction_ = 0.0f;
+#if KINETRACK_HAVE_SURFACE_MATCHING
+  const cv::Mat &depth = camera_->image();
+  if (depth.empty()) return false;
+  const Intrinsics &k = camera_->intrinsics();
+  const float scale = camera_->depth_scale();
+  // Scene points (camera frame).
+  std::vector<cv::Vec3f> scene;
+  for (int v = 0; v < depth.rows; v += options_.scene_stride) {
+    const uint16_t *row = depth.ptr<uint16_t>(v);
+    for (int u = 0; u < depth.cols; u += options_.scene_stride) {
+      const float z = row[u] * scale;
+      if (row[u] == 0 || z > options_.max_depth) continue;
+      scene.emplace_back((u - k.pp_x) * z / k.f_u, (v - k.pp_y) * z / k.f_v, z);
+    }
+  }
+  if (scene.size() < 50) return false;
+  const cv::Mat scene_points(static_cast<int>(scene.size()), 3, CV_32F,
+                             scene.data());
+  Stopwatch watch;
+  cv::Mat scene_cloud;
+  cv::ppf_match_3d::computeNormalsPC3d(scene_points, scene_cloud, 8, true,
+                                       cv::Vec3f(0, 0, 0));
+  const double normals_ms = watch.ms();
+  watch.Restart();
+  std::vector<cv::ppf_match_3d::Pose3DPtr> candidates;
+  model_->detector->match(scene_cloud, candidates,
+                          options_.scene_reference_fraction,
+                          options_.distance_step);
+  if (candidates.empty()) return false;
+  if (static_cast<int>(candidates.size()) > options_.n_candidates)
+    candidates.resize(options_.n_candidates);
+  const double match_ms = watch.ms();
+  KINETRACK_LOG(kDebug) << "detector '" << name() << "': " << scene.size()
+                        << " scene points, normals " << normals_ms
+                        << " ms, point-pair matching " << match_ms << " ms, "
+                        << candidates.size() << " candidates";
+  // Verification against the depth image: of the model points that face
+  // the camera and project into it, those the measured depth confirms
+  // (inliers) against those it contradicts by showing something farther
+  // away (the body would hide it); points measured in front are occluded
+  // and give no evidence either way.
+  float best = 0.0f;
+  Transform3fA best_pose = Transform3fA::Identity();
+  for (const auto &candidate : candidates) {
+    Transform3fA body2camera = Transform3fA::Identity();
+    for (int r = 0; r < 3; ++r) {
+      for (int c = 0; c < 3; ++c)
+        body2camera.linear()(r, c) = static_cast<float>(candidate->pose(r, c));
+      body2camera.translation()(r) = static_cast<float>(candidate->pose(r, 3));
+    }
+    if (!body2camera.matrix().allFinite()) continue;
+    const Eigen::Quaternionf q(body2camera.linear());
+    body2camera.linear() = q.normalized().toRotationMatrix();
+    body2camera = RefineAgainstDepth(body2camera, depth, k, scale);
+    int facing = 0, inliers = 0, violations = 0;
+    for (size_t i = 0; i < model_->points.size(); ++i) {
+      const Eigen::Vector3f p = body2camera * model_->points[i];
+      const Eigen::Vector3f n = body2camera.linear() * model_->normals[i];
+      if (p.z() <= 0.0f || n.dot(p) >= 0.0f) continue;
+      const int u = static_cast<int>(std::lround(p.x() * k.f_u / p.z() + k.pp_x));
+      const int v = static_cast<int>(std::lround(p.y() * k.f_v / p.z() + k.pp_y));
+      if (u < 0 || v < 0 || u >= depth.cols || v >= depth.rows) continue;
+      ++facing;
+      const uint16_t raw = depth.at<uint16_t>(v, u);
+      if (raw == 0) continue;
+      const float measured = raw * scale;
+      if (std::abs(measured - p.z()) < options_.inlier_distance)
+        ++inliers;
+      else if (measured > p.z())
+        ++violations;
+    }
+    if (facing == 0 || inliers < 0.3f * facing) continue;
+    const float fraction =
+        static_cast<float>(inliers) / static_cast<float>(inliers + violations);
+    if (fraction > best) {
+      best = fraction;
+      best_pose = body2camera;
+    }
+  }
+  last_inlier_fraction_ = best;
+  if (best < options_.min_inlier_fraction) return false;
+  body2camera_ = best_pose;
+  optimizer().SetRootLinkPose(camera_->camera2world_pose() * best_pose,
+                              options_.reset_joint_poses);
+  return true;
+#else
+  return false;
+#endif
+}
+
+}  // namespace kinetrack
