@@ -101,6 +101,51 @@ void SampleSurface(const Body &body, int n, std::vector<Eigen::Vector3f> *points
 
 }  // namespace
 
+// Drops the scene's dominant plane (a table, a wall) when it holds at least
+// 30% of the points: its point pairs would otherwise outvote the body's, and
+// a box's face fits it anywhere. RANSAC over 200 seeded triples, 1 cm.
+void DepthGlobalDetector::RemoveDominantPlane(
+    std::vector<cv::Vec3f> *scene) const {
+  if (scene->size() < 100) return;
+  std::mt19937 random(7);
+  std::uniform_int_distribution<size_t> pick(0, scene->size() - 1);
+  const float threshold = options_.inlier_distance;
+  Eigen::Vector4f best_plane = Eigen::Vector4f::Zero();
+  size_t best_count = 0;
+  const size_t stride = std::max<size_t>(1, scene->size() / 2000);
+  for (int iteration = 0; iteration < 200; ++iteration) {
+    const cv::Vec3f a = (*scene)[pick(random)], b = (*scene)[pick(random)],
+                    c = (*scene)[pick(random)];
+    const Eigen::Vector3f pa(a[0], a[1], a[2]), pb(b[0], b[1], b[2]),
+        pc(c[0], c[1], c[2]);
+    Eigen::Vector3f normal = (pb - pa).cross(pc - pa);
+    if (normal.norm() < 1e-9f) continue;
+    normal.normalize();
+    const float offset = -normal.dot(pa);
+    size_t count = 0;
+    for (size_t i = 0; i < scene->size(); i += stride) {
+      const cv::Vec3f &q = (*scene)[i];
+      if (std::abs(normal.x() * q[0] + normal.y() * q[1] + normal.z() * q[2] +
+                   offset) < threshold)
+        ++count;
+    }
+    if (count > best_count) {
+      best_count = count;
+      best_plane << normal, offset;
+    }
+  }
+  const size_t sampled = (scene->size() + stride - 1) / stride;
+  if (best_count < 0.3 * sampled) return;
+  scene->erase(std::remove_if(scene->begin(), scene->end(),
+                              [&](const cv::Vec3f &q) {
+                                return std::abs(best_plane.x() * q[0] +
+                                                best_plane.y() * q[1] +
+                                                best_plane.z() * q[2] +
+                                                best_plane.w()) < threshold;
+                              }),
+               scene->end());
+}
+
 // Point-to-plane ICP of the model's camera-facing points against the depth
 // image, associating each point with the pixel it projects to (as the depth
 // modality does), with a rejection distance that shrinks from 3 cm to
@@ -213,6 +258,7 @@ bool DepthGlobalDetector::DetectPoses() {
       scene.emplace_back((u - k.pp_x) * z / k.f_u, (v - k.pp_y) * z / k.f_v, z);
     }
   }
+  if (options_.remove_dominant_plane) RemoveDominantPlane(&scene);
   if (scene.size() < 50) return false;
   const cv::Mat scene_points(static_cast<int>(scene.size()), 3, CV_32F,
                              scene.data());
@@ -270,8 +316,36 @@ bool DepthGlobalDetector::DetectPoses() {
         ++violations;
     }
     if (facing == 0 || inliers < 0.3f * facing) continue;
-    const float fraction =
-        static_cast<float>(inliers) / static_cast<float>(inliers + violations);
+    // Where the silhouette ends, the scene must end too: just outside the
+    // body's outline (1.5 cm out along silhouette points' normals) the
+    // measured depth lies farther away, or is missing. A surface that goes
+    // on at the body's depth (a wall, a table top a box face was fitted
+    // into) contradicts the candidate.
+    int free = 0, continued = 0;
+    for (size_t i = 0; i < model_->points.size(); ++i) {
+      const Eigen::Vector3f p = body2camera * model_->points[i];
+      const Eigen::Vector3f n = body2camera.linear() * model_->normals[i];
+      if (p.z() <= 0.0f) continue;
+      const float cosine = -n.dot(p.normalized());
+      if (cosine < 0.0f || cosine > 0.35f) continue;  // silhouette points
+      const Eigen::Vector3f outside = p + 0.015f * n;
+      const int u = static_cast<int>(
+          std::lround(outside.x() * k.f_u / outside.z() + k.pp_x));
+      const int v = static_cast<int>(
+          std::lround(outside.y() * k.f_v / outside.z() + k.pp_y));
+      if (u < 0 || v < 0 || u >= depth.cols || v >= depth.rows) continue;
+      const uint16_t raw = depth.at<uint16_t>(v, u);
+      const float measured = raw * scale;
+      if (raw == 0 || measured > p.z() + 2.0f * options_.inlier_distance)
+        ++free;
+      else if (measured > p.z() - options_.inlier_distance)
+        ++continued;
+    }
+    const float outline = free + continued > 0
+                              ? static_cast<float>(free) / (free + continued)
+                              : 0.0f;
+    const float fraction = outline * static_cast<float>(inliers) /
+                           static_cast<float>(inliers + violations);
     if (fraction > best) {
       best = fraction;
       best_pose = body2camera;

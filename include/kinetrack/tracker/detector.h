@@ -132,6 +132,8 @@ struct DepthGlobalDetectorOptions {
   int scene_stride = 3;
   float scene_reference_fraction = 0.2f;
   float max_depth = 3.0f;  ///< m; farther scene points are dropped
+  /// Drop the scene's dominant plane (a table, a wall) before matching.
+  bool remove_dominant_plane = true;
   /// Point-to-plane ICP of each candidate against the depth image.
   int icp_iterations = 20;
   /// Candidates verified against the depth image, best first.
@@ -153,6 +155,7 @@ struct DepthGlobalDetectorOptions {
     v.Optional("scene_stride", &scene_stride);
     v.Optional("scene_reference_fraction", &scene_reference_fraction);
     v.Optional("max_depth", &max_depth);
+    v.Optional("remove_dominant_plane", &remove_dominant_plane);
     v.Optional("icp_iterations", &icp_iterations);
     v.Optional("n_candidates", &n_candidates);
     v.Optional("inlier_distance", &inlier_distance);
@@ -193,6 +196,7 @@ class DepthGlobalDetector : public Detector {
  private:
   const DepthCamera *camera_;
   Options options_;
+  void RemoveDominantPlane(std::vector<cv::Vec3f> *scene) const;
   Transform3fA RefineAgainstDepth(Transform3fA body2camera,
                                   const cv::Mat &depth, const Intrinsics &k,
                                   float scale) const;
