@@ -101,6 +101,21 @@ void SampleSurface(const Body &body, int n, std::vector<Eigen::Vector3f> *points
 
 }  // namespace
 
+// Model point i in the camera frame, if it faces the camera and projects
+// into the depth image (at pixel u, v).
+bool DepthGlobalDetector::FacingPixel(const Transform3fA &body2camera,
+                                      size_t i, const Intrinsics &k,
+                                      const cv::Mat &depth, Eigen::Vector3f *p,
+                                      Eigen::Vector3f *n, int *u,
+                                      int *v) const {
+  *p = body2camera * model_->points[i];
+  *n = body2camera.linear() * model_->normals[i];
+  if (p->z() <= 0.0f || n->dot(*p) >= 0.0f) return false;
+  *u = static_cast<int>(std::lround(p->x() * k.f_u / p->z() + k.pp_x));
+  *v = static_cast<int>(std::lround(p->y() * k.f_v / p->z() + k.pp_y));
+  return *u >= 0 && *v >= 0 && *u < depth.cols && *v < depth.rows;
+}
+
 // Drops the scene's dominant plane (a table, a wall) when it holds at least
 // 30% of the points: its point pairs would otherwise outvote the body's, and
 // a box's face fits it anywhere. RANSAC over 200 seeded triples, 1 cm.
@@ -163,12 +178,9 @@ Transform3fA DepthGlobalDetector::RefineAgainstDepth(
     Eigen::Matrix<float, 6, 1> gradient = Eigen::Matrix<float, 6, 1>::Zero();
     int n_used = 0;
     for (size_t i = 0; i < model_->points.size(); ++i) {
-      const Eigen::Vector3f p = body2camera * model_->points[i];
-      const Eigen::Vector3f n = body2camera.linear() * model_->normals[i];
-      if (p.z() <= 0.0f || n.dot(p) >= 0.0f) continue;
-      const int u = static_cast<int>(std::lround(p.x() * k.f_u / p.z() + k.pp_x));
-      const int v = static_cast<int>(std::lround(p.y() * k.f_v / p.z() + k.pp_y));
-      if (u < 0 || v < 0 || u >= depth.cols || v >= depth.rows) continue;
+      Eigen::Vector3f p, n;
+      int u = 0, v = 0;
+      if (!FacingPixel(body2camera, i, k, depth, &p, &n, &u, &v)) continue;
       const uint16_t raw = depth.at<uint16_t>(v, u);
       if (raw == 0) continue;
       const float z = raw * scale;
@@ -300,12 +312,9 @@ bool DepthGlobalDetector::DetectPoses() {
     body2camera = RefineAgainstDepth(body2camera, depth, k, scale);
     int facing = 0, inliers = 0, violations = 0;
     for (size_t i = 0; i < model_->points.size(); ++i) {
-      const Eigen::Vector3f p = body2camera * model_->points[i];
-      const Eigen::Vector3f n = body2camera.linear() * model_->normals[i];
-      if (p.z() <= 0.0f || n.dot(p) >= 0.0f) continue;
-      const int u = static_cast<int>(std::lround(p.x() * k.f_u / p.z() + k.pp_x));
-      const int v = static_cast<int>(std::lround(p.y() * k.f_v / p.z() + k.pp_y));
-      if (u < 0 || v < 0 || u >= depth.cols || v >= depth.rows) continue;
+      Eigen::Vector3f p, n;
+      int u = 0, v = 0;
+      if (!FacingPixel(body2camera, i, k, depth, &p, &n, &u, &v)) continue;
       ++facing;
       const uint16_t raw = depth.at<uint16_t>(v, u);
       if (raw == 0) continue;
