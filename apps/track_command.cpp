@@ -3,6 +3,7 @@
 #include <kinetrack/camera/video_camera.h>
 #include <kinetrack/config/generator.h>
 #include <kinetrack/core/error.h>
+#include <kinetrack/io/metafile.h>
 #include <kinetrack/tracker/pose_io.h>
 
 #include <chrono>
@@ -43,6 +44,19 @@ void CheckPosesPath(const TrackArguments &arguments) {
 
 int RunTrack(const TrackArguments &arguments) {
   CheckPosesPath(arguments);
+  // External cameras get their images from code, and nothing here would
+  // push any: said before models are generated, not after.
+  if (arguments.replay.empty()) {
+    const MetafileReader config(arguments.config);
+    for (const char *external : {"ExternalColorCamera", "ExternalDepthCamera"})
+      if (config.Has(external))
+        throw Error(std::string("the configuration has an ") + external +
+                        ", whose images are pushed from code (Python's "
+                        "Tracker.push_color / push_depth, C++'s PushImage); "
+                        "`kinetrack track` has none to give it. Use a loader, "
+                        "video or OpenNI2 camera, or --replay a recording",
+                    arguments.config, external);
+  }
   // With the poses on standard output, status lines go to standard error.
   std::FILE *status = arguments.poses == "-" ? stderr : stdout;
   std::map<std::string, ProgressBar> bars;

@@ -77,6 +77,14 @@ class TrackerTest(unittest.TestCase):
         self.assertGreater(np.linalg.norm(poses[-1][:3, 3] - self.start[:3, 3]),
                            0.005)
 
+    def test_the_command_line_tool_refuses_external_cameras_at_once(self):
+        result = support.subprocess.run(
+            [support.CLI, "track", self.external_config, "--headless"],
+            capture_output=True, text=True)
+        self.assertEqual(result.returncode, 1)
+        self.assertIn("ExternalColorCamera, whose images are pushed from code",
+                      result.stderr)
+
     def test_depth_in_metres_equals_depth_units(self):
         _, poses_units = self.track_pushed()
         _, poses_metres = self.track_pushed(depth_in_metres=True)
