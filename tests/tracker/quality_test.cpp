@@ -181,5 +181,33 @@ TEST(TrackingQuality, ObjectLeavesTheImageGoesLostAndIsFoundAgain) {
   EXPECT_LT(error.translation, 0.01f);
 }
 
+// A pose behind the camera or far outside the image gives the modalities
+// nothing to go on (quality 0, or -1 where a modality has no evidence at
+// all); both are lost, not "tracking" on a frozen pose.
+TEST(TrackingQuality, APoseWithoutEvidenceGoesLost) {
+  for (const float x : {0.0f, 3.0f}) {
+    Rig rig(true);
+    auto tracker = rig.MakeTracker(false);
+    rig.scene.Render({TruthAt(0)});
+    Transform3fA pose = TruthAt(0);
+    if (x == 0.0f)
+      pose.translation().z() = -0.6f;  // behind the camera
+    else
+      pose.translation().x() += x;  // far to the right of the image
+    rig.optimizer.SetRootLinkPose(pose, true);
+    tracker->StartTracking();
+    std::string states;
+    for (int frame = 0; frame < 5; ++frame) {
+      tracker->RunCycle(frame);
+      states += TrackingStateName(tracker->state(rig.optimizer))[0];
+    }
+    std::printf("x %.1f: quality %.2f, states %s\n", x,
+                tracker->quality(rig.optimizer), states.c_str());
+    EXPECT_LE(tracker->quality(rig.optimizer), 0.0f);
+    EXPECT_EQ(tracker->state(rig.optimizer), TrackingState::kLost) << states;
+    EXPECT_EQ(tracker->n_losses(rig.optimizer), 1);
+  }
+}
+
 }  // namespace
 }  // namespace kinetrack
