@@ -84,7 +84,7 @@ void PrintEvaluation(const EvaluationResult &result) {
 
 namespace {
 
-constexpr const char *kPartFile = "part.kteval";
+constexpr const char *kPartFile = kEvaluationPartFile;
 
 // --out is checked (and made) before the evaluation, not after it.
 void PrepareOutputFolder(const fs::path &output) {
@@ -95,16 +95,6 @@ void PrepareOutputFolder(const fs::path &output) {
   fs::create_directories(output, error);
   if (error)
     throw Error("--out: cannot create the folder: " + error.message(), output);
-}
-
-void WriteReports(const EvaluationResult &result,
-                  const SuccessCriterion &criterion, const fs::path &output) {
-  WriteEvaluationCsv(result, output / "results.csv");
-  WriteEvaluationJson(result, output / "results.json");
-  fs::create_directories(output / "plots");
-  for (const SequenceResult &s : result.sequences)
-    PlotSequenceErrors(
-        s, criterion, output / "plots" / (s.object + "_" + s.variant + ".png"));
 }
 
 void ParseShard(const std::string &text, EvaluationSettings *settings) {
@@ -144,7 +134,9 @@ int RunMerge(const EvalArguments &arguments) {
   std::printf("merged %zu shards: %zu sequences\n", parts.size(),
               result.sequences.size());
   if (!arguments.output.empty()) {
-    WriteReports(result, SuccessCriterion{}, arguments.output);
+    EvaluationPart merged;
+    merged.result = result;
+    WriteEvaluationOutputs(merged, SuccessCriterion{}, arguments.output, false);
     std::printf("wrote results.csv, results.json and plots/ to %s\n",
                 arguments.output.string().c_str());
   }
@@ -203,9 +195,7 @@ int RunEval(const EvalArguments &arguments) {
   std::printf("evaluated %zu sequences in %.1f s with %d thread(s)\n",
               result.sequences.size(), seconds, options.n_threads);
   if (!arguments.output.empty()) {
-    WriteReports(result, options.criterion, arguments.output);
-    WriteFileAtomically(arguments.output / kPartFile,
-                        SerializeEvaluationPart(part));
+    WriteEvaluationOutputs(part, options.criterion, arguments.output, true);
     std::printf("wrote results.csv, results.json, plots/ and %s to %s\n",
                 kPartFile, arguments.output.string().c_str());
   }
@@ -251,10 +241,7 @@ int RunStudy(const StudyArguments &arguments) {
                 part->result.MeanMilliseconds(),
                 reused ? " (from an earlier run)" : "");
     std::fflush(stdout);
-    if (!reused) {
-      WriteReports(part->result, SuccessCriterion{}, folder);
-      WriteFileAtomically(part_file, SerializeEvaluationPart(*part));
-    }
+    if (!reused) WriteEvaluationOutputs(*part, SuccessCriterion{}, folder, true);
     results.push_back(part->result);
   }
   WriteStudyReport(plan, results, arguments.output);

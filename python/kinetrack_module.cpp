@@ -601,16 +601,7 @@ PYBIND11_MODULE(_kinetrack, m) {
       .def("write",
            [](const PyEvaluationPart &p, const fs::path &output) {
              py::gil_scoped_release release;
-             fs::create_directories(output);
-             WriteEvaluationCsv(p.part.result, output / "results.csv");
-             WriteEvaluationJson(p.part.result, output / "results.json");
-             fs::create_directories(output / "plots");
-             for (const SequenceResult &s : p.part.result.sequences)
-               PlotSequenceErrors(s, SuccessCriterion{},
-                                  output / "plots" /
-                                      (s.object + "_" + s.variant + ".png"));
-             WriteFileAtomically(output / "part.kteval",
-                                 SerializeEvaluationPart(p.part));
+             WriteEvaluationOutputs(p.part, SuccessCriterion{}, output, true);
            });
 
   m.def(

@@ -569,4 +569,17 @@ EvaluationResult MergeEvaluationParts(const std::vector<EvaluationPart> &parts,
   return result;
 }
 
+void WriteEvaluationOutputs(const EvaluationPart &part,
+                            const SuccessCriterion &criterion,
+                            const fs::path &out, bool with_part) {
+  fs::create_directories(out / "plots");
+  WriteEvaluationCsv(part.result, out / "results.csv");
+  WriteEvaluationJson(part.result, out / "results.json");
+  for (const SequenceResult &s : part.result.sequences)
+    PlotSequenceErrors(s, criterion,
+                       out / "plots" / (s.object + "_" + s.variant + ".png"));
+  if (with_part)
+    WriteFileAtomically(out / kEvaluationPartFile, SerializeEvaluationPart(part));
+}
+
 }  // namespace kinetrack

@@ -115,6 +115,14 @@ struct EvaluationPart {
   int shard = 1, n_shards = 1;  ///< this part is shard `shard` of `n_shards`
   EvaluationResult result;      ///< this part's sequences, in order
 };
+/// The file of a part in an evaluation's output folder (--shard, --merge,
+/// studies, Python's EvaluationResult.write).
+inline constexpr const char *kEvaluationPartFile = "part.kteval";
+/// Writes `out`/results.csv, results.json and plots/ for `part.result`, and
+/// with `with_part` also `out`/part.kteval, as `kinetrack eval --out` does.
+void WriteEvaluationOutputs(const EvaluationPart &part,
+                            const SuccessCriterion &criterion,
+                            const std::filesystem::path &out, bool with_part);
 /// Lossless text (numbers as hexadecimal floats): Parse(Serialize(p)) == p.
 std::string SerializeEvaluationPart(const EvaluationPart &part);
 /// Throws Error naming `source` for text that is not a serialized part.
