@@ -23,10 +23,12 @@ def make_dataset(root, frames=8, objects=(OBJECT,), variants=(VARIANT,)):
                            supersampling=1, speed=1.5)
 
 
-def first_pose(dataset, object_name=OBJECT):
-    """body2camera of frame 0 (RBOT's poses_first.txt, millimetres)."""
+def first_pose(dataset, object_name=OBJECT, frame=0):
+    """body2camera of `frame` (RBOT's poses_first.txt, millimetres)."""
     with open(os.path.join(dataset, object_name, "poses_first.txt")) as f:
         f.readline()
+        for _ in range(frame):
+            f.readline()
         values = [float(v) for v in f.readline().split()]
     pose = np.eye(4)
     pose[:3, :3] = np.array(values[:9]).reshape(3, 3)

@@ -72,10 +72,15 @@ class TrackerTest(unittest.TestCase):
         for index, (mine, cli) in enumerate(zip(poses, self.cli_poses)):
             np.testing.assert_allclose(mine, cli, atol=1e-6,
                                        err_msg=f"frame {index}")
-        # And the tracking is real: the pose moved from the start and stays
-        # within 3 cm of where the command-line tool put it.
-        self.assertGreater(np.linalg.norm(poses[-1][:3, 3] - self.start[:3, 3]),
-                           0.005)
+        # And the tracking is real, not two runs frozen at the start: the
+        # last pose is within RBOT's 5 cm / 5 deg of the ground truth, which
+        # moved by more than that from the start.
+        truth = support.first_pose(self.dataset, frame=len(poses) - 1)
+        self.assertGreater(np.linalg.norm(truth[:3, 3] - self.start[:3, 3]), 0.05)
+        self.assertLess(np.linalg.norm(poses[-1][:3, 3] - truth[:3, 3]), 0.05)
+        rotation = poses[-1][:3, :3].T @ truth[:3, :3]
+        angle = np.degrees(np.arccos(np.clip((np.trace(rotation) - 1) / 2, -1, 1)))
+        self.assertLess(angle, 5.0)
 
     def test_the_command_line_tool_refuses_external_cameras_at_once(self):
         result = support.subprocess.run(
