@@ -118,13 +118,16 @@ if(KINETRACK_BUILD_APPS)
              -P ${CMAKE_CURRENT_SOURCE_DIR}/cli/track_overlays_and_pacing.cmake)
   set_tests_properties(cli.track_overlays_and_pacing PROPERTIES
     FIXTURES_REQUIRED example_sequence TIMEOUT 120)
+  # Its own working folder: the same gtest, discovered as a test of its own,
+  # may rewrite test_tmp/calibration_views while cli.calibrate reads it.
+  file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/calibration_fixture)
   add_test(NAME fixture.calibration_views
            COMMAND kinetrack_camera_tests --gtest_filter=Calibrate.Chessboard*
-           WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+           WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/calibration_fixture)
   set_tests_properties(fixture.calibration_views PROPERTIES
     FIXTURES_SETUP calibration_views)
   add_test(NAME cli.calibrate
-           COMMAND kinetrack calibrate ${CMAKE_CURRENT_BINARY_DIR}/test_tmp/calibration_views
+           COMMAND kinetrack calibrate ${CMAKE_CURRENT_BINARY_DIR}/calibration_fixture/test_tmp/calibration_views
              --squares-x 10 --squares-y 7 --square-size 0.03 --overwrite
              --out ${CMAKE_CURRENT_BINARY_DIR}/test_tmp/cli_calibration.yaml)
   set_tests_properties(cli.calibrate PROPERTIES
