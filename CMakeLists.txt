@@ -17,6 +17,7 @@ option(KINETRACK_BUILD_APPS "Build the kinetrack command-line tool" ON)
 option(KINETRACK_BUILD_PYTHON "Build the kinetrack Python module (needs pybind11-dev, python3-dev, python3-numpy)" ON)
 option(KINETRACK_BUILD_BENCH "Build the benchmark programs in bench/" ON)
 option(KINETRACK_WITH_OPENGL "Build the headless OpenGL (EGL + libepoxy) renderer backend" ON)
+option(KINETRACK_WITH_ASSIMP "Read PLY, STL, glTF/GLB, DAE, OFF and other meshes through Assimp (needs libassimp-dev)" ON)
 option(KINETRACK_WITH_OPENNI2 "Build the OpenNI2 RGB-D cameras (needs libopenni2-dev)" ON)
 option(KINETRACK_WITH_REALSENSE "Build the Intel RealSense cameras (needs librealsense2)" ON)
 option(KINETRACK_WITH_AZURE_KINECT "Build the Azure Kinect cameras (needs the k4a SDK)" ON)
@@ -63,4 +64,4 @@ message(STATUS "kinetrack ${PROJECT_VERSION}: build type ${CMAKE_BUILD_TYPE}, "
                "tests ${KINETRACK_BUILD_TESTS}, OpenGL ${KINETRACK_HAVE_OPENGL}, "
                "OpenMP ${KINETRACK_HAVE_OPENMP}, RealSense ${KINETRACK_HAVE_REALSENSE}, "
                "Azure Kinect ${KINETRACK_HAVE_AZURE_KINECT}, xfeatures2d ${KINETRACK_HAVE_XFEATURES2D}, "
-               "Python ${KINETRACK_HAVE_PYTHON}")
+               "Python ${KINETRACK_HAVE_PYTHON}, Assimp ${KINETRACK_HAVE_ASSIMP}")

@@ -3,6 +3,7 @@
 #include <kinetrack/camera/video_camera.h>
 #include <kinetrack/config/generator.h>
 #include <kinetrack/core/error.h>
+#include <kinetrack/io/mesh.h>
 #include <kinetrack/io/metafile.h>
 #include <kinetrack/tracker/pose_io.h>
 
@@ -32,10 +33,13 @@ void CheckPosesPath(const TrackArguments &arguments) {
                 poses);
   std::string extension = poses.extension().string();
   for (char &c : extension) c = static_cast<char>(std::tolower(c));
-  for (const char *input :
-       {".yaml", ".yml", ".bin", ".obj", ".mtl", ".png", ".jpg", ".ply"})
+  std::vector<std::string> inputs = ReadableMeshExtensions();
+  for (const char *input : {".yaml", ".yml", ".bin", ".mtl", ".png", ".jpg",
+                            ".jpeg", ".ply"})
+    inputs.push_back(input);
+  for (const std::string &input : inputs)
     if (extension == input && fs::exists(poses, error))
-      throw Error(std::string("--poses would overwrite an existing ") + input +
+      throw Error("--poses would overwrite an existing " + input +
                       " file, the kind a configuration reads; poses are JSON "
                       "lines (e.g. poses.jsonl)",
                   poses);

@@ -49,6 +49,17 @@ if(KINETRACK_WITH_OPENGL)
   endif()
 endif()
 
+set(KINETRACK_HAVE_ASSIMP OFF)
+if(KINETRACK_WITH_ASSIMP)
+  find_package(assimp CONFIG QUIET)
+  if(TARGET assimp::assimp)
+    set(KINETRACK_HAVE_ASSIMP ON)
+  else()
+    message(STATUS "kinetrack: KINETRACK_WITH_ASSIMP is ON but libassimp-dev was not found; "
+                   "meshes other than OBJ cannot be read")
+  endif()
+endif()
+
 set(KINETRACK_HAVE_OPENNI2 OFF)
 if(KINETRACK_WITH_OPENNI2)
   find_path(OPENNI2_INCLUDE_DIR OpenNI.h PATH_SUFFIXES openni2)

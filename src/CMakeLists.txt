@@ -11,9 +11,12 @@ kinetrack_add_library(core
   PUBLIC_DEPS Eigen3::Eigen)
 
 kinetrack_add_library(io
-  SOURCES io/metafile.cpp io/obj_mesh.cpp io/binary_file.cpp io/image_io.cpp
+  SOURCES io/metafile.cpp io/mesh.cpp io/obj_mesh.cpp io/binary_file.cpp io/image_io.cpp
   PUBLIC_DEPS kinetrack::core opencv_core
   PRIVATE_DEPS opencv_imgcodecs tinyobjloader::tinyobjloader)
+if(KINETRACK_HAVE_ASSIMP)
+  target_link_libraries(kinetrack_io PRIVATE assimp::assimp)
+endif()
 
 kinetrack_add_library(geometry
   SOURCES geometry/body.cpp

@@ -458,19 +458,26 @@ std::string Stamp(const SynthOptions &options, const SequenceTask &task) {
   return stamp + "\n";
 }
 
+// <objects>/<name>/<name>.obj, or the same stem in any other readable format.
 fs::path SourceMesh(const SynthOptions &options, const std::string &name) {
-  const fs::path path = options.objects_directory / name / (name + ".obj");
-  if (!fs::exists(path))
-    throw Error(
-        "object mesh not found (run scripts/extract_objects to extract the "
-        "sweethome3d-furniture objects)",
-        path);
-  return path;
+  const fs::path folder = options.objects_directory / name;
+  for (const std::string &extension : ReadableMeshExtensions()) {
+    const fs::path path = folder / (name + extension);
+    std::error_code error;
+    if (fs::is_regular_file(path, error)) return path;
+  }
+  throw Error(
+      "object mesh not found (" + name + ".obj or another mesh format; run "
+      "scripts/extract_objects to extract the sweethome3d-furniture objects)",
+      folder / (name + ".obj"));
 }
 
-// Writes the mesh in millimetres, as RBOT's meshes are, with its materials.
+// Writes the mesh as OBJ in millimetres, as RBOT's meshes are, with its
+// materials, textures (embedded ones too) and vertex colours.
 void WriteMillimetreMesh(const fs::path &source, const fs::path &target) {
-  Mesh mesh = ReadObjMesh(source);
+  MeshReadOptions read_options;
+  read_options.load_textures = true;
+  Mesh mesh = ReadMesh(source, read_options);
   mesh.Scale(1000.0f);
   fs::create_directories(target.parent_path());
   WriteObjMesh(mesh, target);

@@ -30,7 +30,7 @@ std::string Metres(float value) {
 void Body::Options::Validate() const {
   if (geometry_path.empty())
     throw Error(
-        "geometry_path is empty; give the OBJ file (or INFER_FROM_NAME)", {},
+        "geometry_path is empty; give the mesh file (OBJ, PLY, STL, glTF, ... or INFER_FROM_NAME)", {},
         "geometry_path");
   if (!(std::isfinite(geometry_unit_in_meter) && geometry_unit_in_meter > 0.0f))
     throw Error(
@@ -55,9 +55,9 @@ void Body::Options::Validate() const {
 Body::Body(std::string name, const Options &options, bool load_textures)
     : name_(std::move(name)), options_(options) {
   options_.Validate();
-  ObjReadOptions read_options;
+  MeshReadOptions read_options;
   read_options.load_textures = load_textures;
-  mesh_ = ReadObjMesh(options_.geometry_path, read_options);
+  mesh_ = ReadMesh(options_.geometry_path, read_options);
   if (!options_.geometry_counterclockwise) mesh_.FlipWinding();
   if (options_.geometry_unit_in_meter != 1.0f)
     mesh_.Scale(options_.geometry_unit_in_meter);
@@ -81,11 +81,11 @@ Body::Body(std::string name, const Options &options, bool load_textures)
   if (largest_extent > 5.0f) {
     std::ostringstream hint;
     if (file_extent > 50.0f && file_extent < 5000.0f)
-      hint << "; if the OBJ is in millimetres, set geometry_unit_in_meter: "
+      hint << "; if the mesh is in millimetres, set geometry_unit_in_meter: "
               "0.001";
     else if (file_extent > 5.0f && file_extent <= 50.0f)
       hint
-          << "; if the OBJ is in centimetres, set geometry_unit_in_meter: 0.01";
+          << "; if the mesh is in centimetres, set geometry_unit_in_meter: 0.01";
     KINETRACK_LOG(kWarning)
         << "body '" << name_ << "': mesh " << options_.geometry_path.string()
         << " is " << Metres(largest_extent)

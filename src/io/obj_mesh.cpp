@@ -6,6 +6,7 @@
 #include <tiny_obj_loader.h>
 
 #include <cctype>
+#include <cerrno>
 #include <cmath>
 #include <cstdlib>
 #include <cstring>
@@ -16,46 +17,6 @@
 namespace kinetrack {
 namespace fs = std::filesystem;
 
-void Mesh::ComputeNormals() {
-  vertex_normals.assign(vertices.size(), Eigen::Vector3f::Zero());
-  face_normals.resize(triangles.size());
-  face_offsets.resize(triangles.size());
-  for (size_t i = 0; i < triangles.size(); ++i) {
-    const auto &triangle = triangles[i];
-    const Eigen::Vector3f &a = vertices[triangle[0]];
-    const Eigen::Vector3f &b = vertices[triangle[1]];
-    const Eigen::Vector3f &c = vertices[triangle[2]];
-    const Eigen::Vector3f area_normal = (b - a).cross(c - a);  // |n| = 2 area
-    for (int index : triangle) vertex_normals[index] += area_normal;
-    const float norm = area_normal.norm();
-    face_normals[i] = norm > 0.0f ? Eigen::Vector3f(area_normal / norm)
-                                  : Eigen::Vector3f::Zero();
-    face_offsets[i] = face_normals[i].dot(a);
-  }
-  for (auto &normal : vertex_normals) {
-    const float norm = normal.norm();
-    normal =
-        norm > 0.0f ? Eigen::Vector3f(normal / norm) : Eigen::Vector3f::UnitZ();
-  }
-}
-
-void Mesh::FlipWinding() {
-  for (auto &triangle : triangles) std::swap(triangle[0], triangle[2]);
-  for (auto &triangle : triangle_texcoords) std::swap(triangle[0], triangle[2]);
-  ComputeNormals();
-}
-
-void Mesh::Scale(float factor) {
-  for (auto &vertex : vertices) vertex *= factor;
-  ComputeNormals();
-}
-
-Eigen::AlignedBox3f Mesh::Bounds() const {
-  Eigen::AlignedBox3f box;
-  for (const auto &vertex : vertices) box.extend(vertex);
-  return box;
-}
-
 namespace {
 // MTL texture names may carry options ("-bm 1 file.png") or backslashes.
 fs::path CleanTextureName(const std::string &name) {
@@ -64,25 +25,34 @@ fs::path CleanTextureName(const std::string &name) {
     if (c == '\\') c = '/';
   return fs::path(cleaned);
 }
-// tinyobjloader silently reads malformed numbers ("nan", "inf", "1.2.3") as 0;
-// check every vertex line ourselves so that such files are rejected.
-void CheckVertexLines(const fs::path &path) {
+// tinyobjloader silently reads malformed numbers ("nan", "inf", "1.2.3") as 0
+// and wraps face indices beyond 2^31 around (2^32 + 5 reads as vertex 5);
+// check every vertex and face line ourselves so that such files are rejected.
+// Returns whether any vertex line carries a colour ("v x y z r g b").
+bool CheckVertexAndFaceLines(const fs::path &path) {
   const std::string text = ReadFileToString(path);
   const char *cursor = text.c_str();
   const char *end = cursor + text.size();
   int line_number = 0, vertex_number = 0;
+  bool has_colors = false;
+  auto blank = [](char c) { return c == ' ' || c == '\t' || c == '\r'; };
   while (cursor < end) {
     const char *line_end =
         static_cast<const char *>(std::memchr(cursor, '\n', end - cursor));
     if (!line_end) line_end = end;
     ++line_number;
     const char *p = cursor;
-    while (p < line_end && (*p == ' ' || *p == '\t')) ++p;
-    if (line_end - p > 2 && p[0] == 'v' && (p[1] == ' ' || p[1] == '\t')) {
+    while (p < line_end && blank(*p)) ++p;
+    auto line_text = [&] {
+      std::string line(cursor, line_end);
+      while (!line.empty() && line.back() == '\r') line.pop_back();
+      return line;
+    };
+    if (line_end - p > 2 && p[0] == 'v' && blank(p[1])) {
       ++vertex_number;
       p += 2;
       for (int k = 0; k < 3; ++k) {
-        while (p < line_end && (*p == ' ' || *p == '\t')) ++p;
+        while (p < line_end && blank(*p)) ++p;
         char *number_end = nullptr;
         const double value = std::strtod(p, &number_end);
         const bool parsed =
@@ -94,14 +64,50 @@ void CheckVertexLines(const fs::path &path) {
                           std::to_string(line_number) +
                           ") has a malformed or non-finite coordinate (NaN or "
                           "infinity): '" +
-                          std::string(cursor, line_end) + "'",
+                          line_text() + "'",
                       path);
         }
+        p = number_end;
+      }
+      while (p < line_end && blank(*p)) ++p;
+      if (p < line_end && *p != '#') has_colors = true;
+    } else if (line_end - p > 2 && p[0] == 'f' && blank(p[1])) {
+      // Every index of "f a/b/c ...": an integer of at most 2^31 - 1 in
+      // magnitude (negative ones count back from the last vertex).
+      for (p += 2; p < line_end;) {
+        if (blank(*p) || *p == '/') {
+          ++p;
+          continue;
+        }
+        if (*p == '#') break;
+        char *number_end = nullptr;
+        errno = 0;
+        const long long value = std::strtoll(p, &number_end, 10);
+        if (number_end == p) break;  // tinyobjloader reports the rest
+        if (errno == ERANGE || value > 2147483647LL || value < -2147483647LL)
+          throw Error("face index " + std::string(p, static_cast<const char *>(number_end)) + " (line " +
+                          std::to_string(line_number) +
+                          ") is beyond 2^31 - 1, more vertices than an OBJ "
+                          "file can hold: '" +
+                          line_text() + "'",
+                      path);
         p = number_end;
       }
     }
     cursor = line_end + 1;
   }
+  return has_colors;
+}
+
+// OBJ names end at white space and must be unique; other formats' are not.
+std::string WrittenMaterialName(const Mesh &mesh, size_t index) {
+  const std::string &name = mesh.materials[index].name;
+  bool usable = !name.empty();
+  for (char c : name)
+    if (std::isspace(static_cast<unsigned char>(c))) usable = false;
+  for (size_t other = 0; usable && other < index; ++other)
+    if (mesh.materials[other].name == name) usable = false;
+  return usable ? name : "material" + std::to_string(index);
 }
 
 }  // namespace
@@ -116,10 +122,10 @@ Mesh ReadObjMesh(const fs::path &path, const ObjReadOptions &options) {
     KINETRACK_LOG(kWarning)
         << path.string() << ": file does not end in .obj; reading it as OBJ";
 
-  CheckVertexLines(path);
+  const bool has_vertex_colors = CheckVertexAndFaceLines(path);
   tinyobj::ObjReaderConfig config;
   config.triangulate = true;
-  config.vertex_color = false;
+  config.vertex_color = has_vertex_colors;
   config.mtl_search_path = path.parent_path().string();
   tinyobj::ObjReader reader;
   const bool parsed = reader.ParseFromFile(path.string(), config);
@@ -153,6 +159,19 @@ Mesh ReadObjMesh(const fs::path &path, const ObjReadOptions &options) {
                       " has a non-finite coordinate (NaN or infinity)",
                   path);
     mesh.vertices[i] = vertex;
+  }
+  if (has_vertex_colors && attributes.colors.size() == 3 * n_vertices) {
+    mesh.vertex_colors.resize(n_vertices);
+    for (size_t i = 0; i < n_vertices; ++i) {
+      const Eigen::Vector3f color(attributes.colors[3 * i],
+                                  attributes.colors[3 * i + 1],
+                                  attributes.colors[3 * i + 2]);
+      if (!color.allFinite())
+        throw Error("vertex " + std::to_string(i + 1) +
+                        " has a non-finite colour",
+                    path);
+      mesh.vertex_colors[i] = color.cwiseMax(0.0f).cwiseMin(1.0f);
+    }
   }
   const size_t n_texcoords = attributes.texcoords.size() / 2;
   mesh.texcoords.resize(n_texcoords);
@@ -238,8 +257,9 @@ void WriteObjMesh(const Mesh &mesh, const fs::path &path) {
     const fs::path mtl_path = fs::path(path).replace_extension(".mtl");
     std::ostringstream mtl;
     mtl << "# written by kinetrack\n";
-    for (const Material &material : mesh.materials) {
-      mtl << "newmtl " << material.name << "\n";
+    for (size_t m = 0; m < mesh.materials.size(); ++m) {
+      const Material &material = mesh.materials[m];
+      mtl << "newmtl " << WrittenMaterialName(mesh, m) << "\n";
       mtl << "Kd " << material.diffuse_color.x() << " "
           << material.diffuse_color.y() << " " << material.diffuse_color.z()
           << "\n";
@@ -253,13 +273,30 @@ void WriteObjMesh(const Mesh &mesh, const fs::path &path) {
           fs::copy_file(material.diffuse_texture_path, texture,
                         fs::copy_options::overwrite_existing);
         mtl << "map_Kd " << texture.filename().string() << "\n";
+      } else if (!material.diffuse_texture.empty()) {
+        // A texture without a file of its own (embedded in a GLB, say).
+        const fs::path texture =
+            path.parent_path() / (path.stem().string() + "_texture" +
+                                  std::to_string(m) + ".png");
+        if (!cv::imwrite(texture.string(), material.diffuse_texture))
+          throw Error("could not write the texture of material '" +
+                          material.name + "'",
+                      texture);
+        mtl << "map_Kd " << texture.filename().string() << "\n";
       }
     }
     WriteFileAtomically(mtl_path, mtl.str());
     out << "mtllib " << mtl_path.filename().string() << "\n";
   }
-  for (const auto &v : mesh.vertices)
-    out << "v " << v.x() << " " << v.y() << " " << v.z() << "\n";
+  const bool with_colors = mesh.vertex_colors.size() == mesh.vertices.size();
+  for (size_t i = 0; i < mesh.vertices.size(); ++i) {
+    const Eigen::Vector3f &v = mesh.vertices[i];
+    out << "v " << v.x() << " " << v.y() << " " << v.z();
+    if (with_colors)
+      out << " " << mesh.vertex_colors[i].x() << " "
+          << mesh.vertex_colors[i].y() << " " << mesh.vertex_colors[i].z();
+    out << "\n";
+  }
   for (const auto &t : mesh.texcoords)
     out << "vt " << t.x() << " " << t.y() << "\n";
   const bool with_texcoords =
@@ -270,7 +307,7 @@ void WriteObjMesh(const Mesh &mesh, const fs::path &path) {
         mesh.triangle_materials[i] >= 0 &&
         mesh.triangle_materials[i] < static_cast<int>(mesh.materials.size())) {
       current_material = mesh.triangle_materials[i];
-      out << "usemtl " << mesh.materials[current_material].name << "\n";
+      out << "usemtl " << WrittenMaterialName(mesh, current_material) << "\n";
     }
     out << "f";
     for (int k = 0; k < 3; ++k) {

@@ -87,6 +87,7 @@ void ShadeColorImage(const Renderer &renderer, const ShadingOptions &options,
         normal = -normal;  // seen from behind
 
       Eigen::Vector3f albedo(0.7f, 0.7f, 0.7f);
+      bool textured = false;
       const int material_index =
           index < static_cast<int>(mesh.triangle_materials.size())
               ? mesh.triangle_materials[index]
@@ -103,8 +104,16 @@ void ShadeColorImage(const Renderer &renderer, const ShadingOptions &options,
                                        beta * mesh.texcoords[tc[1]] +
                                        gamma * mesh.texcoords[tc[2]];
             albedo = SampleTexture(material.diffuse_texture, st.x(), st.y());
+            textured = true;
           }
         }
+      }
+      if (!textured && mesh.vertex_colors.size() == mesh.vertices.size()) {
+        const Eigen::Vector3f rgb =
+            alpha_weight * mesh.vertex_colors[triangle[0]] +
+            beta * mesh.vertex_colors[triangle[1]] +
+            gamma * mesh.vertex_colors[triangle[2]];
+        albedo = Eigen::Vector3f(rgb.z(), rgb.y(), rgb.x());  // RGB -> BGR
       }
       const float lambert = std::max(0.0f, normal.dot(light));
       const Eigen::Vector3f half = (light + view_direction).normalized();

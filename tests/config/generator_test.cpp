@@ -6,6 +6,7 @@
 #include <kinetrack/core/logging.h>
 #include <kinetrack/io/image_io.h>
 #include <kinetrack/io/metafile.h>
+#include <kinetrack/io/obj_mesh.h>
 #include <kinetrack/modality/depth_modality.h>
 #include <kinetrack/modality/texture_modality.h>
 
@@ -230,6 +231,50 @@ TEST_F(Configurations, M3TLayoutLoadsUnchangedAndTracks) {
   EXPECT_LT(worst_rotation, 2.0f * kPi / 180.0f);
   EXPECT_LT(worst_translation, 0.005f);
   EXPECT_FALSE(configured->viewer("color_viewer")->image().empty());
+}
+
+// The same object as BOP ships its models (binary PLY in millimetres) and as
+// a binary STL triangle soup, read through Assimp: tracked as closely as the
+// OBJ (same thresholds as M3TLayoutLoadsUnchangedAndTracks).
+TEST_F(Configurations, PlyAndStlMeshesTrackLikeTheObj) {
+  if (!HaveAssimp()) GTEST_SKIP() << "built without Assimp";
+  const fs::path object =
+      testing::ObjectsDir() / "kitchen_scale" / "kitchen_scale.obj";
+  const Mesh mesh = ReadObjMesh(object);
+  for (const char *format : {"ply", "stl"}) {
+    const fs::path dir = testing::CreateTestDir() / format;
+    fs::create_directories(dir);
+    WriteM3TConfig(dir);
+    const fs::path mesh_path = dir / (std::string("kitchen_scale.") + format);
+    if (std::string(format) == "ply")
+      testing::WritePlyMesh(mesh, mesh_path, 1000.0f);
+    else
+      testing::WriteStlMesh(mesh, mesh_path, 1000.0f);
+    WriteTextFile(dir / "body.yaml",
+                  "%YAML:1.2\ngeometry_path: \"" + mesh_path.string() +
+                      "\"\ngeometry_unit_in_meter: 0.001\n"
+                      "geometry_counterclockwise: 1\n"
+                      "geometry_enable_culling: 1\ngeometry2body_pose: " +
+                      PoseYaml(Transform3fA::Identity()));
+    auto configured = GenerateConfiguredTracker(dir / "config.yaml",
+                                                HeadlessOptions());
+    Body &body = *configured->body("kitchen_scale");
+    EXPECT_EQ(body.mesh().triangles.size(), mesh.triangles.size()) << format;
+    EXPECT_NEAR(body.maximum_body_diameter(),
+                Body("obj", [&] {
+                  Body::Options options;
+                  options.geometry_path = object;
+                  return options;
+                }()).maximum_body_diameter(),
+                1e-5f)
+        << format;
+    const auto [worst_rotation, worst_translation] =
+        TrackSequence(configured->tracker(), body);
+    std::printf("%s mesh: worst %.3f deg, %.2f mm\n", format,
+                worst_rotation * 180 / kPi, 1000 * worst_translation);
+    EXPECT_LT(worst_rotation, 2.0f * kPi / 180.0f) << format;
+    EXPECT_LT(worst_translation, 0.005f) << format;
+  }
 }
 
 // The recorded colour frames as a lossless video (FFV1), a lossy one (MJPG)

@@ -69,6 +69,16 @@ TEST(ObjMesh, RejectsBadFiles) {
   WriteTextFile(dir / "range.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 9\n");
   EXPECT_TRUE(ThrowsErrorContaining([&] { ReadObjMesh(dir / "range.obj"); },
                                     {"range.obj"}));
+  // 2^32 + 2 would wrap around to vertex 2 inside tinyobjloader.
+  WriteTextFile(dir / "overflow.obj",
+                "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 3 4294967298\n");
+  EXPECT_TRUE(ThrowsErrorContaining(
+      [&] { ReadObjMesh(dir / "overflow.obj"); },
+      {"overflow.obj", "face index 4294967298", "line 4"}));
+  WriteTextFile(dir / "overflow_uv.obj",
+                "v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nf 1/1 2/99999999999 3/1\n");
+  EXPECT_TRUE(ThrowsErrorContaining(
+      [&] { ReadObjMesh(dir / "overflow_uv.obj"); }, {"99999999999"}));
 }
 
 TEST(ObjMesh, ReadsMaterialsTexcoordsAndTextures) {

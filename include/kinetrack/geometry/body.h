@@ -4,7 +4,7 @@
 #define KINETRACK_GEOMETRY_BODY_H_
 
 #include <kinetrack/core/types.h>
-#include <kinetrack/io/obj_mesh.h>
+#include <kinetrack/io/mesh.h>
 
 #include <cstdint>
 #include <filesystem>
@@ -17,7 +17,8 @@ class Body {
  public:
   /// Metafile keys are the field names (M3T's Body metafile).
   struct Options {
-    /// OBJ file; INFER_FROM_NAME gives <metafile dir>/<name>.obj.
+    /// Mesh file: OBJ, or PLY, STL, glTF/GLB, DAE, OFF, ... through Assimp
+    /// (ReadMesh); INFER_FROM_NAME gives <metafile dir>/<name>.obj.
     std::filesystem::path geometry_path;
     /// Length of one mesh unit in metres (0.001 for a mesh in millimetres).
     float geometry_unit_in_meter = 1.0f;

@@ -1,0 +1,371 @@
+// SPDX-License-Identifier: MIT
+#include <kinetrack/build_config.h>
+#include <kinetrack/core/error.h>
+#include <kinetrack/core/logging.h>
+#include <kinetrack/io/mesh.h>
+#include <kinetrack/io/obj_mesh.h>
+
+#include <algorithm>
+#include <cctype>
+#include <cmath>
+#include <cstring>
+#include <unordered_map>
+#include <opencv2/imgcodecs.hpp>
+#include <sstream>
+
+#if KINETRACK_HAVE_ASSIMP
+#include <assimp/Importer.hpp>
+#include <assimp/material.h>
+#include <assimp/postprocess.h>
+#include <assimp/scene.h>
+#endif
+
+namespace kinetrack {
+namespace fs = std::filesystem;
+
+void Mesh::ComputeNormals() {
+  vertex_normals.assign(vertices.size(), Eigen::Vector3f::Zero());
+  face_normals.resize(triangles.size());
+  face_offsets.resize(triangles.size());
+  for (size_t i = 0; i < triangles.size(); ++i) {
+    const auto &triangle = triangles[i];
+    const Eigen::Vector3f &a = vertices[triangle[0]];
+    const Eigen::Vector3f &b = vertices[triangle[1]];
+    const Eigen::Vector3f &c = vertices[triangle[2]];
+    const Eigen::Vector3f area_normal = (b - a).cross(c - a);  // |n| = 2 area
+    for (int index : triangle) vertex_normals[index] += area_normal;
+    const float norm = area_normal.norm();
+    face_normals[i] = norm > 0.0f ? Eigen::Vector3f(area_normal / norm)
+                                  : Eigen::Vector3f::Zero();
+    face_offsets[i] = face_normals[i].dot(a);
+  }
+  for (auto &normal : vertex_normals) {
+    const float norm = normal.norm();
+    normal =
+        norm > 0.0f ? Eigen::Vector3f(normal / norm) : Eigen::Vector3f::UnitZ();
+  }
+}
+
+void Mesh::FlipWinding() {
+  for (auto &triangle : triangles) std::swap(triangle[0], triangle[2]);
+  for (auto &triangle : triangle_texcoords) std::swap(triangle[0], triangle[2]);
+  ComputeNormals();
+}
+
+void Mesh::Scale(float factor) {
+  for (auto &vertex : vertices) vertex *= factor;
+  ComputeNormals();
+}
+
+Eigen::AlignedBox3f Mesh::Bounds() const {
+  Eigen::AlignedBox3f box;
+  for (const auto &vertex : vertices) box.extend(vertex);
+  return box;
+}
+
+namespace {
+
+std::string LowerExtension(const fs::path &path) {
+  std::string extension = path.extension().string();
+  for (char &c : extension)
+    c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  return extension;
+}
+
+std::string JoinedExtensions() {
+  std::string joined;
+  for (const std::string &extension : ReadableMeshExtensions())
+    joined += (joined.empty() ? "" : " ") + extension;
+  return joined;
+}
+
+void CheckReadableFile(const fs::path &path) {
+  std::error_code error_code;
+  if (!fs::exists(path, error_code))
+    throw Error("mesh file does not exist", path);
+  if (fs::is_directory(path, error_code))
+    throw Error("expected a mesh file, found a directory", path);
+  if (!fs::is_regular_file(path, error_code))
+    throw Error("expected a regular mesh file (not a pipe or device)", path);
+}
+
+#if KINETRACK_HAVE_ASSIMP
+
+// Texture paths in the files may use backslashes.
+fs::path CleanTexturePath(const std::string &name) {
+  std::string cleaned = name;
+  for (char &c : cleaned)
+    if (c == '\\') c = '/';
+  return fs::path(cleaned);
+}
+
+Material ReadMaterial(const aiScene &scene, const aiMaterial &source,
+                      const fs::path &path, const MeshReadOptions &options) {
+  Material material;
+  aiString name;
+  if (source.Get(AI_MATKEY_NAME, name) == AI_SUCCESS)
+    material.name = name.C_Str();
+  aiColor4D color;
+  if (source.Get(AI_MATKEY_BASE_COLOR, color) == AI_SUCCESS ||
+      source.Get(AI_MATKEY_COLOR_DIFFUSE, color) == AI_SUCCESS)
+    material.diffuse_color = Eigen::Vector3f(color.r, color.g, color.b)
+                                 .cwiseMax(0.0f)
+                                 .cwiseMin(1.0f);
+  aiString texture_name;
+  bool has_texture = false;
+  for (aiTextureType type : {aiTextureType_BASE_COLOR, aiTextureType_DIFFUSE})
+    if (!has_texture && source.GetTextureCount(type) > 0 &&
+        source.GetTexture(type, 0, &texture_name) == AI_SUCCESS)
+      has_texture = true;
+  if (!has_texture || texture_name.length == 0) return material;
+
+  if (const aiTexture *embedded = scene.GetEmbeddedTexture(texture_name.C_Str())) {
+    if (!options.load_textures) return material;
+    cv::Mat texture;
+    if (embedded->mHeight == 0) {  // compressed (PNG, JPEG, ...) in memory
+      const cv::Mat bytes(1, static_cast<int>(embedded->mWidth), CV_8UC1,
+                          const_cast<aiTexel *>(embedded->pcData));
+      texture = cv::imdecode(bytes, cv::IMREAD_COLOR);
+    } else {  // raw BGRA texels
+      const cv::Mat bgra(static_cast<int>(embedded->mHeight),
+                         static_cast<int>(embedded->mWidth), CV_8UC4,
+                         const_cast<aiTexel *>(embedded->pcData));
+      cv::Mat bgr(bgra.rows, bgra.cols, CV_8UC3);
+      for (int y = 0; y < bgra.rows; ++y)
+        for (int x = 0; x < bgra.cols; ++x) {
+          const cv::Vec4b &p = bgra.at<cv::Vec4b>(y, x);
+          bgr.at<cv::Vec3b>(y, x) = {p[0], p[1], p[2]};
+        }
+      texture = bgr;
+    }
+    if (texture.empty())
+      KINETRACK_LOG(kWarning)
+          << path.string() << ": the embedded texture of material '"
+          << material.name << "' cannot be decoded; using its colour";
+    material.diffuse_texture = texture;
+    return material;
+  }
+  material.diffuse_texture_path =
+      (path.parent_path() / CleanTexturePath(texture_name.C_Str()))
+          .lexically_normal();
+  if (options.load_textures) {
+    material.diffuse_texture =
+        cv::imread(material.diffuse_texture_path.string(), cv::IMREAD_COLOR);
+    if (material.diffuse_texture.empty())
+      KINETRACK_LOG(kWarning)
+          << path.string() << ": texture "
+          << material.diffuse_texture_path.string() << " of material '"
+          << material.name << "' cannot be read; using its colour";
+  }
+  return material;
+}
+
+// Assimp splits a vertex wherever its texture coordinates or colours differ
+// (texture seams); as in kinetrack's OBJ reader, a vertex is a position, with
+// texture coordinates per triangle corner, so that normals stay smooth across
+// seams. Positions equal bit for bit are merged (the first colour is kept).
+void MergeVerticesByPosition(Mesh *mesh) {
+  struct PositionHash {
+    size_t operator()(const std::array<uint32_t, 3> &p) const {
+      return (static_cast<size_t>(p[0]) * 73856093u) ^
+             (static_cast<size_t>(p[1]) * 19349663u) ^
+             (static_cast<size_t>(p[2]) * 83492791u);
+    }
+  };
+  std::unordered_map<std::array<uint32_t, 3>, int, PositionHash> index_of;
+  index_of.reserve(mesh->vertices.size());
+  std::vector<int> remap(mesh->vertices.size());
+  std::vector<Eigen::Vector3f> vertices, colors;
+  const bool with_colors = mesh->vertex_colors.size() == mesh->vertices.size();
+  for (size_t i = 0; i < mesh->vertices.size(); ++i) {
+    std::array<uint32_t, 3> key{};
+    for (int k = 0; k < 3; ++k) {
+      const float value = mesh->vertices[i][k] == 0.0f ? 0.0f  // -0 == 0
+                                                        : mesh->vertices[i][k];
+      std::memcpy(&key[k], &value, sizeof(float));
+    }
+    const auto [it, inserted] =
+        index_of.emplace(key, static_cast<int>(vertices.size()));
+    if (inserted) {
+      vertices.push_back(mesh->vertices[i]);
+      if (with_colors) colors.push_back(mesh->vertex_colors[i]);
+    }
+    remap[i] = it->second;
+  }
+  for (auto &triangle : mesh->triangles)
+    for (int &index : triangle) index = remap[index];
+  mesh->vertices = std::move(vertices);
+  mesh->vertex_colors = std::move(colors);
+}
+
+#endif  // KINETRACK_HAVE_ASSIMP
+
+}  // namespace
+
+bool HaveAssimp() { return KINETRACK_HAVE_ASSIMP != 0; }
+
+std::vector<std::string> ReadableMeshExtensions() {
+  std::vector<std::string> extensions = {".obj"};
+#if KINETRACK_HAVE_ASSIMP
+  Assimp::Importer importer;
+  std::string list;  // "*.3ds;*.obj;*.ply;..."
+  importer.GetExtensionList(list);
+  std::istringstream items(list);
+  std::string item;
+  while (std::getline(items, item, ';')) {
+    if (item.size() > 1 && item[0] == '*') item.erase(0, 1);
+    for (char &c : item)
+      c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+    if (!item.empty() &&
+        std::find(extensions.begin(), extensions.end(), item) ==
+            extensions.end())
+      extensions.push_back(item);
+  }
+  std::sort(extensions.begin() + 1, extensions.end());
+#endif
+  return extensions;
+}
+
+Mesh ReadMesh(const fs::path &path, const MeshReadOptions &options) {
+  const std::string extension = LowerExtension(path);
+  if (extension == ".obj") return ReadObjMesh(path, options);
+  CheckReadableFile(path);
+  if (!HaveAssimp())
+    throw Error("cannot read '" + extension +
+                    "' meshes: kinetrack was built without Assimp "
+                    "(apt-get install libassimp-dev and rebuild); this build "
+                    "reads .obj only",
+                path);
+  const std::vector<std::string> extensions = ReadableMeshExtensions();
+  if (std::find(extensions.begin(), extensions.end(), extension) ==
+      extensions.end())
+    throw Error("unknown mesh format '" + extension + "' (expected one of " +
+                    JoinedExtensions() + ")",
+                path);
+  return ReadAssimpMesh(path, options);
+}
+
+Mesh ReadAssimpMesh(const fs::path &path, const MeshReadOptions &options) {
+#if !KINETRACK_HAVE_ASSIMP
+  (void)options;
+  throw Error("kinetrack was built without Assimp (apt-get install "
+              "libassimp-dev and rebuild)",
+              path);
+#else
+  CheckReadableFile(path);
+  Assimp::Importer importer;
+  // Normals are recomputed from the triangles (as for OBJ): without them,
+  // vertices split only for per-face normals (STL) are merged again.
+  importer.SetPropertyInteger(
+      AI_CONFIG_PP_RVC_FLAGS,
+      aiComponent_NORMALS | aiComponent_TANGENTS_AND_BITANGENTS);
+  importer.SetPropertyInteger(AI_CONFIG_PP_SBP_REMOVE,
+                              aiPrimitiveType_POINT | aiPrimitiveType_LINE);
+  auto failure = [&](const std::string &what) {
+    std::string reason = importer.GetErrorString();
+    while (!reason.empty() && (reason.back() == '\n' || reason.back() == '\r'))
+      reason.pop_back();
+    return Error(what + (reason.empty() ? "" : ": " + reason), path);
+  };
+  // Two stages: the post-processing steps assert (abort the process) on
+  // faces without indices, which importers leave for truncated files; such
+  // faces are an error here before those steps run.
+  const aiScene *scene =
+      importer.ReadFile(path.string(), aiProcess_ValidateDataStructure);
+  if (!scene) throw failure("could not read mesh");
+  for (unsigned i = 0; i < scene->mNumMeshes; ++i) {
+    const aiMesh &source = *scene->mMeshes[i];
+    for (unsigned f = 0; f < source.mNumFaces; ++f) {
+      const aiFace &face = source.mFaces[f];
+      bool valid = face.mNumIndices > 0 && face.mIndices;
+      for (unsigned k = 0; valid && k < face.mNumIndices; ++k)
+        valid = face.mIndices[k] < source.mNumVertices;
+      if (!valid)
+        throw Error("face " + std::to_string(f + 1) + " of part " +
+                        std::to_string(i + 1) +
+                        " has no or out-of-range vertex indices (a truncated "
+                        "or malformed file)",
+                    path);
+    }
+  }
+  scene = importer.ApplyPostProcessing(
+      aiProcess_RemoveComponent | aiProcess_Triangulate |
+      aiProcess_JoinIdenticalVertices | aiProcess_PreTransformVertices |
+      aiProcess_SortByPType);
+  if (!scene) throw failure("could not process mesh");
+
+  Mesh mesh;
+  for (unsigned m = 0; m < scene->mNumMaterials; ++m)
+    mesh.materials.push_back(
+        ReadMaterial(*scene, *scene->mMaterials[m], path, options));
+  bool any_colors = false, any_texcoords = false;
+  for (unsigned i = 0; i < scene->mNumMeshes; ++i) {
+    any_colors = any_colors || scene->mMeshes[i]->HasVertexColors(0);
+    any_texcoords = any_texcoords || scene->mMeshes[i]->HasTextureCoords(0);
+  }
+  for (unsigned i = 0; i < scene->mNumMeshes; ++i) {
+    const aiMesh &source = *scene->mMeshes[i];
+    if (!(source.mPrimitiveTypes & aiPrimitiveType_TRIANGLE)) continue;
+    const int vertex_offset = static_cast<int>(mesh.vertices.size());
+    const int texcoord_offset = static_cast<int>(mesh.texcoords.size());
+    const int material =
+        source.mMaterialIndex < mesh.materials.size()
+            ? static_cast<int>(source.mMaterialIndex)
+            : -1;
+    for (unsigned v = 0; v < source.mNumVertices; ++v) {
+      const aiVector3D &p = source.mVertices[v];
+      const Eigen::Vector3f vertex(p.x, p.y, p.z);
+      if (!vertex.allFinite())
+        throw Error("vertex " + std::to_string(vertex_offset + v + 1) +
+                        " has a non-finite coordinate (NaN or infinity)",
+                    path);
+      mesh.vertices.push_back(vertex);
+      if (any_colors) {
+        Eigen::Vector3f color =
+            material >= 0 ? mesh.materials[material].diffuse_color
+                          : Eigen::Vector3f(0.8f, 0.8f, 0.8f);
+        if (source.HasVertexColors(0)) {
+          const aiColor4D &c = source.mColors[0][v];
+          color = Eigen::Vector3f(c.r, c.g, c.b);
+          if (!color.allFinite())
+            throw Error("vertex " + std::to_string(vertex_offset + v + 1) +
+                            " has a non-finite colour",
+                        path);
+          color = color.cwiseMax(0.0f).cwiseMin(1.0f);
+        }
+        mesh.vertex_colors.push_back(color);
+      }
+      if (source.HasTextureCoords(0)) {
+        const aiVector3D &t = source.mTextureCoords[0][v];
+        mesh.texcoords.emplace_back(t.x, t.y);
+      }
+    }
+    for (unsigned f = 0; f < source.mNumFaces; ++f) {
+      const aiFace &face = source.mFaces[f];
+      if (face.mNumIndices != 3) continue;
+      std::array<int, 3> triangle{}, texcoord{-1, -1, -1};
+      for (int k = 0; k < 3; ++k) {
+        if (face.mIndices[k] >= source.mNumVertices)
+          throw Error("a face references vertex " +
+                          std::to_string(face.mIndices[k] + 1) +
+                          " of a part with " +
+                          std::to_string(source.mNumVertices) + " vertices",
+                      path);
+        triangle[k] = vertex_offset + static_cast<int>(face.mIndices[k]);
+        if (source.HasTextureCoords(0))
+          texcoord[k] = texcoord_offset + static_cast<int>(face.mIndices[k]);
+      }
+      mesh.triangles.push_back(triangle);
+      if (any_texcoords) mesh.triangle_texcoords.push_back(texcoord);
+      mesh.triangle_materials.push_back(material);
+    }
+  }
+  if (mesh.triangles.empty())
+    throw Error("mesh file has no triangles (a mesh needs at least one)", path);
+  MergeVerticesByPosition(&mesh);
+  mesh.ComputeNormals();
+  return mesh;
+#endif
+}
+
+}  // namespace kinetrack

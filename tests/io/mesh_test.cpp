@@ -1,0 +1,331 @@
+// SPDX-License-Identifier: MIT
+// Meshes in every supported format read as the same solid: the box of
+// WriteBoxObj written by hand as PLY (ASCII and binary), STL (ASCII and
+// binary), OFF and glTF, checked against its known corners, volume and
+// outward faces.
+#include <gtest/gtest.h>
+#include <kinetrack/build_config.h>
+#include <kinetrack/io/mesh.h>
+#include <kinetrack/io/obj_mesh.h>
+
+#include <algorithm>
+#include <cstring>
+#include <fstream>
+#include <sstream>
+
+#include "../support/test_support.h"
+
+namespace kinetrack {
+namespace {
+namespace fs = std::filesystem;
+using testing::ThrowsErrorContaining;
+using testing::WriteTextFile;
+
+constexpr float kX = 0.1f, kY = 0.05f, kZ = 0.025f;  // half sizes
+const float kCorners[8][3] = {{-kX, -kY, -kZ}, {kX, -kY, -kZ}, {kX, kY, -kZ},
+                              {-kX, kY, -kZ},  {-kX, -kY, kZ}, {kX, -kY, kZ},
+                              {kX, kY, kZ},    {-kX, kY, kZ}};
+// Twelve triangles, counterclockwise seen from outside (0-based).
+const int kTriangles[12][3] = {{0, 3, 2}, {0, 2, 1}, {4, 5, 6}, {4, 6, 7},
+                               {0, 1, 5}, {0, 5, 4}, {1, 2, 6}, {1, 6, 5},
+                               {2, 3, 7}, {2, 7, 6}, {3, 0, 4}, {3, 4, 7}};
+
+void WriteBinaryFile(const fs::path &path, const std::string &bytes) {
+  std::ofstream out(path, std::ios::binary);
+  out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+}
+
+template <typename T>
+void Append(std::string *bytes, T value) {
+  char raw[sizeof(T)];
+  std::memcpy(raw, &value, sizeof(T));
+  bytes->append(raw, sizeof(T));
+}
+
+std::string AsciiPly(bool with_colors) {
+  std::ostringstream out;
+  out << "ply\nformat ascii 1.0\nelement vertex 8\nproperty float x\n"
+         "property float y\nproperty float z\n";
+  if (with_colors)
+    out << "property uchar red\nproperty uchar green\nproperty uchar blue\n";
+  out << "element face 12\nproperty list uchar int vertex_indices\n"
+         "end_header\n";
+  for (int i = 0; i < 8; ++i) {
+    out << kCorners[i][0] << " " << kCorners[i][1] << " " << kCorners[i][2];
+    if (with_colors) out << " " << 30 * i << " " << 255 - 30 * i << " 51";
+    out << "\n";
+  }
+  for (const auto &t : kTriangles)
+    out << "3 " << t[0] << " " << t[1] << " " << t[2] << "\n";
+  return out.str();
+}
+
+std::string BinaryPly() {
+  std::string bytes =
+      "ply\nformat binary_little_endian 1.0\nelement vertex 8\n"
+      "property float x\nproperty float y\nproperty float z\n"
+      "element face 12\nproperty list uchar int vertex_indices\nend_header\n";
+  for (const auto &c : kCorners)
+    for (int k = 0; k < 3; ++k) Append(&bytes, c[k]);
+  for (const auto &t : kTriangles) {
+    Append<uint8_t>(&bytes, 3);
+    for (int k = 0; k < 3; ++k) Append<int32_t>(&bytes, t[k]);
+  }
+  return bytes;
+}
+
+Eigen::Vector3f Corner(int i) {
+  return {kCorners[i][0], kCorners[i][1], kCorners[i][2]};
+}
+
+Eigen::Vector3f FaceNormal(const int t[3]) {
+  return (Corner(t[1]) - Corner(t[0]))
+      .cross(Corner(t[2]) - Corner(t[0]))
+      .normalized();
+}
+
+std::string AsciiStl() {
+  std::ostringstream out;
+  out << "solid box\n";
+  for (const auto &t : kTriangles) {
+    const Eigen::Vector3f n = FaceNormal(t);
+    out << " facet normal " << n.x() << " " << n.y() << " " << n.z()
+        << "\n  outer loop\n";
+    for (int k = 0; k < 3; ++k)
+      out << "   vertex " << kCorners[t[k]][0] << " " << kCorners[t[k]][1]
+          << " " << kCorners[t[k]][2] << "\n";
+    out << "  endloop\n endfacet\n";
+  }
+  out << "endsolid box\n";
+  return out.str();
+}
+
+std::string BinaryStl() {
+  std::string bytes(80, ' ');  // header; must not start with "solid"
+  Append<uint32_t>(&bytes, 12);
+  for (const auto &t : kTriangles) {
+    const Eigen::Vector3f n = FaceNormal(t);
+    for (int k = 0; k < 3; ++k) Append(&bytes, n[k]);
+    for (int v = 0; v < 3; ++v)
+      for (int k = 0; k < 3; ++k) Append(&bytes, kCorners[t[v]][k]);
+    Append<uint16_t>(&bytes, 0);
+  }
+  return bytes;
+}
+
+std::string Off() {
+  std::ostringstream out;
+  out << "OFF\n8 12 0\n";
+  for (const auto &c : kCorners) out << c[0] << " " << c[1] << " " << c[2] << "\n";
+  for (const auto &t : kTriangles)
+    out << "3 " << t[0] << " " << t[1] << " " << t[2] << "\n";
+  return out.str();
+}
+
+std::string Base64(const std::string &bytes) {
+  static const char *kAlphabet =
+      "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+  std::string out;
+  for (size_t i = 0; i < bytes.size(); i += 3) {
+    uint32_t chunk = static_cast<uint8_t>(bytes[i]) << 16;
+    if (i + 1 < bytes.size()) chunk |= static_cast<uint8_t>(bytes[i + 1]) << 8;
+    if (i + 2 < bytes.size()) chunk |= static_cast<uint8_t>(bytes[i + 2]);
+    out += kAlphabet[(chunk >> 18) & 63];
+    out += kAlphabet[(chunk >> 12) & 63];
+    out += i + 1 < bytes.size() ? kAlphabet[(chunk >> 6) & 63] : '=';
+    out += i + 2 < bytes.size() ? kAlphabet[chunk & 63] : '=';
+  }
+  return out;
+}
+
+// glTF 2.0 with the buffer embedded as a data URI; the node moves the box
+// by `translation` (applied by the reader).
+std::string Gltf(const Eigen::Vector3f &translation) {
+  std::string buffer;
+  for (const auto &c : kCorners)
+    for (int k = 0; k < 3; ++k) Append(&buffer, c[k]);
+  for (const auto &t : kTriangles)
+    for (int k = 0; k < 3; ++k) Append<uint16_t>(&buffer, t[k]);
+  std::ostringstream out;
+  out << R"({"asset": {"version": "2.0"}, "scene": 0,
+  "scenes": [{"nodes": [0]}],
+  "nodes": [{"mesh": 0, "translation": [)"
+      << translation.x() << ", " << translation.y() << ", " << translation.z()
+      << R"(]}],
+  "meshes": [{"primitives": [{"attributes": {"POSITION": 0}, "indices": 1}]}],
+  "buffers": [{"byteLength": )"
+      << buffer.size()
+      << R"(, "uri": "data:application/octet-stream;base64,)" << Base64(buffer)
+      << R"("}],
+  "bufferViews": [{"buffer": 0, "byteOffset": 0, "byteLength": 96},
+                  {"buffer": 0, "byteOffset": 96, "byteLength": 72}],
+  "accessors": [{"bufferView": 0, "componentType": 5126, "count": 8,
+                 "type": "VEC3", "min": [)"
+      << -kX << ", " << -kY << ", " << -kZ << R"(], "max": [)" << kX << ", "
+      << kY << ", " << kZ << R"(]},
+                {"bufferView": 1, "componentType": 5123, "count": 36,
+                 "type": "SCALAR"}]
+})";
+  return out.str();
+}
+
+// The signed volume of a closed mesh (divergence theorem): positive when
+// every face is counterclockwise seen from outside.
+float SignedVolume(const Mesh &mesh) {
+  double volume = 0.0;
+  for (const auto &t : mesh.triangles)
+    volume += mesh.vertices[t[0]].dot(
+                  mesh.vertices[t[1]].cross(mesh.vertices[t[2]])) /
+              6.0;
+  return static_cast<float>(volume);
+}
+
+// The box's 8 corners, 12 triangles, its volume with outward faces.
+::testing::AssertionResult IsTheBox(const Mesh &mesh,
+                                    const Eigen::Vector3f &offset = {0, 0, 0}) {
+  if (mesh.vertices.size() != 8u || mesh.triangles.size() != 12u)
+    return ::testing::AssertionFailure()
+           << mesh.vertices.size() << " vertices and " << mesh.triangles.size()
+           << " triangles (expected 8 and 12)";
+  for (int i = 0; i < 8; ++i) {
+    const Eigen::Vector3f corner = Corner(i) + offset;
+    const bool found =
+        std::any_of(mesh.vertices.begin(), mesh.vertices.end(),
+                    [&](const Eigen::Vector3f &v) {
+                      return (v - corner).norm() < 1e-6f;
+                    });
+    if (!found)
+      return ::testing::AssertionFailure()
+             << "corner " << corner.transpose() << " is missing";
+  }
+  Mesh centred = mesh;
+  for (auto &v : centred.vertices) v -= offset;
+  const float volume = SignedVolume(centred);
+  const float expected = 8.0f * kX * kY * kZ;
+  if (std::abs(volume - expected) > 1e-3f * expected)
+    return ::testing::AssertionFailure()
+           << "signed volume " << volume << " (expected " << expected
+           << "; negative: faces wound clockwise)";
+  for (size_t i = 0; i < mesh.vertices.size(); ++i)
+    if (mesh.vertex_normals[i].dot(mesh.vertices[i] - offset) <= 0.0f)
+      return ::testing::AssertionFailure()
+             << "vertex normal " << i << " points inwards";
+  return ::testing::AssertionSuccess();
+}
+
+TEST(Mesh, ObjIsReadByItsOwnLoaderWithoutAssimp) {
+  const fs::path dir = testing::CreateTestDir();
+  testing::WriteBoxObj(dir / "box.OBJ", 2 * kX, 2 * kY, 2 * kZ);
+  EXPECT_TRUE(IsTheBox(ReadMesh(dir / "box.OBJ")));
+  const std::vector<std::string> extensions = ReadableMeshExtensions();
+  ASSERT_FALSE(extensions.empty());
+  EXPECT_EQ(extensions.front(), ".obj");
+}
+
+#if KINETRACK_HAVE_ASSIMP
+
+TEST(Mesh, EveryFormatReadsAsTheSameSolid) {
+  const fs::path dir = testing::CreateTestDir();
+  WriteTextFile(dir / "box.ply", AsciiPly(false));
+  WriteBinaryFile(dir / "binary.ply", BinaryPly());
+  WriteTextFile(dir / "box.stl", AsciiStl());
+  WriteBinaryFile(dir / "binary.STL", BinaryStl());
+  WriteTextFile(dir / "box.off", Off());
+  WriteTextFile(dir / "box.gltf", Gltf(Eigen::Vector3f::Zero()));
+  for (const char *name : {"box.ply", "binary.ply", "box.stl", "binary.STL",
+                           "box.off", "box.gltf"}) {
+    const Mesh mesh = ReadMesh(dir / name);
+    EXPECT_TRUE(IsTheBox(mesh)) << name;
+    EXPECT_TRUE(mesh.vertex_colors.empty()) << name;
+  }
+  // The OBJ loader and Assimp agree on an OBJ file.
+  testing::WriteBoxObj(dir / "box.obj", 2 * kX, 2 * kY, 2 * kZ);
+  EXPECT_TRUE(IsTheBox(ReadAssimpMesh(dir / "box.obj")));
+  const std::vector<std::string> extensions = ReadableMeshExtensions();
+  for (const char *extension : {".ply", ".stl", ".gltf", ".glb", ".dae",
+                                ".off", ".3ds", ".fbx"})
+    EXPECT_NE(std::find(extensions.begin(), extensions.end(), extension),
+              extensions.end())
+        << extension;
+}
+
+TEST(Mesh, NodeTransformsAreApplied) {
+  const fs::path dir = testing::CreateTestDir();
+  const Eigen::Vector3f offset(0.5f, -0.25f, 1.0f);
+  WriteTextFile(dir / "moved.gltf", Gltf(offset));
+  EXPECT_TRUE(IsTheBox(ReadMesh(dir / "moved.gltf"), offset));
+}
+
+TEST(Mesh, VertexColoursAreReadWrittenAndShadeTheSurface) {
+  const fs::path dir = testing::CreateTestDir();
+  WriteTextFile(dir / "colored.ply", AsciiPly(true));
+  const Mesh mesh = ReadMesh(dir / "colored.ply");
+  ASSERT_EQ(mesh.vertex_colors.size(), mesh.vertices.size());
+  for (size_t v = 0; v < mesh.vertices.size(); ++v) {
+    int corner = -1;
+    for (int i = 0; i < 8; ++i)
+      if ((mesh.vertices[v] - Corner(i)).norm() < 1e-6f) corner = i;
+    ASSERT_GE(corner, 0);
+    const Eigen::Vector3f expected(30 * corner / 255.0f,
+                                   (255 - 30 * corner) / 255.0f, 0.2f);
+    EXPECT_TRUE(mesh.vertex_colors[v].isApprox(expected, 1e-4f))
+        << mesh.vertex_colors[v].transpose() << " vs " << expected.transpose();
+  }
+  // Through OBJ ("v x y z r g b") and back.
+  WriteObjMesh(mesh, dir / "copy.obj");
+  const Mesh copy = ReadObjMesh(dir / "copy.obj");
+  ASSERT_EQ(copy.vertex_colors.size(), copy.vertices.size());
+  for (size_t v = 0; v < mesh.vertices.size(); ++v)
+    EXPECT_TRUE(copy.vertex_colors[v].isApprox(mesh.vertex_colors[v], 1e-5f));
+  EXPECT_TRUE(ReadObjMesh([&] {
+                testing::WriteBoxObj(dir / "plain.obj", 1, 1, 1);
+                return dir / "plain.obj";
+              }())
+                  .vertex_colors.empty());
+}
+
+TEST(Mesh, BadFilesAreOneClearError) {
+  const fs::path dir = testing::CreateTestDir();
+  EXPECT_TRUE(ThrowsErrorContaining([&] { ReadMesh(dir / "missing.ply"); },
+                                    {"missing.ply", "does not exist"}));
+  WriteTextFile(dir / "box.xyz123", "1 2 3\n");
+  EXPECT_TRUE(ThrowsErrorContaining([&] { ReadMesh(dir / "box.xyz123"); },
+                                    {"box.xyz123", "unknown mesh format",
+                                     ".obj", ".ply", ".stl"}));
+  std::string truncated = AsciiPly(false);
+  truncated.resize(truncated.size() / 2);
+  WriteTextFile(dir / "truncated.ply", truncated);
+  EXPECT_TRUE(ThrowsErrorContaining([&] { ReadMesh(dir / "truncated.ply"); },
+                                    {"truncated.ply"}));
+  std::string nan_ply = AsciiPly(false);
+  nan_ply.replace(nan_ply.find("end_header\n") + 11, 4, "nan ");
+  WriteTextFile(dir / "nan.ply", nan_ply);
+  EXPECT_TRUE(ThrowsErrorContaining([&] { ReadMesh(dir / "nan.ply"); },
+                                    {"nan.ply"}));
+  WriteTextFile(dir / "empty.stl", "solid empty\nendsolid empty\n");
+  EXPECT_TRUE(ThrowsErrorContaining([&] { ReadMesh(dir / "empty.stl"); },
+                                    {"empty.stl"}));
+  fs::create_directories(dir / "folder.ply");
+  EXPECT_TRUE(ThrowsErrorContaining([&] { ReadMesh(dir / "folder.ply"); },
+                                    {"folder.ply", "directory"}));
+  WriteTextFile(dir / "points.ply",
+                "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\n"
+                "property float y\nproperty float z\nend_header\n0 0 0\n1 0 "
+                "0\n0 1 0\n");
+  EXPECT_TRUE(ThrowsErrorContaining([&] { ReadMesh(dir / "points.ply"); },
+                                    {"points.ply"}));
+}
+
+#else
+
+TEST(Mesh, OtherFormatsNeedAssimpAndSaySo) {
+  const fs::path dir = testing::CreateTestDir();
+  WriteTextFile(dir / "box.ply", AsciiPly(false));
+  EXPECT_TRUE(ThrowsErrorContaining([&] { ReadMesh(dir / "box.ply"); },
+                                    {"box.ply", "without Assimp"}));
+}
+
+#endif  // KINETRACK_HAVE_ASSIMP
+
+}  // namespace
+}  // namespace kinetrack
