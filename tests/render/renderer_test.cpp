@@ -622,5 +622,45 @@ TEST(ColorShading, SamplesTextureWithPerspectiveCorrectCoordinates) {
   EXPECT_LT(right[0], 0.1f);
 }
 
+// Vertex colours (PLY, OFF, glTF; OBJ's "v x y z r g b") shade an untextured
+// surface: a quad red on the left edge, green on the right is red near its
+// left edge, green near its right and an even mix in the middle.
+TEST(ColorShading, InterpolatesVertexColoursWhereThereIsNoTexture) {
+  const fs::path dir = testing::CreateTestDir();
+  testing::WriteTextFile(
+      dir / "quad.obj",
+      "v -0.1 -0.1 0 1 0 0\nv 0.1 -0.1 0 0 1 0\nv 0.1 0.1 0 0 1 0\n"
+      "v -0.1 0.1 0 1 0 0\nf 1 4 3\nf 1 3 2\n");
+  Body::Options options;
+  options.geometry_path = dir / "quad.obj";
+  Body quad("quad", options);
+  quad.set_body2world_pose(Pose(0, 0, 0, 0, 0, 0.5f));
+  RendererGeometry geometry("g");
+  geometry.AddBody(quad);
+  FullBasicDepthRenderer renderer("r", geometry, kIntrinsics,
+                                  Transform3fA::Identity());
+  renderer.StartRendering();
+  ShadingOptions shading;
+  shading.ambient = 1.0f;
+  shading.diffuse = 0.0f;
+  shading.specular = 0.0f;
+  cv::Mat color, alpha;
+  ShadeColorImage(renderer, shading, &color, &alpha);
+  auto at = [&](float x) {
+    const Eigen::Vector2f p =
+        kIntrinsics.Project(quad.body2world_pose() * Eigen::Vector3f(x, 0, 0));
+    return color.at<cv::Vec3f>(static_cast<int>(p.y()),
+                               static_cast<int>(p.x()));  // BGR
+  };
+  const cv::Vec3f left = at(-0.09f), middle = at(0.0f), right = at(0.09f);
+  EXPECT_GT(left[2], 0.9f);
+  EXPECT_LT(left[1], 0.1f);
+  EXPECT_GT(right[1], 0.9f);
+  EXPECT_LT(right[2], 0.1f);
+  EXPECT_NEAR(middle[1], 0.5f, 0.05f);
+  EXPECT_NEAR(middle[2], 0.5f, 0.05f);
+  EXPECT_LT(middle[0], 0.01f);
+}
+
 }  // namespace
 }  // namespace kinetrack
