@@ -12,9 +12,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
-#include <cstring>
 #include <filesystem>
-#include <fstream>
 #include <functional>
 #include <string>
 #include <vector>
@@ -44,46 +42,6 @@ double Area(const Mesh &mesh) {
                       .cross(mesh.vertices[t[2]] - mesh.vertices[t[0]])
                       .norm();
   return area;
-}
-
-template <typename T>
-void Append(std::string *bytes, T value) {
-  char raw[sizeof(T)];
-  std::memcpy(raw, &value, sizeof(T));
-  bytes->append(raw, sizeof(T));
-}
-
-void WriteBytes(const fs::path &path, const std::string &bytes) {
-  std::ofstream(path, std::ios::binary)
-      .write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
-}
-
-void WritePly(const Mesh &mesh, const fs::path &path) {
-  std::string bytes = "ply\nformat binary_little_endian 1.0\nelement vertex " +
-                      std::to_string(mesh.vertices.size()) +
-                      "\nproperty float x\nproperty float y\nproperty float "
-                      "z\nelement face " +
-                      std::to_string(mesh.triangles.size()) +
-                      "\nproperty list uchar int vertex_indices\nend_header\n";
-  for (const auto &v : mesh.vertices)
-    for (int k = 0; k < 3; ++k) Append(&bytes, v[k]);
-  for (const auto &t : mesh.triangles) {
-    Append<uint8_t>(&bytes, 3);
-    for (int i : t) Append<int32_t>(&bytes, i);
-  }
-  WriteBytes(path, bytes);
-}
-
-void WriteStl(const Mesh &mesh, const fs::path &path) {
-  std::string bytes(80, ' ');
-  Append<uint32_t>(&bytes, static_cast<uint32_t>(mesh.triangles.size()));
-  for (size_t i = 0; i < mesh.triangles.size(); ++i) {
-    for (int k = 0; k < 3; ++k) Append(&bytes, mesh.face_normals[i][k]);
-    for (int index : mesh.triangles[i])
-      for (int k = 0; k < 3; ++k) Append(&bytes, mesh.vertices[index][k]);
-    Append<uint16_t>(&bytes, 0);
-  }
-  WriteBytes(path, bytes);
 }
 
 }  // namespace
@@ -119,8 +77,8 @@ int main(int argc, char **argv) {
           MedianMs(repeats, [&] { assimp = ReadAssimpMesh(obj); });
       const fs::path ply = scratch / (obj.stem().string() + ".ply");
       const fs::path stl = scratch / (obj.stem().string() + ".stl");
-      WritePly(own, ply);
-      WriteStl(own, stl);
+      WritePlyMesh(own, ply);
+      WriteStlMesh(own, stl);
       Mesh from_ply, from_stl;
       const double ply_ms =
           MedianMs(repeats, [&] { from_ply = ReadMesh(ply); });

@@ -110,6 +110,13 @@ EvaluationOptions EvaluationOptions::Tuned(EvaluatedModalities modalities) {
   // the hard dev sets of docs/eval.md +1.6 and +1.9 points; 0.3, 0.7 and
   // 1.0 were within 0.6 points of it or worse.
   options.tracker.motion_prediction = 0.5f;
+  // Depth points weighted more against region lines than M3T's header
+  // values (0.05, 0.03, 0.02 m): on the hard dev sets region + depth
+  // 96.4 -> 98.6% (dev_x) and 96.0 -> 96.6% (dev_y); 0.035/0.02/0.01 gave
+  // 97.7 / 96.2%, 0.015/0.01/0.005 98.7 / 96.7% (a plateau; the final 7.5 mm
+  // stays well above a real sensor's noise at 0.5-1 m). Wider considered
+  // distances (M3T's YCB-Video values 0.07/0.05/0.04) were worse (96.0%).
+  options.depth.standard_deviations = {0.025f, 0.015f, 0.0075f};
   return options;
 }
 
@@ -166,6 +173,8 @@ EvaluationOptions EvaluationOptions::Preset(EvaluationPreset preset,
   t.sift_sigma = 0.7;
   t.modeled_occlusion_radius = 0.0f;
   t.modeled_occlusion_threshold = 0.03f;
+  // the depth modality's header values (its RBOT evaluator sets none),
+  options.depth = DepthModalityOptions{};
   // its optimizer and tracker setters,
   options.optimizer.tikhonov_parameter_rotation = 1000.0f;
   options.optimizer.tikhonov_parameter_translation = 30000.0f;

@@ -2,6 +2,7 @@
 #include <kinetrack/build_config.h>
 #include <kinetrack/core/error.h>
 #include <kinetrack/core/logging.h>
+#include <kinetrack/io/binary_file.h>
 #include <kinetrack/io/mesh.h>
 #include <kinetrack/io/obj_mesh.h>
 
@@ -201,6 +202,56 @@ void MergeVerticesByPosition(Mesh *mesh) {
 #endif  // KINETRACK_HAVE_ASSIMP
 
 }  // namespace
+
+namespace {
+template <typename T>
+void AppendBytes(std::string *bytes, T value) {
+  char raw[sizeof(T)];
+  std::memcpy(raw, &value, sizeof(T));
+  bytes->append(raw, sizeof(T));
+}
+}  // namespace
+
+void WritePlyMesh(const Mesh &mesh, const fs::path &path, float scale) {
+  const bool colors = mesh.vertex_colors.size() == mesh.vertices.size();
+  std::string bytes = "ply\nformat binary_little_endian 1.0\ncomment written "
+                      "by kinetrack\nelement vertex " +
+                      std::to_string(mesh.vertices.size()) +
+                      "\nproperty float x\nproperty float y\nproperty float z\n";
+  if (colors)
+    bytes += "property uchar red\nproperty uchar green\nproperty uchar blue\n";
+  bytes += "element face " + std::to_string(mesh.triangles.size()) +
+           "\nproperty list uchar int vertex_indices\nend_header\n";
+  for (size_t i = 0; i < mesh.vertices.size(); ++i) {
+    for (int k = 0; k < 3; ++k) AppendBytes(&bytes, scale * mesh.vertices[i][k]);
+    if (colors)
+      for (int k = 0; k < 3; ++k)
+        AppendBytes<uint8_t>(&bytes, static_cast<uint8_t>(std::lround(
+                                         255.0f * mesh.vertex_colors[i][k])));
+  }
+  for (const auto &triangle : mesh.triangles) {
+    AppendBytes<uint8_t>(&bytes, 3);
+    for (int index : triangle) AppendBytes<int32_t>(&bytes, index);
+  }
+  WriteFileAtomically(path, bytes);
+}
+
+void WriteStlMesh(const Mesh &mesh, const fs::path &path, float scale) {
+  std::string bytes = "binary STL written by kinetrack";
+  bytes.resize(80, ' ');
+  AppendBytes<uint32_t>(&bytes, static_cast<uint32_t>(mesh.triangles.size()));
+  for (size_t i = 0; i < mesh.triangles.size(); ++i) {
+    const Eigen::Vector3f normal = i < mesh.face_normals.size()
+                                       ? mesh.face_normals[i]
+                                       : Eigen::Vector3f::Zero();
+    for (int k = 0; k < 3; ++k) AppendBytes(&bytes, normal[k]);
+    for (int index : mesh.triangles[i])
+      for (int k = 0; k < 3; ++k)
+        AppendBytes(&bytes, scale * mesh.vertices[index][k]);
+    AppendBytes<uint16_t>(&bytes, 0);
+  }
+  WriteFileAtomically(path, bytes);
+}
 
 bool HaveAssimp() { return KINETRACK_HAVE_ASSIMP != 0; }
 

@@ -247,9 +247,9 @@ TEST_F(Configurations, PlyAndStlMeshesTrackLikeTheObj) {
     WriteM3TConfig(dir);
     const fs::path mesh_path = dir / (std::string("kitchen_scale.") + format);
     if (std::string(format) == "ply")
-      testing::WritePlyMesh(mesh, mesh_path, 1000.0f);
+      WritePlyMesh(mesh, mesh_path, 1000.0f);
     else
-      testing::WriteStlMesh(mesh, mesh_path, 1000.0f);
+      WriteStlMesh(mesh, mesh_path, 1000.0f);
     WriteTextFile(dir / "body.yaml",
                   "%YAML:1.2\ngeometry_path: \"" + mesh_path.string() +
                       "\"\ngeometry_unit_in_meter: 0.001\n"

@@ -237,6 +237,13 @@ TEST(EvaluationPresets, M3TRbotIsM3TsRbotEvaluatorKeyByKey) {
   EXPECT_EQ(o.region_model.image_size, 2000);
   EXPECT_FALSE(o.region_checking);
   EXPECT_FALSE(o.measure_occlusions);
+  // M3T's DepthModality header values (its RBOT evaluator sets none).
+  EXPECT_EQ(o.depth.considered_distances,
+            (std::vector<float>{0.05f, 0.02f, 0.01f}));
+  EXPECT_EQ(o.depth.standard_deviations,
+            (std::vector<float>{0.05f, 0.03f, 0.02f}));
+  EXPECT_EQ(o.depth.n_points_max, 200);
+  EXPECT_EQ(o.depth.stride_length, 0.005f);
   EXPECT_NO_THROW(o.region.Validate());
   EXPECT_NO_THROW(o.texture.Validate());
   EXPECT_NO_THROW(o.region_model.Validate());

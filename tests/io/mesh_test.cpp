@@ -249,6 +249,22 @@ TEST(Mesh, EveryFormatReadsAsTheSameSolid) {
         << extension;
 }
 
+TEST(Mesh, WrittenPlyAndStlReadBackAsTheSameSolid) {
+  const fs::path dir = testing::CreateTestDir();
+  WriteTextFile(dir / "colored.ply", AsciiPly(true));
+  const Mesh mesh = ReadMesh(dir / "colored.ply");
+  WritePlyMesh(mesh, dir / "millimetres.ply", 1000.0f);
+  WriteStlMesh(mesh, dir / "copy.stl");
+  Mesh from_ply = ReadMesh(dir / "millimetres.ply");
+  from_ply.Scale(0.001f);
+  EXPECT_TRUE(IsTheBox(from_ply));
+  ASSERT_EQ(from_ply.vertex_colors.size(), mesh.vertex_colors.size());
+  for (size_t v = 0; v < mesh.vertices.size(); ++v)
+    EXPECT_TRUE(from_ply.vertex_colors[v].isApprox(mesh.vertex_colors[v],
+                                                   1.0f / 255.0f));
+  EXPECT_TRUE(IsTheBox(ReadMesh(dir / "copy.stl")));
+}
+
 TEST(Mesh, NodeTransformsAreApplied) {
   const fs::path dir = testing::CreateTestDir();
   const Eigen::Vector3f offset(0.5f, -0.25f, 1.0f);

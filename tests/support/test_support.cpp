@@ -47,56 +47,6 @@ void WriteBoxObj(const fs::path &path, float size_x, float size_y,
   WriteTextFile(path, out.str());
 }
 
-namespace {
-template <typename T>
-void AppendBytes(std::string *bytes, T value) {
-  char raw[sizeof(T)];
-  std::memcpy(raw, &value, sizeof(T));
-  bytes->append(raw, sizeof(T));
-}
-void WriteBytes(const fs::path &path, const std::string &bytes) {
-  std::ofstream out(path, std::ios::binary);
-  out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
-  if (!out) throw std::runtime_error("cannot write " + path.string());
-}
-}  // namespace
-
-void WritePlyMesh(const Mesh &mesh, const fs::path &path, float scale) {
-  const bool colors = mesh.vertex_colors.size() == mesh.vertices.size();
-  std::string bytes = "ply\nformat binary_little_endian 1.0\nelement vertex " +
-                      std::to_string(mesh.vertices.size()) +
-                      "\nproperty float x\nproperty float y\nproperty float z\n";
-  if (colors)
-    bytes += "property uchar red\nproperty uchar green\nproperty uchar blue\n";
-  bytes += "element face " + std::to_string(mesh.triangles.size()) +
-           "\nproperty list uchar int vertex_indices\nend_header\n";
-  for (size_t i = 0; i < mesh.vertices.size(); ++i) {
-    for (int k = 0; k < 3; ++k) AppendBytes(&bytes, scale * mesh.vertices[i][k]);
-    if (colors)
-      for (int k = 0; k < 3; ++k)
-        AppendBytes<uint8_t>(&bytes, static_cast<uint8_t>(std::lround(
-                                         255.0f * mesh.vertex_colors[i][k])));
-  }
-  for (const auto &triangle : mesh.triangles) {
-    AppendBytes<uint8_t>(&bytes, 3);
-    for (int index : triangle) AppendBytes<int32_t>(&bytes, index);
-  }
-  WriteBytes(path, bytes);
-}
-
-void WriteStlMesh(const Mesh &mesh, const fs::path &path, float scale) {
-  std::string bytes(80, ' ');
-  AppendBytes<uint32_t>(&bytes, static_cast<uint32_t>(mesh.triangles.size()));
-  for (size_t i = 0; i < mesh.triangles.size(); ++i) {
-    for (int k = 0; k < 3; ++k) AppendBytes(&bytes, mesh.face_normals[i][k]);
-    for (int index : mesh.triangles[i])
-      for (int k = 0; k < 3; ++k)
-        AppendBytes(&bytes, scale * mesh.vertices[index][k]);
-    AppendBytes<uint16_t>(&bytes, 0);
-  }
-  WriteBytes(path, bytes);
-}
-
 std::string PoseYaml(const Transform3fA &pose) {
   std::ostringstream out;
   out.precision(9);

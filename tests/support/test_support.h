@@ -40,16 +40,6 @@ void WriteTextFile(const std::filesystem::path &path, const std::string &text);
 void WriteBoxObj(const std::filesystem::path &path, float size_x, float size_y,
                  float size_z);
 
-/// `mesh` as a binary little-endian PLY with its vertices multiplied by
-/// `scale` (1000: metres to BOP's millimetres) and its vertex colours, if any.
-void WritePlyMesh(const Mesh &mesh, const std::filesystem::path &path,
-                  float scale = 1.0f);
-
-/// `mesh` as a binary STL (a triangle soup: every corner written once per
-/// triangle) with its vertices multiplied by `scale`.
-void WriteStlMesh(const Mesh &mesh, const std::filesystem::path &path,
-                  float scale = 1.0f);
-
 /// The metafile text of a 4x4 pose as !!opencv-matrix (row-major).
 std::string PoseYaml(const Transform3fA &pose);
 

@@ -76,6 +76,17 @@ Mesh ReadMesh(const std::filesystem::path &path,
 Mesh ReadAssimpMesh(const std::filesystem::path &path,
                     const MeshReadOptions &options = {});
 
+/// Writes `mesh` as a binary little-endian PLY (BOP's model format) with its
+/// vertices multiplied by `scale` (1000: metres to millimetres) and its
+/// vertex colours, if any. Throws Error if the file cannot be written.
+void WritePlyMesh(const Mesh &mesh, const std::filesystem::path &path,
+                  float scale = 1.0f);
+
+/// Writes `mesh` as a binary STL (a triangle soup with face normals) with its
+/// vertices multiplied by `scale`.
+void WriteStlMesh(const Mesh &mesh, const std::filesystem::path &path,
+                  float scale = 1.0f);
+
 /// Whether this build reads meshes through Assimp.
 bool HaveAssimp();
 
