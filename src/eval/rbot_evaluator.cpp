@@ -595,6 +595,19 @@ EvaluationResult EvaluateRbotSequences(
         throw Error("frame " + std::to_string(n) + " of " + object + "/" +
                         variant + " is missing in the middle of the sequence",
                     dataset.FramePath(object, variant, n));
+      // A sequence that ends early (an interrupted kinetrack synth, a
+      // copy cut short) would be scored on fewer frames without a word.
+      const int expected =
+          std::min(dataset.info().n_frames, static_cast<int>(n_poses));
+      const bool limited = options.max_frames > 0 && n >= options.max_frames;
+      if (n < expected && !limited)
+        throw Error("sequence " + object + "/" + variant + " ends after " +
+                        std::to_string(n) + " of " + std::to_string(expected) +
+                        " frames (frame " + std::to_string(n) +
+                        " is missing); if kinetrack synth was interrupted, "
+                        "run the same command again to finish the dataset, "
+                        "or evaluate fewer frames with --frames",
+                    dataset.FramePath(object, variant, n));
     }
   }
   // Models first (generation uses all cores), then sequences in parallel.

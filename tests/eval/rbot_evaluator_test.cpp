@@ -173,6 +173,11 @@ TEST_F(RbotEvaluation, BrokenSequencesAreErrorsBeforeAnyWork) {
   fs::rename(frame2, root / "frame2.png");
   expect_error({"a_regular"}, "frame 2 of kitchen_scale/a_regular is missing");
   fs::rename(root / "frame2.png", frame2);
+  // The last frame missing (an interrupted synth): not scored on 4 frames.
+  const fs::path frame4 = dataset.FramePath("kitchen_scale", "a_regular", 4);
+  fs::rename(frame4, root / "frame4.png");
+  expect_error({"a_regular"}, "kitchen_scale/a_regular ends after 4 of 5 frames");
+  fs::rename(root / "frame4.png", frame4);
   // Ground truth of 3 poses for 5 frames.
   const fs::path poses = root / "kitchen_scale" / "poses_first.txt";
   std::vector<Transform3fA> truth = ReadRbotPoses(poses);
