@@ -229,6 +229,10 @@ int main(int argc, char **argv) {
                  "no restart at the true pose after a failed frame: the "
                  "tracker runs from the first frame's pose only; prints how "
                  "well it knows it is lost");
+  eval->add_flag("--free-occluder", eval_arguments.settings.free_occluder,
+                 "with --model-occlusions: restart the tracked occluder at "
+                 "its true pose only when it fails, not after every frame as "
+                 "M3T's RBOT evaluator does");
   eval->add_option("--threads", eval_arguments.settings.threads,
                    "sequences tracked at once (0: one per core)");
   eval->add_option("--frames", eval_arguments.settings.frames,

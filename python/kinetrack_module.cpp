@@ -380,6 +380,7 @@ EvaluationSettings MakeSettings(const py::dict &kwargs) {
     else if (key == "region_checking") s.no_region_checking = !value.cast<bool>();
     else if (key == "silhouette_checking") s.silhouette_checking = value.cast<bool>();
     else if (key == "reset_on_failure") s.no_reset = !value.cast<bool>();
+    else if (key == "free_occluder") s.free_occluder = value.cast<bool>();
     else if (key == "threads") s.threads = value.cast<int>();
     else if (key == "frames") s.frames = value.cast<int>();
     else if (key == "n_corr_iterations") s.n_corr_iterations = value.cast<int>();
@@ -413,6 +414,7 @@ py::dict SettingsToDict(const EvaluationSettings &s) {
   d["region_checking"] = !s.no_region_checking;
   d["silhouette_checking"] = s.silhouette_checking;
   d["reset_on_failure"] = !s.no_reset;
+  d["free_occluder"] = s.free_occluder;
   d["threads"] = s.threads;
   d["frames"] = s.frames;
   d["n_corr_iterations"] = s.n_corr_iterations;

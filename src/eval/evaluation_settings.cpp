@@ -29,6 +29,7 @@ EvaluationOptions MakeEvaluationOptions(const EvaluationSettings &settings,
   options.n_threads = settings.threads;
   options.max_frames = settings.frames;
   options.reset_on_failure = !settings.no_reset;
+  options.reset_occluder_every_frame = !settings.free_occluder;
   if (settings.n_corr_iterations > 0)
     options.tracker.n_corr_iterations = settings.n_corr_iterations;
   if (settings.n_update_iterations > 0)
@@ -88,7 +89,8 @@ std::string DescribeEvaluationSettings(const EvaluationSettings &settings,
          " no_region_checking=" + std::to_string(settings.no_region_checking) +
          " silhouette_checking=" +
          std::to_string(settings.silhouette_checking) +
-         " no_reset=" + std::to_string(settings.no_reset) + numbers +
+         " no_reset=" + std::to_string(settings.no_reset) +
+         " free_occluder=" + std::to_string(settings.free_occluder) + numbers +
          file("region_options", settings.region_options) +
          file("depth_options", settings.depth_options) +
          file("texture_options", settings.texture_options) +

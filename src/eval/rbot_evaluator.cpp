@@ -117,6 +117,10 @@ EvaluationOptions EvaluationOptions::Tuned(EvaluatedModalities modalities) {
   // stays well above a real sensor's noise at 0.5-1 m). Wider considered
   // distances (M3T's YCB-Video values 0.07/0.05/0.04) were worse (96.0%).
   options.depth.standard_deviations = {0.025f, 0.015f, 0.0075f};
+  // After a restart at the true pose modelled occlusions hold at once, as
+  // M3T's RBOT evaluator sets it (the modality's default, 10 frames without
+  // them, is M3T's header value for a start from a rough pose).
+  options.region.n_unoccluded_iterations = 0;
   return options;
 }
 
@@ -142,6 +146,7 @@ EvaluationOptions EvaluationOptions::Preset(EvaluationPreset preset,
   r.modeled_depth_offset_radius = 0.0f;
   r.modeled_occlusion_radius = 0.0f;
   r.modeled_occlusion_threshold = 0.03f;
+  r.n_unoccluded_iterations = 0;  // set by its SetUpTracker
   // its texture modality setter,
   TextureModalityOptions &t = options.texture;
   t.descriptor_type = 4;  // ORB
@@ -377,8 +382,9 @@ class SequenceTracker {
       if (!f.success && options_.reset_on_failure)
         Reset(&main_, truth_[frame], frame);
       if (occluder_ &&
-          !options_.criterion(ComputePoseError(
-              occluder_->body->body2world_pose(), occluder_truth_[frame])))
+          (options_.reset_occluder_every_frame ||
+           !options_.criterion(ComputePoseError(
+               occluder_->body->body2world_pose(), occluder_truth_[frame]))))
         Reset(occluder_.get(), occluder_truth_[frame], frame);
     }
     return result;

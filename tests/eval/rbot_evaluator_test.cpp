@@ -217,6 +217,10 @@ TEST(EvaluationPresets, M3TRbotIsM3TsRbotEvaluatorKeyByKey) {
   EXPECT_EQ(r.modeled_depth_offset_radius, 0.0f);
   EXPECT_EQ(r.modeled_occlusion_radius, 0.0f);
   EXPECT_EQ(r.modeled_occlusion_threshold, 0.03f);
+  EXPECT_EQ(r.n_unoccluded_iterations, 0);  // its SetUpTracker
+  // Its occluder restarts at the truth after every frame: the check it
+  // makes compares the main body's pose with the occluder's truth.
+  EXPECT_TRUE(o.reset_occluder_every_frame);
   const TextureModalityOptions &t = o.texture;
   EXPECT_EQ(t.descriptor_type, 4);
   EXPECT_EQ(t.focused_image_size, 200);

@@ -23,6 +23,7 @@ struct EvaluationSettings {
   bool no_region_checking = false;
   bool silhouette_checking = false;
   bool no_reset = false;
+  bool free_occluder = false;  ///< reset the occluder only when it fails
   int threads = 1;
   int frames = -1;
   int n_corr_iterations = 0;    ///< 0: the preset's

@@ -69,6 +69,12 @@ struct EvaluationOptions {
   /// failed frame; false runs each sequence from the first frame's pose
   /// only, as a robot would (`kinetrack eval --no-reset`).
   bool reset_on_failure = true;
+  /// d_occlusion with the occluder modelled: the tracked occluder restarts
+  /// at its true pose after every frame, as in M3T's RBOT evaluator (its
+  /// occluder check compares the main body's pose with the occluder's
+  /// truth, which always fails); false restarts it only when its own pose
+  /// fails RBOT's criterion (`kinetrack eval --free-occluder`).
+  bool reset_occluder_every_frame = true;
   int n_threads = 1;    ///< sequences tracked at once; 0: one per core
   int max_frames = -1;  ///< per sequence, -1: all
   /// Defaults tuned on kinetrack's synthetic dev sets (see docs/eval.md).
