@@ -171,6 +171,14 @@ int RunEval(const EvalArguments &arguments) {
   ProgressBar bar("models");
   std::mutex mutex;
   const auto start = std::chrono::steady_clock::now();
+  // Ctrl-C while sequences are tracked stops them and keeps the finished
+  // ones; the handler is installed at the first frame, so that Ctrl-C
+  // during model generation still ends the process at once.
+  std::once_flag handler_installed;
+  auto stop_requested = [&handler_installed] {
+    std::call_once(handler_installed, InstallInterruptHandler);
+    return InterruptRequested().load();
+  };
   const EvaluationPart part = EvaluateShard(
       dataset, arguments.objects, arguments.variants, settings,
       [](const SequenceResult &s, int done, int total) {
@@ -186,11 +194,26 @@ int RunEval(const EvalArguments &arguments) {
           bar = ProgressBar(model);
         }
         bar.Update(done, total);
-      });
+      },
+      stop_requested);
   const double seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start)
           .count();
   const EvaluationResult &result = part.result;
+  if (result.interrupted) {
+    // No part file: a shard with sequences missing must not be merged.
+    std::printf("eval: interrupted; %zu of %d sequences were tracked to their "
+                "end and are reported, the others are left out\n",
+                result.sequences.size(), result.n_planned);
+    if (!result.sequences.empty()) PrintEvaluation(result);
+    if (!arguments.output.empty() && !result.sequences.empty()) {
+      WriteEvaluationOutputs(part, options.criterion, arguments.output, false);
+      std::printf("wrote results.csv, results.json (\"interrupted\": true) "
+                  "and plots/ of those to %s\n",
+                  arguments.output.string().c_str());
+    }
+    return 130;
+  }
   PrintEvaluation(result);
   std::printf("evaluated %zu sequences in %.1f s with %d thread(s)\n",
               result.sequences.size(), seconds, options.n_threads);

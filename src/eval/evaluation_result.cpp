@@ -108,6 +108,10 @@ void WriteEvaluationJson(const EvaluationResult &result, const fs::path &path) {
   out << "{\n  \"modalities\": \"" << EvaluatedModalitiesName(result.modalities)
       << "\",\n  \"model_occlusions\": "
       << (result.model_occlusions ? "true" : "false")
+      << (result.interrupted
+              ? ",\n  \"interrupted\": true,\n  \"planned_sequences\": " +
+                    std::to_string(result.n_planned)
+              : std::string())
       << ",\n  \"success_rate\": " << result.SuccessRate()
       << ",\n  \"mean_ms\": " << result.MeanMilliseconds()
       << ",\n  \"median_ms\": " << result.MedianMilliseconds()

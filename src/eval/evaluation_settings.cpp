@@ -113,7 +113,8 @@ EvaluationPart EvaluateShard(const RbotDataset &dataset,
                              std::vector<std::string> variants,
                              const EvaluationSettings &settings,
                              const EvaluationProgress &progress,
-                             const ModelGenerationProgress &model_progress) {
+                             const ModelGenerationProgress &model_progress,
+                             std::function<bool()> stop_requested) {
   if (objects.empty()) objects = dataset.info().objects;
   if (variants.empty()) variants.assign(kRbotVariants.begin(), kRbotVariants.end());
   for (const auto *list : {&objects, &variants}) {
@@ -122,8 +123,8 @@ EvaluationPart EvaluateShard(const RbotDataset &dataset,
       if (!seen.insert(name).second)
         throw Error("'" + name + "' is listed twice", dataset.root());
   }
-  const EvaluationOptions options =
-      MakeEvaluationOptions(settings, dataset.root());
+  EvaluationOptions options = MakeEvaluationOptions(settings, dataset.root());
+  options.stop_requested = std::move(stop_requested);
   EvaluationPart part;
   part.settings = DescribeEvaluationSettings(settings, dataset.root());
   part.all_sequences = EvaluationSequenceNames(objects, variants);

@@ -345,6 +345,10 @@ class SequenceTracker {
     Reset(&main_, truth_[0], 0);
     if (occluder_) Reset(occluder_.get(), occluder_truth_[0], 0);
     for (int frame = 1; frame < n_frames_; ++frame) {
+      if (options_.stop_requested && options_.stop_requested()) {
+        result.complete = false;
+        return result;
+      }
       LoadImages(frame);
       const CycleTimings before = tracker_->last_report().timings;
       const TextureModality::Timings texture_before =
@@ -627,7 +631,11 @@ EvaluationResult EvaluateRbotSequences(
   EvaluationResult result;
   result.modalities = options.modalities;
   result.model_occlusions = options.model_occlusions;
+  result.n_planned = static_cast<int>(tasks.size());
   result.sequences.resize(tasks.size());
+  auto stopped = [&options] {
+    return options.stop_requested && options.stop_requested();
+  };
   std::mutex mutex;
   std::string failure;
   int done = 0;
@@ -640,6 +648,10 @@ EvaluationResult EvaluateRbotSequences(
   n_threads = std::max(1, n_threads);
 #pragma omp parallel for schedule(dynamic, 1) num_threads(n_threads)
   for (int t = 0; t < static_cast<int>(tasks.size()); ++t) {
+    if (stopped()) {
+      result.sequences[t].complete = false;
+      continue;
+    }
     try {
       SequenceTracker tracker(dataset, tasks[t].object, tasks[t].variant,
                               options);
@@ -650,10 +662,16 @@ EvaluationResult EvaluateRbotSequences(
     }
     std::lock_guard<std::mutex> lock(mutex);
     ++done;
-    if (progress && failure.empty())
+    if (progress && failure.empty() && result.sequences[t].complete)
       progress(result.sequences[t], done, static_cast<int>(tasks.size()));
   }
   if (!failure.empty()) throw Error("evaluation: " + failure);
+  // Interrupted: only sequences tracked to their end are results.
+  const auto unfinished = std::remove_if(
+      result.sequences.begin(), result.sequences.end(),
+      [](const SequenceResult &s) { return !s.complete; });
+  result.interrupted = unfinished != result.sequences.end();
+  result.sequences.erase(unfinished, result.sequences.end());
   return result;
 }
 

@@ -145,6 +145,33 @@ TEST_F(RbotEvaluation, DepthOnlyNeedsDepthImages) {
 // frame missing in the middle and a ground truth shorter than the frames are
 // each one error at once (they used to fail at the end, or cut the sequence
 // short without a word).
+// A stop request (Ctrl-C in eval) during the second sequence: the first,
+// tracked to its end, is the result; the second is left out, not scored on
+// the frames it got to.
+TEST_F(RbotEvaluation, AStopKeepsTheFinishedSequencesOnly) {
+  const RbotDataset dataset(root_);
+  EvaluationOptions options = Options(EvaluatedModalities::kRegion);
+  options.n_threads = 1;
+  int polls = 0;
+  options.stop_requested = [&polls] { return ++polls > kFrames + 10; };
+  const EvaluationResult result = EvaluateRbot(
+      dataset, {"kitchen_scale"}, {"a_regular", "d_occlusion"}, options);
+  EXPECT_TRUE(result.interrupted);
+  EXPECT_EQ(result.n_planned, 2);
+  ASSERT_EQ(result.sequences.size(), 1u);
+  EXPECT_EQ(result.sequences[0].variant, "a_regular");
+  EXPECT_EQ(result.sequences[0].frames.size(), static_cast<size_t>(kFrames - 1));
+  const fs::path out = testing::CreateTestDir();
+  WriteEvaluationJson(result, out / "results.json");
+  EXPECT_NE(testing::ReadFileToStringForTest(out / "results.json")
+                .find("\"interrupted\": true"),
+            std::string::npos);
+  // Without a stop nothing is marked.
+  options.stop_requested = {};
+  EXPECT_FALSE(EvaluateRbot(dataset, {"kitchen_scale"}, {"a_regular"}, options)
+                   .interrupted);
+}
+
 TEST_F(RbotEvaluation, BrokenSequencesAreErrorsBeforeAnyWork) {
   const fs::path root = testing::CreateTestDir();
   SynthOptions options;

@@ -64,6 +64,8 @@ struct SequenceResult {
   /// and matching, summed over the tracked frames (0 without texture).
   double texture_detection = 0.0, texture_matching = 0.0;
   double total_milliseconds = 0.0;
+  /// False for a sequence an interruption stopped before its last frame.
+  bool complete = true;
   double success_rate() const {
     return frames.empty() ? 0.0
                           : static_cast<double>(n_success) / frames.size();
@@ -78,6 +80,10 @@ struct EvaluationResult {
   EvaluatedModalities modalities = EvaluatedModalities::kRegion;
   bool model_occlusions = false;
   std::vector<SequenceResult> sequences;  ///< objects x variants, in order
+  /// Stopped early (EvaluationOptions::stop_requested): `sequences` holds
+  /// only the sequences tracked to their end, of `n_planned`.
+  bool interrupted = false;
+  int n_planned = 0;
   /// Frame-weighted success over the sequences matching the filters (empty:
   /// any).
   double SuccessRate(const std::string &object = "",

@@ -9,6 +9,7 @@
 #include <kinetrack/eval/rbot_evaluator.h>
 
 #include <filesystem>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -67,7 +68,8 @@ EvaluationPart EvaluateShard(const RbotDataset &dataset,
                              std::vector<std::string> variants,
                              const EvaluationSettings &settings,
                              const EvaluationProgress &progress = {},
-                             const ModelGenerationProgress &model_progress = {});
+                             const ModelGenerationProgress &model_progress = {},
+                             std::function<bool()> stop_requested = {});
 
 }  // namespace kinetrack
 

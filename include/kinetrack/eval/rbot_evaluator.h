@@ -75,6 +75,10 @@ struct EvaluationOptions {
   /// truth, which always fails); false restarts it only when its own pose
   /// fails RBOT's criterion (`kinetrack eval --free-occluder`).
   bool reset_occluder_every_frame = true;
+  /// Polled before every frame (from the tracking threads): once it returns
+  /// true, no sequence starts, the running ones stop, and the result holds
+  /// the finished sequences with `interrupted` set (Ctrl-C in eval).
+  std::function<bool()> stop_requested;
   int n_threads = 1;    ///< sequences tracked at once; 0: one per core
   int max_frames = -1;  ///< per sequence, -1: all
   /// Defaults tuned on kinetrack's synthetic dev sets (see docs/eval.md).
