@@ -85,7 +85,9 @@ bool CheckVertexAndFaceLines(const fs::path &path) {
         const long long value = std::strtoll(p, &number_end, 10);
         if (number_end == p) break;  // tinyobjloader reports the rest
         if (errno == ERANGE || value > 2147483647LL || value < -2147483647LL)
-          throw Error("face index " + std::string(p, static_cast<const char *>(number_end)) + " (line " +
+          throw Error("face index " +
+                          std::string(p, static_cast<const char *>(number_end)) +
+                          " (line " +
                           std::to_string(line_number) +
                           ") is beyond 2^31 - 1, more vertices than an OBJ "
                           "file can hold: '" +

@@ -573,6 +573,24 @@ TEST(CpuRenderer, FollowsCameraPoseAndGeometryChanges) {
 namespace kinetrack {
 namespace {
 
+// The albedo seen by a camera at the origin: `body` rendered and shaded
+// with ambient light only. Returns the number of covered pixels.
+int ShadeAlbedo(const Body &body, cv::Mat *color) {
+  RendererGeometry geometry("g");
+  geometry.AddBody(body);
+  FullBasicDepthRenderer renderer("r", geometry, kIntrinsics,
+                                  Transform3fA::Identity());
+  renderer.StartRendering();
+  ShadingOptions shading;
+  shading.ambient = 1.0f;
+  shading.diffuse = 0.0f;
+  shading.specular = 0.0f;
+  cv::Mat alpha;
+  ShadeColorImage(renderer, shading, color, &alpha);
+  EXPECT_EQ(cv::countNonZero(alpha), cv::countNonZero(renderer.DepthImage()));
+  return cv::countNonZero(alpha);
+}
+
 TEST(ColorShading, SamplesTextureWithPerspectiveCorrectCoordinates) {
   const fs::path dir = testing::CreateTestDir();
   // A 2x2 checker texture: left half blue, right half red (BGR).
@@ -596,18 +614,8 @@ TEST(ColorShading, SamplesTextureWithPerspectiveCorrectCoordinates) {
   // line, which projects off the image centre unless interpolation is
   // perspective-correct.
   quad.set_body2world_pose(Pose(0, 0.9f, 0, 0, 0, 0.5f));
-  RendererGeometry geometry("g");
-  geometry.AddBody(quad);
-  FullBasicDepthRenderer renderer("r", geometry, kIntrinsics,
-                                  Transform3fA::Identity());
-  renderer.StartRendering();
-  ShadingOptions shading;
-  shading.ambient = 1.0f;
-  shading.diffuse = 0.0f;
-  shading.specular = 0.0f;
-  cv::Mat color, alpha;
-  ShadeColorImage(renderer, shading, &color, &alpha);
-  EXPECT_EQ(cv::countNonZero(alpha), cv::countNonZero(renderer.DepthImage()));
+  cv::Mat color;
+  EXPECT_GT(ShadeAlbedo(quad, &color), 0);
   // The quad's centre line x = 0 projects to the principal point column.
   const Eigen::Vector2f centre =
       kIntrinsics.Project(quad.body2world_pose() * Eigen::Vector3f(0, 0, 0));
@@ -635,17 +643,8 @@ TEST(ColorShading, InterpolatesVertexColoursWhereThereIsNoTexture) {
   options.geometry_path = dir / "quad.obj";
   Body quad("quad", options);
   quad.set_body2world_pose(Pose(0, 0, 0, 0, 0, 0.5f));
-  RendererGeometry geometry("g");
-  geometry.AddBody(quad);
-  FullBasicDepthRenderer renderer("r", geometry, kIntrinsics,
-                                  Transform3fA::Identity());
-  renderer.StartRendering();
-  ShadingOptions shading;
-  shading.ambient = 1.0f;
-  shading.diffuse = 0.0f;
-  shading.specular = 0.0f;
-  cv::Mat color, alpha;
-  ShadeColorImage(renderer, shading, &color, &alpha);
+  cv::Mat color;
+  EXPECT_GT(ShadeAlbedo(quad, &color), 0);
   auto at = [&](float x) {
     const Eigen::Vector2f p =
         kIntrinsics.Project(quad.body2world_pose() * Eigen::Vector3f(x, 0, 0));
