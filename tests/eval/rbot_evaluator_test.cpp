@@ -145,6 +145,43 @@ TEST_F(RbotEvaluation, DepthOnlyNeedsDepthImages) {
 // frame missing in the middle and a ground truth shorter than the frames are
 // each one error at once (they used to fail at the end, or cut the sequence
 // short without a word).
+// The evaluator's depth weighting (standard deviations 0.025/0.015/0.0075 m
+// instead of M3T's 0.05/0.03/0.02): region + depth lands closer to the truth.
+// On the hard dev sets it halved the mean translation error of successful
+// frames (1.39 -> 0.61 mm) and raised success 96.4 -> 98.6% (docs/eval.md).
+TEST_F(RbotEvaluation, TighterDepthWeightingTracksCloser) {
+  const RbotDataset dataset(root_);
+  auto mean_error = [&](const std::vector<float> &standard_deviations) {
+    EvaluationOptions options = Options(EvaluatedModalities::kRegionAndDepth);
+    options.depth.standard_deviations = standard_deviations;
+    const EvaluationResult result =
+        EvaluateRbot(dataset, {"kitchen_scale"}, {"a_regular"}, options);
+    double translation = 0.0, rotation = 0.0;
+    int n = 0;
+    for (const FrameResult &f : result.sequences[0].frames)
+      if (f.success) {
+        translation += f.error.translation;
+        rotation += f.error.rotation;
+        ++n;
+      }
+    EXPECT_GE(result.SuccessRate(), 0.95);
+    return std::make_pair(translation / std::max(n, 1),
+                          rotation / std::max(n, 1));
+  };
+  const std::vector<float> tuned = EvaluationOptions::Tuned(
+      EvaluatedModalities::kRegionAndDepth).depth.standard_deviations;
+  ASSERT_EQ(tuned, (std::vector<float>{0.025f, 0.015f, 0.0075f}));
+  const auto [tuned_translation, tuned_rotation] = mean_error(tuned);
+  const auto [m3t_translation, m3t_rotation] =
+      mean_error(DepthModalityOptions{}.standard_deviations);
+  std::printf(
+      "mean error of successful frames: tuned %.2f mm / %.3f deg, M3T's "
+      "depth weighting %.2f mm / %.3f deg\n",
+      1000 * tuned_translation, tuned_rotation * 180 / kPi,
+      1000 * m3t_translation, m3t_rotation * 180 / kPi);
+  EXPECT_LT(tuned_translation, 0.8 * m3t_translation);
+}
+
 // A stop request (Ctrl-C in eval) during the second sequence: the first,
 // tracked to its end, is the result; the second is left out, not scored on
 // the frames it got to.
