@@ -36,11 +36,25 @@ int RunSynth(const SynthArguments &arguments) {
   options.video_backgrounds = arguments.video_backgrounds;
   options.depth = !arguments.no_depth;
   options.supersampling = arguments.supersampling;
+  // Ctrl-C stops at the next frame; finished sequences are kept (with their
+  // stamps) and the same command renders the rest.
+  std::once_flag handler_installed;
+  options.stop_requested = [&handler_installed] {
+    std::call_once(handler_installed, InstallInterruptHandler);
+    return InterruptRequested().load();
+  };
   const auto start = std::chrono::steady_clock::now();
   ProgressBar bar("rendering sequences");
   GenerateRbotStyleDataset(options, arguments.output, [&](int done, int total) {
     bar.Update(done, total);
   });
+  if (InterruptRequested()) {
+    std::printf("\nsynth: interrupted; %s is incomplete (eval refuses its "
+                "unfinished sequences): run the same command again to "
+                "finish it\n",
+                arguments.output.string().c_str());
+    return 130;
+  }
   const double seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start)
           .count();

@@ -500,7 +500,7 @@ void WriteLoaderMetafile(const fs::path &path, const std::string &directory,
   writer.Close();
 }
 
-void RenderSequence(const SynthOptions &options, const fs::path &root,
+bool RenderSequence(const SynthOptions &options, const fs::path &root,
                     const SequenceTask &task,
                     const std::vector<Transform3fA> &first,
                     const std::vector<Transform3fA> &second,
@@ -544,6 +544,7 @@ void RenderSequence(const SynthOptions &options, const fs::path &root,
   const uint32_t light_seed = Mix(options.seed, task.object, 3);
   cv::Mat color, depth;
   for (int frame = 0; frame < options.n_frames; ++frame) {
+    if (options.stop_requested && options.stop_requested()) return false;
     body.set_body2world_pose(first[frame]);
     if (occluder) occluder->set_body2world_pose(second[frame]);
     renderer.set_shading(LightingAt(task.variant, frame, light_seed));
@@ -577,6 +578,7 @@ void RenderSequence(const SynthOptions &options, const fs::path &root,
     WriteLoaderMetafile(
         root / task.object / (task.variant + "_depth_camera.yaml"), "depth",
         task.variant, intrinsics, options.depth_noise.depth_scale);
+  return true;
 }
 
 }  // namespace
@@ -684,8 +686,9 @@ void GenerateRbotStyleDataset(const SynthOptions &options_in,
   for (int t = 0; t < total; ++t) {
     try {
       const int i = task_object[t];
-      RenderSequence(options, root, tasks[t], first[i], second[i],
-                     options.backgrounds);
+      if (!RenderSequence(options, root, tasks[t], first[i], second[i],
+                          options.backgrounds))
+        continue;  // stopped: no stamp, rendered again next time
       // Frames of an earlier, longer run of this sequence would be read as
       // part of it: remove them.
       for (const char *folder : {"frames", "depth"})

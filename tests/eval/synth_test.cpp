@@ -1,5 +1,7 @@
 // SPDX-License-Identifier: MIT
 #include <gtest/gtest.h>
+
+#include <atomic>
 #include <kinetrack/camera/loader_camera.h>
 #include <kinetrack/core/lie.h>
 #include <kinetrack/eval/metrics.h>
@@ -240,6 +242,38 @@ TEST_F(Synth, IsDeterministicAndKeepsFinishedSequences) {
   GenerateRbotStyleDataset(options, a, [&](int, int t) { total = t; });
   EXPECT_EQ(total, 1);
   EXPECT_NE(ReadFileToString(a / frame), ReadFileToString(b / frame));
+}
+
+// A stop (Ctrl-C) leaves unfinished sequences without their stamp; the same
+// call renders them again and the dataset equals an uninterrupted one.
+TEST_F(Synth, AStoppedRunIsFinishedByTheSameCall) {
+  const fs::path stopped = testing::CreateTestDir() / "stopped";
+  const fs::path whole = testing::CreateTestDir() / "whole";
+  SynthOptions options = SmallOptions();
+  GenerateRbotStyleDataset(options, whole);
+  std::atomic<int> polls{0};
+  options.stop_requested = [&polls] { return ++polls > 6; };  // of 8 frames
+  GenerateRbotStyleDataset(options, stopped);
+  auto stamps = [&] {
+    int n = 0;
+    for (const char *variant : {"a_regular", "d_occlusion"})
+      n += fs::exists(stopped / "kitchen_scale" / "frames" /
+                      (std::string(variant) + ".stamp"));
+    return n;
+  };
+  const int finished = stamps();
+  EXPECT_LT(finished, 2);
+  options.stop_requested = {};
+  int total = -1;
+  GenerateRbotStyleDataset(options, stopped, [&](int, int t) { total = t; });
+  EXPECT_EQ(total, 2 - finished);  // only the unfinished ones again
+  EXPECT_EQ(stamps(), 2);
+  for (const char *variant : {"a_regular", "d_occlusion"}) {
+    const fs::path frame = fs::path("kitchen_scale") / "frames" /
+                           (std::string(variant) + "0003.png");
+    EXPECT_EQ(ReadFileToString(stopped / frame), ReadFileToString(whole / frame))
+        << variant;
+  }
 }
 
 // Never over a user's files; a shorter rerun leaves no stale frames of the

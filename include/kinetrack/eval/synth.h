@@ -93,6 +93,10 @@ struct SynthOptions {
   /// DefaultBackgroundVideos() with `video_backgrounds`.
   std::vector<std::filesystem::path> backgrounds;
   bool video_backgrounds = false;
+  /// Polled before every frame: once true, no sequence starts and the
+  /// running ones stop unfinished (without their stamp, so that the same
+  /// command renders them again); Ctrl-C in `kinetrack synth`.
+  std::function<bool()> stop_requested;
   void Validate() const;
 };
 
