@@ -10,6 +10,7 @@
 #include <cctype>
 #include <cmath>
 #include <cstring>
+#include <fstream>
 #include <unordered_map>
 #include <opencv2/imgcodecs.hpp>
 #include <sstream>
@@ -91,6 +92,29 @@ void CheckReadableFile(const fs::path &path) {
 }
 
 #if KINETRACK_HAVE_ASSIMP
+
+// Assimp's PLY reader loops forever on a header without end_header (found
+// by fuzz/mesh_fuzzer); the header is checked here first.
+void CheckPlyHeader(const fs::path &path) {
+  std::ifstream in(path, std::ios::binary);
+  std::string head(65536, '\0');
+  in.read(&head[0], static_cast<std::streamsize>(head.size()));
+  head.resize(static_cast<size_t>(in.gcount()));
+  if (head.compare(0, 3, "ply") != 0)
+    throw Error("not a PLY file (it does not start with 'ply')", path);
+  const size_t end = head.find("end_header");
+  if (end == std::string::npos)
+    throw Error("PLY header has no end_header line in its first 64 KB "
+                "(truncated or not a PLY file)",
+                path);
+  const std::string header = head.substr(0, end);
+  if (header.find("format ascii") == std::string::npos &&
+      header.find("format binary_little_endian") == std::string::npos &&
+      header.find("format binary_big_endian") == std::string::npos)
+    throw Error("PLY header names no format (ascii, binary_little_endian or "
+                "binary_big_endian)",
+                path);
+}
 
 // Texture paths in the files may use backslashes.
 fs::path CleanTexturePath(const std::string &name) {
@@ -304,6 +328,7 @@ Mesh ReadAssimpMesh(const fs::path &path, const MeshReadOptions &options) {
               path);
 #else
   CheckReadableFile(path);
+  if (LowerExtension(path) == ".ply") CheckPlyHeader(path);
   Assimp::Importer importer;
   // Normals are recomputed from the triangles (as for OBJ): without them,
   // vertices split only for per-face normals (STL) are merged again.

@@ -210,6 +210,14 @@ MetafileReader MetafileReader::Open(const std::string &text,
                                cv::FileStorage::FORMAT_YAML);
   } catch (const cv::Exception &exception) {
     throw Error(DescribeParseError(exception, line_offset), path);
+  } catch (const std::exception &exception) {
+    // OpenCV's parser fails on some malformed files with a standard
+    // exception (std::length_error, found by fuzz/metafile_fuzzer).
+    throw Error(std::string("could not parse file as YAML (the parser "
+                            "failed: ") +
+                    exception.what() +
+                    "); check its indentation, colons and quotes",
+                path);
   }
   if (!storage->isOpened()) throw Error("could not parse file as YAML", path);
   cv::FileNode root = storage->root();
@@ -563,14 +571,29 @@ bool MetafileReader::Read(const std::string &key,
     Fail(key,
          "expected an !!opencv-matrix with rows, cols, dt and data, found " +
              Describe(node));
+  // rows and cols are checked against data before OpenCV allocates
+  // rows x cols (a mistyped size would otherwise ask for gigabytes).
+  const cv::FileNode data = node["data"];
+  for (const char *size : {"rows", "cols"}) {
+    const cv::FileNode n = node[size];
+    if (!n.isInt() || static_cast<int>(n) < 1 || static_cast<int>(n) > 100000)
+      Fail(key, std::string("invalid !!opencv-matrix: ") + size +
+                    " must be a whole number in 1..100000, found " +
+                    Describe(n));
+  }
+  const int rows = static_cast<int>(node["rows"]);
+  const int cols = static_cast<int>(node["cols"]);
+  const size_t n_data = data.isSeq() ? data.size() : 1;
+  if (static_cast<size_t>(rows) * static_cast<size_t>(cols) != n_data)
+    Fail(key, "invalid !!opencv-matrix: data holds " + std::to_string(n_data) +
+                  " values, not rows x cols = " + std::to_string(rows) + "x" +
+                  std::to_string(cols));
   cv::Mat matrix;
   try {
     node >> matrix;
   } catch (const cv::Exception &exception) {
     Fail(key, "invalid !!opencv-matrix: " + exception.err);
   }
-  const int rows = static_cast<int>(node["rows"]);
-  const int cols = static_cast<int>(node["cols"]);
   if (matrix.empty() || matrix.rows != rows || matrix.cols != cols ||
       matrix.channels() != 1)
     Fail(key, "invalid !!opencv-matrix: data does not hold rows x cols = " +

@@ -324,6 +324,17 @@ TEST(Mesh, BadFilesAreOneClearError) {
   fs::create_directories(dir / "folder.ply");
   EXPECT_TRUE(ThrowsErrorContaining([&] { ReadMesh(dir / "folder.ply"); },
                                     {"folder.ply", "directory"}));
+  // Found by fuzz/mesh_fuzzer: Assimp loops forever on a PLY header
+  // without end_header.
+  std::string headless = AsciiPly(false);
+  headless.erase(headless.find("end_header"), 10);
+  WriteTextFile(dir / "no_end_header.ply", headless.substr(0, 150));
+  EXPECT_TRUE(ThrowsErrorContaining(
+      [&] { ReadMesh(dir / "no_end_header.ply"); },
+      {"no_end_header.ply", "no end_header"}));
+  WriteTextFile(dir / "not.ply", "solid box\nendsolid box\n");
+  EXPECT_TRUE(ThrowsErrorContaining([&] { ReadMesh(dir / "not.ply"); },
+                                    {"not.ply", "not a PLY file"}));
   WriteTextFile(dir / "points.ply",
                 "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\n"
                 "property float y\nproperty float z\nend_header\n0 0 0\n1 0 "

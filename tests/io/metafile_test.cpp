@@ -85,6 +85,65 @@ std::string FullYaml() {
          "points: [[0.1, 0.2, 0.3], [-1, 0, 1]]\n";
 }
 
+// Found by fuzz/metafile_fuzzer: a mangled copy of an example configuration
+// on which OpenCV's YAML parser throws std::length_error; one clear error.
+TEST(MetafileFuzzFindings, ParserFailuresAreOneClearError) {
+  const std::filesystem::path dir = testing::CreateTestDir();
+  const std::string text =
+      "%YAML:1.2\n"
+      "# One body, region (SRT3D) and depth (ICG) modalities,\x14""an RGB-D camera;\n"
+      "# an untracked object passes in front and is recognized in the depth image.\n"
+      "LoaderColorCamera:\n"
+      "  - name: color_camera\n"
+      "    : 0\n"
+      "n_leading_zeros: 4\n"
+      "ier:\n"
+      "  - name: optimizer\n"
+      "    root_link: link\n"
+      "\n"
+      "StaticDetector:\n"
+      "  - name: detector\n"
+      "    metafile_path: \"detector.yaml\"\n"
+      "    optimizer: optimizer\n"
+      "\n"
+      "Tracker:\n"
+      "  - name: tracker\n"
+      " me   tafile_path: \"tracker_options.yaml\"\n"
+      "    optimizers: [optimizer]\n"
+      "    detectors:\"[detectometafile_path: \"color_camera.yaodel.yaml\"\n"
+      "    body: k\"depth_modality.yaml\"\n"
+      "    body: kitchen_scale\n"
+      "    depth_camrinsics:\n"
+      "  f_u: 650.048\n"
+      "  f_v: 647.183\n"
+      "  pp_x: 324.328\n"
+      "  pp_y: 257.323\n"
+      "  width: 640\n"
+      "  height: 512\n"
+      "image_name_pre: \"\"\n"
+      "load_index: 0\n"
+      "n_leading_zeros: 4\n"
+      "ier:\n"
+      "  - name: optimizer\n"
+      "    root_link: link\n"
+      "\n"
+      "StaticDetector:\n"
+      "  - name: detector\n"
+      "    metafile_path: \"detector.yaml\"\n"
+      "    optimizer: optimizer\n"
+      "\n"
+      "Tracker:\n"
+      "  - name: tracker\n"
+      " me   tafile_path: \"tracker_options.yaml\"\n"
+      "    optimizers: [optimizer]\n"
+      "    detectors:\"[detector]\n"
+      "";
+  testing::WriteTextFile(dir / "mangled.yaml", text);
+  EXPECT_TRUE(testing::ThrowsErrorContaining(
+      [&] { MetafileReader reader(dir / "mangled.yaml"); },
+      {"mangled.yaml", "YAML"}));
+}
+
 TEST(MetafileReader, ReadsEveryTypeAndResolvesPaths) {
   const fs::path dir = testing::CreateTestDir();
   WriteTextFile(dir / "conf" / "thing.yaml", FullYaml());
@@ -271,6 +330,17 @@ TEST(MetafileReader, RejectsWrongTypesNamingFileKeyAndExpectation) {
       {"count: 1\npose: !!opencv-matrix\n  rows: 4\n  cols: 4\n  dt: d\n  "
        "data: [1,0,0]\n",
        {"'pose'", "invalid !!opencv-matrix"}},
+      // Found by fuzz/metafile_fuzzer: a mistyped size made OpenCV allocate
+      // rows x cols (64 GB) before the data was compared with it.
+      {"count: 1\npose: !!opencv-matrix\n  rows: 4\n  cols: 400000000\n  "
+       "dt: d\n  data: [1,0,0,0, 0,1,0,0, 0,0,1,0, 0,0,0,1]\n",
+       {"'pose'", "cols must be a whole number in 1..100000"}},
+      {"count: 1\npose: !!opencv-matrix\n  rows: 4\n  cols: \xe1" "4\n  "
+       "dt: d\n  data: [1,0,0,0, 0,1,0,0, 0,0,1,0, 0,0,0,1]\n",
+       {"'pose'", "invalid !!opencv-matrix"}},
+      {"count: 1\npose: !!opencv-matrix\n  rows: 4\n  cols: 5\n  dt: d\n  "
+       "data: [1,0,0,0, 0,1,0,0, 0,0,1,0, 0,0,0,1]\n",
+       {"'pose'", "data holds 16 values, not rows x cols = 4x5"}},
       {"count: 1\nintrinsics: {f_u: 1, f_v: 1, pp_x: 1, pp_y: 1, width: 10}\n",
        {"'intrinsics.height'", "required key is missing"}},
       {"count: 1\nintrinsics: {f_u: 1, f_v: 1, pp_x: 1, pp_y: 1, width: 10, "
