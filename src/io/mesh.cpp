@@ -107,10 +107,57 @@ void CheckPlyHeader(const fs::path &path) {
     throw Error("PLY header has no end_header line in its first 64 KB "
                 "(truncated or not a PLY file)",
                 path);
-  const std::string header = head.substr(0, end);
-  if (header.find("format ascii") == std::string::npos &&
-      header.find("format binary_little_endian") == std::string::npos &&
-      header.find("format binary_big_endian") == std::string::npos)
+  // Every header line is one PLY defines, with known types (Assimp also
+  // hangs on malformed property lines).
+  static const char *const kTypes[] = {
+      "char",  "uchar",  "short",   "ushort", "int",    "uint",
+      "float", "double", "int8",    "uint8",  "int16",  "uint16",
+      "int32", "uint32", "float32", "float64"};
+  auto is_type = [](const std::string &word) {
+    for (const char *type : kTypes)
+      if (word == type) return true;
+    return false;
+  };
+  std::istringstream lines(head.substr(0, end));
+  std::string line;
+  int line_number = 0;
+  bool format = false, element = false;
+  while (std::getline(lines, line)) {
+    ++line_number;
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    std::istringstream words(line);
+    std::vector<std::string> w;
+    for (std::string word; words >> word;) w.push_back(word);
+    if (w.empty()) continue;
+    const std::string &keyword = w[0];
+    bool valid = true;
+    if (line_number == 1) {
+      valid = w.size() == 1 && keyword == "ply";
+    } else if (keyword == "comment" || keyword == "obj_info") {
+    } else if (keyword == "format") {
+      valid = w.size() == 3 &&
+              (w[1] == "ascii" || w[1] == "binary_little_endian" ||
+               w[1] == "binary_big_endian");
+      format = valid;
+    } else if (keyword == "element") {
+      valid = w.size() == 3 &&
+              w[2].find_first_not_of("0123456789") == std::string::npos &&
+              w[2].size() <= 10;
+      element = valid;
+    } else if (keyword == "property") {
+      valid = element &&
+              ((w.size() == 3 && is_type(w[1])) ||
+               (w.size() == 5 && w[1] == "list" && is_type(w[2]) &&
+                is_type(w[3])));
+    } else {
+      valid = false;
+    }
+    if (!valid)
+      throw Error("PLY header line " + std::to_string(line_number) +
+                      " is not valid PLY: '" + line + "'",
+                  path);
+  }
+  if (!format)
     throw Error("PLY header names no format (ascii, binary_little_endian or "
                 "binary_big_endian)",
                 path);

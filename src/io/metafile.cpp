@@ -94,6 +94,43 @@ int LineOf(const std::string &text, size_t offset) {
   return 1 + static_cast<int>(std::count(text.begin(), text.begin() + offset, '\n'));
 }
 
+// A line indented less than the file's first key is invalid YAML, on which
+// OpenCV's parser can loop forever (found by fuzz/metafile_fuzzer: "  a: 1\n
+// b:\n- 1"): said here instead.
+void CheckRootIndentation(const std::string &text, const fs::path &path) {
+  int root = -1, root_line = 0, line_number = 0;
+  size_t start = 0;
+  while (start <= text.size()) {
+    size_t end = text.find('\n', start);
+    if (end == std::string::npos) end = text.size();
+    ++line_number;
+    size_t first = start;
+    while (first < end && text[first] == ' ') ++first;
+    const bool content =
+        first < end && text[first] != '#' && text[first] != '\r' &&
+        !(first == start && (text[first] == '%' ||
+                             text.compare(start, 3, "---") == 0 ||
+                             text.compare(start, 3, "...") == 0));
+    if (content) {
+      const int indentation = static_cast<int>(first - start);
+      if (root < 0) {
+        root = indentation;
+        root_line = line_number;
+        if (root == 0) return;  // nothing can be indented less
+      } else if (indentation < root) {
+        throw Error("line " + std::to_string(line_number) +
+                        " is indented less than the first key (line " +
+                        std::to_string(root_line) + ", " +
+                        std::to_string(root) +
+                        " spaces); the top-level keys must start in the "
+                        "same column",
+                    path);
+      }
+    }
+    start = end + 1;
+  }
+}
+
 void CheckMetafileText(const std::string &text, const fs::path &path) {
   const size_t nul = text.find('\0');
   if (nul != std::string::npos)
@@ -101,6 +138,7 @@ void CheckMetafileText(const std::string &text, const fs::path &path) {
                     "); a metafile is YAML text, and everything after the NUL "
                     "would be ignored",
                 path);
+  CheckRootIndentation(text, path);
   // Flow nesting ([ { ) outside quotes and comments, and block nesting
   // (indentation, and "- " items opened on one line).
   int flow = 0;

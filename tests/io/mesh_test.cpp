@@ -332,6 +332,12 @@ TEST(Mesh, BadFilesAreOneClearError) {
   EXPECT_TRUE(ThrowsErrorContaining(
       [&] { ReadMesh(dir / "no_end_header.ply"); },
       {"no_end_header.ply", "no end_header"}));
+  std::string bad_property = AsciiPly(false);
+  bad_property.replace(bad_property.find("property float y"), 16, "prt y");
+  WriteTextFile(dir / "bad_property.ply", bad_property);
+  EXPECT_TRUE(ThrowsErrorContaining(
+      [&] { ReadMesh(dir / "bad_property.ply"); },
+      {"bad_property.ply", "header line 5 is not valid PLY: 'prt y'"}));
   WriteTextFile(dir / "not.ply", "solid box\nendsolid box\n");
   EXPECT_TRUE(ThrowsErrorContaining([&] { ReadMesh(dir / "not.ply"); },
                                     {"not.ply", "not a PLY file"}));

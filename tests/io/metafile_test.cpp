@@ -85,6 +85,22 @@ std::string FullYaml() {
          "points: [[0.1, 0.2, 0.3], [-1, 0, 1]]\n";
 }
 
+// Found by fuzz/metafile_fuzzer: OpenCV's parser loops forever on a key
+// indented less than the first one; an error naming both lines instead.
+TEST(MetafileFuzzFindings, KeysLeftOfTheFirstKeyAreAnErrorNotAHang) {
+  const std::filesystem::path dir = testing::CreateTestDir();
+  testing::WriteTextFile(dir / "shifted.yaml", "%YAML:1.2\n  a: 1\nb:\n- 1\n");
+  EXPECT_TRUE(testing::ThrowsErrorContaining(
+      [&] { MetafileReader reader(dir / "shifted.yaml"); },
+      {"shifted.yaml", "line 3 is indented less than the first key (line 2"}));
+  // A consistently indented file and comments or directives in column 0
+  // stay valid.
+  testing::WriteTextFile(dir / "indented.yaml",
+                         "%YAML:1.2\n# comment\n  a: 1\n  b: [1,\n    2]\n");
+  MetafileReader reader(dir / "indented.yaml");
+  EXPECT_TRUE(reader.Has("b"));
+}
+
 // Found by fuzz/metafile_fuzzer: a mangled copy of an example configuration
 // on which OpenCV's YAML parser throws std::length_error; one clear error.
 TEST(MetafileFuzzFindings, ParserFailuresAreOneClearError) {
