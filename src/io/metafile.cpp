@@ -106,9 +106,11 @@ void CheckRootIndentation(const std::string &text, const fs::path &path) {
     ++line_number;
     size_t first = start;
     while (first < end && text[first] == ' ') ++first;
+    // Directives (%) only precede the document; after its first key a
+    // line in column 0 is content (and "% d-" there hangs OpenCV too).
     const bool content =
         first < end && text[first] != '#' && text[first] != '\r' &&
-        !(first == start && (text[first] == '%' ||
+        !(first == start && ((root < 0 && text[first] == '%') ||
                              text.compare(start, 3, "---") == 0 ||
                              text.compare(start, 3, "...") == 0));
     if (content) {

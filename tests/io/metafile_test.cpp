@@ -93,6 +93,10 @@ TEST(MetafileFuzzFindings, KeysLeftOfTheFirstKeyAreAnErrorNotAHang) {
   EXPECT_TRUE(testing::ThrowsErrorContaining(
       [&] { MetafileReader reader(dir / "shifted.yaml"); },
       {"shifted.yaml", "line 3 is indented less than the first key (line 2"}));
+  testing::WriteTextFile(dir / "percent.yaml", " s: 4\n% d-\n ");
+  EXPECT_TRUE(testing::ThrowsErrorContaining(
+      [&] { MetafileReader reader(dir / "percent.yaml"); },
+      {"percent.yaml", "line 2 is indented less than the first key"}));
   // A consistently indented file and comments or directives in column 0
   // stay valid.
   testing::WriteTextFile(dir / "indented.yaml",
