@@ -105,63 +105,15 @@ TEST(MetafileFuzzFindings, KeysLeftOfTheFirstKeyAreAnErrorNotAHang) {
   EXPECT_TRUE(reader.Has("b"));
 }
 
-// Found by fuzz/metafile_fuzzer: a mangled copy of an example configuration
-// on which OpenCV's YAML parser throws std::length_error; one clear error.
+// Found by fuzz/metafile_fuzzer in a mangled copy of an example
+// configuration (reduced): an entry whose key is empty makes OpenCV's YAML
+// parser throw std::length_error; one clear error naming the file.
 TEST(MetafileFuzzFindings, ParserFailuresAreOneClearError) {
   const std::filesystem::path dir = testing::CreateTestDir();
-  const std::string text =
-      "%YAML:1.2\n"
-      "# One body, region (SRT3D) and depth (ICG) modalities,\x14""an RGB-D camera;\n"
-      "# an untracked object passes in front and is recognized in the depth image.\n"
-      "LoaderColorCamera:\n"
-      "  - name: color_camera\n"
-      "    : 0\n"
-      "n_leading_zeros: 4\n"
-      "ier:\n"
-      "  - name: optimizer\n"
-      "    root_link: link\n"
-      "\n"
-      "StaticDetector:\n"
-      "  - name: detector\n"
-      "    metafile_path: \"detector.yaml\"\n"
-      "    optimizer: optimizer\n"
-      "\n"
-      "Tracker:\n"
-      "  - name: tracker\n"
-      " me   tafile_path: \"tracker_options.yaml\"\n"
-      "    optimizers: [optimizer]\n"
-      "    detectors:\"[detectometafile_path: \"color_camera.yaodel.yaml\"\n"
-      "    body: k\"depth_modality.yaml\"\n"
-      "    body: kitchen_scale\n"
-      "    depth_camrinsics:\n"
-      "  f_u: 650.048\n"
-      "  f_v: 647.183\n"
-      "  pp_x: 324.328\n"
-      "  pp_y: 257.323\n"
-      "  width: 640\n"
-      "  height: 512\n"
-      "image_name_pre: \"\"\n"
-      "load_index: 0\n"
-      "n_leading_zeros: 4\n"
-      "ier:\n"
-      "  - name: optimizer\n"
-      "    root_link: link\n"
-      "\n"
-      "StaticDetector:\n"
-      "  - name: detector\n"
-      "    metafile_path: \"detector.yaml\"\n"
-      "    optimizer: optimizer\n"
-      "\n"
-      "Tracker:\n"
-      "  - name: tracker\n"
-      " me   tafile_path: \"tracker_options.yaml\"\n"
-      "    optimizers: [optimizer]\n"
-      "    detectors:\"[detector]\n"
-      "";
-  testing::WriteTextFile(dir / "mangled.yaml", text);
+  testing::WriteTextFile(dir / "mangled.yaml", "a:\n  - e:a\n    :");
   EXPECT_TRUE(testing::ThrowsErrorContaining(
       [&] { MetafileReader reader(dir / "mangled.yaml"); },
-      {"mangled.yaml", "YAML"}));
+      {"mangled.yaml", "could not parse file as YAML"}));
 }
 
 TEST(MetafileReader, ReadsEveryTypeAndResolvesPaths) {
