@@ -2,6 +2,8 @@
 #include "cli_common.h"
 
 #include <csignal>
+#include <memory>
+#include <mutex>
 
 namespace kinetrack::cli {
 
@@ -17,6 +19,14 @@ extern "C" void OnSignal(int) { InterruptRequested() = true; }
 void InstallInterruptHandler() {
   std::signal(SIGINT, OnSignal);
   std::signal(SIGTERM, OnSignal);
+}
+
+std::function<bool()> InterruptPollInstallingHandler() {
+  auto installed = std::make_shared<std::once_flag>();
+  return [installed] {
+    std::call_once(*installed, InstallInterruptHandler);
+    return InterruptRequested().load();
+  };
 }
 
 }  // namespace kinetrack::cli

@@ -6,6 +6,7 @@
 #include <unistd.h>
 
 #include <atomic>
+#include <functional>
 #include <chrono>
 #include <cstdio>
 #include <string>
@@ -45,6 +46,10 @@ std::atomic<bool> &InterruptRequested();
 /// From then on SIGINT and SIGTERM set InterruptRequested() instead of
 /// ending the process; install it only around loops that poll the flag.
 void InstallInterruptHandler();
+/// A poll for library stop hooks (EvaluationOptions / SynthOptions
+/// stop_requested): its first call installs the handler, so that Ctrl-C
+/// before the loop starts (model generation) still ends the process at once.
+std::function<bool()> InterruptPollInstallingHandler();
 
 }  // namespace kinetrack::cli
 

@@ -38,11 +38,7 @@ int RunSynth(const SynthArguments &arguments) {
   options.supersampling = arguments.supersampling;
   // Ctrl-C stops at the next frame; finished sequences are kept (with their
   // stamps) and the same command renders the rest.
-  std::once_flag handler_installed;
-  options.stop_requested = [&handler_installed] {
-    std::call_once(handler_installed, InstallInterruptHandler);
-    return InterruptRequested().load();
-  };
+  options.stop_requested = InterruptPollInstallingHandler();
   const auto start = std::chrono::steady_clock::now();
   ProgressBar bar("rendering sequences");
   GenerateRbotStyleDataset(options, arguments.output, [&](int done, int total) {
@@ -188,11 +184,6 @@ int RunEval(const EvalArguments &arguments) {
   // Ctrl-C while sequences are tracked stops them and keeps the finished
   // ones; the handler is installed at the first frame, so that Ctrl-C
   // during model generation still ends the process at once.
-  std::once_flag handler_installed;
-  auto stop_requested = [&handler_installed] {
-    std::call_once(handler_installed, InstallInterruptHandler);
-    return InterruptRequested().load();
-  };
   const EvaluationPart part = EvaluateShard(
       dataset, arguments.objects, arguments.variants, settings,
       [](const SequenceResult &s, int done, int total) {
@@ -209,7 +200,7 @@ int RunEval(const EvalArguments &arguments) {
         }
         bar.Update(done, total);
       },
-      stop_requested);
+      InterruptPollInstallingHandler());
   const double seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start)
           .count();

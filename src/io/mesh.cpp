@@ -327,24 +327,27 @@ void WriteStlMesh(const Mesh &mesh, const fs::path &path, float scale) {
 bool HaveAssimp() { return KINETRACK_HAVE_ASSIMP != 0; }
 
 std::vector<std::string> ReadableMeshExtensions() {
-  std::vector<std::string> extensions = {".obj"};
+  // Fixed for the process; asking Assimp builds every importer, so once.
+  static const std::vector<std::string> extensions = [] {
+    std::vector<std::string> list = {".obj"};
 #if KINETRACK_HAVE_ASSIMP
-  Assimp::Importer importer;
-  std::string list;  // "*.3ds;*.obj;*.ply;..."
-  importer.GetExtensionList(list);
-  std::istringstream items(list);
-  std::string item;
-  while (std::getline(items, item, ';')) {
-    if (item.size() > 1 && item[0] == '*') item.erase(0, 1);
-    for (char &c : item)
-      c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-    if (!item.empty() &&
-        std::find(extensions.begin(), extensions.end(), item) ==
-            extensions.end())
-      extensions.push_back(item);
-  }
-  std::sort(extensions.begin() + 1, extensions.end());
+    Assimp::Importer importer;
+    std::string joined;  // "*.3ds;*.obj;*.ply;..."
+    importer.GetExtensionList(joined);
+    std::istringstream items(joined);
+    std::string item;
+    while (std::getline(items, item, ';')) {
+      if (item.size() > 1 && item[0] == '*') item.erase(0, 1);
+      for (char &c : item)
+        c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+      if (!item.empty() &&
+          std::find(list.begin(), list.end(), item) == list.end())
+        list.push_back(item);
+    }
+    std::sort(list.begin() + 1, list.end());
 #endif
+    return list;
+  }();
   return extensions;
 }
 
@@ -377,8 +380,8 @@ Mesh ReadAssimpMesh(const fs::path &path, const MeshReadOptions &options) {
   CheckReadableFile(path);
   if (LowerExtension(path) == ".ply") CheckPlyHeader(path);
   Assimp::Importer importer;
-  // Normals are recomputed from the triangles (as for OBJ): without them,
-  // vertices split only for per-face normals (STL) are merged again.
+  // Normals are recomputed from the triangles (as for OBJ); vertices are
+  // merged by position below (MergeVerticesByPosition).
   importer.SetPropertyInteger(
       AI_CONFIG_PP_RVC_FLAGS,
       aiComponent_NORMALS | aiComponent_TANGENTS_AND_BITANGENTS);
@@ -413,8 +416,7 @@ Mesh ReadAssimpMesh(const fs::path &path, const MeshReadOptions &options) {
   }
   scene = importer.ApplyPostProcessing(
       aiProcess_RemoveComponent | aiProcess_Triangulate |
-      aiProcess_JoinIdenticalVertices | aiProcess_PreTransformVertices |
-      aiProcess_SortByPType);
+      aiProcess_PreTransformVertices | aiProcess_SortByPType);
   if (!scene) throw failure("could not process mesh");
 
   Mesh mesh;

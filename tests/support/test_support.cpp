@@ -6,10 +6,7 @@
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgproc.hpp>
 
-#include <cmath>
-#include <cstring>
 #include <fstream>
-#include <stdexcept>
 #include <sstream>
 
 namespace kinetrack::testing {

@@ -6,7 +6,6 @@
 #include <gtest/gtest.h>
 #include <kinetrack/core/intrinsics.h>
 #include <kinetrack/core/types.h>
-#include <kinetrack/io/mesh.h>
 
 #include <opencv2/core/mat.hpp>
 
