@@ -6,6 +6,8 @@ find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs highgui calib3d
              OPTIONAL_COMPONENTS xfeatures2d aruco surface_matching)
 find_package(tinyobjloader REQUIRED)
 find_package(Threads REQUIRED)
+# Model files are zstd-compressed (libzstd-dev).
+find_package(zstd REQUIRED CONFIG)
 
 set(KINETRACK_HAVE_XFEATURES2D OFF)
 if(TARGET opencv_xfeatures2d)

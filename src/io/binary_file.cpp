@@ -38,10 +38,25 @@ std::string ReadFileToString(const fs::path &path) {
   std::ifstream stream(path, std::ios::binary);
   if (!stream)
     throw Error("file cannot be opened for reading (permissions?)", path);
-  std::ostringstream content;
-  content << stream.rdbuf();
+  // One buffer of the file's size: model caches are megabytes, and every
+  // page touched costs (a stringstream copy touched each byte three times).
+  const uintmax_t size = fs::file_size(path, error);
+  std::string content;
+  if (!error) {
+    content.resize(static_cast<size_t>(size));
+    stream.read(content.data(), static_cast<std::streamsize>(size));
+    content.resize(static_cast<size_t>(stream.gcount()));
+  }
   if (stream.bad()) throw Error("error while reading file", path);
-  return content.str();
+  // A file that grew while it was read (or whose size is unknown): the rest.
+  if (error || stream.gcount() == static_cast<std::streamsize>(size)) {
+    stream.clear();
+    std::ostringstream rest;
+    rest << stream.rdbuf();
+    if (stream.bad()) throw Error("error while reading file", path);
+    content += rest.str();
+  }
+  return content;
 }
 
 fs::path TemporarySiblingPath(const fs::path &path) {

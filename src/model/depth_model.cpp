@@ -11,6 +11,7 @@
 #include <random>
 
 #include "m3t_model_file.h"
+#include "model_codec.h"
 #include "model_internal.h"
 
 namespace kinetrack {
@@ -25,8 +26,9 @@ constexpr int kMaxSamplingTries = 200;
 
 void GenerateView(const ViewRenderer &renderer,
                   const Transform3fA &camera2body_pose,
-                  const DepthModel::Options &options, uint32_t seed,
-                  std::vector<int> *visible_scratch, DepthModel::View *view) {
+                  const DepthModel::Options &options, float offset_quantum,
+                  uint32_t seed, std::vector<int> *visible_scratch,
+                  DepthModel::View *view) {
   const int size = renderer.size();
   const Intrinsics &k = renderer.intrinsics();
   std::vector<int> &visible = *visible_scratch;
@@ -60,10 +62,13 @@ void GenerateView(const ViewRenderer &renderer,
     DepthModel::DataPoint point;
     point.center_f_body = camera2body_pose * center_f_camera;
     point.normal_f_body = rotation * normal_f_camera;
+    float offsets[64];
+    internal::ComputeDepthOffsets(renderer, u, v, depth / k.f_u, options,
+                                  offsets);
     const size_t offset_start = view->depth_offsets.size();
     view->depth_offsets.resize(offset_start + n_offsets);
-    internal::ComputeDepthOffsets(renderer, u, v, depth / k.f_u, options,
-                                  view->depth_offsets.data() + offset_start);
+    internal::QuantizeDepthOffsets(offsets, n_offsets, offset_quantum,
+                                   view->depth_offsets.data() + offset_start);
     view->data_points.push_back(point);
     n_failures = 0;
   }
@@ -90,8 +95,11 @@ DepthModel::DepthModel(std::string name, const Body &body,
     if (other == &body)
       throw Error("depth model '" + name_ + "' lists its own body '" +
                   body.name() + "' among its occlusion bodies");
-  view_intrinsics_ =
-      internal::ComputeModelCamera(options_, body, occlusion_bodies).intrinsics;
+  const internal::ModelCamera camera =
+      internal::ComputeModelCamera(options_, body, occlusion_bodies);
+  view_intrinsics_ = camera.intrinsics;
+  depth_offset_quantum_ =
+      internal::DepthOffsetQuantum(camera.z_max - camera.z_min);
   cache_file_ = internal::CacheFileFor(options_.model_path);
   if (cache_file_ != options_.model_path)
     KINETRACK_LOG(kInfo)
@@ -104,11 +112,18 @@ DepthModel::DepthModel(std::string name, const Body &body,
       [&](const std::string &payload) { Deserialize(payload); },
       [&] { return Serialize(); },
       [&](std::string *reason) {
-        return internal::ImportM3TDepthModel(options_.model_path, body,
-                                             occlusion_bodies, options_,
-                                             &views_, reason);
+        if (!internal::ImportM3TDepthModel(options_.model_path, body,
+                                           occlusion_bodies, options_,
+                                           depth_offset_quantum_, &views_,
+                                           reason))
+          return false;
+        Quantize();
+        return true;
       },
-      [&] { Generate(occlusion_bodies, progress); });
+      [&] {
+        Generate(occlusion_bodies, progress);
+        Quantize();
+      });
   for (const View &view : views_) view_directions_.push_back(view.orientation);
 }
 
@@ -150,7 +165,7 @@ void DepthModel::Generate(const std::vector<const Body *> &occlusion_bodies,
 #pragma omp for schedule(dynamic, 4)
     for (int i = 0; i < n_views; ++i) {
       renderer.Render(poses[i]);
-      GenerateView(renderer, poses[i], options_,
+      GenerateView(renderer, poses[i], options_, depth_offset_quantum_,
                    base_seed + 7919u * static_cast<uint32_t>(i), &visible,
                    &views_[i]);
       const int done = ++n_done;
@@ -160,6 +175,11 @@ void DepthModel::Generate(const std::vector<const Body *> &occlusion_bodies,
       }
     }
   }
+  // The exact geodesic directions, as an imported M3T model has them (the
+  // normalised camera positions differ in the last bit).
+  const std::vector<Eigen::Vector3f> directions =
+      GeodesicPoints(options_.n_divides);
+  for (int i = 0; i < n_views; ++i) views_[i].orientation = directions[i];
   int n_empty = 0;
   for (const View &view : views_) n_empty += view.data_points.empty();
   if (n_empty == n_views)
@@ -172,50 +192,122 @@ void DepthModel::Generate(const std::vector<const Body *> &occlusion_bodies,
                        << " views in " << seconds << " s";
 }
 
+void DepthModel::Quantize() {
+  std::vector<Eigen::Vector3f> centers;
+  for (const View &view : views_)
+    for (const DataPoint &p : view.data_points)
+      centers.push_back(p.center_f_body);
+  const internal::PointGrid grid = internal::PointGrid::Fit(centers);
+  grid_origin_ = grid.origin;
+  grid_step_ = grid.step;
+  for (View &view : views_) {
+    for (DataPoint &p : view.data_points) {
+      p.center_f_body = grid.Decode(grid.Encode(p.center_f_body));
+      p.normal_f_body = internal::DecodeOctahedralNormal(
+          internal::EncodeOctahedralNormal(p.normal_f_body));
+    }
+  }
+}
+
+// Format 3 (before compression), as RegionModel's: view count, offset
+// quantum, the points' grid; per view its orientation, surface area and
+// point count; then planes over all points: grid codes x, y, z, octahedral
+// normal u and v, and the depth offsets as byte differences.
 std::string DepthModel::Serialize() const {
   BinaryWriter writer;
   writer.Write<uint32_t>(static_cast<uint32_t>(views_.size()));
-  std::vector<float> flat;
-  for (const View &view : views_) {
-    writer.Write(view.orientation.x());
-    writer.Write(view.orientation.y());
-    writer.Write(view.orientation.z());
-    writer.Write(view.surface_area);
-    flat.clear();
-    for (const DataPoint &p : view.data_points)
-      flat.insert(flat.end(), {p.center_f_body.x(), p.center_f_body.y(),
-                               p.center_f_body.z(), p.normal_f_body.x(),
-                               p.normal_f_body.y(), p.normal_f_body.z()});
-    writer.WriteVector(flat);
-    writer.WriteVector(view.depth_offsets);
+  writer.Write(depth_offset_quantum_);
+  internal::PointGrid grid;
+  grid.origin = grid_origin_;
+  grid.step = grid_step_;
+  for (int axis = 0; axis < 3; ++axis) {
+    writer.Write(grid.origin[axis]);
+    writer.Write(grid.step[axis]);
   }
-  return writer.buffer();
+  for (const View &view : views_) {
+    for (int c = 0; c < 3; ++c) writer.Write(view.orientation[c]);
+    writer.Write(view.surface_area);
+    writer.Write<uint32_t>(static_cast<uint32_t>(view.data_points.size()));
+  }
+  std::vector<uint16_t> planes[5];
+  std::vector<uint8_t> offset_deltas;
+  const size_t n_offsets = static_cast<size_t>(n_depth_offsets());
+  for (const View &view : views_) {
+    for (size_t i = 0; i < view.data_points.size(); ++i) {
+      const DataPoint &p = view.data_points[i];
+      const std::array<uint16_t, 3> code = grid.Encode(p.center_f_body);
+      for (int axis = 0; axis < 3; ++axis) planes[axis].push_back(code[axis]);
+      const std::array<uint16_t, 2> normal =
+          internal::EncodeOctahedralNormal(p.normal_f_body);
+      planes[3].push_back(normal[0]);
+      planes[4].push_back(normal[1]);
+      uint8_t previous = 0;
+      for (size_t j = 0; j < n_offsets; ++j) {
+        const uint8_t value = view.depth_offsets[i * n_offsets + j];
+        offset_deltas.push_back(static_cast<uint8_t>(value - previous));
+        previous = value;
+      }
+    }
+  }
+  for (const auto &plane : planes) writer.WriteVector(plane);
+  writer.WriteVector(offset_deltas);
+  return internal::CompressPayload(writer.buffer());
 }
 
 void DepthModel::Deserialize(const std::string &payload) {
-  BinaryReader reader(payload, cache_file_);
+  const std::string raw = internal::DecompressPayload(payload, cache_file_);
+  BinaryReader reader(raw, cache_file_);
   const uint32_t n_views = reader.Read<uint32_t>();
   if (n_views != 10u * (1u << (2 * options_.n_divides)) + 2u)
     throw Error("corrupt model: wrong number of views", cache_file_);
-  views_.assign(n_views, View{});
-  const size_t n_offsets = static_cast<size_t>(n_depth_offsets());
-  for (View &view : views_) {
-    view.orientation.x() = reader.Read<float>();
-    view.orientation.y() = reader.Read<float>();
-    view.orientation.z() = reader.Read<float>();
-    view.surface_area = reader.Read<float>();
-    const std::vector<float> flat = reader.ReadVector<float>();
-    view.depth_offsets = reader.ReadVector<float>();
-    if (flat.size() % 6 != 0 ||
-        flat.size() / 6 > static_cast<size_t>(options_.n_points) ||
-        view.depth_offsets.size() != flat.size() / 6 * n_offsets ||
-        std::abs(view.orientation.norm() - 1.0f) > 1e-3f)
-      throw Error("corrupt model: inconsistent view data", cache_file_);
-    for (size_t i = 0; i < flat.size(); i += 6)
-      view.data_points.push_back({{flat[i], flat[i + 1], flat[i + 2]},
-                                  {flat[i + 3], flat[i + 4], flat[i + 5]}});
+  if (reader.Read<float>() != depth_offset_quantum_)
+    throw Error("corrupt model: unexpected depth offset step", cache_file_);
+  internal::PointGrid grid;
+  for (int axis = 0; axis < 3; ++axis) {
+    grid.origin[axis] = reader.Read<float>();
+    grid.step[axis] = reader.Read<float>();
+    if (!std::isfinite(grid.origin[axis]) || !(grid.step[axis] > 0.0f))
+      throw Error("corrupt model: bad point grid", cache_file_);
   }
+  grid_origin_ = grid.origin;
+  grid_step_ = grid.step;
+  views_.assign(n_views, View{});
+  size_t n_points = 0;
+  for (View &view : views_) {
+    for (int c = 0; c < 3; ++c) view.orientation[c] = reader.Read<float>();
+    view.surface_area = reader.Read<float>();
+    const uint32_t count = reader.Read<uint32_t>();
+    if (count > static_cast<uint32_t>(options_.n_points) ||
+        !(std::abs(view.orientation.norm() - 1.0f) <= 1e-3f))
+      throw Error("corrupt model: inconsistent view data", cache_file_);
+    view.data_points.resize(count);
+    n_points += count;
+  }
+  PlainArray<uint16_t> planes[5];
+  for (auto &plane : planes) {
+    plane = reader.ReadArray<uint16_t>();
+    if (plane.size() != n_points)
+      throw Error("corrupt model: inconsistent point data", cache_file_);
+  }
+  const size_t n_offsets = static_cast<size_t>(n_depth_offsets());
+  const PlainArray<uint8_t> offset_deltas = reader.ReadArray<uint8_t>();
+  if (offset_deltas.size() != n_points * n_offsets)
+    throw Error("corrupt model: inconsistent depth offsets", cache_file_);
   if (!reader.AtEnd()) throw Error("corrupt model: trailing data", cache_file_);
+  size_t k = 0;
+  for (View &view : views_) {
+    view.depth_offsets.resize(view.data_points.size() * n_offsets);
+    for (size_t i = 0; i < view.data_points.size(); ++i, ++k) {
+      DataPoint &p = view.data_points[i];
+      p.center_f_body = grid.Decode({planes[0][k], planes[1][k], planes[2][k]});
+      p.normal_f_body = internal::DecodeOctahedralNormal({planes[3][k], planes[4][k]});
+      uint8_t value = 0;
+      for (size_t j = 0; j < n_offsets; ++j) {
+        value = static_cast<uint8_t>(value + offset_deltas[k * n_offsets + j]);
+        view.depth_offsets[i * n_offsets + j] = value;
+      }
+    }
+  }
 }
 
 int DepthModel::ClosestViewIndex(const Transform3fA &body2camera_pose,
@@ -243,7 +335,8 @@ float DepthModel::DepthOffset(const View &view, int point_index,
   const int index = std::clamp(
       static_cast<int>(radius / options_.stride_depth_offset + 0.5f), 0,
       n - 1);
-  return view.depth_offsets[static_cast<size_t>(point_index) * n + index];
+  return depth_offset_quantum_ *
+         view.depth_offsets[static_cast<size_t>(point_index) * n + index];
 }
 
 }  // namespace kinetrack

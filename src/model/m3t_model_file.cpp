@@ -1,6 +1,8 @@
 // SPDX-License-Identifier: MIT
 #include "m3t_model_file.h"
 
+#include "model_codec.h"
+
 #include <kinetrack/geometry/body.h>
 #include <kinetrack/io/binary_file.h>
 
@@ -140,7 +142,7 @@ std::vector<int> MatchViews(const std::vector<Eigen::Vector3f> &orientations,
 // (`area`); stores them in kinetrack's view order.
 template <typename View, typename MakePoint>
 void ReadViews(BinaryReader &reader, int n_points, const ModelOptions &options,
-               int n_floats, MakePoint make_point, float View::*area,
+               float offset_quantum, int n_floats, MakePoint make_point, float View::*area,
                std::vector<View> *views) {
   const uint64_t n_views = reader.Read<uint64_t>();
   if (n_views > 100000) throw Mismatch{"implausible view count"};
@@ -161,9 +163,10 @@ void ReadViews(BinaryReader &reader, int n_points, const ModelOptions &options,
         throw Mismatch{"view " + std::to_string(j) +
                        " holds a non-finite point"};
       view.data_points.push_back(point);
-      view.depth_offsets.insert(view.depth_offsets.end(),
-                                values.begin() + n_own,
-                                values.begin() + n_own + n_offsets);
+      const size_t start = view.depth_offsets.size();
+      view.depth_offsets.resize(start + n_offsets);
+      QuantizeDepthOffsets(values.data() + n_own, n_offsets, offset_quantum,
+                           view.depth_offsets.data() + start);
     }
     for (int c = 0; c < 3; ++c) orientations[j][c] = reader.Read<float>();
     view.*area = reader.Read<float>();
@@ -217,7 +220,7 @@ bool LooksLikeM3TModel(const fs::path &path, char type) {
 
 bool ImportM3TRegionModel(const fs::path &path, const Body &body,
                           const RegionModel::RelatedBodies &related,
-                          const ModelOptions &options,
+                          const ModelOptions &options, float offset_quantum,
                           std::vector<RegionModel::View> *views,
                           std::string *reason) {
   return TryImport(
@@ -239,7 +242,7 @@ bool ImportM3TRegionModel(const fs::path &path, const Body &body,
         ReadBodies(reader, related.movable_same_region_bodies,
                    "movable_same_region_bodies");
         ReadViews(
-            reader, n_points, options, 8 + kM3TMaxDepthOffsets,
+            reader, n_points, options, offset_quantum, 8 + kM3TMaxDepthOffsets,
             [](const float *v) {
               RegionModel::DataPoint point;
               point.center_f_body = {v[0], v[1], v[2]};
@@ -255,7 +258,7 @@ bool ImportM3TRegionModel(const fs::path &path, const Body &body,
 
 bool ImportM3TDepthModel(const fs::path &path, const Body &body,
                          const std::vector<const Body *> &occlusion_bodies,
-                         const ModelOptions &options,
+                         const ModelOptions &options, float offset_quantum,
                          std::vector<DepthModel::View> *views,
                          std::string *reason) {
   return TryImport(
@@ -263,7 +266,7 @@ bool ImportM3TDepthModel(const fs::path &path, const Body &body,
       [&](BinaryReader &reader, int n_points) {
         ReadBodies(reader, occlusion_bodies, "occlusion_bodies");
         ReadViews(
-            reader, n_points, options, 6 + kM3TMaxDepthOffsets,
+            reader, n_points, options, offset_quantum, 6 + kM3TMaxDepthOffsets,
             [](const float *v) {
               return DepthModel::DataPoint{{v[0], v[1], v[2]},
                                            {v[3], v[4], v[5]}};

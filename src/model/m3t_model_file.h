@@ -45,18 +45,19 @@ inline constexpr int kM3TMaxDepthOffsets = 30;
 /// True if the file starts like an M3T model of `type` ('r' or 'd').
 bool LooksLikeM3TModel(const std::filesystem::path &path, char type);
 
-/// Reads an M3T region model into `views` (in kinetrack's view order) if it
+/// Reads an M3T region model into `views` (in kinetrack's view order; depth
+/// offsets in steps of `offset_quantum`) if it
 /// matches; otherwise returns false and says why in `reason`.
 bool ImportM3TRegionModel(const std::filesystem::path &path, const Body &body,
                           const RegionModel::RelatedBodies &related,
-                          const ModelOptions &options,
+                          const ModelOptions &options, float offset_quantum,
                           std::vector<RegionModel::View> *views,
                           std::string *reason);
 
 /// The same for an M3T depth model with its occlusion bodies.
 bool ImportM3TDepthModel(const std::filesystem::path &path, const Body &body,
                          const std::vector<const Body *> &occlusion_bodies,
-                         const ModelOptions &options,
+                         const ModelOptions &options, float offset_quantum,
                          std::vector<DepthModel::View> *views,
                          std::string *reason);
 

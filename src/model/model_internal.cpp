@@ -206,7 +206,7 @@ std::optional<std::string> ReadCache(const fs::path &file, const ModelKey &key,
                     ", not a file; give a file such as <name>.bin",
                 file, "model_path");
   try {
-    const std::string content = ReadFileToString(file);
+    std::string content = ReadFileToString(file);
     BinaryReader reader(content, file);
     char magic[8];
     for (char &c : magic) c = reader.Read<char>();
@@ -228,12 +228,13 @@ std::optional<std::string> ReadCache(const fs::path &file, const ModelKey &key,
       return std::nullopt;
     }
     const uint64_t stored_checksum = reader.Read<uint64_t>();
-    const std::string payload = content.substr(reader.offset());
     Hasher hasher;
-    hasher.Add(payload.data(), payload.size());
+    hasher.Add(content.data() + reader.offset(),
+               content.size() - reader.offset());
     if (hasher.digest() != stored_checksum)
       throw Error("checksum mismatch (the file is truncated or corrupt)", file);
-    return payload;
+    content.erase(0, reader.offset());  // in place: no second buffer
+    return content;
   } catch (const Error &error) {
     KINETRACK_LOG(kWarning)
         << "model '" << model_name << "': cache is unusable: " << error.what()

@@ -14,6 +14,7 @@
 #include <random>
 
 #include "m3t_model_file.h"
+#include "model_codec.h"
 #include "model_internal.h"
 
 #if defined(_OPENMP)
@@ -151,8 +152,8 @@ float MarchToCrossing(const ViewRenderer &renderer, int u, int v,
 
 void GenerateView(const ViewPasses &passes,
                   const Transform3fA &camera2body_pose,
-                  const RegionModel::Options &options, uint32_t seed,
-                  RegionModel::View *view) {
+                  const RegionModel::Options &options, float offset_quantum,
+                  uint32_t seed, RegionModel::View *view) {
   const ViewRenderer &main = *passes.main;
   const int size = main.size();
   const Intrinsics &k = main.intrinsics();
@@ -255,11 +256,13 @@ void GenerateView(const ViewPasses &passes,
                                     ? std::numeric_limits<float>::max()
                                     : point_pixel_to_meter * background_pixels;
     if (!std::isfinite(point.foreground_distance)) continue;
+    float offsets[64];
+    internal::ComputeDepthOffsets(main, center.x, center.y,
+                                  point_pixel_to_meter, options, offsets);
     const size_t offset_start = view->depth_offsets.size();
     view->depth_offsets.resize(offset_start + n_offsets);
-    internal::ComputeDepthOffsets(main, center.x, center.y,
-                                  point_pixel_to_meter, options,
-                                  view->depth_offsets.data() + offset_start);
+    internal::QuantizeDepthOffsets(offsets, n_offsets, offset_quantum,
+                                   view->depth_offsets.data() + offset_start);
     view->data_points.push_back(point);
     n_failures = 0;
   }
@@ -303,9 +306,11 @@ RegionModel::RegionModel(std::string name, const Body &body,
       throw Error("region model '" + name_ + "' lists its own body '" +
                   body.name() + "' among its related bodies");
   }
-  view_intrinsics_ =
-      internal::ComputeModelCamera(options_, body, AllRelated(related))
-          .intrinsics;
+  const internal::ModelCamera camera =
+      internal::ComputeModelCamera(options_, body, AllRelated(related));
+  view_intrinsics_ = camera.intrinsics;
+  depth_offset_quantum_ =
+      internal::DepthOffsetQuantum(camera.z_max - camera.z_min);
   cache_file_ = internal::CacheFileFor(options_.model_path);
   if (cache_file_ != options_.model_path)
     KINETRACK_LOG(kInfo)
@@ -318,11 +323,17 @@ RegionModel::RegionModel(std::string name, const Body &body,
       [&](const std::string &payload) { Deserialize(payload); },
       [&] { return Serialize(); },
       [&](std::string *reason) {
-        return internal::ImportM3TRegionModel(options_.model_path, body,
-                                              related, options_, &views_,
-                                              reason);
+        if (!internal::ImportM3TRegionModel(options_.model_path, body, related,
+                                            options_, depth_offset_quantum_,
+                                            &views_, reason))
+          return false;
+        Quantize();
+        return true;
       },
-      [&] { Generate(related, progress); });
+      [&] {
+        Generate(related, progress);
+        Quantize();
+      });
   view_directions_.clear();
   for (const View &view : views_) view_directions_.push_back(view.orientation);
 }
@@ -365,7 +376,7 @@ void RegionModel::Generate(const RelatedBodies &related,
            {passes.occlusion.get(), passes.same_region.get(),
             passes.foreground.get(), passes.background.get()})
         if (pass) pass->Render(poses[i]);
-      GenerateView(passes, poses[i], options_,
+      GenerateView(passes, poses[i], options_, depth_offset_quantum_,
                    base_seed + 7919u * static_cast<uint32_t>(i), &views_[i]);
       const int done = ++n_done;
       if (progress) {
@@ -374,6 +385,11 @@ void RegionModel::Generate(const RelatedBodies &related,
       }
     }
   }
+  // The exact geodesic directions, as an imported M3T model has them (the
+  // normalised camera positions differ in the last bit).
+  const std::vector<Eigen::Vector3f> directions =
+      GeodesicPoints(options_.n_divides);
+  for (int i = 0; i < n_views; ++i) views_[i].orientation = directions[i];
   int n_empty = 0;
   for (const View &view : views_) n_empty += view.data_points.empty();
   const double seconds =
@@ -391,57 +407,131 @@ void RegionModel::Generate(const RelatedBodies &related,
                          << " views have no valid contour";
 }
 
+void RegionModel::Quantize() {
+  std::vector<Eigen::Vector3f> centers;
+  for (const View &view : views_)
+    for (const DataPoint &p : view.data_points)
+      centers.push_back(p.center_f_body);
+  const internal::PointGrid grid = internal::PointGrid::Fit(centers);
+  grid_origin_ = grid.origin;
+  grid_step_ = grid.step;
+  for (View &view : views_) {
+    for (DataPoint &p : view.data_points) {
+      p.center_f_body = grid.Decode(grid.Encode(p.center_f_body));
+      p.normal_f_body = internal::DecodeInPlaneNormal(
+          internal::EncodeInPlaneNormal(p.normal_f_body, view.orientation),
+          view.orientation);
+      p.foreground_distance = internal::DecodeDistance(
+          internal::EncodeDistance(p.foreground_distance));
+      p.background_distance = internal::DecodeDistance(
+          internal::EncodeDistance(p.background_distance));
+    }
+  }
+}
+
+// Format 3 (before compression): view count, offset quantum, the points'
+// grid; per view its orientation, contour length and point count; then per
+// point, as planes over all points: grid codes x, y, z, normal angle,
+// foreground and background distance (half floats), and the depth offsets
+// as byte differences from the point's previous offset.
 std::string RegionModel::Serialize() const {
   BinaryWriter writer;
   writer.Write<uint32_t>(static_cast<uint32_t>(views_.size()));
-  std::vector<float> flat;
-  for (const View &view : views_) {
-    writer.Write(view.orientation.x());
-    writer.Write(view.orientation.y());
-    writer.Write(view.orientation.z());
-    writer.Write(view.contour_length);
-    flat.clear();
-    for (const DataPoint &p : view.data_points) {
-      flat.insert(flat.end(), {p.center_f_body.x(), p.center_f_body.y(),
-                               p.center_f_body.z(), p.normal_f_body.x(),
-                               p.normal_f_body.y(), p.normal_f_body.z(),
-                               p.foreground_distance, p.background_distance});
-    }
-    writer.WriteVector(flat);
-    writer.WriteVector(view.depth_offsets);
+  writer.Write(depth_offset_quantum_);
+  internal::PointGrid grid;
+  grid.origin = grid_origin_;
+  grid.step = grid_step_;
+  for (int axis = 0; axis < 3; ++axis) {
+    writer.Write(grid.origin[axis]);
+    writer.Write(grid.step[axis]);
   }
-  return writer.buffer();
+  for (const View &view : views_) {
+    for (int c = 0; c < 3; ++c) writer.Write(view.orientation[c]);
+    writer.Write(view.contour_length);
+    writer.Write<uint32_t>(static_cast<uint32_t>(view.data_points.size()));
+  }
+  std::vector<uint16_t> planes[6];
+  std::vector<uint8_t> offset_deltas;
+  const size_t n_offsets = static_cast<size_t>(n_depth_offsets());
+  for (const View &view : views_) {
+    for (size_t i = 0; i < view.data_points.size(); ++i) {
+      const DataPoint &p = view.data_points[i];
+      const std::array<uint16_t, 3> code = grid.Encode(p.center_f_body);
+      for (int axis = 0; axis < 3; ++axis) planes[axis].push_back(code[axis]);
+      planes[3].push_back(
+          internal::EncodeInPlaneNormal(p.normal_f_body, view.orientation));
+      planes[4].push_back(internal::EncodeDistance(p.foreground_distance));
+      planes[5].push_back(internal::EncodeDistance(p.background_distance));
+      uint8_t previous = 0;
+      for (size_t j = 0; j < n_offsets; ++j) {
+        const uint8_t value = view.depth_offsets[i * n_offsets + j];
+        offset_deltas.push_back(static_cast<uint8_t>(value - previous));
+        previous = value;
+      }
+    }
+  }
+  for (const auto &plane : planes) writer.WriteVector(plane);
+  writer.WriteVector(offset_deltas);
+  return internal::CompressPayload(writer.buffer());
 }
 
 void RegionModel::Deserialize(const std::string &payload) {
-  BinaryReader reader(payload, cache_file_);
+  const std::string raw = internal::DecompressPayload(payload, cache_file_);
+  BinaryReader reader(raw, cache_file_);
   const uint32_t n_views = reader.Read<uint32_t>();
   if (n_views != 10u * (1u << (2 * options_.n_divides)) + 2u)
     throw Error("corrupt model: wrong number of views", cache_file_);
+  if (reader.Read<float>() != depth_offset_quantum_)
+    throw Error("corrupt model: unexpected depth offset step", cache_file_);
+  internal::PointGrid grid;
+  for (int axis = 0; axis < 3; ++axis) {
+    grid.origin[axis] = reader.Read<float>();
+    grid.step[axis] = reader.Read<float>();
+    if (!std::isfinite(grid.origin[axis]) || !(grid.step[axis] > 0.0f))
+      throw Error("corrupt model: bad point grid", cache_file_);
+  }
+  grid_origin_ = grid.origin;
+  grid_step_ = grid.step;
   views_.assign(n_views, View{});
-  const size_t n_offsets = static_cast<size_t>(n_depth_offsets());
+  size_t n_points = 0;
   for (View &view : views_) {
-    view.orientation.x() = reader.Read<float>();
-    view.orientation.y() = reader.Read<float>();
-    view.orientation.z() = reader.Read<float>();
+    for (int c = 0; c < 3; ++c) view.orientation[c] = reader.Read<float>();
     view.contour_length = reader.Read<float>();
-    const std::vector<float> flat = reader.ReadVector<float>();
-    view.depth_offsets = reader.ReadVector<float>();
-    if (flat.size() % 8 != 0 ||
-        flat.size() / 8 > static_cast<size_t>(options_.n_points) ||
-        view.depth_offsets.size() != flat.size() / 8 * n_offsets ||
-        std::abs(view.orientation.norm() - 1.0f) > 1e-3f)
+    const uint32_t count = reader.Read<uint32_t>();
+    if (count > static_cast<uint32_t>(options_.n_points) ||
+        !(std::abs(view.orientation.norm() - 1.0f) <= 1e-3f))
       throw Error("corrupt model: inconsistent view data", cache_file_);
-    for (size_t i = 0; i < flat.size(); i += 8) {
-      DataPoint p;
-      p.center_f_body = {flat[i], flat[i + 1], flat[i + 2]};
-      p.normal_f_body = {flat[i + 3], flat[i + 4], flat[i + 5]};
-      p.foreground_distance = flat[i + 6];
-      p.background_distance = flat[i + 7];
-      view.data_points.push_back(p);
+    view.data_points.resize(count);
+    n_points += count;
+  }
+  PlainArray<uint16_t> planes[6];
+  for (auto &plane : planes) {
+    plane = reader.ReadArray<uint16_t>();
+    if (plane.size() != n_points)
+      throw Error("corrupt model: inconsistent point data", cache_file_);
+  }
+  const size_t n_offsets = static_cast<size_t>(n_depth_offsets());
+  const PlainArray<uint8_t> offset_deltas = reader.ReadArray<uint8_t>();
+  if (offset_deltas.size() != n_points * n_offsets)
+    throw Error("corrupt model: inconsistent depth offsets", cache_file_);
+  if (!reader.AtEnd()) throw Error("corrupt model: trailing data", cache_file_);
+  size_t k = 0;
+  for (View &view : views_) {
+    view.depth_offsets.resize(view.data_points.size() * n_offsets);
+    for (size_t i = 0; i < view.data_points.size(); ++i, ++k) {
+      DataPoint &p = view.data_points[i];
+      p.center_f_body = grid.Decode({planes[0][k], planes[1][k], planes[2][k]});
+      p.normal_f_body =
+          internal::DecodeInPlaneNormal(planes[3][k], view.orientation);
+      p.foreground_distance = internal::DecodeDistance(planes[4][k]);
+      p.background_distance = internal::DecodeDistance(planes[5][k]);
+      uint8_t value = 0;
+      for (size_t j = 0; j < n_offsets; ++j) {
+        value = static_cast<uint8_t>(value + offset_deltas[k * n_offsets + j]);
+        view.depth_offsets[i * n_offsets + j] = value;
+      }
     }
   }
-  if (!reader.AtEnd()) throw Error("corrupt model: trailing data", cache_file_);
 }
 
 int RegionModel::ClosestViewIndex(const Transform3fA &body2camera_pose,
@@ -469,7 +559,8 @@ float RegionModel::DepthOffset(const View &view, int point_index,
   const int index = std::clamp(
       static_cast<int>(radius / options_.stride_depth_offset + 0.5f), 0,
       n - 1);
-  return view.depth_offsets[static_cast<size_t>(point_index) * n + index];
+  return depth_offset_quantum_ *
+         view.depth_offsets[static_cast<size_t>(point_index) * n + index];
 }
 
 }  // namespace kinetrack

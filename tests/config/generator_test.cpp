@@ -195,20 +195,32 @@ Tracker:
   }
   // Detects, tracks the kFrames frames of the sequence and returns the
   // worst rotation (rad) and translation (m) error of `body`.
-  static std::pair<float, float> TrackSequence(Tracker &tracker,
-                                               const Body &body) {
-    tracker.ExecuteDetectionAndStartTracking();
+  struct SequenceErrors {
     float worst_rotation = 0.0f, worst_translation = 0.0f;
+    float mean_rotation = 0.0f, mean_translation = 0.0f;
+  };
+  static SequenceErrors TrackSequenceErrors(Tracker &tracker,
+                                            const Body &body) {
+    tracker.ExecuteDetectionAndStartTracking();
+    SequenceErrors errors;
     for (int frame = 0; frame < kFrames; ++frame) {
       EXPECT_TRUE(tracker.RunCycle(frame).images_available) << frame;
-      worst_rotation =
-          std::max(worst_rotation,
-                   RotationDifference(TruthAt(frame), body.body2world_pose()));
-      worst_translation = std::max(
-          worst_translation,
-          TranslationDifference(TruthAt(frame), body.body2world_pose()));
+      const float rotation =
+          RotationDifference(TruthAt(frame), body.body2world_pose());
+      const float translation =
+          TranslationDifference(TruthAt(frame), body.body2world_pose());
+      errors.worst_rotation = std::max(errors.worst_rotation, rotation);
+      errors.worst_translation =
+          std::max(errors.worst_translation, translation);
+      errors.mean_rotation += rotation / kFrames;
+      errors.mean_translation += translation / kFrames;
     }
-    return {worst_rotation, worst_translation};
+    return errors;
+  }
+  static std::pair<float, float> TrackSequence(Tracker &tracker,
+                                               const Body &body) {
+    const SequenceErrors errors = TrackSequenceErrors(tracker, body);
+    return {errors.worst_rotation, errors.worst_translation};
   }
   static inline fs::path root_;
 };
@@ -997,8 +1009,8 @@ n_corr_iterations: 5
   EXPECT_TRUE(configured->warnings().empty());
   // Each model holds only its part's contour: both together see the body.
   const Body &scale = *configured->body("scale");
-  const auto [worst_rotation, worst_translation] =
-      TrackSequence(configured->tracker(), scale);
+  const SequenceErrors errors =
+      TrackSequenceErrors(configured->tracker(), scale);
   int top_lines = 0, base_lines = 0;
   for (const auto &modality : configured->modalities()) {
     if (modality->name() == "scale_top_region_modality")
@@ -1007,14 +1019,23 @@ n_corr_iterations: 5
       base_lines = modality->n_correspondences();
   }
   std::printf(
-      "pen-demo pattern: worst %.3f deg, %.2f mm; last frame %d top and %d "
-      "base lines\n",
-      worst_rotation * 180 / kPi, 1000 * worst_translation, top_lines,
-      base_lines);
+      "pen-demo pattern: worst %.3f deg, %.2f mm, mean %.3f deg, %.2f mm; "
+      "last frame %d top and %d base lines\n",
+      errors.worst_rotation * 180 / kPi, 1000 * errors.worst_translation,
+      errors.mean_rotation * 180 / kPi, 1000 * errors.mean_translation,
+      top_lines, base_lines);
   EXPECT_GT(top_lines, 20);
   EXPECT_GT(base_lines, 20);
-  EXPECT_LT(worst_rotation, 2.0f * kPi / 180.0f);
-  EXPECT_LT(worst_translation, 0.005f);
+  // Frame 4 is the hard one here, and its error is chaotic: with the models
+  // in full float precision 1.4 deg / 4.5 mm, with their contour normals
+  // turned by random angles of at most 0.003 deg 0.9-1.4 deg / 2.3-4.6 mm,
+  // quantised as stored (format 3) 2.4 deg / 7.1 mm; every other frame is
+  // within 1 deg / 1.4 mm in all of them. So the worst frame has a wider
+  // bound, and the mean (0.3 deg / 1.1 mm in all of them) a tight one.
+  EXPECT_LT(errors.worst_rotation, 3.0f * kPi / 180.0f);
+  EXPECT_LT(errors.worst_translation, 0.008f);
+  EXPECT_LT(errors.mean_rotation, 0.6f * kPi / 180.0f);
+  EXPECT_LT(errors.mean_translation, 0.002f);
 }
 
 }  // namespace

@@ -114,7 +114,8 @@ TEST(RegionModel, DepthOffsetRadiusIsRoundedToTheNearestStride) {
   int n_checked = 0;
   for (const RegionModel::View &view : model.views()) {
     auto stored = [&](int point, int i) {
-      return view.depth_offsets[static_cast<size_t>(point) * n + i];
+      return model.depth_offset_quantum() *
+             view.depth_offsets[static_cast<size_t>(point) * n + i];
     };
     for (int point = 0; point < static_cast<int>(view.data_points.size());
          ++point) {

@@ -41,10 +41,10 @@ inline void WriteM3TBodyData(BinaryWriter *w, const Body &body) {
 }
 
 // M3T pads unused offsets; the value there is never read.
-inline void WriteM3TOffsets(BinaryWriter *w, const std::vector<float> &offsets,
-                            size_t point, int n) {
+inline void WriteM3TOffsets(BinaryWriter *w, const std::vector<uint8_t> &offsets,
+                            float quantum, size_t point, int n) {
   for (int i = 0; i < 30; ++i)
-    w->Write<float>(i < n ? offsets[point * n + i] : 65.535f);
+    w->Write<float>(i < n ? quantum * offsets[point * n + i] : 65.535f);
 }
 
 // The views, reversed, each point as center, normal, `write_extra(point)`
@@ -61,7 +61,8 @@ void WriteM3TViews(BinaryWriter *w, const Model &model, WriteExtra write_extra,
       for (int c = 0; c < 3; ++c) w->Write<float>(point.center_f_body[c]);
       for (int c = 0; c < 3; ++c) w->Write<float>(point.normal_f_body[c]);
       write_extra(point);
-      WriteM3TOffsets(w, view->depth_offsets, p, n);
+      WriteM3TOffsets(w, view->depth_offsets, model.depth_offset_quantum(), p,
+                      n);
     }
     for (int c = 0; c < 3; ++c) w->Write<float>(-view->orientation[c]);
     w->Write<float>(area(*view));

@@ -99,6 +99,20 @@ class BinaryWriter {
 
 /// Reads plain values back; every read is bounds-checked and a short buffer
 /// throws Error("truncated ...") naming the file.
+/// An array inside a buffer, read in place: element i is copied out on
+/// access (the buffer need not be aligned for T).
+template <typename T>
+struct PlainArray {
+  const char *data = nullptr;
+  size_t count = 0;
+  size_t size() const { return count; }
+  T operator[](size_t i) const {
+    T value;
+    std::memcpy(&value, data + i * sizeof(T), sizeof(T));
+    return value;
+  }
+};
+
 class BinaryReader {
  public:
   BinaryReader(const std::string &buffer, std::filesystem::path file)
@@ -130,6 +144,19 @@ class BinaryReader {
       std::memcpy(values.data(), buffer_.data() + offset_, size * sizeof(T));
     offset_ += size * sizeof(T);
     return values;
+  }
+  /// What WriteVector wrote, without copying it out of the buffer (which
+  /// must outlive the result).
+  template <typename T>
+  PlainArray<T> ReadArray(uint64_t max_size = 1ull << 32) {
+    static_assert(IsPlainBytes<T>::value, "plain values only");
+    const uint64_t size = Read<uint64_t>();
+    if (size > max_size)
+      throw Error("corrupt file: implausible array size", file_);
+    Require(size * sizeof(T));
+    PlainArray<T> array{buffer_.data() + offset_, static_cast<size_t>(size)};
+    offset_ += size * sizeof(T);
+    return array;
   }
   bool AtEnd() const { return offset_ == buffer_.size(); }
   size_t offset() const { return offset_; }

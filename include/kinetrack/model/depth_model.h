@@ -28,7 +28,9 @@ class DepthModel {
     float surface_area =
         0.0f;  ///< visible surface area at sphere_radius, m^2 (projected)
     std::vector<DataPoint> data_points;
-    std::vector<float> depth_offsets;  ///< n_depth_offsets() per point
+    /// n_depth_offsets() per point, in steps of depth_offset_quantum()
+    /// (read them with DepthOffset).
+    std::vector<uint8_t> depth_offsets;
   };
 
   /// Loads from the cache if it matches, else generates on all cores and
@@ -49,6 +51,8 @@ class DepthModel {
                        int previous_index) const;
   const View &view(int index) const { return views_[index]; }
   float DepthOffset(const View &view, int point_index, float radius) const;
+  /// Metres per step of the stored depth offsets (see RegionModel).
+  float depth_offset_quantum() const { return depth_offset_quantum_; }
 
   const std::string &name() const { return name_; }
   const Body &body() const { return *body_; }
@@ -64,6 +68,8 @@ class DepthModel {
  private:
   void Generate(const std::vector<const Body *> &occlusion_bodies,
                 const ModelProgress &progress);
+  /// Rounds points and normals to what a model file stores.
+  void Quantize();
   std::string Serialize() const;
   void Deserialize(const std::string &payload);
 
@@ -75,6 +81,9 @@ class DepthModel {
   ModelSource source_ = ModelSource::kGenerated;
   std::filesystem::path cache_file_;
   Intrinsics view_intrinsics_;
+  float depth_offset_quantum_ = 0.0f;
+  std::array<float, 3> grid_origin_{};  ///< of the points' 16-bit grid
+  std::array<float, 3> grid_step_{};
 };
 
 }  // namespace kinetrack

@@ -33,8 +33,9 @@ class RegionModel {
     float contour_length =
         0.0f;  ///< valid contour length at sphere_radius, metres
     std::vector<DataPoint> data_points;
-    /// n_depth_offsets() values per data point, concatenated.
-    std::vector<float> depth_offsets;
+    /// n_depth_offsets() values per data point, concatenated, in steps of
+    /// depth_offset_quantum() (read them with DepthOffset).
+    std::vector<uint8_t> depth_offsets;
   };
 
   /// Other bodies that shape the model (M3T's multi-region models). All are
@@ -76,6 +77,9 @@ class RegionModel {
   /// Depth offset of a data point for a radius in metres (clamped to the
   /// largest stored radius).
   float DepthOffset(const View &view, int point_index, float radius) const;
+  /// Metres per step of the stored depth offsets (2 mm for bodies up to
+  /// 0.5 m; see docs/architecture.md, "Model files").
+  float depth_offset_quantum() const { return depth_offset_quantum_; }
 
   const std::string &name() const { return name_; }
   const Body &body() const { return *body_; }
@@ -91,6 +95,8 @@ class RegionModel {
 
  private:
   void Generate(const RelatedBodies &related, const ModelProgress &progress);
+  /// Rounds points, normals and distances to what a model file stores.
+  void Quantize();
   std::string Serialize() const;
   void Deserialize(const std::string &payload);
 
@@ -102,6 +108,9 @@ class RegionModel {
   ModelSource source_ = ModelSource::kGenerated;
   std::filesystem::path cache_file_;
   Intrinsics view_intrinsics_;
+  float depth_offset_quantum_ = 0.0f;
+  std::array<float, 3> grid_origin_{};  ///< of the points' 16-bit grid
+  std::array<float, 3> grid_step_{};
 };
 
 }  // namespace kinetrack

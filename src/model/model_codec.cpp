@@ -1,0 +1,172 @@
+// SPDX-License-Identifier: MIT
+#include "model_codec.h"
+
+#include <kinetrack/core/error.h>
+#include <zstd.h>
+
+#include <Eigen/Core>
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <limits>
+
+namespace kinetrack::internal {
+namespace {
+constexpr float kMinDepthOffsetQuantum = 0.002f;  // metres
+constexpr int kCompressionLevel = 6;
+constexpr double kTwoPi = 6.283185307179586;
+
+// Two unit vectors that complete `orientation` to a right-handed frame,
+// a function of `orientation` alone.
+void InPlaneBasis(const Eigen::Vector3f &orientation, Eigen::Vector3f *a,
+                  Eigen::Vector3f *b) {
+  const Eigen::Vector3f o = orientation.normalized();
+  int axis = 0;
+  for (int i = 1; i < 3; ++i)
+    if (std::abs(o[i]) < std::abs(o[axis])) axis = i;
+  *a = Eigen::Vector3f::Unit(axis).cross(o).normalized();
+  *b = o.cross(*a);
+}
+
+uint16_t ToUnsigned16(double unit) {  // [-1, 1] -> [0, 65535]
+  const double scaled = std::round((std::clamp(unit, -1.0, 1.0) + 1.0) * 0.5 * 65535.0);
+  return static_cast<uint16_t>(scaled);
+}
+
+double FromUnsigned16(uint16_t code) { return code / 65535.0 * 2.0 - 1.0; }
+}  // namespace
+
+float DepthOffsetQuantum(float depth_extent) {
+  return std::max(kMinDepthOffsetQuantum, depth_extent / 255.0f);
+}
+
+void QuantizeDepthOffsets(const float *offsets, int n, float quantum,
+                          uint8_t *codes) {
+  for (int i = 0; i < n; ++i) {
+    const float steps = std::round(std::max(0.0f, offsets[i]) / quantum);
+    codes[i] = static_cast<uint8_t>(std::min(steps, 255.0f));
+  }
+}
+
+PointGrid PointGrid::Fit(const std::vector<Eigen::Vector3f> &points) {
+  PointGrid grid;
+  if (points.empty()) return grid;
+  for (int axis = 0; axis < 3; ++axis) {
+    float lo = std::numeric_limits<float>::infinity();
+    float hi = -lo;
+    for (const Eigen::Vector3f &p : points) {
+      lo = std::min(lo, p[axis]);
+      hi = std::max(hi, p[axis]);
+    }
+    // 65534 intervals leave room for the origin's rounding down.
+    const double needed = std::max(double(hi) - double(lo), 1e-9) / 65534.0;
+    const double step = std::exp2(std::ceil(std::log2(needed)));
+    grid.step[axis] = static_cast<float>(step);
+    grid.origin[axis] = static_cast<float>(std::floor(lo / step) * step);
+  }
+  return grid;
+}
+
+std::array<uint16_t, 3> PointGrid::Encode(const Eigen::Vector3f &point) const {
+  std::array<uint16_t, 3> code;
+  for (int axis = 0; axis < 3; ++axis) {
+    const double k = std::round((double(point[axis]) - origin[axis]) / step[axis]);
+    code[axis] = static_cast<uint16_t>(std::clamp(k, 0.0, 65535.0));
+  }
+  return code;
+}
+
+Eigen::Vector3f PointGrid::Decode(const std::array<uint16_t, 3> &code) const {
+  Eigen::Vector3f point;
+  for (int axis = 0; axis < 3; ++axis)
+    point[axis] = static_cast<float>(double(origin[axis]) +
+                                     double(code[axis]) * double(step[axis]));
+  return point;
+}
+
+float PointGrid::max_error() const {
+  return 0.5f * std::max({step[0], step[1], step[2]});
+}
+
+uint16_t EncodeInPlaneNormal(const Eigen::Vector3f &normal,
+                             const Eigen::Vector3f &orientation) {
+  Eigen::Vector3f a, b;
+  InPlaneBasis(orientation, &a, &b);
+  const double angle = std::atan2(double(normal.dot(b)), double(normal.dot(a)));
+  const double steps = std::round((angle + kTwoPi / 2.0) / kTwoPi * 65536.0);
+  return static_cast<uint16_t>(static_cast<uint32_t>(steps) & 0xffffu);
+}
+
+Eigen::Vector3f DecodeInPlaneNormal(uint16_t code,
+                                    const Eigen::Vector3f &orientation) {
+  Eigen::Vector3f a, b;
+  InPlaneBasis(orientation, &a, &b);
+  const double angle = code / 65536.0 * kTwoPi - kTwoPi / 2.0;
+  return (static_cast<float>(std::cos(angle)) * a +
+          static_cast<float>(std::sin(angle)) * b)
+      .normalized();
+}
+
+std::array<uint16_t, 2> EncodeOctahedralNormal(const Eigen::Vector3f &normal) {
+  const Eigen::Vector3d n = normal.cast<double>();
+  const double l1 = std::abs(n.x()) + std::abs(n.y()) + std::abs(n.z());
+  double x = l1 > 0.0 ? n.x() / l1 : 0.0, y = l1 > 0.0 ? n.y() / l1 : 0.0;
+  if (n.z() < 0.0) {
+    const double fx = (1.0 - std::abs(y)) * (x >= 0.0 ? 1.0 : -1.0);
+    const double fy = (1.0 - std::abs(x)) * (y >= 0.0 ? 1.0 : -1.0);
+    x = fx;
+    y = fy;
+  }
+  return {ToUnsigned16(x), ToUnsigned16(y)};
+}
+
+Eigen::Vector3f DecodeOctahedralNormal(const std::array<uint16_t, 2> &code) {
+  double x = FromUnsigned16(code[0]), y = FromUnsigned16(code[1]);
+  const double z = 1.0 - std::abs(x) - std::abs(y);
+  const double t = std::max(-z, 0.0);
+  x += x >= 0.0 ? -t : t;
+  y += y >= 0.0 ? -t : t;
+  return Eigen::Vector3d(x, y, z).normalized().cast<float>();
+}
+
+uint16_t EncodeDistance(float distance) {
+  return Eigen::half_impl::raw_half_as_uint16(
+      Eigen::half_impl::float_to_half_rtne(distance));
+}
+
+float DecodeDistance(uint16_t code) {
+  const float value = Eigen::half_impl::half_to_float(
+      Eigen::half_impl::raw_uint16_to_half(code));
+  return std::isinf(value) ? std::numeric_limits<float>::max() : value;
+}
+
+std::string CompressPayload(const std::string &raw) {
+  std::string out(ZSTD_compressBound(raw.size()), '\0');
+  const size_t n = ZSTD_compress(out.data(), out.size(), raw.data(),
+                                 raw.size(), kCompressionLevel);
+  if (ZSTD_isError(n))
+    throw Error(std::string("model compression failed: ") +
+                ZSTD_getErrorName(n));
+  out.resize(n);
+  return out;
+}
+
+std::string DecompressPayload(const std::string &payload,
+                              const std::filesystem::path &file) {
+  const unsigned long long size =
+      ZSTD_getFrameContentSize(payload.data(), payload.size());
+  // A model holds at most a few hundred MB; anything else is not ours.
+  if (size == ZSTD_CONTENTSIZE_ERROR || size == ZSTD_CONTENTSIZE_UNKNOWN ||
+      size > (1ull << 32))
+    throw Error("corrupt model: the payload is not a zstd frame", file);
+  std::string raw(size, '\0');
+  const size_t n =
+      ZSTD_decompress(raw.data(), raw.size(), payload.data(), payload.size());
+  if (ZSTD_isError(n) || n != size)
+    throw Error(std::string("corrupt model: ") +
+                    (ZSTD_isError(n) ? ZSTD_getErrorName(n) : "short payload"),
+                file);
+  return raw;
+}
+
+}  // namespace kinetrack::internal
