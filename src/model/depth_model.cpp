@@ -112,10 +112,9 @@ DepthModel::DepthModel(std::string name, const Body &body,
       [&](const std::string &payload) { Deserialize(payload); },
       [&] { return Serialize(); },
       [&](std::string *reason) {
-        if (!internal::ImportM3TDepthModel(options_.model_path, body,
-                                           occlusion_bodies, options_,
-                                           depth_offset_quantum_, &views_,
-                                           reason))
+        if (!internal::ImportM3TDepthModel(
+                options_.model_path, body, occlusion_bodies, options_,
+                depth_offset_quantum_, &views_, reason))
           return false;
         Quantize();
         return true;
@@ -300,7 +299,8 @@ void DepthModel::Deserialize(const std::string &payload) {
     for (size_t i = 0; i < view.data_points.size(); ++i, ++k) {
       DataPoint &p = view.data_points[i];
       p.center_f_body = grid.Decode({planes[0][k], planes[1][k], planes[2][k]});
-      p.normal_f_body = internal::DecodeOctahedralNormal({planes[3][k], planes[4][k]});
+      p.normal_f_body =
+          internal::DecodeOctahedralNormal({planes[3][k], planes[4][k]});
       uint8_t value = 0;
       for (size_t j = 0; j < n_offsets; ++j) {
         value = static_cast<uint8_t>(value + offset_deltas[k * n_offsets + j]);
@@ -311,7 +311,7 @@ void DepthModel::Deserialize(const std::string &payload) {
 }
 
 int DepthModel::ClosestViewIndex(const Transform3fA &body2camera_pose,
-                              int previous_index) const {
+                                 int previous_index) const {
   return ClosestView(view_directions_, ViewDirection(body2camera_pose),
                      previous_index, ViewHysteresisMargin(views_.size()));
 }
@@ -333,8 +333,7 @@ float DepthModel::DepthOffset(const View &view, int point_index,
   // of 8 mm instead of 10-12 mm, so measured and modeled occlusion handling
   // took the body's own surface for occluders near depth edges.
   const int index = std::clamp(
-      static_cast<int>(radius / options_.stride_depth_offset + 0.5f), 0,
-      n - 1);
+      static_cast<int>(radius / options_.stride_depth_offset + 0.5f), 0, n - 1);
   return depth_offset_quantum_ *
          view.depth_offsets[static_cast<size_t>(point_index) * n + index];
 }

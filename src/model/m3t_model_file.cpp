@@ -1,14 +1,14 @@
 // SPDX-License-Identifier: MIT
 #include "m3t_model_file.h"
 
-#include "model_codec.h"
-
 #include <kinetrack/geometry/body.h>
 #include <kinetrack/io/binary_file.h>
 
 #include <cmath>
 #include <fstream>
 #include <sstream>
+
+#include "model_codec.h"
 
 namespace kinetrack::internal {
 namespace fs = std::filesystem;
@@ -123,8 +123,7 @@ std::vector<int> MatchViews(const std::vector<Eigen::Vector3f> &orientations,
     // M3T stores the camera-to-body direction; ours is body to camera.
     const Eigen::Vector3f direction = -orientations[j];
     if (!(std::abs(direction.norm() - 1.0f) < 1e-3f))
-      throw Mismatch{"view " + std::to_string(j) +
-                     " has no unit orientation"};
+      throw Mismatch{"view " + std::to_string(j) + " has no unit orientation"};
     const int i = ClosestView(ours, direction);
     if (taken[i] || ours[i].dot(direction) < 0.9999f)
       throw Mismatch{"view " + std::to_string(j) +
@@ -142,8 +141,8 @@ std::vector<int> MatchViews(const std::vector<Eigen::Vector3f> &orientations,
 // (`area`); stores them in kinetrack's view order.
 template <typename View, typename MakePoint>
 void ReadViews(BinaryReader &reader, int n_points, const ModelOptions &options,
-               float offset_quantum, int n_floats, MakePoint make_point, float View::*area,
-               std::vector<View> *views) {
+               float offset_quantum, int n_floats, MakePoint make_point,
+               float View::*area, std::vector<View> *views) {
   const uint64_t n_views = reader.Read<uint64_t>();
   if (n_views > 100000) throw Mismatch{"implausible view count"};
   const int n_offsets = options.n_depth_offsets();
@@ -213,9 +212,8 @@ bool LooksLikeM3TModel(const fs::path &path, char type) {
   if (!in.read(&first, 1) ||
       !in.read(reinterpret_cast<char *>(&version), sizeof(version)))
     return false;
-  return first == type &&
-         version == (type == 'r' ? kM3TRegionModelVersion
-                                 : kM3TDepthModelVersion);
+  return first == type && version == (type == 'r' ? kM3TRegionModelVersion
+                                                  : kM3TDepthModelVersion);
 }
 
 bool ImportM3TRegionModel(const fs::path &path, const Body &body,

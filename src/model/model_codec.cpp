@@ -29,7 +29,8 @@ void InPlaneBasis(const Eigen::Vector3f &orientation, Eigen::Vector3f *a,
 }
 
 uint16_t ToUnsigned16(double unit) {  // [-1, 1] -> [0, 65535]
-  const double scaled = std::round((std::clamp(unit, -1.0, 1.0) + 1.0) * 0.5 * 65535.0);
+  const double scaled =
+      std::round((std::clamp(unit, -1.0, 1.0) + 1.0) * 0.5 * 65535.0);
   return static_cast<uint16_t>(scaled);
 }
 
@@ -70,7 +71,8 @@ PointGrid PointGrid::Fit(const std::vector<Eigen::Vector3f> &points) {
 std::array<uint16_t, 3> PointGrid::Encode(const Eigen::Vector3f &point) const {
   std::array<uint16_t, 3> code;
   for (int axis = 0; axis < 3; ++axis) {
-    const double k = std::round((double(point[axis]) - origin[axis]) / step[axis]);
+    const double k =
+        std::round((double(point[axis]) - origin[axis]) / step[axis]);
     code[axis] = static_cast<uint16_t>(std::clamp(k, 0.0, 65535.0));
   }
   return code;
@@ -142,8 +144,8 @@ float DecodeDistance(uint16_t code) {
 
 std::string CompressPayload(const std::string &raw) {
   std::string out(ZSTD_compressBound(raw.size()), '\0');
-  const size_t n = ZSTD_compress(out.data(), out.size(), raw.data(),
-                                 raw.size(), kCompressionLevel);
+  const size_t n = ZSTD_compress(out.data(), out.size(), raw.data(), raw.size(),
+                                 kCompressionLevel);
   if (ZSTD_isError(n))
     throw Error(std::string("model compression failed: ") +
                 ZSTD_getErrorName(n));

@@ -197,7 +197,8 @@ fs::path CacheFileFor(const fs::path &model_path) {
 }
 
 std::optional<std::string> ReadCache(const fs::path &file, const ModelKey &key,
-                                     const std::string &model_name) {
+                                     const std::string &model_name,
+                                     bool log_reasons) {
   std::error_code error;
   if (file.empty() || !fs::exists(file, error)) return std::nullopt;
   // Not a cache to regenerate over: the key names something else.
@@ -214,17 +215,19 @@ std::optional<std::string> ReadCache(const fs::path &file, const ModelKey &key,
       throw Error("not a kinetrack model file", file);
     const uint32_t version = reader.Read<uint32_t>();
     if (version != kModelFormatVersion) {
-      KINETRACK_LOG(kInfo) << "model '" << model_name << "': " << file.string()
-                           << " has format version " << version
-                           << ", this build writes " << kModelFormatVersion
-                           << "; regenerating";
+      if (log_reasons)
+        KINETRACK_LOG(kInfo)
+            << "model '" << model_name << "': " << file.string()
+            << " has format version " << version << ", this build writes "
+            << kModelFormatVersion << "; regenerating";
       return std::nullopt;
     }
     const std::string mismatch = key.Compare(&reader);
     if (!mismatch.empty()) {
-      KINETRACK_LOG(kInfo) << "model '" << model_name << "': cache "
-                           << file.string() << " is stale (" << mismatch
-                           << "); regenerating";
+      if (log_reasons)
+        KINETRACK_LOG(kInfo)
+            << "model '" << model_name << "': cache " << file.string()
+            << " is stale (" << mismatch << "); regenerating";
       return std::nullopt;
     }
     const uint64_t stored_checksum = reader.Read<uint64_t>();
@@ -236,9 +239,10 @@ std::optional<std::string> ReadCache(const fs::path &file, const ModelKey &key,
     content.erase(0, reader.offset());  // in place: no second buffer
     return content;
   } catch (const Error &error) {
-    KINETRACK_LOG(kWarning)
-        << "model '" << model_name << "': cache is unusable: " << error.what()
-        << "; regenerating";
+    if (log_reasons)
+      KINETRACK_LOG(kWarning)
+          << "model '" << model_name << "': cache is unusable: " << error.what()
+          << "; regenerating";
     return std::nullopt;
   }
 }
@@ -262,7 +266,8 @@ void WriteCache(const fs::path &file, const ModelKey &key,
   }
 }
 
-CacheLock::CacheLock(const fs::path &cache_file, const std::string &model_name) {
+CacheLock::CacheLock(const fs::path &cache_file,
+                     const std::string &model_name) {
   std::error_code error;
   if (!cache_file.parent_path().empty())
     fs::create_directories(cache_file.parent_path(), error);

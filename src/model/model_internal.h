@@ -96,9 +96,12 @@ std::filesystem::path CacheFileFor(const std::filesystem::path &model_path);
 
 /// Reads a cache: the payload after the key (or nullopt with a logged
 /// reason if it is absent, stale or corrupt).
+/// `log_reasons` false: say nothing (a second look after waiting for the
+/// lock, which would repeat the first look's reason).
 std::optional<std::string> ReadCache(const std::filesystem::path &file,
                                      const ModelKey &key,
-                                     const std::string &model_name);
+                                     const std::string &model_name,
+                                     bool log_reasons = true);
 /// Writes a cache atomically (failures are logged, not thrown: the model is
 /// still valid in memory).
 void WriteCache(const std::filesystem::path &file, const ModelKey &key,
@@ -149,7 +152,7 @@ ModelSource LoadImportOrGenerate(const char *kind, const std::string &name,
   // Another process may be generating this cache: wait for it, then look
   // again before generating.
   const CacheLock lock(cache_file, name);
-  if (auto payload = ReadCache(cache_file, key, name)) {
+  if (auto payload = ReadCache(cache_file, key, name, false)) {
     try {
       deserialize(*payload);
       return ModelSource::kLoadedFromCache;

@@ -535,7 +535,7 @@ void RegionModel::Deserialize(const std::string &payload) {
 }
 
 int RegionModel::ClosestViewIndex(const Transform3fA &body2camera_pose,
-                              int previous_index) const {
+                                  int previous_index) const {
   return ClosestView(view_directions_, ViewDirection(body2camera_pose),
                      previous_index, ViewHysteresisMargin(views_.size()));
 }
@@ -557,8 +557,7 @@ float RegionModel::DepthOffset(const View &view, int point_index,
   // of 8 mm instead of 10-12 mm, so measured and modeled occlusion handling
   // took the body's own surface for occluders near depth edges.
   const int index = std::clamp(
-      static_cast<int>(radius / options_.stride_depth_offset + 0.5f), 0,
-      n - 1);
+      static_cast<int>(radius / options_.stride_depth_offset + 0.5f), 0, n - 1);
   return depth_offset_quantum_ *
          view.depth_offsets[static_cast<size_t>(point_index) * n + index];
 }

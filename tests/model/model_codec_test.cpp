@@ -1,14 +1,14 @@
 // SPDX-License-Identifier: MIT
 // The compact model form (model_codec.h): every quantity within its stated
 // bound of the original, and encoding a decoded value gives it back.
+#include "../../src/model/model_codec.h"
+
 #include <gtest/gtest.h>
 #include <kinetrack/core/error.h>
 
 #include <cmath>
 #include <limits>
 #include <random>
-
-#include "../../src/model/model_codec.h"
 
 namespace kinetrack::internal {
 namespace {
@@ -47,9 +47,9 @@ TEST(ModelCodec, OctahedralNormalsWithinAHundredthOfADegreeAndStable) {
   std::mt19937 generator(5);
   float worst = 0.0f;
   std::vector<Eigen::Vector3f> normals = {
-      Eigen::Vector3f::UnitX(),  -Eigen::Vector3f::UnitX(),
-      Eigen::Vector3f::UnitY(),  -Eigen::Vector3f::UnitY(),
-      Eigen::Vector3f::UnitZ(),  -Eigen::Vector3f::UnitZ()};
+      Eigen::Vector3f::UnitX(), -Eigen::Vector3f::UnitX(),
+      Eigen::Vector3f::UnitY(), -Eigen::Vector3f::UnitY(),
+      Eigen::Vector3f::UnitZ(), -Eigen::Vector3f::UnitZ()};
   for (int i = 0; i < 20000; ++i) normals.push_back(RandomUnit(generator));
   for (const Eigen::Vector3f &normal : normals) {
     const auto code = EncodeOctahedralNormal(normal);
