@@ -29,16 +29,6 @@ namespace fs = std::filesystem;
 
 namespace {
 template <typename Model>
-double ViewBytes(const Model &model) {
-  double bytes = 0.0;
-  for (const auto &view : model.views())
-    bytes += sizeof(view) +
-             view.data_points.capacity() * sizeof(view.data_points[0]) +
-             view.depth_offsets.capacity() * sizeof(view.depth_offsets[0]);
-  return bytes;
-}
-
-template <typename Model>
 void Report(const char *kind, const Body &body, const ModelOptions &options) {
   Stopwatch generate_watch;
   const Model generated(kind, body, options);
@@ -57,7 +47,7 @@ void Report(const char *kind, const Body &body, const ModelOptions &options) {
       "  %-6s generate %6.2f s   file %6.2f MB   load %6.1f ms   views in "
       "memory %6.1f MB\n",
       kind, generate_s, fs::file_size(generated.cache_file()) / 1e6,
-      Median(load_ms), ViewBytes(generated) / 1e6);
+      Median(load_ms), generated.memory_bytes() / 1e6);
 }
 }  // namespace
 

@@ -74,8 +74,9 @@ DepthModality::DepthModality(std::string name, const Body &body,
                   extras_.silhouette_checking->name() +
                   "' must reference body '" + body.name() + "'");
   }
-  for (const auto &view : depth_model.views())
-    max_surface_area_ = std::max(max_surface_area_, view.surface_area);
+  for (int i = 0; i < depth_model.n_views(); ++i)
+    max_surface_area_ =
+        std::max(max_surface_area_, depth_model.surface_area(i));
   points_.reserve(options_.n_points_max);
   point_valid_.reserve(options_.n_points_max);
 }
@@ -91,6 +92,14 @@ std::vector<Renderer *> DepthModality::correspondence_renderers() const {
 void DepthModality::UpdatePoseVariables() {
   body2camera_pose_ =
       depth_camera_->world2camera_pose() * body().body2world_pose();
+}
+
+const DepthModel::View &DepthModality::DecodedView() {
+  if (decoded_view_index_ != view_index_) {
+    depth_model_->DecodeView(view_index_, &view_);
+    decoded_view_index_ = view_index_;
+  }
+  return view_;
 }
 
 int DepthModality::NumberOfPoints(const DepthModel::View &view) const {
@@ -211,7 +220,7 @@ void DepthModality::CalculateCorrespondences(int iteration,
   }
   const Intrinsics &k = depth_camera_->intrinsics();
   view_index_ = depth_model_->ClosestViewIndex(body2camera_pose_, view_index_);
-  const DepthModel::View &view = depth_model_->view(view_index_);
+  const DepthModel::View &view = DecodedView();
   const int n_points = NumberOfPoints(view);
   const bool silhouette =
       extras_.silhouette_checking &&
@@ -311,8 +320,8 @@ float DepthModality::CalculateQuality() const {
   int n_inliers = 0;
   for (const Point &point : points_)
     if (std::abs(point.normal_f_body.dot(
-            point.center_f_body - camera2body * point.correspondence_f_camera)) <
-        kInlierDistance)
+            point.center_f_body -
+            camera2body * point.correspondence_f_camera)) < kInlierDistance)
       ++n_inliers;
   const float fraction = static_cast<float>(n_inliers) / n_points_in_image_;
   return std::min(1.0f, fraction) *

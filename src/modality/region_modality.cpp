@@ -138,8 +138,9 @@ RegionModality::RegionModality(std::string name, const Body &body,
                                  options_.learning_rate_b});
     histograms_ = own_histograms_.get();
   }
-  for (const auto &view : region_model.views())
-    max_contour_length_ = std::max(max_contour_length_, view.contour_length);
+  for (int i = 0; i < region_model.n_views(); ++i)
+    max_contour_length_ =
+        std::max(max_contour_length_, region_model.contour_length(i));
 
   // Smoothed step functions at the segment centres of the window.
   const int f = options_.function_length;
@@ -189,6 +190,14 @@ void RegionModality::SetIteration(int corr_iteration) {
       Square(ValueForIteration(options_.standard_deviations, corr_iteration));
 }
 
+const RegionModel::View &RegionModality::DecodedView() {
+  if (decoded_view_index_ != view_index_) {
+    region_model_->DecodeView(view_index_, &view_);
+    decoded_view_index_ = view_index_;
+  }
+  return view_;
+}
+
 int RegionModality::NumberOfLines(const RegionModel::View &view) const {
   int n_lines = options_.n_lines_max;
   if (options_.use_adaptive_coverage) {
@@ -218,10 +227,10 @@ bool RegionModality::IsLineUnoccludedMeasured(
   const internal::PixelWindow w = MakeWindow(
       u, v, 2.0f * options_.measured_occlusion_radius * k.f_u / p.z(),
       kMaxOcclusionStrides, k.width, k.height);
-  const float min_allowed = (p.z() - depth_offset -
-                             options_.measured_occlusion_threshold +
-                             threshold_shift) /
-                            camera.depth_scale();
+  const float min_allowed =
+      (p.z() - depth_offset - options_.measured_occlusion_threshold +
+       threshold_shift) /
+      camera.depth_scale();
   if (min_allowed <= 0.0f) return true;
   return !internal::AnyDepthBelow(camera.image(), w, min_allowed);
 }
@@ -459,7 +468,7 @@ void RegionModality::CalculateCorrespondences(int iteration,
   }
   const Intrinsics &k = color_camera_->intrinsics();
   view_index_ = region_model_->ClosestViewIndex(body2camera_pose_, view_index_);
-  const RegionModel::View &view = region_model_->view(view_index_);
+  const RegionModel::View &view = DecodedView();
   const int n_lines = NumberOfLines(view);
   const bool model_visible =
       extras_.model_occlusions &&
@@ -513,9 +522,10 @@ void RegionModality::CalculateCorrespondences(int iteration,
         // until the depth clears the threshold by half the band, and vice
         // versa, so that an occluder near the threshold does not flip lines
         // in and out as the pose moves by a millimetre.
-        const bool was_occluded = measured_view_ == view_index_ &&
-                                  i < static_cast<int>(measured_occluded_.size()) &&
-                                  measured_occluded_[i];
+        const bool was_occluded =
+            measured_view_ == view_index_ &&
+            i < static_cast<int>(measured_occluded_.size()) &&
+            measured_occluded_[i];
         const float shift = (was_occluded ? 0.5f : -0.5f) *
                             kOcclusionHysteresis *
                             options_.measured_occlusion_threshold;
@@ -660,8 +670,8 @@ float RegionModality::CalculateQuality() const {
   }
   // A flat distribution puts kHalfWidth / d_length of its mass there.
   const float flat = std::min(0.9f, kHalfWidth / d_length);
-  const float agreement = std::clamp(
-      (sum / lines_.size() - flat) / (1.0f - flat), 0.0f, 1.0f);
+  const float agreement =
+      std::clamp((sum / lines_.size() - flat) / (1.0f - flat), 0.0f, 1.0f);
   const float coverage =
       std::min(1.0f, static_cast<float>(lines_.size()) / kFullCoverageLines);
   return agreement * coverage;
@@ -681,7 +691,7 @@ void RegionModality::AddLinePixelColorsToHistograms(bool handle_occlusions) {
   if (image.empty()) return;  // the camera has no image yet
   const Intrinsics &k = color_camera_->intrinsics();
   view_index_ = region_model_->ClosestViewIndex(body2camera_pose_, view_index_);
-  const RegionModel::View &view = region_model_->view(view_index_);
+  const RegionModel::View &view = DecodedView();
   const int n_lines = NumberOfLines(view);
   const bool model_visible =
       handle_occlusions && extras_.model_occlusions &&

@@ -101,11 +101,17 @@ uint16_t EncodeInPlaneNormal(const Eigen::Vector3f &normal,
 
 Eigen::Vector3f DecodeInPlaneNormal(uint16_t code,
                                     const Eigen::Vector3f &orientation) {
-  Eigen::Vector3f a, b;
-  InPlaneBasis(orientation, &a, &b);
+  return InPlaneNormalDecoder(orientation)(code);
+}
+
+InPlaneNormalDecoder::InPlaneNormalDecoder(const Eigen::Vector3f &orientation) {
+  InPlaneBasis(orientation, &a_, &b_);
+}
+
+Eigen::Vector3f InPlaneNormalDecoder::operator()(uint16_t code) const {
   const double angle = code / 65536.0 * kTwoPi - kTwoPi / 2.0;
-  return (static_cast<float>(std::cos(angle)) * a +
-          static_cast<float>(std::sin(angle)) * b)
+  return (static_cast<float>(std::cos(angle)) * a_ +
+          static_cast<float>(std::sin(angle)) * b_)
       .normalized();
 }
 

@@ -46,6 +46,15 @@ uint16_t EncodeInPlaneNormal(const Eigen::Vector3f &normal,
                              const Eigen::Vector3f &orientation);
 Eigen::Vector3f DecodeInPlaneNormal(uint16_t code,
                                     const Eigen::Vector3f &orientation);
+/// DecodeInPlaneNormal for many normals of one view (its basis once).
+class InPlaneNormalDecoder {
+ public:
+  explicit InPlaneNormalDecoder(const Eigen::Vector3f &orientation);
+  Eigen::Vector3f operator()(uint16_t code) const;
+
+ private:
+  Eigen::Vector3f a_, b_;
+};
 /// Any unit vector in octahedral coordinates, two 16-bit values.
 std::array<uint16_t, 2> EncodeOctahedralNormal(const Eigen::Vector3f &normal);
 Eigen::Vector3f DecodeOctahedralNormal(const std::array<uint16_t, 2> &code);

@@ -319,23 +319,23 @@ RegionModel::RegionModel(std::string name, const Body &body,
         << cache_file_.string();
   const internal::ModelKey key = MakeKey(body, options_, related);
   source_ = internal::LoadImportOrGenerate(
-      "region", name_, options_.model_path, cache_file_, 'r', key, &views_,
+      "region", name_, options_.model_path, cache_file_, 'r', key, &staging_,
       [&](const std::string &payload) { Deserialize(payload); },
       [&] { return Serialize(); },
       [&](std::string *reason) {
         if (!internal::ImportM3TRegionModel(options_.model_path, body, related,
                                             options_, depth_offset_quantum_,
-                                            &views_, reason))
+                                            &staging_, reason))
           return false;
-        Quantize();
+        Encode(staging_);
         return true;
       },
       [&] {
         Generate(related, progress);
-        Quantize();
+        Encode(staging_);
       });
-  view_directions_.clear();
-  for (const View &view : views_) view_directions_.push_back(view.orientation);
+  staging_.clear();
+  staging_.shrink_to_fit();
 }
 
 std::unique_ptr<RegionModel> RegionModel::FromMetafile(
@@ -359,7 +359,7 @@ void RegionModel::Generate(const RelatedBodies &related,
   const std::vector<Transform3fA> poses =
       GeodesicCamera2BodyPoses(options_.n_divides, options_.sphere_radius);
   const int n_views = static_cast<int>(poses.size());
-  views_.assign(n_views, View{});
+  staging_.assign(n_views, View{});
   MakePasses(*body_, related,
              camera);  // fails here, not in a worker, on bad input
   const uint32_t base_seed =
@@ -377,7 +377,7 @@ void RegionModel::Generate(const RelatedBodies &related,
             passes.foreground.get(), passes.background.get()})
         if (pass) pass->Render(poses[i]);
       GenerateView(passes, poses[i], options_, depth_offset_quantum_,
-                   base_seed + 7919u * static_cast<uint32_t>(i), &views_[i]);
+                   base_seed + 7919u * static_cast<uint32_t>(i), &staging_[i]);
       const int done = ++n_done;
       if (progress) {
         std::lock_guard<std::mutex> lock(progress_mutex);
@@ -389,9 +389,9 @@ void RegionModel::Generate(const RelatedBodies &related,
   // normalised camera positions differ in the last bit).
   const std::vector<Eigen::Vector3f> directions =
       GeodesicPoints(options_.n_divides);
-  for (int i = 0; i < n_views; ++i) views_[i].orientation = directions[i];
+  for (int i = 0; i < n_views; ++i) staging_[i].orientation = directions[i];
   int n_empty = 0;
-  for (const View &view : views_) n_empty += view.data_points.empty();
+  for (const View &view : staging_) n_empty += view.data_points.empty();
   const double seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start)
           .count();
@@ -407,53 +407,35 @@ void RegionModel::Generate(const RelatedBodies &related,
                          << " views have no valid contour";
 }
 
-void RegionModel::Quantize() {
+// Format 3 (before compression; also the form kept in memory): view count,
+// offset quantum, the points' grid; per view its orientation, contour
+// length and point count; then planes over all points: grid codes x, y, z,
+// normal angle, foreground and background distance (half floats), and the
+// depth offsets as byte differences from the point's previous offset.
+void RegionModel::Encode(const std::vector<View> &views) {
   std::vector<Eigen::Vector3f> centers;
-  for (const View &view : views_)
+  for (const View &view : views)
     for (const DataPoint &p : view.data_points)
       centers.push_back(p.center_f_body);
   const internal::PointGrid grid = internal::PointGrid::Fit(centers);
-  grid_origin_ = grid.origin;
-  grid_step_ = grid.step;
-  for (View &view : views_) {
-    for (DataPoint &p : view.data_points) {
-      p.center_f_body = grid.Decode(grid.Encode(p.center_f_body));
-      p.normal_f_body = internal::DecodeInPlaneNormal(
-          internal::EncodeInPlaneNormal(p.normal_f_body, view.orientation),
-          view.orientation);
-      p.foreground_distance = internal::DecodeDistance(
-          internal::EncodeDistance(p.foreground_distance));
-      p.background_distance = internal::DecodeDistance(
-          internal::EncodeDistance(p.background_distance));
-    }
-  }
-}
-
-// Format 3 (before compression): view count, offset quantum, the points'
-// grid; per view its orientation, contour length and point count; then per
-// point, as planes over all points: grid codes x, y, z, normal angle,
-// foreground and background distance (half floats), and the depth offsets
-// as byte differences from the point's previous offset.
-std::string RegionModel::Serialize() const {
   BinaryWriter writer;
-  writer.Write<uint32_t>(static_cast<uint32_t>(views_.size()));
+  writer.Write<uint32_t>(static_cast<uint32_t>(views.size()));
   writer.Write(depth_offset_quantum_);
-  internal::PointGrid grid;
-  grid.origin = grid_origin_;
-  grid.step = grid_step_;
   for (int axis = 0; axis < 3; ++axis) {
     writer.Write(grid.origin[axis]);
     writer.Write(grid.step[axis]);
   }
-  for (const View &view : views_) {
+  for (const View &view : views) {
     for (int c = 0; c < 3; ++c) writer.Write(view.orientation[c]);
     writer.Write(view.contour_length);
     writer.Write<uint32_t>(static_cast<uint32_t>(view.data_points.size()));
   }
   std::vector<uint16_t> planes[6];
+  for (auto &plane : planes) plane.reserve(centers.size());
   std::vector<uint8_t> offset_deltas;
   const size_t n_offsets = static_cast<size_t>(n_depth_offsets());
-  for (const View &view : views_) {
+  offset_deltas.reserve(centers.size() * n_offsets);
+  for (const View &view : views) {
     for (size_t i = 0; i < view.data_points.size(); ++i) {
       const DataPoint &p = view.data_points[i];
       const std::array<uint16_t, 3> code = grid.Encode(p.center_f_body);
@@ -472,81 +454,113 @@ std::string RegionModel::Serialize() const {
   }
   for (const auto &plane : planes) writer.WriteVector(plane);
   writer.WriteVector(offset_deltas);
-  return internal::CompressPayload(writer.buffer());
+  compact_ = writer.buffer();
+  Index();
 }
 
-void RegionModel::Deserialize(const std::string &payload) {
-  const std::string raw = internal::DecompressPayload(payload, cache_file_);
-  BinaryReader reader(raw, cache_file_);
+void RegionModel::Index() {
+  BinaryReader reader(compact_, cache_file_);
   const uint32_t n_views = reader.Read<uint32_t>();
   if (n_views != 10u * (1u << (2 * options_.n_divides)) + 2u)
     throw Error("corrupt model: wrong number of views", cache_file_);
   if (reader.Read<float>() != depth_offset_quantum_)
     throw Error("corrupt model: unexpected depth offset step", cache_file_);
-  internal::PointGrid grid;
   for (int axis = 0; axis < 3; ++axis) {
-    grid.origin[axis] = reader.Read<float>();
-    grid.step[axis] = reader.Read<float>();
-    if (!std::isfinite(grid.origin[axis]) || !(grid.step[axis] > 0.0f))
+    grid_origin_[axis] = reader.Read<float>();
+    grid_step_[axis] = reader.Read<float>();
+    if (!std::isfinite(grid_origin_[axis]) || !(grid_step_[axis] > 0.0f))
       throw Error("corrupt model: bad point grid", cache_file_);
   }
-  grid_origin_ = grid.origin;
-  grid_step_ = grid.step;
-  views_.assign(n_views, View{});
-  size_t n_points = 0;
-  for (View &view : views_) {
-    for (int c = 0; c < 3; ++c) view.orientation[c] = reader.Read<float>();
-    view.contour_length = reader.Read<float>();
-    const uint32_t count = reader.Read<uint32_t>();
-    if (count > static_cast<uint32_t>(options_.n_points) ||
-        !(std::abs(view.orientation.norm() - 1.0f) <= 1e-3f))
+  headers_.assign(n_views, ViewHeader{});
+  view_directions_.assign(n_views, Eigen::Vector3f::Zero());
+  uint32_t n_points = 0;
+  for (uint32_t i = 0; i < n_views; ++i) {
+    for (int c = 0; c < 3; ++c) view_directions_[i][c] = reader.Read<float>();
+    headers_[i].contour_length = reader.Read<float>();
+    headers_[i].first_point = n_points;
+    headers_[i].n_points = reader.Read<uint32_t>();
+    if (headers_[i].n_points > static_cast<uint32_t>(options_.n_points) ||
+        !(std::abs(view_directions_[i].norm() - 1.0f) <= 1e-3f))
       throw Error("corrupt model: inconsistent view data", cache_file_);
-    view.data_points.resize(count);
-    n_points += count;
+    n_points += headers_[i].n_points;
   }
-  PlainArray<uint16_t> planes[6];
-  for (auto &plane : planes) {
-    plane = reader.ReadArray<uint16_t>();
+  for (size_t &plane_offset : plane_offsets_) {
+    const PlainArray<uint16_t> plane = reader.ReadArray<uint16_t>();
     if (plane.size() != n_points)
       throw Error("corrupt model: inconsistent point data", cache_file_);
+    plane_offset = static_cast<size_t>(plane.data - compact_.data());
   }
-  const size_t n_offsets = static_cast<size_t>(n_depth_offsets());
   const PlainArray<uint8_t> offset_deltas = reader.ReadArray<uint8_t>();
-  if (offset_deltas.size() != n_points * n_offsets)
+  if (offset_deltas.size() != size_t{n_points} * n_depth_offsets())
     throw Error("corrupt model: inconsistent depth offsets", cache_file_);
+  offset_deltas_offset_ =
+      static_cast<size_t>(offset_deltas.data - compact_.data());
   if (!reader.AtEnd()) throw Error("corrupt model: trailing data", cache_file_);
-  size_t k = 0;
-  for (View &view : views_) {
-    view.depth_offsets.resize(view.data_points.size() * n_offsets);
-    for (size_t i = 0; i < view.data_points.size(); ++i, ++k) {
-      DataPoint &p = view.data_points[i];
-      p.center_f_body = grid.Decode({planes[0][k], planes[1][k], planes[2][k]});
-      p.normal_f_body =
-          internal::DecodeInPlaneNormal(planes[3][k], view.orientation);
-      p.foreground_distance = internal::DecodeDistance(planes[4][k]);
-      p.background_distance = internal::DecodeDistance(planes[5][k]);
-      uint8_t value = 0;
-      for (size_t j = 0; j < n_offsets; ++j) {
-        value = static_cast<uint8_t>(value + offset_deltas[k * n_offsets + j]);
-        view.depth_offsets[i * n_offsets + j] = value;
-      }
+}
+
+std::string RegionModel::Serialize() const {
+  return internal::CompressPayload(compact_);
+}
+
+void RegionModel::Deserialize(const std::string &payload) {
+  compact_ = internal::DecompressPayload(payload, cache_file_);
+  Index();
+}
+
+void RegionModel::DecodeView(int index, View *view) const {
+  const ViewHeader &header = headers_[index];
+  const size_t n_offsets = static_cast<size_t>(n_depth_offsets());
+  internal::PointGrid grid;
+  grid.origin = grid_origin_;
+  grid.step = grid_step_;
+  auto plane = [&](int k) {  // element access only: sizes were checked
+    return PlainArray<uint16_t>{compact_.data() + plane_offsets_[k], 0};
+  };
+  const PlainArray<uint16_t> x = plane(0), y = plane(1), z = plane(2),
+                             normal = plane(3), fg = plane(4), bg = plane(5);
+  const auto *deltas = reinterpret_cast<const uint8_t *>(compact_.data() +
+                                                         offset_deltas_offset_);
+  view->orientation = view_directions_[index];
+  view->contour_length = header.contour_length;
+  view->data_points.resize(header.n_points);
+  view->depth_offsets.resize(header.n_points * n_offsets);
+  const internal::InPlaneNormalDecoder decode_normal(view->orientation);
+  for (uint32_t i = 0; i < header.n_points; ++i) {
+    const size_t k = header.first_point + i;
+    DataPoint &p = view->data_points[i];
+    p.center_f_body = grid.Decode({x[k], y[k], z[k]});
+    p.normal_f_body = decode_normal(normal[k]);
+    p.foreground_distance = internal::DecodeDistance(fg[k]);
+    p.background_distance = internal::DecodeDistance(bg[k]);
+    uint8_t value = 0;
+    for (size_t j = 0; j < n_offsets; ++j) {
+      value = static_cast<uint8_t>(value + deltas[k * n_offsets + j]);
+      view->depth_offsets[i * n_offsets + j] = value;
     }
   }
+}
+
+RegionModel::View RegionModel::view(int index) const {
+  View view;
+  DecodeView(index, &view);
+  return view;
+}
+
+std::vector<RegionModel::View> RegionModel::views() const {
+  std::vector<View> all(headers_.size());
+  for (size_t i = 0; i < all.size(); ++i)
+    DecodeView(static_cast<int>(i), &all[i]);
+  return all;
 }
 
 int RegionModel::ClosestViewIndex(const Transform3fA &body2camera_pose,
                                   int previous_index) const {
   return ClosestView(view_directions_, ViewDirection(body2camera_pose),
-                     previous_index, ViewHysteresisMargin(views_.size()));
+                     previous_index, ViewHysteresisMargin(headers_.size()));
 }
 
 int RegionModel::ClosestViewIndex(const Transform3fA &body2camera_pose) const {
   return ClosestView(view_directions_, ViewDirection(body2camera_pose));
-}
-
-const RegionModel::View &RegionModel::GetClosestView(
-    const Transform3fA &body2camera_pose) const {
-  return views_[ClosestViewIndex(body2camera_pose)];
 }
 
 float RegionModel::DepthOffset(const View &view, int point_index,

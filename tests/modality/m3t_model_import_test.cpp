@@ -73,7 +73,8 @@ TEST(M3TModelFiles, AreImportedAfterValidationAndTrackAsTheGeneratedModels) {
   // The same views, in kinetrack's order, with the same data.
   ASSERT_EQ(region.views().size(), generated_region.views().size());
   for (size_t i = 0; i < region.views().size(); ++i) {
-    const auto &a = region.views()[i], &b = generated_region.views()[i];
+    const auto a = region.view(static_cast<int>(i)),
+               b = generated_region.view(static_cast<int>(i));
     ASSERT_TRUE(a.orientation.isApprox(b.orientation, 1e-6f)) << i;
     ASSERT_EQ(a.data_points.size(), b.data_points.size());
     EXPECT_EQ(a.depth_offsets, b.depth_offsets);

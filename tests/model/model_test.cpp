@@ -151,7 +151,7 @@ TEST(RegionModel, ContourPointsLieOnSilhouetteBoundaryWithOutwardNormals) {
   const auto poses = GeodesicCamera2BodyPoses(1, 0.6f);
   int n_points = 0, n_on_boundary = 0, n_outward = 0;
   for (size_t i = 0; i < poses.size(); ++i) {
-    const RegionModel::View &view = model.views()[i];
+    const RegionModel::View view = model.view(static_cast<int>(i));
     EXPECT_GT(view.contour_length, 0.1f);
     EXPECT_EQ(view.data_points.size(), 100u);
     EXPECT_EQ(model.ClosestViewIndex(poses[i].inverse()), static_cast<int>(i));
@@ -208,7 +208,7 @@ TEST(RegionModel, LineDistancesMatchBoxGeometry) {
   int checked = 0;
   for (size_t i = 0; i < poses.size(); ++i) {
     if (poses[i].translation().normalized().z() < 0.999f) continue;
-    for (const auto &point : model.views()[i].data_points) {
+    for (const auto &point : model.view(static_cast<int>(i)).data_points) {
       if (std::abs(point.normal_f_body.y()) < 0.99f)
         continue;  // long edges only
       EXPECT_NEAR(point.foreground_distance, 0.1f, 0.01f);
@@ -247,7 +247,7 @@ TEST(DepthModel, SurfacePointsLieOnMeshWithMatchingNormals) {
   const Mesh &mesh = body->mesh();
   int n_points = 0, n_close = 0, n_normal_ok = 0;
   for (size_t v = 0; v < model.views().size(); v += 3) {
-    const auto &view = model.views()[v];
+    const auto view = model.view(static_cast<int>(v));
     EXPECT_GT(view.surface_area, 0.01f);
     for (size_t p = 0; p < view.data_points.size(); p += 4) {
       const auto &point = view.data_points[p];
@@ -283,8 +283,8 @@ template <typename Model>
 void ExpectSameViews(const Model &a, const Model &b) {
   ASSERT_EQ(a.views().size(), b.views().size());
   for (size_t i = 0; i < a.views().size(); ++i) {
-    const auto &x = a.views()[i];
-    const auto &y = b.views()[i];
+    const auto x = a.view(static_cast<int>(i));
+    const auto y = b.view(static_cast<int>(i));
     ASSERT_EQ(x.data_points.size(), y.data_points.size());
     EXPECT_EQ(x.orientation, y.orientation);
     EXPECT_EQ(x.depth_offsets, y.depth_offsets);

@@ -157,6 +157,10 @@ class DepthModality : public Modality {
   // The model view of the last lookup: kept while still about as close as
   // the closest one (ClosestView's hysteresis), -1 after a start.
   int view_index_ = -1;
+  /// The model's view view_index_, decoded (the model keeps views compact).
+  DepthModel::View view_;
+  int decoded_view_index_ = -1;
+  const DepthModel::View &DecodedView();
   Options options_;
   Extras extras_;
   float max_surface_area_ = 0.0f;

@@ -250,6 +250,10 @@ class RegionModality : public Modality {
   // The model view of the last lookup: kept while still about as close as
   // the closest one (ClosestView's hysteresis), -1 after a start.
   int view_index_ = -1;
+  /// The model's view view_index_, decoded (the model keeps views compact).
+  RegionModel::View view_;
+  int decoded_view_index_ = -1;
+  const RegionModel::View &DecodedView();
   // Measured-occlusion state of the last pass, per line of view
   // measured_view_ (the hysteresis of CalculateCorrespondences).
   static constexpr float kOcclusionHysteresis = 0.25f;  // of the threshold

@@ -67,24 +67,33 @@ class RegionModel {
       const Body &body, const RelatedBodies &related = {},
       const ModelProgress &progress = {});
 
-  /// The view whose direction is closest to the camera's as seen from the body.
-  const View &GetClosestView(const Transform3fA &body2camera_pose) const;
   int ClosestViewIndex(const Transform3fA &body2camera_pose) const;
   /// With hysteresis around `previous_index` (see ClosestView in model.h).
   int ClosestViewIndex(const Transform3fA &body2camera_pose,
                        int previous_index) const;
-  const View &view(int index) const { return views_[index]; }
+  int n_views() const { return static_cast<int>(headers_.size()); }
+  /// Views are kept in their compact form (see docs/architecture.md, "Model
+  /// files"); this decodes one into `view`, without allocating once its
+  /// vectors have grown to n_points.
+  void DecodeView(int index, View *view) const;
+  /// A decoded copy of one view, or of all (for tools and tests).
+  View view(int index) const;
+  std::vector<View> views() const;
+  float contour_length(int index) const {
+    return headers_[index].contour_length;
+  }
   /// Depth offset of a data point for a radius in metres (clamped to the
   /// largest stored radius).
   float DepthOffset(const View &view, int point_index, float radius) const;
   /// Metres per step of the stored depth offsets (2 mm for bodies up to
   /// 0.5 m; see docs/architecture.md, "Model files").
   float depth_offset_quantum() const { return depth_offset_quantum_; }
+  /// Bytes the views take in memory.
+  size_t memory_bytes() const { return compact_.capacity(); }
 
   const std::string &name() const { return name_; }
   const Body &body() const { return *body_; }
   const Options &options() const { return options_; }
-  const std::vector<View> &views() const { return views_; }
   ModelSource source() const { return source_; }
   /// The cache file actually used (model_path, or a sibling; see docs).
   const std::filesystem::path &cache_file() const { return cache_file_; }
@@ -95,22 +104,36 @@ class RegionModel {
 
  private:
   void Generate(const RelatedBodies &related, const ModelProgress &progress);
-  /// Rounds points, normals and distances to what a model file stores.
-  void Quantize();
+  /// Replaces the compact form by `views`, rounded to what it stores.
+  void Encode(const std::vector<View> &views);
+  /// Checks compact_ and indexes its views (Error naming the cache if bad).
+  void Index();
   std::string Serialize() const;
   void Deserialize(const std::string &payload);
+
+  struct ViewHeader {
+    float contour_length;
+    uint32_t first_point;  ///< index of the view's first point
+    uint32_t n_points;
+  };
 
   std::string name_;
   const Body *body_;
   Options options_;
-  std::vector<View> views_;
+  /// Generated or imported views before Encode (empty afterwards).
+  std::vector<View> staging_;
+  /// The uncompressed format-3 payload: views are decoded from it.
+  std::string compact_;
+  std::vector<ViewHeader> headers_;
+  size_t plane_offsets_[6] = {};  ///< x, y, z, normal, fg, bg code planes
+  size_t offset_deltas_offset_ = 0;
+  std::array<float, 3> grid_origin_{};  ///< of the points' 16-bit grid
+  std::array<float, 3> grid_step_{};
   std::vector<Eigen::Vector3f> view_directions_;
   ModelSource source_ = ModelSource::kGenerated;
   std::filesystem::path cache_file_;
   Intrinsics view_intrinsics_;
   float depth_offset_quantum_ = 0.0f;
-  std::array<float, 3> grid_origin_{};  ///< of the points' 16-bit grid
-  std::array<float, 3> grid_step_{};
 };
 
 }  // namespace kinetrack
