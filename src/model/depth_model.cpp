@@ -192,135 +192,50 @@ void DepthModel::Generate(const std::vector<const Body *> &occlusion_bodies,
                        << " views in " << seconds << " s";
 }
 
-// Format 3 (before compression; also the form kept in memory), as
-// RegionModel's: view count, offset quantum, the points' grid; per view its
-// orientation, surface area and point count; then planes over all points:
-// grid codes x, y, z, octahedral normal u and v, and the depth offsets as
-// byte differences.
+// The compact form (internal::CompactViews) with two planes of its own:
+// the surface normal in octahedral coordinates.
 void DepthModel::Encode(const std::vector<View> &views) {
-  std::vector<Eigen::Vector3f> centers;
-  for (const View &view : views)
-    for (const DataPoint &p : view.data_points)
-      centers.push_back(p.center_f_body);
-  const internal::PointGrid grid = internal::PointGrid::Fit(centers);
-  BinaryWriter writer;
-  writer.Write<uint32_t>(static_cast<uint32_t>(views.size()));
-  writer.Write(depth_offset_quantum_);
-  for (int axis = 0; axis < 3; ++axis) {
-    writer.Write(grid.origin[axis]);
-    writer.Write(grid.step[axis]);
-  }
-  for (const View &view : views) {
-    for (int c = 0; c < 3; ++c) writer.Write(view.orientation[c]);
-    writer.Write(view.surface_area);
-    writer.Write<uint32_t>(static_cast<uint32_t>(view.data_points.size()));
-  }
-  std::vector<uint16_t> planes[5];
-  for (auto &plane : planes) plane.reserve(centers.size());
-  std::vector<uint8_t> offset_deltas;
-  const size_t n_offsets = static_cast<size_t>(n_depth_offsets());
-  offset_deltas.reserve(centers.size() * n_offsets);
-  for (const View &view : views) {
-    for (size_t i = 0; i < view.data_points.size(); ++i) {
-      const DataPoint &p = view.data_points[i];
-      const std::array<uint16_t, 3> code = grid.Encode(p.center_f_body);
-      for (int axis = 0; axis < 3; ++axis) planes[axis].push_back(code[axis]);
-      const std::array<uint16_t, 2> normal =
-          internal::EncodeOctahedralNormal(p.normal_f_body);
-      planes[3].push_back(normal[0]);
-      planes[4].push_back(normal[1]);
-      uint8_t previous = 0;
-      for (size_t j = 0; j < n_offsets; ++j) {
-        const uint8_t value = view.depth_offsets[i * n_offsets + j];
-        offset_deltas.push_back(static_cast<uint8_t>(value - previous));
-        previous = value;
-      }
-    }
-  }
-  for (const auto &plane : planes) writer.WriteVector(plane);
-  writer.WriteVector(offset_deltas);
-  compact_ = writer.buffer();
-  Index();
-}
-
-void DepthModel::Index() {
-  BinaryReader reader(compact_, cache_file_);
-  const uint32_t n_views = reader.Read<uint32_t>();
-  if (n_views != 10u * (1u << (2 * options_.n_divides)) + 2u)
-    throw Error("corrupt model: wrong number of views", cache_file_);
-  if (reader.Read<float>() != depth_offset_quantum_)
-    throw Error("corrupt model: unexpected depth offset step", cache_file_);
-  for (int axis = 0; axis < 3; ++axis) {
-    grid_origin_[axis] = reader.Read<float>();
-    grid_step_[axis] = reader.Read<float>();
-    if (!std::isfinite(grid_origin_[axis]) || !(grid_step_[axis] > 0.0f))
-      throw Error("corrupt model: bad point grid", cache_file_);
-  }
-  headers_.assign(n_views, ViewHeader{});
-  view_directions_.assign(n_views, Eigen::Vector3f::Zero());
-  uint32_t n_points = 0;
-  for (uint32_t i = 0; i < n_views; ++i) {
-    for (int c = 0; c < 3; ++c) view_directions_[i][c] = reader.Read<float>();
-    headers_[i].surface_area = reader.Read<float>();
-    headers_[i].first_point = n_points;
-    headers_[i].n_points = reader.Read<uint32_t>();
-    if (headers_[i].n_points > static_cast<uint32_t>(options_.n_points) ||
-        !(std::abs(view_directions_[i].norm() - 1.0f) <= 1e-3f))
-      throw Error("corrupt model: inconsistent view data", cache_file_);
-    n_points += headers_[i].n_points;
-  }
-  for (size_t &plane_offset : plane_offsets_) {
-    const PlainArray<uint16_t> plane = reader.ReadArray<uint16_t>();
-    if (plane.size() != n_points)
-      throw Error("corrupt model: inconsistent point data", cache_file_);
-    plane_offset = static_cast<size_t>(plane.data - compact_.data());
-  }
-  const PlainArray<uint8_t> offset_deltas = reader.ReadArray<uint8_t>();
-  if (offset_deltas.size() != size_t{n_points} * n_depth_offsets())
-    throw Error("corrupt model: inconsistent depth offsets", cache_file_);
-  offset_deltas_offset_ =
-      static_cast<size_t>(offset_deltas.data - compact_.data());
-  if (!reader.AtEnd()) throw Error("corrupt model: trailing data", cache_file_);
+  compact_ =
+      std::make_unique<internal::CompactViews>(internal::CompactViews::Encode(
+          views, 5, n_depth_offsets(), depth_offset_quantum_,
+          &View::surface_area,
+          [](const View &, const DataPoint &p, uint16_t *codes) {
+            const std::array<uint16_t, 2> normal =
+                internal::EncodeOctahedralNormal(p.normal_f_body);
+            codes[0] = normal[0];
+            codes[1] = normal[1];
+          }));
 }
 
 std::string DepthModel::Serialize() const {
-  return internal::CompressPayload(compact_);
+  return internal::CompressPayload(compact_->payload());
 }
 
 void DepthModel::Deserialize(const std::string &payload) {
-  compact_ = internal::DecompressPayload(payload, cache_file_);
-  Index();
+  compact_ = std::make_unique<internal::CompactViews>(
+      internal::DecompressPayload(payload, cache_file_), 5,
+      10 * (1 << (2 * options_.n_divides)) + 2, options_.n_points,
+      n_depth_offsets(), depth_offset_quantum_, cache_file_);
+}
+
+DepthModel::~DepthModel() = default;
+
+int DepthModel::n_views() const { return compact_->n_views(); }
+
+float DepthModel::surface_area(int index) const {
+  return compact_->measure(index);
+}
+
+size_t DepthModel::memory_bytes() const {
+  return compact_->payload().capacity();
 }
 
 void DepthModel::DecodeView(int index, View *view) const {
-  const ViewHeader &header = headers_[index];
-  const size_t n_offsets = static_cast<size_t>(n_depth_offsets());
-  internal::PointGrid grid;
-  grid.origin = grid_origin_;
-  grid.step = grid_step_;
-  auto plane = [&](int k) {  // element access only: sizes were checked
-    return PlainArray<uint16_t>{compact_.data() + plane_offsets_[k], 0};
-  };
-  const PlainArray<uint16_t> x = plane(0), y = plane(1), z = plane(2),
-                             normal_u = plane(3), normal_v = plane(4);
-  const auto *deltas = reinterpret_cast<const uint8_t *>(compact_.data() +
-                                                         offset_deltas_offset_);
-  view->orientation = view_directions_[index];
-  view->surface_area = header.surface_area;
-  view->data_points.resize(header.n_points);
-  view->depth_offsets.resize(header.n_points * n_offsets);
-  for (uint32_t i = 0; i < header.n_points; ++i) {
-    const size_t k = header.first_point + i;
-    DataPoint &p = view->data_points[i];
-    p.center_f_body = grid.Decode({x[k], y[k], z[k]});
-    p.normal_f_body =
-        internal::DecodeOctahedralNormal({normal_u[k], normal_v[k]});
-    uint8_t value = 0;
-    for (size_t j = 0; j < n_offsets; ++j) {
-      value = static_cast<uint8_t>(value + deltas[k * n_offsets + j]);
-      view->depth_offsets[i * n_offsets + j] = value;
-    }
-  }
+  compact_->DecodeView(index, &View::surface_area, view,
+                       [&](size_t k, DataPoint &p) {
+                         p.normal_f_body = internal::DecodeOctahedralNormal(
+                             {compact_->Code(3, k), compact_->Code(4, k)});
+                       });
 }
 
 DepthModel::View DepthModel::view(int index) const {
@@ -330,7 +245,7 @@ DepthModel::View DepthModel::view(int index) const {
 }
 
 std::vector<DepthModel::View> DepthModel::views() const {
-  std::vector<View> all(headers_.size());
+  std::vector<View> all(n_views());
   for (size_t i = 0; i < all.size(); ++i)
     DecodeView(static_cast<int>(i), &all[i]);
   return all;
@@ -338,12 +253,13 @@ std::vector<DepthModel::View> DepthModel::views() const {
 
 int DepthModel::ClosestViewIndex(const Transform3fA &body2camera_pose,
                                  int previous_index) const {
-  return ClosestView(view_directions_, ViewDirection(body2camera_pose),
-                     previous_index, ViewHysteresisMargin(headers_.size()));
+  return ClosestView(compact_->directions(), ViewDirection(body2camera_pose),
+                     previous_index,
+                     ViewHysteresisMargin(compact_->directions().size()));
 }
 
 int DepthModel::ClosestViewIndex(const Transform3fA &body2camera_pose) const {
-  return ClosestView(view_directions_, ViewDirection(body2camera_pose));
+  return ClosestView(compact_->directions(), ViewDirection(body2camera_pose));
 }
 
 float DepthModel::DepthOffset(const View &view, int point_index,

@@ -177,4 +177,47 @@ std::string DecompressPayload(const std::string &payload,
   return raw;
 }
 
+CompactViews::CompactViews(std::string payload, int n_planes, int n_views,
+                           int max_points, int n_offsets, float offset_quantum,
+                           const std::filesystem::path &file)
+    : payload_(std::move(payload)), n_offsets_(n_offsets) {
+  BinaryReader reader(payload_, file);
+  if (reader.Read<uint32_t>() != static_cast<uint32_t>(n_views))
+    throw Error("corrupt model: wrong number of views", file);
+  if (reader.Read<float>() != offset_quantum)
+    throw Error("corrupt model: unexpected depth offset step", file);
+  for (int axis = 0; axis < 3; ++axis) {
+    grid_.origin[axis] = reader.Read<float>();
+    grid_.step[axis] = reader.Read<float>();
+    if (!std::isfinite(grid_.origin[axis]) || !(grid_.step[axis] > 0.0f))
+      throw Error("corrupt model: bad point grid", file);
+  }
+  directions_.assign(n_views, Eigen::Vector3f::Zero());
+  measures_.assign(n_views, 0.0f);
+  first_points_.assign(n_views, 0);
+  n_points_.assign(n_views, 0);
+  uint32_t n_points = 0;
+  for (int i = 0; i < n_views; ++i) {
+    for (int c = 0; c < 3; ++c) directions_[i][c] = reader.Read<float>();
+    measures_[i] = reader.Read<float>();
+    first_points_[i] = n_points;
+    n_points_[i] = reader.Read<uint32_t>();
+    if (n_points_[i] > static_cast<uint32_t>(max_points) ||
+        !(std::abs(directions_[i].norm() - 1.0f) <= 1e-3f))
+      throw Error("corrupt model: inconsistent view data", file);
+    n_points += n_points_[i];
+  }
+  for (int plane = 0; plane < n_planes; ++plane) {
+    const PlainArray<uint16_t> codes = reader.ReadArray<uint16_t>();
+    if (codes.size() != n_points)
+      throw Error("corrupt model: inconsistent point data", file);
+    plane_offsets_.push_back(static_cast<size_t>(codes.data - payload_.data()));
+  }
+  const PlainArray<uint8_t> deltas = reader.ReadArray<uint8_t>();
+  if (deltas.size() != size_t{n_points} * static_cast<size_t>(n_offsets))
+    throw Error("corrupt model: inconsistent depth offsets", file);
+  offset_deltas_offset_ = static_cast<size_t>(deltas.data - payload_.data());
+  if (!reader.AtEnd()) throw Error("corrupt model: trailing data", file);
+}
+
 }  // namespace kinetrack::internal

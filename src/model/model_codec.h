@@ -9,9 +9,11 @@
 #define KINETRACK_SRC_MODEL_MODEL_CODEC_H_
 
 #include <kinetrack/core/types.h>
+#include <kinetrack/io/binary_file.h>
 
 #include <array>
 #include <cstdint>
+#include <cstring>
 #include <filesystem>
 #include <string>
 #include <vector>
@@ -67,6 +69,127 @@ float DecodeDistance(uint16_t code);
 std::string CompressPayload(const std::string &raw);
 std::string DecompressPayload(const std::string &payload,
                               const std::filesystem::path &file);
+
+/// A model's views in their compact form, as kept in memory: the payload
+/// before compression. Layout (format 3): view count, depth-offset quantum,
+/// the points' grid (origin and step per axis); per view its direction, one
+/// float (`measure`: a region model's contour length, a depth model's
+/// surface area) and its point count; then `n_planes` planes of 16-bit codes
+/// over all points (x, y, z grid codes first, then the model's own), and the
+/// depth offsets as byte differences along the radius.
+class CompactViews {
+ public:
+  /// Encodes `views`; `point_codes(view, point, codes)` writes the
+  /// n_planes - 3 model-specific codes of a point.
+  template <typename View, typename PointCodes>
+  static CompactViews Encode(const std::vector<View> &views, int n_planes,
+                             int n_offsets, float offset_quantum,
+                             float View::*measure, PointCodes point_codes);
+  /// Adopts an uncompressed payload after checking it (Error naming `file`).
+  CompactViews(std::string payload, int n_planes, int n_views, int max_points,
+               int n_offsets, float offset_quantum,
+               const std::filesystem::path &file);
+  CompactViews() = default;
+
+  /// Decodes view `index`: orientation, measure, and per point the centre
+  /// and the depth offsets; `decode(k, codes, point)` fills the rest of a
+  /// point from its model-specific codes.
+  template <typename View, typename Decode>
+  void DecodeView(int index, float View::*measure, View *view,
+                  Decode decode) const;
+
+  const std::string &payload() const { return payload_; }
+  int n_views() const { return static_cast<int>(first_points_.size()); }
+  float measure(int index) const { return measures_[index]; }
+  const std::vector<Eigen::Vector3f> &directions() const { return directions_; }
+  /// Code of point `k` (over all views) in plane `plane`.
+  uint16_t Code(int plane, size_t k) const {
+    uint16_t code;
+    std::memcpy(&code, payload_.data() + plane_offsets_[plane] + 2 * k, 2);
+    return code;
+  }
+
+ private:
+  std::string payload_;
+  int n_offsets_ = 0;
+  PointGrid grid_;
+  std::vector<Eigen::Vector3f> directions_;
+  std::vector<float> measures_;
+  std::vector<uint32_t> first_points_, n_points_;
+  std::vector<size_t> plane_offsets_;
+  size_t offset_deltas_offset_ = 0;
+};
+
+template <typename View, typename PointCodes>
+CompactViews CompactViews::Encode(const std::vector<View> &views, int n_planes,
+                                  int n_offsets, float offset_quantum,
+                                  float View::*measure,
+                                  PointCodes point_codes) {
+  std::vector<Eigen::Vector3f> centers;
+  for (const View &view : views)
+    for (const auto &p : view.data_points) centers.push_back(p.center_f_body);
+  const PointGrid grid = PointGrid::Fit(centers);
+  BinaryWriter writer;
+  writer.Write<uint32_t>(static_cast<uint32_t>(views.size()));
+  writer.Write(offset_quantum);
+  for (int axis = 0; axis < 3; ++axis) {
+    writer.Write(grid.origin[axis]);
+    writer.Write(grid.step[axis]);
+  }
+  for (const View &view : views) {
+    for (int c = 0; c < 3; ++c) writer.Write(view.orientation[c]);
+    writer.Write(view.*measure);
+    writer.Write<uint32_t>(static_cast<uint32_t>(view.data_points.size()));
+  }
+  std::vector<std::vector<uint16_t>> planes(n_planes);
+  for (auto &plane : planes) plane.reserve(centers.size());
+  std::vector<uint8_t> offset_deltas;
+  offset_deltas.reserve(centers.size() * n_offsets);
+  std::vector<uint16_t> codes(n_planes - 3);
+  for (const View &view : views) {
+    for (size_t i = 0; i < view.data_points.size(); ++i) {
+      const auto &point = view.data_points[i];
+      const std::array<uint16_t, 3> xyz = grid.Encode(point.center_f_body);
+      for (int axis = 0; axis < 3; ++axis) planes[axis].push_back(xyz[axis]);
+      point_codes(view, point, codes.data());
+      for (int c = 3; c < n_planes; ++c) planes[c].push_back(codes[c - 3]);
+      uint8_t previous = 0;
+      for (int j = 0; j < n_offsets; ++j) {
+        const uint8_t value = view.depth_offsets[i * n_offsets + j];
+        offset_deltas.push_back(static_cast<uint8_t>(value - previous));
+        previous = value;
+      }
+    }
+  }
+  for (const auto &plane : planes) writer.WriteVector(plane);
+  writer.WriteVector(offset_deltas);
+  return CompactViews(writer.buffer(), n_planes, static_cast<int>(views.size()),
+                      1 << 30, n_offsets, offset_quantum, {});
+}
+
+template <typename View, typename Decode>
+void CompactViews::DecodeView(int index, float View::*measure, View *view,
+                              Decode decode) const {
+  const uint32_t first = first_points_[index], count = n_points_[index];
+  const auto *deltas = reinterpret_cast<const uint8_t *>(payload_.data() +
+                                                         offset_deltas_offset_);
+  const size_t n_offsets = static_cast<size_t>(n_offsets_);
+  view->orientation = directions_[index];
+  view->*measure = measures_[index];
+  view->data_points.resize(count);
+  view->depth_offsets.resize(count * n_offsets);
+  for (uint32_t i = 0; i < count; ++i) {
+    const size_t k = first + i;
+    auto &point = view->data_points[i];
+    point.center_f_body = grid_.Decode({Code(0, k), Code(1, k), Code(2, k)});
+    decode(k, point);
+    uint8_t value = 0;
+    for (size_t j = 0; j < n_offsets; ++j) {
+      value = static_cast<uint8_t>(value + deltas[k * n_offsets + j]);
+      view->depth_offsets[i * n_offsets + j] = value;
+    }
+  }
+}
 
 }  // namespace kinetrack::internal
 

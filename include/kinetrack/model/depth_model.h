@@ -11,6 +11,9 @@
 #include <vector>
 
 namespace kinetrack {
+namespace internal {
+class CompactViews;
+}
 
 class DepthModel {
  public:
@@ -39,6 +42,7 @@ class DepthModel {
   DepthModel(std::string name, const Body &body, const Options &options,
              const std::vector<const Body *> &occlusion_bodies = {},
              const ModelProgress &progress = {});
+  ~DepthModel();
   static std::unique_ptr<DepthModel> FromMetafile(
       const std::string &name, const std::filesystem::path &path,
       const Body &body, const std::vector<const Body *> &occlusion_bodies = {},
@@ -48,19 +52,19 @@ class DepthModel {
   /// With hysteresis around `previous_index` (see ClosestView in model.h).
   int ClosestViewIndex(const Transform3fA &body2camera_pose,
                        int previous_index) const;
-  int n_views() const { return static_cast<int>(headers_.size()); }
+  int n_views() const;
   /// Views are kept compact, as RegionModel's: this decodes one into `view`
   /// (without allocating once its vectors have grown).
   void DecodeView(int index, View *view) const;
   /// A decoded copy of one view, or of all (for tools and tests).
   View view(int index) const;
   std::vector<View> views() const;
-  float surface_area(int index) const { return headers_[index].surface_area; }
+  float surface_area(int index) const;
   float DepthOffset(const View &view, int point_index, float radius) const;
   /// Metres per step of the stored depth offsets (see RegionModel).
   float depth_offset_quantum() const { return depth_offset_quantum_; }
   /// Bytes the views take in memory.
-  size_t memory_bytes() const { return compact_.capacity(); }
+  size_t memory_bytes() const;
 
   const std::string &name() const { return name_; }
   const Body &body() const { return *body_; }
@@ -77,28 +81,15 @@ class DepthModel {
                 const ModelProgress &progress);
   /// Replaces the compact form by `views`, rounded to what it stores.
   void Encode(const std::vector<View> &views);
-  /// Checks compact_ and indexes its views (Error naming the cache if bad).
-  void Index();
   std::string Serialize() const;
   void Deserialize(const std::string &payload);
-
-  struct ViewHeader {
-    float surface_area;
-    uint32_t first_point;
-    uint32_t n_points;
-  };
 
   std::string name_;
   const Body *body_;
   Options options_;
   std::vector<View> staging_;  ///< views before Encode (empty afterwards)
-  std::string compact_;        ///< the uncompressed format-3 payload
-  std::vector<ViewHeader> headers_;
-  size_t plane_offsets_[5] = {};  ///< x, y, z, normal u, normal v planes
-  size_t offset_deltas_offset_ = 0;
-  std::array<float, 3> grid_origin_{};
-  std::array<float, 3> grid_step_{};
-  std::vector<Eigen::Vector3f> view_directions_;
+  /// The views as kept in memory (the uncompressed format-3 payload).
+  std::unique_ptr<internal::CompactViews> compact_;
   ModelSource source_ = ModelSource::kGenerated;
   std::filesystem::path cache_file_;
   Intrinsics view_intrinsics_;

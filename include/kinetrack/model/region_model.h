@@ -12,6 +12,9 @@
 #include <vector>
 
 namespace kinetrack {
+namespace internal {
+class CompactViews;
+}
 
 class RegionModel {
  public:
@@ -62,6 +65,7 @@ class RegionModel {
   RegionModel(std::string name, const Body &body, const Options &options,
               const RelatedBodies &related = {},
               const ModelProgress &progress = {});
+  ~RegionModel();
   static std::unique_ptr<RegionModel> FromMetafile(
       const std::string &name, const std::filesystem::path &path,
       const Body &body, const RelatedBodies &related = {},
@@ -71,7 +75,7 @@ class RegionModel {
   /// With hysteresis around `previous_index` (see ClosestView in model.h).
   int ClosestViewIndex(const Transform3fA &body2camera_pose,
                        int previous_index) const;
-  int n_views() const { return static_cast<int>(headers_.size()); }
+  int n_views() const;
   /// Views are kept in their compact form (see docs/architecture.md, "Model
   /// files"); this decodes one into `view`, without allocating once its
   /// vectors have grown to n_points.
@@ -79,9 +83,7 @@ class RegionModel {
   /// A decoded copy of one view, or of all (for tools and tests).
   View view(int index) const;
   std::vector<View> views() const;
-  float contour_length(int index) const {
-    return headers_[index].contour_length;
-  }
+  float contour_length(int index) const;
   /// Depth offset of a data point for a radius in metres (clamped to the
   /// largest stored radius).
   float DepthOffset(const View &view, int point_index, float radius) const;
@@ -89,7 +91,7 @@ class RegionModel {
   /// 0.5 m; see docs/architecture.md, "Model files").
   float depth_offset_quantum() const { return depth_offset_quantum_; }
   /// Bytes the views take in memory.
-  size_t memory_bytes() const { return compact_.capacity(); }
+  size_t memory_bytes() const;
 
   const std::string &name() const { return name_; }
   const Body &body() const { return *body_; }
@@ -106,30 +108,15 @@ class RegionModel {
   void Generate(const RelatedBodies &related, const ModelProgress &progress);
   /// Replaces the compact form by `views`, rounded to what it stores.
   void Encode(const std::vector<View> &views);
-  /// Checks compact_ and indexes its views (Error naming the cache if bad).
-  void Index();
   std::string Serialize() const;
   void Deserialize(const std::string &payload);
-
-  struct ViewHeader {
-    float contour_length;
-    uint32_t first_point;  ///< index of the view's first point
-    uint32_t n_points;
-  };
 
   std::string name_;
   const Body *body_;
   Options options_;
-  /// Generated or imported views before Encode (empty afterwards).
-  std::vector<View> staging_;
-  /// The uncompressed format-3 payload: views are decoded from it.
-  std::string compact_;
-  std::vector<ViewHeader> headers_;
-  size_t plane_offsets_[6] = {};  ///< x, y, z, normal, fg, bg code planes
-  size_t offset_deltas_offset_ = 0;
-  std::array<float, 3> grid_origin_{};  ///< of the points' 16-bit grid
-  std::array<float, 3> grid_step_{};
-  std::vector<Eigen::Vector3f> view_directions_;
+  std::vector<View> staging_;  ///< views before Encode (empty afterwards)
+  /// The views as kept in memory (the uncompressed format-3 payload).
+  std::unique_ptr<internal::CompactViews> compact_;
   ModelSource source_ = ModelSource::kGenerated;
   std::filesystem::path cache_file_;
   Intrinsics view_intrinsics_;
