@@ -40,22 +40,18 @@ std::string ReadFileToString(const fs::path &path) {
     throw Error("file cannot be opened for reading (permissions?)", path);
   // One buffer of the file's size: model caches are megabytes, and every
   // page touched costs (a stringstream copy touched each byte three times).
+  // Only a file whose size is unknown, or that grew meanwhile, takes the
+  // stream copy for the rest.
   const uintmax_t size = fs::file_size(path, error);
-  std::string content;
-  if (!error) {
-    content.resize(static_cast<size_t>(size));
-    stream.read(content.data(), static_cast<std::streamsize>(size));
-    content.resize(static_cast<size_t>(stream.gcount()));
-  }
-  if (stream.bad()) throw Error("error while reading file", path);
-  // A file that grew while it was read (or whose size is unknown): the rest.
-  if (error || stream.gcount() == static_cast<std::streamsize>(size)) {
-    stream.clear();
+  std::string content(error ? 0 : static_cast<size_t>(size), '\0');
+  stream.read(content.data(), static_cast<std::streamsize>(content.size()));
+  content.resize(static_cast<size_t>(stream.gcount()));
+  if (!stream.bad() && stream.peek() != std::char_traits<char>::eof()) {
     std::ostringstream rest;
     rest << stream.rdbuf();
-    if (stream.bad()) throw Error("error while reading file", path);
     content += rest.str();
   }
+  if (stream.bad()) throw Error("error while reading file", path);
   return content;
 }
 
