@@ -80,6 +80,8 @@ struct EvalArguments {
   std::string shard;  ///< "K/N", empty: the whole evaluation
   std::vector<std::filesystem::path> merge;
   std::filesystem::path output;
+  /// Write each sequence's tracker configuration here instead of evaluating.
+  std::filesystem::path write_configs;
 };
 int RunEval(const EvalArguments &arguments);
 

@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: MIT
 // `kinetrack synth` and `kinetrack eval`.
 #include <kinetrack/core/error.h>
+#include <kinetrack/eval/evaluation_config.h>
 #include <kinetrack/eval/evaluation_settings.h>
 #include <kinetrack/eval/rbot_evaluator.h>
 #include <kinetrack/eval/study.h>
@@ -155,6 +156,38 @@ int RunMerge(const EvalArguments &arguments) {
 
 }  // namespace
 
+// `eval --write-configs`: the trackers the evaluation would build, as files.
+int WriteConfigs(const RbotDataset &dataset, const EvalArguments &arguments,
+                 const EvaluationOptions &options) {
+  const fs::path &root = arguments.write_configs;
+  std::error_code error;
+  if (fs::exists(root, error) &&
+      (!fs::is_directory(root, error) || !fs::is_empty(root, error)))
+    throw Error("--write-configs needs a new or empty folder (nothing there "
+                "is overwritten)",
+                root);
+  std::vector<std::string> objects = arguments.objects, variants =
+                                                          arguments.variants;
+  if (objects.empty()) objects = dataset.info().objects;
+  if (variants.empty()) variants.assign(kRbotVariants.begin(), kRbotVariants.end());
+  if (objects.empty())
+    throw Error("the dataset names no objects", dataset.root());
+  int n = 0;
+  for (const std::string &object : objects)
+    for (const std::string &variant : variants) {
+      WriteEvaluationConfig(dataset, object, variant, options,
+                            EvaluationCameras::kLoader, root / object / variant);
+      ++n;
+    }
+  std::printf("eval: wrote %d configurations to %s; track one with\n"
+              "  kinetrack track %s\n",
+              n, root.string().c_str(),
+              (root / objects.front() / variants.front() / "config.yaml")
+                  .string()
+                  .c_str());
+  return 0;
+}
+
 int RunEval(const EvalArguments &arguments) {
   if (!arguments.merge.empty()) return RunMerge(arguments);
   if (arguments.dataset.empty())
@@ -167,6 +200,8 @@ int RunEval(const EvalArguments &arguments) {
   PrepareOutputFolder(arguments.output);
   const RbotDataset dataset(arguments.dataset);
   const EvaluationOptions options = MakeEvaluationOptions(settings, dataset.root());
+  if (!arguments.write_configs.empty())
+    return WriteConfigs(dataset, arguments, options);
   std::printf(
       "eval: preset %s, %s, %d x %d iterations, motion prediction %.2g, "
       "region checking %s, measured occlusions %s%s\n",

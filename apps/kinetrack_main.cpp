@@ -250,6 +250,12 @@ int main(int argc, char **argv) {
                    "model cache folder (default: DATASET/kinetrack_models)");
   eval->add_option("--out", eval_arguments.output,
                    "write results.csv, results.json and plots here");
+  eval->add_option("--write-configs", eval_arguments.write_configs,
+                   "write the tracker configuration of every sequence (the "
+                   "one the evaluation builds, with cameras over the "
+                   "sequence's frames and a start at its first true pose) to "
+                   "DIR/<object>/<variant>/config.yaml for `kinetrack track`, "
+                   "and evaluate nothing");
   eval->add_option("--shard", eval_arguments.shard,
                    "K/N: evaluate every N-th sequence of objects x variants "
                    "from the K-th (for job arrays); --out then also holds "

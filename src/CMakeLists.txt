@@ -92,7 +92,8 @@ kinetrack_add_library(config
 kinetrack_add_library(eval
   SOURCES eval/metrics.cpp eval/rbot_dataset.cpp eval/synth.cpp eval/rbot_evaluator.cpp
           eval/evaluation_result.cpp eval/evaluation_settings.cpp eval/study.cpp
-  PUBLIC_DEPS kinetrack::tracker
+          eval/evaluation_config.cpp
+  PUBLIC_DEPS kinetrack::config
   PRIVATE_DEPS opencv_imgproc opencv_imgcodecs opencv_videoio ${KINETRACK_OPENMP_TARGET})
 
 # The umbrella target users link: kinetrack::kinetrack.

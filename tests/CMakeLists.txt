@@ -139,6 +139,13 @@ if(KINETRACK_BUILD_APPS)
              -P ${CMAKE_CURRENT_SOURCE_DIR}/cli/poses_output.cmake)
   set_tests_properties(cli.poses_output_is_checked PROPERTIES
     FIXTURES_REQUIRED example_sequence TIMEOUT 120)
+  add_test(NAME cli.eval_write_configs
+           COMMAND ${CMAKE_COMMAND} -DKINETRACK=$<TARGET_FILE:kinetrack>
+             -DOBJECTS=${KINETRACK_TEST_OBJECTS_DIR}
+             -DOUT=${CMAKE_CURRENT_BINARY_DIR}/test_tmp/cli_eval_write_configs
+             -P ${CMAKE_CURRENT_SOURCE_DIR}/cli/eval_write_configs.cmake)
+  set_tests_properties(cli.eval_write_configs PROPERTIES
+    FIXTURES_REQUIRED objects TIMEOUT 300)
   add_test(NAME cli.record_and_replay
            COMMAND ${CMAKE_COMMAND} -DKINETRACK=$<TARGET_FILE:kinetrack>
              -DCONFIG=${CMAKE_CURRENT_BINARY_DIR}/test_tmp/examples/examples/configs/single_body_region/tracker.yaml

@@ -1,7 +1,9 @@
 // SPDX-License-Identifier: MIT
 #include <kinetrack/camera/external_camera.h>
 #include <kinetrack/core/error.h>
+#include <kinetrack/config/generator.h>
 #include <kinetrack/core/stopwatch.h>
+#include <kinetrack/eval/evaluation_config.h>
 #include <kinetrack/eval/rbot_evaluator.h>
 #include <kinetrack/geometry/body.h>
 #include <kinetrack/io/binary_file.h>
@@ -12,7 +14,11 @@
 #include <kinetrack/render/renderer.h>
 #include <kinetrack/render/renderer_geometry.h>
 
+#include <stdlib.h>
+
 #include <algorithm>
+#include <cerrno>
+#include <cstring>
 #include <cmath>
 #include <cstdio>
 #include <memory>
@@ -58,6 +64,16 @@ const ModalityCombination &Combination(EvaluatedModalities modalities) {
 
 const char *EvaluatedModalitiesName(EvaluatedModalities modalities) {
   return Combination(modalities).name;
+}
+
+bool UsesRegion(EvaluatedModalities modalities) {
+  return Combination(modalities).region;
+}
+bool UsesDepth(EvaluatedModalities modalities) {
+  return Combination(modalities).depth;
+}
+bool UsesTexture(EvaluatedModalities modalities) {
+  return Combination(modalities).texture;
 }
 
 EvaluatedModalities ParseEvaluatedModalities(const std::string &name) {
@@ -221,71 +237,36 @@ void EvaluationOptions::Validate() const {
 
 namespace {
 
-bool UsesRegion(const EvaluationOptions &o) {
-  return Combination(o.modalities).region;
-}
-bool UsesDepth(const EvaluationOptions &o) {
-  return Combination(o.modalities).depth;
-}
-bool UsesTexture(const EvaluationOptions &o) {
-  return Combination(o.modalities).texture;
-}
-bool TracksOccluder(const EvaluationOptions &o, const std::string &variant) {
-  return o.model_occlusions && variant == kRbotOcclusionVariant;
-}
+// A folder of its own for one sequence's configuration, removed with it.
+class TemporaryFolder {
+ public:
+  TemporaryFolder() {
+    std::string pattern =
+        (fs::temp_directory_path() / "kinetrack-eval-XXXXXX").string();
+    if (!mkdtemp(pattern.data()))
+      throw Error(std::string("could not create a temporary folder: ") +
+                      std::strerror(errno),
+                  fs::temp_directory_path());
+    path_ = pattern;
+  }
+  ~TemporaryFolder() {
+    std::error_code ignored;
+    fs::remove_all(path_, ignored);
+  }
+  TemporaryFolder(const TemporaryFolder &) = delete;
+  TemporaryFolder &operator=(const TemporaryFolder &) = delete;
+  const fs::path &path() const { return path_; }
 
-std::unique_ptr<Body> LoadBody(const std::string &name, const fs::path &mesh,
-                               float unit) {
-  Body::Options options;
-  options.geometry_path = mesh;
-  options.geometry_unit_in_meter = unit;
-  return std::make_unique<Body>(name, options);
-}
-
-ModelOptions ModelFor(const ModelOptions &base, const fs::path &directory,
-                      const std::string &file) {
-  ModelOptions options = base;
-  options.model_path = directory / file;
-  return options;
-}
-
-// One body with its models and modalities.
-struct TrackedBody {
-  std::unique_ptr<Body> body;
-  std::unique_ptr<RegionModel> region_model;
-  std::unique_ptr<DepthModel> depth_model;
-  std::unique_ptr<FocusedBasicDepthRenderer> color_occlusion_renderer;
-  std::unique_ptr<FocusedBasicDepthRenderer> depth_occlusion_renderer;
-  std::unique_ptr<FocusedSilhouetteRenderer> region_silhouette_renderer;
-  std::unique_ptr<FocusedSilhouetteRenderer> body_silhouette_renderer;
-  std::unique_ptr<FocusedSilhouetteRenderer> texture_silhouette_renderer;
-  std::unique_ptr<RegionModality> region;
-  std::unique_ptr<DepthModality> depth;
-  std::unique_ptr<TextureModality> texture;
-  std::unique_ptr<Link> link;
-  std::unique_ptr<Optimizer> optimizer;
+ private:
+  fs::path path_;
 };
 
-void LoadModels(const EvaluationOptions &options, const std::string &key,
-                TrackedBody *tracked, const ModelGenerationProgress &progress) {
-  const fs::path &directory = options.model_directory;
-  auto report = [&](const std::string &model) -> ModelProgress {
-    if (!progress) return {};
-    return [&progress, model](int done, int total) {
-      progress(model, done, total);
-    };
-  };
-  if (UsesRegion(options))
-    tracked->region_model = std::make_unique<RegionModel>(
-        key + "_region_model", *tracked->body,
-        ModelFor(options.region_model, directory, key + "_region_model.bin"),
-        RegionModel::RelatedBodies{}, report(key + "_region_model"));
-  if (UsesDepth(options))
-    tracked->depth_model = std::make_unique<DepthModel>(
-        key + "_depth_model", *tracked->body,
-        ModelFor(options.depth_model, directory, key + "_depth_model.bin"),
-        std::vector<const Body *>{}, report(key + "_depth_model"));
-}
+// The parts of a generated tracker the protocol drives, per tracked body.
+struct TrackedBody {
+  Body *body = nullptr;
+  Optimizer *optimizer = nullptr;
+  TextureModality *texture = nullptr;
+};
 
 class SequenceTracker {
  public:
@@ -295,7 +276,7 @@ class SequenceTracker {
         object_(object),
         variant_(variant),
         options_(options) {
-    const RbotDatasetInfo &info = dataset.info();
+    using Names = EvaluationConfigNames;
     if (!fs::exists(dataset.FramePath(object, variant, 0)))
       throw Error("sequence not found", dataset.FramePath(object, variant, 0));
     n_frames_ = dataset.CountFrames(object, variant);
@@ -305,36 +286,31 @@ class SequenceTracker {
       throw Error("a sequence needs at least 2 frames",
                   dataset.FramePath(object, variant, 1));
     truth_ = dataset.ReadFirstPoses(object);
-    color_camera_ =
-        std::make_unique<ExternalColorCamera>("color_camera", info.intrinsics);
-    if (UsesDepth(options) ||
-        (options.measure_occlusions && dataset.HasDepth(object, variant))) {
-      if (!dataset.HasDepth(object, variant))
-        throw Error("depth images needed for depth tracking",
-                    dataset.DepthPath(object, variant, 0));
-      depth_camera_ = std::make_unique<ExternalDepthCamera>(
-          "depth_camera", info.intrinsics, info.depth_scale);
+    // The tracker is the configuration `kinetrack eval --write-configs`
+    // writes, built by the generator `kinetrack track` uses.
+    {
+      const TemporaryFolder folder;
+      GeneratorOptions generator;
+      generator.headless = true;
+      generator.unknown_keys = UnknownKeyPolicy::kStrict;
+      configured_ = GenerateConfiguredTracker(
+          WriteEvaluationConfig(dataset, object, variant, options,
+                                EvaluationCameras::kExternal, folder.path()),
+          generator);
     }
-    geometry_ = std::make_unique<RendererGeometry>("geometry");
-    main_.body =
-        LoadBody(object, dataset.MeshPath(object), info.geometry_unit_in_meter);
-    geometry_->AddBody(*main_.body);
-    LoadModels(options, object, &main_, {});
-    if (TracksOccluder(options, variant)) {
+    color_camera_ = dynamic_cast<ExternalColorCamera *>(
+        configured_->camera(Names::kColorCamera));
+    depth_camera_ = dynamic_cast<ExternalDepthCamera *>(
+        configured_->camera(Names::kDepthCamera));
+    main_ = Find(object);
+    if (EvaluationTracksOccluder(options, variant)) {
       occluder_truth_ = dataset.ReadSecondPoses(object);
-      occluder_ = std::make_unique<TrackedBody>();
-      occluder_->body = LoadBody("occluder", dataset.OccluderPath(),
-                                 info.geometry_unit_in_meter);
-      geometry_->AddBody(*occluder_->body);
-      LoadModels(options, "occluder", occluder_.get(), {});
+      occluder_ = std::make_unique<TrackedBody>(Find(Names::kOccluder));
     }
-    SetUpModalities(&main_);
-    if (occluder_) SetUpModalities(occluder_.get());
-    TrackerComponents components;
-    components.optimizers.push_back(main_.optimizer.get());
-    if (occluder_) components.optimizers.push_back(occluder_->optimizer.get());
-    tracker_ = std::make_unique<Tracker>("rbot_evaluator", components,
-                                         options.tracker);
+    if (!color_camera_ || !main_.body || !main_.optimizer ||
+        (occluder_ && (!occluder_->body || !occluder_->optimizer)))
+      throw Error("internal: the evaluation configuration lacks an entry");
+    tracker_ = &configured_->tracker();
   }
 
   SequenceResult Run() {
@@ -395,101 +371,12 @@ class SequenceTracker {
   }
 
  private:
-  // The renderers reference every body of the scene, so with the occluder
-  // tracked too both bodies' renderers would draw the same crop: the
-  // occluder's modalities use the main body's (the tracker renders each
-  // renderer once per correspondence iteration for both).
-  template <typename R, typename... Args>
-  R *SharedOrNewRenderer(std::unique_ptr<R> TrackedBody::*member,
-                         TrackedBody *tracked, Args &&...args) {
-    if (tracked != &main_ && main_.*member) return (main_.*member).get();
-    tracked->*member = std::make_unique<R>(std::forward<Args>(args)...);
-    return (tracked->*member).get();
-  }
-
-  void SetUpModalities(TrackedBody *tracked) {
-    std::vector<const Body *> all_bodies = geometry_->bodies();
-    std::vector<Modality *> modalities;
-    const bool model = occluder_ != nullptr;
-    const std::string &name = tracked->body->name();
-    FocusedSilhouetteRenderer *region_silhouette = nullptr;
-    if (UsesRegion(options_) && options_.region_checking) {
-      FocusedSilhouetteRendererOptions silhouette;
-      silhouette.id_type = 1;  // region ids
-      region_silhouette =
-          SharedOrNewRenderer(&TrackedBody::region_silhouette_renderer, tracked,
-                              name + "_region_silhouette", *geometry_,
-                              *color_camera_, all_bodies, silhouette);
-    }
-    // Modelled occlusions in the color camera: the region silhouette's
-    // depth where there is one (one render for both), else a depth render.
-    FocusedRenderer *color_occlusions = nullptr;
-    if (model && (UsesRegion(options_) || UsesTexture(options_))) {
-      if (region_silhouette)
-        color_occlusions = region_silhouette;
-      else
-        color_occlusions = SharedOrNewRenderer(
-            &TrackedBody::color_occlusion_renderer, tracked,
-            name + "_color_occlusions", *geometry_, *color_camera_, all_bodies,
-            FocusedRendererOptions{});
-    }
-    if (UsesRegion(options_)) {
-      RegionModalityExtras extras;
-      if (depth_camera_ && options_.measure_occlusions)
-        extras.measure_occlusions = depth_camera_.get();
-      extras.model_occlusions = color_occlusions;
-      extras.region_checking = region_silhouette;
-      tracked->region = std::make_unique<RegionModality>(
-          tracked->body->name() + "_region", *tracked->body, *color_camera_,
-          *tracked->region_model, options_.region, extras);
-      modalities.push_back(tracked->region.get());
-    }
-    if (UsesDepth(options_)) {
-      DepthModalityExtras extras;
-      if (model && color_occlusions) {
-        // Depth is registered to color (same intrinsics and pose): one
-        // render serves both modalities.
-        extras.model_occlusions = color_occlusions;
-      } else if (model) {
-        extras.model_occlusions = SharedOrNewRenderer(
-            &TrackedBody::depth_occlusion_renderer, tracked,
-            name + "_depth_occlusions", *geometry_, *depth_camera_, all_bodies,
-            FocusedRendererOptions{});
-      }
-      if (options_.silhouette_checking)
-        extras.silhouette_checking = SharedOrNewRenderer(
-            &TrackedBody::body_silhouette_renderer, tracked,
-            name + "_body_silhouette", *geometry_, *depth_camera_, all_bodies,
-            FocusedSilhouetteRendererOptions{});
-      DepthModalityOptions depth_options = options_.depth;
-      if (options_.measure_occlusions) depth_options.measure_occlusions = true;
-      tracked->depth = std::make_unique<DepthModality>(
-          tracked->body->name() + "_depth", *tracked->body, *depth_camera_,
-          *tracked->depth_model, depth_options, extras);
-      modalities.push_back(tracked->depth.get());
-    }
-    if (UsesTexture(options_)) {
-      // Every body in the silhouette: keypoints on the occluder are not
-      // taken as the body's.
-      tracked->texture_silhouette_renderer =
-          std::make_unique<FocusedSilhouetteRenderer>(
-              tracked->body->name() + "_texture_silhouette", *geometry_,
-              *color_camera_, all_bodies);
-      TextureModalityExtras extras;
-      if (depth_camera_ && options_.measure_occlusions)
-        extras.measure_occlusions = depth_camera_.get();
-      extras.model_occlusions = color_occlusions;
-      tracked->texture = std::make_unique<TextureModality>(
-          tracked->body->name() + "_texture", *tracked->body, *color_camera_,
-          *tracked->texture_silhouette_renderer, options_.texture, extras);
-      modalities.push_back(tracked->texture.get());
-    }
-    tracked->link = std::make_unique<Link>(tracked->body->name() + "_link",
-                                           tracked->body.get(), modalities);
-    tracked->optimizer = std::make_unique<Optimizer>(
-        tracked->body->name() + "_optimizer", *tracked->link,
-        std::vector<Constraint *>{}, std::vector<SoftConstraint *>{},
-        options_.optimizer);
+  TrackedBody Find(const std::string &body) const {
+    using Names = EvaluationConfigNames;
+    return {configured_->body(body),
+            configured_->optimizer(Names::Optimizer(body)),
+            dynamic_cast<TextureModality *>(
+                configured_->modality(Names::Texture(body)))};
   }
 
   // Frames are decoded into the same buffers every frame (the cameras hold
@@ -521,12 +408,12 @@ class SequenceTracker {
   const EvaluationOptions &options_;
   int n_frames_ = 0;
   std::vector<Transform3fA> truth_, occluder_truth_;
-  std::unique_ptr<ExternalColorCamera> color_camera_;
-  std::unique_ptr<ExternalDepthCamera> depth_camera_;
-  std::unique_ptr<RendererGeometry> geometry_;
+  std::unique_ptr<ConfiguredTracker> configured_;
+  ExternalColorCamera *color_camera_ = nullptr;
+  ExternalDepthCamera *depth_camera_ = nullptr;
   TrackedBody main_;
   std::unique_ptr<TrackedBody> occluder_;
-  std::unique_ptr<Tracker> tracker_;
+  Tracker *tracker_ = nullptr;
 };
 
 }  // namespace
@@ -538,19 +425,22 @@ void PrepareEvaluationModels(const RbotDataset &dataset,
                              const ModelGenerationProgress &progress) {
   options.Validate();
   fs::create_directories(options.model_directory);
-  const float unit = dataset.info().geometry_unit_in_meter;
+  // The models of each object's tracker (and the occluder's, where a
+  // variant tracks it), built as the sequences will build them.
+  std::string variant = variants.empty() ? "" : variants.front();
+  for (const std::string &v : variants)
+    if (EvaluationTracksOccluder(options, v)) variant = v;
+  if (variant.empty()) return;
+  GeneratorOptions generator;
+  generator.headless = true;
+  generator.unknown_keys = UnknownKeyPolicy::kStrict;
+  generator.model_progress = progress;
   for (const std::string &object : objects) {
-    TrackedBody tracked;
-    tracked.body = LoadBody(object, dataset.MeshPath(object), unit);
-    LoadModels(options, object, &tracked, progress);
-  }
-  const bool occluder = std::any_of(
-      variants.begin(), variants.end(),
-      [&](const std::string &v) { return TracksOccluder(options, v); });
-  if (occluder) {
-    TrackedBody tracked;
-    tracked.body = LoadBody("occluder", dataset.OccluderPath(), unit);
-    LoadModels(options, "occluder", &tracked, progress);
+    const TemporaryFolder folder;
+    GenerateConfiguredTracker(
+        WriteEvaluationConfig(dataset, object, variant, options,
+                              EvaluationCameras::kExternal, folder.path()),
+        generator);
   }
 }
 

@@ -1,5 +1,7 @@
 // SPDX-License-Identifier: MIT
 #include <gtest/gtest.h>
+#include <kinetrack/config/generator.h>
+#include <kinetrack/eval/evaluation_config.h>
 #include <kinetrack/eval/rbot_evaluator.h>
 #include <kinetrack/eval/synth.h>
 #include <kinetrack/io/binary_file.h>
@@ -180,6 +182,63 @@ TEST_F(RbotEvaluation, TighterDepthWeightingTracksCloser) {
       1000 * tuned_translation, tuned_rotation * 180 / kPi,
       1000 * m3t_translation, m3t_rotation * 180 / kPi);
   EXPECT_LT(tuned_translation, 0.8 * m3t_translation);
+}
+
+// The evaluator builds each sequence's tracker from the configuration it
+// writes, through the generator `kinetrack track` uses. The same
+// configuration with cameras over the sequence's files (`eval
+// --write-configs`), stepped as the protocol steps without restarts (start on
+// frame 0, track frames 1..n), lands on the evaluator's poses exactly.
+TEST_F(RbotEvaluation, WrittenConfigsTrackExactlyAsTheEvaluator) {
+  const RbotDataset dataset(root_);
+  const std::vector<Transform3fA> truth =
+      dataset.ReadFirstPoses("kitchen_scale");
+  constexpr int kFramesCompared = 12;
+  for (const char *name : {"region_depth", "region_texture"}) {
+    EvaluationOptions options = Options(ParseEvaluatedModalities(name));
+    options.reset_on_failure = false;
+    options.max_frames = kFramesCompared;
+    const EvaluationResult result =
+        EvaluateRbot(dataset, {"kitchen_scale"}, {"d_occlusion"}, options);
+    ASSERT_EQ(result.sequences.size(), 1u);
+    const std::vector<FrameResult> &frames = result.sequences[0].frames;
+    ASSERT_EQ(frames.size(), static_cast<size_t>(kFramesCompared - 1));
+
+    const fs::path config = WriteEvaluationConfig(
+        dataset, "kitchen_scale", "d_occlusion", options,
+        EvaluationCameras::kLoader, testing::CreateTestDir() / name);
+    GeneratorOptions generator;
+    generator.headless = true;
+    generator.unknown_keys = UnknownKeyPolicy::kStrict;
+    const auto configured = GenerateConfiguredTracker(config, generator);
+    Tracker &tracker = configured->tracker();
+    const Body &body = *configured->body("kitchen_scale");
+    tracker.ExecuteDetection();  // then tracking: start_tracking_after_detection
+    for (int frame = 0; frame < kFramesCompared; ++frame) {
+      // The cameras hold frame 0 from their construction; the protocol
+      // pushes each later frame.
+      if (frame > 0) {
+        for (Camera *camera : tracker.cameras())
+          ASSERT_TRUE(camera->UpdateImage(true)) << name << " frame " << frame;
+      }
+      tracker.CalculateConsistentPoses();
+      if (frame == 0) {
+        tracker.ExecuteDetectingStep(frame);
+        tracker.ExecuteStartingStep(frame);
+        EXPECT_EQ(ComputePoseError(body.body2world_pose(), truth[0]).translation,
+                  0.0f);
+        continue;
+      }
+      tracker.ExecuteTrackingStep(frame);
+      const PoseError error =
+          ComputePoseError(body.body2world_pose(), truth[frame]);
+      EXPECT_EQ(error.translation, frames[frame - 1].error.translation)
+          << name << " frame " << frame;
+      EXPECT_EQ(error.rotation, frames[frame - 1].error.rotation)
+          << name << " frame " << frame;
+    }
+    EXPECT_GE(result.SuccessRate(), 0.95) << name;
+  }
 }
 
 // A stop request (Ctrl-C in eval) during the second sequence: the first,

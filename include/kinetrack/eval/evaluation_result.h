@@ -28,6 +28,10 @@ enum class EvaluatedModalities {
 const char *EvaluatedModalitiesName(EvaluatedModalities modalities);
 /// Throws Error for anything but the names above.
 EvaluatedModalities ParseEvaluatedModalities(const std::string &name);
+/// Which modalities a combination runs.
+bool UsesRegion(EvaluatedModalities modalities);
+bool UsesDepth(EvaluatedModalities modalities);
+bool UsesTexture(EvaluatedModalities modalities);
 
 struct FrameResult {
   int frame = 0;

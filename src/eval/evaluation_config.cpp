@@ -1,0 +1,332 @@
+// SPDX-License-Identifier: MIT
+#include <kinetrack/camera/external_camera.h>
+#include <kinetrack/camera/loader_camera.h>
+#include <kinetrack/core/error.h>
+#include <kinetrack/eval/evaluation_config.h>
+#include <kinetrack/geometry/body.h>
+#include <kinetrack/io/metafile.h>
+#include <kinetrack/render/renderer.h>
+#include <kinetrack/tracker/detector.h>
+
+#include <fstream>
+#include <map>
+#include <sstream>
+
+namespace fs = std::filesystem;
+
+namespace kinetrack {
+
+namespace {
+
+// A name as a YAML double-quoted scalar; names come from folder names.
+std::string Quoted(const std::string &name) {
+  for (const char c : name)
+    if (c == '"' || c == '\\' || static_cast<unsigned char>(c) < 0x20)
+      throw Error("object name '" + name +
+                  "' has a character a configuration cannot hold");
+  return "\"" + name + "\"";
+}
+
+std::string List(const std::vector<std::string> &names) {
+  std::string text = "[";
+  for (size_t i = 0; i < names.size(); ++i)
+    text += (i ? ", " : "") + Quoted(names[i]);
+  return text + "]";
+}
+
+// The main file, entry by entry, in the generator's class order.
+class ConfigText {
+ public:
+  explicit ConfigText(fs::path directory) : directory_(std::move(directory)) {}
+
+  // An entry of `class_name`: its name, a metafile written from `options`
+  // and reference lines ("key: value").
+  template <typename Options>
+  void Add(const std::string &class_name, const std::string &name,
+           const Options *options,
+           const std::vector<std::string> &references = {}) {
+    const std::string file = name + ".yaml";
+    WriteOptionsToMetafile(*options, directory_ / file);
+    AddEntry(class_name, name, file, references);
+  }
+  // An entry without a metafile (the class's defaults).
+  void Add(const std::string &class_name, const std::string &name,
+           const std::vector<std::string> &references) {
+    AddEntry(class_name, name, "", references);
+  }
+
+  fs::path Write() const {
+    const fs::path path = directory_ / "config.yaml";
+    std::ofstream file(path);
+    file << "%YAML:1.2\n"
+            "# Written by kinetrack eval: the tracker it evaluates one "
+            "sequence with.\n";
+    for (const auto &[order, section] : sections_)
+      file << "\n" << section.str();
+    file.close();
+    if (!file) throw Error("could not write the configuration", path);
+    return path;
+  }
+
+ private:
+  void AddEntry(const std::string &class_name, const std::string &name,
+                const std::string &metafile,
+                const std::vector<std::string> &references) {
+    std::ostringstream &section = sections_[Order(class_name)];
+    if (section.tellp() == 0) section << class_name << ":\n";
+    section << "  - name: " << Quoted(name) << "\n";
+    if (!metafile.empty())
+      section << "    metafile_path: " << Quoted(metafile) << "\n";
+    for (const std::string &line : references)
+      section << "    " << line << "\n";
+  }
+  static int Order(const std::string &class_name) {
+    static const char *const kOrder[] = {"Body",
+                                         "RendererGeometry",
+                                         "LoaderColorCamera",
+                                         "LoaderDepthCamera",
+                                         "ExternalColorCamera",
+                                         "ExternalDepthCamera",
+                                         "FocusedBasicDepthRenderer",
+                                         "FocusedSilhouetteRenderer",
+                                         "RegionModel",
+                                         "DepthModel",
+                                         "RegionModality",
+                                         "DepthModality",
+                                         "TextureModality",
+                                         "Link",
+                                         "Optimizer",
+                                         "StaticDetector",
+                                         "Tracker"};
+    for (size_t i = 0; i < std::size(kOrder); ++i)
+      if (class_name == kOrder[i]) return static_cast<int>(i);
+    throw Error("internal: class " + class_name +
+                " has no place in an evaluation configuration");
+  }
+  fs::path directory_;
+  std::map<int, std::ostringstream> sections_;
+};
+
+}  // namespace
+
+bool EvaluationTracksOccluder(const EvaluationOptions &options,
+                              const std::string &variant) {
+  return options.model_occlusions && variant == kRbotOcclusionVariant;
+}
+
+fs::path WriteEvaluationConfig(const RbotDataset &dataset,
+                               const std::string &object,
+                               const std::string &variant,
+                               const EvaluationOptions &options,
+                               EvaluationCameras cameras,
+                               const fs::path &directory) {
+  using Names = EvaluationConfigNames;
+  const RbotDatasetInfo &info = dataset.info();
+  const bool uses_region = UsesRegion(options.modalities);
+  const bool uses_depth = UsesDepth(options.modalities);
+  const bool uses_texture = UsesTexture(options.modalities);
+  if (!fs::exists(dataset.FramePath(object, variant, 0)))
+    throw Error("sequence " + object + "/" + variant +
+                    " not found (variant missing? choose with --variants)",
+                dataset.FramePath(object, variant, 0));
+  const bool has_depth = dataset.HasDepth(object, variant);
+  if (uses_depth && !has_depth)
+    throw Error("depth images needed for depth tracking",
+                dataset.DepthPath(object, variant, 0));
+  const bool depth_camera =
+      uses_depth || (options.measure_occlusions && has_depth);
+  const bool occluder = EvaluationTracksOccluder(options, variant);
+  std::error_code error;
+  fs::create_directories(directory, error);
+  if (error)
+    throw Error("could not create the folder: " + error.message(), directory);
+  ConfigText config(directory);
+
+  // Bodies, with the meshes where the dataset keeps them.
+  std::vector<std::string> bodies = {object};
+  if (occluder) bodies.push_back(Names::kOccluder);
+  for (const std::string &body : bodies) {
+    Body::Options body_options;
+    body_options.geometry_path =
+        body == object ? dataset.MeshPath(object) : dataset.OccluderPath();
+    body_options.geometry_unit_in_meter = info.geometry_unit_in_meter;
+    config.Add("Body", body, &body_options);
+  }
+  config.Add("RendererGeometry", "geometry", {"bodies: " + List(bodies)});
+
+  // Cameras: pushed frames, or the sequence's files.
+  const std::string color_camera = Names::kColorCamera;
+  const std::string depth_camera_name = Names::kDepthCamera;
+  if (cameras == EvaluationCameras::kExternal) {
+    ExternalColorCamera::Options color;
+    color.intrinsics = info.intrinsics;
+    config.Add("ExternalColorCamera", color_camera, &color);
+    if (depth_camera) {
+      ExternalDepthCamera::Options depth;
+      depth.intrinsics = info.intrinsics;
+      depth.depth_scale = info.depth_scale;
+      config.Add("ExternalDepthCamera", depth_camera_name, &depth);
+    }
+  } else {
+    auto loader = [&](const fs::path &first_frame) {
+      LoaderCameraOptions loader_options;
+      loader_options.load_directory = first_frame.parent_path();
+      loader_options.intrinsics = info.intrinsics;
+      loader_options.image_name_pre = variant;
+      loader_options.n_leading_zeros = 4;
+      loader_options.load_image_type = "png";
+      if (loader_options.ImagePath(0) != first_frame)
+        throw Error("internal: the loader camera does not name the frames",
+                    first_frame);
+      return loader_options;
+    };
+    const LoaderColorCamera::Options color =
+        loader(dataset.FramePath(object, variant, 0));
+    config.Add("LoaderColorCamera", color_camera, &color);
+    if (depth_camera) {
+      LoaderDepthCamera::Options depth;
+      static_cast<LoaderCameraOptions &>(depth) =
+          loader(dataset.DepthPath(object, variant, 0));
+      depth.depth_scale = info.depth_scale;
+      config.Add("LoaderDepthCamera", depth_camera_name, &depth);
+    }
+  }
+
+  // Renderers. They reference every body, so with the occluder tracked
+  // both bodies' modalities use the same ones (one render per iteration
+  // for both); only the texture modality's silhouette is per body.
+  const std::string geometry = "renderer_geometry: " + Quoted("geometry");
+  const std::string all_bodies = "referenced_bodies: " + List(bodies);
+  std::string region_silhouette, color_occlusions, depth_occlusions,
+      body_silhouette;
+  if (uses_region && options.region_checking) {
+    region_silhouette = object + "_region_silhouette";
+    FocusedSilhouetteRenderer::Options silhouette;
+    silhouette.id_type = 1;  // region ids
+    config.Add("FocusedSilhouetteRenderer", region_silhouette, &silhouette,
+               {geometry, "camera: " + Quoted(color_camera), all_bodies});
+  }
+  // Modelled occlusions in the color camera: the region silhouette's depth
+  // where there is one (one render for both), else a depth render.
+  if (occluder && (uses_region || uses_texture)) {
+    color_occlusions = region_silhouette;
+    if (color_occlusions.empty()) {
+      color_occlusions = object + "_color_occlusions";
+      config.Add("FocusedBasicDepthRenderer", color_occlusions,
+                 {geometry, "camera: " + Quoted(color_camera), all_bodies});
+    }
+  }
+  if (uses_depth && occluder) {
+    // Depth is registered to colour (same intrinsics and pose): one render
+    // serves both modalities.
+    depth_occlusions = color_occlusions;
+    if (depth_occlusions.empty()) {
+      depth_occlusions = object + "_depth_occlusions";
+      config.Add(
+          "FocusedBasicDepthRenderer", depth_occlusions,
+          {geometry, "camera: " + Quoted(depth_camera_name), all_bodies});
+    }
+  }
+  if (uses_depth && options.silhouette_checking) {
+    body_silhouette = object + "_body_silhouette";
+    config.Add("FocusedSilhouetteRenderer", body_silhouette,
+               {geometry, "camera: " + Quoted(depth_camera_name), all_bodies});
+  }
+
+  std::vector<std::string> optimizers;
+  for (const std::string &body : bodies) {
+    const std::string body_ref = "body: " + Quoted(body);
+    // Models: the evaluation's caches.
+    if (uses_region) {
+      ModelOptions model = options.region_model;
+      model.model_path =
+          fs::absolute(options.model_directory / (body + "_region_model.bin"));
+      config.Add("RegionModel", body + "_region_model", &model, {body_ref});
+    }
+    if (uses_depth) {
+      ModelOptions model = options.depth_model;
+      model.model_path =
+          fs::absolute(options.model_directory / (body + "_depth_model.bin"));
+      config.Add("DepthModel", body + "_depth_model", &model, {body_ref});
+    }
+    std::vector<std::string> modalities;
+    if (uses_region) {
+      std::vector<std::string> refs = {
+          body_ref, "color_camera: " + Quoted(color_camera),
+          "region_model: " + Quoted(body + "_region_model")};
+      if (depth_camera && options.measure_occlusions)
+        refs.push_back("measure_occlusions: {depth_camera: " +
+                       Quoted(depth_camera_name) + "}");
+      if (!color_occlusions.empty())
+        refs.push_back("model_occlusions: {focused_depth_renderer: " +
+                       Quoted(color_occlusions) + "}");
+      if (!region_silhouette.empty())
+        refs.push_back("use_region_checking: {focused_silhouette_renderer: " +
+                       Quoted(region_silhouette) + "}");
+      modalities.push_back(body + "_region");
+      config.Add("RegionModality", modalities.back(), &options.region, refs);
+    }
+    if (uses_depth) {
+      std::vector<std::string> refs = {
+          body_ref, "depth_camera: " + Quoted(depth_camera_name),
+          "depth_model: " + Quoted(body + "_depth_model")};
+      if (!depth_occlusions.empty())
+        refs.push_back("model_occlusions: {focused_depth_renderer: " +
+                       Quoted(depth_occlusions) + "}");
+      if (!body_silhouette.empty())
+        refs.push_back(
+            "use_silhouette_checking: {focused_silhouette_renderer: " +
+            Quoted(body_silhouette) + "}");
+      DepthModality::Options depth = options.depth;
+      if (options.measure_occlusions) depth.measure_occlusions = true;
+      modalities.push_back(body + "_depth");
+      config.Add("DepthModality", modalities.back(), &depth, refs);
+    }
+    if (uses_texture) {
+      // Every body in the silhouette: keypoints on the occluder are not
+      // taken as the body's.
+      const std::string silhouette = body + "_texture_silhouette";
+      config.Add("FocusedSilhouetteRenderer", silhouette,
+                 {geometry, "camera: " + Quoted(color_camera), all_bodies});
+      std::vector<std::string> refs = {
+          body_ref, "color_camera: " + Quoted(color_camera),
+          "focused_silhouette_renderer: " + Quoted(silhouette)};
+      if (depth_camera && options.measure_occlusions)
+        refs.push_back("measure_occlusions: {depth_camera: " +
+                       Quoted(depth_camera_name) + "}");
+      if (!color_occlusions.empty())
+        refs.push_back("model_occlusions: {focused_depth_renderer: " +
+                       Quoted(color_occlusions) + "}");
+      modalities.push_back(Names::Texture(body));
+      config.Add("TextureModality", modalities.back(), &options.texture, refs);
+    }
+    config.Add("Link", body + "_link",
+               {body_ref, "modalities: " + List(modalities)});
+    optimizers.push_back(Names::Optimizer(body));
+    config.Add("Optimizer", optimizers.back(), &options.optimizer,
+               {"root_link: " + Quoted(body + "_link")});
+  }
+
+  TrackerOptions tracker = options.tracker;
+  std::vector<std::string> tracker_refs = {"optimizers: " + List(optimizers)};
+  if (cameras == EvaluationCameras::kLoader) {
+    // Started at the first frame's true poses, then tracked on its own.
+    std::vector<std::string> detectors;
+    const std::vector<Transform3fA> truth = dataset.ReadFirstPoses(object);
+    std::vector<Transform3fA> occluder_truth;
+    if (occluder) occluder_truth = dataset.ReadSecondPoses(object);
+    for (size_t i = 0; i < bodies.size(); ++i) {
+      StaticDetectorOptions detector;
+      detector.link2world_pose = i == 0 ? truth.at(0) : occluder_truth.at(0);
+      detectors.push_back(bodies[i] + "_detector");
+      config.Add("StaticDetector", detectors.back(), &detector,
+                 {"optimizer: " + Quoted(optimizers[i])});
+    }
+    tracker_refs.push_back("detectors: " + List(detectors));
+    tracker.start_tracking_after_detection = true;
+  }
+  config.Add("Tracker", Names::kTracker, &tracker, tracker_refs);
+  return config.Write();
+}
+
+}  // namespace kinetrack
