@@ -107,13 +107,449 @@ struct RefSpec {
   const char *inner_key = nullptr;  // for kNested: {inner_key: name}
 };
 
-struct ClassSpec {
-  const char *name;
-  Metafile metafile;
-  std::vector<RefSpec> refs;
-  std::vector<KeyLister::Key> (*metafile_keys)();
-  bool built = true;
+// ---------------------------------------------------------------------------
+// Entries and what they are built into
+
+// A built entry: the object, as the pointer of each category it can be
+// referenced as.
+struct ConfigObject {
+  std::string class_name;
+  uint32_t categories = 0;
+  std::map<uint32_t, void *> pointers;  // per category, converted
 };
+using Built = std::vector<std::pair<Category, void *>>;
+
+// Resolved references of one entry.
+struct ConfigRefs {
+  std::map<std::string, std::vector<const ConfigObject *>> values;
+  template <typename T>
+  T *One(const std::string &key, Category category) const {
+    const auto it = values.find(key);
+    if (it == values.end() || it->second.empty()) return nullptr;
+    return static_cast<T *>(it->second.front()->pointers.at(category));
+  }
+  template <typename T>
+  std::vector<T *> List(const std::string &key, Category category) const {
+    std::vector<T *> list;
+    const auto it = values.find(key);
+    if (it == values.end()) return list;
+    for (const ConfigObject *object : it->second)
+      list.push_back(static_cast<T *>(object->pointers.at(category)));
+    return list;
+  }
+};
+
+struct ConfigEntry {
+  std::string label;  // "RegionModality 'region'"
+  std::string name;
+  fs::path metafile;
+  // Reference key -> names, as written.
+  std::map<std::string, std::vector<std::string>> ref_names;
+  ConfigRefs refs;
+  MetafileReader *reader = nullptr;
+};
+
+namespace internal {
+// What a class's builder adds to and reads besides its entry.
+struct ConfigBuildContext {
+  ConfiguredTracker &result;
+  const GeneratorOptions &options;
+  fs::path config_directory;
+
+  // Moves a built object into the ConfiguredTracker that owns it.
+  template <typename T>
+  T *Own(std::unique_ptr<T> object) {
+    T *pointer = object.get();
+    if constexpr (std::is_base_of_v<Body, T>)
+      result.bodies_.push_back(std::move(object));
+    else if constexpr (std::is_base_of_v<ColorHistograms, T>)
+      result.color_histograms_.push_back(std::move(object));
+    else if constexpr (std::is_base_of_v<RendererGeometry, T>)
+      result.renderer_geometries_.push_back(std::move(object));
+    else if constexpr (std::is_base_of_v<Camera, T>)
+      result.cameras_.push_back(std::move(object));
+    else if constexpr (std::is_base_of_v<Renderer, T>)
+      result.renderers_.push_back(std::move(object));
+    else if constexpr (std::is_base_of_v<RegionModel, T>)
+      result.region_models_.push_back(std::move(object));
+    else if constexpr (std::is_base_of_v<DepthModel, T>)
+      result.depth_models_.push_back(std::move(object));
+    else if constexpr (std::is_base_of_v<Modality, T>)
+      result.modalities_.push_back(std::move(object));
+    else if constexpr (std::is_base_of_v<Link, T>)
+      result.links_.push_back(std::move(object));
+    else if constexpr (std::is_base_of_v<Constraint, T>)
+      result.constraints_.push_back(std::move(object));
+    else if constexpr (std::is_base_of_v<SoftConstraint, T>)
+      result.soft_constraints_.push_back(std::move(object));
+    else if constexpr (std::is_base_of_v<Optimizer, T>)
+      result.optimizers_.push_back(std::move(object));
+    else if constexpr (std::is_base_of_v<Detector, T>)
+      result.detectors_.push_back(std::move(object));
+    else if constexpr (std::is_base_of_v<Refiner, T>)
+      result.refiners_.push_back(std::move(object));
+    else if constexpr (std::is_base_of_v<Publisher, T>)
+      result.publishers_.push_back(std::move(object));
+    else if constexpr (std::is_base_of_v<Subscriber, T>)
+      result.subscribers_.push_back(std::move(object));
+    else if constexpr (std::is_base_of_v<Viewer, T>)
+      result.viewers_.push_back(std::move(object));
+    else if constexpr (std::is_base_of_v<Tracker, T>)
+      result.tracker_ = std::move(object);
+    else
+      static_assert(sizeof(T) == 0, "no owner for this type");
+    return pointer;
+  }
+  ModelProgress Progress(const std::string &model) const {
+    if (!options.model_progress) return {};
+    auto callback = options.model_progress;
+    return [callback, model](int done, int total) {
+      callback(model, done, total);
+    };
+  }
+};
+}  // namespace internal
+using BuildContext = internal::ConfigBuildContext;
+
+namespace {
+
+// The object as each category's type it is.
+template <typename T>
+Built Pointers(T *object) {
+  Built built;
+  auto add = [&](Category category, auto *base) {
+    built.emplace_back(category, static_cast<void *>(base));
+  };
+  if constexpr (std::is_base_of_v<Body, T>)
+    add(kBody, static_cast<Body *>(object));
+  if constexpr (std::is_base_of_v<RendererGeometry, T>)
+    add(kRendererGeometry, static_cast<RendererGeometry *>(object));
+  if constexpr (std::is_base_of_v<ColorHistograms, T>)
+    add(kColorHistograms, static_cast<ColorHistograms *>(object));
+  if constexpr (std::is_base_of_v<ColorCamera, T>)
+    add(kColorCamera, static_cast<ColorCamera *>(object));
+  if constexpr (std::is_base_of_v<DepthCamera, T>)
+    add(kDepthCamera, static_cast<DepthCamera *>(object));
+  if constexpr (std::is_base_of_v<Camera, T>)
+    add(kCamera, static_cast<Camera *>(object));
+  if constexpr (std::is_base_of_v<Renderer, T>)
+    add(kRenderer, static_cast<Renderer *>(object));
+  if constexpr (std::is_base_of_v<FocusedRenderer, T>)
+    add(kFocusedRenderer, static_cast<FocusedRenderer *>(object));
+  if constexpr (std::is_base_of_v<FocusedSilhouetteRenderer, T>)
+    add(kFocusedSilhouetteRenderer,
+        static_cast<FocusedSilhouetteRenderer *>(object));
+  if constexpr (std::is_base_of_v<RegionModel, T>)
+    add(kRegionModel, static_cast<RegionModel *>(object));
+  if constexpr (std::is_base_of_v<DepthModel, T>)
+    add(kDepthModel, static_cast<DepthModel *>(object));
+  if constexpr (std::is_base_of_v<Modality, T>)
+    add(kModality, static_cast<Modality *>(object));
+  if constexpr (std::is_base_of_v<Link, T>)
+    add(kLink, static_cast<Link *>(object));
+  if constexpr (std::is_base_of_v<Constraint, T>)
+    add(kConstraint, static_cast<Constraint *>(object));
+  if constexpr (std::is_base_of_v<SoftConstraint, T>)
+    add(kSoftConstraint, static_cast<SoftConstraint *>(object));
+  if constexpr (std::is_base_of_v<Optimizer, T>)
+    add(kOptimizer, static_cast<Optimizer *>(object));
+  if constexpr (std::is_base_of_v<Detector, T>)
+    add(kDetector, static_cast<Detector *>(object));
+  if constexpr (std::is_base_of_v<Refiner, T>)
+    add(kRefiner, static_cast<Refiner *>(object));
+  if constexpr (std::is_base_of_v<Publisher, T>)
+    add(kPublisher, static_cast<Publisher *>(object));
+  if constexpr (std::is_base_of_v<Subscriber, T>)
+    add(kSubscriber, static_cast<Subscriber *>(object));
+  if constexpr (std::is_base_of_v<Viewer, T>)
+    add(kViewer, static_cast<Viewer *>(object));
+  return built;
+}
+
+template <typename T>
+Built Keep(BuildContext &c, std::unique_ptr<T> object) {
+  return Pointers(c.Own(std::move(object)));
+}
+
+// An entry's options: its metafile's, or the class's defaults without one.
+template <typename Options>
+Options OptionsOf(const ConfigEntry &e) {
+  return e.metafile.empty()
+             ? Options{}
+             : ReadOptionsFromMetafile<Options>(e.metafile, e.name);
+}
+
+std::vector<const Body *> Constant(const std::vector<Body *> &bodies) {
+  return {bodies.begin(), bodies.end()};
+}
+
+// The builders, one per class (the table below names each once).
+
+Built BuildBody(BuildContext &c, ConfigEntry &e) {
+  return Keep(c, Body::FromMetafile(e.name, e.metafile));
+}
+
+Built BuildColorHistograms(BuildContext &c, ConfigEntry &e) {
+  return Keep(c, std::make_unique<ColorHistograms>(
+                     e.name, OptionsOf<ColorHistograms::Options>(e)));
+}
+
+Built BuildRendererGeometry(BuildContext &c, ConfigEntry &e) {
+  RendererGeometry *geometry =
+      c.Own(std::make_unique<RendererGeometry>(e.name));
+  std::map<int, std::string> ids;
+  for (Body *body : e.refs.List<Body>("bodies", kBody)) {
+    geometry->AddBody(*body);
+    const auto [it, inserted] = ids.emplace(body->body_id(), body->name());
+    if (!inserted)
+      throw Error("bodies '" + it->second + "' and '" + body->name() +
+                      "' have the same body_id " +
+                      std::to_string(body->body_id()) +
+                      "; silhouettes could not tell them apart (set body_id)",
+                  {}, "bodies");
+  }
+  return Pointers(geometry);
+}
+
+// Cameras, or the recordings that replace them (GeneratorOptions::
+// replay_directory).
+template <typename CameraT>
+Built BuildCamera(BuildContext &c, ConfigEntry &e) {
+  constexpr bool kColor = std::is_base_of_v<ColorCamera, CameraT>;
+  std::unique_ptr<Camera> camera;
+  if (!c.options.replay_directory.empty()) {
+    const fs::path replay = c.options.replay_directory / (e.name + ".yaml");
+    if constexpr (kColor)
+      camera = LoaderColorCamera::FromMetafile(e.name, replay);
+    else
+      camera = LoaderDepthCamera::FromMetafile(e.name, replay);
+  } else if (e.metafile.empty()) {
+    camera = std::make_unique<CameraT>(e.name, typename CameraT::Options{});
+  } else {
+    camera = CameraT::FromMetafile(e.name, e.metafile);
+  }
+  Camera *pointer = c.Own(std::move(camera));
+  if constexpr (kColor)
+    return Pointers(static_cast<ColorCamera *>(pointer));
+  else
+    return Pointers(static_cast<DepthCamera *>(pointer));
+}
+
+template <typename RendererT>
+Built BuildFullRenderer(BuildContext &c, ConfigEntry &e) {
+  return Keep(c, std::make_unique<RendererT>(
+                     e.name,
+                     *e.refs.One<RendererGeometry>("renderer_geometry",
+                                                   kRendererGeometry),
+                     *e.refs.One<Camera>("camera", kCamera),
+                     OptionsOf<typename RendererT::Options>(e)));
+}
+
+template <typename RendererT>
+Built BuildFocusedRenderer(BuildContext &c, ConfigEntry &e) {
+  return Keep(c, std::make_unique<RendererT>(
+                     e.name,
+                     *e.refs.One<RendererGeometry>("renderer_geometry",
+                                                   kRendererGeometry),
+                     *e.refs.One<Camera>("camera", kCamera),
+                     Constant(e.refs.List<Body>("referenced_bodies", kBody)),
+                     OptionsOf<typename RendererT::Options>(e)));
+}
+
+Built BuildRegionModel(BuildContext &c, ConfigEntry &e) {
+  RegionModel::RelatedBodies related;
+  related.fixed_bodies = Constant(e.refs.List<Body>("fixed_bodies", kBody));
+  related.movable_bodies = Constant(e.refs.List<Body>("movable_bodies", kBody));
+  related.fixed_same_region_bodies =
+      Constant(e.refs.List<Body>("fixed_same_region_bodies", kBody));
+  related.movable_same_region_bodies =
+      Constant(e.refs.List<Body>("movable_same_region_bodies", kBody));
+  return Keep(c, RegionModel::FromMetafile(e.name, e.metafile,
+                                           *e.refs.One<Body>("body", kBody),
+                                           related, c.Progress(e.name)));
+}
+
+Built BuildDepthModel(BuildContext &c, ConfigEntry &e) {
+  return Keep(c, DepthModel::FromMetafile(
+                     e.name, e.metafile, *e.refs.One<Body>("body", kBody),
+                     Constant(e.refs.List<Body>("occlusion_bodies", kBody)),
+                     c.Progress(e.name)));
+}
+
+// A modality's options, with windows off when headless.
+template <typename ModalityT>
+typename ModalityT::Options ModalityOptions(const BuildContext &c,
+                                            const ConfigEntry &e) {
+  auto options = OptionsOf<typename ModalityT::Options>(e);
+  if (c.options.headless) options.visualization.display_visualization = false;
+  return options;
+}
+
+Built BuildRegionModality(BuildContext &c, ConfigEntry &e) {
+  RegionModality::Extras extras;
+  extras.measure_occlusions =
+      e.refs.One<DepthCamera>("measure_occlusions", kDepthCamera);
+  extras.model_occlusions =
+      e.refs.One<FocusedRenderer>("model_occlusions", kFocusedRenderer);
+  extras.region_checking = e.refs.One<FocusedSilhouetteRenderer>(
+      "use_region_checking", kFocusedSilhouetteRenderer);
+  extras.shared_color_histograms = e.refs.One<ColorHistograms>(
+      "use_shared_color_histograms", kColorHistograms);
+  return Keep(c, std::make_unique<RegionModality>(
+                     e.name, *e.refs.One<Body>("body", kBody),
+                     *e.refs.One<ColorCamera>("color_camera", kColorCamera),
+                     *e.refs.One<RegionModel>("region_model", kRegionModel),
+                     ModalityOptions<RegionModality>(c, e), extras));
+}
+
+Built BuildDepthModality(BuildContext &c, ConfigEntry &e) {
+  DepthModality::Extras extras;
+  extras.model_occlusions =
+      e.refs.One<FocusedRenderer>("model_occlusions", kFocusedRenderer);
+  extras.silhouette_checking = e.refs.One<FocusedSilhouetteRenderer>(
+      "use_silhouette_checking", kFocusedSilhouetteRenderer);
+  return Keep(c, std::make_unique<DepthModality>(
+                     e.name, *e.refs.One<Body>("body", kBody),
+                     *e.refs.One<DepthCamera>("depth_camera", kDepthCamera),
+                     *e.refs.One<DepthModel>("depth_model", kDepthModel),
+                     ModalityOptions<DepthModality>(c, e), extras));
+}
+
+Built BuildTextureModality(BuildContext &c, ConfigEntry &e) {
+  TextureModality::Extras extras;
+  extras.measure_occlusions =
+      e.refs.One<DepthCamera>("measure_occlusions", kDepthCamera);
+  extras.model_occlusions =
+      e.refs.One<FocusedRenderer>("model_occlusions", kFocusedRenderer);
+  return Keep(
+      c, std::make_unique<TextureModality>(
+             e.name, *e.refs.One<Body>("body", kBody),
+             *e.refs.One<ColorCamera>("color_camera", kColorCamera),
+             *e.refs.One<FocusedSilhouetteRenderer>(
+                 "focused_silhouette_renderer", kFocusedSilhouetteRenderer),
+             ModalityOptions<TextureModality>(c, e), extras));
+}
+
+// Children must be defined before the link naming them.
+Built BuildLink(BuildContext &c, ConfigEntry &e) {
+  auto link =
+      std::make_unique<Link>(e.name, e.refs.One<Body>("body", kBody),
+                             e.refs.List<Modality>("modalities", kModality),
+                             OptionsOf<Link::Options>(e));
+  for (Link *child : e.refs.List<Link>("child_links", kLink))
+    link->AddChildLink(*child);
+  return Keep(c, std::move(link));
+}
+
+template <typename ConstraintT>
+Built BuildConstraint(BuildContext &c, ConfigEntry &e) {
+  return Keep(c, std::make_unique<ConstraintT>(
+                     e.name, *e.refs.One<Link>("link1", kLink),
+                     *e.refs.One<Link>("link2", kLink),
+                     OptionsOf<typename ConstraintT::Options>(e)));
+}
+
+Built BuildOptimizer(BuildContext &c, ConfigEntry &e) {
+  return Keep(
+      c, std::make_unique<Optimizer>(
+             e.name, *e.refs.One<Link>("root_link", kLink),
+             e.refs.List<Constraint>("constraints", kConstraint),
+             e.refs.List<SoftConstraint>("soft_constraints", kSoftConstraint),
+             OptionsOf<Optimizer::Options>(e)));
+}
+
+Optimizer &OptimizerOf(const ConfigEntry &e) {
+  return *e.refs.One<Optimizer>("optimizer", kOptimizer);
+}
+ColorCamera &ColorCameraOf(const ConfigEntry &e) {
+  return *e.refs.One<ColorCamera>("color_camera", kColorCamera);
+}
+DepthCamera &DepthCameraOf(const ConfigEntry &e) {
+  return *e.refs.One<DepthCamera>("depth_camera", kDepthCamera);
+}
+RendererGeometry &GeometryOf(const ConfigEntry &e) {
+  return *e.refs.One<RendererGeometry>("renderer_geometry", kRendererGeometry);
+}
+
+Built BuildStaticDetector(BuildContext &c, ConfigEntry &e) {
+  return Keep(c,
+              StaticDetector::FromMetafile(e.name, e.metafile, OptimizerOf(e)));
+}
+Built BuildMarkerDetector(BuildContext &c, ConfigEntry &e) {
+  return Keep(c, MarkerDetector::FromMetafile(
+                     e.name, e.metafile, OptimizerOf(e), ColorCameraOf(e)));
+}
+Built BuildDepthGlobalDetector(BuildContext &c, ConfigEntry &e) {
+  return Keep(c, DepthGlobalDetector::FromMetafile(
+                     e.name, e.metafile, OptimizerOf(e), DepthCameraOf(e)));
+}
+Built BuildManualDetector(BuildContext &c, ConfigEntry &e) {
+  return Keep(c, ManualDetector::FromMetafile(
+                     e.name, e.metafile, OptimizerOf(e), ColorCameraOf(e)));
+}
+
+Built BuildRefiner(BuildContext &c, ConfigEntry &e) {
+  return Keep(c, std::make_unique<Refiner>(
+                     e.name, e.refs.List<Optimizer>("optimizers", kOptimizer),
+                     OptionsOf<Refiner::Options>(e)));
+}
+
+// A viewer's options, with windows off when headless.
+template <typename ViewerT>
+typename ViewerT::Options ViewerOptions(const BuildContext &c,
+                                        const ConfigEntry &e) {
+  auto options = OptionsOf<typename ViewerT::Options>(e);
+  if (c.options.headless) options.display_images = false;
+  return options;
+}
+Built BuildImageColorViewer(BuildContext &c, ConfigEntry &e) {
+  return Keep(
+      c, std::make_unique<ImageColorViewer>(
+             e.name, ColorCameraOf(e), ViewerOptions<ImageColorViewer>(c, e)));
+}
+Built BuildImageDepthViewer(BuildContext &c, ConfigEntry &e) {
+  return Keep(
+      c, std::make_unique<ImageDepthViewer>(
+             e.name, DepthCameraOf(e), ViewerOptions<ImageDepthViewer>(c, e)));
+}
+Built BuildNormalColorViewer(BuildContext &c, ConfigEntry &e) {
+  return Keep(c, std::make_unique<NormalColorViewer>(
+                     e.name, ColorCameraOf(e), GeometryOf(e),
+                     ViewerOptions<NormalColorViewer>(c, e)));
+}
+Built BuildNormalDepthViewer(BuildContext &c, ConfigEntry &e) {
+  return Keep(c, std::make_unique<NormalDepthViewer>(
+                     e.name, DepthCameraOf(e), GeometryOf(e),
+                     ViewerOptions<NormalDepthViewer>(c, e)));
+}
+
+// The extension classes' inline "path": "-" is standard output; other paths
+// are relative to the configuration file.
+fs::path InlinePath(const BuildContext &c, ConfigEntry &e) {
+  std::string text;
+  e.reader->Required("path", &text);
+  return text == "-" ? fs::path("-")
+                     : (c.config_directory / text).lexically_normal();
+}
+Built BuildJsonPosePublisher(BuildContext &c, ConfigEntry &e) {
+  return Keep(c, std::make_unique<JsonPosePublisher>(e.name, InlinePath(c, e)));
+}
+Built BuildCommandSubscriber(BuildContext &c, ConfigEntry &e) {
+  return Keep(c, std::make_unique<CommandSubscriber>(e.name, InlinePath(c, e)));
+}
+
+Built BuildTracker(BuildContext &c, ConfigEntry &e) {
+  TrackerComponents components;
+  components.optimizers = e.refs.List<Optimizer>("optimizers", kOptimizer);
+  components.detectors = e.refs.List<Detector>("detectors", kDetector);
+  components.refiners = e.refs.List<Refiner>("refiners", kRefiner);
+  components.publishers = e.refs.List<Publisher>("publishers", kPublisher);
+  components.subscribers = e.refs.List<Subscriber>("subscribers", kSubscriber);
+  components.viewers = e.refs.List<Viewer>("viewers", kViewer);
+  c.Own(std::make_unique<Tracker>(e.name, components,
+                                  OptionsOf<Tracker::Options>(e)));
+  return {};  // nothing references the tracker
+}
 
 template <typename Options>
 std::vector<KeyLister::Key> KeysOf() {
@@ -121,82 +557,181 @@ std::vector<KeyLister::Key> KeysOf() {
 }
 std::vector<KeyLister::Key> NoKeys() { return {}; }
 
+// How a class's metafile is checked without building anything (read and
+// validate its Options).
+template <typename Options>
+void CheckMetafile(const fs::path &path, const std::string &name) {
+  ReadOptionsFromMetafile<Options>(path, name);
+}
+void CheckBodyMetafile(const fs::path &path, const std::string &name) {
+  const auto options = ReadOptionsFromMetafile<Body::Options>(path, name);
+  std::error_code error;
+  if (!fs::is_regular_file(options.geometry_path, error))
+    throw Error(
+        "geometry file '" + options.geometry_path.string() + "' does not exist",
+        path, "geometry_path");
+}
+
+}  // namespace
+
+// One row per class: its entry keys and references, its metafile's keys and
+// check, what it can be referenced as, and its builder. Classes are built in
+// the table's order (references point to earlier classes).
+struct ClassSpec {
+  const char *name;
+  Metafile metafile;
+  std::vector<RefSpec> refs;
+  std::vector<KeyLister::Key> (*metafile_keys)();
+  uint32_t categories;
+  void (*check_metafile)(const fs::path &path, const std::string &name);
+  Built (*build)(BuildContext &context, ConfigEntry &entry);
+  bool built = true;  // false: known, not part of this build
+};
+
+const uint32_t kColorCameraKinds = kColorCamera | kCamera;
+const uint32_t kDepthCameraKinds = kDepthCamera | kCamera;
+const uint32_t kFocusedKinds = kRenderer | kFocusedRenderer;
+
 const std::vector<ClassSpec> &Classes() {
+  static const std::vector<RefSpec> kRendererRefs = {
+      {"renderer_geometry", Shape::kOne, kRendererGeometry, true},
+      {"camera", Shape::kOne, kCamera, true}};
+  static const std::vector<RefSpec> kFocusedRendererRefs = {
+      {"renderer_geometry", Shape::kOne, kRendererGeometry, true},
+      {"camera", Shape::kOne, kCamera, true},
+      {"referenced_bodies", Shape::kList, kBody, false}};
+  static const std::vector<RefSpec> kLinkPairRefs = {
+      {"link1", Shape::kOne, kLink, true}, {"link2", Shape::kOne, kLink, true}};
   static const std::vector<ClassSpec> classes = {
-      {"Body", Metafile::kRequired, {}, KeysOf<Body::Options>},
+      {"Body",
+       Metafile::kRequired,
+       {},
+       KeysOf<Body::Options>,
+       kBody,
+       CheckBodyMetafile,
+       BuildBody},
       {"ColorHistograms",
        Metafile::kOptional,
        {},
-       KeysOf<ColorHistograms::Options>},
+       KeysOf<ColorHistograms::Options>,
+       kColorHistograms,
+       CheckMetafile<ColorHistograms::Options>,
+       BuildColorHistograms},
       {"RendererGeometry",
        Metafile::kNone,
        {{"bodies", Shape::kList, kBody, false}},
-       NoKeys},
+       NoKeys,
+       kRendererGeometry,
+       nullptr,
+       BuildRendererGeometry},
       {"LoaderColorCamera",
        Metafile::kRequired,
        {},
-       KeysOf<LoaderColorCamera::Options>},
+       KeysOf<LoaderColorCamera::Options>,
+       kColorCameraKinds,
+       CheckMetafile<LoaderColorCamera::Options>,
+       BuildCamera<LoaderColorCamera>},
       {"LoaderDepthCamera",
        Metafile::kRequired,
        {},
-       KeysOf<LoaderDepthCamera::Options>},
+       KeysOf<LoaderDepthCamera::Options>,
+       kDepthCameraKinds,
+       CheckMetafile<LoaderDepthCamera::Options>,
+       BuildCamera<LoaderDepthCamera>},
       {"VideoColorCamera",
        Metafile::kRequired,
        {},
-       KeysOf<VideoColorCamera::Options>},
+       KeysOf<VideoColorCamera::Options>,
+       kColorCameraKinds,
+       CheckMetafile<VideoColorCamera::Options>,
+       BuildCamera<VideoColorCamera>},
       {"ExternalColorCamera",
        Metafile::kRequired,
        {},
-       KeysOf<ExternalColorCamera::Options>},
+       KeysOf<ExternalColorCamera::Options>,
+       kColorCameraKinds,
+       CheckMetafile<ExternalColorCamera::Options>,
+       BuildCamera<ExternalColorCamera>},
       {"ExternalDepthCamera",
        Metafile::kRequired,
        {},
-       KeysOf<ExternalDepthCamera::Options>},
+       KeysOf<ExternalDepthCamera::Options>,
+       kDepthCameraKinds,
+       CheckMetafile<ExternalDepthCamera::Options>,
+       BuildCamera<ExternalDepthCamera>},
       {"OpenNI2ColorCamera",
        Metafile::kOptional,
        {},
-       KeysOf<OpenNI2ColorCamera::Options>},
+       KeysOf<OpenNI2ColorCamera::Options>,
+       kColorCameraKinds,
+       CheckMetafile<OpenNI2ColorCamera::Options>,
+       BuildCamera<OpenNI2ColorCamera>},
       {"OpenNI2DepthCamera",
        Metafile::kOptional,
        {},
-       KeysOf<OpenNI2DepthCamera::Options>},
-      {"RealSenseColorCamera", Metafile::kOptional, {}, NoKeys, false},
-      {"RealSenseDepthCamera", Metafile::kOptional, {}, NoKeys, false},
-      {"AzureKinectColorCamera", Metafile::kOptional, {}, NoKeys, false},
-      {"AzureKinectDepthCamera", Metafile::kOptional, {}, NoKeys, false},
-      {"FocusedBasicDepthRenderer",
+       KeysOf<OpenNI2DepthCamera::Options>,
+       kDepthCameraKinds,
+       CheckMetafile<OpenNI2DepthCamera::Options>,
+       BuildCamera<OpenNI2DepthCamera>},
+      {"RealSenseColorCamera",
        Metafile::kOptional,
-       {{"renderer_geometry", Shape::kOne, kRendererGeometry, true},
-        {"camera", Shape::kOne, kCamera, true},
-        {"referenced_bodies", Shape::kList, kBody, false}},
-       KeysOf<FocusedBasicDepthRenderer::Options>},
-      {"FullBasicDepthRenderer",
+       {},
+       NoKeys,
+       kColorCameraKinds,
+       nullptr,
+       nullptr,
+       false},
+      {"RealSenseDepthCamera",
        Metafile::kOptional,
-       {{"renderer_geometry", Shape::kOne, kRendererGeometry, true},
-        {"camera", Shape::kOne, kCamera, true}},
-       KeysOf<FullBasicDepthRenderer::Options>},
-      {"FocusedSilhouetteRenderer",
+       {},
+       NoKeys,
+       kDepthCameraKinds,
+       nullptr,
+       nullptr,
+       false},
+      {"AzureKinectColorCamera",
        Metafile::kOptional,
-       {{"renderer_geometry", Shape::kOne, kRendererGeometry, true},
-        {"camera", Shape::kOne, kCamera, true},
-        {"referenced_bodies", Shape::kList, kBody, false}},
-       KeysOf<FocusedSilhouetteRenderer::Options>},
-      {"FullSilhouetteRenderer",
+       {},
+       NoKeys,
+       kColorCameraKinds,
+       nullptr,
+       nullptr,
+       false},
+      {"AzureKinectDepthCamera",
        Metafile::kOptional,
-       {{"renderer_geometry", Shape::kOne, kRendererGeometry, true},
-        {"camera", Shape::kOne, kCamera, true}},
-       KeysOf<FullSilhouetteRenderer::Options>},
-      {"FocusedNormalRenderer",
-       Metafile::kOptional,
-       {{"renderer_geometry", Shape::kOne, kRendererGeometry, true},
-        {"camera", Shape::kOne, kCamera, true},
-        {"referenced_bodies", Shape::kList, kBody, false}},
-       KeysOf<FocusedNormalRenderer::Options>},
-      {"FullNormalRenderer",
-       Metafile::kOptional,
-       {{"renderer_geometry", Shape::kOne, kRendererGeometry, true},
-        {"camera", Shape::kOne, kCamera, true}},
-       KeysOf<FullNormalRenderer::Options>},
+       {},
+       NoKeys,
+       kDepthCameraKinds,
+       nullptr,
+       nullptr,
+       false},
+      // Renderers follow the cameras (GeneratorOptions::cameras_only stops
+      // at the first).
+      {"FocusedBasicDepthRenderer", Metafile::kOptional, kFocusedRendererRefs,
+       KeysOf<FocusedBasicDepthRenderer::Options>, kFocusedKinds,
+       CheckMetafile<FocusedBasicDepthRenderer::Options>,
+       BuildFocusedRenderer<FocusedBasicDepthRenderer>},
+      {"FullBasicDepthRenderer", Metafile::kOptional, kRendererRefs,
+       KeysOf<FullBasicDepthRenderer::Options>, kRenderer,
+       CheckMetafile<FullBasicDepthRenderer::Options>,
+       BuildFullRenderer<FullBasicDepthRenderer>},
+      {"FocusedSilhouetteRenderer", Metafile::kOptional, kFocusedRendererRefs,
+       KeysOf<FocusedSilhouetteRenderer::Options>,
+       kFocusedKinds | kFocusedSilhouetteRenderer,
+       CheckMetafile<FocusedSilhouetteRenderer::Options>,
+       BuildFocusedRenderer<FocusedSilhouetteRenderer>},
+      {"FullSilhouetteRenderer", Metafile::kOptional, kRendererRefs,
+       KeysOf<FullSilhouetteRenderer::Options>, kRenderer,
+       CheckMetafile<FullSilhouetteRenderer::Options>,
+       BuildFullRenderer<FullSilhouetteRenderer>},
+      {"FocusedNormalRenderer", Metafile::kOptional, kFocusedRendererRefs,
+       KeysOf<FocusedNormalRenderer::Options>, kFocusedKinds,
+       CheckMetafile<FocusedNormalRenderer::Options>,
+       BuildFocusedRenderer<FocusedNormalRenderer>},
+      {"FullNormalRenderer", Metafile::kOptional, kRendererRefs,
+       KeysOf<FullNormalRenderer::Options>, kRenderer,
+       CheckMetafile<FullNormalRenderer::Options>,
+       BuildFullRenderer<FullNormalRenderer>},
       {"RegionModel",
        Metafile::kRequired,
        {{"body", Shape::kOne, kBody, true},
@@ -204,12 +739,18 @@ const std::vector<ClassSpec> &Classes() {
         {"movable_bodies", Shape::kList, kBody, false},
         {"fixed_same_region_bodies", Shape::kList, kBody, false},
         {"movable_same_region_bodies", Shape::kList, kBody, false}},
-       KeysOf<RegionModel::Options>},
+       KeysOf<RegionModel::Options>,
+       kRegionModel,
+       CheckMetafile<RegionModel::Options>,
+       BuildRegionModel},
       {"DepthModel",
        Metafile::kRequired,
        {{"body", Shape::kOne, kBody, true},
         {"occlusion_bodies", Shape::kList, kBody, false}},
-       KeysOf<DepthModel::Options>},
+       KeysOf<DepthModel::Options>,
+       kDepthModel,
+       CheckMetafile<DepthModel::Options>,
+       BuildDepthModel},
       {"RegionModality",
        Metafile::kOptional,
        {{"body", Shape::kOne, kBody, true},
@@ -223,7 +764,10 @@ const std::vector<ClassSpec> &Classes() {
          false, "focused_silhouette_renderer"},
         {"use_shared_color_histograms", Shape::kNested, kColorHistograms, false,
          "color_histograms"}},
-       KeysOf<RegionModality::Options>},
+       KeysOf<RegionModality::Options>,
+       kModality,
+       CheckMetafile<RegionModality::Options>,
+       BuildRegionModality},
       {"DepthModality",
        Metafile::kOptional,
        {{"body", Shape::kOne, kBody, true},
@@ -233,7 +777,10 @@ const std::vector<ClassSpec> &Classes() {
          "focused_depth_renderer"},
         {"use_silhouette_checking", Shape::kNested, kFocusedSilhouetteRenderer,
          false, "focused_silhouette_renderer"}},
-       KeysOf<DepthModality::Options>},
+       KeysOf<DepthModality::Options>,
+       kModality,
+       CheckMetafile<DepthModality::Options>,
+       BuildDepthModality},
       {"TextureModality",
        Metafile::kOptional,
        {{"body", Shape::kOne, kBody, true},
@@ -244,75 +791,119 @@ const std::vector<ClassSpec> &Classes() {
          "depth_camera"},
         {"model_occlusions", Shape::kNested, kFocusedRenderer, false,
          "focused_depth_renderer"}},
-       KeysOf<TextureModality::Options>},
+       KeysOf<TextureModality::Options>,
+       kModality,
+       CheckMetafile<TextureModality::Options>,
+       BuildTextureModality},
       {"Link",
        Metafile::kOptional,
        {{"body", Shape::kOne, kBody, false},
         {"modalities", Shape::kList, kModality, false},
         {"child_links", Shape::kList, kLink, false}},
-       KeysOf<Link::Options>},
-      {"Constraint",
-       Metafile::kOptional,
-       {{"link1", Shape::kOne, kLink, true},
-        {"link2", Shape::kOne, kLink, true}},
-       KeysOf<Constraint::Options>},
-      {"SoftConstraint",
-       Metafile::kOptional,
-       {{"link1", Shape::kOne, kLink, true},
-        {"link2", Shape::kOne, kLink, true}},
-       KeysOf<SoftConstraint::Options>},
+       KeysOf<Link::Options>,
+       kLink,
+       CheckMetafile<Link::Options>,
+       BuildLink},
+      {"Constraint", Metafile::kOptional, kLinkPairRefs,
+       KeysOf<Constraint::Options>, kConstraint,
+       CheckMetafile<Constraint::Options>, BuildConstraint<Constraint>},
+      {"SoftConstraint", Metafile::kOptional, kLinkPairRefs,
+       KeysOf<SoftConstraint::Options>, kSoftConstraint,
+       CheckMetafile<SoftConstraint::Options>, BuildConstraint<SoftConstraint>},
       {"Optimizer",
        Metafile::kOptional,
        {{"root_link", Shape::kOne, kLink, true},
         {"constraints", Shape::kList, kConstraint, false},
         {"soft_constraints", Shape::kList, kSoftConstraint, false}},
-       KeysOf<Optimizer::Options>},
+       KeysOf<Optimizer::Options>,
+       kOptimizer,
+       CheckMetafile<Optimizer::Options>,
+       BuildOptimizer},
       {"StaticDetector",
        Metafile::kRequired,
        {{"optimizer", Shape::kOne, kOptimizer, true}},
-       KeysOf<StaticDetector::Options>},
+       KeysOf<StaticDetector::Options>,
+       kDetector,
+       CheckMetafile<StaticDetector::Options>,
+       BuildStaticDetector},
       {"MarkerDetector",
        Metafile::kRequired,
        {{"optimizer", Shape::kOne, kOptimizer, true},
         {"color_camera", Shape::kOne, kColorCamera, true}},
-       KeysOf<MarkerDetector::Options>},
+       KeysOf<MarkerDetector::Options>,
+       kDetector,
+       CheckMetafile<MarkerDetector::Options>,
+       BuildMarkerDetector},
       {"DepthGlobalDetector",
        Metafile::kOptional,
        {{"optimizer", Shape::kOne, kOptimizer, true},
         {"depth_camera", Shape::kOne, kDepthCamera, true}},
-       KeysOf<DepthGlobalDetector::Options>},
+       KeysOf<DepthGlobalDetector::Options>,
+       kDetector,
+       CheckMetafile<DepthGlobalDetector::Options>,
+       BuildDepthGlobalDetector},
       {"ManualDetector",
        Metafile::kRequired,
        {{"optimizer", Shape::kOne, kOptimizer, true},
         {"color_camera", Shape::kOne, kColorCamera, true}},
-       KeysOf<ManualDetector::Options>},
+       KeysOf<ManualDetector::Options>,
+       kDetector,
+       CheckMetafile<ManualDetector::Options>,
+       BuildManualDetector},
       {"Refiner",
        Metafile::kOptional,
        {{"optimizers", Shape::kList, kOptimizer, true}},
-       KeysOf<Refiner::Options>},
+       KeysOf<Refiner::Options>,
+       kRefiner,
+       CheckMetafile<Refiner::Options>,
+       BuildRefiner},
       {"ImageColorViewer",
        Metafile::kOptional,
        {{"color_camera", Shape::kOne, kColorCamera, true}},
-       KeysOf<ImageColorViewer::Options>},
+       KeysOf<ImageColorViewer::Options>,
+       kViewer,
+       CheckMetafile<ImageColorViewer::Options>,
+       BuildImageColorViewer},
       {"ImageDepthViewer",
        Metafile::kOptional,
        {{"depth_camera", Shape::kOne, kDepthCamera, true}},
-       KeysOf<ImageDepthViewer::Options>},
+       KeysOf<ImageDepthViewer::Options>,
+       kViewer,
+       CheckMetafile<ImageDepthViewer::Options>,
+       BuildImageDepthViewer},
       {"NormalColorViewer",
        Metafile::kOptional,
        {{"color_camera", Shape::kOne, kColorCamera, true},
         {"renderer_geometry", Shape::kOne, kRendererGeometry, true}},
-       KeysOf<NormalColorViewer::Options>},
+       KeysOf<NormalColorViewer::Options>,
+       kViewer,
+       CheckMetafile<NormalColorViewer::Options>,
+       BuildNormalColorViewer},
       {"NormalDepthViewer",
        Metafile::kOptional,
        {{"depth_camera", Shape::kOne, kDepthCamera, true},
         {"renderer_geometry", Shape::kOne, kRendererGeometry, true}},
-       KeysOf<NormalDepthViewer::Options>},
+       KeysOf<NormalDepthViewer::Options>,
+       kViewer,
+       CheckMetafile<NormalDepthViewer::Options>,
+       BuildNormalDepthViewer},
       // kinetrack extensions: a JSON-lines pose publisher and a command
       // subscriber, with their file given inline ("path", relative to the
       // configuration file; "-" is standard output).
-      {"JsonPosePublisher", Metafile::kNone, {}, NoKeys},
-      {"CommandSubscriber", Metafile::kNone, {}, NoKeys},
+      {"JsonPosePublisher",
+       Metafile::kNone,
+       {},
+       NoKeys,
+       kPublisher,
+       nullptr,
+       BuildJsonPosePublisher},
+      {"CommandSubscriber",
+       Metafile::kNone,
+       {},
+       NoKeys,
+       kSubscriber,
+       nullptr,
+       BuildCommandSubscriber},
       {"Tracker",
        Metafile::kOptional,
        {{"optimizers", Shape::kList, kOptimizer, true},
@@ -321,7 +912,10 @@ const std::vector<ClassSpec> &Classes() {
         {"subscribers", Shape::kList, kSubscriber, false},
         {"refiners", Shape::kList, kRefiner, false},
         {"viewers", Shape::kList, kViewer, false}},
-       KeysOf<Tracker::Options>},
+       KeysOf<Tracker::Options>,
+       0,
+       CheckMetafile<Tracker::Options>,
+       BuildTracker},
   };
   return classes;
 }
@@ -335,92 +929,10 @@ const std::vector<std::string> &InlineKeys(const std::string &class_name) {
              : none;
 }
 
-// What each class's entries can be referenced as, and how its metafile is
-// checked without building anything (read and validate the Options).
-struct ClassTraits {
-  uint32_t categories;
-  void (*check_metafile)(const fs::path &path, const std::string &name);
-};
-
-template <typename Options>
-void CheckMetafile(const fs::path &path, const std::string &name) {
-  ReadOptionsFromMetafile<Options>(path, name);
-}
-void CheckBodyMetafile(const fs::path &path, const std::string &name) {
-  const auto options = ReadOptionsFromMetafile<Body::Options>(path, name);
-  std::error_code error;
-  if (!fs::is_regular_file(options.geometry_path, error))
-    throw Error("geometry file '" + options.geometry_path.string() +
-                    "' does not exist",
-                path, "geometry_path");
-}
-
-const ClassTraits &TraitsOf(const std::string &class_name) {
-  static const std::map<std::string, ClassTraits> traits = {
-      {"Body", {kBody, CheckBodyMetafile}},
-      {"ColorHistograms",
-       {kColorHistograms, CheckMetafile<ColorHistograms::Options>}},
-      {"RendererGeometry", {kRendererGeometry, nullptr}},
-      {"LoaderColorCamera",
-       {kColorCamera | kCamera, CheckMetafile<LoaderColorCamera::Options>}},
-      {"LoaderDepthCamera",
-       {kDepthCamera | kCamera, CheckMetafile<LoaderDepthCamera::Options>}},
-      {"VideoColorCamera",
-       {kColorCamera | kCamera, CheckMetafile<VideoColorCamera::Options>}},
-      {"ExternalColorCamera",
-       {kColorCamera | kCamera, CheckMetafile<ExternalColorCamera::Options>}},
-      {"ExternalDepthCamera",
-       {kDepthCamera | kCamera, CheckMetafile<ExternalDepthCamera::Options>}},
-      {"OpenNI2ColorCamera",
-       {kColorCamera | kCamera, CheckMetafile<OpenNI2ColorCamera::Options>}},
-      {"OpenNI2DepthCamera",
-       {kDepthCamera | kCamera, CheckMetafile<OpenNI2DepthCamera::Options>}},
-      {"RealSenseColorCamera", {kColorCamera | kCamera, nullptr}},
-      {"RealSenseDepthCamera", {kDepthCamera | kCamera, nullptr}},
-      {"AzureKinectColorCamera", {kColorCamera | kCamera, nullptr}},
-      {"AzureKinectDepthCamera", {kDepthCamera | kCamera, nullptr}},
-      {"FocusedBasicDepthRenderer",
-       {kRenderer | kFocusedRenderer, CheckMetafile<FocusedRendererOptions>}},
-      {"FullBasicDepthRenderer", {kRenderer, CheckMetafile<RendererOptions>}},
-      {"FocusedSilhouetteRenderer",
-       {kRenderer | kFocusedRenderer | kFocusedSilhouetteRenderer,
-        CheckMetafile<FocusedSilhouetteRenderer::Options>}},
-      {"FullSilhouetteRenderer",
-       {kRenderer, CheckMetafile<FullSilhouetteRenderer::Options>}},
-      {"FocusedNormalRenderer",
-       {kRenderer | kFocusedRenderer, CheckMetafile<FocusedRendererOptions>}},
-      {"FullNormalRenderer", {kRenderer, CheckMetafile<RendererOptions>}},
-      {"RegionModel", {kRegionModel, CheckMetafile<RegionModel::Options>}},
-      {"DepthModel", {kDepthModel, CheckMetafile<DepthModel::Options>}},
-      {"RegionModality",
-       {kModality, CheckMetafile<RegionModality::Options>}},
-      {"DepthModality", {kModality, CheckMetafile<DepthModality::Options>}},
-      {"TextureModality",
-       {kModality, CheckMetafile<TextureModality::Options>}},
-      {"Link", {kLink, CheckMetafile<Link::Options>}},
-      {"Constraint", {kConstraint, CheckMetafile<Constraint::Options>}},
-      {"SoftConstraint",
-       {kSoftConstraint, CheckMetafile<SoftConstraint::Options>}},
-      {"Optimizer", {kOptimizer, CheckMetafile<Optimizer::Options>}},
-      {"StaticDetector", {kDetector, CheckMetafile<StaticDetector::Options>}},
-      {"MarkerDetector", {kDetector, CheckMetafile<MarkerDetector::Options>}},
-      {"DepthGlobalDetector",
-       {kDetector, CheckMetafile<DepthGlobalDetector::Options>}},
-      {"ManualDetector", {kDetector, CheckMetafile<ManualDetector::Options>}},
-      {"Refiner", {kRefiner, CheckMetafile<Refiner::Options>}},
-      {"ImageColorViewer",
-       {kViewer, CheckMetafile<ImageColorViewer::Options>}},
-      {"ImageDepthViewer",
-       {kViewer, CheckMetafile<ImageDepthViewer::Options>}},
-      {"NormalColorViewer",
-       {kViewer, CheckMetafile<NormalColorViewer::Options>}},
-      {"NormalDepthViewer",
-       {kViewer, CheckMetafile<NormalDepthViewer::Options>}},
-      {"JsonPosePublisher", {kPublisher, nullptr}},
-      {"CommandSubscriber", {kSubscriber, nullptr}},
-      {"Tracker", {0, CheckMetafile<Tracker::Options>}},
-  };
-  return traits.at(class_name);
+const ClassSpec &SpecOf(const std::string &class_name) {
+  for (const ClassSpec &spec : Classes())
+    if (class_name == spec.name) return spec;
+  throw Error("internal: no class " + class_name);
 }
 
 std::vector<ConfigClassSchema> ConfigSchema() {
@@ -455,39 +967,8 @@ class ConfigGenerator {
   std::unique_ptr<ConfiguredTracker> Generate();
 
  private:
-  struct Object {
-    std::string class_name;
-    uint32_t categories = 0;
-    std::map<uint32_t, void *> pointers;  // per category, converted
-  };
-  // Resolved references of one entry.
-  struct Refs {
-    std::map<std::string, std::vector<const Object *>> values;
-    template <typename T>
-    T *One(const std::string &key, Category category) const {
-      const auto it = values.find(key);
-      if (it == values.end() || it->second.empty()) return nullptr;
-      return static_cast<T *>(it->second.front()->pointers.at(category));
-    }
-    template <typename T>
-    std::vector<T *> List(const std::string &key, Category category) const {
-      std::vector<T *> list;
-      const auto it = values.find(key);
-      if (it == values.end()) return list;
-      for (const Object *object : it->second)
-        list.push_back(static_cast<T *>(object->pointers.at(category)));
-      return list;
-    }
-  };
-  struct Entry {
-    std::string label;  // "RegionModality 'region'"
-    std::string name;
-    fs::path metafile;
-    // Reference key -> names, as written.
-    std::map<std::string, std::vector<std::string>> ref_names;
-    Refs refs;
-    MetafileReader *reader;
-  };
+  using Object = ConfigObject;
+  using Entry = ConfigEntry;
   // What the check pass knows of an entry (nothing is built then).
   struct Declared {
     std::string class_name;
@@ -496,17 +977,18 @@ class ConfigGenerator {
     int id_type = -1;  // focused silhouette renderers
   };
 
-  // `categories` pairs each category the object can be referenced as with
-  // the object's pointer converted to that category's type.
-  void Register(const std::string &class_name, const std::string &name,
-                const void * /*object*/,
-                std::initializer_list<std::pair<Category, void *>> categories) {
+  // Adds a built entry to the name table later entries resolve against.
+  void Register(const ClassSpec &spec, const std::string &name,
+                const Built &built) {
     Object entry;
-    entry.class_name = class_name;
-    for (const auto &[category, pointer] : categories) {
+    entry.class_name = spec.name;
+    for (const auto &[category, pointer] : built) {
       entry.categories |= category;
       entry.pointers[category] = pointer;
     }
+    if (entry.categories != spec.categories)
+      throw Error(std::string("internal: ") + spec.name +
+                  " was built as other categories than its table row says");
     objects_.emplace(name, std::move(entry));
   }
   // The name table both passes resolve against: class and categories.
@@ -518,15 +1000,14 @@ class ConfigGenerator {
                          const std::string &reason) const;
   void ParseEntry(const ClassSpec &spec, MetafileReader &item,
                   std::set<std::string> *names, Entry *entry) const;
-  void ConfigureClass(const ClassSpec &spec,
-                      const std::function<void(Entry &)> &build);
+  // Builds every entry of the class (its table row's builder).
+  void ConfigureClass(const ClassSpec &spec, BuildContext &context);
   // The check pass: every entry, reference, key and metafile of the whole
   // configuration, before anything is built; throws one Error listing all.
   void CheckConfiguration();
   void CheckEntry(const ClassSpec &spec, const Entry &entry);
   void Declare(const ClassSpec &spec, const Entry &entry, Declared declared);
   void Warn(const std::string &message);
-  ModelProgress Progress(const std::string &model) const;
 
   GeneratorOptions options_;
   MetafileReader reader_;
@@ -546,8 +1027,7 @@ void ConfigGenerator::Fail(const std::string &label, const std::string &key,
 }
 
 void ConfigGenerator::Warn(const std::string &message) {
-  if (std::find(warnings_.begin(), warnings_.end(), message) !=
-      warnings_.end())
+  if (std::find(warnings_.begin(), warnings_.end(), message) != warnings_.end())
     return;
   warnings_.push_back(message);
   KINETRACK_LOG(kWarning) << message;
@@ -586,13 +1066,6 @@ const ConfigGenerator::Object *ConfigGenerator::Resolve(
   Fail(label, key, "'" + name + "' was not built");
 }
 
-ModelProgress ConfigGenerator::Progress(const std::string &model) const {
-  if (!options_.model_progress) return {};
-  auto callback = options_.model_progress;
-  return
-      [callback, model](int done, int total) { callback(model, done, total); };
-}
-
 void ConfigGenerator::ParseEntry(const ClassSpec &spec, MetafileReader &item,
                                  std::set<std::string> *names,
                                  Entry *entry) const {
@@ -601,8 +1074,7 @@ void ConfigGenerator::ParseEntry(const ClassSpec &spec, MetafileReader &item,
   try {
     item.Required("name", &name);
   } catch (const Error &) {
-    Fail(std::string(spec.name) + " entry", "name",
-         "every entry needs a name");
+    Fail(std::string(spec.name) + " entry", "name", "every entry needs a name");
   }
   entry->name = name;
   entry->label = std::string(spec.name) + " '" + name + "'";
@@ -616,7 +1088,8 @@ void ConfigGenerator::ParseEntry(const ClassSpec &spec, MetafileReader &item,
       hint = std::string(" (its SDK, ") +
              (realsense ? "librealsense2" : "the Azure Kinect SDK k4a") +
              ", is not in Debian; build with it and " +
-             (realsense ? "KINETRACK_WITH_REALSENSE" : "KINETRACK_WITH_AZURE_KINECT") +
+             (realsense ? "KINETRACK_WITH_REALSENSE"
+                        : "KINETRACK_WITH_AZURE_KINECT") +
              "=ON, or use " +
              (depth ? "OpenNI2DepthCamera for OpenNI2 RGB-D devices"
                     : "VideoColorCamera for its colour stream (a UVC/V4L2 "
@@ -624,8 +1097,8 @@ void ConfigGenerator::ParseEntry(const ClassSpec &spec, MetafileReader &item,
              ", or push images from ROS or Python into an External" +
              (depth ? "Depth" : "Color") + "Camera)";
     Fail(entry->label, "",
-         "class " + class_name + " is not available in this build of kinetrack" +
-             hint);
+         "class " + class_name +
+             " is not available in this build of kinetrack" + hint);
   }
   if (!names->insert(name).second)
     Fail(entry->label, "name",
@@ -682,8 +1155,8 @@ void ConfigGenerator::ParseEntry(const ClassSpec &spec, MetafileReader &item,
   item.Finish();  // judged by the audit (CheckConfiguration)
 }
 
-void ConfigGenerator::ConfigureClass(
-    const ClassSpec &spec, const std::function<void(Entry &)> &build) {
+void ConfigGenerator::ConfigureClass(const ClassSpec &spec,
+                                     BuildContext &context) {
   std::set<std::string> names;
   for (MetafileReader &item : reader_.Items(spec.name)) {
     Entry entry;
@@ -693,13 +1166,14 @@ void ConfigGenerator::ConfigureClass(
         entry.refs.values[ref.key].push_back(
             Resolve(target, ref.target, entry.label, ref.key));
     try {
-      build(entry);
+      Register(spec, entry.name, spec.build(context, entry));
     } catch (const Error &error) {
       if (!error.file().empty() && error.file() != reader_.path())
         throw;  // names its metafile
       // Objects name themselves ("tracker 't': ..."); the label does that.
       std::string reason = error.reason();
-      const std::string own = entry.name.empty() ? "" : "'" + entry.name + "': ";
+      const std::string own =
+          entry.name.empty() ? "" : "'" + entry.name + "': ";
       const size_t at = own.empty() ? std::string::npos : reason.find(own);
       if (at != std::string::npos && at < 40 &&
           reason.find(' ') == reason.rfind(' ', at))
@@ -714,10 +1188,9 @@ void ConfigGenerator::ConfigureClass(
 
 void ConfigGenerator::CheckEntry(const ClassSpec &spec, const Entry &e) {
   const std::string class_name = spec.name;
-  const ClassTraits &traits = TraitsOf(class_name);
   Declared declared;
   declared.class_name = class_name;
-  declared.categories = traits.categories;
+  declared.categories = spec.categories;
   declared.ref_names = e.ref_names;
   // Each check that fails is noted and the next one runs, so that one entry
   // reports all of its problems; the entry is declared in any case, so that
@@ -738,7 +1211,8 @@ void ConfigGenerator::CheckEntry(const ClassSpec &spec, const Entry &e) {
     const auto it = e.ref_names.find(ref.key);
     if (it == e.ref_names.end()) continue;
     for (const std::string &target : it->second)
-      attempt([&] { one[ref.key] = Find(target, ref.target, e.label, ref.key); });
+      attempt(
+          [&] { one[ref.key] = Find(target, ref.target, e.label, ref.key); });
   }
   auto name_of = [&](const char *key) -> std::string {
     const auto it = e.ref_names.find(key);
@@ -749,16 +1223,16 @@ void ConfigGenerator::CheckEntry(const ClassSpec &spec, const Entry &e) {
   // is kept: region checking wants region ids).
   if (class_name == "FocusedSilhouetteRenderer") declared.id_type = 0;
   const bool replayed_camera =
-      !options_.replay_directory.empty() && (traits.categories & kCamera);
+      !options_.replay_directory.empty() && (spec.categories & kCamera);
   if (replayed_camera)
     attempt([&] {
       const fs::path replay = options_.replay_directory / (e.name + ".yaml");
-      if (traits.categories & kDepthCamera)
+      if (spec.categories & kDepthCamera)
         ReadOptionsFromMetafile<LoaderDepthCamera::Options>(replay, e.name);
       else
         ReadOptionsFromMetafile<LoaderColorCamera::Options>(replay, e.name);
     });
-  else if (traits.check_metafile && !e.metafile.empty())
+  else if (spec.check_metafile && !e.metafile.empty())
     attempt([&] {
       try {
         if (class_name == "FocusedSilhouetteRenderer")
@@ -767,7 +1241,7 @@ void ConfigGenerator::CheckEntry(const ClassSpec &spec, const Entry &e) {
                   e.metafile, e.name)
                   .id_type;
         else
-          traits.check_metafile(e.metafile, e.name);
+          spec.check_metafile(e.metafile, e.name);
       } catch (const Error &error) {
         throw error.file().empty() ? error.WithFile(e.metafile) : error;
       }
@@ -789,9 +1263,9 @@ void ConfigGenerator::CheckEntry(const ClassSpec &spec, const Entry &e) {
   };
   if (class_name == "RegionModality" || class_name == "DepthModality" ||
       class_name == "TextureModality")
-    for (const char *key : {"model_occlusions", "use_region_checking",
-                            "use_silhouette_checking",
-                            "focused_silhouette_renderer"})
+    for (const char *key :
+         {"model_occlusions", "use_region_checking", "use_silhouette_checking",
+          "focused_silhouette_renderer"})
       attempt([&] { references_body(key); });
   if (class_name == "RegionModality" && one.count("use_region_checking") &&
       one["use_region_checking"]->id_type == 0)
@@ -800,32 +1274,33 @@ void ConfigGenerator::CheckEntry(const ClassSpec &spec, const Entry &e) {
          name_of("use_region_checking") +
          "' renders body ids (id_type: 0), not region ids; region checking "
          "compares body ids (M3T warns the same way; set id_type: 1)");
-  if (class_name == "Link") attempt([&] {
-    const std::string link_body = name_of("body");
-    const auto modalities = e.ref_names.find("modalities");
-    if (modalities != e.ref_names.end()) {
-      std::set<std::string> seen;
-      for (const std::string &modality : modalities->second) {
-        if (!seen.insert(modality).second)
-          Fail(e.label, "modalities",
-               "modality '" + modality + "' is listed twice");
-        const Declared *m = Find(modality, kModality, e.label, "modalities");
-        const auto b = m->ref_names.find("body");
-        const std::string modality_body =
-            b == m->ref_names.end() || b->second.empty() ? ""
-                                                         : b->second.front();
-        if (link_body.empty())
-          Fail(e.label, "modalities",
-               "modality '" + modality +
-                   "' needs a body, but the link has none (a virtual link "
-                   "cannot be observed)");
-        if (modality_body != link_body)
-          Fail(e.label, "modalities",
-               "modality '" + modality + "' is of body '" + modality_body +
-                   "', not of the link's body '" + link_body + "'");
+  if (class_name == "Link")
+    attempt([&] {
+      const std::string link_body = name_of("body");
+      const auto modalities = e.ref_names.find("modalities");
+      if (modalities != e.ref_names.end()) {
+        std::set<std::string> seen;
+        for (const std::string &modality : modalities->second) {
+          if (!seen.insert(modality).second)
+            Fail(e.label, "modalities",
+                 "modality '" + modality + "' is listed twice");
+          const Declared *m = Find(modality, kModality, e.label, "modalities");
+          const auto b = m->ref_names.find("body");
+          const std::string modality_body =
+              b == m->ref_names.end() || b->second.empty() ? ""
+                                                           : b->second.front();
+          if (link_body.empty())
+            Fail(e.label, "modalities",
+                 "modality '" + modality +
+                     "' needs a body, but the link has none (a virtual link "
+                     "cannot be observed)");
+          if (modality_body != link_body)
+            Fail(e.label, "modalities",
+                 "modality '" + modality + "' is of body '" + modality_body +
+                     "', not of the link's body '" + link_body + "'");
+        }
       }
-    }
-  });
+    });
   Declare(spec, e, std::move(declared));
 }
 
@@ -835,7 +1310,7 @@ void ConfigGenerator::Declare(const ClassSpec &spec, const Entry &entry,
   for (auto it = range.first; it != range.second; ++it)
     if (it->second.class_name == spec.name) return;
   declared.class_name = spec.name;
-  declared.categories = TraitsOf(spec.name).categories;
+  declared.categories = spec.categories;
   declared.ref_names = entry.ref_names;
   declared_.emplace(entry.name, std::move(declared));
 }
@@ -858,8 +1333,8 @@ void ConfigGenerator::CheckConfiguration() {
       Entry entry;
       try {
         ParseEntry(spec, items[i], &names, &entry);
-        entry_labels_[std::string(spec.name) + "[" + std::to_string(i) +
-                      "]."] = entry.label;
+        entry_labels_[std::string(spec.name) + "[" + std::to_string(i) + "]."] =
+            entry.label;
         if (std::string(spec.name) == "Tracker" && ++n_trackers > 1)
           Fail(entry.label, "", "a configuration holds exactly one Tracker");
         CheckEntry(spec, entry);
@@ -932,463 +1407,14 @@ std::unique_ptr<ConfiguredTracker> ConfigGenerator::Generate() {
   MetafileKeyAudit audit(options_.unknown_keys);
   CheckConfiguration();
   result_.reset(new ConfiguredTracker());
-  ConfiguredTracker &r = *result_;
-  r.config_path_ = reader_.path();
-  r.warnings_ = warnings_;
-  const auto &classes = Classes();
-  auto spec = [&](const char *name) -> const ClassSpec & {
-    for (const ClassSpec &c : classes)
-      if (std::string(c.name) == name) return c;
-    throw Error(std::string("internal: no class ") + name);
-  };
-  const bool headless = options_.headless;
-
-  ConfigureClass(spec("Body"), [&](Entry &e) {
-    r.bodies_.push_back(Body::FromMetafile(e.name, e.metafile));
-    Body *body = r.bodies_.back().get();
-    Register("Body", e.name, body, {{kBody, body}});
-  });
-
-  ConfigureClass(spec("ColorHistograms"), [&](Entry &e) {
-    const ColorHistograms::Options options =
-        e.metafile.empty() ? ColorHistograms::Options{}
-                           : ReadOptionsFromMetafile<ColorHistograms::Options>(
-                                 e.metafile, e.name);
-    r.color_histograms_.push_back(
-        std::make_unique<ColorHistograms>(e.name, options));
-    Register("ColorHistograms", e.name, r.color_histograms_.back().get(),
-             {{kColorHistograms, r.color_histograms_.back().get()}});
-  });
-  ConfigureClass(spec("RendererGeometry"), [&](Entry &e) {
-    r.renderer_geometries_.push_back(
-        std::make_unique<RendererGeometry>(e.name));
-    RendererGeometry *geometry = r.renderer_geometries_.back().get();
-    std::map<int, std::string> ids;
-    for (Body *body : e.refs.List<Body>("bodies", kBody)) {
-      geometry->AddBody(*body);
-      const auto [it, inserted] = ids.emplace(body->body_id(), body->name());
-      if (!inserted)
-        Fail(e.label, "bodies",
-             "bodies '" + it->second + "' and '" + body->name() +
-                 "' have the same body_id " + std::to_string(body->body_id()) +
-                 "; silhouettes could not tell them apart (set body_id)");
-    }
-    Register("RendererGeometry", e.name, geometry,
-             {{kRendererGeometry, geometry}});
-  });
-  // Cameras, or the recordings that replace them.
-  auto add_camera = [&](const char *class_name, bool color,
-                        const std::function<std::unique_ptr<Camera>(Entry &)>
-                            &make) {
-    ConfigureClass(spec(class_name), [&, class_name, color](Entry &e) {
-      const fs::path replay = options_.replay_directory / (e.name + ".yaml");
-      if (options_.replay_directory.empty())
-        r.cameras_.push_back(make(e));
-      else if (color)
-        r.cameras_.push_back(LoaderColorCamera::FromMetafile(e.name, replay));
-      else
-        r.cameras_.push_back(LoaderDepthCamera::FromMetafile(e.name, replay));
-      Camera *camera = r.cameras_.back().get();
-      if (color)
-        Register(class_name, e.name, camera,
-                 {{kColorCamera, static_cast<ColorCamera *>(camera)},
-                  {kCamera, camera}});
-      else
-        Register(class_name, e.name, camera,
-                 {{kDepthCamera, static_cast<DepthCamera *>(camera)},
-                  {kCamera, camera}});
-    });
-  };
-  add_camera("LoaderColorCamera", true, [](Entry &e) {
-    return LoaderColorCamera::FromMetafile(e.name, e.metafile);
-  });
-  add_camera("LoaderDepthCamera", false, [](Entry &e) {
-    return LoaderDepthCamera::FromMetafile(e.name, e.metafile);
-  });
-  add_camera("VideoColorCamera", true, [](Entry &e) {
-    return VideoColorCamera::FromMetafile(e.name, e.metafile);
-  });
-  add_camera("ExternalColorCamera", true, [](Entry &e) {
-    return ExternalColorCamera::FromMetafile(e.name, e.metafile);
-  });
-  add_camera("ExternalDepthCamera", false, [](Entry &e) {
-    return ExternalDepthCamera::FromMetafile(e.name, e.metafile);
-  });
-  add_camera("OpenNI2ColorCamera", true, [](Entry &e) -> std::unique_ptr<Camera> {
-    return e.metafile.empty()
-               ? std::make_unique<OpenNI2ColorCamera>(
-                     e.name, OpenNI2ColorCamera::Options{})
-               : OpenNI2ColorCamera::FromMetafile(e.name, e.metafile);
-  });
-  add_camera("OpenNI2DepthCamera", false, [](Entry &e) -> std::unique_ptr<Camera> {
-    return e.metafile.empty()
-               ? std::make_unique<OpenNI2DepthCamera>(
-                     e.name, OpenNI2DepthCamera::Options{})
-               : OpenNI2DepthCamera::FromMetafile(e.name, e.metafile);
-  });
-  for (const char *name : {"RealSenseColorCamera", "RealSenseDepthCamera",
-                           "AzureKinectColorCamera", "AzureKinectDepthCamera"})
-    ConfigureClass(spec(name), [](Entry &) {});
-  if (options_.cameras_only) return std::move(result_);
-
-  // Renderers.
-  auto full = [&](const char *class_name, RenderOutput output) {
-    ConfigureClass(spec(class_name), [&, output, class_name](Entry &e) {
-      RendererGeometry &geometry =
-          *e.refs.One<RendererGeometry>("renderer_geometry", kRendererGeometry);
-      Camera &camera = *e.refs.One<Camera>("camera", kCamera);
-      std::unique_ptr<FullRenderer> renderer;
-      if (output == RenderOutput::kSilhouette) {
-        const auto options =
-            e.metafile.empty()
-                ? FullSilhouetteRenderer::Options{}
-                : ReadOptionsFromMetafile<FullSilhouetteRenderer::Options>(
-                      e.metafile, e.name);
-        renderer = std::make_unique<FullSilhouetteRenderer>(e.name, geometry,
-                                                            camera, options);
-      } else {
-        const auto options =
-            e.metafile.empty()
-                ? RendererOptions{}
-                : ReadOptionsFromMetafile<RendererOptions>(e.metafile, e.name);
-        if (output == RenderOutput::kNormal)
-          renderer = std::make_unique<FullNormalRenderer>(e.name, geometry,
-                                                          camera, options);
-        else
-          renderer = std::make_unique<FullBasicDepthRenderer>(e.name, geometry,
-                                                              camera, options);
-      }
-      Renderer *pointer = renderer.get();
-      r.renderers_.push_back(std::move(renderer));
-      Register(class_name, e.name, pointer, {{kRenderer, pointer}});
-    });
-  };
-  auto focused = [&](const char *class_name, RenderOutput output) {
-    ConfigureClass(spec(class_name), [&, output, class_name](Entry &e) {
-      RendererGeometry &geometry =
-          *e.refs.One<RendererGeometry>("renderer_geometry", kRendererGeometry);
-      Camera &camera = *e.refs.One<Camera>("camera", kCamera);
-      std::vector<const Body *> referenced;
-      for (Body *body : e.refs.List<Body>("referenced_bodies", kBody))
-        referenced.push_back(body);
-      if (output == RenderOutput::kSilhouette) {
-        const auto options =
-            e.metafile.empty()
-                ? FocusedSilhouetteRenderer::Options{}
-                : ReadOptionsFromMetafile<FocusedSilhouetteRenderer::Options>(
-                      e.metafile, e.name);
-        auto renderer = std::make_unique<FocusedSilhouetteRenderer>(
-            e.name, geometry, camera, referenced, options);
-        FocusedSilhouetteRenderer *pointer = renderer.get();
-        r.renderers_.push_back(std::move(renderer));
-        Register(class_name, e.name, pointer,
-                 {{kRenderer, static_cast<Renderer *>(pointer)},
-                  {kFocusedRenderer, static_cast<FocusedRenderer *>(pointer)},
-                  {kFocusedSilhouetteRenderer, pointer}});
-        return;
-      }
-      const auto options =
-          e.metafile.empty() ? FocusedRendererOptions{}
-                             : ReadOptionsFromMetafile<FocusedRendererOptions>(
-                                   e.metafile, e.name);
-      std::unique_ptr<FocusedRenderer> renderer;
-      if (output == RenderOutput::kNormal)
-        renderer = std::make_unique<FocusedNormalRenderer>(
-            e.name, geometry, camera, referenced, options);
-      else
-        renderer = std::make_unique<FocusedBasicDepthRenderer>(
-            e.name, geometry, camera, referenced, options);
-      FocusedRenderer *pointer = renderer.get();
-      r.renderers_.push_back(std::move(renderer));
-      Register(class_name, e.name, pointer,
-               {{kRenderer, static_cast<Renderer *>(pointer)},
-                {kFocusedRenderer, pointer}});
-    });
-  };
-  focused("FocusedBasicDepthRenderer", RenderOutput::kDepth);
-  full("FullBasicDepthRenderer", RenderOutput::kDepth);
-  focused("FocusedSilhouetteRenderer", RenderOutput::kSilhouette);
-  full("FullSilhouetteRenderer", RenderOutput::kSilhouette);
-  focused("FocusedNormalRenderer", RenderOutput::kNormal);
-  full("FullNormalRenderer", RenderOutput::kNormal);
-
-  // Models.
-  auto constant = [](std::vector<Body *> bodies) {
-    return std::vector<const Body *>(bodies.begin(), bodies.end());
-  };
-  ConfigureClass(spec("RegionModel"), [&](Entry &e) {
-    RegionModel::RelatedBodies related;
-    related.fixed_bodies = constant(e.refs.List<Body>("fixed_bodies", kBody));
-    related.movable_bodies =
-        constant(e.refs.List<Body>("movable_bodies", kBody));
-    related.fixed_same_region_bodies =
-        constant(e.refs.List<Body>("fixed_same_region_bodies", kBody));
-    related.movable_same_region_bodies =
-        constant(e.refs.List<Body>("movable_same_region_bodies", kBody));
-    r.region_models_.push_back(RegionModel::FromMetafile(
-        e.name, e.metafile, *e.refs.One<Body>("body", kBody), related,
-        Progress(e.name)));
-    Register("RegionModel", e.name, r.region_models_.back().get(),
-             {{kRegionModel, r.region_models_.back().get()}});
-  });
-  ConfigureClass(spec("DepthModel"), [&](Entry &e) {
-    r.depth_models_.push_back(DepthModel::FromMetafile(
-        e.name, e.metafile, *e.refs.One<Body>("body", kBody),
-        constant(e.refs.List<Body>("occlusion_bodies", kBody)),
-        Progress(e.name)));
-    Register("DepthModel", e.name, r.depth_models_.back().get(),
-             {{kDepthModel, r.depth_models_.back().get()}});
-  });
-
-  // Modalities.
-  ConfigureClass(spec("RegionModality"), [&](Entry &e) {
-    RegionModality::Options options =
-        e.metafile.empty() ? RegionModality::Options{}
-                           : ReadOptionsFromMetafile<RegionModality::Options>(
-                                 e.metafile, e.name);
-    if (headless) options.visualization.display_visualization = false;
-    RegionModality::Extras extras;
-    extras.measure_occlusions =
-        e.refs.One<DepthCamera>("measure_occlusions", kDepthCamera);
-    extras.model_occlusions =
-        e.refs.One<FocusedRenderer>("model_occlusions", kFocusedRenderer);
-    extras.region_checking = e.refs.One<FocusedSilhouetteRenderer>(
-        "use_region_checking", kFocusedSilhouetteRenderer);
-    extras.shared_color_histograms = e.refs.One<ColorHistograms>(
-        "use_shared_color_histograms", kColorHistograms);
-    auto modality = std::make_unique<RegionModality>(
-        e.name, *e.refs.One<Body>("body", kBody),
-        *e.refs.One<ColorCamera>("color_camera", kColorCamera),
-        *e.refs.One<RegionModel>("region_model", kRegionModel), options,
-        extras);
-    Modality *pointer = modality.get();
-    r.modalities_.push_back(std::move(modality));
-    Register("RegionModality", e.name, pointer, {{kModality, pointer}});
-  });
-  ConfigureClass(spec("DepthModality"), [&](Entry &e) {
-    DepthModality::Options options =
-        e.metafile.empty() ? DepthModality::Options{}
-                           : ReadOptionsFromMetafile<DepthModality::Options>(
-                                 e.metafile, e.name);
-    if (headless) options.visualization.display_visualization = false;
-    DepthModality::Extras extras;
-    extras.model_occlusions =
-        e.refs.One<FocusedRenderer>("model_occlusions", kFocusedRenderer);
-    extras.silhouette_checking = e.refs.One<FocusedSilhouetteRenderer>(
-        "use_silhouette_checking", kFocusedSilhouetteRenderer);
-    auto modality = std::make_unique<DepthModality>(
-        e.name, *e.refs.One<Body>("body", kBody),
-        *e.refs.One<DepthCamera>("depth_camera", kDepthCamera),
-        *e.refs.One<DepthModel>("depth_model", kDepthModel), options, extras);
-    Modality *pointer = modality.get();
-    r.modalities_.push_back(std::move(modality));
-    Register("DepthModality", e.name, pointer, {{kModality, pointer}});
-  });
-  ConfigureClass(spec("TextureModality"), [&](Entry &e) {
-    TextureModality::Options options =
-        e.metafile.empty() ? TextureModality::Options{}
-                           : ReadOptionsFromMetafile<TextureModality::Options>(
-                                 e.metafile, e.name);
-    if (headless) options.visualization.display_visualization = false;
-    TextureModality::Extras extras;
-    extras.measure_occlusions =
-        e.refs.One<DepthCamera>("measure_occlusions", kDepthCamera);
-    extras.model_occlusions =
-        e.refs.One<FocusedRenderer>("model_occlusions", kFocusedRenderer);
-    auto modality = std::make_unique<TextureModality>(
-        e.name, *e.refs.One<Body>("body", kBody),
-        *e.refs.One<ColorCamera>("color_camera", kColorCamera),
-        *e.refs.One<FocusedSilhouetteRenderer>("focused_silhouette_renderer",
-                                               kFocusedSilhouetteRenderer),
-        options, extras);
-    Modality *pointer = modality.get();
-    r.modalities_.push_back(std::move(modality));
-    Register("TextureModality", e.name, pointer, {{kModality, pointer}});
-  });
-
-  // Links: children must be defined before the link naming them.
-  ConfigureClass(spec("Link"), [&](Entry &e) {
-    const Link::Options options =
-        e.metafile.empty()
-            ? Link::Options{}
-            : ReadOptionsFromMetafile<Link::Options>(e.metafile, e.name);
-    auto link = std::make_unique<Link>(
-        e.name, e.refs.One<Body>("body", kBody),
-        e.refs.List<Modality>("modalities", kModality), options);
-    for (Link *child : e.refs.List<Link>("child_links", kLink))
-      link->AddChildLink(*child);
-    Link *pointer = link.get();
-    r.links_.push_back(std::move(link));
-    Register("Link", e.name, pointer, {{kLink, pointer}});
-  });
-  ConfigureClass(spec("Constraint"), [&](Entry &e) {
-    const Constraint::Options options =
-        e.metafile.empty()
-            ? Constraint::Options{}
-            : ReadOptionsFromMetafile<Constraint::Options>(e.metafile, e.name);
-    r.constraints_.push_back(std::make_unique<Constraint>(
-        e.name, *e.refs.One<Link>("link1", kLink),
-        *e.refs.One<Link>("link2", kLink), options));
-    Register("Constraint", e.name, r.constraints_.back().get(),
-             {{kConstraint, r.constraints_.back().get()}});
-  });
-  ConfigureClass(spec("SoftConstraint"), [&](Entry &e) {
-    const SoftConstraint::Options options =
-        e.metafile.empty() ? SoftConstraint::Options{}
-                           : ReadOptionsFromMetafile<SoftConstraint::Options>(
-                                 e.metafile, e.name);
-    r.soft_constraints_.push_back(std::make_unique<SoftConstraint>(
-        e.name, *e.refs.One<Link>("link1", kLink),
-        *e.refs.One<Link>("link2", kLink), options));
-    Register("SoftConstraint", e.name, r.soft_constraints_.back().get(),
-             {{kSoftConstraint, r.soft_constraints_.back().get()}});
-  });
-  ConfigureClass(spec("Optimizer"), [&](Entry &e) {
-    const Optimizer::Options options =
-        e.metafile.empty()
-            ? Optimizer::Options{}
-            : ReadOptionsFromMetafile<Optimizer::Options>(e.metafile, e.name);
-    r.optimizers_.push_back(std::make_unique<Optimizer>(
-        e.name, *e.refs.One<Link>("root_link", kLink),
-        e.refs.List<Constraint>("constraints", kConstraint),
-        e.refs.List<SoftConstraint>("soft_constraints", kSoftConstraint),
-        options));
-    Register("Optimizer", e.name, r.optimizers_.back().get(),
-             {{kOptimizer, r.optimizers_.back().get()}});
-  });
-
-  // Detectors, refiners, publishers, subscribers, viewers.
-  ConfigureClass(spec("StaticDetector"), [&](Entry &e) {
-    auto detector = StaticDetector::FromMetafile(
-        e.name, e.metafile, *e.refs.One<Optimizer>("optimizer", kOptimizer));
-    Detector *pointer = detector.get();
-    r.detectors_.push_back(std::move(detector));
-    Register("StaticDetector", e.name, pointer, {{kDetector, pointer}});
-  });
-  ConfigureClass(spec("MarkerDetector"), [&](Entry &e) {
-    auto detector = MarkerDetector::FromMetafile(
-        e.name, e.metafile, *e.refs.One<Optimizer>("optimizer", kOptimizer),
-        *e.refs.One<ColorCamera>("color_camera", kColorCamera));
-    Detector *pointer = detector.get();
-    r.detectors_.push_back(std::move(detector));
-    Register("MarkerDetector", e.name, pointer, {{kDetector, pointer}});
-  });
-  ConfigureClass(spec("DepthGlobalDetector"), [&](Entry &e) {
-    auto detector = DepthGlobalDetector::FromMetafile(
-        e.name, e.metafile, *e.refs.One<Optimizer>("optimizer", kOptimizer),
-        *e.refs.One<DepthCamera>("depth_camera", kDepthCamera));
-    Detector *pointer = detector.get();
-    r.detectors_.push_back(std::move(detector));
-    Register("DepthGlobalDetector", e.name, pointer, {{kDetector, pointer}});
-  });
-  ConfigureClass(spec("ManualDetector"), [&](Entry &e) {
-    auto detector = ManualDetector::FromMetafile(
-        e.name, e.metafile, *e.refs.One<Optimizer>("optimizer", kOptimizer),
-        *e.refs.One<ColorCamera>("color_camera", kColorCamera));
-    Detector *pointer = detector.get();
-    r.detectors_.push_back(std::move(detector));
-    Register("ManualDetector", e.name, pointer, {{kDetector, pointer}});
-  });
-  ConfigureClass(spec("Refiner"), [&](Entry &e) {
-    const Refiner::Options options =
-        e.metafile.empty()
-            ? Refiner::Options{}
-            : ReadOptionsFromMetafile<Refiner::Options>(e.metafile, e.name);
-    r.refiners_.push_back(std::make_unique<Refiner>(
-        e.name, e.refs.List<Optimizer>("optimizers", kOptimizer), options));
-    Register("Refiner", e.name, r.refiners_.back().get(),
-             {{kRefiner, r.refiners_.back().get()}});
-  });
-  auto viewer_options = [&](auto options) {
-    if (headless) options.display_images = false;
-    return options;
-  };
-  ConfigureClass(spec("ImageColorViewer"), [&](Entry &e) {
-    auto options = viewer_options(
-        e.metafile.empty() ? ImageColorViewer::Options{}
-                           : ReadOptionsFromMetafile<ImageColorViewer::Options>(
-                                 e.metafile, e.name));
-    r.viewers_.push_back(std::make_unique<ImageColorViewer>(
-        e.name, *e.refs.One<ColorCamera>("color_camera", kColorCamera),
-        options));
-    Register("ImageColorViewer", e.name, r.viewers_.back().get(),
-             {{kViewer, r.viewers_.back().get()}});
-  });
-  ConfigureClass(spec("ImageDepthViewer"), [&](Entry &e) {
-    auto options = viewer_options(
-        e.metafile.empty() ? ImageDepthViewer::Options{}
-                           : ReadOptionsFromMetafile<ImageDepthViewer::Options>(
-                                 e.metafile, e.name));
-    r.viewers_.push_back(std::make_unique<ImageDepthViewer>(
-        e.name, *e.refs.One<DepthCamera>("depth_camera", kDepthCamera),
-        options));
-    Register("ImageDepthViewer", e.name, r.viewers_.back().get(),
-             {{kViewer, r.viewers_.back().get()}});
-  });
-  ConfigureClass(spec("NormalColorViewer"), [&](Entry &e) {
-    auto options = viewer_options(
-        e.metafile.empty()
-            ? NormalColorViewer::Options{}
-            : ReadOptionsFromMetafile<NormalColorViewer::Options>(e.metafile,
-                                                                  e.name));
-    r.viewers_.push_back(std::make_unique<NormalColorViewer>(
-        e.name, *e.refs.One<ColorCamera>("color_camera", kColorCamera),
-        *e.refs.One<RendererGeometry>("renderer_geometry", kRendererGeometry),
-        options));
-    Register("NormalColorViewer", e.name, r.viewers_.back().get(),
-             {{kViewer, r.viewers_.back().get()}});
-  });
-  ConfigureClass(spec("NormalDepthViewer"), [&](Entry &e) {
-    auto options = viewer_options(
-        e.metafile.empty()
-            ? NormalDepthViewer::Options{}
-            : ReadOptionsFromMetafile<NormalDepthViewer::Options>(e.metafile,
-                                                                  e.name));
-    r.viewers_.push_back(std::make_unique<NormalDepthViewer>(
-        e.name, *e.refs.One<DepthCamera>("depth_camera", kDepthCamera),
-        *e.refs.One<RendererGeometry>("renderer_geometry", kRendererGeometry),
-        options));
-    Register("NormalDepthViewer", e.name, r.viewers_.back().get(),
-             {{kViewer, r.viewers_.back().get()}});
-  });
-  // "-" is standard output; other paths are relative to the config file.
-  auto inline_path = [&](Entry &e) {
-    std::string text;
-    e.reader->Required("path", &text);
-    return text == "-" ? fs::path("-")
-                       : (reader_.directory() / text).lexically_normal();
-  };
-  ConfigureClass(spec("JsonPosePublisher"), [&](Entry &e) {
-    const fs::path path = inline_path(e);
-    r.publishers_.push_back(std::make_unique<JsonPosePublisher>(e.name, path));
-    Register("JsonPosePublisher", e.name, r.publishers_.back().get(),
-             {{kPublisher, r.publishers_.back().get()}});
-  });
-  ConfigureClass(spec("CommandSubscriber"), [&](Entry &e) {
-    const fs::path path = inline_path(e);
-    r.subscribers_.push_back(std::make_unique<CommandSubscriber>(e.name, path));
-    Register("CommandSubscriber", e.name, r.subscribers_.back().get(),
-             {{kSubscriber, r.subscribers_.back().get()}});
-  });
-  int n_trackers = 0;
-  ConfigureClass(spec("Tracker"), [&](Entry &e) {
-    if (++n_trackers > 1)
-      Fail(e.label, "", "a configuration holds exactly one Tracker");
-    const Tracker::Options options =
-        e.metafile.empty()
-            ? Tracker::Options{}
-            : ReadOptionsFromMetafile<Tracker::Options>(e.metafile, e.name);
-    TrackerComponents components;
-    components.optimizers = e.refs.List<Optimizer>("optimizers", kOptimizer);
-    components.detectors = e.refs.List<Detector>("detectors", kDetector);
-    components.refiners = e.refs.List<Refiner>("refiners", kRefiner);
-    components.publishers = e.refs.List<Publisher>("publishers", kPublisher);
-    components.subscribers =
-        e.refs.List<Subscriber>("subscribers", kSubscriber);
-    components.viewers = e.refs.List<Viewer>("viewers", kViewer);
-    r.tracker_ = std::make_unique<Tracker>(e.name, components, options);
-  });
-  if (!r.tracker_)
+  result_->config_path_ = reader_.path();
+  result_->warnings_ = warnings_;
+  BuildContext context{*result_, options_, reader_.directory()};
+  for (const ClassSpec &spec : Classes()) {
+    if (options_.cameras_only && (spec.categories & kRenderer)) break;
+    if (spec.build) ConfigureClass(spec, context);
+  }
+  if (!options_.cameras_only && !result_->tracker_)
     throw Error("the configuration has no Tracker entry", reader_.path());
   return std::move(result_);
 }

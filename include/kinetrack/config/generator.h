@@ -25,6 +25,10 @@
 
 namespace kinetrack {
 
+namespace internal {
+struct ConfigBuildContext;
+}
+
 struct GeneratorOptions {
   /// Reports model generation (name, views done, total).
   std::function<void(const std::string &model, int done, int total)>
@@ -80,6 +84,7 @@ class ConfiguredTracker {
 
  private:
   friend class ConfigGenerator;
+  friend struct internal::ConfigBuildContext;
   std::filesystem::path config_path_;
   std::vector<std::string> warnings_;
   std::vector<std::unique_ptr<Body>> bodies_;
