@@ -1,7 +1,9 @@
 // SPDX-License-Identifier: MIT
-// The generator is data driven: every class declares its entry keys once
-// (kClasses below); the same table checks configuration files, resolves
-// references and documents the format (ConfigSchema).
+// The generator is data driven: every class has one row in Classes() below,
+// with its entry keys and references, its metafile keys and check, what it
+// can be referenced as and its builder; the same table checks configuration
+// files, resolves references, builds the objects in order and documents the
+// format (ConfigSchema).
 #include <kinetrack/build_config.h>
 #include <kinetrack/camera/external_camera.h>
 #include <kinetrack/camera/loader_camera.h>
@@ -1006,6 +1008,11 @@ class ConfigGenerator {
   // configuration, before anything is built; throws one Error listing all.
   void CheckConfiguration();
   void CheckEntry(const ClassSpec &spec, const Entry &entry);
+  void ReportUnknownKeys();
+  void CheckRelations(
+      const std::string &class_name, const Entry &e,
+      std::map<std::string, const Declared *> &one,
+      const std::function<void(const std::function<void()> &)> &attempt);
   void Declare(const ClassSpec &spec, const Entry &entry, Declared declared);
   void Warn(const std::string &message);
 
@@ -1214,11 +1221,6 @@ void ConfigGenerator::CheckEntry(const ClassSpec &spec, const Entry &e) {
       attempt(
           [&] { one[ref.key] = Find(target, ref.target, e.label, ref.key); });
   }
-  auto name_of = [&](const char *key) -> std::string {
-    const auto it = e.ref_names.find(key);
-    return it == e.ref_names.end() || it->second.empty() ? ""
-                                                         : it->second.front();
-  };
   // The metafile's keys and values (a focused silhouette renderer's id type
   // is kept: region checking wants region ids).
   if (class_name == "FocusedSilhouetteRenderer") declared.id_type = 0;
@@ -1246,8 +1248,22 @@ void ConfigGenerator::CheckEntry(const ClassSpec &spec, const Entry &e) {
         throw error.file().empty() ? error.WithFile(e.metafile) : error;
       }
     });
-  // Relations the constructors check, checked here by name so that they
-  // are reported before any model is loaded or generated.
+  CheckRelations(class_name, e, one, attempt);
+  Declare(spec, e, std::move(declared));
+}
+
+// Relations the constructors check, checked here by name so that they are
+// reported before any model is loaded or generated. `one` holds the
+// declarations of the entry's references.
+void ConfigGenerator::CheckRelations(
+    const std::string &class_name, const Entry &e,
+    std::map<std::string, const Declared *> &one,
+    const std::function<void(const std::function<void()> &)> &attempt) {
+  auto name_of = [&](const char *key) -> std::string {
+    const auto it = e.ref_names.find(key);
+    return it == e.ref_names.end() || it->second.empty() ? ""
+                                                         : it->second.front();
+  };
   const std::string body = name_of("body");
   auto references_body = [&](const char *key) {
     const auto it = one.find(key);
@@ -1301,7 +1317,6 @@ void ConfigGenerator::CheckEntry(const ClassSpec &spec, const Entry &e) {
         }
       }
     });
-  Declare(spec, e, std::move(declared));
 }
 
 void ConfigGenerator::Declare(const ClassSpec &spec, const Entry &entry,
@@ -1315,43 +1330,9 @@ void ConfigGenerator::Declare(const ClassSpec &spec, const Entry &entry,
   declared_.emplace(entry.name, std::move(declared));
 }
 
-void ConfigGenerator::CheckConfiguration() {
-  auto note = [&](const Error &error) { problems_.push_back(error.what()); };
-  for (const ClassSpec &spec : Classes()) reader_.Ignore(spec.name);
-  reader_.Finish();  // top-level keys go to the audit
-  int n_trackers = 0;
-  for (const ClassSpec &spec : Classes()) {
-    std::vector<MetafileReader> items;
-    try {
-      items = reader_.Items(spec.name);
-    } catch (const Error &error) {
-      note(error);
-      continue;
-    }
-    std::set<std::string> names;
-    for (size_t i = 0; i < items.size(); ++i) {
-      Entry entry;
-      try {
-        ParseEntry(spec, items[i], &names, &entry);
-        entry_labels_[std::string(spec.name) + "[" + std::to_string(i) + "]."] =
-            entry.label;
-        if (std::string(spec.name) == "Tracker" && ++n_trackers > 1)
-          Fail(entry.label, "", "a configuration holds exactly one Tracker");
-        CheckEntry(spec, entry);
-      } catch (const Error &error) {
-        if (!error.file().empty() && error.file() != reader_.path())
-          note(entry.label.empty() ? error : error.WithContext(entry.label));
-        else
-          note(error);
-        // Declared all the same: entries naming it report nothing more.
-        if (!entry.name.empty()) Declare(spec, entry, {});
-      }
-    }
-  }
-  if (n_trackers == 0)
-    problems_.push_back(
-        Error("the configuration has no Tracker entry", reader_.path()).what());
-  // Keys that nothing read, each once.
+// Keys that nothing read, each once: errors or warnings by the policy,
+// worded for where they are (a class, a top-level key, an entry's key).
+void ConfigGenerator::ReportUnknownKeys() {
   std::vector<std::string> known_classes;
   for (const ClassSpec &spec : Classes()) known_classes.push_back(spec.name);
   const fs::path config = reader_.path();
@@ -1393,6 +1374,45 @@ void ConfigGenerator::CheckConfiguration() {
     else
       Warn(text);
   }
+}
+
+void ConfigGenerator::CheckConfiguration() {
+  auto note = [&](const Error &error) { problems_.push_back(error.what()); };
+  for (const ClassSpec &spec : Classes()) reader_.Ignore(spec.name);
+  reader_.Finish();  // top-level keys go to the audit
+  int n_trackers = 0;
+  for (const ClassSpec &spec : Classes()) {
+    std::vector<MetafileReader> items;
+    try {
+      items = reader_.Items(spec.name);
+    } catch (const Error &error) {
+      note(error);
+      continue;
+    }
+    std::set<std::string> names;
+    for (size_t i = 0; i < items.size(); ++i) {
+      Entry entry;
+      try {
+        ParseEntry(spec, items[i], &names, &entry);
+        entry_labels_[std::string(spec.name) + "[" + std::to_string(i) + "]."] =
+            entry.label;
+        if (std::string(spec.name) == "Tracker" && ++n_trackers > 1)
+          Fail(entry.label, "", "a configuration holds exactly one Tracker");
+        CheckEntry(spec, entry);
+      } catch (const Error &error) {
+        if (!error.file().empty() && error.file() != reader_.path())
+          note(entry.label.empty() ? error : error.WithContext(entry.label));
+        else
+          note(error);
+        // Declared all the same: entries naming it report nothing more.
+        if (!entry.name.empty()) Declare(spec, entry, {});
+      }
+    }
+  }
+  if (n_trackers == 0)
+    problems_.push_back(
+        Error("the configuration has no Tracker entry", reader_.path()).what());
+  ReportUnknownKeys();
   if (problems_.size() == 1) throw Error(problems_.front());
   if (!problems_.empty()) {
     std::string report = std::to_string(problems_.size()) +
