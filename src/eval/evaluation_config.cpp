@@ -27,6 +27,12 @@ std::string Quoted(const std::string &name) {
   return "\"" + name + "\"";
 }
 
+// A reference of M3T's nested form: "key: {inner: "name"}".
+std::string Nested(const char *key, const char *inner,
+                   const std::string &name) {
+  return std::string(key) + ": {" + inner + ": " + Quoted(name) + "}";
+}
+
 std::string List(const std::vector<std::string> &names) {
   std::string text = "[";
   for (size_t i = 0; i < names.size(); ++i)
@@ -233,6 +239,15 @@ fs::path WriteEvaluationConfig(const RbotDataset &dataset,
                {geometry, "camera: " + Quoted(depth_camera_name), all_bodies});
   }
 
+  // What every modality of the colour camera references besides its own.
+  std::vector<std::string> color_extras;
+  if (depth_camera && options.measure_occlusions)
+    color_extras.push_back(
+        Nested("measure_occlusions", "depth_camera", depth_camera_name));
+  if (!color_occlusions.empty())
+    color_extras.push_back(
+        Nested("model_occlusions", "focused_depth_renderer", color_occlusions));
+
   std::vector<std::string> optimizers;
   for (const std::string &body : bodies) {
     const std::string body_ref = "body: " + Quoted(body);
@@ -254,15 +269,11 @@ fs::path WriteEvaluationConfig(const RbotDataset &dataset,
       std::vector<std::string> refs = {
           body_ref, "color_camera: " + Quoted(color_camera),
           "region_model: " + Quoted(body + "_region_model")};
-      if (depth_camera && options.measure_occlusions)
-        refs.push_back("measure_occlusions: {depth_camera: " +
-                       Quoted(depth_camera_name) + "}");
-      if (!color_occlusions.empty())
-        refs.push_back("model_occlusions: {focused_depth_renderer: " +
-                       Quoted(color_occlusions) + "}");
+      refs.insert(refs.end(), color_extras.begin(), color_extras.end());
       if (!region_silhouette.empty())
-        refs.push_back("use_region_checking: {focused_silhouette_renderer: " +
-                       Quoted(region_silhouette) + "}");
+        refs.push_back(Nested("use_region_checking",
+                              "focused_silhouette_renderer",
+                              region_silhouette));
       modalities.push_back(body + "_region");
       config.Add("RegionModality", modalities.back(), &options.region, refs);
     }
@@ -271,12 +282,11 @@ fs::path WriteEvaluationConfig(const RbotDataset &dataset,
           body_ref, "depth_camera: " + Quoted(depth_camera_name),
           "depth_model: " + Quoted(body + "_depth_model")};
       if (!depth_occlusions.empty())
-        refs.push_back("model_occlusions: {focused_depth_renderer: " +
-                       Quoted(depth_occlusions) + "}");
+        refs.push_back(Nested("model_occlusions", "focused_depth_renderer",
+                              depth_occlusions));
       if (!body_silhouette.empty())
-        refs.push_back(
-            "use_silhouette_checking: {focused_silhouette_renderer: " +
-            Quoted(body_silhouette) + "}");
+        refs.push_back(Nested("use_silhouette_checking",
+                              "focused_silhouette_renderer", body_silhouette));
       DepthModality::Options depth = options.depth;
       if (options.measure_occlusions) depth.measure_occlusions = true;
       modalities.push_back(body + "_depth");
@@ -291,12 +301,7 @@ fs::path WriteEvaluationConfig(const RbotDataset &dataset,
       std::vector<std::string> refs = {
           body_ref, "color_camera: " + Quoted(color_camera),
           "focused_silhouette_renderer: " + Quoted(silhouette)};
-      if (depth_camera && options.measure_occlusions)
-        refs.push_back("measure_occlusions: {depth_camera: " +
-                       Quoted(depth_camera_name) + "}");
-      if (!color_occlusions.empty())
-        refs.push_back("model_occlusions: {focused_depth_renderer: " +
-                       Quoted(color_occlusions) + "}");
+      refs.insert(refs.end(), color_extras.begin(), color_extras.end());
       modalities.push_back(Names::Texture(body));
       config.Add("TextureModality", modalities.back(), &options.texture, refs);
     }
