@@ -138,10 +138,13 @@ class PyTracker {
     timings["viewers"] = t.viewers;
     timings["total"] = t.total;
     result["timings_ms"] = timings;
-    py::dict states, quality, body_quality;
+    py::dict states, quality, body_quality, steps;
     for (Optimizer *optimizer : tracker().components().optimizers) {
       states[py::str(optimizer->name())] =
           TrackingStateName(tracker().state(*optimizer));
+      if (const OptimizationSummary *summary =
+              tracker().last_summary(*optimizer))
+        steps[py::str(optimizer->name())] = summary->BriefReport();
       quality[py::str(optimizer->name())] = tracker().quality(*optimizer);
       for (const auto &[body, q] : tracker().body_qualities(*optimizer))
         body_quality[py::str(body)] = q;
@@ -151,6 +154,8 @@ class PyTracker {
     result["body_quality"] = body_quality;
     result["n_rejected_steps"] = report.n_rejected_steps;
     result["last_rejection"] = report.last_rejection;
+    result["steps"] = steps;
+    result["brief_report"] = tracker().BriefReport();
     return result;
   }
 

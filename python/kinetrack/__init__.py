@@ -51,6 +51,10 @@ class StepReport:
       body_quality: body name -> quality in [0, 1] (-1: no evidence).
       n_rejected_steps: optimizer steps rejected in this cycle.
       last_rejection: why the last one was rejected ("" if none).
+      steps: optimizer name -> its last optimization step in one line
+        ("step accepted: 0.12 deg, 0.4 mm, predicted improvement 3.1", or
+        the status and reason of a step not taken).
+      brief_report: the whole cycle in one line (Tracker::BriefReport).
     """
 
     iteration: int
@@ -61,6 +65,8 @@ class StepReport:
     body_quality: Dict[str, float]
     n_rejected_steps: int
     last_rejection: str
+    steps: Dict[str, str]
+    brief_report: str
 
 
 def _names(names: Union[None, str, Iterable[str]]) -> List[str]:

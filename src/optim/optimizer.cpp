@@ -8,6 +8,7 @@
 #include <Eigen/QR>
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 
 namespace kinetrack {
 
@@ -177,10 +178,43 @@ void Optimizer::ApplyParameterStep(const ParameterVector &theta) {
   CalculateConsistentPoses();
 }
 
+const char *OptimizationStatusName(OptimizationStatus status) {
+  switch (status) {
+    case OptimizationStatus::kStepAccepted:
+      return "step accepted";
+    case OptimizationStatus::kNoFreeDirections:
+      return "no free directions";
+    case OptimizationStatus::kNonFiniteGradient:
+      return "non-finite gradient";
+    case OptimizationStatus::kSingularSystem:
+      return "singular system";
+    case OptimizationStatus::kNonFiniteStep:
+      return "non-finite step";
+    case OptimizationStatus::kStepRejected:
+      return "step rejected";
+  }
+  return "unknown";
+}
+
+std::string OptimizationSummary::BriefReport() const {
+  char text[160];
+  if (status == OptimizationStatus::kStepAccepted) {
+    std::snprintf(text, sizeof(text),
+                  "step accepted: %.3g deg, %.3g mm, predicted improvement "
+                  "%.3g",
+                  max_rotation_step * 180.0 / kPi, max_translation_step * 1e3,
+                  predicted_improvement);
+    return text;
+  }
+  return std::string(OptimizationStatusName(status)) +
+         (reason.empty() ? "" : ": " + reason);
+}
+
 OptimizationSummary Optimizer::CalculateOptimization() {
   OptimizationSummary summary;
   const int n = n_parameters_;
   if (n == 0) {
+    summary.status = OptimizationStatus::kNoFreeDirections;
     summary.reason = "the structure has no free directions";
     return summary;
   }
@@ -197,6 +231,7 @@ OptimizationSummary Optimizer::CalculateOptimization() {
       link_hessian += modality->hessian();
     }
     if (!link_gradient.allFinite() || !link_hessian.allFinite()) {
+      summary.status = OptimizationStatus::kNonFiniteGradient;
       summary.reason = "link '" + node.link->name() +
                        "' has a non-finite gradient or Hessian";
       return summary;
@@ -256,6 +291,7 @@ OptimizationSummary Optimizer::CalculateOptimization() {
   const float max_pivot = ldlt.vectorD().cwiseAbs().maxCoeff();
   if (ldlt.info() != Eigen::Success ||
       !(ldlt.vectorD().minCoeff() > 1e-7f * std::max(max_pivot, 1e-30f))) {
+    summary.status = OptimizationStatus::kSingularSystem;
     summary.reason = "the linear system is singular";
     if (!summary.links_without_information.empty())
       summary.reason += " (no modality informs link '" +
@@ -302,6 +338,7 @@ OptimizationSummary Optimizer::CalculateOptimization() {
   }
 
   if (!theta.allFinite()) {
+    summary.status = OptimizationStatus::kNonFiniteStep;
     summary.reason = "the solution is not finite";
     return summary;
   }
@@ -315,12 +352,14 @@ OptimizationSummary Optimizer::CalculateOptimization() {
         std::max(summary.max_translation_step, delta.tail<3>().norm());
   }
   if (summary.max_rotation_step > kPi) {
+    summary.status = OptimizationStatus::kStepRejected;
     summary.reason = "the step rotates by more than 180 degrees";
     return summary;
   }
   summary.predicted_improvement =
       gradient.dot(theta) + 0.5f * theta.dot(hessian * theta);
   ApplyParameterStep(theta);
+  summary.status = OptimizationStatus::kStepAccepted;
   summary.step_accepted = true;
   return summary;
 }

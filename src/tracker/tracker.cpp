@@ -10,6 +10,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cstdio>
 #include <opencv2/highgui.hpp>
 #include <set>
 #include <thread>
@@ -51,9 +52,9 @@ void TrackerOptions::Validate() const {
         "must be in [0, 1], got " + std::to_string(lost_quality_threshold), {},
         "lost_quality_threshold");
   if (n_lost_frames < 0)
-    throw Error("must be >= 0 (0: never lost), got " +
-                    std::to_string(n_lost_frames),
-                {}, "n_lost_frames");
+    throw Error(
+        "must be >= 0 (0: never lost), got " + std::to_string(n_lost_frames),
+        {}, "n_lost_frames");
 }
 
 Tracker::Tracker(std::string name, const TrackerComponents &components,
@@ -290,9 +291,9 @@ void Tracker::PredictMotion(const std::vector<Optimizer *> &tracking) {
     // a bad step (a jump to a wrong pose), not extrapolated.
     if (history.velocity.head<3>().norm() > kMaxPredictedRotation) continue;
     const Body *body = optimizer->root_link().body();
-    if (body && history.velocity.tail<3>().norm() >
-                    kMaxPredictedTranslationRatio *
-                        body->maximum_body_diameter())
+    if (body &&
+        history.velocity.tail<3>().norm() >
+            kMaxPredictedTranslationRatio * body->maximum_body_diameter())
       continue;
     // Constant velocity: the body-frame rotation and the world-frame
     // translation of the last frame, scaled.
@@ -355,7 +356,8 @@ void Tracker::ExecuteTrackingStep(int iteration) {
       for (Modality *m : modalities)
         m->CalculateGradientAndHessian(iteration, corr, update);
       for (Optimizer *optimizer : tracking) {
-        const OptimizationSummary summary = optimizer->CalculateOptimization();
+        OptimizationSummary &summary = summaries_[optimizer];
+        summary = optimizer->CalculateOptimization();
         if (!summary.step_accepted) {
           ++report_.n_rejected_steps;
           report_.last_rejection = optimizer->name() + ": " + summary.reason;
@@ -479,6 +481,35 @@ void Tracker::UpdateViewers(int iteration) {
     windows |= viewer->shows_window();
   }
   if (windows) WaitForKeys(options_.viewer_time);
+}
+
+const OptimizationSummary *Tracker::last_summary(
+    const Optimizer &optimizer) const {
+  const auto it = summaries_.find(&optimizer);
+  return it == summaries_.end() ? nullptr : &it->second;
+}
+
+std::string Tracker::BriefReport() const {
+  char head[64];
+  std::snprintf(head, sizeof(head), "cycle %d, %.3g ms", report_.iteration,
+                report_.timings.total);
+  std::string text = head;
+  for (const Optimizer *optimizer : components_.optimizers) {
+    text +=
+        "; " + optimizer->name() + ": " + TrackingStateName(state(*optimizer));
+    const float q = quality(*optimizer);
+    if (q >= 0.0f) {
+      char quality_text[32];
+      std::snprintf(quality_text, sizeof(quality_text), ", quality %.2f", q);
+      text += quality_text;
+    }
+    if (const OptimizationSummary *summary = last_summary(*optimizer))
+      text += ", " + summary->BriefReport();
+  }
+  if (report_.n_rejected_steps > 0)
+    text +=
+        "; " + std::to_string(report_.n_rejected_steps) + " steps not taken";
+  return text;
 }
 
 CycleReport Tracker::RunCycle(int iteration) {

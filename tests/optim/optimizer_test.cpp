@@ -1,5 +1,7 @@
 // SPDX-License-Identifier: MIT
 #include <gtest/gtest.h>
+
+#include <limits>
 #include <kinetrack/core/lie.h>
 #include <kinetrack/modality/region_modality.h>
 #include <kinetrack/optim/optimizer.h>
@@ -333,6 +335,9 @@ TEST_F(Structures, SingularSystemsLeaveUninformedLinksAndReportThem) {
     points.CalculateGradientAndHessian(0, 0, 0);
     const OptimizationSummary summary = optimizer.CalculateOptimization();
     EXPECT_TRUE(summary.step_accepted);
+    EXPECT_EQ(summary.status, OptimizationStatus::kStepAccepted);
+    EXPECT_EQ(summary.BriefReport().rfind("step accepted: ", 0), 0u)
+        << summary.BriefReport();
     ASSERT_EQ(summary.links_without_information,
               std::vector<std::string>{"child"});
     EXPECT_TRUE(
@@ -347,6 +352,9 @@ TEST_F(Structures, SingularSystemsLeaveUninformedLinksAndReportThem) {
     points.CalculateGradientAndHessian(0, 0, 0);
     const OptimizationSummary summary = optimizer.CalculateOptimization();
     EXPECT_FALSE(summary.step_accepted);
+    EXPECT_EQ(summary.status, OptimizationStatus::kSingularSystem);
+    EXPECT_EQ(summary.BriefReport().rfind("singular system: ", 0), 0u)
+        << summary.BriefReport();
     EXPECT_NE(summary.reason.find("singular"), std::string::npos)
         << summary.reason;
     EXPECT_NE(summary.reason.find("child"), std::string::npos)
@@ -354,6 +362,26 @@ TEST_F(Structures, SingularSystemsLeaveUninformedLinksAndReportThem) {
     EXPECT_TRUE(a.body2world_pose().isApprox(before));
     EXPECT_TRUE(a.body2world_pose().matrix().allFinite());
   }
+}
+
+// A modality whose evidence is not finite (a NaN in the data) makes no
+// step: the status says so and the pose stays as it was.
+TEST_F(Structures, NonFiniteEvidenceIsReportedAndChangesNothing) {
+  Body &a = MakeBody("a");
+  std::vector<Eigen::Vector3f> targets = Corners();
+  targets[2].x() = std::numeric_limits<float>::quiet_NaN();
+  PointModality points("points", a, Corners(), targets);
+  Link root("root", &a, {&points});
+  Optimizer optimizer("o", root);
+  const Transform3fA before = a.body2world_pose();
+  points.CalculateGradientAndHessian(0, 0, 0);
+  const OptimizationSummary summary = optimizer.CalculateOptimization();
+  EXPECT_FALSE(summary.step_accepted);
+  EXPECT_EQ(summary.status, OptimizationStatus::kNonFiniteGradient);
+  EXPECT_EQ(summary.BriefReport(),
+            "non-finite gradient: link 'root' has a non-finite gradient or "
+            "Hessian");
+  EXPECT_TRUE(a.body2world_pose().isApprox(before));
 }
 
 TEST_F(Structures, BadStructuresAreClearErrors) {

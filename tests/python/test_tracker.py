@@ -63,6 +63,10 @@ class TrackerTest(unittest.TestCase):
             tracker.push_depth("depth_camera", depth_image)
             report = tracker.step()
             self.assertEqual(report.states["optimizer"], "tracking")
+            # Every step of the structure moved it: its last one in words.
+            self.assertTrue(report.steps["optimizer"].startswith(
+                "step accepted: "), report.steps)
+            self.assertIn("optimizer: tracking, quality ", report.brief_report)
             poses.append(tracker.link2world_pose("link"))
         return tracker, poses
 

@@ -155,6 +155,19 @@ TEST_F(TrackerProcess,
   EXPECT_LT(worst_rotation, 2.0f * kPi / 180.0f);
   EXPECT_LT(worst_translation, 0.005f);
   EXPECT_EQ(setup.tracker->state("optimizer"), TrackingState::kTracking);
+  // The last step of the structure, kept as data and in one line.
+  const Optimizer &optimizer = *setup.tracker->optimizer("optimizer");
+  const OptimizationSummary *summary =
+      setup.tracker->last_summary(optimizer);
+  ASSERT_NE(summary, nullptr);
+  EXPECT_EQ(summary->status, OptimizationStatus::kStepAccepted);
+  // The last update of a converged frame moves little.
+  EXPECT_LT(summary->max_rotation_step, 0.5f * kPi / 180.0f);
+  EXPECT_LT(summary->max_translation_step, 0.002f);
+  const std::string brief = setup.tracker->BriefReport();
+  EXPECT_NE(brief.find("optimizer: tracking, quality "), std::string::npos)
+      << brief;
+  EXPECT_NE(brief.find("step accepted: "), std::string::npos) << brief;
 }
 
 TEST_F(TrackerProcess, StatesFollowTheApiAndKeys) {

@@ -34,9 +34,22 @@ struct OptimizerOptions {
 };
 
 /// What one update step did.
+/// How one optimization step ended.
+enum class OptimizationStatus {
+  kStepAccepted,       ///< the poses moved by the step
+  kNoFreeDirections,   ///< the structure has nothing to optimize
+  kNonFiniteGradient,  ///< a modality gave a NaN or infinite gradient/Hessian
+  kSingularSystem,     ///< the linear system has no unique solution
+  kNonFiniteStep,      ///< the solution is NaN or infinite
+  kStepRejected,       ///< the step is implausible (turns more than 180 deg)
+};
+/// "step accepted", "no free directions", "non-finite gradient", ...
+const char *OptimizationStatusName(OptimizationStatus status);
+
 struct OptimizationSummary {
-  bool step_accepted = false;  ///< false: the poses were left unchanged
-  std::string reason;          ///< why a step was rejected, or notes
+  OptimizationStatus status = OptimizationStatus::kNoFreeDirections;
+  bool step_accepted = false;  ///< status == kStepAccepted
+  std::string reason;          ///< why a step was not taken, in words
   /// Increase of the log-likelihood the quadratic model predicts (>= 0).
   float predicted_improvement = 0.0f;
   float max_rotation_step = 0.0f;     ///< rad, largest over links
@@ -45,6 +58,9 @@ struct OptimizationSummary {
   /// Links whose directions no modality (or constraint) informs; they only
   /// move with their parents.
   std::vector<std::string> links_without_information;
+  /// One line: "step accepted: 0.31 deg, 1.20 mm, predicted improvement
+  /// 12.3" or "singular system: <reason>".
+  std::string BriefReport() const;
 };
 
 class Optimizer {

@@ -127,8 +127,8 @@ struct CycleReport {
   int iteration = 0;
   bool images_available = true;  ///< false: a camera ran out of images
   CycleTimings timings;
-  int n_rejected_steps = 0;  ///< optimizer steps that were rejected
-  std::string last_rejection;
+  int n_rejected_steps = 0;    ///< optimizer steps that were rejected
+  std::string last_rejection;  ///< "<optimizer>: <reason>" of the last one
 };
 
 /// Why RunTrackerProcess returned.
@@ -200,6 +200,13 @@ class Tracker {
   const TrackerComponents &components() const { return components_; }
   Optimizer *optimizer(const std::string &name) const;
   const CycleReport &last_report() const { return report_; }
+  /// The optimizer's last optimization step (the last update iteration of
+  /// its last tracking step); nullptr before its first.
+  const OptimizationSummary *last_summary(const Optimizer &optimizer) const;
+  /// One line on the last cycle: its number and time, then per optimizer
+  /// its state, quality and last step, e.g. "cycle 12, 1.21 ms; body:
+  /// tracking, quality 0.84, step accepted: 0.12 deg, 0.4 mm, ...".
+  std::string BriefReport() const;
   /// Cameras of all modalities, deduplicated.
   const std::vector<Camera *> &cameras() const { return cameras_; }
 
@@ -230,6 +237,7 @@ class Tracker {
     bool relocalizing = false;
   };
   std::map<const Optimizer *, QualityHistory> quality_;
+  std::map<const Optimizer *, OptimizationSummary> summaries_;
   void UpdateQuality(const std::vector<Optimizer *> &tracking);
   void StartRelocalization();
   void PredictMotion(const std::vector<Optimizer *> &tracking);
