@@ -40,7 +40,10 @@ void DepthModalityOptions::Validate() const {
   for (float s : standard_deviations)
     Require(s > 0.0f, "standard_deviations",
             "every standard deviation must be > 0 metres");
-  internal::RequireOcclusionOptions(*this);
+  occlusion.Validate();
+  internal::RequireOcclusionHandling(measured_depth_offset_radius,
+                                     modeled_depth_offset_radius,
+                                     n_unoccluded_iterations);
   Require(min_n_unoccluded_points >= 0, "min_n_unoccluded_points",
           "must be >= 0");
   visualization.Validate();
@@ -61,18 +64,14 @@ DepthModality::DepthModality(std::string name, const Body &body,
     throw Error(who + ": its depth model '" + depth_model.name() +
                 "' belongs to body '" + depth_model.body().name() + "', not '" +
                 body.name() + "'");
-  if (extras_.model_occlusions &&
-      !extras_.model_occlusions->IsBodyReferenced(body.name()))
-    throw Error(who + ": its occlusion renderer '" +
-                extras_.model_occlusions->name() + "' must reference body '" +
-                body.name() + "'");
+  if (extras_.model_occlusions)
+    extras_.model_occlusions->RequireReferencedBody(body, who,
+                                                    "occlusion renderer");
   if (extras_.silhouette_checking) {
     // Either id type serves: silhouette checking reads body ids from the
     // renderer's visibility buffer (IsOnSilhouette), whatever it draws.
-    if (!extras_.silhouette_checking->IsBodyReferenced(body.name()))
-      throw Error(who + ": its silhouette renderer '" +
-                  extras_.silhouette_checking->name() +
-                  "' must reference body '" + body.name() + "'");
+    extras_.silhouette_checking->RequireReferencedBody(body, who,
+                                                       "silhouette renderer");
   }
   for (int i = 0; i < depth_model.n_views(); ++i)
     max_surface_area_ =
@@ -133,11 +132,11 @@ bool DepthModality::IsOnSilhouette(
 bool DepthModality::IsUnoccludedMeasured(float u, float v, float depth,
                                          float depth_offset) const {
   const Intrinsics &k = depth_camera_->intrinsics();
-  float diameter = 2.0f * options_.measured_occlusion_radius * k.f_u;
+  float diameter = 2.0f * options_.occlusion.measured_occlusion_radius * k.f_u;
   if (!options_.use_depth_scaling) diameter /= depth;
   const Window w =
       MakeWindow(u, v, diameter, kMaxOcclusionStrides, k.width, k.height);
-  float threshold = options_.measured_occlusion_threshold;
+  float threshold = options_.occlusion.measured_occlusion_threshold;
   if (options_.use_depth_scaling) threshold *= depth;
   const float min_allowed =
       (depth - depth_offset - threshold) / depth_camera_->depth_scale();
@@ -157,13 +156,13 @@ bool DepthModality::IsUnoccludedModeled(
   if (!options_.use_depth_scaling) meter_to_pixel /= depth;
   const Eigen::Vector2f center =
       renderer.CameraToRendered(Eigen::Vector2f(u, v));
-  const Window w =
-      MakeWindow(center.x(), center.y(),
-                 2.0f * options_.modeled_occlusion_radius * meter_to_pixel,
-                 kMaxOcclusionStrides, buffer.width, buffer.height);
+  const Window w = MakeWindow(
+      center.x(), center.y(),
+      2.0f * options_.occlusion.modeled_occlusion_radius * meter_to_pixel,
+      kMaxOcclusionStrides, buffer.width, buffer.height);
   const float max_inverse_depth = internal::MaxInverseDepth(buffer, w);
   if (max_inverse_depth <= 0.0f) return true;
-  float threshold = options_.modeled_occlusion_threshold;
+  float threshold = options_.occlusion.modeled_occlusion_threshold;
   if (options_.use_depth_scaling) threshold *= depth;
   return 1.0f / max_inverse_depth > depth - depth_offset - threshold;
 }

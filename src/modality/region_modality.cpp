@@ -78,7 +78,10 @@ void RegionModalityOptions::Validate() const {
           "must be >= 0");
   Require(max_considered_line_length > 0.0f, "max_considered_line_length",
           "must be > 0");
-  internal::RequireOcclusionOptions(*this);
+  occlusion.Validate();
+  internal::RequireOcclusionHandling(measured_depth_offset_radius,
+                                     modeled_depth_offset_radius,
+                                     n_unoccluded_iterations);
   Require(min_n_unoccluded_lines >= 0, "min_n_unoccluded_lines",
           "must be >= 0");
   visualization.Validate();
@@ -111,10 +114,8 @@ RegionModality::RegionModality(std::string name, const Body &body,
                       ": exceeds the region model's max_radius_depth_offset (" +
                       std::to_string(max_radius) + ")",
                   {}, "modeled_depth_offset_radius");
-    if (!extras_.model_occlusions->IsBodyReferenced(body.name()))
-      throw Error(who + ": its occlusion renderer '" +
-                  extras_.model_occlusions->name() + "' must reference body '" +
-                  body.name() + "'");
+    extras_.model_occlusions->RequireReferencedBody(body, who,
+                                                    "occlusion renderer");
   }
   if (extras_.region_checking) {
     // M3T warns about body ids here and carries on; so do we (the generator
@@ -123,10 +124,8 @@ RegionModality::RegionModality(std::string name, const Body &body,
         extras_.region_checking->id_type() == IDType::kRegion
             ? static_cast<uint8_t>(body.region_id())
             : static_cast<uint8_t>(body.body_id());
-    if (!extras_.region_checking->IsBodyReferenced(body.name()))
-      throw Error(who + ": its region-checking renderer '" +
-                  extras_.region_checking->name() + "' must reference body '" +
-                  body.name() + "'");
+    extras_.region_checking->RequireReferencedBody(body, who,
+                                                   "region-checking renderer");
   }
   if (extras_.shared_color_histograms) {
     histograms_ = extras_.shared_color_histograms;
@@ -225,10 +224,10 @@ bool RegionModality::IsLineUnoccludedMeasured(
   const float u = p.x() * k.f_u / p.z() + k.pp_x,
               v = p.y() * k.f_v / p.z() + k.pp_y;
   const internal::PixelWindow w = MakeWindow(
-      u, v, 2.0f * options_.measured_occlusion_radius * k.f_u / p.z(),
+      u, v, 2.0f * options_.occlusion.measured_occlusion_radius * k.f_u / p.z(),
       kMaxOcclusionStrides, k.width, k.height);
   const float min_allowed =
-      (p.z() - depth_offset - options_.measured_occlusion_threshold +
+      (p.z() - depth_offset - options_.occlusion.measured_occlusion_threshold +
        threshold_shift) /
       camera.depth_scale();
   if (min_allowed <= 0.0f) return true;
@@ -247,14 +246,14 @@ bool RegionModality::IsLineUnoccludedModeled(
       renderer.CameraToRendered(Eigen::Vector2f(u, v));
   const internal::PixelWindow w =
       MakeWindow(center.x(), center.y(),
-                 2.0f * options_.modeled_occlusion_radius *
+                 2.0f * options_.occlusion.modeled_occlusion_radius *
                      color_camera_->intrinsics().f_u / depth * renderer.scale(),
                  kMaxOcclusionStrides, buffer.width, buffer.height);
   const float max_inverse_depth =
       internal::MaxInverseDepth(buffer, w);  // nearest rendered surface
   if (max_inverse_depth <= 0.0f) return true;
   return 1.0f / max_inverse_depth >
-         depth - depth_offset - options_.modeled_occlusion_threshold;
+         depth - depth_offset - options_.occlusion.modeled_occlusion_threshold;
 }
 
 bool RegionModality::IsRegionSufficient(
@@ -528,7 +527,7 @@ void RegionModality::CalculateCorrespondences(int iteration,
             measured_occluded_[i];
         const float shift = (was_occluded ? 0.5f : -0.5f) *
                             kOcclusionHysteresis *
-                            options_.measured_occlusion_threshold;
+                            options_.occlusion.measured_occlusion_threshold;
         const bool unoccluded = IsLineUnoccludedMeasured(
             point.center_f_body,
             region_model_->DepthOffset(view, i, measured_radius), shift);

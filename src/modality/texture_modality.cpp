@@ -97,11 +97,7 @@ void TextureModalityOptions::Validate() const {
           "must be > 0");
   Require(sift_edge_threshold > 0.0, "sift_edge_threshold", "must be > 0");
   Require(sift_sigma > 0.0, "sift_sigma", "must be > 0");
-  internal::RequireDistances(
-      {{measured_occlusion_radius, "measured_occlusion_radius"},
-       {measured_occlusion_threshold, "measured_occlusion_threshold"},
-       {modeled_occlusion_radius, "modeled_occlusion_radius"},
-       {modeled_occlusion_threshold, "modeled_occlusion_threshold"}});
+  occlusion.Validate();
   visualization.Validate();
 }
 
@@ -119,15 +115,11 @@ TextureModality::TextureModality(std::string name, const Body &body,
   } catch (const Error &e) {
     throw e.WithContext("TextureModality '" + this->name() + "'");
   }
-  if (!silhouette_renderer.IsBodyReferenced(body.name()))
-    throw Error("TextureModality '" + this->name() +
-                "': the silhouette renderer '" + silhouette_renderer.name() +
-                "' does not reference body '" + body.name() + "'");
-  if (extras_.model_occlusions &&
-      !extras_.model_occlusions->IsBodyReferenced(body.name()))
-    throw Error("TextureModality '" + this->name() + "': the depth renderer '" +
-                extras_.model_occlusions->name() +
-                "' does not reference body '" + body.name() + "'");
+  const std::string who = "TextureModality '" + this->name() + "'";
+  silhouette_renderer.RequireReferencedBody(body, who, "silhouette renderer");
+  if (extras_.model_occlusions)
+    extras_.model_occlusions->RequireReferencedBody(body, who,
+                                                    "occlusion renderer");
   const Eigen::AlignedBox3f bounds = body.mesh().Bounds();
   center_f_body_ = body.options().geometry2body_pose * bounds.center();
   radius_ = 0.5f * bounds.sizes().norm();
@@ -304,10 +296,10 @@ bool TextureModality::IsUnoccluded(
       const Intrinsics &k = depth_camera.intrinsics();
       const internal::PixelWindow w = internal::MakeWindow(
           p.x() * k.f_u / p.z() + k.pp_x, p.y() * k.f_v / p.z() + k.pp_y,
-          2.0f * options_.measured_occlusion_radius * k.f_u / p.z(),
+          2.0f * options_.occlusion.measured_occlusion_radius * k.f_u / p.z(),
           internal::kMaxOcclusionStrides, k.width, k.height);
       const float min_allowed =
-          (p.z() - options_.measured_occlusion_threshold) /
+          (p.z() - options_.occlusion.measured_occlusion_threshold) /
           depth_camera.depth_scale();
       if (min_allowed > 0.0f &&
           internal::AnyDepthBelow(depth_camera.image(), w, min_allowed))
@@ -323,13 +315,13 @@ bool TextureModality::IsUnoccluded(
           renderer.CameraToRendered(Eigen::Vector2f(u, v));
       const internal::PixelWindow w = internal::MakeWindow(
           center.x(), center.y(),
-          2.0f * options_.modeled_occlusion_radius *
+          2.0f * options_.occlusion.modeled_occlusion_radius *
               renderer.camera_intrinsics().f_u * renderer.scale() / depth,
           internal::kMaxOcclusionStrides, buffer.width, buffer.height);
       const float max_inverse_depth = internal::MaxInverseDepth(buffer, w);
       if (max_inverse_depth > 0.0f &&
           1.0f / max_inverse_depth <
-              depth - options_.modeled_occlusion_threshold)
+              depth - options_.occlusion.modeled_occlusion_threshold)
         return false;
     }
   }

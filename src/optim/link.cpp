@@ -64,6 +64,11 @@ std::unique_ptr<Link> Link::FromMetafile(const std::string &name,
 }
 
 void Link::AddChildLink(Link &child) {
+  if (n_optimizers_ > 0)
+    throw Error("link '" + name_ + "': child link '" + child.name() +
+                "' added after optimizer '" + optimizer_name_ +
+                "' was built on this link's tree would not be optimized; add "
+                "child links before building the optimizer");
   if (&child == this)
     throw Error("link '" + name_ + "' cannot be its own child");
   for (const Link *existing : children_)

@@ -59,6 +59,11 @@ Optimizer::Optimizer(std::string name, Link &root_link,
                   root_link.name() + "'");
   jacobians_.assign(links_.size(), LinkJacobianMatrix::Zero(6, n_parameters_));
   CalculateConsistentPoses();
+  // Last, so that a constructor that throws leaves no link marked.
+  for (const Node &node : links_) {
+    ++node.link->n_optimizers_;
+    node.link->optimizer_name_ = name_;
+  }
 }
 
 std::unique_ptr<Optimizer> Optimizer::FromMetafile(
@@ -68,6 +73,10 @@ std::unique_ptr<Optimizer> Optimizer::FromMetafile(
   const Options options = ReadOptionsFromMetafile<Options>(path, name);
   return std::make_unique<Optimizer>(name, root_link, std::move(constraints),
                                      std::move(soft_constraints), options);
+}
+
+Optimizer::~Optimizer() {
+  for (const Node &node : links_) --node.link->n_optimizers_;
 }
 
 void Optimizer::Flatten(Link &link, int parent, std::vector<Link *> *path) {

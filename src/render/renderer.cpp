@@ -450,7 +450,21 @@ void FocusedRenderer::AddReferencedBody(const Body &body) {
   InvalidateLastRender();  // the crop changes
 }
 
+void FocusedRenderer::RequireReferencedBody(const Body &body,
+                                            const std::string &user,
+                                            const std::string &role) {
+  if (!IsBodyReferenced(body.name()))
+    throw Error(user + ": its " + role + " '" + name() +
+                "' must reference body '" + body.name() + "'");
+  required_bodies_.emplace_back(body.name(), user);
+}
+
 bool FocusedRenderer::RemoveReferencedBody(const std::string &body_name) {
+  for (const auto &[required, user] : required_bodies_)
+    if (required == body_name)
+      throw Error("renderer '" + name() + "': body '" + body_name +
+                  "' cannot be removed, " + user +
+                  " needs it (it was built on this renderer)");
   const auto it =
       std::find_if(referenced_bodies_.begin(), referenced_bodies_.end(),
                    [&](const Body *b) { return b->name() == body_name; });

@@ -344,8 +344,22 @@ TEST(TextureModality, RejectsUnavailableDescriptorsAndForeignRenderers) {
                             other);
     FAIL();
   } catch (const Error &e) {
-    EXPECT_NE(std::string(e.what()).find("does not reference"),
-              std::string::npos);
+    EXPECT_NE(std::string(e.what()).find(
+                  "its silhouette renderer 'other' must reference body"),
+              std::string::npos)
+        << e.what();
+  }
+  {
+    // A renderer a modality was built on keeps the modality's body.
+    FocusedSilhouetteRenderer own("own", scene.geometry(), scene.color_camera(),
+                                  {&scene.body(0)});
+    TextureModality texture("texture", scene.body(0), scene.color_camera(),
+                            own);
+    EXPECT_TRUE(testing::ThrowsErrorContaining(
+        [&] { own.RemoveReferencedBody(scene.body(0).name()); },
+        {"renderer 'own': body '" + scene.body(0).name() +
+         "' cannot be removed, TextureModality 'texture' needs it"}));
+    EXPECT_TRUE(own.IsBodyReferenced(scene.body(0).name()));
   }
   // SIFT and BRISK are built in OpenCV 4.6 and find points on the label.
   for (const int type : {0, 3}) {

@@ -1,11 +1,10 @@
 // SPDX-License-Identifier: MIT
 #include <gtest/gtest.h>
-
-#include <limits>
 #include <kinetrack/core/lie.h>
 #include <kinetrack/modality/region_modality.h>
 #include <kinetrack/optim/optimizer.h>
 
+#include <limits>
 #include <random>
 
 #include "../support/synthetic_scene.h"
@@ -382,6 +381,26 @@ TEST_F(Structures, NonFiniteEvidenceIsReportedAndChangesNothing) {
             "non-finite gradient: link 'root' has a non-finite gradient or "
             "Hessian");
   EXPECT_TRUE(a.body2world_pose().isApprox(before));
+}
+
+// An optimizer flattens its tree when it is built: a child link added
+// afterwards would silently not be optimized, so it is an error while the
+// optimizer exists, and fine again once it is gone.
+TEST_F(Structures, ChildLinksAfterTheOptimizerAreErrors) {
+  Body &a = MakeBody("a"), &b = MakeBody("b");
+  Link root("root", &a, {});
+  Link child("child", &b, {});
+  {
+    Optimizer optimizer("o", root);
+    EXPECT_TRUE(testing::ThrowsErrorContaining(
+        [&] { root.AddChildLink(child); },
+        {"link 'root': child link 'child' added after optimizer 'o' was "
+         "built"}));
+    EXPECT_TRUE(root.child_links().empty());
+  }
+  root.AddChildLink(child);
+  Optimizer optimizer("o2", root);
+  EXPECT_EQ(optimizer.n_parameters(), 12);
 }
 
 TEST_F(Structures, BadStructuresAreClearErrors) {

@@ -63,6 +63,8 @@ class Link {
   Link(const Link &) = delete;
   Link &operator=(const Link &) = delete;
 
+  /// Throws Error once an Optimizer holds the link's tree (it flattened the
+  /// tree when it was built; a child added now would not be optimized).
   void AddChildLink(Link &child);
 
   const std::string &name() const { return name_; }
@@ -88,7 +90,10 @@ class Link {
   void ResetJointPoses();
 
  private:
+  friend class Optimizer;  // marks the links of the trees it holds
   std::string name_;
+  int n_optimizers_ = 0;        // optimizers whose tree holds this link
+  std::string optimizer_name_;  // the last of them, for messages
   Body *body_;
   std::vector<Modality *> modalities_;
   std::vector<Link *> children_;

@@ -83,6 +83,9 @@ class Optimizer {
             std::vector<Constraint *> constraints = {},
             std::vector<SoftConstraint *> soft_constraints = {},
             const Options &options = {});
+  ~Optimizer();
+  Optimizer(const Optimizer &) = delete;
+  Optimizer &operator=(const Optimizer &) = delete;
   static std::unique_ptr<Optimizer> FromMetafile(
       const std::string &name, const std::filesystem::path &path,
       Link &root_link, std::vector<Constraint *> constraints = {},

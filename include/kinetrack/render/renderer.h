@@ -227,7 +227,16 @@ class FocusedRenderer : public Renderer {
 
   /// Throws Error if the body is not part of the renderer geometry.
   void AddReferencedBody(const Body &body);
+  /// false if the body was not referenced. Throws Error if a component
+  /// required it (RequireReferencedBody): removing it would leave that
+  /// component with renders that lack its body.
   bool RemoveReferencedBody(const std::string &body_name);
+  /// For a component built on this renderer that needs it to draw `body` (a
+  /// modality's occlusion or silhouette renderer): throws Error
+  /// "<user>: its <role> '<renderer>' must reference body '<body>'" unless
+  /// the body is referenced, and keeps the body from being removed later.
+  void RequireReferencedBody(const Body &body, const std::string &user,
+                             const std::string &role);
   const std::vector<const Body *> &referenced_bodies() const {
     return referenced_bodies_;
   }
@@ -254,6 +263,8 @@ class FocusedRenderer : public Renderer {
  private:
   static constexpr float kSafetyMargin = 1.05f;
   std::vector<const Body *> referenced_bodies_;
+  /// (body name, user) pairs of RequireReferencedBody.
+  std::vector<std::pair<std::string, std::string>> required_bodies_;
   std::vector<const Body *> visible_bodies_;
   int image_size_;
   float rerender_view_angle_;  // radians
