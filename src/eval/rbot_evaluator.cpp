@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: MIT
 #include <kinetrack/camera/external_camera.h>
-#include <kinetrack/core/error.h>
 #include <kinetrack/config/generator.h>
+#include <kinetrack/core/error.h>
 #include <kinetrack/core/stopwatch.h>
 #include <kinetrack/eval/evaluation_config.h>
 #include <kinetrack/eval/rbot_evaluator.h>
@@ -13,14 +13,13 @@
 #include <kinetrack/optim/link.h>
 #include <kinetrack/render/renderer.h>
 #include <kinetrack/render/renderer_geometry.h>
-
 #include <stdlib.h>
 
 #include <algorithm>
 #include <cerrno>
-#include <cstring>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <memory>
 #include <mutex>
 #include <opencv2/imgcodecs.hpp>
@@ -160,8 +159,8 @@ EvaluationOptions EvaluationOptions::Preset(EvaluationPreset preset,
   RegionModalityOptions &r = options.region;
   UseM3TRbotRegionParameters(&r);
   r.modeled_depth_offset_radius = 0.0f;
-  r.modeled_occlusion_radius = 0.0f;
-  r.modeled_occlusion_threshold = 0.03f;
+  r.occlusion.modeled_occlusion_radius = 0.0f;
+  r.occlusion.modeled_occlusion_threshold = 0.03f;
   r.n_unoccluded_iterations = 0;  // set by its SetUpTracker
   // its texture modality setter,
   TextureModalityOptions &t = options.texture;
@@ -192,8 +191,8 @@ EvaluationOptions EvaluationOptions::Preset(EvaluationPreset preset,
   t.sift_contrast_threshold = 0.04;
   t.sift_edge_threshold = 10.0;
   t.sift_sigma = 0.7;
-  t.modeled_occlusion_radius = 0.0f;
-  t.modeled_occlusion_threshold = 0.03f;
+  t.occlusion.modeled_occlusion_radius = 0.0f;
+  t.occlusion.modeled_occlusion_threshold = 0.03f;
   // the depth modality's header values (its RBOT evaluator sets none),
   options.depth = DepthModalityOptions{};
   // its optimizer and tracker setters,
@@ -233,7 +232,6 @@ void EvaluationOptions::Validate() const {
   if (model_directory.empty())
     throw Error("a folder for model caches is needed", "", "model_directory");
 }
-
 
 namespace {
 
@@ -516,7 +514,8 @@ EvaluationResult EvaluateRbotSequences(
     std::string object, variant;
   };
   std::vector<Task> tasks;
-  for (const auto &[object, variant] : sequences) tasks.push_back({object, variant});
+  for (const auto &[object, variant] : sequences)
+    tasks.push_back({object, variant});
 
   EvaluationResult result;
   result.modalities = options.modalities;
@@ -557,9 +556,9 @@ EvaluationResult EvaluateRbotSequences(
   }
   if (!failure.empty()) throw Error("evaluation: " + failure);
   // Interrupted: only sequences tracked to their end are results.
-  const auto unfinished = std::remove_if(
-      result.sequences.begin(), result.sequences.end(),
-      [](const SequenceResult &s) { return !s.complete; });
+  const auto unfinished =
+      std::remove_if(result.sequences.begin(), result.sequences.end(),
+                     [](const SequenceResult &s) { return !s.complete; });
   result.interrupted = unfinished != result.sequences.end();
   result.sequences.erase(unfinished, result.sequences.end());
   return result;

@@ -45,19 +45,16 @@ inline void RequireDistances(
             "must be a distance >= 0 in metres");
 }
 
-/// The occlusion keys the region and depth modalities share (M3T's names):
-/// depth offset radii, occlusion radii and thresholds for measured and
-/// modeled occlusions, and the iterations without occlusion handling.
-template <typename Options>
-void RequireOcclusionOptions(const Options &o) {
+/// The occlusion keys the region and depth modalities add to
+/// OcclusionOptions: the depth offset radii and the iterations without
+/// occlusion handling.
+inline void RequireOcclusionHandling(float measured_depth_offset_radius,
+                                     float modeled_depth_offset_radius,
+                                     int n_unoccluded_iterations) {
   RequireDistances(
-      {{o.measured_depth_offset_radius, "measured_depth_offset_radius"},
-       {o.measured_occlusion_radius, "measured_occlusion_radius"},
-       {o.measured_occlusion_threshold, "measured_occlusion_threshold"},
-       {o.modeled_depth_offset_radius, "modeled_depth_offset_radius"},
-       {o.modeled_occlusion_radius, "modeled_occlusion_radius"},
-       {o.modeled_occlusion_threshold, "modeled_occlusion_threshold"}});
-  Require(o.n_unoccluded_iterations >= 0, "n_unoccluded_iterations",
+      {{measured_depth_offset_radius, "measured_depth_offset_radius"},
+       {modeled_depth_offset_radius, "modeled_depth_offset_radius"}});
+  Require(n_unoccluded_iterations >= 0, "n_unoccluded_iterations",
           "must be >= 0");
 }
 

@@ -9,7 +9,17 @@
 #include <mutex>
 #include <opencv2/highgui.hpp>
 
+#include "modality_internal.h"
+
 namespace kinetrack {
+
+void OcclusionOptions::Validate() const {
+  internal::RequireDistances(
+      {{measured_occlusion_radius, "measured_occlusion_radius"},
+       {measured_occlusion_threshold, "measured_occlusion_threshold"},
+       {modeled_occlusion_radius, "modeled_occlusion_radius"},
+       {modeled_occlusion_threshold, "modeled_occlusion_threshold"}});
+}
 
 void ModalityVisualizationOptions::Validate() const {
   if (save_visualizations && save_directory.empty())

@@ -170,8 +170,9 @@ TEST_F(RbotEvaluation, TighterDepthWeightingTracksCloser) {
     return std::make_pair(translation / std::max(n, 1),
                           rotation / std::max(n, 1));
   };
-  const std::vector<float> tuned = EvaluationOptions::Tuned(
-      EvaluatedModalities::kRegionAndDepth).depth.standard_deviations;
+  const std::vector<float> tuned =
+      EvaluationOptions::Tuned(EvaluatedModalities::kRegionAndDepth)
+          .depth.standard_deviations;
   ASSERT_EQ(tuned, (std::vector<float>{0.025f, 0.015f, 0.0075f}));
   const auto [tuned_translation, tuned_rotation] = mean_error(tuned);
   const auto [m3t_translation, m3t_rotation] =
@@ -213,7 +214,8 @@ TEST_F(RbotEvaluation, WrittenConfigsTrackExactlyAsTheEvaluator) {
     const auto configured = GenerateConfiguredTracker(config, generator);
     Tracker &tracker = configured->tracker();
     const Body &body = *configured->body("kitchen_scale");
-    tracker.ExecuteDetection();  // then tracking: start_tracking_after_detection
+    tracker
+        .ExecuteDetection();  // then tracking: start_tracking_after_detection
     for (int frame = 0; frame < kFramesCompared; ++frame) {
       // The cameras hold frame 0 from their construction; the protocol
       // pushes each later frame.
@@ -225,8 +227,9 @@ TEST_F(RbotEvaluation, WrittenConfigsTrackExactlyAsTheEvaluator) {
       if (frame == 0) {
         tracker.ExecuteDetectingStep(frame);
         tracker.ExecuteStartingStep(frame);
-        EXPECT_EQ(ComputePoseError(body.body2world_pose(), truth[0]).translation,
-                  0.0f);
+        EXPECT_EQ(
+            ComputePoseError(body.body2world_pose(), truth[0]).translation,
+            0.0f);
         continue;
       }
       tracker.ExecuteTrackingStep(frame);
@@ -256,7 +259,8 @@ TEST_F(RbotEvaluation, AStopKeepsTheFinishedSequencesOnly) {
   EXPECT_EQ(result.n_planned, 2);
   ASSERT_EQ(result.sequences.size(), 1u);
   EXPECT_EQ(result.sequences[0].variant, "a_regular");
-  EXPECT_EQ(result.sequences[0].frames.size(), static_cast<size_t>(kFrames - 1));
+  EXPECT_EQ(result.sequences[0].frames.size(),
+            static_cast<size_t>(kFrames - 1));
   const fs::path out = testing::CreateTestDir();
   WriteEvaluationJson(result, out / "results.json");
   EXPECT_NE(testing::ReadFileToStringForTest(out / "results.json")
@@ -299,7 +303,8 @@ TEST_F(RbotEvaluation, BrokenSequencesAreErrorsBeforeAnyWork) {
   // The last frame missing (an interrupted synth): not scored on 4 frames.
   const fs::path frame4 = dataset.FramePath("kitchen_scale", "a_regular", 4);
   fs::rename(frame4, root / "frame4.png");
-  expect_error({"a_regular"}, "kitchen_scale/a_regular ends after 4 of 5 frames");
+  expect_error({"a_regular"},
+               "kitchen_scale/a_regular ends after 4 of 5 frames");
   fs::rename(root / "frame4.png", frame4);
   // Ground truth of 3 poses for 5 frames.
   const fs::path poses = root / "kitchen_scale" / "poses_first.txt";
@@ -338,8 +343,8 @@ TEST(EvaluationPresets, M3TRbotIsM3TsRbotEvaluatorKeyByKey) {
   EXPECT_EQ(r.unconsidered_line_length, 0.5f);
   EXPECT_EQ(r.max_considered_line_length, 20.0f);
   EXPECT_EQ(r.modeled_depth_offset_radius, 0.0f);
-  EXPECT_EQ(r.modeled_occlusion_radius, 0.0f);
-  EXPECT_EQ(r.modeled_occlusion_threshold, 0.03f);
+  EXPECT_EQ(r.occlusion.modeled_occlusion_radius, 0.0f);
+  EXPECT_EQ(r.occlusion.modeled_occlusion_threshold, 0.03f);
   EXPECT_EQ(r.n_unoccluded_iterations, 0);  // its SetUpTracker
   // Its occluder restarts at the truth after every frame: the check it
   // makes compares the main body's pose with the occluder's truth.
@@ -356,7 +361,7 @@ TEST(EvaluationPresets, M3TRbotIsM3TsRbotEvaluatorKeyByKey) {
   EXPECT_EQ(t.daisy_radius, 8.0f);
   EXPECT_EQ(t.freak_pattern_scale, 16.0f);
   EXPECT_EQ(t.sift_n_octave_layers, 3);
-  EXPECT_EQ(t.modeled_occlusion_radius, 0.0f);
+  EXPECT_EQ(t.occlusion.modeled_occlusion_radius, 0.0f);
   EXPECT_EQ(o.optimizer.tikhonov_parameter_rotation, 1000.0f);
   EXPECT_EQ(o.optimizer.tikhonov_parameter_translation, 30000.0f);
   EXPECT_EQ(o.tracker.n_corr_iterations, 7);
@@ -382,8 +387,9 @@ TEST(EvaluationPresets, M3TRbotIsM3TsRbotEvaluatorKeyByKey) {
   // The default preset is kinetrack's own settings.
   const EvaluationOptions k = EvaluationOptions::Preset(
       EvaluationPreset::kKinetrack, EvaluatedModalities::kRegion);
-  EXPECT_EQ(k.region.scales, EvaluationOptions::Tuned(
-                                 EvaluatedModalities::kRegion).region.scales);
+  EXPECT_EQ(
+      k.region.scales,
+      EvaluationOptions::Tuned(EvaluatedModalities::kRegion).region.scales);
   EXPECT_TRUE(k.region_checking);
   EXPECT_EQ(ParseEvaluationPreset("m3t-rbot"), EvaluationPreset::kM3TRbot);
   EXPECT_TRUE(testing::ThrowsErrorContaining(

@@ -29,11 +29,8 @@ struct DepthModalityOptions {
   bool measure_occlusions =
       false;  ///< validate points against the measured depth
   float measured_depth_offset_radius = 0.01f;
-  float measured_occlusion_radius = 0.01f;
-  float measured_occlusion_threshold = 0.03f;
   float modeled_depth_offset_radius = 0.01f;
-  float modeled_occlusion_radius = 0.01f;
-  float modeled_occlusion_threshold = 0.03f;
+  OcclusionOptions occlusion;
   int n_unoccluded_iterations = 10;
   int min_n_unoccluded_points = 0;
   bool visualize_correspondences_correspondence = false;
@@ -58,11 +55,8 @@ struct DepthModalityOptions {
     v.Optional("standard_deviations", &standard_deviations);
     v.Optional("measure_occlusions", &measure_occlusions);
     v.Optional("measured_depth_offset_radius", &measured_depth_offset_radius);
-    v.Optional("measured_occlusion_radius", &measured_occlusion_radius);
-    v.Optional("measured_occlusion_threshold", &measured_occlusion_threshold);
     v.Optional("modeled_depth_offset_radius", &modeled_depth_offset_radius);
-    v.Optional("modeled_occlusion_radius", &modeled_occlusion_radius);
-    v.Optional("modeled_occlusion_threshold", &modeled_occlusion_threshold);
+    occlusion.Visit(v);
     v.Optional("n_unoccluded_iterations", &n_unoccluded_iterations);
     v.Optional("min_n_unoccluded_points", &min_n_unoccluded_points);
     v.Optional("visualize_correspondences_correspondence",

@@ -47,6 +47,29 @@ struct ModalityVisualizationOptions {
   }
 };
 
+/// Occlusion radii and thresholds (M3T's names, metres), shared by the
+/// region, depth and texture modalities. Measured occlusions: a point counts
+/// as occluded where the depth image, within measured_occlusion_radius of
+/// it, shows something more than measured_occlusion_threshold in front of
+/// it. Modelled occlusions: the same against a focused depth render of the
+/// other bodies (modeled_occlusion_radius, modeled_occlusion_threshold).
+struct OcclusionOptions {
+  float measured_occlusion_radius = 0.01f;
+  float measured_occlusion_threshold = 0.03f;
+  float modeled_occlusion_radius = 0.01f;
+  float modeled_occlusion_threshold = 0.03f;
+
+  /// Each a finite distance >= 0; throws Error naming the key.
+  void Validate() const;
+  template <typename Visitor>
+  void Visit(Visitor &v) {
+    v.Optional("measured_occlusion_radius", &measured_occlusion_radius);
+    v.Optional("measured_occlusion_threshold", &measured_occlusion_threshold);
+    v.Optional("modeled_occlusion_radius", &modeled_occlusion_radius);
+    v.Optional("modeled_occlusion_threshold", &modeled_occlusion_threshold);
+  }
+};
+
 class Modality {
  public:
   virtual ~Modality() = default;

@@ -54,11 +54,8 @@ struct RegionModalityOptions {
   float max_considered_line_length =
       20.0f;  ///< pixels used for histograms on each side
   float measured_depth_offset_radius = 0.01f;  ///< m
-  float measured_occlusion_radius = 0.01f;     ///< m
-  float measured_occlusion_threshold = 0.03f;  ///< m
   float modeled_depth_offset_radius = 0.01f;   ///< m
-  float modeled_occlusion_radius = 0.01f;      ///< m
-  float modeled_occlusion_threshold = 0.03f;   ///< m
+  OcclusionOptions occlusion;
   int n_unoccluded_iterations =
       10;  ///< iterations after start without occlusion handling
   int min_n_unoccluded_lines =
@@ -98,11 +95,8 @@ struct RegionModalityOptions {
     v.Optional("unconsidered_line_length", &unconsidered_line_length);
     v.Optional("max_considered_line_length", &max_considered_line_length);
     v.Optional("measured_depth_offset_radius", &measured_depth_offset_radius);
-    v.Optional("measured_occlusion_radius", &measured_occlusion_radius);
-    v.Optional("measured_occlusion_threshold", &measured_occlusion_threshold);
     v.Optional("modeled_depth_offset_radius", &modeled_depth_offset_radius);
-    v.Optional("modeled_occlusion_radius", &modeled_occlusion_radius);
-    v.Optional("modeled_occlusion_threshold", &modeled_occlusion_threshold);
+    occlusion.Visit(v);
     v.Optional("n_unoccluded_iterations", &n_unoccluded_iterations);
     v.Optional("min_n_unoccluded_lines", &min_n_unoccluded_lines);
     v.Optional("visualize_lines_correspondence",

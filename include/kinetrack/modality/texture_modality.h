@@ -71,10 +71,7 @@ struct TextureModalityOptions {
   double sift_contrast_threshold = 0.04;
   double sift_edge_threshold = 10.0;
   double sift_sigma = 0.7;
-  float measured_occlusion_radius = 0.01f;     ///< m
-  float measured_occlusion_threshold = 0.03f;  ///< m
-  float modeled_occlusion_radius = 0.01f;      ///< m
-  float modeled_occlusion_threshold = 0.03f;   ///< m
+  OcclusionOptions occlusion;
   bool visualize_correspondences_correspondence = false;
   bool visualize_correspondences_optimization = false;
   bool visualize_points_result = false;
@@ -118,10 +115,7 @@ struct TextureModalityOptions {
     v.Optional("sift_contrast_threshold", &sift_contrast_threshold);
     v.Optional("sift_edge_threshold", &sift_edge_threshold);
     v.Optional("sift_sigma", &sift_sigma);
-    v.Optional("measured_occlusion_radius", &measured_occlusion_radius);
-    v.Optional("measured_occlusion_threshold", &measured_occlusion_threshold);
-    v.Optional("modeled_occlusion_radius", &modeled_occlusion_radius);
-    v.Optional("modeled_occlusion_threshold", &modeled_occlusion_threshold);
+    occlusion.Visit(v);
     v.Optional("visualize_correspondences_correspondence",
                &visualize_correspondences_correspondence);
     v.Optional("visualize_correspondences_optimization",
