@@ -34,14 +34,20 @@ function(kinetrack_add_test name)
     set(ARG_TIMEOUT 300)
   endif()
   set(props TIMEOUT ${ARG_TIMEOUT})
-  if(ARG_LABELS)
-    list(APPEND props LABELS "${ARG_LABELS}")
-  endif()
   if(ARG_FIXTURES)
     list(APPEND props FIXTURES_REQUIRED "${ARG_FIXTURES}")
   endif()
+  # Two discoveries: the cases KINETRACK_SLOW_TESTS names (label `slow`)
+  # and all others (label `fast`, plus LABELS).
+  string(REPLACE ";" ":" slow_filter "${KINETRACK_SLOW_TESTS}")
   gtest_discover_tests(${name}
     WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}
     DISCOVERY_TIMEOUT 60
-    PROPERTIES ${props})
+    TEST_FILTER "-${slow_filter}"
+    PROPERTIES ${props} LABELS "fast;${ARG_LABELS}")
+  gtest_discover_tests(${name}
+    WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}
+    DISCOVERY_TIMEOUT 60
+    TEST_FILTER "${slow_filter}"
+    PROPERTIES ${props} LABELS "slow;${ARG_LABELS}")
 endfunction()

@@ -2,6 +2,7 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
+include(${CMAKE_CURRENT_SOURCE_DIR}/slow_tests.cmake)  # KINETRACK_SLOW_TESTS
 set(KINETRACK_TEST_DATA_DIR "${PROJECT_BINARY_DIR}/test_data")
 set(KINETRACK_TEST_OBJECTS_DIR "${KINETRACK_TEST_DATA_DIR}/objects")
 
@@ -84,19 +85,19 @@ add_test(NAME install.consumer_project
            -DSOURCE_DIR=${CMAKE_CURRENT_SOURCE_DIR}/consumer
            -DWORK_DIR=${PROJECT_BINARY_DIR}/test_install
            -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run_consumer_test.cmake)
-set_tests_properties(install.consumer_project PROPERTIES TIMEOUT 600 LABELS install)
+set_tests_properties(install.consumer_project PROPERTIES TIMEOUT 600 LABELS "install;slow")
 
 if(KINETRACK_BUILD_APPS)
   add_test(NAME cli.frames_zero_is_an_error
            COMMAND kinetrack track nothing.yaml --frames 0)
   set_tests_properties(cli.frames_zero_is_an_error PROPERTIES
-    PASS_REGULAR_EXPRESSION "--frames: Value 0 not in range 1")
+    PASS_REGULAR_EXPRESSION "--frames: Value 0 not in range 1" LABELS fast)
   add_test(NAME cli.help COMMAND kinetrack --help)
-  set_tests_properties(cli.help PROPERTIES PASS_REGULAR_EXPRESSION "demo")
+  set_tests_properties(cli.help PROPERTIES PASS_REGULAR_EXPRESSION "demo" LABELS fast)
   add_test(NAME cli.bad_config_is_one_clear_line
            COMMAND kinetrack body ${CMAKE_CURRENT_SOURCE_DIR}/consumer/does_not_exist.yaml)
   set_tests_properties(cli.bad_config_is_one_clear_line PROPERTIES
-    WILL_FAIL TRUE)
+    WILL_FAIL TRUE LABELS fast)
   # `kinetrack track` on an example whose sequence the examples test renders.
   add_test(NAME fixture.example_sequence
            COMMAND kinetrack_config_tests --gtest_filter=Examples.SingleBody*
@@ -170,7 +171,21 @@ if(KINETRACK_HAVE_PYTHON AND KINETRACK_BUILD_APPS)
              COMMAND ${Python_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/python/test_${python_test}.py
              WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
     set_tests_properties(python.${python_test} PROPERTIES
-      FIXTURES_REQUIRED objects TIMEOUT 600 LABELS python
+      FIXTURES_REQUIRED objects TIMEOUT 600 LABELS "python;slow"
       ENVIRONMENT "PYTHONPATH=${PROJECT_BINARY_DIR}/python:${CMAKE_CURRENT_SOURCE_DIR}/python;KINETRACK_CLI=$<TARGET_FILE:kinetrack>;KINETRACK_TEST_OBJECTS_DIR=${KINETRACK_TEST_OBJECTS_DIR};PYTHONDONTWRITEBYTECODE=1")
   endforeach()
 endif()
+
+# The command-line runs and the README's example track sequences: slow.
+if(KINETRACK_BUILD_APPS)
+  set_tests_properties(cli.track_example cli.track_overlays_and_pacing
+    cli.calibrate cli.poses_output_is_checked cli.eval_write_configs
+    cli.record_and_replay example.cpp_track_region PROPERTIES LABELS slow)
+endif()
+# `ctest.slow_tests_exist` keeps slow_tests.cmake's names real.
+add_test(NAME ctest.slow_tests_exist
+         COMMAND ${CMAKE_COMMAND} -DCTEST=${CMAKE_CTEST_COMMAND}
+           -DBUILD_DIR=${PROJECT_BINARY_DIR}
+           -DLIST=${CMAKE_CURRENT_SOURCE_DIR}/slow_tests.cmake
+           -P ${CMAKE_CURRENT_SOURCE_DIR}/check_slow_tests.cmake)
+set_tests_properties(ctest.slow_tests_exist PROPERTIES LABELS fast)
