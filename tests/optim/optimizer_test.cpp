@@ -159,6 +159,63 @@ TEST_F(Structures, LinkJacobiansMatchFiniteDifferences) {
   }
 }
 
+// The constraint error's derivatives with respect to body-frame twists of
+// either link (ConstraintError::d_link1, d_link2; a step is applied as
+// link2world_pose * PoseIncrement(theta)) against central differences. The
+// rotation rows take d Log as the identity (the small-error form), exact
+// where the joint holds; with the joint open by an angle theta they deviate
+// by about theta / 2 relative (a first-order bound of the right Jacobian of
+// SO(3)): checked at a closed joint to 2e-3 and at one open by 2 degrees
+// (1.7% by that bound) to 3%.
+TEST_F(Structures, ConstraintJacobiansMatchFiniteDifferences) {
+  Body &a = MakeBody("a"), &b = MakeBody("b");
+  Link link1("link1", &a, {}), link2("link2", &b, {});
+  ConstraintOptions options;
+  options.body12joint1_pose = MakePose(0.3f, -0.2f, 0.1f, 0.05f, 0.1f, -0.02f);
+  options.body22joint2_pose = MakePose(0.0f, 0.2f, -0.1f, -0.1f, 0.0f, 0.04f);
+  const Constraint constraint("joint", link1, link2, options);
+  const Transform3fA pose1 = MakePose(0.1f, 0.4f, -0.3f, 0.2f, -0.1f, 0.7f);
+  const Transform3fA joint12world = pose1 * options.body12joint1_pose.inverse();
+  struct Case {
+    Transform3fA joint22joint1;
+    float tolerance;
+  };
+  const float two_degrees = 2.0f * kPi / 180.0f;
+  const Case cases[] = {{Transform3fA::Identity(), 2e-3f},
+                        {MakePose(two_degrees * 0.6f, -two_degrees * 0.8f, 0.0f,
+                                  0.004f, -0.002f, 0.003f),
+                         0.03f}};
+  const float h = 1e-3f;
+  for (const Case &c : cases) {
+    a.set_body2world_pose(pose1);
+    b.set_body2world_pose(joint12world * c.joint22joint1 *
+                          options.body22joint2_pose);
+    const ConstraintError e = constraint.Evaluate();
+    EXPECT_NEAR(e.error.tail<3>().norm(), c.joint22joint1.translation().norm(),
+                1e-5f);
+    for (Body *body : {&a, &b}) {
+      const Transform3fA base = body->body2world_pose();
+      const Matrix6f &analytic = body == &a ? e.d_link1 : e.d_link2;
+      for (int k = 0; k < 6; ++k) {
+        Vector6f step = Vector6f::Zero();
+        step(k) = h;
+        body->set_body2world_pose(base * PoseIncrement<float>(step));
+        const Vector6f plus = constraint.Evaluate().error;
+        body->set_body2world_pose(base * PoseIncrement<float>(-step));
+        const Vector6f minus = constraint.Evaluate().error;
+        body->set_body2world_pose(base);
+        const Vector6f numeric = (plus - minus) / (2 * h);
+        EXPECT_LT((numeric - analytic.col(k)).norm(),
+                  c.tolerance * std::max(1.0f, analytic.col(k).norm()))
+            << (body == &a ? "link 1" : "link 2") << " direction " << k
+            << " joint open by " << c.joint22joint1.translation().norm()
+            << " m\nnumeric  " << numeric.transpose() << "\nanalytic "
+            << analytic.col(k).transpose();
+      }
+    }
+  }
+}
+
 TEST_F(Structures, ArmConvergesToTrueJointValues) {
   Body &base = MakeBody("base"), &upper = MakeBody("upper"),
        &fore = MakeBody("fore"), &tool = MakeBody("tool");
