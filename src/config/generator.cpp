@@ -20,6 +20,7 @@
 #include <kinetrack/tracker/pose_io.h>
 
 #include <functional>
+#include <optional>
 #include <set>
 
 namespace kinetrack {
@@ -976,7 +977,8 @@ class ConfigGenerator {
     std::string class_name;
     uint32_t categories = 0;
     std::map<std::string, std::vector<std::string>> ref_names;
-    int id_type = -1;  // focused silhouette renderers
+    // Focused silhouette renderers: the ids they draw.
+    std::optional<IDType> id_type;
   };
 
   // Adds a built entry to the name table later entries resolve against.
@@ -1223,7 +1225,8 @@ void ConfigGenerator::CheckEntry(const ClassSpec &spec, const Entry &e) {
   }
   // The metafile's keys and values (a focused silhouette renderer's id type
   // is kept: region checking wants region ids).
-  if (class_name == "FocusedSilhouetteRenderer") declared.id_type = 0;
+  if (class_name == "FocusedSilhouetteRenderer")
+    declared.id_type = IDType::kBody;
   const bool replayed_camera =
       !options_.replay_directory.empty() && (spec.categories & kCamera);
   if (replayed_camera)
@@ -1284,7 +1287,7 @@ void ConfigGenerator::CheckRelations(
           "focused_silhouette_renderer"})
       attempt([&] { references_body(key); });
   if (class_name == "RegionModality" && one.count("use_region_checking") &&
-      one["use_region_checking"]->id_type == 0)
+      one["use_region_checking"]->id_type == IDType::kBody)
     Warn(reader_.path().string() + ": " + e.label +
          ", key 'use_region_checking': renderer '" +
          name_of("use_region_checking") +

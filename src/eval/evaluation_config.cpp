@@ -208,7 +208,7 @@ fs::path WriteEvaluationConfig(const RbotDataset &dataset,
   if (uses_region && options.region_checking) {
     region_silhouette = object + "_region_silhouette";
     FocusedSilhouetteRenderer::Options silhouette;
-    silhouette.id_type = 1;  // region ids
+    silhouette.id_type = IDType::kRegion;
     config.Add("FocusedSilhouetteRenderer", region_silhouette, &silhouette,
                {geometry, "camera: " + Quoted(color_camera), all_bodies});
   }

@@ -61,23 +61,14 @@ void FocusedRendererOptions::Validate() const {
         {}, "rerender_view_angle");
 }
 
-namespace {
-void ValidateIdType(int id_type) {
-  if (id_type != 0 && id_type != 1)
-    throw Error("must be 0 (body ids) or 1 (region ids), got " +
-                    std::to_string(id_type),
-                {}, "id_type");
-}
-}  // namespace
-
+// id_type is an IDType: every value is valid (a metafile's other numbers are
+// rejected as it is read, MetafileEnum<IDType>).
 void SilhouetteRendererOptions::Validate() const {
   RendererOptions::Validate();
-  ValidateIdType(id_type);
 }
 
 void FocusedSilhouetteRendererOptions::Validate() const {
   FocusedRendererOptions::Validate();
-  ValidateIdType(id_type);
 }
 
 // ---------------------------------------------------------------------------
@@ -551,7 +542,7 @@ FullSilhouetteRenderer::FullSilhouetteRenderer(std::string name,
                                                const Options &options)
     : FullRenderer(std::move(name), geometry, camera,
                    (options.Validate(), options), RenderOutput::kSilhouette),
-      id_type_(options.id()) {}
+      id_type_(options.id_type) {}
 
 FullSilhouetteRenderer::FullSilhouetteRenderer(
     std::string name, const RendererGeometry &geometry,
@@ -559,7 +550,7 @@ FullSilhouetteRenderer::FullSilhouetteRenderer(
     const Options &options)
     : FullRenderer(std::move(name), geometry, intrinsics, camera2world_pose,
                    (options.Validate(), options), RenderOutput::kSilhouette),
-      id_type_(options.id()) {}
+      id_type_(options.id_type) {}
 
 void FullSilhouetteRenderer::AfterRender() {
   FillIdImage(id_type_, &silhouette_image_);
@@ -570,7 +561,7 @@ FocusedSilhouetteRenderer::FocusedSilhouetteRenderer(
     const std::vector<const Body *> &referenced_bodies, const Options &options)
     : FocusedRenderer(std::move(name), geometry, camera, referenced_bodies,
                       (options.Validate(), options), RenderOutput::kSilhouette),
-      id_type_(options.id()) {}
+      id_type_(options.id_type) {}
 
 FocusedSilhouetteRenderer::FocusedSilhouetteRenderer(
     std::string name, const RendererGeometry &geometry,
@@ -579,7 +570,7 @@ FocusedSilhouetteRenderer::FocusedSilhouetteRenderer(
     : FocusedRenderer(std::move(name), geometry, intrinsics, camera2world_pose,
                       referenced_bodies, (options.Validate(), options),
                       RenderOutput::kSilhouette),
-      id_type_(options.id()) {}
+      id_type_(options.id_type) {}
 
 void FocusedSilhouetteRenderer::AfterRender() {
   FillIdImage(id_type_, &silhouette_image_);

@@ -3,7 +3,6 @@
 #include <kinetrack/core/lie.h>
 #include <kinetrack/core/logging.h>
 #include <kinetrack/io/metafile.h>
-
 #include <sys/stat.h>
 
 #include "../support/test_support.h"
@@ -143,6 +142,49 @@ TEST(MetafileReader, ReadsEveryTypeAndResolvesPaths) {
   EXPECT_FLOAT_EQ(options.points[1].z(), 1.0f);
 }
 
+// Enum options (MetafileEnum): read from M3T's number or the name, written
+// as M3T writes them (the number), listed with their values; any other value
+// is one error naming the valid ones.
+struct WithIdType {
+  IDType id_type = IDType::kBody;
+  void Validate() const {}
+  template <typename Visitor>
+  void Visit(Visitor &v) {
+    v.Optional("id_type", &id_type);
+  }
+};
+
+TEST(MetafileReader, EnumsReadNumbersOrNamesAndNameTheValidValues) {
+  const fs::path dir = testing::CreateTestDir();
+  WriteTextFile(dir / "number.yaml", "%YAML:1.2\nid_type: 1\n");
+  EXPECT_EQ(ReadOptionsFromMetafile<WithIdType>(dir / "number.yaml").id_type,
+            IDType::kRegion);
+  WriteTextFile(dir / "name.yaml", "%YAML:1.2\nid_type: region\n");
+  EXPECT_EQ(ReadOptionsFromMetafile<WithIdType>(dir / "name.yaml").id_type,
+            IDType::kRegion);
+  WriteTextFile(dir / "bad.yaml", "%YAML:1.2\nid_type: 2\n");
+  EXPECT_TRUE(ThrowsErrorContaining(
+      [&] { ReadOptionsFromMetafile<WithIdType>(dir / "bad.yaml"); },
+      {"bad.yaml", "id_type",
+       "expected one of 0 (body), 1 (region), got '2'"}));
+  WriteTextFile(dir / "typo.yaml", "%YAML:1.2\nid_type: regoin\n");
+  EXPECT_TRUE(ThrowsErrorContaining(
+      [&] { ReadOptionsFromMetafile<WithIdType>(dir / "typo.yaml"); },
+      {"got 'regoin'"}));
+  WithIdType region;
+  region.id_type = IDType::kRegion;
+  WriteOptionsToMetafile(region, dir / "written.yaml");
+  EXPECT_NE(
+      testing::ReadFileToStringForTest(dir / "written.yaml").find("id_type: 1"),
+      std::string::npos);
+  EXPECT_EQ(ReadOptionsFromMetafile<WithIdType>(dir / "written.yaml").id_type,
+            IDType::kRegion);
+  const auto keys = OptionKeys<WithIdType>();
+  ASSERT_EQ(keys.size(), 1u);
+  EXPECT_EQ(keys[0].type, "one of 0 (body), 1 (region)");
+  EXPECT_EQ(keys[0].default_value, "0");
+}
+
 TEST(MetafileReader, KeepsDefaultsForAbsentKeysAndAcceptsPlainYaml) {
   const fs::path dir = testing::CreateTestDir();
   WriteTextFile(dir / "plain.yaml",
@@ -261,9 +303,9 @@ TEST(MetafileKeyAudit, AKeyReadByAnyReaderOfTheFileHasAnEffect) {
                 "scalez: [1]\n");
   MetafileKeyAudit audit(UnknownKeyPolicy::kM3T);
   EXPECT_EQ(ReadOptionsFromMetafile<AllTypes>(dir / "shared.yaml").count, 1);
-  EXPECT_EQ(
-      ReadOptionsFromMetafile<OtherOptions>(dir / "shared.yaml").other_class_key,
-      2);
+  EXPECT_EQ(ReadOptionsFromMetafile<OtherOptions>(dir / "shared.yaml")
+                .other_class_key,
+            2);
   ReadOptionsFromMetafile<OtherOptions>(dir / "shared.yaml");
   const auto findings = audit.Findings();
   ASSERT_EQ(findings.size(), 2u);
@@ -307,7 +349,8 @@ TEST(MetafileReader, RejectsWrongTypesNamingFileKeyAndExpectation) {
       {"count: 1\npose: !!opencv-matrix\n  rows: 4\n  cols: 400000000\n  "
        "dt: d\n  data: [1,0,0,0, 0,1,0,0, 0,0,1,0, 0,0,0,1]\n",
        {"'pose'", "cols must be a whole number in 1..100000"}},
-      {"count: 1\npose: !!opencv-matrix\n  rows: 4\n  cols: \xe1" "4\n  "
+      {"count: 1\npose: !!opencv-matrix\n  rows: 4\n  cols: \xe1"
+       "4\n  "
        "dt: d\n  data: [1,0,0,0, 0,1,0,0, 0,0,1,0, 0,0,0,1]\n",
        {"'pose'", "invalid !!opencv-matrix"}},
       {"count: 1\npose: !!opencv-matrix\n  rows: 4\n  cols: 5\n  dt: d\n  "
@@ -374,12 +417,12 @@ TEST(MetafileReader, RefusesInputsTheParserMishandles) {
   const fs::path dir = testing::CreateTestDir();
   WriteTextFile(dir / "nul.yaml",
                 std::string("%YAML:1.2\ncount: 1\n") + '\0' + "ratio: 2\n");
-  EXPECT_TRUE(ThrowsErrorContaining(
-      [&] { MetafileReader reader(dir / "nul.yaml"); },
-      {"nul.yaml", "NUL byte (line 3)"}));
-  WriteTextFile(dir / "deep.yaml", "%YAML:1.2\ncount: " +
-                                       std::string(50000, '[') +
-                                       std::string(50000, ']') + "\n");
+  EXPECT_TRUE(
+      ThrowsErrorContaining([&] { MetafileReader reader(dir / "nul.yaml"); },
+                            {"nul.yaml", "NUL byte (line 3)"}));
+  WriteTextFile(dir / "deep.yaml",
+                "%YAML:1.2\ncount: " + std::string(50000, '[') +
+                    std::string(50000, ']') + "\n");
   EXPECT_TRUE(ThrowsErrorContaining(
       [&] { MetafileReader reader(dir / "deep.yaml"); },
       {"deep.yaml", "nests deeper than 200 levels (line 2)"}));
@@ -392,15 +435,16 @@ TEST(MetafileReader, RefusesInputsTheParserMishandles) {
       {"dashes.yaml", "nests deeper than 200 levels (line 3)"}));
   // Brackets inside quotes and comments are not nesting.
   WriteTextFile(dir / "quoted.yaml",
-                "%YAML:1.2\nlabel: \"" + std::string(300, '[') +
-                    "\"\n# " + std::string(300, '{') + "\ncount: 4\n");
+                "%YAML:1.2\nlabel: \"" + std::string(300, '[') + "\"\n# " +
+                    std::string(300, '{') + "\ncount: 4\n");
   EXPECT_EQ(ReadOptionsFromMetafile<AllTypes>(dir / "quoted.yaml").count, 4);
   const fs::path fifo = dir / "fifo.yaml";
   ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
   EXPECT_TRUE(ThrowsErrorContaining([&] { MetafileReader reader(fifo); },
                                     {"fifo.yaml", "FIFO (named pipe)"}));
 
-  WriteTextFile(dir / "twice.yaml", "%YAML:1.2\ncount: 1\nratio: 2\ncount: 7\n");
+  WriteTextFile(dir / "twice.yaml",
+                "%YAML:1.2\ncount: 1\nratio: 2\ncount: 7\n");
   std::vector<std::string> warnings;
   SetLogSink([&](LogLevel level, const std::string &message) {
     if (level == LogLevel::kWarning) warnings.push_back(message);

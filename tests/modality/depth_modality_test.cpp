@@ -373,7 +373,7 @@ TEST(DepthModality, SilhouetteCheckingWorksWithEitherIdType) {
   DepthModel model("model", scene.body(),
                    testing::CachedModelOptions("kitchen_scale", "depth"));
   FocusedSilhouetteRendererOptions region_options;
-  region_options.id_type = 1;
+  region_options.id_type = IDType::kRegion;
   FocusedSilhouetteRenderer body_ids("bodies", scene.geometry(),
                                      scene.depth_camera(), {&scene.body()});
   FocusedSilhouetteRenderer region_ids("regions", scene.geometry(),

@@ -125,7 +125,7 @@ TEST(RegionModality, RegionCheckingFollowsTheBodyBetweenRenders) {
   const Transform3fA &truth = carton.truth;
   const RegionModel &model = carton.model;
   FocusedSilhouetteRendererOptions region_ids;
-  region_ids.id_type = 1;
+  region_ids.id_type = IDType::kRegion;
   FocusedSilhouetteRenderer renderer("regions", scene.geometry(),
                                      scene.color_camera(), {&scene.body()},
                                      region_ids);
@@ -333,7 +333,7 @@ TEST(RegionModality, RegionCheckingWithBodyIdsComparesBodyIds) {
   FocusedSilhouetteRenderer body_ids("bodies", scene.geometry(),
                                      scene.color_camera(), {&scene.body()});
   FocusedSilhouetteRendererOptions region_options;
-  region_options.id_type = 1;
+  region_options.id_type = IDType::kRegion;
   FocusedSilhouetteRenderer region_ids("regions", scene.geometry(),
                                        scene.color_camera(), {&scene.body()},
                                        region_options);

@@ -172,7 +172,7 @@ TEST(CpuRenderer, IdsOcclusionAndNormals) {
   FullSilhouetteRenderer bodies("b", geometry, kIntrinsics,
                                 Transform3fA::Identity());
   SilhouetteRendererOptions region_options;
-  region_options.id_type = 1;
+  region_options.id_type = IDType::kRegion;
   FullSilhouetteRenderer regions("r", geometry, kIntrinsics,
                                  Transform3fA::Identity(), region_options);
   FullNormalRenderer normals("n", geometry, kIntrinsics,

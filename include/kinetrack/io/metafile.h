@@ -31,9 +31,61 @@
 #include <opencv2/core/persistence.hpp>
 #include <set>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 namespace kinetrack {
+
+/// Enum options in metafiles. An enum E with a specialisation of
+/// MetafileEnum<E> (its values, each with M3T's number and a name) is read
+/// from either form, written the way M3T writes it (the number where the
+/// enum has numbers, else the name) and listed with its values; any other
+/// value is an error naming the valid ones.
+template <typename E>
+struct MetafileEnumValue {
+  E value;
+  int number;  ///< M3T's integer; -1: the enum is written by name
+  const char *name;
+};
+template <typename E>
+struct MetafileEnum;  // static const std::vector<MetafileEnumValue<E>>
+                      // &values()
+
+template <typename E, typename = void>
+struct IsMetafileEnum : std::false_type {};
+template <typename E>
+struct IsMetafileEnum<E, std::void_t<decltype(MetafileEnum<E>::values())>>
+    : std::true_type {};
+
+/// "0 (body), 1 (region)" or "cpu, opengl".
+template <typename E>
+std::string MetafileEnumChoices() {
+  std::string text;
+  for (const auto &v : MetafileEnum<E>::values()) {
+    if (!text.empty()) text += ", ";
+    text += v.number >= 0 ? std::to_string(v.number) + " (" + v.name + ")"
+                          : std::string(v.name);
+  }
+  return text;
+}
+/// The value as a metafile holds it: M3T's number, or the name.
+template <typename E>
+std::string MetafileEnumText(E value) {
+  for (const auto &v : MetafileEnum<E>::values())
+    if (v.value == value)
+      return v.number >= 0 ? std::to_string(v.number) : std::string(v.name);
+  return "?";
+}
+
+/// Silhouette ids (M3T's id_type).
+template <>
+struct MetafileEnum<IDType> {
+  static const std::vector<MetafileEnumValue<IDType>> &values() {
+    static const std::vector<MetafileEnumValue<IDType>> kValues = {
+        {IDType::kBody, 0, "body"}, {IDType::kRegion, 1, "region"}};
+    return kValues;
+  }
+};
 
 /// The literal M3T uses for "derive this path from the object's name".
 inline constexpr const char *kInferFromName = "INFER_FROM_NAME";
@@ -142,6 +194,25 @@ class MetafileReader {
     known_keys_.insert(key);
     Read(key, value);
   }
+  /// An enum (MetafileEnum): its number or its name.
+  template <typename E, std::enable_if_t<IsMetafileEnum<E>::value, int> = 0>
+  bool Read(const std::string &key, E *value) const {
+    const cv::FileNode node = Get(key);
+    if (node.empty() || node.isNone()) return false;
+    const bool number = node.isInt();
+    const std::string name = node.isString() ? std::string(node) : "";
+    for (const auto &v : MetafileEnum<E>::values())
+      if ((number && v.number >= 0 && static_cast<int>(node) == v.number) ||
+          (!number && !name.empty() && name == v.name)) {
+        *value = v.value;
+        return true;
+      }
+    Fail(key, "expected one of " + MetafileEnumChoices<E>() + ", got '" +
+                  (number            ? std::to_string(static_cast<int>(node))
+                   : node.isString() ? name
+                                     : std::string("a non-scalar")) +
+                  "'");
+  }
   void InferablePath(const char *key, std::filesystem::path *value,
                      const char *extension, bool required);
 
@@ -218,6 +289,10 @@ class MetafileReader {
   static const char *Expected(const std::vector<Eigen::Vector3f> *) {
     return "a sequence of [x, y, z] points";
   }
+  template <typename E, std::enable_if_t<IsMetafileEnum<E>::value, int> = 0>
+  static std::string Expected(const E *) {
+    return "one of " + MetafileEnumChoices<E>();
+  }
   cv::FileNode Get(const std::string &key) const;
   double ReadNumber(const std::string &key, const cv::FileNode &node) const;
   std::filesystem::path ResolvePath(const std::string &text) const;
@@ -269,6 +344,18 @@ class MetafileWriter {
   void Write(const std::string &key, const Eigen::MatrixXf &value);
   void Write(const std::string &key, const Intrinsics &value);
   void Write(const std::string &key, const std::vector<Eigen::Vector3f> &value);
+  /// An enum (MetafileEnum) as M3T writes it: its number, else its name.
+  template <typename E, std::enable_if_t<IsMetafileEnum<E>::value, int> = 0>
+  void Write(const std::string &key, E value) {
+    for (const auto &v : MetafileEnum<E>::values())
+      if (v.value == value) {
+        if (v.number >= 0)
+          Write(key, v.number);
+        else
+          Write(key, std::string(v.name));
+        return;
+      }
+  }
 
   /// Finishes the file and moves it into place. Throws Error on failure.
   void Close();
@@ -337,6 +424,14 @@ class KeyLister {
   }
   static std::string TypeName(const std::vector<Eigen::Vector3f> *) {
     return "list of [x, y, z]";
+  }
+  template <typename E, std::enable_if_t<IsMetafileEnum<E>::value, int> = 0>
+  static std::string TypeName(const E *) {
+    return "one of " + MetafileEnumChoices<E>();
+  }
+  template <typename E, std::enable_if_t<IsMetafileEnum<E>::value, int> = 0>
+  static std::string Format(E value) {
+    return MetafileEnumText(value);
   }
   static std::string Format(bool value);
   static std::string Format(int value);

@@ -277,9 +277,9 @@ class FocusedRenderer : public Renderer {
 // encoded normals.
 
 struct SilhouetteRendererOptions : RendererOptions {
-  int id_type = 0;  ///< 0 body ids, 1 region ids
+  /// Which ids the silhouette holds; metafiles: 0 (body) or 1 (region).
+  IDType id_type = IDType::kBody;
   void Validate() const;
-  IDType id() const { return id_type == 0 ? IDType::kBody : IDType::kRegion; }
   template <typename Visitor>
   void Visit(Visitor &v) {
     RendererOptions::Visit(v);
@@ -288,9 +288,9 @@ struct SilhouetteRendererOptions : RendererOptions {
 };
 
 struct FocusedSilhouetteRendererOptions : FocusedRendererOptions {
-  int id_type = 0;  ///< 0 body ids, 1 region ids
+  /// Which ids the silhouette holds; metafiles: 0 (body) or 1 (region).
+  IDType id_type = IDType::kBody;
   void Validate() const;
-  IDType id() const { return id_type == 0 ? IDType::kBody : IDType::kRegion; }
   template <typename Visitor>
   void Visit(Visitor &v) {
     FocusedRendererOptions::Visit(v);
