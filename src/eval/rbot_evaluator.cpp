@@ -164,7 +164,7 @@ EvaluationOptions EvaluationOptions::Preset(EvaluationPreset preset,
   r.n_unoccluded_iterations = 0;  // set by its SetUpTracker
   // its texture modality setter,
   TextureModalityOptions &t = options.texture;
-  t.descriptor_type = 4;  // ORB
+  t.descriptor_type = DescriptorType::kOrb;
   t.focused_image_size = 200;
   t.descriptor_distance_threshold = 0.7f;
   t.tukey_norm_constant = 20.0f;

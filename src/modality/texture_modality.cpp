@@ -25,41 +25,25 @@ constexpr int kRegionMargin = 10;  // pixels around the body's projection
 using internal::Require;
 using internal::ValueForIteration;
 
-const char *DescriptorName(int type) {
-  switch (type) {
-    case 0:
-      return "BRISK";
-    case 1:
-      return "DAISY";
-    case 2:
-      return "FREAK";
-    case 3:
-      return "SIFT";
-    case 4:
-      return "ORB";
-    case 5:
-      return "ORB_CUDA";
-    case 6:
-      return "SIFT_CUDA";
-  }
+}  // namespace
+
+const char *DescriptorTypeName(DescriptorType type) {
+  for (const auto &v : MetafileEnum<DescriptorType>::values())
+    if (v.value == type) return v.name;
   return "?";
 }
 
-}  // namespace
-
 void TextureModalityOptions::Validate() const {
-  Require(descriptor_type >= 0 && descriptor_type <= 6, "descriptor_type",
-          "must be 0 (BRISK), 1 (DAISY), 2 (FREAK), 3 (SIFT), 4 (ORB), 5 "
-          "(ORB_CUDA) or 6 (SIFT_CUDA), got " +
-              std::to_string(descriptor_type));
-  if (descriptor_type == 5 || descriptor_type == 6)
-    throw Error(std::string(DescriptorName(descriptor_type)) +
+  if (descriptor_type == DescriptorType::kOrbCuda ||
+      descriptor_type == DescriptorType::kSiftCuda)
+    throw Error(std::string(DescriptorTypeName(descriptor_type)) +
                     " needs OpenCV built with CUDA, which this build of "
                     "OpenCV is not; use 4 (ORB) or 3 (SIFT)",
                 {}, "descriptor_type");
 #ifndef KINETRACK_HAVE_XFEATURES2D
-  if (descriptor_type == 1 || descriptor_type == 2)
-    throw Error(std::string(DescriptorName(descriptor_type)) +
+  if (descriptor_type == DescriptorType::kDaisy ||
+      descriptor_type == DescriptorType::kFreak)
+    throw Error(std::string(DescriptorTypeName(descriptor_type)) +
                     " needs OpenCV's xfeatures2d module, which this build "
                     "lacks; use 4 (ORB), 0 (BRISK) or 3 (SIFT)",
                 {}, "descriptor_type");
@@ -126,7 +110,7 @@ TextureModality::TextureModality(std::string name, const Body &body,
 
   const Options &o = options_;
   int norm = cv::NORM_HAMMING;
-  switch (static_cast<DescriptorType>(o.descriptor_type)) {
+  switch (o.descriptor_type) {
     case DescriptorType::kBrisk:
       detector_ = cv::BRISK::create(o.brisk_threshold, o.brisk_octave,
                                     o.brisk_pattern_scale);

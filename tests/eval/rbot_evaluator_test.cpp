@@ -350,7 +350,7 @@ TEST(EvaluationPresets, M3TRbotIsM3TsRbotEvaluatorKeyByKey) {
   // makes compares the main body's pose with the occluder's truth.
   EXPECT_TRUE(o.reset_occluder_every_frame);
   const TextureModalityOptions &t = o.texture;
-  EXPECT_EQ(t.descriptor_type, 4);
+  EXPECT_EQ(t.descriptor_type, DescriptorType::kOrb);
   EXPECT_EQ(t.focused_image_size, 200);
   EXPECT_EQ(t.standard_deviations, (std::vector<float>{5.0f, 1.0f}));
   EXPECT_NEAR(t.max_keyframe_rotation_difference, 0.174533f, 1e-6f);

@@ -321,7 +321,7 @@ TEST(TextureModality, TexturelessObjectLeavesRegionInCharge) {
 
 TEST(TextureModality, RejectsUnavailableDescriptorsAndForeignRenderers) {
   TextureModality::Options options;
-  options.descriptor_type = 5;
+  options.descriptor_type = DescriptorType::kOrbCuda;
   try {
     options.Validate();
     FAIL();
@@ -330,9 +330,23 @@ TEST(TextureModality, RejectsUnavailableDescriptorsAndForeignRenderers) {
         << e.what();
     EXPECT_NE(std::string(e.what()).find("descriptor_type"), std::string::npos);
   }
-  options.descriptor_type = 9;
-  EXPECT_THROW(options.Validate(), Error);
-  options.descriptor_type = 4;
+  // A number M3T does not have is one error listing the valid ones; names
+  // read as the numbers do.
+  const std::filesystem::path dir = testing::CreateTestDir();
+  testing::WriteTextFile(dir / "nine.yaml", "%YAML:1.2\ndescriptor_type: 9\n");
+  EXPECT_TRUE(testing::ThrowsErrorContaining(
+      [&] {
+        ReadOptionsFromMetafile<TextureModality::Options>(dir / "nine.yaml");
+      },
+      {"descriptor_type",
+       "expected one of 0 (BRISK), 1 (DAISY), 2 (FREAK), "
+       "3 (SIFT), 4 (ORB), 5 (ORB_CUDA), 6 (SIFT_CUDA), got '9'"}));
+  testing::WriteTextFile(dir / "sift.yaml",
+                         "%YAML:1.2\ndescriptor_type: SIFT\n");
+  EXPECT_EQ(ReadOptionsFromMetafile<TextureModality::Options>(dir / "sift.yaml")
+                .descriptor_type,
+            DescriptorType::kSift);
+  options.descriptor_type = DescriptorType::kOrb;
   options.n_keyframes = 0;
   EXPECT_THROW(options.Validate(), Error);
 
@@ -362,7 +376,8 @@ TEST(TextureModality, RejectsUnavailableDescriptorsAndForeignRenderers) {
     EXPECT_TRUE(own.IsBodyReferenced(scene.body(0).name()));
   }
   // SIFT and BRISK are built in OpenCV 4.6 and find points on the label.
-  for (const int type : {0, 3}) {
+  for (const DescriptorType type :
+       {DescriptorType::kBrisk, DescriptorType::kSift}) {
     TextureModality::Options o;
     o.descriptor_type = type;
     scene.Render({FrontPose(), MakePose(0, 0, 0, 0.5f, 0.5f, -1.0f)});
@@ -372,7 +387,7 @@ TEST(TextureModality, RejectsUnavailableDescriptorsAndForeignRenderers) {
                             silhouette, o);
     testing::StartModalities({&texture}, 0);
     EXPECT_GT(texture.keyframes().front().points_f_body.size(), 20u)
-        << "descriptor_type " << type;
+        << "descriptor_type " << DescriptorTypeName(type);
   }
 }
 

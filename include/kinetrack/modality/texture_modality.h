@@ -11,6 +11,7 @@
 #define KINETRACK_MODALITY_TEXTURE_MODALITY_H_
 
 #include <kinetrack/camera/camera.h>
+#include <kinetrack/io/metafile.h>
 #include <kinetrack/modality/modality.h>
 #include <kinetrack/render/renderer.h>
 
@@ -40,9 +41,27 @@ enum class DescriptorType {
   kOrbCuda = 5,  ///< ORB on the GPU (OpenCV built with CUDA)
   kSiftCuda = 6  ///< SIFT on the GPU (OpenCV built with CUDA)
 };
+/// "BRISK", "DAISY", "FREAK", "SIFT", "ORB", "ORB_CUDA", "SIFT_CUDA".
+const char *DescriptorTypeName(DescriptorType type);
+
+/// Metafiles hold M3T's numbers (or these names).
+template <>
+struct MetafileEnum<DescriptorType> {
+  static const std::vector<MetafileEnumValue<DescriptorType>> &values() {
+    static const std::vector<MetafileEnumValue<DescriptorType>> kValues = {
+        {DescriptorType::kBrisk, 0, "BRISK"},
+        {DescriptorType::kDaisy, 1, "DAISY"},
+        {DescriptorType::kFreak, 2, "FREAK"},
+        {DescriptorType::kSift, 3, "SIFT"},
+        {DescriptorType::kOrb, 4, "ORB"},
+        {DescriptorType::kOrbCuda, 5, "ORB_CUDA"},
+        {DescriptorType::kSiftCuda, 6, "SIFT_CUDA"}};
+    return kValues;
+  }
+};
 
 struct TextureModalityOptions {
-  int descriptor_type = 4;       ///< see DescriptorType (4: ORB)
+  DescriptorType descriptor_type = DescriptorType::kOrb;
   int focused_image_size = 200;  ///< side of the crop features are found in
   /// Ratio test: the best match must be closer than this times the second.
   float descriptor_distance_threshold = 0.7f;
