@@ -52,20 +52,13 @@ TEST(DepthModality, GradientAndHessianMatchFiniteDifferences) {
   // Gauss-Newton Hessian against central differences of the gradient: they
   // differ by residual times curvature of the point-to-plane distance, small
   // near a fit.
-  const float hh = 1e-3f;
-  Matrix6f numeric_hessian;
-  for (int i = 0; i < 6; ++i) {
-    Vector6f e = Vector6f::Zero();
-    e(i) = hh;
-    scene.body().set_body2world_pose(start * PoseIncrement(e));
-    modality.CalculateGradientAndHessian(0, corr, 0);
-    const Vector6f plus = modality.gradient();
-    scene.body().set_body2world_pose(start * PoseIncrement(Vector6f(-e)));
-    modality.CalculateGradientAndHessian(0, corr, 0);
-    numeric_hessian.col(i) = (plus - modality.gradient()) / (2 * hh);
-  }
-  const Matrix6f symmetric =
-      0.5f * (numeric_hessian + numeric_hessian.transpose());
+  const Matrix6f symmetric = testing::NumericHessianOfGradient(
+      [&](const Vector6f &theta) {
+        scene.body().set_body2world_pose(start * PoseIncrement(theta));
+        modality.CalculateGradientAndHessian(0, corr, 0);
+        return Vector6f(modality.gradient());
+      },
+      1e-3f);
   EXPECT_LT((symmetric - hessian).norm(), 0.05f * hessian.norm())
       << "analytic\n"
       << hessian << "\nnumeric\n"

@@ -7,10 +7,9 @@
 #include <kinetrack/core/intrinsics.h>
 #include <kinetrack/core/types.h>
 
-#include <opencv2/core/mat.hpp>
-
 #include <filesystem>
 #include <functional>
+#include <opencv2/core/mat.hpp>
 #include <string>
 #include <vector>
 
@@ -27,6 +26,20 @@ inline Vector6f NumericGradient(
     gradient(i) = static_cast<float>((objective(e) - objective(-e)) / (2 * h));
   }
   return gradient;
+}
+
+/// Central differences of an analytic `gradient` (evaluated at a pose
+/// increment) at the zero increment, step `h`, symmetrised: the numeric
+/// Hessian that modality tests compare with their Gauss-Newton one.
+inline Matrix6f NumericHessianOfGradient(
+    const std::function<Vector6f(const Vector6f &)> &gradient, float h) {
+  Matrix6f hessian;
+  for (int i = 0; i < 6; ++i) {
+    Vector6f e = Vector6f::Zero();
+    e(i) = h;
+    hessian.col(i) = (gradient(e) - gradient(-e)) / (2 * h);
+  }
+  return 0.5f * (hessian + hessian.transpose());
 }
 
 /// A fresh, empty directory for the current test, under the build tree.
