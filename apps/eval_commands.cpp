@@ -166,10 +166,9 @@ int WriteConfigs(const RbotDataset &dataset, const EvalArguments &arguments,
     throw Error("--write-configs needs a new or empty folder (nothing there "
                 "is overwritten)",
                 root);
-  std::vector<std::string> objects = arguments.objects, variants =
-                                                          arguments.variants;
-  if (objects.empty()) objects = dataset.info().objects;
-  if (variants.empty()) variants.assign(kRbotVariants.begin(), kRbotVariants.end());
+  std::vector<std::string> objects = arguments.objects,
+                           variants = arguments.variants;
+  ResolveObjectsAndVariants(dataset, &objects, &variants);
   if (objects.empty())
     throw Error("the dataset names no objects", dataset.root());
   int n = 0;

@@ -108,6 +108,20 @@ std::vector<std::string> EvaluationSequenceNames(
   return names;
 }
 
+void ResolveObjectsAndVariants(const RbotDataset &dataset,
+                               std::vector<std::string> *objects,
+                               std::vector<std::string> *variants) {
+  if (objects->empty()) *objects = dataset.info().objects;
+  if (variants->empty())
+    variants->assign(kRbotVariants.begin(), kRbotVariants.end());
+  for (const auto *list : {objects, variants}) {
+    std::set<std::string> seen;
+    for (const std::string &name : *list)
+      if (!seen.insert(name).second)
+        throw Error("'" + name + "' is listed twice", dataset.root());
+  }
+}
+
 EvaluationPart EvaluateShard(const RbotDataset &dataset,
                              std::vector<std::string> objects,
                              std::vector<std::string> variants,
@@ -115,14 +129,7 @@ EvaluationPart EvaluateShard(const RbotDataset &dataset,
                              const EvaluationProgress &progress,
                              const ModelGenerationProgress &model_progress,
                              std::function<bool()> stop_requested) {
-  if (objects.empty()) objects = dataset.info().objects;
-  if (variants.empty()) variants.assign(kRbotVariants.begin(), kRbotVariants.end());
-  for (const auto *list : {&objects, &variants}) {
-    std::set<std::string> seen;
-    for (const std::string &name : *list)
-      if (!seen.insert(name).second)
-        throw Error("'" + name + "' is listed twice", dataset.root());
-  }
+  ResolveObjectsAndVariants(dataset, &objects, &variants);
   EvaluationOptions options = MakeEvaluationOptions(settings, dataset.root());
   options.stop_requested = std::move(stop_requested);
   EvaluationPart part;

@@ -60,6 +60,13 @@ std::vector<std::string> EvaluationSequenceNames(
     const std::vector<std::string> &objects,
     const std::vector<std::string> &variants);
 
+/// The objects and variants an evaluation covers: the lists as given, or all
+/// objects of the dataset and the four RBOT variants where a list is empty.
+/// Throws Error for a name listed twice.
+void ResolveObjectsAndVariants(const RbotDataset &dataset,
+                               std::vector<std::string> *objects,
+                               std::vector<std::string> *variants);
+
 /// Evaluates this settings' shard of objects x variants (all objects of the
 /// dataset and the four RBOT variants where the lists are empty) and returns
 /// it as a part of the whole evaluation (EvaluationPart).
