@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: MIT
 #include <kinetrack/camera/external_camera.h>
 #include <kinetrack/camera/loader_camera.h>
+#include <kinetrack/config/generator.h>
 #include <kinetrack/core/error.h>
 #include <kinetrack/eval/evaluation_config.h>
 #include <kinetrack/geometry/body.h>
@@ -40,7 +41,7 @@ std::string List(const std::vector<std::string> &names) {
   return text + "]";
 }
 
-// The main file, entry by entry, in the generator's class order.
+// The main file, entry by entry.
 class ConfigText {
  public:
   explicit ConfigText(fs::path directory) : directory_(std::move(directory)) {}
@@ -86,28 +87,13 @@ class ConfigText {
     for (const std::string &line : references)
       section << "    " << line << "\n";
   }
+  // Sections follow the generator's class table (ConfigSchema), the order
+  // its documentation lists them in.
   static int Order(const std::string &class_name) {
-    static const char *const kOrder[] = {"Body",
-                                         "RendererGeometry",
-                                         "LoaderColorCamera",
-                                         "LoaderDepthCamera",
-                                         "ExternalColorCamera",
-                                         "ExternalDepthCamera",
-                                         "FocusedBasicDepthRenderer",
-                                         "FocusedSilhouetteRenderer",
-                                         "RegionModel",
-                                         "DepthModel",
-                                         "RegionModality",
-                                         "DepthModality",
-                                         "TextureModality",
-                                         "Link",
-                                         "Optimizer",
-                                         "StaticDetector",
-                                         "Tracker"};
-    for (size_t i = 0; i < std::size(kOrder); ++i)
-      if (class_name == kOrder[i]) return static_cast<int>(i);
-    throw Error("internal: class " + class_name +
-                " has no place in an evaluation configuration");
+    static const std::vector<ConfigClassSchema> schema = ConfigSchema();
+    for (size_t i = 0; i < schema.size(); ++i)
+      if (schema[i].name == class_name) return static_cast<int>(i);
+    throw Error("internal: no configuration class " + class_name);
   }
   fs::path directory_;
   std::map<int, std::ostringstream> sections_;
