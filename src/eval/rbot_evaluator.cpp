@@ -259,6 +259,24 @@ class TemporaryFolder {
   fs::path path_;
 };
 
+// The tracker of sequence (object, variant): the configuration `kinetrack
+// eval --write-configs` writes, built by the generator `kinetrack track`
+// uses, with unknown keys as errors.
+std::unique_ptr<ConfiguredTracker> BuildEvaluationTracker(
+    const RbotDataset &dataset, const std::string &object,
+    const std::string &variant, const EvaluationOptions &options,
+    const ModelGenerationProgress &progress = {}) {
+  const TemporaryFolder folder;
+  GeneratorOptions generator;
+  generator.headless = true;
+  generator.unknown_keys = UnknownKeyPolicy::kStrict;
+  generator.model_progress = progress;
+  return GenerateConfiguredTracker(
+      WriteEvaluationConfig(dataset, object, variant, options,
+                            EvaluationCameras::kExternal, folder.path()),
+      generator);
+}
+
 // The parts of a generated tracker the protocol drives, per tracked body.
 struct TrackedBody {
   Body *body = nullptr;
@@ -284,18 +302,7 @@ class SequenceTracker {
       throw Error("a sequence needs at least 2 frames",
                   dataset.FramePath(object, variant, 1));
     truth_ = dataset.ReadFirstPoses(object);
-    // The tracker is the configuration `kinetrack eval --write-configs`
-    // writes, built by the generator `kinetrack track` uses.
-    {
-      const TemporaryFolder folder;
-      GeneratorOptions generator;
-      generator.headless = true;
-      generator.unknown_keys = UnknownKeyPolicy::kStrict;
-      configured_ = GenerateConfiguredTracker(
-          WriteEvaluationConfig(dataset, object, variant, options,
-                                EvaluationCameras::kExternal, folder.path()),
-          generator);
-    }
+    configured_ = BuildEvaluationTracker(dataset, object, variant, options);
     color_camera_ = dynamic_cast<ExternalColorCamera *>(
         configured_->camera(Names::kColorCamera));
     depth_camera_ = dynamic_cast<ExternalDepthCamera *>(
@@ -424,21 +431,17 @@ void PrepareEvaluationModels(const RbotDataset &dataset,
   options.Validate();
   fs::create_directories(options.model_directory);
   // The models of each object's tracker (and the occluder's, where a
-  // variant tracks it), built as the sequences will build them.
-  std::string variant = variants.empty() ? "" : variants.front();
-  for (const std::string &v : variants)
-    if (EvaluationTracksOccluder(options, v)) variant = v;
-  if (variant.empty()) return;
-  GeneratorOptions generator;
-  generator.headless = true;
-  generator.unknown_keys = UnknownKeyPolicy::kStrict;
-  generator.model_progress = progress;
+  // variant tracks it), built as that object's sequences build them: from
+  // one of its own sequences, the one that tracks the occluder if any.
   for (const std::string &object : objects) {
-    const TemporaryFolder folder;
-    GenerateConfiguredTracker(
-        WriteEvaluationConfig(dataset, object, variant, options,
-                              EvaluationCameras::kExternal, folder.path()),
-        generator);
+    std::string chosen;
+    for (const std::string &variant : variants) {
+      if (!fs::exists(dataset.FramePath(object, variant, 0))) continue;
+      if (chosen.empty() || EvaluationTracksOccluder(options, variant))
+        chosen = variant;
+    }
+    if (!chosen.empty())
+      BuildEvaluationTracker(dataset, object, chosen, options, progress);
   }
 }
 
