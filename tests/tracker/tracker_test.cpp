@@ -161,7 +161,10 @@ TEST_F(TrackerProcess,
       setup.tracker->last_summary(optimizer);
   ASSERT_NE(summary, nullptr);
   EXPECT_EQ(summary->status, OptimizationStatus::kStepAccepted);
-  // The last update of a converged frame moves little.
+  // The last update of the last frame moves by a small part of this test's
+  // accuracy bounds (2 deg, 5 mm): a quarter and two fifths of them, chosen
+  // as "converged", not measured (an unconverged last step would be of the
+  // frame's motion, several degrees and millimetres).
   EXPECT_LT(summary->max_rotation_step, 0.5f * kPi / 180.0f);
   EXPECT_LT(summary->max_translation_step, 0.002f);
   const std::string brief = setup.tracker->BriefReport();
