@@ -89,42 +89,20 @@ DepthModel::DepthModel(std::string name, const Body &body,
                        const Options &options,
                        const std::vector<const Body *> &occlusion_bodies,
                        const ModelProgress &progress)
-    : name_(std::move(name)), body_(&body), options_(options) {
-  options_.Validate();
-  for (const Body *other : occlusion_bodies)
-    if (other == &body)
-      throw Error("depth model '" + name_ + "' lists its own body '" +
-                  body.name() + "' among its occlusion bodies");
-  const internal::ModelCamera camera =
-      internal::ComputeModelCamera(options_, body, occlusion_bodies);
-  view_intrinsics_ = camera.intrinsics;
-  depth_offset_quantum_ =
-      internal::DepthOffsetQuantum(camera.z_max - camera.z_min);
-  cache_file_ = internal::CacheFileFor(options_.model_path);
-  if (cache_file_ != options_.model_path)
-    KINETRACK_LOG(kInfo)
-        << "depth model '" << name_ << "': " << options_.model_path.string()
-        << " is not a kinetrack model; keeping it and caching in "
-        << cache_file_.string();
-  const internal::ModelKey key = MakeKey(body, options_, occlusion_bodies);
-  source_ = internal::LoadImportOrGenerate(
-      "depth", name_, options_.model_path, cache_file_, 'd', key, &staging_,
-      [&](const std::string &payload) { Deserialize(payload); },
-      [&] { return Serialize(); },
+    : SparseViewModel("depth", 5, std::move(name), body, options,
+                      occlusion_bodies) {
+  std::vector<View> views;
+  LoadImportOrGenerate(
+      'd', MakeKey(body, this->options(), occlusion_bodies),
       [&](std::string *reason) {
         if (!internal::ImportM3TDepthModel(
-                options_.model_path, body, occlusion_bodies, options_,
-                depth_offset_quantum_, &staging_, reason))
+                this->options().model_path, body, occlusion_bodies,
+                this->options(), depth_offset_quantum(), &views, reason))
           return false;
-        Encode(staging_);
+        Encode(views);
         return true;
       },
-      [&] {
-        Generate(occlusion_bodies, progress);
-        Encode(staging_);
-      });
-  staging_.clear();
-  staging_.shrink_to_fit();
+      [&] { Encode(Generate(occlusion_bodies, progress)); });
 }
 
 std::unique_ptr<DepthModel> DepthModel::FromMetafile(
@@ -140,101 +118,56 @@ std::unique_ptr<DepthModel> DepthModel::FromMetafile(
   }
 }
 
-void DepthModel::Generate(const std::vector<const Body *> &occlusion_bodies,
-                          const ModelProgress &progress) {
-  const auto start = std::chrono::steady_clock::now();
+std::vector<DepthModel::View> DepthModel::Generate(
+    const std::vector<const Body *> &occlusion_bodies,
+    const ModelProgress &progress) const {
   const internal::ModelCamera camera =
-      internal::ComputeModelCamera(options_, *body_, occlusion_bodies);
-  std::vector<internal::LabeledBody> labeled = {{body_, kLabelMain}};
+      internal::ComputeModelCamera(options(), body(), occlusion_bodies);
+  std::vector<internal::LabeledBody> labeled = {{&body(), kLabelMain}};
   for (const Body *other : occlusion_bodies)
     labeled.push_back({other, kLabelOther});
-  ViewRenderer check(labeled,
-                     camera);  // fails here, not in a worker, on bad input
-  const std::vector<Transform3fA> poses =
-      GeodesicCamera2BodyPoses(options_.n_divides, options_.sphere_radius);
-  const int n_views = static_cast<int>(poses.size());
-  staging_.assign(n_views, View{});
-  const uint32_t base_seed =
-      options_.use_random_seed ? std::random_device{}() : 7u;
-  std::atomic<int> n_done{0};
-  std::mutex progress_mutex;
-#pragma omp parallel
-  {
-    ViewRenderer renderer(labeled, camera);
+  struct Worker {
+    ViewRenderer renderer;
     std::vector<int> visible;
-#pragma omp for schedule(dynamic, 4)
-    for (int i = 0; i < n_views; ++i) {
-      renderer.Render(poses[i]);
-      GenerateView(renderer, poses[i], options_, depth_offset_quantum_,
-                   base_seed + 7919u * static_cast<uint32_t>(i), &visible,
-                   &staging_[i]);
-      const int done = ++n_done;
-      if (progress) {
-        std::lock_guard<std::mutex> lock(progress_mutex);
-        progress(done, n_views);
-      }
-    }
-  }
-  // The exact geodesic directions, as an imported M3T model has them (the
-  // normalised camera positions differ in the last bit).
-  const std::vector<Eigen::Vector3f> directions =
-      GeodesicPoints(options_.n_divides);
-  for (int i = 0; i < n_views; ++i) staging_[i].orientation = directions[i];
-  int n_empty = 0;
-  for (const View &view : staging_) n_empty += view.data_points.empty();
-  if (n_empty == n_views)
-    throw Error("depth model '" + name_ + "': no view of body '" +
-                body_->name() + "' shows any surface");
-  const double seconds =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - start)
-          .count();
-  KINETRACK_LOG(kInfo) << "depth model '" << name_ << "': generated " << n_views
-                       << " views in " << seconds << " s";
+  };
+  return internal::GenerateViews<View>(
+      kind(), name(), body(), options(), "shows any surface",
+      [&] {
+        return Worker{ViewRenderer(labeled, camera), {}};
+      },
+      [&](Worker &worker, const Transform3fA &camera2body_pose, uint32_t seed,
+          View *view) {
+        worker.renderer.Render(camera2body_pose);
+        GenerateView(worker.renderer, camera2body_pose, options(),
+                     depth_offset_quantum(), seed, &worker.visible, view);
+      },
+      progress);
 }
 
 // The compact form (internal::CompactViews) with two planes of its own:
 // the surface normal in octahedral coordinates.
 void DepthModel::Encode(const std::vector<View> &views) {
-  compact_ =
-      std::make_unique<internal::CompactViews>(internal::CompactViews::Encode(
-          views, 5, n_depth_offsets(), depth_offset_quantum_,
-          &View::surface_area,
-          [](const View &, const DataPoint &p, uint16_t *codes) {
-            const std::array<uint16_t, 2> normal =
-                internal::EncodeOctahedralNormal(p.normal_f_body);
-            codes[0] = normal[0];
-            codes[1] = normal[1];
-          }));
-}
-
-std::string DepthModel::Serialize() const {
-  return internal::CompressPayload(compact_->payload());
-}
-
-void DepthModel::Deserialize(const std::string &payload) {
-  compact_ = std::make_unique<internal::CompactViews>(
-      internal::DecompressPayload(payload, cache_file_), 5,
-      10 * (1 << (2 * options_.n_divides)) + 2, options_.n_points,
-      n_depth_offsets(), depth_offset_quantum_, cache_file_);
+  SetCompact(internal::CompactViews::Encode(
+      views, 5, n_depth_offsets(), depth_offset_quantum(), &View::surface_area,
+      [](const View &, const DataPoint &p, uint16_t *codes) {
+        const std::array<uint16_t, 2> normal =
+            internal::EncodeOctahedralNormal(p.normal_f_body);
+        codes[0] = normal[0];
+        codes[1] = normal[1];
+      }));
 }
 
 DepthModel::~DepthModel() = default;
 
-int DepthModel::n_views() const { return compact_->n_views(); }
-
 float DepthModel::surface_area(int index) const {
-  return compact_->measure(index);
-}
-
-size_t DepthModel::memory_bytes() const {
-  return compact_->payload().capacity();
+  return compact().measure(index);
 }
 
 void DepthModel::DecodeView(int index, View *view) const {
-  compact_->DecodeView(index, &View::surface_area, view,
+  compact().DecodeView(index, &View::surface_area, view,
                        [&](size_t k, DataPoint &p) {
                          p.normal_f_body = internal::DecodeOctahedralNormal(
-                             {compact_->Code(3, k), compact_->Code(4, k)});
+                             {compact().Code(3, k), compact().Code(4, k)});
                        });
 }
 
@@ -245,34 +178,7 @@ DepthModel::View DepthModel::view(int index) const {
 }
 
 std::vector<DepthModel::View> DepthModel::views() const {
-  std::vector<View> all(n_views());
-  for (size_t i = 0; i < all.size(); ++i)
-    DecodeView(static_cast<int>(i), &all[i]);
-  return all;
-}
-
-int DepthModel::ClosestViewIndex(const Transform3fA &body2camera_pose,
-                                 int previous_index) const {
-  return ClosestView(compact_->directions(), ViewDirection(body2camera_pose),
-                     previous_index,
-                     ViewHysteresisMargin(compact_->directions().size()));
-}
-
-int DepthModel::ClosestViewIndex(const Transform3fA &body2camera_pose) const {
-  return ClosestView(compact_->directions(), ViewDirection(body2camera_pose));
-}
-
-float DepthModel::DepthOffset(const View &view, int point_index,
-                              float radius) const {
-  const int n = n_depth_offsets();
-  // Rounded, as M3T does: offset i holds the surface within (i + 1) strides,
-  // and truncating made 0.01 / 0.002 (4.9999995 in float) read the offset
-  // of 8 mm instead of 10-12 mm, so measured and modeled occlusion handling
-  // took the body's own surface for occluders near depth edges.
-  const int index = std::clamp(
-      static_cast<int>(radius / options_.stride_depth_offset + 0.5f), 0, n - 1);
-  return depth_offset_quantum_ *
-         view.depth_offsets[static_cast<size_t>(point_index) * n + index];
+  return internal::DecodeAllViews(*this);
 }
 
 }  // namespace kinetrack

@@ -1,12 +1,15 @@
 // SPDX-License-Identifier: MIT
-#include <algorithm>
-#include <cmath>
 #include <kinetrack/core/error.h>
+#include <kinetrack/core/logging.h>
 #include <kinetrack/model/model.h>
 
+#include <algorithm>
 #include <cmath>
 #include <map>
 #include <tuple>
+
+#include "model_codec.h"
+#include "model_internal.h"
 
 namespace kinetrack {
 
@@ -109,8 +112,8 @@ int ClosestView(const std::vector<Eigen::Vector3f> &view_directions,
   if (previous < 0 || previous >= static_cast<int>(view_directions.size()) ||
       previous == best)
     return best;
-  const float best_angle = std::acos(
-      std::clamp(view_directions[best].dot(direction), -1.0f, 1.0f));
+  const float best_angle =
+      std::acos(std::clamp(view_directions[best].dot(direction), -1.0f, 1.0f));
   const float previous_angle = std::acos(
       std::clamp(view_directions[previous].dot(direction), -1.0f, 1.0f));
   return previous_angle <= best_angle + margin ? previous : best;
@@ -119,8 +122,7 @@ int ClosestView(const std::vector<Eigen::Vector3f> &view_directions,
 float ViewHysteresisMargin(size_t n_views) {
   if (n_views == 0) return 0.0f;
   // n views share the sphere's 4 pi steradians.
-  return 0.3f * std::sqrt(4.0f * kPi /
-                          static_cast<float>(n_views));
+  return 0.3f * std::sqrt(4.0f * kPi / static_cast<float>(n_views));
 }
 
 int ClosestView(const std::vector<Eigen::Vector3f> &view_directions,
@@ -144,6 +146,114 @@ Eigen::Vector3f ViewDirection(const Transform3fA &body2camera_pose) {
   const float norm = camera_in_body.norm();
   return norm > 0.0f ? Eigen::Vector3f(camera_in_body / norm)
                      : Eigen::Vector3f::UnitZ();
+}
+
+SparseViewModel::SparseViewModel(const char *kind, int n_planes,
+                                 std::string name, const Body &body,
+                                 const ModelOptions &options,
+                                 const std::vector<const Body *> &other_bodies)
+    : kind_(kind),
+      n_planes_(n_planes),
+      name_(std::move(name)),
+      body_(&body),
+      options_(options) {
+  options_.Validate();
+  for (const Body *other : other_bodies)
+    if (other == &body)
+      throw Error(std::string(kind_) + " model '" + name_ +
+                  "' lists its own body '" + body.name() +
+                  "' among its related bodies");
+  const internal::ModelCamera camera =
+      internal::ComputeModelCamera(options_, body, other_bodies);
+  view_intrinsics_ = camera.intrinsics;
+  depth_offset_quantum_ =
+      internal::DepthOffsetQuantum(camera.z_max - camera.z_min);
+  cache_file_ = internal::CacheFileFor(options_.model_path);
+  if (cache_file_ != options_.model_path)
+    KINETRACK_LOG(kInfo)
+        << kind_ << " model '" << name_ << "': " << options_.model_path.string()
+        << " is not a kinetrack model; keeping it and caching in "
+        << cache_file_.string();
+}
+
+SparseViewModel::~SparseViewModel() = default;
+
+void SparseViewModel::LoadImportOrGenerate(
+    char m3t_type, const internal::ModelKey &key,
+    const std::function<bool(std::string *)> &import_m3t,
+    const std::function<void()> &generate) {
+  const auto load = [&](const std::string &payload) {
+    SetCompact(internal::CompactViews(
+        internal::DecompressPayload(payload, cache_file_), n_planes_,
+        10 * (1 << (2 * options_.n_divides)) + 2, options_.n_points,
+        n_depth_offsets(), depth_offset_quantum_, cache_file_));
+  };
+  if (auto payload = internal::ReadCache(cache_file_, key, name_)) {
+    try {
+      load(*payload);
+      source_ = ModelSource::kLoadedFromCache;
+      return;
+    } catch (const Error &error) {
+      KINETRACK_LOG(kWarning) << kind_ << " model '" << name_
+                              << "': " << error.what() << "; regenerating";
+    }
+  }
+  // Another process may be generating this cache: wait for it, then look
+  // again before generating.
+  const internal::CacheLock lock(cache_file_, name_);
+  if (auto payload = internal::ReadCache(cache_file_, key, name_, false)) {
+    try {
+      load(*payload);
+      source_ = ModelSource::kLoadedFromCache;
+      return;
+    } catch (const Error &) {
+    }
+  }
+  source_ = ModelSource::kGenerated;
+  if (cache_file_ != options_.model_path &&
+      internal::ImportM3TModelFile(kind_, name_, options_.model_path, m3t_type,
+                                   import_m3t))
+    source_ = ModelSource::kImportedFromM3T;
+  else
+    generate();
+  internal::WriteCache(cache_file_, key,
+                       internal::CompressPayload(compact_->payload()), name_);
+}
+
+void SparseViewModel::SetCompact(internal::CompactViews views) {
+  compact_ = std::make_unique<internal::CompactViews>(std::move(views));
+}
+
+int SparseViewModel::n_views() const { return compact_->n_views(); }
+
+size_t SparseViewModel::memory_bytes() const {
+  return compact_->payload().capacity();
+}
+
+int SparseViewModel::ClosestViewIndex(const Transform3fA &body2camera_pose,
+                                      int previous_index) const {
+  return ClosestView(compact_->directions(), ViewDirection(body2camera_pose),
+                     previous_index,
+                     ViewHysteresisMargin(compact_->directions().size()));
+}
+
+int SparseViewModel::ClosestViewIndex(
+    const Transform3fA &body2camera_pose) const {
+  return ClosestView(compact_->directions(), ViewDirection(body2camera_pose));
+}
+
+float SparseViewModel::StoredDepthOffset(
+    const std::vector<uint8_t> &depth_offsets, int point_index,
+    float radius) const {
+  const int n = n_depth_offsets();
+  // Rounded, as M3T does: offset i holds the surface within (i + 1) strides,
+  // and truncating made 0.01 / 0.002 (4.9999995 in float) read the offset
+  // of 8 mm instead of 10-12 mm, so measured and modeled occlusion handling
+  // took the body's own surface for occluders near depth edges.
+  const int index = std::clamp(
+      static_cast<int>(radius / options_.stride_depth_offset + 0.5f), 0, n - 1);
+  return depth_offset_quantum_ *
+         depth_offsets[static_cast<size_t>(point_index) * n + index];
 }
 
 }  // namespace kinetrack

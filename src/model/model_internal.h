@@ -11,12 +11,16 @@
 #include <kinetrack/render/raster.h>
 #include <kinetrack/render/renderer_geometry.h>
 
-#include "m3t_model_file.h"
-
+#include <atomic>
+#include <chrono>
 #include <memory>
+#include <mutex>
 #include <optional>
+#include <random>
 #include <string>
 #include <vector>
+
+#include "m3t_model_file.h"
 
 namespace kinetrack::internal {
 
@@ -123,51 +127,70 @@ class CacheLock {
   int fd_ = -1;
 };
 
-/// Fills a model's `views` from the first source that has them: the
-/// kinetrack cache at `cache_file` (a bad payload is logged and the model
-/// regenerated), M3T's model file at `model_path` of `m3t_type` ('r' or
-/// 'd'; only when the cache lives beside it, see CacheFileFor), or
-/// generation. A cache is written for the last two. `deserialize(payload)`
-/// throws Error on a bad payload, `serialize()` returns one,
-/// `import_m3t(&reason)` and `generate()` fill `views`.
-template <typename Views, typename Deserialize, typename Serialize,
-          typename Import, typename Generate>
-ModelSource LoadImportOrGenerate(const char *kind, const std::string &name,
-                                 const std::filesystem::path &model_path,
-                                 const std::filesystem::path &cache_file,
-                                 char m3t_type, const ModelKey &key,
-                                 Views *views, Deserialize deserialize,
-                                 Serialize serialize, Import import_m3t,
-                                 Generate generate) {
-  if (auto payload = ReadCache(cache_file, key, name)) {
-    try {
-      deserialize(*payload);
-      return ModelSource::kLoadedFromCache;
-    } catch (const Error &error) {
-      KINETRACK_LOG(kWarning) << kind << " model '" << name
-                              << "': " << error.what() << "; regenerating";
-      views->clear();
+/// Generates one view per geodesic direction of `options` on all cores.
+/// `make_worker()` builds a thread's renderers (once on the calling thread
+/// first, so that bad input fails here and not in a worker);
+/// `fill(worker, camera2body_pose, seed, view)` renders one view and fills
+/// it. The views then carry the exact geodesic directions, as an imported
+/// M3T model has them (the normalised camera positions differ in the last
+/// bit). Throws when every view is empty; `empty_view_text` says what an
+/// empty view lacks ("shows any surface").
+template <typename View, typename MakeWorker, typename Fill>
+std::vector<View> GenerateViews(const char *kind, const std::string &name,
+                                const Body &body, const ModelOptions &options,
+                                const char *empty_view_text,
+                                MakeWorker make_worker, Fill fill,
+                                const ModelProgress &progress) {
+  const auto start = std::chrono::steady_clock::now();
+  const std::vector<Transform3fA> poses =
+      GeodesicCamera2BodyPoses(options.n_divides, options.sphere_radius);
+  const int n_views = static_cast<int>(poses.size());
+  std::vector<View> views(n_views);
+  make_worker();
+  const uint32_t base_seed =
+      options.use_random_seed ? std::random_device{}() : 7u;
+  std::atomic<int> n_done{0};
+  std::mutex progress_mutex;
+#pragma omp parallel
+  {
+    auto worker = make_worker();
+#pragma omp for schedule(dynamic, 4)
+    for (int i = 0; i < n_views; ++i) {
+      fill(worker, poses[i], base_seed + 7919u * static_cast<uint32_t>(i),
+           &views[i]);
+      const int done = ++n_done;
+      if (progress) {
+        std::lock_guard<std::mutex> lock(progress_mutex);
+        progress(done, n_views);
+      }
     }
   }
-  // Another process may be generating this cache: wait for it, then look
-  // again before generating.
-  const CacheLock lock(cache_file, name);
-  if (auto payload = ReadCache(cache_file, key, name, false)) {
-    try {
-      deserialize(*payload);
-      return ModelSource::kLoadedFromCache;
-    } catch (const Error &) {
-      views->clear();
-    }
-  }
-  ModelSource source = ModelSource::kGenerated;
-  if (cache_file != model_path &&
-      ImportM3TModelFile(kind, name, model_path, m3t_type, import_m3t))
-    source = ModelSource::kImportedFromM3T;
-  else
-    generate();
-  WriteCache(cache_file, key, serialize(), name);
-  return source;
+  const std::vector<Eigen::Vector3f> directions =
+      GeodesicPoints(options.n_divides);
+  for (int i = 0; i < n_views; ++i) views[i].orientation = directions[i];
+  int n_empty = 0;
+  for (const View &view : views) n_empty += view.data_points.empty();
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start)
+          .count();
+  KINETRACK_LOG(kInfo) << kind << " model '" << name << "': generated "
+                       << n_views << " views in " << seconds << " s";
+  if (n_empty == n_views)
+    throw Error(std::string(kind) + " model '" + name + "': no view of body '" +
+                body.name() + "' " + empty_view_text);
+  if (n_empty > 0)
+    KINETRACK_LOG(kInfo) << kind << " model '" << name << "': " << n_empty
+                         << " of " << n_views << " views are empty";
+  return views;
+}
+
+/// The decoded copies of all of a model's views (for tools and tests).
+template <typename Model>
+std::vector<typename Model::View> DecodeAllViews(const Model &model) {
+  std::vector<typename Model::View> all(model.n_views());
+  for (size_t i = 0; i < all.size(); ++i)
+    model.DecodeView(static_cast<int>(i), &all[i]);
+  return all;
 }
 
 }  // namespace kinetrack::internal

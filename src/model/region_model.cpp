@@ -299,43 +299,20 @@ internal::ModelKey MakeKey(const Body &body,
 RegionModel::RegionModel(std::string name, const Body &body,
                          const Options &options, const RelatedBodies &related,
                          const ModelProgress &progress)
-    : name_(std::move(name)), body_(&body), options_(options) {
-  options_.Validate();
-  for (const Body *other : AllRelated(related)) {
-    if (other == &body)
-      throw Error("region model '" + name_ + "' lists its own body '" +
-                  body.name() + "' among its related bodies");
-  }
-  const internal::ModelCamera camera =
-      internal::ComputeModelCamera(options_, body, AllRelated(related));
-  view_intrinsics_ = camera.intrinsics;
-  depth_offset_quantum_ =
-      internal::DepthOffsetQuantum(camera.z_max - camera.z_min);
-  cache_file_ = internal::CacheFileFor(options_.model_path);
-  if (cache_file_ != options_.model_path)
-    KINETRACK_LOG(kInfo)
-        << "region model '" << name_ << "': " << options_.model_path.string()
-        << " is not a kinetrack model; keeping it and caching in "
-        << cache_file_.string();
-  const internal::ModelKey key = MakeKey(body, options_, related);
-  source_ = internal::LoadImportOrGenerate(
-      "region", name_, options_.model_path, cache_file_, 'r', key, &staging_,
-      [&](const std::string &payload) { Deserialize(payload); },
-      [&] { return Serialize(); },
+    : SparseViewModel("region", 6, std::move(name), body, options,
+                      AllRelated(related)) {
+  std::vector<View> views;
+  LoadImportOrGenerate(
+      'r', MakeKey(body, this->options(), related),
       [&](std::string *reason) {
-        if (!internal::ImportM3TRegionModel(options_.model_path, body, related,
-                                            options_, depth_offset_quantum_,
-                                            &staging_, reason))
+        if (!internal::ImportM3TRegionModel(
+                this->options().model_path, body, related, this->options(),
+                depth_offset_quantum(), &views, reason))
           return false;
-        Encode(staging_);
+        Encode(views);
         return true;
       },
-      [&] {
-        Generate(related, progress);
-        Encode(staging_);
-      });
-  staging_.clear();
-  staging_.shrink_to_fit();
+      [&] { Encode(Generate(related, progress)); });
 }
 
 std::unique_ptr<RegionModel> RegionModel::FromMetafile(
@@ -351,109 +328,57 @@ std::unique_ptr<RegionModel> RegionModel::FromMetafile(
   }
 }
 
-void RegionModel::Generate(const RelatedBodies &related,
-                           const ModelProgress &progress) {
-  const auto start = std::chrono::steady_clock::now();
+std::vector<RegionModel::View> RegionModel::Generate(
+    const RelatedBodies &related, const ModelProgress &progress) const {
   const internal::ModelCamera camera =
-      internal::ComputeModelCamera(options_, *body_, AllRelated(related));
-  const std::vector<Transform3fA> poses =
-      GeodesicCamera2BodyPoses(options_.n_divides, options_.sphere_radius);
-  const int n_views = static_cast<int>(poses.size());
-  staging_.assign(n_views, View{});
-  MakePasses(*body_, related,
-             camera);  // fails here, not in a worker, on bad input
-  const uint32_t base_seed =
-      options_.use_random_seed ? std::random_device{}() : 7u;
-  std::atomic<int> n_done{0};
-  std::mutex progress_mutex;
-#pragma omp parallel
-  {
-    ViewPasses passes = MakePasses(*body_, related, camera);
-#pragma omp for schedule(dynamic, 4)
-    for (int i = 0; i < n_views; ++i) {
-      passes.main->Render(poses[i]);
-      for (ViewRenderer *pass :
-           {passes.occlusion.get(), passes.same_region.get(),
-            passes.foreground.get(), passes.background.get()})
-        if (pass) pass->Render(poses[i]);
-      GenerateView(passes, poses[i], options_, depth_offset_quantum_,
-                   base_seed + 7919u * static_cast<uint32_t>(i), &staging_[i]);
-      const int done = ++n_done;
-      if (progress) {
-        std::lock_guard<std::mutex> lock(progress_mutex);
-        progress(done, n_views);
-      }
-    }
-  }
-  // The exact geodesic directions, as an imported M3T model has them (the
-  // normalised camera positions differ in the last bit).
-  const std::vector<Eigen::Vector3f> directions =
-      GeodesicPoints(options_.n_divides);
-  for (int i = 0; i < n_views; ++i) staging_[i].orientation = directions[i];
-  int n_empty = 0;
-  for (const View &view : staging_) n_empty += view.data_points.empty();
-  const double seconds =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - start)
-          .count();
-  KINETRACK_LOG(kInfo) << "region model '" << name_ << "': generated "
-                       << n_views << " views in " << seconds << " s";
-  if (n_empty == n_views)
-    throw Error("region model '" + name_ + "': no view of body '" +
-                body_->name() +
-                "' has a valid contour (is the mesh empty or hidden by its "
-                "related bodies?)");
-  if (n_empty > 0)
-    KINETRACK_LOG(kInfo) << "region model '" << name_ << "': " << n_empty
-                         << " views have no valid contour";
+      internal::ComputeModelCamera(options(), body(), AllRelated(related));
+  return internal::GenerateViews<View>(
+      kind(), name(), body(), options(),
+      "has a valid contour (is the mesh empty or hidden by its related "
+      "bodies?)",
+      [&] { return MakePasses(body(), related, camera); },
+      [&](ViewPasses &passes, const Transform3fA &camera2body_pose,
+          uint32_t seed, View *view) {
+        passes.main->Render(camera2body_pose);
+        for (ViewRenderer *pass :
+             {passes.occlusion.get(), passes.same_region.get(),
+              passes.foreground.get(), passes.background.get()})
+          if (pass) pass->Render(camera2body_pose);
+        GenerateView(passes, camera2body_pose, options(),
+                     depth_offset_quantum(), seed, view);
+      },
+      progress);
 }
 
 // The compact form (internal::CompactViews) with three planes of its own:
 // the contour normal's angle about the view direction and the foreground
 // and background distances as half floats.
 void RegionModel::Encode(const std::vector<View> &views) {
-  compact_ =
-      std::make_unique<internal::CompactViews>(internal::CompactViews::Encode(
-          views, 6, n_depth_offsets(), depth_offset_quantum_,
-          &View::contour_length,
-          [](const View &view, const DataPoint &p, uint16_t *codes) {
-            codes[0] = internal::EncodeInPlaneNormal(p.normal_f_body,
-                                                     view.orientation);
-            codes[1] = internal::EncodeDistance(p.foreground_distance);
-            codes[2] = internal::EncodeDistance(p.background_distance);
-          }));
-}
-
-std::string RegionModel::Serialize() const {
-  return internal::CompressPayload(compact_->payload());
-}
-
-void RegionModel::Deserialize(const std::string &payload) {
-  compact_ = std::make_unique<internal::CompactViews>(
-      internal::DecompressPayload(payload, cache_file_), 6,
-      10 * (1 << (2 * options_.n_divides)) + 2, options_.n_points,
-      n_depth_offsets(), depth_offset_quantum_, cache_file_);
+  SetCompact(internal::CompactViews::Encode(
+      views, 6, n_depth_offsets(), depth_offset_quantum(),
+      &View::contour_length,
+      [](const View &view, const DataPoint &p, uint16_t *codes) {
+        codes[0] =
+            internal::EncodeInPlaneNormal(p.normal_f_body, view.orientation);
+        codes[1] = internal::EncodeDistance(p.foreground_distance);
+        codes[2] = internal::EncodeDistance(p.background_distance);
+      }));
 }
 
 RegionModel::~RegionModel() = default;
 
-int RegionModel::n_views() const { return compact_->n_views(); }
-
 float RegionModel::contour_length(int index) const {
-  return compact_->measure(index);
-}
-
-size_t RegionModel::memory_bytes() const {
-  return compact_->payload().capacity();
+  return compact().measure(index);
 }
 
 void RegionModel::DecodeView(int index, View *view) const {
   const internal::InPlaneNormalDecoder decode_normal(
-      compact_->directions()[index]);
-  compact_->DecodeView(
+      compact().directions()[index]);
+  compact().DecodeView(
       index, &View::contour_length, view, [&](size_t k, DataPoint &p) {
-        p.normal_f_body = decode_normal(compact_->Code(3, k));
-        p.foreground_distance = internal::DecodeDistance(compact_->Code(4, k));
-        p.background_distance = internal::DecodeDistance(compact_->Code(5, k));
+        p.normal_f_body = decode_normal(compact().Code(3, k));
+        p.foreground_distance = internal::DecodeDistance(compact().Code(4, k));
+        p.background_distance = internal::DecodeDistance(compact().Code(5, k));
       });
 }
 
@@ -464,34 +389,7 @@ RegionModel::View RegionModel::view(int index) const {
 }
 
 std::vector<RegionModel::View> RegionModel::views() const {
-  std::vector<View> all(n_views());
-  for (size_t i = 0; i < all.size(); ++i)
-    DecodeView(static_cast<int>(i), &all[i]);
-  return all;
-}
-
-int RegionModel::ClosestViewIndex(const Transform3fA &body2camera_pose,
-                                  int previous_index) const {
-  return ClosestView(compact_->directions(), ViewDirection(body2camera_pose),
-                     previous_index,
-                     ViewHysteresisMargin(compact_->directions().size()));
-}
-
-int RegionModel::ClosestViewIndex(const Transform3fA &body2camera_pose) const {
-  return ClosestView(compact_->directions(), ViewDirection(body2camera_pose));
-}
-
-float RegionModel::DepthOffset(const View &view, int point_index,
-                               float radius) const {
-  const int n = n_depth_offsets();
-  // Rounded, as M3T does: offset i holds the surface within (i + 1) strides,
-  // and truncating made 0.01 / 0.002 (4.9999995 in float) read the offset
-  // of 8 mm instead of 10-12 mm, so measured and modeled occlusion handling
-  // took the body's own surface for occluders near depth edges.
-  const int index = std::clamp(
-      static_cast<int>(radius / options_.stride_depth_offset + 0.5f), 0, n - 1);
-  return depth_offset_quantum_ *
-         view.depth_offsets[static_cast<size_t>(point_index) * n + index];
+  return internal::DecodeAllViews(*this);
 }
 
 }  // namespace kinetrack

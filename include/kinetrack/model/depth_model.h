@@ -11,11 +11,8 @@
 #include <vector>
 
 namespace kinetrack {
-namespace internal {
-class CompactViews;
-}
 
-class DepthModel {
+class DepthModel : public SparseViewModel {
  public:
   using Options = ModelOptions;
 
@@ -48,11 +45,6 @@ class DepthModel {
       const Body &body, const std::vector<const Body *> &occlusion_bodies = {},
       const ModelProgress &progress = {});
 
-  int ClosestViewIndex(const Transform3fA &body2camera_pose) const;
-  /// With hysteresis around `previous_index` (see ClosestView in model.h).
-  int ClosestViewIndex(const Transform3fA &body2camera_pose,
-                       int previous_index) const;
-  int n_views() const;
   /// Views are kept compact, as RegionModel's: this decodes one into `view`
   /// (without allocating once its vectors have grown).
   void DecodeView(int index, View *view) const;
@@ -60,40 +52,17 @@ class DepthModel {
   View view(int index) const;
   std::vector<View> views() const;
   float surface_area(int index) const;
-  float DepthOffset(const View &view, int point_index, float radius) const;
-  /// Metres per step of the stored depth offsets (see RegionModel).
-  float depth_offset_quantum() const { return depth_offset_quantum_; }
-  /// Bytes the views take in memory.
-  size_t memory_bytes() const;
-
-  const std::string &name() const { return name_; }
-  const Body &body() const { return *body_; }
-  const Options &options() const { return options_; }
-  ModelSource source() const { return source_; }
-  const std::filesystem::path &cache_file() const { return cache_file_; }
-  int n_depth_offsets() const { return options_.n_depth_offsets(); }
-  /// Intrinsics of the virtual cameras that rendered the views (pose of view
-  /// i: GeodesicCamera2BodyPoses(n_divides, sphere_radius)[i]).
-  const Intrinsics &view_intrinsics() const { return view_intrinsics_; }
+  /// Depth offset of a data point for a radius in metres (clamped to the
+  /// largest stored radius).
+  float DepthOffset(const View &view, int point_index, float radius) const {
+    return StoredDepthOffset(view.depth_offsets, point_index, radius);
+  }
 
  private:
-  void Generate(const std::vector<const Body *> &occlusion_bodies,
-                const ModelProgress &progress);
+  std::vector<View> Generate(const std::vector<const Body *> &occlusion_bodies,
+                             const ModelProgress &progress) const;
   /// Replaces the compact form by `views`, rounded to what it stores.
   void Encode(const std::vector<View> &views);
-  std::string Serialize() const;
-  void Deserialize(const std::string &payload);
-
-  std::string name_;
-  const Body *body_;
-  Options options_;
-  std::vector<View> staging_;  ///< views before Encode (empty afterwards)
-  /// The views as kept in memory (the uncompressed format-3 payload).
-  std::unique_ptr<internal::CompactViews> compact_;
-  ModelSource source_ = ModelSource::kGenerated;
-  std::filesystem::path cache_file_;
-  Intrinsics view_intrinsics_;
-  float depth_offset_quantum_ = 0.0f;
 };
 
 }  // namespace kinetrack

@@ -11,6 +11,7 @@
 #include <array>
 #include <filesystem>
 #include <functional>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -89,6 +90,83 @@ float ViewHysteresisMargin(size_t n_views);
 
 /// The body origin-to-camera direction in the body frame, for view lookup.
 Eigen::Vector3f ViewDirection(const Transform3fA &body2camera_pose);
+
+namespace internal {
+class CompactViews;
+struct ModelKey;
+}  // namespace internal
+
+/// What RegionModel and DepthModel share: the views in their compact form
+/// (docs/architecture.md, "Model files"), view lookup with hysteresis, the
+/// stored depth offsets, and the one path by which a model is loaded from
+/// its cache, imported from M3T's file or generated.
+class SparseViewModel {
+ public:
+  SparseViewModel(const SparseViewModel &) = delete;
+  SparseViewModel &operator=(const SparseViewModel &) = delete;
+
+  int ClosestViewIndex(const Transform3fA &body2camera_pose) const;
+  /// With hysteresis around `previous_index` (see ClosestView).
+  int ClosestViewIndex(const Transform3fA &body2camera_pose,
+                       int previous_index) const;
+  int n_views() const;
+  /// Metres per step of the stored depth offsets (2 mm for bodies up to
+  /// 0.5 m; see docs/architecture.md, "Model files").
+  float depth_offset_quantum() const { return depth_offset_quantum_; }
+  /// Bytes the views take in memory.
+  size_t memory_bytes() const;
+
+  const std::string &name() const { return name_; }
+  const Body &body() const { return *body_; }
+  const ModelOptions &options() const { return options_; }
+  ModelSource source() const { return source_; }
+  /// The cache file actually used (model_path, or a sibling; see docs).
+  const std::filesystem::path &cache_file() const { return cache_file_; }
+  int n_depth_offsets() const { return options_.n_depth_offsets(); }
+  /// Intrinsics of the virtual cameras that rendered the views (pose of view
+  /// i: GeodesicCamera2BodyPoses(n_divides, sphere_radius)[i]).
+  const Intrinsics &view_intrinsics() const { return view_intrinsics_; }
+
+ protected:
+  /// Validates `options`; `kind` ("region", "depth") names the model in
+  /// messages, `n_planes` is the number of 16-bit planes of its compact
+  /// form; `other_bodies` (rendered with the body) must not hold it.
+  SparseViewModel(const char *kind, int n_planes, std::string name,
+                  const Body &body, const ModelOptions &options,
+                  const std::vector<const Body *> &other_bodies);
+  ~SparseViewModel();
+
+  /// Fills the views from the first source that has them: the cache when
+  /// its key equals `key` (a bad payload is logged and the model made
+  /// again), M3T's model file at model_path of `m3t_type` ('r' or 'd'):
+  /// `import_m3t(&reason)` returns false with a reason when it is not one,
+  /// or `generate()`. Both of these end in SetCompact; the cache is then
+  /// written.
+  void LoadImportOrGenerate(
+      char m3t_type, const internal::ModelKey &key,
+      const std::function<bool(std::string *)> &import_m3t,
+      const std::function<void()> &generate);
+  /// Depth offset `radius` metres around point `point_index` of a decoded
+  /// view's `depth_offsets` (clamped to the largest stored radius).
+  float StoredDepthOffset(const std::vector<uint8_t> &depth_offsets,
+                          int point_index, float radius) const;
+  const internal::CompactViews &compact() const { return *compact_; }
+  void SetCompact(internal::CompactViews views);
+  const char *kind() const { return kind_; }
+
+ private:
+  const char *kind_;
+  int n_planes_;
+  std::string name_;
+  const Body *body_;
+  ModelOptions options_;
+  /// The views as kept in memory (the uncompressed format-3 payload).
+  std::unique_ptr<internal::CompactViews> compact_;
+  ModelSource source_ = ModelSource::kGenerated;
+  std::filesystem::path cache_file_;
+  Intrinsics view_intrinsics_;
+  float depth_offset_quantum_ = 0.0f;
+};
 
 }  // namespace kinetrack
 

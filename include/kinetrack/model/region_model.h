@@ -12,11 +12,8 @@
 #include <vector>
 
 namespace kinetrack {
-namespace internal {
-class CompactViews;
-}
 
-class RegionModel {
+class RegionModel : public SparseViewModel {
  public:
   using Options = ModelOptions;
 
@@ -71,11 +68,6 @@ class RegionModel {
       const Body &body, const RelatedBodies &related = {},
       const ModelProgress &progress = {});
 
-  int ClosestViewIndex(const Transform3fA &body2camera_pose) const;
-  /// With hysteresis around `previous_index` (see ClosestView in model.h).
-  int ClosestViewIndex(const Transform3fA &body2camera_pose,
-                       int previous_index) const;
-  int n_views() const;
   /// Views are kept in their compact form (see docs/architecture.md, "Model
   /// files"); this decodes one into `view`, without allocating once its
   /// vectors have grown to n_points.
@@ -86,41 +78,15 @@ class RegionModel {
   float contour_length(int index) const;
   /// Depth offset of a data point for a radius in metres (clamped to the
   /// largest stored radius).
-  float DepthOffset(const View &view, int point_index, float radius) const;
-  /// Metres per step of the stored depth offsets (2 mm for bodies up to
-  /// 0.5 m; see docs/architecture.md, "Model files").
-  float depth_offset_quantum() const { return depth_offset_quantum_; }
-  /// Bytes the views take in memory.
-  size_t memory_bytes() const;
-
-  const std::string &name() const { return name_; }
-  const Body &body() const { return *body_; }
-  const Options &options() const { return options_; }
-  ModelSource source() const { return source_; }
-  /// The cache file actually used (model_path, or a sibling; see docs).
-  const std::filesystem::path &cache_file() const { return cache_file_; }
-  int n_depth_offsets() const { return options_.n_depth_offsets(); }
-  /// Intrinsics of the virtual cameras that rendered the views (pose of view
-  /// i: GeodesicCamera2BodyPoses(n_divides, sphere_radius)[i]).
-  const Intrinsics &view_intrinsics() const { return view_intrinsics_; }
+  float DepthOffset(const View &view, int point_index, float radius) const {
+    return StoredDepthOffset(view.depth_offsets, point_index, radius);
+  }
 
  private:
-  void Generate(const RelatedBodies &related, const ModelProgress &progress);
+  std::vector<View> Generate(const RelatedBodies &related,
+                             const ModelProgress &progress) const;
   /// Replaces the compact form by `views`, rounded to what it stores.
   void Encode(const std::vector<View> &views);
-  std::string Serialize() const;
-  void Deserialize(const std::string &payload);
-
-  std::string name_;
-  const Body *body_;
-  Options options_;
-  std::vector<View> staging_;  ///< views before Encode (empty afterwards)
-  /// The views as kept in memory (the uncompressed format-3 payload).
-  std::unique_ptr<internal::CompactViews> compact_;
-  ModelSource source_ = ModelSource::kGenerated;
-  std::filesystem::path cache_file_;
-  Intrinsics view_intrinsics_;
-  float depth_offset_quantum_ = 0.0f;
 };
 
 }  // namespace kinetrack
