@@ -70,18 +70,11 @@ ConstraintError EvaluateJointError(const Link &link1, const Link &link2,
   return result;
 }
 
-namespace {
-template <typename Options>
-void CheckLinks(const std::string &what, const std::string &name,
-                const Link &link1, const Link &link2) {
-  if (&link1 == &link2)
-    throw Error(what + " '" + name + "' connects link '" + link1.name() +
-                "' to itself");
-}
-}  // namespace
-
-Constraint::Constraint(std::string name, Link &link1, Link &link2,
-                       const Options &options)
+template <typename Derived, typename OptionsType>
+JointConstraint<Derived, OptionsType>::JointConstraint(const char *what,
+                                                       std::string name,
+                                                       Link &link1, Link &link2,
+                                                       const Options &options)
     : name_(std::move(name)),
       link1_(&link1),
       link2_(&link2),
@@ -89,53 +82,34 @@ Constraint::Constraint(std::string name, Link &link1, Link &link2,
   try {
     options_.Validate();
   } catch (const Error &error) {
-    throw error.WithContext("constraint '" + name_ + "'");
+    throw error.WithContext(std::string(what) + " '" + name_ + "'");
   }
-  CheckLinks<Options>("constraint", name_, link1, link2);
+  if (&link1 == &link2)
+    throw Error(std::string(what) + " '" + name_ + "' connects link '" +
+                link1.name() + "' to itself");
 }
 
-std::unique_ptr<Constraint> Constraint::FromMetafile(
+template <typename Derived, typename OptionsType>
+std::unique_ptr<Derived> JointConstraint<Derived, OptionsType>::FromMetafile(
     const std::string &name, const std::filesystem::path &path, Link &link1,
     Link &link2) {
   const Options options = ReadOptionsFromMetafile<Options>(path, name);
-  return std::make_unique<Constraint>(name, link1, link2, options);
+  return std::make_unique<Derived>(name, link1, link2, options);
 }
+
+template <typename Derived, typename OptionsType>
+ConstraintError JointConstraint<Derived, OptionsType>::Evaluate() const {
+  return EvaluateJointError(*link1_, *link2_, options_.body12joint1_pose,
+                            options_.body22joint2_pose);
+}
+
+template class JointConstraint<Constraint, ConstraintOptions>;
+template class JointConstraint<SoftConstraint, SoftConstraintOptions>;
 
 int Constraint::n_constrained_directions() const {
   int n = 0;
-  for (bool constrained : options_.constraint_directions) n += constrained;
+  for (bool constrained : options().constraint_directions) n += constrained;
   return n;
-}
-
-ConstraintError Constraint::Evaluate() const {
-  return EvaluateJointError(*link1_, *link2_, options_.body12joint1_pose,
-                            options_.body22joint2_pose);
-}
-
-SoftConstraint::SoftConstraint(std::string name, Link &link1, Link &link2,
-                               const Options &options)
-    : name_(std::move(name)),
-      link1_(&link1),
-      link2_(&link2),
-      options_(options) {
-  try {
-    options_.Validate();
-  } catch (const Error &error) {
-    throw error.WithContext("soft constraint '" + name_ + "'");
-  }
-  CheckLinks<Options>("soft constraint", name_, link1, link2);
-}
-
-std::unique_ptr<SoftConstraint> SoftConstraint::FromMetafile(
-    const std::string &name, const std::filesystem::path &path, Link &link1,
-    Link &link2) {
-  const Options options = ReadOptionsFromMetafile<Options>(path, name);
-  return std::make_unique<SoftConstraint>(name, link1, link2, options);
-}
-
-ConstraintError SoftConstraint::Evaluate() const {
-  return EvaluateJointError(*link1_, *link2_, options_.body12joint1_pose,
-                            options_.body22joint2_pose);
 }
 
 }  // namespace kinetrack

@@ -61,20 +61,28 @@ struct ConstraintError {
   Matrix6f d_link2;  ///< d error / d twist of link 2
 };
 
-class Constraint {
+/// What Constraint and SoftConstraint share: a name, two distinct links,
+/// options with a joint frame in each link, and the joint error. `Derived`
+/// is the constraint class (for FromMetafile), `what` its name in messages.
+template <typename Derived, typename OptionsType>
+class JointConstraint {
  public:
-  using Options = ConstraintOptions;
-  Constraint(std::string name, Link &link1, Link &link2,
-             const Options &options = {});
-  static std::unique_ptr<Constraint> FromMetafile(
+  using Options = OptionsType;
+  /// Reads the options from `path` (unknown keys are errors).
+  static std::unique_ptr<Derived> FromMetafile(
       const std::string &name, const std::filesystem::path &path, Link &link1,
       Link &link2);
   const std::string &name() const { return name_; }
   Link &link1() const { return *link1_; }
   Link &link2() const { return *link2_; }
   const Options &options() const { return options_; }
-  int n_constrained_directions() const;
+  /// The relative pose error of the two joint frames and its Jacobians.
   ConstraintError Evaluate() const;
+
+ protected:
+  /// Validates the options; the links must differ.
+  JointConstraint(const char *what, std::string name, Link &link1, Link &link2,
+                  const Options &options);
 
  private:
   std::string name_;
@@ -82,24 +90,25 @@ class Constraint {
   Options options_;
 };
 
-class SoftConstraint {
+/// A hard constraint: the constrained directions of joint 2 relative to
+/// joint 1 are held fixed exactly in each linear system.
+class Constraint : public JointConstraint<Constraint, ConstraintOptions> {
  public:
-  using Options = SoftConstraintOptions;
-  SoftConstraint(std::string name, Link &link1, Link &link2,
-                 const Options &options = {});
-  static std::unique_ptr<SoftConstraint> FromMetafile(
-      const std::string &name, const std::filesystem::path &path, Link &link1,
-      Link &link2);
-  const std::string &name() const { return name_; }
-  Link &link1() const { return *link1_; }
-  Link &link2() const { return *link2_; }
-  const Options &options() const { return options_; }
-  ConstraintError Evaluate() const;
+  Constraint(std::string name, Link &link1, Link &link2,
+             const Options &options = {})
+      : JointConstraint("constraint", std::move(name), link1, link2, options) {}
+  int n_constrained_directions() const;
+};
 
- private:
-  std::string name_;
-  Link *link1_, *link2_;
-  Options options_;
+/// A soft constraint: a Gaussian pull in the constrained directions beyond
+/// the tolerances max_distance_rotation / max_distance_translation.
+class SoftConstraint
+    : public JointConstraint<SoftConstraint, SoftConstraintOptions> {
+ public:
+  SoftConstraint(std::string name, Link &link1, Link &link2,
+                 const Options &options = {})
+      : JointConstraint("soft constraint", std::move(name), link1, link2,
+                        options) {}
 };
 
 /// The error of joint frames `body12joint1` (in link 1) and `body22joint2`
