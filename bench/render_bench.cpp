@@ -25,10 +25,10 @@ void Run(const Body &body, Body *moving, RenderBackendKind kind, int n_frames) {
   const Intrinsics vga{600.0f, 600.0f, 319.5f, 239.5f, 640, 480};
   const Intrinsics hd{1000.0f, 1000.0f, 639.5f, 359.5f, 1280, 720};
   FocusedSilhouetteRendererOptions focused_options;
-  focused_options.render_backend = RenderBackendKindName(kind);
+  focused_options.render_backend = kind;
   focused_options.rerender_displacement = 0.0f;  // time every render
   SilhouetteRendererOptions full_options;
-  full_options.render_backend = RenderBackendKindName(kind);
+  full_options.render_backend = kind;
   full_options.rerender_displacement = 0.0f;
   FocusedSilhouetteRenderer focused("focused", geometry, vga,
                                     Transform3fA::Identity(), {&body},

@@ -388,19 +388,18 @@ void VisibilityBuffer::Clear() {
 }
 
 bool ParseRenderBackendKind(const std::string &text, RenderBackendKind *kind) {
-  if (text == "cpu" || text == "CPU") {
-    *kind = RenderBackendKind::kCpu;
-    return true;
-  }
-  if (text == "opengl" || text == "OpenGL" || text == "gl" || text == "egl") {
-    *kind = RenderBackendKind::kOpenGL;
-    return true;
-  }
+  for (const auto &v : MetafileEnum<RenderBackendKind>::values())
+    if (text == v.name) {
+      *kind = v.value;
+      return true;
+    }
   return false;
 }
 
 const char *RenderBackendKindName(RenderBackendKind kind) {
-  return kind == RenderBackendKind::kCpu ? "cpu" : "opengl";
+  for (const auto &v : MetafileEnum<RenderBackendKind>::values())
+    if (v.value == kind) return v.name;
+  return "?";
 }
 
 }  // namespace kinetrack

@@ -39,10 +39,6 @@ void RendererOptions::Validate() const {
     throw Error("must be larger than z_min (" + std::to_string(z_min) +
                     "), got " + std::to_string(z_max),
                 {}, "z_max");
-  RenderBackendKind kind;
-  if (!ParseRenderBackendKind(render_backend, &kind))
-    throw Error("must be cpu or opengl, got '" + render_backend + "'", {},
-                "render_backend");
   if (!(std::isfinite(rerender_displacement) && rerender_displacement >= 0.0f))
     throw Error(
         "must be >= 0 pixels, got " + std::to_string(rerender_displacement), {},
@@ -93,9 +89,7 @@ Renderer::Renderer(std::string name, const RendererGeometry &geometry,
   rerender_displacement_ = options.rerender_displacement;
   view_.intrinsics = intrinsics;
   set_camera2world_pose(camera2world_pose);
-  RenderBackendKind kind = RenderBackendKind::kCpu;
-  ParseRenderBackendKind(options.render_backend, &kind);
-  backend_ = CreateRasterBackend(kind);
+  backend_ = CreateRasterBackend(options.render_backend);
 }
 
 Renderer::~Renderer() = default;

@@ -73,7 +73,7 @@ TEST_F(BackendAgreement, RealMeshSilhouetteAndDepthAgree) {
   RendererGeometry geometry("g");
   geometry.AddBody(body);
   SilhouetteRendererOptions cpu_options, gl_options;
-  gl_options.render_backend = "opengl";
+  gl_options.render_backend = RenderBackendKind::kOpenGL;
   FullSilhouetteRenderer cpu("cpu", geometry, kIntrinsics,
                              Transform3fA::Identity(), cpu_options);
   FullSilhouetteRenderer gl("gl", geometry, kIntrinsics,
@@ -121,7 +121,7 @@ TEST_F(BackendAgreement, FocusedRendersAgreeAndPlaneDepthIsExact) {
   geometry.AddBody(brewer);
   geometry.AddBody(plane);
   FocusedRendererOptions cpu_options, gl_options;
-  gl_options.render_backend = "opengl";
+  gl_options.render_backend = RenderBackendKind::kOpenGL;
   FocusedBasicDepthRenderer cpu("cpu", geometry, kIntrinsics,
                                 Transform3fA::Identity(), {&brewer},
                                 cpu_options);
@@ -161,6 +161,37 @@ TEST(RenderBackend, ParsesNamesAndFallsBackToCpu) {
   auto backend = CreateRasterBackend(RenderBackendKind::kOpenGL);
   ASSERT_NE(backend, nullptr);  // an OpenGL one, or the CPU fallback
   EXPECT_EQ(backend->kind() == RenderBackendKind::kOpenGL, IsOpenGLAvailable());
+}
+
+// render_backend is an enum in the metafile: its names and their aliases
+// are read, the name is written back, anything else is one error listing the
+// two valid values (not the aliases).
+TEST(RenderBackend, IsReadAndWrittenAsAnEnumInMetafiles) {
+  const fs::path dir = testing::CreateTestDir();
+  testing::WriteTextFile(dir / "gl.yaml",
+                         "%YAML:1.2\nrender_backend: OpenGL\n");
+  EXPECT_EQ(
+      ReadOptionsFromMetafile<RendererOptions>(dir / "gl.yaml").render_backend,
+      RenderBackendKind::kOpenGL);
+  testing::WriteTextFile(dir / "cpu.yaml", "%YAML:1.2\nrender_backend: cpu\n");
+  EXPECT_EQ(
+      ReadOptionsFromMetafile<RendererOptions>(dir / "cpu.yaml").render_backend,
+      RenderBackendKind::kCpu);
+  testing::WriteTextFile(dir / "bad.yaml",
+                         "%YAML:1.2\nrender_backend: vulkan\n");
+  EXPECT_TRUE(testing::ThrowsErrorContaining(
+      [&] { ReadOptionsFromMetafile<RendererOptions>(dir / "bad.yaml"); },
+      {"bad.yaml", "render_backend",
+       "expected one of cpu, opengl, got 'vulkan'"}));
+  RendererOptions options;
+  options.render_backend = RenderBackendKind::kOpenGL;
+  WriteOptionsToMetafile(options, dir / "written.yaml");
+  EXPECT_NE(testing::ReadFileToStringForTest(dir / "written.yaml")
+                .find("render_backend: opengl"),
+            std::string::npos);
+  EXPECT_EQ(ReadOptionsFromMetafile<RendererOptions>(dir / "written.yaml")
+                .render_backend,
+            RenderBackendKind::kOpenGL);
 }
 
 }  // namespace

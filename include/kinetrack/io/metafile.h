@@ -46,6 +46,9 @@ struct MetafileEnumValue {
   E value;
   int number;  ///< M3T's integer; -1: the enum is written by name
   const char *name;
+  /// Another accepted spelling of a value listed before it (read, never
+  /// written or listed among the choices).
+  bool alias = false;
 };
 template <typename E>
 struct MetafileEnum;  // static const std::vector<MetafileEnumValue<E>>
@@ -62,6 +65,7 @@ template <typename E>
 std::string MetafileEnumChoices() {
   std::string text;
   for (const auto &v : MetafileEnum<E>::values()) {
+    if (v.alias) continue;
     if (!text.empty()) text += ", ";
     text += v.number >= 0 ? std::to_string(v.number) + " (" + v.name + ")"
                           : std::string(v.name);

@@ -9,6 +9,7 @@
 
 #include <kinetrack/core/intrinsics.h>
 #include <kinetrack/core/types.h>
+#include <kinetrack/io/metafile.h>
 #include <kinetrack/render/renderer_geometry.h>
 
 #include <algorithm>
@@ -87,10 +88,29 @@ struct VisibilityBuffer {
   }
 };
 
+/// How renders are drawn: the CPU rasterizer, or headless OpenGL (EGL; the
+/// CPU one with a warning where EGL is unavailable).
 enum class RenderBackendKind { kCpu, kOpenGL };
 
-/// "cpu" or "opengl" (also accepts "gl", "egl").
+/// Metafile key `render_backend`: "cpu" or "opengl" (also read: "CPU",
+/// "OpenGL", "gl", "egl").
+template <>
+struct MetafileEnum<RenderBackendKind> {
+  static const std::vector<MetafileEnumValue<RenderBackendKind>> &values() {
+    static const std::vector<MetafileEnumValue<RenderBackendKind>> kValues = {
+        {RenderBackendKind::kCpu, -1, "cpu"},
+        {RenderBackendKind::kOpenGL, -1, "opengl"},
+        {RenderBackendKind::kCpu, -1, "CPU", true},
+        {RenderBackendKind::kOpenGL, -1, "OpenGL", true},
+        {RenderBackendKind::kOpenGL, -1, "gl", true},
+        {RenderBackendKind::kOpenGL, -1, "egl", true}};
+    return kValues;
+  }
+};
+
+/// A name of MetafileEnum<RenderBackendKind>; false for any other text.
 bool ParseRenderBackendKind(const std::string &text, RenderBackendKind *kind);
+/// "cpu" or "opengl".
 const char *RenderBackendKindName(RenderBackendKind kind);
 
 class RasterBackend {

@@ -25,9 +25,9 @@ namespace kinetrack {
 struct RendererOptions {
   float z_min = 0.02f;  ///< nearest rendered distance, metres
   float z_max = 10.0f;  ///< farthest rendered distance, metres
-  /// kinetrack extension: "cpu" (default) or "opengl" (headless EGL; falls
-  /// back to cpu with a warning where EGL is unavailable).
-  std::string render_backend = "cpu";
+  /// kinetrack extension: cpu (default) or opengl (headless EGL; falls back
+  /// to cpu with a warning where EGL is unavailable).
+  RenderBackendKind render_backend = RenderBackendKind::kCpu;
   /// kinetrack extension: a render is skipped (the last one kept, with its
   /// crop) while no body's image moved by more than this many pixels of the
   /// rendered image since the last render; 0 renders every time. Between
