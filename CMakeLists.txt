@@ -51,6 +51,17 @@ endif()
 if(KINETRACK_BUILD_FUZZERS)
   add_subdirectory(fuzz)
 endif()
+
+# The API reference (Doxygen, in scripts/setup): `cmake --build build
+# --target doc` writes build/doc/html; documentation warnings fail it.
+find_package(Doxygen QUIET)
+if(DOXYGEN_FOUND)
+  set(KINETRACK_DOC_DIR ${PROJECT_BINARY_DIR}/doc)
+  configure_file(docs/Doxyfile.in ${PROJECT_BINARY_DIR}/Doxyfile @ONLY)
+  add_custom_target(doc
+    COMMAND Doxygen::doxygen ${PROJECT_BINARY_DIR}/Doxyfile
+    COMMENT "API reference: ${KINETRACK_DOC_DIR}/html/index.html" VERBATIM)
+endif()
 if(KINETRACK_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)

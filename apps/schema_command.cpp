@@ -11,6 +11,8 @@ int RunSchema() {
   for (const ConfigClassSchema &c : ConfigSchema()) {
     std::printf("## %s\n\nmetafile: %s%s\n\n", c.name.c_str(),
                 c.metafile.c_str(), c.built ? "" : " (not in this build)");
+    if (!c.options_type.empty())
+      std::printf("options: %s\n\n", c.options_type.c_str());
     std::printf("| key | where | type | default |\n|---|---|---|---|\n");
     for (const std::string &key : c.entry_keys)
       std::printf("| `%s` | entry | | |\n", key.c_str());

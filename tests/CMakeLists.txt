@@ -182,6 +182,23 @@ if(KINETRACK_BUILD_APPS)
     cli.calibrate cli.poses_output_is_checked cli.eval_write_configs
     cli.record_and_replay example.cpp_track_region PROPERTIES LABELS slow)
 endif()
+# The API reference builds without a warning, every options field is
+# described, and docs/config.md is what scripts/make_config_doc makes of the
+# code (keys, types, defaults and the fields' descriptions).
+if(DOXYGEN_FOUND AND KINETRACK_BUILD_APPS)
+  find_package(Python3 COMPONENTS Interpreter QUIET)
+  add_test(NAME docs.api_reference_and_config_keys
+           COMMAND ${CMAKE_COMMAND}
+             -DDOXYGEN=$<TARGET_FILE:Doxygen::doxygen>
+             -DDOXYFILE=${PROJECT_BINARY_DIR}/Doxyfile
+             -DDOC_DIR=${KINETRACK_DOC_DIR}
+             -DPYTHON=${Python3_EXECUTABLE}
+             -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
+             -DKINETRACK=$<TARGET_FILE:kinetrack>
+             -P ${CMAKE_CURRENT_SOURCE_DIR}/check_docs.cmake)
+  set_tests_properties(docs.api_reference_and_config_keys PROPERTIES
+    LABELS fast TIMEOUT 120)
+endif()
 # `ctest.slow_tests_exist` keeps slow_tests.cmake's names real.
 add_test(NAME ctest.slow_tests_exist
          COMMAND ${CMAKE_COMMAND} -DCTEST=${CMAKE_CTEST_COMMAND}

@@ -4,6 +4,8 @@
 // can be referenced as and its builder; the same table checks configuration
 // files, resolves references, builds the objects in order and documents the
 // format (ConfigSchema).
+#include <cxxabi.h>
+#include <typeinfo>
 #include <kinetrack/build_config.h>
 #include <kinetrack/camera/external_camera.h>
 #include <kinetrack/camera/loader_camera.h>
@@ -554,11 +556,26 @@ Built BuildTracker(BuildContext &c, ConfigEntry &e) {
   return {};  // nothing references the tracker
 }
 
+// A class's metafile keys: the keys and the options struct they belong to.
+struct MetafileKeys {
+  std::vector<KeyLister::Key> (*list)();
+  std::string (*options_type)();
+};
 template <typename Options>
-std::vector<KeyLister::Key> KeysOf() {
-  return OptionKeys<Options>();
+std::string OptionsTypeName() {
+  int status = 0;
+  std::unique_ptr<char, void (*)(void *)> name(
+      abi::__cxa_demangle(typeid(Options).name(), nullptr, nullptr, &status),
+      std::free);
+  return status == 0 && name ? std::string(name.get())
+                             : std::string(typeid(Options).name());
 }
-std::vector<KeyLister::Key> NoKeys() { return {}; }
+std::vector<KeyLister::Key> ListNoKeys() { return {}; }
+std::string NoOptionsType() { return {}; }
+template <typename Options>
+constexpr MetafileKeys KeysOf = {&OptionKeys<Options>,
+                                 &OptionsTypeName<Options>};
+constexpr MetafileKeys NoKeys = {&ListNoKeys, &NoOptionsType};
 
 // How a class's metafile is checked without building anything (read and
 // validate its Options).
@@ -584,7 +601,7 @@ struct ClassSpec {
   const char *name;
   Metafile metafile;
   std::vector<RefSpec> refs;
-  std::vector<KeyLister::Key> (*metafile_keys)();
+  MetafileKeys metafile_keys;
   uint32_t categories;
   void (*check_metafile)(const fs::path &path, const std::string &name);
   Built (*build)(BuildContext &context, ConfigEntry &entry);
@@ -952,7 +969,8 @@ std::vector<ConfigClassSchema> ConfigSchema() {
     for (const RefSpec &ref : spec.refs) entry.entry_keys.push_back(ref.key);
     for (const std::string &key : InlineKeys(spec.name))
       entry.entry_keys.push_back(key);
-    entry.metafile_key_details = spec.metafile_keys();
+    entry.metafile_key_details = spec.metafile_keys.list();
+    entry.options_type = spec.metafile_keys.options_type();
     for (const auto &key : entry.metafile_key_details)
       entry.metafile_keys.push_back(key.name);
     entry.built = spec.built;

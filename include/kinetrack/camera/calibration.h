@@ -79,9 +79,14 @@ class Undistorter {
 /// own `intrinsics` (with optional `distortion_coefficients`, OpenCV's
 /// order), or `calibration_path`, an OpenCV or ROS calibration file.
 struct CameraIntrinsicsSource {
+  /// f_u, f_v, pp_x, pp_y in pixels; width, height.
   Intrinsics intrinsics;
+  /// Lens distortion in OpenCV's order (k1 k2 p1 p2 [k3 ...]); images are
+  /// undistorted to the pinhole intrinsics.
   std::vector<float> distortion_coefficients;
-  std::filesystem::path calibration_path;  ///< relative to the metafile
+  /// Instead of intrinsics: an OpenCV calibration file or a ROS camera_info
+  /// YAML, relative to the metafile.
+  std::filesystem::path calibration_path;
 
   /// Exactly one of intrinsics (complete) and calibration_path.
   void Validate() const;

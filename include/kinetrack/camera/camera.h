@@ -7,8 +7,8 @@
 #include <kinetrack/core/types.h>
 
 #include <filesystem>
-#include <opencv2/core/mat.hpp>
 #include <functional>
+#include <opencv2/core/mat.hpp>
 #include <string>
 #include <vector>
 
@@ -16,9 +16,11 @@ namespace kinetrack {
 
 /// Where and how a camera saves the images it delivers (M3T's keys).
 struct ImageSaveOptions {
-  std::filesystem::path save_directory;  ///< relative to the metafile
-  int save_index = 0;                    ///< index of the first saved image
-  std::string save_image_type = "png";   ///< file extension
+  std::filesystem::path
+      save_directory;  ///< Where saved images go, relative to the metafile.
+  int save_index = 0;  ///< index of the first saved image
+  std::string save_image_type = "png";  ///< File extension of saved images.
+  /// Save every image.
   bool save_images = false;
 
   void Validate() const;
@@ -50,7 +52,9 @@ class Camera {
   /// Live cameras: takes the kept frame captured nearest to `timestamp`
   /// (another camera's), so that the cameras of one cycle are paired by
   /// time. Other cameras: UpdateImage(true).
-  virtual bool UpdateImageNear(double /*timestamp*/) { return UpdateImage(true); }
+  virtual bool UpdateImageNear(double /*timestamp*/) {
+    return UpdateImage(true);
+  }
 
   const std::string &name() const { return name_; }
   Kind kind() const { return kind_; }
@@ -64,7 +68,7 @@ class Camera {
   int n_images() const { return n_images_; }
 
   /// Saves every following image to `directory` as
-  /// <name>_image_<index>.<type>, plus a loader metafile <name>.yaml there
+  /// `<name>_image_<index>.<type>`, plus a loader metafile `<name>.yaml` there
   /// that replays them.
   void StartSavingImages(const std::filesystem::path &directory, int index = 0,
                          const std::string &image_type = "png");
@@ -142,15 +146,14 @@ class DepthCamera : public Camera {
 /// newest frame and every other live camera the frame captured nearest to
 /// it (UpdateImageNear), so that one cycle sees one moment. False once a
 /// camera has no more images.
-bool UpdateCameraImages(const std::vector<Camera *> &cameras,
-                        bool synchronized,
+bool UpdateCameraImages(const std::vector<Camera *> &cameras, bool synchronized,
                         const std::function<bool(const Camera &)> &skip = {});
 
 /// Records what `cameras` deliver into `directory` (which must not exist or
 /// be empty, so that nothing is overwritten): every camera's current image
 /// and then up to `max_frames` - 1 more (< 0: until a camera has no more),
-/// each camera's images as <name>_image_<k>.png with the loader metafile
-/// <name>.yaml that replays them. Stops early when `interrupted` returns
+/// each camera's images as `<name>_image_<k>.png` with the loader metafile
+/// `<name>.yaml` that replays them. Stops early when `interrupted` returns
 /// true. Returns the number of frames recorded.
 int RecordCameras(const std::vector<Camera *> &cameras,
                   const std::filesystem::path &directory, int max_frames,

@@ -18,9 +18,16 @@ struct ExternalCameraOptions {
   /// Required, unless calibration_path names a calibration file. With
   /// distortion, pushed images are undistorted to these pinhole intrinsics.
   Intrinsics intrinsics;
+  /// Lens distortion in OpenCV's order (k1 k2 p1 p2 [k3 ...]); images are
+  /// undistorted to the pinhole intrinsics.
   std::vector<float> distortion_coefficients;
+  /// Instead of intrinsics: an OpenCV calibration file (kinetrack calibrate,
+  /// OpenCV's calibration sample) or a ROS camera_info YAML, relative to the
+  /// metafile; distorted images are undistorted.
   std::filesystem::path calibration_path;
+  /// Pose of the camera in the world.
   Transform3fA camera2world_pose = Transform3fA::Identity();
+  /// Saving of the images it delivers (save_images, save_directory, ...).
   ImageSaveOptions save;
 
   void Validate() const;
@@ -65,7 +72,8 @@ class ExternalColorCamera : public ColorCamera {
 class ExternalDepthCamera : public DepthCamera {
  public:
   struct Options : ExternalCameraOptions {
-    float depth_scale = 0.001f;  ///< metres per depth unit
+    float depth_scale =
+        0.001f;  ///< Metres per depth unit (0.001 for millimetres).
     void Validate() const;
     template <typename Visitor>
     void Visit(Visitor &v) {

@@ -11,22 +11,35 @@
 namespace kinetrack {
 
 /// Keys shared by LoaderColorCamera and LoaderDepthCamera (M3T's names).
-/// Image k is <load_directory>/<image_name_pre><k, zero-padded to
-/// n_leading_zeros digits><image_name_post>.<load_image_type>.
+/// Image k is
+/// `<load_directory>/<image_name_pre><k><image_name_post>.<load_image_type>`,
+/// k zero-padded to n_leading_zeros digits.
 struct LoaderCameraOptions {
-  std::filesystem::path load_directory;  ///< required; relative to the metafile
+  std::filesystem::path load_directory;  ///< Directory of the recorded images,
+                                         ///< relative to the metafile.
   /// Required, unless calibration_path names a calibration file. With
   /// distortion (distortion_coefficients or the file's), images are
   /// undistorted to these pinhole intrinsics as they are loaded.
   Intrinsics intrinsics;
+  /// Lens distortion in OpenCV's order (k1 k2 p1 p2 [k3 ...]); images are
+  /// undistorted to the pinhole intrinsics.
   std::vector<float> distortion_coefficients;
+  /// Instead of intrinsics: an OpenCV calibration file (kinetrack calibrate,
+  /// OpenCV's calibration sample) or a ROS camera_info YAML, relative to the
+  /// metafile; distorted images are undistorted.
   std::filesystem::path calibration_path;
+  /// Pose of the camera in the world.
   Transform3fA camera2world_pose = Transform3fA::Identity();
+  /// File name before the image index.
   std::string image_name_pre;
   int load_index = 0;  ///< index of the first image
+  /// Digits of the index (zero padded).
   int n_leading_zeros = 0;
+  /// File name after the index.
   std::string image_name_post;
+  /// File extension of the images.
   std::string load_image_type = "png";
+  /// Saving of the images it delivers (save_images, save_directory, ...).
   ImageSaveOptions save;
 
   void Validate() const;
@@ -76,7 +89,7 @@ class LoaderDepthCamera : public DepthCamera {
  public:
   struct Options : LoaderCameraOptions {
     float depth_scale =
-        0.001f;  ///< metres per depth unit; required in metafiles
+        0.001f;  ///< Metres per depth unit (0.001 for millimetres).
     void Validate() const;
     template <typename Visitor>
     void Visit(Visitor &v) {

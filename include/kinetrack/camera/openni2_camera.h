@@ -20,17 +20,27 @@ struct OpenNI2CameraOptions {
   std::string uri;
   /// Instead of a device: an .oni recording, played frame by frame.
   std::filesystem::path oni_path;
+  /// Requested stream width in pixels (a video mode the device offers).
   int width = 640;
+  /// Requested stream height in pixels.
   int height = 480;
+  /// Requested frames per second.
   int fps = 30;
   /// Optional: intrinsics (with distortion_coefficients) or
   /// calibration_path; without them the device's field of view gives them.
   Intrinsics intrinsics;
+  /// Lens distortion in OpenCV's order (k1 k2 p1 p2 [k3 ...]); images are
+  /// undistorted to the pinhole intrinsics.
   std::vector<float> distortion_coefficients;
+  /// Instead of intrinsics: an OpenCV calibration file (kinetrack calibrate,
+  /// OpenCV's calibration sample) or a ROS camera_info YAML, relative to the
+  /// metafile; distorted images are undistorted.
   std::filesystem::path calibration_path;
+  /// Pose of the camera in the world.
   Transform3fA camera2world_pose = Transform3fA::Identity();
   /// Seconds without a frame before a device counts as gone.
   float timeout = 2.0f;
+  /// Saving of the images it delivers (save_images, save_directory, ...).
   ImageSaveOptions save;
 
   void Validate() const;

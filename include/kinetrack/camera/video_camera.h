@@ -25,23 +25,39 @@ namespace kinetrack {
 /// read frame by frame, so a replay is exact; `real_time: 1` plays them at
 /// their frame rate instead, dropping the frames a slow tracker misses.
 struct VideoColorCameraOptions {
+  /// VideoColorCamera source: a device index (0: the first webcam); -1 none.
   int device = -1;
+  /// VideoColorCamera source: a V4L2 device such as /dev/video0.
   std::string device_path;
+  /// VideoColorCamera source: a video file (any format FFmpeg reads), relative
+  /// to the metafile.
   std::filesystem::path video_path;
+  /// VideoColorCamera source: printf-style image files such as frames/%04d.png,
+  /// relative to the metafile.
   std::filesystem::path image_pattern;
+  /// VideoColorCamera source: a stream OpenCV's FFmpeg or GStreamer backends
+  /// open (rtsp://, http://, a GStreamer pipeline).
   std::string url;
   /// OpenCV backend: any, ffmpeg, gstreamer, v4l2 or images.
   std::string api = "any";
   int width = 0;     ///< requested capture width (0: the device's default)
-  int height = 0;    ///< requested capture height
+  int height = 0;    ///< Requested capture height in pixels.
   float fps = 0.0f;  ///< requested frame rate; for real_time files, the rate
                      ///< to play at (0: the file's own)
-  bool loop = false;       ///< files: start over at the end
-  bool real_time = false;  ///< files: play at their frame rate
+  bool loop =
+      false;  ///< Video files and image patterns: start over at the end.
+  bool real_time =
+      false;  ///< Video files and image patterns: play at their frame rate in a
+              ///< grabber thread, dropping the frames a slow tracker misses
+              ///< (otherwise every frame is read in turn, an exact replay).
   /// Seconds without a frame from a live source before it counts as gone.
   float timeout = 5.0f;
+  /// Where the intrinsics come from: intrinsics (with
+  /// distortion_coefficients) or calibration_path, exactly one.
   CameraIntrinsicsSource calibration;
+  /// Pose of the camera in the world.
   Transform3fA camera2world_pose = Transform3fA::Identity();
+  /// Saving of the images it delivers (save_images, save_directory, ...).
   ImageSaveOptions save;
 
   void Validate() const;

@@ -39,9 +39,9 @@ struct GeneratorOptions {
   /// misspellings), kStrict makes each one an error (docs/config.md).
   UnknownKeyPolicy unknown_keys = UnknownKeyPolicy::kM3T;
   /// Replays a recording (`kinetrack record`, `kinetrack track --replay`):
-  /// every camera <name> of the configuration, whatever its class, becomes a
-  /// LoaderColorCamera or LoaderDepthCamera over <replay_directory>/<name>.yaml,
-  /// the loader metafile the recording wrote.
+  /// every camera `<name>` of the configuration, whatever its class, becomes a
+  /// LoaderColorCamera or LoaderDepthCamera over
+  /// `<replay_directory>/<name>.yaml`, the loader metafile the recording wrote.
   std::filesystem::path replay_directory;
   /// Builds the bodies and cameras only (`kinetrack record`): no renderer,
   /// model, modality or tracker; tracker() must not be called.
@@ -125,6 +125,9 @@ struct ConfigClassSchema {
   /// Keys of the metafile, and their types and defaults.
   std::vector<std::string> metafile_keys;
   std::vector<KeyLister::Key> metafile_key_details;
+  /// The C++ options struct whose fields the metafile keys are, e.g.
+  /// "kinetrack::RegionModalityOptions" (empty without a metafile).
+  std::string options_type;
   bool built = true;  ///< false: known class, not part of this build
 };
 std::vector<ConfigClassSchema> ConfigSchema();

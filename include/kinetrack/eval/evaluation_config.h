@@ -43,7 +43,7 @@ struct EvaluationConfigNames {
 bool EvaluationTracksOccluder(const EvaluationOptions &options,
                               const std::string &variant);
 
-/// Writes <directory>/config.yaml and one metafile per entry that has
+/// Writes `<directory>/config.yaml` and one metafile per entry that has
 /// options (every key written, so the file states each value used) for
 /// sequence (object, variant) of `dataset`; returns the configuration's
 /// path. Model entries point at the evaluation's model caches

@@ -27,15 +27,15 @@ struct EvaluationSettings {
   bool free_occluder = false;  ///< reset the occluder only when it fails
   int threads = 1;
   int frames = -1;
-  int n_corr_iterations = 0;    ///< 0: the preset's
-  int n_update_iterations = 0;  ///< 0: the preset's
-  int n_divides = 0;            ///< 0: the preset's
+  int n_corr_iterations = 0;        ///< 0: the preset's
+  int n_update_iterations = 0;      ///< 0: the preset's
+  int n_divides = 0;                ///< 0: the preset's
   float motion_prediction = -1.0f;  ///< < 0: the preset's
   /// M3T-format metafiles with parameters (empty: the preset's); keys they
   /// leave out keep the preset's values.
   std::filesystem::path region_options, depth_options, texture_options,
       optimizer_options, tracker_options;
-  /// Model caches (empty: <dataset>/kinetrack_models).
+  /// Model caches (empty: `<dataset>/kinetrack_models`).
   std::filesystem::path models;
   /// This run evaluates shard `shard` of `n_shards` (every n_shards-th
   /// sequence of objects x variants).
@@ -45,15 +45,17 @@ struct EvaluationSettings {
 /// The preset's options with the settings applied. Throws Error for an
 /// unknown preset or modality name, an unreadable options metafile or a
 /// value out of range.
-EvaluationOptions MakeEvaluationOptions(const EvaluationSettings &settings,
-                                        const std::filesystem::path &dataset_root);
+EvaluationOptions MakeEvaluationOptions(
+    const EvaluationSettings &settings,
+    const std::filesystem::path &dataset_root);
 
 /// One line naming every setting that changes results (not threads, shards
 /// or where models are cached): options metafiles by a hash of their text.
 /// Parts of one evaluation carry it so that parts of different ones are
 /// never merged.
-std::string DescribeEvaluationSettings(const EvaluationSettings &settings,
-                                       const std::filesystem::path &dataset_root);
+std::string DescribeEvaluationSettings(
+    const EvaluationSettings &settings,
+    const std::filesystem::path &dataset_root);
 
 /// "object/variant" for objects x variants, in the evaluation's order.
 std::vector<std::string> EvaluationSequenceNames(

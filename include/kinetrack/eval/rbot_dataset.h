@@ -86,7 +86,7 @@ class RbotDataset {
   RbotDatasetInfo info_;
 };
 
-/// Writes `info` as <root>/dataset.yaml.
+/// Writes `info` as `<root>/dataset.yaml`.
 void WriteRbotDatasetInfo(const std::filesystem::path &root,
                           const RbotDatasetInfo &info);
 

@@ -26,10 +26,10 @@
 
 namespace kinetrack {
 
-
 /// Named evaluation settings (`kinetrack eval --preset`).
 enum class EvaluationPreset {
-  kKinetrack,  ///< kinetrack's defaults (the classes' defaults, region checking)
+  kKinetrack,  ///< kinetrack's defaults (the classes' defaults, region
+               ///< checking)
   /// M3T's RBOT evaluator (examples/evaluate_rbot_dataset.cpp and
   /// rbot_evaluator.cpp of DLR-RM/3DObjectTracking), key by key: the
   /// reference run beside kinetrack's figures.
@@ -40,7 +40,9 @@ enum class EvaluationPreset {
 const char *EvaluationPresetName(EvaluationPreset preset);
 EvaluationPreset ParseEvaluationPreset(const std::string &name);
 
+/// How the RBOT evaluator builds and runs each sequence's tracker.
 struct EvaluationOptions {
+  /// Which modalities track the object (region, depth, texture or fused).
   EvaluatedModalities modalities = EvaluatedModalities::kRegion;
   /// In d_occlusion, also track the occluding object and let each body's
   /// modalities know where the other one hides it (renderers of both).
@@ -56,14 +58,17 @@ struct EvaluationOptions {
   /// Validate depth points against a body-id silhouette (M3T's
   /// use_silhouette_checking); off by default (+0.1% for 0.2 ms).
   bool silhouette_checking = false;
-  TrackerOptions tracker;
-  RegionModalityOptions region;
-  DepthModalityOptions depth;
-  TextureModalityOptions texture;
+  TrackerOptions tracker;          ///< iterations per frame
+  RegionModalityOptions region;    ///< the region modality's metafile keys
+  DepthModalityOptions depth;      ///< the depth modality's metafile keys
+  TextureModalityOptions texture;  ///< the texture modality's metafile keys
+  /// The optimizer's keys (regularization).
   OptimizerOptions optimizer;
-  ModelOptions region_model, depth_model;  ///< model_path is set per object
-  /// Model caches: <model_directory>/<object>_{region,depth}_model.bin.
+  ModelOptions region_model;  ///< model keys; model_path is set per object
+  ModelOptions depth_model;   ///< model keys; model_path is set per object
+  /// Model caches: `<model_directory>/<object>_{region,depth}_model.bin`.
   std::filesystem::path model_directory;
+  /// When a frame counts as tracked (RBOT: 5 cm and 5 degrees).
   SuccessCriterion criterion;
   /// RBOT's protocol restarts the tracker at the true pose after every
   /// failed frame; false runs each sequence from the first frame's pose
@@ -88,7 +93,6 @@ struct EvaluationOptions {
                                   EvaluatedModalities modalities);
   void Validate() const;
 };
-
 
 using EvaluationProgress =
     std::function<void(const SequenceResult &finished, int done, int total)>;
@@ -116,7 +120,6 @@ EvaluationResult EvaluateRbotSequences(
     const std::vector<std::pair<std::string, std::string>> &sequences,
     const EvaluationOptions &options, const EvaluationProgress &progress = {},
     const ModelGenerationProgress &model_progress = {});
-
 
 }  // namespace kinetrack
 

@@ -12,8 +12,8 @@
 //   preset: kinetrack                # and the other settings of eval
 //   modalities: region
 //   grid:
-//     RegionModality: { n_lines_max: [ 100, 200 ], function_amplitude: [ 0.36, 0.43 ] }
-//     Tracker: { n_corr_iterations: [ 5, 7 ] }
+//     RegionModality: { n_lines_max: [ 100, 200 ], function_amplitude: [ 0.36,
+//     0.43 ] } Tracker: { n_corr_iterations: [ 5, 7 ] }
 //
 // Classes: RegionModality, DepthModality, TextureModality, Optimizer and
 // Tracker (their metafile keys, docs/config.md). Every setting is checked
@@ -31,18 +31,28 @@ namespace kinetrack {
 
 /// The base settings of a study's evaluations (the grid file's top level).
 struct StudyOptions {
-  std::filesystem::path dataset;  ///< required; relative to the grid file
-  std::vector<std::string> objects, variants;
+  std::filesystem::path dataset;      ///< required; relative to the grid file
+  std::vector<std::string> objects;   ///< evaluated (empty: all)
+  std::vector<std::string> variants;  ///< evaluated (empty: all)
+  /// Base settings: "kinetrack" (the defaults) or "m3t-rbot".
   std::string preset = "kinetrack";
+  /// region, depth, texture, region_depth, region_texture or all.
   std::string modalities = "region";
+  /// {focused_depth_renderer: name}: drop points hidden behind other rendered
+  /// bodies.
   bool model_occlusions = false;
+  /// {depth_camera: name} (RegionModality) or 0/1 (DepthModality metafile):
+  /// drop points hidden in measured depth.
   bool measure_occlusions = true;
-  bool region_checking = true;
-  bool silhouette_checking = false;
-  bool reset_on_failure = true;
-  int frames = -1;
+  bool region_checking = true;       ///< EvaluationOptions::region_checking
+  bool silhouette_checking = false;  ///< EvaluationOptions::silhouette_checking
+  bool reset_on_failure = true;      ///< EvaluationOptions::reset_on_failure
+  int frames = -1;                   ///< frames per sequence (-1: all)
+  /// Icosahedron subdivisions for the views (4: 2562 views; 0: the
+  /// preset's).
   int n_divides = 0;
-  int threads = 1;
+  int threads = 1;  ///< sequences evaluated at a time
+  /// Model caches (empty: `<dataset>/kinetrack_models`).
   std::filesystem::path models;
 
   void Validate() const;
@@ -81,7 +91,7 @@ struct StudyPlan {
   /// varies slowest).
   std::vector<std::vector<int>> combinations;
   /// Per setting: the evaluation settings, whose options metafiles hold the
-  /// setting's values (written under <out>/settings/setting_<i>/).
+  /// setting's values (written under `<out>/settings/setting_<i>/`).
   std::vector<EvaluationSettings> settings;
 };
 

@@ -22,7 +22,8 @@ namespace kinetrack {
 /// sums of sinusoids with random frequencies and phases; time is scaled so
 /// that the mean motion per frame equals the targets times `speed`.
 struct TrajectoryOptions {
-  int n_frames = 300;
+  int n_frames = 300;  ///< poses generated (frame 0 is the start pose)
+  /// Multiplier of the mean motion per frame (1.8: RBOT's fast variant).
   float speed = 1.0f;
   float distance = 0.6f;  ///< m, mean distance of the body from the camera
   float mean_rotation_per_frame = 0.04f;      ///< rad at speed 1 (2.3 deg)
@@ -30,14 +31,15 @@ struct TrajectoryOptions {
   /// Lateral motion range as a fraction of the half field of view at
   /// `distance`; depth range as a fraction of `distance`.
   float lateral_range = 0.45f;
-  float depth_range = 0.2f;
+  float depth_range = 0.2f;  ///< see lateral_range
   /// Motion bursts, as hand-held cameras and thrown objects make them: the
   /// fraction of frames that lie in a burst (0: none). A burst lasts 3 to 6
   /// frames, during which the speed rises smoothly to `burst_peak` times
   /// the speed outside bursts; the mean motion per frame stays the target.
   float burst_fraction = 0.0f;
-  float burst_peak = 3.0f;
-  uint32_t seed = 1;
+  float burst_peak =
+      3.0f;           ///< speed in a burst's middle over the speed outside
+  uint32_t seed = 1;  ///< random seed of frequencies, phases and bursts
   void Validate() const;
 };
 
@@ -56,43 +58,49 @@ std::vector<Transform3fA> GenerateTrajectory(const TrajectoryOptions &options,
 /// image by up to `max_offset` (times the sum of the projected radii),
 /// sweeping so that the body is alternately hidden and free.
 struct OccluderTrajectoryOptions {
-  float depth_fraction = 0.62f;
+  float depth_fraction = 0.62f;  ///< occluder distance over the body's
+  /// Largest image offset from the body, in sums of the projected radii.
   float max_offset = 1.1f;
-  float min_offset = 0.15f;
+  float min_offset = 0.15f;     ///< smallest offset, same unit
   float sweep_period = 140.0f;  ///< frames at speed 1
-  float speed = 1.0f;
-  uint32_t seed = 2;
+  float speed = 1.0f;           ///< multiplier of the sweep rate
+  uint32_t seed = 2;            ///< random seed of the sweep's phase
 };
 
 std::vector<Transform3fA> GenerateOccluderTrajectory(
     const std::vector<Transform3fA> &body2camera_poses, float body_radius,
     float occluder_radius, const OccluderTrajectoryOptions &options);
 
+/// What `kinetrack synth` renders: an RBOT-layout dataset of textured
+/// objects over real photos or videos, with ground truth.
 struct SynthOptions {
-  /// Meshes in metres at <objects_directory>/<name>/<name>.obj (as
+  /// Meshes in metres at `<objects_directory>/<name>/<name>.obj` (as
   /// scripts/extract_objects writes them).
   std::filesystem::path objects_directory;
-  std::vector<std::string> objects;
+  std::vector<std::string> objects;  ///< mesh names under objects_directory
+  /// RBOT's variants to render (a_regular, b_dynamiclight, c_noisy,
+  /// d_occlusion).
   std::vector<std::string> variants = {"a_regular", "b_dynamiclight", "c_noisy",
                                        "d_occlusion"};
-  std::string occluder = "wood_toy";
-  int n_frames = 300;
-  uint32_t seed = 1;
-  float speed = 1.0f;
+  std::string occluder = "wood_toy";  ///< mesh that occludes in d_occlusion
+  int n_frames = 300;                 ///< frames per sequence
+  uint32_t seed = 1;                  ///< random seed of every sequence
+  float speed = 1.0f;                 ///< TrajectoryOptions::speed
   /// Motion bursts (TrajectoryOptions::burst_fraction), 0: none.
   float burst_fraction = 0.0f;
   /// Body distance = distance_per_diameter x the mesh's diameter, clamped.
   float distance_per_diameter = 3.0f;
-  float min_distance = 0.35f, max_distance = 1.5f;  ///< m
-  bool depth = true;
-  int supersampling = 3;
-  float noise_sigma = 20.0f;  ///< c_noisy: Gaussian noise, 8-bit units
-  DepthNoiseOptions depth_noise;
+  float min_distance = 0.35f;  ///< nearest body distance, m
+  float max_distance = 1.5f;   ///< farthest body distance, m
+  bool depth = true;           ///< also write depth images
+  int supersampling = 3;       ///< samples per pixel and axis (anti-aliasing)
+  float noise_sigma = 20.0f;   ///< c_noisy: Gaussian noise, 8-bit units
+  DepthNoiseOptions depth_noise;  ///< how the depth images are made noisy
   /// Background photos or videos (.avi, .mp4, .mkv, .mov: played frame by
   /// frame, looping); empty: DefaultBackgroundPhotos(), or
   /// DefaultBackgroundVideos() with `video_backgrounds`.
   std::vector<std::filesystem::path> backgrounds;
-  bool video_backgrounds = false;
+  bool video_backgrounds = false;  ///< default backgrounds: videos, not photos
   /// Polled before every frame: once true, no sequence starts and the
   /// running ones stop unfinished (without their stamp, so that the same
   /// command renders them again); Ctrl-C in `kinetrack synth`.

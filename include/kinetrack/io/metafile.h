@@ -160,8 +160,9 @@ class MetafileKeyAudit {
 class MetafileReader {
  public:
   /// Opens `path` (.yaml or .yml). `entry_name` is the name of the object the
-  /// file describes; INFER_FROM_NAME paths resolve to <dir>/<entry_name><ext>.
-  /// Throws Error if the file is missing, unreadable or not valid YAML.
+  /// file describes; INFER_FROM_NAME paths resolve to
+  /// `<dir>/<entry_name><ext>`. Throws Error if the file is missing, unreadable
+  /// or not valid YAML.
   explicit MetafileReader(const std::filesystem::path &path,
                           std::string entry_name = {});
   /// Reads YAML text held in memory; `path` names it in messages and gives

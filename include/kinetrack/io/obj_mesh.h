@@ -18,7 +18,7 @@ Mesh ReadObjMesh(const std::filesystem::path &path,
                  const ObjReadOptions &options = {});
 
 /// Writes vertices, texture coordinates and faces; materials, if any, to
-/// <stem>.mtl, with their diffuse textures copied next to `path`.
+/// `<stem>.mtl`, with their diffuse textures copied next to `path`.
 void WriteObjMesh(const Mesh &mesh, const std::filesystem::path &path);
 
 }  // namespace kinetrack

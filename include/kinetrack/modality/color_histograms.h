@@ -18,7 +18,8 @@ class ColorHistograms {
  public:
   /// M3T's ColorHistograms keys.
   struct Options {
-    int n_bins = 16;  ///< bins per RGB channel: 2, 4, 8, 16, 32 or 64
+    int n_bins =
+        16;  ///< Histogram bins per RGB channel: 2, 4, 8, 16, 32 or 64.
     float learning_rate_f =
         0.2f;  ///< weight of a new frame in the foreground histogram
     float learning_rate_b =

@@ -15,32 +15,51 @@ class RenderedBodyProjector;
 
 /// M3T's DepthModality keys and defaults.
 struct DepthModalityOptions {
+  /// Model points used per iteration.
   int n_points_max = 200;
   bool use_adaptive_coverage =
       false;  ///< scale the point count with the visible surface
   bool use_depth_scaling =
       false;  ///< distances and radii scale with depth (per metre)
-  float reference_surface_area = 0.0f;  ///< m^2; <= 0: the model's largest
-  float stride_length = 0.005f;  ///< m between samples of the search window
+  float reference_surface_area =
+      0.0f;  ///< Surface area (m^2) that gets n_points_max points; <= 0: the
+             ///< largest.
+  float stride_length =
+      0.005f;  ///< Spacing (m) of samples in the correspondence search window.
+  /// Search radius (m) per correspondence iteration.
   std::vector<float> considered_distances = {0.05f, 0.02f,
                                              0.01f};  ///< m, per iteration
-  std::vector<float> standard_deviations = {
-      0.05f, 0.03f, 0.02f};  ///< m at 1 m, per iteration
-  bool measure_occlusions =
-      false;  ///< validate points against the measured depth
+  /// User standard deviations per correspondence iteration, m at 1 m distance.
+  std::vector<float> standard_deviations = {0.05f, 0.03f, 0.02f};
+  bool measure_occlusions = false;  ///< Drop points whose measured depth shows
+                                    ///< something in front of the body.
+  /// Radius (m) of the model's depth offset for measured occlusions.
   float measured_depth_offset_radius = 0.01f;
+  /// Radius (m) of the model's depth offset for modeled occlusions.
   float modeled_depth_offset_radius = 0.01f;
+  /// Radii and thresholds of the occlusion checks (M3T's flat keys).
   OcclusionOptions occlusion;
+  /// Iterations after start without occlusion handling.
   int n_unoccluded_iterations = 10;
+  /// Fewer valid points: retry without occlusion handling.
   int min_n_unoccluded_points = 0;
+  /// Visualization (M3T's switch): correspondences correspondence.
   bool visualize_correspondences_correspondence = false;
+  /// Visualization (M3T's switch): points correspondence.
   bool visualize_points_correspondence = false;
+  /// Visualization (M3T's switch): points depth rendering correspondence.
   bool visualize_points_depth_rendering_correspondence = false;
+  /// Visualization (M3T's switch): points silhouette rendering correspondence.
   bool visualize_points_silhouette_rendering_correspondence = false;
+  /// Visualization (M3T's switch): points optimization.
   bool visualize_points_optimization = false;
+  /// Visualization (M3T's switch): points result.
   bool visualize_points_result = false;
+  /// Depth (m) shown white in visualizations.
   float visualization_min_depth = 0.0f;
+  /// Depth (m) shown black in visualizations.
   float visualization_max_depth = 1.0f;
+  /// Visualization keys every modality has (M3T's flat keys).
   ModalityVisualizationOptions visualization;
 
   void Validate() const;

@@ -22,14 +22,19 @@ class ColorHistograms;
 
 /// Visualization keys every modality has (M3T's names).
 struct ModalityVisualizationOptions {
-  bool display_visualization =
-      true;  ///< show windows for enabled visualizations
+  bool display_visualization = true;  ///< Show enabled visualizations in
+                                      ///< windows (where a display exists).
   bool save_visualizations =
       false;  ///< write enabled visualizations to save_directory
+  /// Where saved images go, relative to the metafile.
   std::filesystem::path save_directory;
+  /// File extension of saved images.
   std::string save_image_type = "png";
+  /// Print the pose after each step.
   bool visualize_pose_result = false;
+  /// Print gradients.
   bool visualize_gradient_optimization = false;
+  /// Print Hessians.
   bool visualize_hessian_optimization = false;
 
   void Validate() const;
@@ -54,9 +59,13 @@ struct ModalityVisualizationOptions {
 /// it. Modelled occlusions: the same against a focused depth render of the
 /// other bodies (modeled_occlusion_radius, modeled_occlusion_threshold).
 struct OcclusionOptions {
+  /// Radius (m) of the depth-image window checked for occluders.
   float measured_occlusion_radius = 0.01f;
+  /// How much nearer (m) a measurement may be before it occludes.
   float measured_occlusion_threshold = 0.03f;
+  /// Radius (m) of the rendered window checked for occluders.
   float modeled_occlusion_radius = 0.01f;
+  /// How much nearer (m) a rendered surface may be before it occludes.
   float modeled_occlusion_threshold = 0.03f;
 
   /// Each a finite distance >= 0; throws Error naming the key.

@@ -26,52 +26,74 @@ struct RegionModalityLimits {
 
 /// M3T's RegionModality keys and defaults.
 struct RegionModalityOptions {
-  int n_lines_max = 200;  ///< correspondence lines
-  bool use_adaptive_coverage =
-      false;  ///< scale the line count with the contour length
+  int n_lines_max = 200;               ///< correspondence lines
+  bool use_adaptive_coverage = false;  ///< Scale the number of lines or points
+                                       ///< with the visible contour or surface.
   float reference_contour_length =
-      0.0f;  ///< metres; <= 0: the model's longest contour
+      0.0f;  ///< Contour length (m) that gets n_lines_max lines; <= 0: the
+             ///< longest.
   float min_continuous_distance =
       3.0f;                 ///< segments the regions must extend on both sides
   int function_length = 8;  ///< segments of the smoothed step function
-  int distribution_length = 12;  ///< discrete contour positions
+  int distribution_length = 12;  ///< Discrete contour positions per line.
   float function_amplitude =
-      0.43f;                    ///< global uncertainty of the step function
-  float function_slope = 0.5f;  ///< local uncertainty of the step function
+      0.43f;  ///< Global uncertainty of the step function (< 0.5).
+  float function_slope =
+      0.5f;  ///< Local uncertainty (smoothness) of the step function.
   float learning_rate =
       1.3f;  ///< step of the local (finite-difference) iterations
   int n_global_iterations =
       1;  ///< update iterations with the Gaussian approximation
   std::vector<int> scales = {
       6, 4, 2, 1};  ///< pixels per segment, per correspondence iteration
-  std::vector<float> standard_deviations = {15.0f, 5.0f, 3.5f,
-                                            1.5f};  ///< pixels, per iteration
-  int n_histogram_bins = 16;     ///< own histograms (ignored with shared ones)
-  float learning_rate_f = 0.2f;  ///< own histograms
-  float learning_rate_b = 0.2f;  ///< own histograms
+  /// User standard deviations per correspondence iteration, pixels.
+  std::vector<float> standard_deviations = {15.0f, 5.0f, 3.5f, 1.5f};
+  int n_histogram_bins =
+      16;  ///< Bins per channel of the modality's own histograms.
+  float learning_rate_f =
+      0.2f;  ///< Weight of a new frame in the foreground histogram.
+  float learning_rate_b =
+      0.2f;  ///< Weight of a new frame in the background histogram.
   float unconsidered_line_length =
       0.5f;  ///< pixels next to the contour not used for histograms
   float max_considered_line_length =
-      20.0f;  ///< pixels used for histograms on each side
-  float measured_depth_offset_radius = 0.01f;  ///< m
-  float modeled_depth_offset_radius = 0.01f;   ///< m
+      20.0f;  ///< Pixels on each side used for the histograms.
+  float measured_depth_offset_radius =
+      0.01f;  ///< Radius (m) of the model's depth offset for measured
+              ///< occlusions.
+  float modeled_depth_offset_radius =
+      0.01f;  ///< Radius (m) of the model's depth offset for modeled
+              ///< occlusions.
+  /// Radii and thresholds of the occlusion checks (M3T's flat keys).
   OcclusionOptions occlusion;
   int n_unoccluded_iterations =
       10;  ///< iterations after start without occlusion handling
   int min_n_unoccluded_lines =
       0;  ///< fewer valid lines: retry without occlusion handling
   // Visualizations (M3T's switches).
+  /// Visualization (M3T's switch): lines correspondence.
   bool visualize_lines_correspondence = false;
+  /// Visualization (M3T's switch): points correspondence.
   bool visualize_points_correspondence = false;
+  /// Visualization (M3T's switch): points depth image correspondence.
   bool visualize_points_depth_image_correspondence = false;
+  /// Visualization (M3T's switch): points depth rendering correspondence.
   bool visualize_points_depth_rendering_correspondence = false;
+  /// Visualization (M3T's switch): points silhouette rendering correspondence.
   bool visualize_points_silhouette_rendering_correspondence = false;
+  /// Visualization (M3T's switch): points optimization.
   bool visualize_points_optimization = false;
+  /// Visualization (M3T's switch): points histogram image optimization.
   bool visualize_points_histogram_image_optimization = false;
+  /// Visualization (M3T's switch): points result.
   bool visualize_points_result = false;
+  /// Visualization (M3T's switch): points histogram image result.
   bool visualize_points_histogram_image_result = false;
+  /// Depth (m) shown white in visualizations.
   float visualization_min_depth = 0.0f;
+  /// Depth (m) shown black in visualizations.
   float visualization_max_depth = 1.0f;
+  /// Visualization keys every modality has (M3T's flat keys).
   ModalityVisualizationOptions visualization;
 
   void Validate() const;

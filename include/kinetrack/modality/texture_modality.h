@@ -61,44 +61,84 @@ struct MetafileEnum<DescriptorType> {
 };
 
 struct TextureModalityOptions {
+  /// Keypoints: 0 BRISK, 1 DAISY, 2 FREAK (xfeatures2d), 3 SIFT, 4 ORB, 5
+  /// ORB_CUDA, 6 SIFT_CUDA (CUDA OpenCV).
   DescriptorType descriptor_type = DescriptorType::kOrb;
-  int focused_image_size = 200;  ///< side of the crop features are found in
+  int focused_image_size =
+      200;  ///< Side of the crop around the body in which keypoints are
+            ///< detected, pixels; a body larger than this in the image is
+            ///< downsampled, which costs keypoint precision (400 for a body
+            ///< ~350 px wide: 0.3 instead of 1 degree texture-only, +0.4 ms).
   /// Ratio test: the best match must be closer than this times the second.
   float descriptor_distance_threshold = 0.7f;
-  float tukey_norm_constant =
-      20.0f;  ///< pixels beyond which a match is ignored
-  std::vector<float> standard_deviations = {15.0f, 5.0f};  ///< pixels
-  float max_keyframe_rotation_difference = 0.174532925f;   ///< rad (10 deg)
-  int max_keyframe_age = 100;                              ///< frames
+  float tukey_norm_constant = 20.0f;  ///< Reprojection error (pixels) beyond
+                                      ///< which a match has no influence.
+  std::vector<float> standard_deviations = {
+      15.0f, 5.0f};  ///< User standard deviations per correspondence iteration,
+                     ///< pixels.
+  float max_keyframe_rotation_difference =
+      0.174532925f;  ///< New keyframe once the body turned this much (rad)
+                     ///< relative to the camera.
+  int max_keyframe_age = 100;  ///< New keyframe after this many frames.
+  /// Keyframes kept and matched.
   int n_keyframes = 1;
+  /// ORB: keypoints per image.
   int orb_n_features = 300;
+  /// ORB: pyramid scale factor.
   float orb_scale_factor = 1.2f;
+  /// ORB: pyramid levels.
   int orb_n_levels = 3;
+  /// BRISK: AGAST detection threshold.
   int brisk_threshold = 25;
+  /// BRISK: detection octaves.
   int brisk_octave = 3;
+  /// BRISK: sampling pattern scale.
   float brisk_pattern_scale = 0.6f;
+  /// DAISY: descriptor radius, pixels.
   float daisy_radius = 7.0f;
+  /// DAISY: radial quantization.
   int daisy_q_radius = 3;
+  /// DAISY: angular quantization.
   int daisy_q_theta = 4;
+  /// DAISY: histogram quantization.
   int daisy_q_hist = 8;
+  /// FREAK: normalize orientation.
   bool freak_orientation_normalized = true;
+  /// FREAK: normalize scale.
   bool freak_scale_normalized = true;
+  /// FREAK: pattern scale.
   float freak_pattern_scale = 18.0f;
+  /// FREAK: octaves covered.
   int freak_n_octaves = 4;
+  /// SIFT: keypoints kept (0 all).
   int sift_n_features = 0;
+  /// SIFT: layers per octave.
   int sift_n_octave_layers = 5;
+  /// SIFT: contrast threshold.
   double sift_contrast_threshold = 0.04;
+  /// SIFT: edge threshold.
   double sift_edge_threshold = 10.0;
+  /// SIFT: Gaussian sigma of the first octave.
   double sift_sigma = 0.7;
+  /// Radii and thresholds of the occlusion checks (M3T's flat keys).
   OcclusionOptions occlusion;
+  /// Visualization (M3T's switch): correspondences correspondence.
   bool visualize_correspondences_correspondence = false;
+  /// Visualization (M3T's switch): correspondences optimization.
   bool visualize_correspondences_optimization = false;
+  /// Visualization (M3T's switch): points result.
   bool visualize_points_result = false;
+  /// Visualization (M3T's switch): points depth image result.
   bool visualize_points_depth_image_result = false;
+  /// Visualization (M3T's switch): points silhouette rendering result.
   bool visualize_points_silhouette_rendering_result = false;
+  /// Visualization (M3T's switch): points depth rendering result.
   bool visualize_points_depth_rendering_result = false;
+  /// Depth (m) shown white in visualizations.
   float visualization_min_depth = 0.0f;
+  /// Depth (m) shown black in visualizations.
   float visualization_max_depth = 1.0f;
+  /// Visualization keys every modality has (M3T's flat keys).
   ModalityVisualizationOptions visualization;
 
   /// Throws Error naming the key; also for descriptor types this build of

@@ -20,19 +20,20 @@ namespace kinetrack {
 /// Keys shared by RegionModel and DepthModel metafiles (M3T's names and
 /// defaults).
 struct ModelOptions {
-  /// Cache file; INFER_FROM_NAME gives <metafile dir>/<name>.bin. Empty: no
+  /// Cache file; INFER_FROM_NAME gives `<metafile dir>/<name>.bin`. Empty: no
   /// cache (always generate).
   std::filesystem::path model_path;
   float sphere_radius =
       0.8f;  ///< distance of the virtual cameras from the body origin, m
-  int n_divides = 4;   ///< icosahedron subdivisions; 4 gives 2562 views
-  int n_points = 200;  ///< points per view
+  int n_divides =
+      4;  ///< Icosahedron subdivisions for the views (4: 2562 views).
+  int n_points = 200;  ///< Points sampled per view.
   float max_radius_depth_offset =
       0.05f;                           ///< largest radius of depth offsets, m
   float stride_depth_offset = 0.002f;  ///< radius step between depth offsets, m
   bool use_random_seed =
       false;              ///< sample points with a random (not fixed) seed
-  int image_size = 2000;  ///< side of the rendered views, pixels
+  int image_size = 2000;  ///< Side of the rendered views, pixels.
 
   void Validate() const;
   /// Number of depth offsets per point.

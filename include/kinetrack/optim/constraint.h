@@ -21,9 +21,9 @@ struct ConstraintOptions {
   std::vector<bool> constraint_directions = {true, true, true,
                                              true, true, true};
   Transform3fA body12joint1_pose =
-      Transform3fA::Identity();  ///< link 1 frame in joint 1
+      Transform3fA::Identity();  ///< Link 1's frame in joint frame 1.
   Transform3fA body22joint2_pose =
-      Transform3fA::Identity();  ///< link 2 frame in joint 2
+      Transform3fA::Identity();  ///< Link 2's frame in joint frame 2.
 
   void Validate() const;
   template <typename Visitor>
@@ -38,8 +38,10 @@ struct ConstraintOptions {
 struct SoftConstraintOptions : ConstraintOptions {
   float standard_deviation_rotation = 0.05f;      ///< rad, beyond the tolerance
   float standard_deviation_translation = 0.002f;  ///< m, beyond the tolerance
-  float max_distance_rotation = 0.0f;     ///< rad inside which it does nothing
-  float max_distance_translation = 0.0f;  ///< m inside which it does nothing
+  float max_distance_rotation =
+      0.0f;  ///< Rad inside which the soft constraint does nothing.
+  float max_distance_translation =
+      0.0f;  ///< M inside which the soft constraint does nothing.
 
   void Validate() const;
   template <typename Visitor>

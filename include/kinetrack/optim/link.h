@@ -27,9 +27,10 @@ struct LinkOptions {
   /// y, z) may vary.
   std::vector<bool> free_directions = {true, true, true, true, true, true};
   Transform3fA body2joint_pose =
-      Transform3fA::Identity();  ///< body in the joint frame
+      Transform3fA::Identity();  ///< Pose of the body in the joint frame.
   Transform3fA joint2parent_pose =
-      Transform3fA::Identity();  ///< joint in the parent link frame
+      Transform3fA::Identity();  ///< Pose of the joint in the parent link's
+                                 ///< frame.
   /// Pose of a link without body (a body's pose comes from the body).
   Transform3fA link2world_pose = Transform3fA::Identity();
   /// true: joint motion accumulates in joint2parent_pose; false: in

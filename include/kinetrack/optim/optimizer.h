@@ -20,9 +20,9 @@ namespace kinetrack {
 /// M3T's Optimizer keys.
 struct OptimizerOptions {
   float tikhonov_parameter_rotation =
-      1000.0f;  ///< regularizes rotation directions
+      1000.0f;  ///< Regularization of rotation directions.
   float tikhonov_parameter_translation =
-      30000.0f;  ///< regularizes translation directions
+      30000.0f;  ///< Regularization of translation directions.
 
   void Validate() const;
   template <typename Visitor>

@@ -15,10 +15,10 @@ struct ShadingOptions {
   /// Direction towards the light, camera frame (normalized internally).
   Eigen::Vector3f light_direction{0.3f, -0.5f, -1.0f};
   Eigen::Vector3f light_color{1.0f, 1.0f, 1.0f};  ///< RGB multiplier
-  float ambient = 0.4f;
-  float diffuse = 0.6f;
-  float specular = 0.15f;
-  float shininess = 24.0f;
+  float ambient = 0.4f;     ///< weight of the unlit texture colour
+  float diffuse = 0.6f;     ///< weight of Lambert's term
+  float specular = 0.15f;   ///< weight of the Blinn-Phong highlight
+  float shininess = 24.0f;  ///< exponent of the highlight
 };
 
 /// Shades the last render of `renderer`: `color` receives CV_32FC3 BGR in

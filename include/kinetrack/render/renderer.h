@@ -45,7 +45,7 @@ struct RendererOptions {
 };
 
 struct FocusedRendererOptions : RendererOptions {
-  int image_size = 200;  ///< side of the square focused image, pixels
+  int image_size = 200;  ///< Side of the square focused image, pixels.
   /// kinetrack extension: while > 0, motion that carries the scene along
   /// with the first referenced body does not count towards
   /// rerender_displacement (modalities look renders up by body point at the

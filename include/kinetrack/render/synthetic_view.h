@@ -14,8 +14,8 @@
 namespace kinetrack {
 
 struct SyntheticViewOptions {
-  int supersampling = 3;  ///< samples per pixel and axis for anti-aliasing
-  ShadingOptions shading;
+  int supersampling = 3;   ///< samples per pixel and axis for anti-aliasing
+  ShadingOptions shading;  ///< light and material
   void Validate() const;
 };
 

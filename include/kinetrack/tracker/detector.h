@@ -35,7 +35,8 @@ class Detector {
 /// M3T's StaticDetector keys.
 struct StaticDetectorOptions {
   Transform3fA link2world_pose =
-      Transform3fA::Identity();   ///< required in metafiles
+      Transform3fA::Identity();   ///< Pose of the optimizer's root link in the
+                                  ///< world; required in metafiles.
   bool reset_joint_poses = true;  ///< also restore the joints' configured poses
 
   void Validate() const;
@@ -67,15 +68,19 @@ class StaticDetector : public Detector {
 
 /// An ArUco marker fixed on the root link's body (kinetrack extension).
 struct MarkerDetectorOptions {
-  std::string dictionary = "DICT_4X4_50";  ///< OpenCV predefined dictionary
+  std::string dictionary =
+      "DICT_4X4_50";  ///< OpenCV predefined dictionary (DICT_4X4_50 ...
+                      ///< DICT_7X7_1000, DICT_ARUCO_ORIGINAL).
+  /// Id of the marker on the body.
   int marker_id = 0;
-  float marker_size = 0.05f;  ///< side of the black square, m
+  float marker_size = 0.05f;  ///< Side of the marker's black square, m.
   /// Pose of the marker in the body frame: the marker frame has its origin
   /// at the marker's centre, x to the right and y up as printed, z out of
   /// the paper (OpenCV's convention).
   Transform3fA marker2body_pose = Transform3fA::Identity();
   /// Reject a detection whose corners reproject worse than this, pixels.
   float max_reprojection_error = 2.0f;
+  /// Also restore the configured joint poses.
   bool reset_joint_poses = true;
 
   void Validate() const;
@@ -125,11 +130,15 @@ struct DepthGlobalDetectorOptions {
   /// PPF3DDetector): sampling and distance steps relative to the model's
   /// diameter, and angle bins.
   float sampling_step = 0.07f;
+  /// Point-pair distance discretisation relative to the diameter; also the
+  /// scene's sampling.
   float distance_step = 0.05f;
+  /// Point-pair angle bins.
   int n_angles = 30;
   /// Every scene_stride-th depth pixel (in x and y) becomes a scene point;
   /// of those, a fraction scene_reference_fraction votes as reference.
   int scene_stride = 3;
+  /// Fraction of scene points that vote as references.
   float scene_reference_fraction = 0.2f;
   float max_depth = 3.0f;  ///< m; farther scene points are dropped
   /// Drop the scene's dominant plane (a table, a wall) before matching.
@@ -142,7 +151,10 @@ struct DepthGlobalDetectorOptions {
   /// inlier if its depth is within inlier_distance of the measured depth;
   /// a candidate needs at least min_inlier_fraction of such points.
   float inlier_distance = 0.01f;
+  /// Confirmed over confirmed plus contradicted model points a candidate needs
+  /// (occluded points count for neither).
   float min_inlier_fraction = 0.5f;
+  /// Also restore the configured joint poses.
   bool reset_joint_poses = true;
 
   void Validate() const;
@@ -215,6 +227,7 @@ struct ManualDetectorOptions {
   std::vector<Eigen::Vector3f> reference_points;
   /// Image showing where the points are, displayed while clicking.
   std::filesystem::path detector_image_path;
+  /// Also restore the configured joint poses.
   bool reset_joint_poses = true;
 
   void Validate() const;

@@ -37,9 +37,11 @@ class JsonPosePublisher : public Publisher {
 /// Reads lines appended to a file (or written into a named pipe) since the
 /// last cycle, without blocking, and applies them before the cycle's
 /// detection and tracking:
-///   start [optimizer ...]    stop [optimizer ...]    detect [optimizer ...]
-///   detect_and_start [optimizer ...]    quit
-///   set_pose <link> <16 numbers, row-major link2world_pose>
+///
+///     start [optimizer ...]    stop [optimizer ...]    detect [optimizer ...]
+///     detect_and_start [optimizer ...]    quit
+///     set_pose <link> <16 numbers, row-major link2world_pose>
+///
 /// Unknown commands are logged as warnings and skipped.
 class CommandSubscriber : public Subscriber {
  public:

@@ -16,7 +16,9 @@ namespace kinetrack {
 
 /// M3T's Refiner keys.
 struct RefinerOptions {
+  /// Correspondence iterations per frame.
   int n_corr_iterations = 5;
+  /// Update iterations per correspondence iteration.
   int n_update_iterations = 2;
   int visualization_time =
       0;  ///< ms to show modality visualizations (0: until a key)

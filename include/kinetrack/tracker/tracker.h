@@ -58,13 +58,16 @@ class Subscriber {
 
 /// M3T's Tracker keys.
 struct TrackerOptions {
+  /// Correspondence iterations per frame.
   int n_corr_iterations = 5;
+  /// Update iterations per correspondence iteration.
   int n_update_iterations = 2;
   /// Wait for every camera's next image (recorded sequences); otherwise
   /// cycles run every cycle_duration.
   bool synchronize_cameras = true;
+  /// Start tracking right after a detection.
   bool start_tracking_after_detection = false;
-  int cycle_duration = 33;  ///< ms per cycle when not synchronized
+  int cycle_duration = 33;  ///< Ms per cycle when cameras are not synchronized.
   int visualization_time =
       0;                ///< ms modality visualizations stay (0: until a key)
   int viewer_time = 1;  ///< ms viewer windows wait for keys (0: until a key)
@@ -79,6 +82,7 @@ struct TrackerOptions {
   /// being tracked (the object may come back near its last pose) unless
   /// `relocalize` is set. n_lost_frames 0: never lost.
   float lost_quality_threshold = 0.2f;
+  /// Poor frames in a row before an optimizer goes lost (0: never).
   int n_lost_frames = 3;
   /// Lost optimizers that have detectors run them every frame (state
   /// `detecting`) until one finds the object, then start tracking again

@@ -19,8 +19,10 @@ namespace kinetrack {
 struct ViewerOptions {
   bool display_images = true;  ///< show a window (only where a display exists)
   bool save_images =
-      false;  ///< write <save_directory>/<name>_image_<index>.<type>
+      false;  ///< write `<save_directory>/<name>_image_<index>.<type>`
+  /// Where saved images go, relative to the metafile.
   std::filesystem::path save_directory;
+  /// File extension of saved images.
   std::string save_image_type = "png";
 
   void Validate() const;
@@ -73,8 +75,8 @@ class ImageColorViewer : public Viewer {
 };
 
 struct DepthViewerOptions : ViewerOptions {
-  float min_depth = 0.0f;  ///< m shown white
-  float max_depth = 1.0f;  ///< m shown black
+  float min_depth = 0.0f;  ///< Depth (m) shown white.
+  float max_depth = 1.0f;  ///< Depth (m) shown black.
   void Validate() const;
   template <typename Visitor>
   void Visit(Visitor &v) {
@@ -102,7 +104,7 @@ class ImageDepthViewer : public Viewer {
 };
 
 struct NormalViewerOptions : ViewerOptions {
-  float opacity = 0.5f;  ///< of the rendered normals over the image
+  float opacity = 0.5f;  ///< Opacity of the rendered normals over the image.
   void Validate() const;
   template <typename Visitor>
   void Visit(Visitor &v) {
@@ -133,7 +135,9 @@ class NormalColorViewer : public Viewer {
 };
 
 struct NormalDepthViewerOptions : NormalViewerOptions {
+  /// Depth (m) shown white.
   float min_depth = 0.0f;
+  /// Depth (m) shown black.
   float max_depth = 1.0f;
   void Validate() const;
   template <typename Visitor>
