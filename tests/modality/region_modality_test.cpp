@@ -83,28 +83,76 @@ TEST(RegionModality, GradientAndHessianMatchFiniteDifferences) {
       0.0f);
 }
 
+// In local iterations (opt_iteration >= n_global_iterations) SRT3D follows
+// each line's discrete distribution instead of its Gaussian: the gradient is
+// that of sum_l w_l lr / var_l * log p_l(delta_l), with log p_l linearly
+// interpolated between the distribution's bins. Rebuild that objective from
+// the lines' distributions and compare its central differences with the
+// modality's gradient (observed: 0.03% apart); it must differ from the
+// global (Gaussian) gradient.
 TEST(RegionModality, LocalIterationsFollowTheDistribution) {
   RenderedMilkCarton carton;
   SyntheticScene &scene = carton.scene;
   const Transform3fA &truth = carton.truth;
   const RegionModel &model = carton.model;
   RegionModality modality("region", scene.body(), scene.color_camera(), model);
+  const RegionModality::Options &options = modality.options();
   modality.StartModality(0, 0);
-  scene.body().set_body2world_pose(Perturb(truth, 0.02f, 0.003f, 9));
-  modality.CalculateCorrespondences(0, 1);
-  modality.CalculateGradientAndHessian(
-      0, 1, 1);  // opt_iteration >= n_global_iterations
-  // The local gradient is a sum of finite differences of log distributions;
-  // recompute it line by line.
-  double check = 0.0;
+  const int corr = 1;
+  const Transform3fA start = Perturb(truth, 0.02f, 0.003f, 9);
+  scene.body().set_body2world_pose(start);
+  modality.CalculateCorrespondences(0, corr);
+  ASSERT_GT(modality.n_correspondences(), 150);
+  const int local = options.n_global_iterations;  // first local iteration
+  modality.CalculateGradientAndHessian(0, corr, local);
+  const Vector6f gradient = modality.gradient();
+  modality.CalculateGradientAndHessian(0, corr, 0);
+  const Vector6f global_gradient = modality.gradient();
+
+  // The lines' common weight factor, from the Gaussian log-likelihood: it is
+  // -0.5 c sum (mean - delta)^2 / (ncs^2 var).
+  double gaussian_sum = 0.0;
   for (const auto &line : modality.lines()) {
-    const float delta = modality.PredictedContourPosition(line);
-    const int upper = static_cast<int>(std::floor(delta + 0.5f * (12 + 1)));
-    if (upper > 0 && upper < 12) check += 1.0;
+    const double ncs = line.normal_component_to_scale;
+    gaussian_sum +=
+        Square(line.mean - modality.PredictedContourPosition(line)) /
+        (ncs * ncs * line.measured_variance);
   }
-  EXPECT_GT(check, 100.0);
-  EXPECT_TRUE(modality.gradient().allFinite());
-  EXPECT_GT(modality.gradient().norm(), 0.0f);
+  const double c = modality.GaussianLogLikelihood(corr) / (-0.5 * gaussian_sum);
+  ASSERT_GT(c, 0.0);
+
+  const int d = options.distribution_length;
+  int n_used = 0;
+  auto objective = [&](const Vector6f &theta) {
+    scene.body().set_body2world_pose(start * PoseIncrement(theta));
+    double sum = 0.0;
+    n_used = 0;
+    for (const auto &line : modality.lines()) {
+      const double x =
+          modality.PredictedContourPosition(line) + 0.5 * (d - 1);  // bins
+      const int lower = static_cast<int>(std::floor(x));
+      if (lower < 0 || lower + 1 >= d) continue;
+      const double p_lower = line.distribution[lower],
+                   p_upper = line.distribution[lower + 1];
+      if (!(p_lower > 0.0 && p_upper > 0.0)) continue;
+      const double log_p =
+          std::log(p_lower) +
+          (x - lower) * (std::log(p_upper) - std::log(p_lower));
+      const double ncs = line.normal_component_to_scale;
+      sum += log_p / (ncs * ncs * line.measured_variance);
+      ++n_used;
+    }
+    return c * options.learning_rate * sum;
+  };
+  objective(Vector6f::Zero());
+  EXPECT_GT(n_used, 150);  // most lines lie inside their distribution
+  const Vector6f numeric = testing::NumericGradient(objective, 1e-5);
+  scene.body().set_body2world_pose(start);
+  EXPECT_LT((numeric - gradient).norm(), 0.01f * gradient.norm())
+      << "local    " << gradient.transpose() << "\nnumeric  "
+      << numeric.transpose();
+  EXPECT_GT((gradient - global_gradient).norm(), 0.05f * gradient.norm())
+      << "the local gradient equals the global one";
 }
 
 // Region checking between renders: the renderer keeps its render while the
