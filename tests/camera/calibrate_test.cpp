@@ -98,13 +98,13 @@ void CalibrateFromRenderedViews(const CalibrationBoard &board,
   views.pop_back();
   const CalibrationResult result = Calibrate(views, cv::Size(640, 480));
   const Intrinsics &k = result.calibration.intrinsics;
-  std::printf("%s: f %.2f %.2f (true %.1f %.1f), pp %.2f %.2f (true %.2f "
-              "%.2f), RMS %.3f px; with the odd view RMS %.3f px\n",
-              board.kind == CalibrationBoard::Kind::kCharuco ? "charuco"
-                                                             : "chessboard",
-              k.f_u, k.f_v, truth.f_u, truth.f_v, k.pp_x, k.pp_y, truth.pp_x,
-              truth.pp_y, result.calibration.rms_reprojection_error,
-              with_outlier.calibration.rms_reprojection_error);
+  testing::Figure(
+      "%s: f %.2f %.2f (true %.1f %.1f), pp %.2f %.2f (true %.2f "
+      "%.2f), RMS %.3f px; with the odd view RMS %.3f px\n",
+      board.kind == CalibrationBoard::Kind::kCharuco ? "charuco" : "chessboard",
+      k.f_u, k.f_v, truth.f_u, truth.f_v, k.pp_x, k.pp_y, truth.pp_x,
+      truth.pp_y, result.calibration.rms_reprojection_error,
+      with_outlier.calibration.rms_reprojection_error);
   EXPECT_NEAR(k.f_u, truth.f_u, 0.005f * truth.f_u);
   EXPECT_NEAR(k.f_v, truth.f_v, 0.005f * truth.f_v);
   EXPECT_NEAR(k.pp_x, truth.pp_x, 1.0f);

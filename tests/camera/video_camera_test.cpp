@@ -183,10 +183,11 @@ TEST(VideoColorCamera, RealTimePlaybackDropsTheFramesASlowConsumerMisses) {
   // Paced at 100 fps (a loaded machine may fall behind, never ahead).
   EXPECT_GT(counts.capture_rate, 40.0);
   EXPECT_LT(counts.capture_rate, 115.0);
-  std::printf("real time at 100 fps, consumer at 33 fps: %lld delivered, "
-              "%lld dropped, %.0f fps captured\n",
-              static_cast<long long>(counts.delivered),
-              static_cast<long long>(counts.dropped), counts.capture_rate);
+  testing::Figure(
+      "real time at 100 fps, consumer at 33 fps: %lld delivered, "
+      "%lld dropped, %.0f fps captured\n",
+      static_cast<long long>(counts.delivered),
+      static_cast<long long>(counts.dropped), counts.capture_rate);
 }
 
 // Two live cameras (real-time playback at 100 and 40 fps) updated as the
@@ -211,9 +212,10 @@ TEST(VideoColorCamera, LiveCamerasArePairedByCaptureTime) {
     ASSERT_TRUE(fast->live() && slow->live());
     worst = std::max(worst, std::abs(fast->timestamp() - slow->timestamp()));
   }
-  std::printf("paired capture times differ by at most %.1f ms (40 fps: "
-              "frames 25 ms apart)\n",
-              1000.0 * worst);
+  testing::Figure(
+      "paired capture times differ by at most %.1f ms (40 fps: "
+      "frames 25 ms apart)\n",
+      1000.0 * worst);
   // Nearest pairing keeps it near half the slow interval (12.5 ms); the bound
   // leaves room for scheduling delays on a loaded machine.
   EXPECT_LE(worst, 0.025);
@@ -328,8 +330,8 @@ TEST(Undistorter, RecoversThePinholeImageFromADistortedOne) {
   cv::absdiff(undistorted(centre), ideal(centre), after);
   const double before_error = cv::mean(before.reshape(1))[0];
   const double after_error = cv::mean(after.reshape(1))[0];
-  std::printf("mean grey-level error: distorted %.2f, undistorted %.2f\n",
-              before_error, after_error);
+  testing::Figure("mean grey-level error: distorted %.2f, undistorted %.2f\n",
+                  before_error, after_error);
   EXPECT_GT(before_error, 5.0);
   EXPECT_LT(after_error, 1.5);
 }

@@ -160,10 +160,11 @@ std::map<std::string, Accuracy> TrackExample(
     if (per_frame) per_frame(*configured, frame);
   }
   for (const auto &[name, a] : accuracy)
-    std::printf("%-40s %-14s mean %.2f mm %.2f deg, worst %.2f mm %.2f deg\n",
-                dir.filename().c_str(), name.c_str(), 1000 * a.mean_translation,
-                a.mean_rotation * 57.3f, 1000 * a.max_translation,
-                a.max_rotation * 57.3f);
+    testing::Figure(
+        "%-40s %-14s mean %.2f mm %.2f deg, worst %.2f mm %.2f deg\n",
+        dir.filename().c_str(), name.c_str(), 1000 * a.mean_translation,
+        a.mean_rotation * 57.3f, 1000 * a.max_translation,
+        a.max_rotation * 57.3f);
   return accuracy;
 }
 
@@ -333,8 +334,8 @@ TEST(Examples, ArticulatedObjectWithAConstraint) {
             worst_constraint, joint_motion.translation().norm() +
                                   std::abs(joint_motion.linear()(2, 2) - 1.0f));
       });
-  std::printf("hinge: worst angle error %.2f deg, worst violation %.2e\n",
-              worst_angle_error * 57.3f, worst_constraint);
+  testing::Figure("hinge: worst angle error %.2f deg, worst violation %.2e\n",
+                  worst_angle_error * 57.3f, worst_constraint);
   ExpectAccurate(accuracy);
   EXPECT_LT(worst_angle_error, 0.05f);
   EXPECT_LT(worst_constraint, 1e-3f);

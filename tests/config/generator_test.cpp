@@ -238,8 +238,8 @@ TEST_F(Configurations, M3TLayoutLoadsUnchangedAndTracks) {
   const auto [worst_rotation, worst_translation] = TrackSequence(tracker, body);
   EXPECT_FALSE(
       tracker.RunCycle(kFrames).images_available);  // end of the sequence
-  std::printf("configured tracker: worst %.3f deg, %.2f mm\n",
-              worst_rotation * 180 / kPi, 1000 * worst_translation);
+  testing::Figure("configured tracker: worst %.3f deg, %.2f mm\n",
+                  worst_rotation * 180 / kPi, 1000 * worst_translation);
   EXPECT_LT(worst_rotation, 2.0f * kPi / 180.0f);
   EXPECT_LT(worst_translation, 0.005f);
   EXPECT_FALSE(configured->viewer("color_viewer")->image().empty());
@@ -282,8 +282,8 @@ TEST_F(Configurations, PlyAndStlMeshesTrackLikeTheObj) {
         << format;
     const auto [worst_rotation, worst_translation] =
         TrackSequence(configured->tracker(), body);
-    std::printf("%s mesh: worst %.3f deg, %.2f mm\n", format,
-                worst_rotation * 180 / kPi, 1000 * worst_translation);
+    testing::Figure("%s mesh: worst %.3f deg, %.2f mm\n", format,
+                    worst_rotation * 180 / kPi, 1000 * worst_translation);
     EXPECT_LT(worst_rotation, 2.0f * kPi / 180.0f) << format;
     EXPECT_LT(worst_translation, 0.005f) << format;
   }
@@ -372,7 +372,7 @@ TEST_F(Configurations, VideoColorCameraTracksLikeTheLoader) {
     mjpg_error = std::max(
         mjpg_error, TranslationDifference(TruthAt(frame), mjpg_poses[frame]));
   }
-  std::printf(
+  testing::Figure(
       "MJPG against the PNG loader: mean %.3f deg, %.3f mm; worst error to "
       "the truth %.2f mm (PNG %.2f mm)\n",
       mean_rotation * 180 / kPi, 1000 * mean_translation, 1000 * mjpg_error,
@@ -444,7 +444,7 @@ TEST_F(Configurations, DistortedFramesAreUndistortedAndTrackAsWell) {
   const auto [raw_rotation, raw_translation] = track(camera);
   const auto [undistorted_rotation, undistorted_translation] =
       track(camera + distortion.str());
-  std::printf(
+  testing::Figure(
       "worst error: pinhole frames %.2f deg %.2f mm; distorted frames read "
       "as pinhole %.2f deg %.2f mm; undistorted by the camera %.2f deg %.2f "
       "mm\n",
@@ -571,7 +571,7 @@ TextureModality:
   Tracker &tracker = configured->tracker();
   Body &body = *configured->body("kitchen_scale");
   const auto [worst_rotation, worst_translation] = TrackSequence(tracker, body);
-  std::printf(
+  testing::Figure(
       "region + depth + texture: worst %.3f deg, %.2f mm, %d texture "
       "keyframes\n",
       worst_rotation * 180 / kPi, 1000 * worst_translation,
@@ -812,7 +812,8 @@ TEST_F(Configurations, M3TSelfReferencingConfigRunsUnchanged) {
   EXPECT_TRUE(depth->options().measure_occlusions);
   // Each key without effect is reported once, naming what replaced it.
   const auto &warnings = configured->warnings();
-  for (const std::string &w : warnings) std::printf("warning: %s\n", w.c_str());
+  for (const std::string &w : warnings)
+    testing::Figure("warning: %s\n", w.c_str());
   auto count = [&](const std::string &fragment) {
     return std::count_if(warnings.begin(), warnings.end(), [&](auto &w) {
       return w.find(fragment) != std::string::npos;
@@ -864,7 +865,7 @@ TEST_F(Configurations, WholeConfigurationIsCheckedBeforeAnyModel) {
     ADD_FAILURE() << "accepted";
   } catch (const Error &error) {
     const std::string text = error.what();
-    std::printf("%s\n", text.c_str());
+    testing::Figure("%s\n", text.c_str());
     for (const char *fragment :
          {"4 problems", "region_modality.yaml", "'function_amplitude'",
           "no DepthModel named 'depth_modle'", "did you mean 'depth_model'",
@@ -1018,7 +1019,7 @@ n_corr_iterations: 5
     if (modality->name() == "scale_base_region_modality")
       base_lines = modality->n_correspondences();
   }
-  std::printf(
+  testing::Figure(
       "pen-demo pattern: worst %.3f deg, %.2f mm, mean %.3f deg, %.2f mm; "
       "last frame %d top and %d base lines\n",
       errors.worst_rotation * 180 / kPi, 1000 * errors.worst_translation,
@@ -1207,7 +1208,7 @@ display_images: 0
       RotationDifference(testing::CastelStartPose(), converged);
   const float start_translation =
       TranslationDifference(testing::CastelStartPose(), converged);
-  std::printf(
+  testing::Figure(
       "M3T layout on castel frame 0 x%d: converged %.2f deg / %.2f mm from "
       "the recorded start, then within %.3f deg / %.3f mm\n",
       kFrames, start_rotation * 180 / kPi, 1000 * start_translation,

@@ -114,7 +114,7 @@ TEST_F(RbotEvaluation, TextureFusesWithRegionAndDepth) {
     options.model_occlusions = true;
     const EvaluationResult result = EvaluateRbot(
         dataset, {"kitchen_scale"}, {"a_regular", "d_occlusion"}, options);
-    std::printf("%s: %.1f%% success\n", name, 100.0 * result.SuccessRate());
+    testing::Figure("%s: %.1f%% success\n", name, 100.0 * result.SuccessRate());
     EXPECT_STREQ(EvaluatedModalitiesName(result.modalities), name);
     EXPECT_GE(result.SuccessRate(), 0.95) << name;
   }
@@ -177,7 +177,7 @@ TEST_F(RbotEvaluation, TighterDepthWeightingTracksCloser) {
   const auto [tuned_translation, tuned_rotation] = mean_error(tuned);
   const auto [m3t_translation, m3t_rotation] =
       mean_error(DepthModalityOptions{}.standard_deviations);
-  std::printf(
+  testing::Figure(
       "mean error of successful frames: tuned %.2f mm / %.3f deg, M3T's "
       "depth weighting %.2f mm / %.3f deg\n",
       1000 * tuned_translation, tuned_rotation * 180 / kPi,

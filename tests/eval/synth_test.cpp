@@ -112,9 +112,10 @@ TEST(Trajectory, BurstsKeepTheMeanAndPeakAtAboutThreeTimesIt) {
   float fastest = 0.0f;
   for (size_t i = 1; i < poses.size(); ++i)
     fastest = std::max(fastest, RotationDifference(poses[i - 1], poses[i]));
-  std::printf("bursts: peak multiplier %.2f, fastest frame %.1f deg (mean "
-              "%.1f)\n",
-              peak, fastest * 180 / kPi, mean.rotation * 180 / kPi);
+  testing::Figure(
+      "bursts: peak multiplier %.2f, fastest frame %.1f deg (mean "
+      "%.1f)\n",
+      peak, fastest * 180 / kPi, mean.rotation * 180 / kPi);
   EXPECT_GT(fastest, 2.0f * mean.rotation);
   // Without bursts every multiplier is 1.
   options.burst_fraction = 0.0f;

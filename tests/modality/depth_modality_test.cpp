@@ -86,8 +86,8 @@ TEST(DepthModality, ConvergesOnNoisyDepthFromTenDegreesAndThreeCentimetres) {
         Degrees(RotationDifference(truth, scene.body().body2world_pose()));
     const float translation =
         TranslationDifference(truth, scene.body().body2world_pose());
-    std::printf("%s: %.3f deg, %.2f mm\n", object, rotation,
-                1000 * translation);
+    testing::Figure("%s: %.3f deg, %.2f mm\n", object, rotation,
+                    1000 * translation);
     EXPECT_LT(rotation, 1.0f) << object;
     EXPECT_LT(translation, 0.002f) << object;
   }
@@ -150,7 +150,7 @@ TEST(DepthModality, TracksRealCastleSequenceFromVisp) {
         std::max(worst_step_translation,
                  TranslationDifference(trajectory[i - 1], trajectory[i]));
   }
-  std::printf(
+  testing::Figure(
       "castel: %zu frames, worst median residual %.2f mm, largest "
       "frame-to-frame step "
       "%.2f deg / %.2f mm\n",
@@ -253,13 +253,14 @@ TEST(RegionAndDepth, StillRealFrameStaysStillWhenOcclusionHandlingStarts) {
   // models' view lookup had hysteresis it cycled through three poses, 0.2
   // deg / 0.6 mm apart, switching views at a view border.)
   const StillFrameResult depth = TrackStillCastleFrame(false, false);
-  std::printf("castel frame 0 x60, depth alone: drift %.3f deg / %.3f mm\n",
-              Degrees(depth.drift_rotation), 1000 * depth.drift_translation);
+  testing::Figure("castel frame 0 x60, depth alone: drift %.3f deg / %.3f mm\n",
+                  Degrees(depth.drift_rotation),
+                  1000 * depth.drift_translation);
   EXPECT_LT(Degrees(depth.drift_rotation), 0.05f);
   EXPECT_LT(depth.drift_translation, 0.0001f);
   for (bool measure : {false, true}) {
     const StillFrameResult r = TrackStillCastleFrame(true, measure);
-    std::printf(
+    testing::Figure(
         "castel frame 0 x60, region + depth, measured occlusions %s: "
         "converged %.2f deg / %.2f mm from the recorded start pose; from "
         "frame 9 on within %.3f deg / %.3f mm, from frame 14 on within %.3f "
@@ -346,8 +347,8 @@ TEST(DepthModality, FusedWithRegionBeatsEitherAlone) {
   for (const auto &[label, e] : {std::pair{"region only", region},
                                  {"depth only", depth},
                                  {"region + depth", fused}})
-    std::printf("%-15s mean error %.3f deg, %.2f mm, ADD %.2f mm\n", label,
-                e.rotation, 1000 * e.translation, 1000 * e.add);
+    testing::Figure("%-15s mean error %.3f deg, %.2f mm, ADD %.2f mm\n", label,
+                    e.rotation, 1000 * e.translation, 1000 * e.add);
   // ADD combines rotation and translation errors in one distance.
   EXPECT_LT(fused.add, region.add);
   EXPECT_LT(fused.add, depth.add);

@@ -97,8 +97,8 @@ TEST(M3TModelFiles, AreImportedAfterValidationAndTrackAsTheGeneratedModels) {
   ASSERT_EQ(with_generated.size(), with_imported.size());
   for (size_t i = 0; i < with_generated.size(); ++i)
     EXPECT_TRUE(with_generated[i].isApprox(with_imported[i], 1e-6f)) << i;
-  std::printf("imported M3T models: %zu frames tracked identically\n",
-              with_imported.size());
+  testing::Figure("imported M3T models: %zu frames tracked identically\n",
+                  with_imported.size());
 
   // The M3T file is kept as it was; the import is cached beside it.
   EXPECT_EQ(ReadFileToString(dir / "m3t_region.bin"), m3t_bytes);
@@ -140,7 +140,7 @@ TEST(M3TModelFiles, AMismatchingOrDamagedFileIsNotTrusted) {
       if (w.find(fragment) != std::string::npos) return true;
     return false;
   };
-  for (const auto &w : warnings) std::printf("%s\n", w.c_str());
+  for (const auto &w : warnings) testing::Figure("%s\n", w.c_str());
   EXPECT_TRUE(warned("sphere_radius is 0.8 in the file, 0.9 here"));
   EXPECT_TRUE(warned("truncated"));
   EXPECT_TRUE(warned("the file was made from"));

@@ -192,7 +192,7 @@ TEST(RegionModality, RegionCheckingFollowsTheBodyBetweenRenders) {
               return c.isApprox(line.center_f_body);
             }) > 0;
   const int fresh = modality.n_correspondences();
-  std::printf(
+  testing::Figure(
       "lines kept with the kept render %zu, with a fresh one %d, "
       "both %d\n",
       kept.size(), fresh, same);
@@ -230,8 +230,8 @@ TEST(RegionModality, ConvergesFromTenDegreesAndTwoCentimetres) {
     const Transform3fA result = scene.body().body2world_pose();
     const float rotation = Degrees(RotationDifference(truth, result));
     const float translation = TranslationDifference(truth, result);
-    std::printf("%s seed %u: %.3f deg, %.2f mm\n", c.object.c_str(), c.seed,
-                rotation, 1000.0f * translation);
+    testing::Figure("%s seed %u: %.3f deg, %.2f mm\n", c.object.c_str(), c.seed,
+                    rotation, 1000.0f * translation);
     EXPECT_LT(rotation, 1.0f) << c.object;
     EXPECT_LT(translation, 0.002f) << c.object;
   }
@@ -271,9 +271,10 @@ TEST(RegionModality, TracksOneHundredFramesOfSmoothMotion) {
   std::nth_element(rotations.begin(), rotations.begin() + 50, rotations.end());
   std::nth_element(translations.begin(), translations.begin() + 50,
                    translations.end());
-  std::printf("100 frames: worst %.3f deg, %.2f mm; median %.3f deg, %.2f mm\n",
-              worst_rotation, 1000 * worst_translation, rotations[50],
-              1000 * translations[50]);
+  testing::Figure(
+      "100 frames: worst %.3f deg, %.2f mm; median %.3f deg, %.2f mm\n",
+      worst_rotation, 1000 * worst_translation, rotations[50],
+      1000 * translations[50]);
   // Never lost (RBOT's success criterion on every frame) and accurate.
   EXPECT_LT(worst_rotation, 5.0f);
   EXPECT_LT(worst_translation, 0.05f);
@@ -391,9 +392,9 @@ TEST(RegionModality, RegionCheckingWithBodyIdsComparesBodyIds) {
   with_region_ids.StartModality(0, 0);
   with_body_ids.CalculateCorrespondences(1, 0);
   with_region_ids.CalculateCorrespondences(1, 0);
-  std::printf("region checking: %d lines with body ids, %d with region ids\n",
-              with_body_ids.n_correspondences(),
-              with_region_ids.n_correspondences());
+  testing::Figure(
+      "region checking: %d lines with body ids, %d with region ids\n",
+      with_body_ids.n_correspondences(), with_region_ids.n_correspondences());
   // One body alone: body and region ids mark the same pixels, so the same
   // lines pass (compared with the region id, the body-id render would pass
   // none).
@@ -502,16 +503,16 @@ TEST(RegionModality, MeasuredAndModeledOcclusionHandlingKeepTracking) {
   const OcclusionResult plain = RunOcclusionSequence(Occlusions::kNone);
   const OcclusionResult measured = RunOcclusionSequence(Occlusions::kMeasured);
   const OcclusionResult modeled = RunOcclusionSequence(Occlusions::kModeled);
-  std::printf(
+  testing::Figure(
       "while it overlaps, the occluder hides %.0f%% of the body on average "
       "(%.0f%% at most)\n",
       100 * plain.mean_hidden, 100 * plain.max_hidden);
   for (const auto &[label, r] : {std::pair{"no occlusion handling", plain},
                                  {"measured occlusions", measured},
                                  {"modeled occlusions", modeled}})
-    std::printf("%-22s mean %.2f mm %.2f deg, worst %.2f mm\n", label,
-                1000 * r.mean_translation, r.mean_rotation,
-                1000 * r.worst_translation);
+    testing::Figure("%-22s mean %.2f mm %.2f deg, worst %.2f mm\n", label,
+                    1000 * r.mean_translation, r.mean_rotation,
+                    1000 * r.worst_translation);
   EXPECT_GE(plain.mean_hidden, 0.3f);
   EXPECT_LE(plain.mean_hidden, 0.5f);
   for (const OcclusionResult &handled : {measured, modeled}) {

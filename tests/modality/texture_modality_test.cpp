@@ -154,7 +154,7 @@ TextureAloneResult TrackTextureAlone(int focused_image_size) {
     for (int step = 0; step < 6; ++step)
       testing::TrackingStep(&scene.body(), {&setup.texture}, step, loop);
     const PoseError e = ComputePoseError(scene.body().body2world_pose(), truth);
-    std::printf(
+    testing::Figure(
         "focused_image_size %d, trial %u: %.2f deg %.2f mm with %d "
         "correspondences\n",
         focused_image_size, seed, e.rotation / kDegree, 1000 * e.translation,
@@ -231,7 +231,7 @@ TEST(TextureModality, FastInPlaneRotationTracksBetterWithTexture) {
   const int region_only = run({&region});
   const int keyframes_before = setup.texture.n_keyframes_taken();
   const int fused = run({&region, &setup.texture});
-  std::printf(
+  testing::Figure(
       "fast in-plane rotation: region %d / %d, region + texture %d / %d, "
       "%d keyframes\n",
       region_only, n_frames - 1, fused, n_frames - 1,
@@ -303,14 +303,14 @@ TEST(TextureModality, TexturelessObjectLeavesRegionInCharge) {
   testing::StartModalities({&region, &setup.texture}, 0);
   const size_t keyframe_points =
       setup.texture.keyframes().front().points_f_body.size();
-  std::printf("textureless body: %zu keyframe points\n", keyframe_points);
+  testing::Figure("textureless body: %zu keyframe points\n", keyframe_points);
   EXPECT_LT(keyframe_points, 15u);
   scene.body().set_body2world_pose(Perturb(truth, 4.0f * kDegree, 0.01f, 2));
   for (int step = 0; step < 4; ++step)
     testing::TrackingStep(&scene.body(), {&region, &setup.texture}, step);
   EXPECT_TRUE(scene.body().body2world_pose().matrix().allFinite());
   const PoseError e = ComputePoseError(scene.body().body2world_pose(), truth);
-  std::printf(
+  testing::Figure(
       "region + texture on a textureless body: %.2f deg %.2f mm, %d "
       "texture correspondences\n",
       e.rotation / kDegree, 1000 * e.translation,

@@ -10,6 +10,8 @@
 #include <limits>
 #include <random>
 
+#include "../support/test_support.h"
+
 namespace kinetrack::internal {
 namespace {
 
@@ -40,7 +42,8 @@ TEST(ModelCodec, InPlaneNormalsWithinAHundredthOfADegreeAndStable) {
   }
   // Half a step of 2 pi / 65536.
   EXPECT_LT(worst, 0.51f * 2.0f * 3.14159265f / 65536.0f);
-  std::printf("in-plane normals: worst %.5f deg\n", worst * 180 / 3.14159265);
+  kinetrack::testing::Figure("in-plane normals: worst %.5f deg\n",
+                             worst * 180 / 3.14159265);
 }
 
 TEST(ModelCodec, OctahedralNormalsWithinAHundredthOfADegreeAndStable) {
@@ -59,7 +62,8 @@ TEST(ModelCodec, OctahedralNormalsWithinAHundredthOfADegreeAndStable) {
     ASSERT_EQ(EncodeOctahedralNormal(decoded), code);
   }
   EXPECT_LT(worst, 0.01f * 3.14159265f / 180.0f);
-  std::printf("octahedral normals: worst %.5f deg\n", worst * 180 / 3.14159265);
+  kinetrack::testing::Figure("octahedral normals: worst %.5f deg\n",
+                             worst * 180 / 3.14159265);
 }
 
 TEST(ModelCodec, PointGridWithinHalfAStepAndStable) {

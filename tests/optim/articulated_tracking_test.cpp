@@ -69,8 +69,8 @@ TEST(ArticulatedTracking, RevoluteJointAngleIsRecovered) {
       hinge.joint2parent_pose.inverse() * leaf.joint2parent_pose();
   const float angle =
       std::atan2(joint_motion.linear()(1, 0), joint_motion.linear()(0, 0));
-  std::printf("hinge angle %.2f deg (truth %.2f deg)\n", angle * 180.0f / kPi,
-              true_angle * 180.0f / kPi);
+  testing::Figure("hinge angle %.2f deg (truth %.2f deg)\n",
+                  angle * 180.0f / kPi, true_angle * 180.0f / kPi);
   EXPECT_NEAR(angle, true_angle, 1.0f * kPi / 180.0f);
   EXPECT_TRUE(testing::PosesNear(carton_pose, carton.body2world_pose(),
                                  2.0f * kPi / 180.0f, 0.005f));

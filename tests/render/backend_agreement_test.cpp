@@ -79,7 +79,7 @@ TEST_F(BackendAgreement, RealMeshSilhouetteAndDepthAgree) {
   FullSilhouetteRenderer gl("gl", geometry, kIntrinsics,
                             Transform3fA::Identity(), gl_options);
   ASSERT_EQ(gl.backend().kind(), RenderBackendKind::kOpenGL);
-  std::printf("OpenGL backend: %s\n", gl.backend().description().c_str());
+  testing::Figure("OpenGL backend: %s\n", gl.backend().description().c_str());
   for (const Transform3fA &pose :
        {Pose(0.2f, 0.5f, 0.1f, 0.0f, 0.0f, 0.8f),
         Pose(-1.2f, 2.0f, 0.3f, 0.05f, -0.03f, 0.6f),

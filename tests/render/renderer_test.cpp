@@ -505,7 +505,7 @@ TEST(CpuRenderer, FocusedRenderersFollowTheirBodyUntilTheViewTurns) {
   // A fresh render differs from the full-resolution one only by resampling
   // at the contour; the followed one by at most half a percent more.
   const double fresh = FractionSeenAlikeByBodyPoint(renderer, *box, geometry);
-  std::printf(
+  testing::Figure(
       "body pixels seen alike: kept render after about 4 degrees of view "
       "change %.4f, fresh render %.4f\n",
       followed, fresh);

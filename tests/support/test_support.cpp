@@ -3,13 +3,62 @@
 
 #include <kinetrack/core/lie.h>
 
+#include <cstdarg>
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgproc.hpp>
-
-#include <fstream>
 #include <sstream>
 
 namespace kinetrack::testing {
+
+namespace {
+// Prints a failed test's figures after it (the passing ones stay quiet).
+class FigureListener : public ::testing::EmptyTestEventListener {
+ public:
+  /// Keeps a figure; returns its number within the current test.
+  int Add(std::string text) {
+    figures_.push_back(std::move(text));
+    return static_cast<int>(figures_.size());
+  }
+  void OnTestEnd(const ::testing::TestInfo &info) override {
+    if (info.result() && info.result()->Failed() && !print_always())
+      for (const std::string &text : figures_)
+        std::printf("figure: %s\n", text.c_str());
+    figures_.clear();
+  }
+  static bool print_always() {
+    const char *value = std::getenv("KINETRACK_TEST_FIGURES");
+    return value && std::string(value) == "1";
+  }
+
+ private:
+  std::vector<std::string> figures_;
+};
+
+FigureListener &Figures() {
+  static FigureListener *listener = [] {
+    auto *created = new FigureListener;  // owned by GoogleTest
+    ::testing::UnitTest::GetInstance()->listeners().Append(created);
+    return created;
+  }();
+  return *listener;
+}
+}  // namespace
+
+void Figure(const char *format, ...) {
+  char buffer[2048];
+  va_list arguments;
+  va_start(arguments, format);
+  std::vsnprintf(buffer, sizeof(buffer), format, arguments);
+  va_end(arguments);
+  std::string text(buffer);
+  while (!text.empty() && text.back() == '\n') text.pop_back();
+  if (FigureListener::print_always()) std::printf("figure: %s\n", text.c_str());
+  const int number = Figures().Add(text);
+  ::testing::Test::RecordProperty("figure_" + std::to_string(number), text);
+}
 namespace fs = std::filesystem;
 
 fs::path CreateTestDir() {

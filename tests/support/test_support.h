@@ -42,6 +42,15 @@ inline Matrix6f NumericHessianOfGradient(
   return 0.5f * (hessian + hessian.transpose());
 }
 
+/// A figure a test measured ("worst 0.21 deg, 0.8 mm"), printf-style. It is
+/// recorded as a GoogleTest property of the test (figure_1, figure_2, ...:
+/// in `--gtest_output=xml` reports) and printed only when the test fails,
+/// or always with KINETRACK_TEST_FIGURES=1 in the environment.
+#if defined(__GNUC__)
+__attribute__((format(printf, 1, 2)))
+#endif
+void Figure(const char *format, ...);
+
 /// A fresh, empty directory for the current test, under the build tree.
 std::filesystem::path CreateTestDir();
 

@@ -46,10 +46,11 @@ TEST(DepthGlobalDetector, FindsTheBodyInNoisyDepthWithoutAStartPose) {
     worst_rotation = std::max(worst_rotation, error.rotation);
     worst_translation = std::max(worst_translation, error.translation);
   }
-  std::printf("depth global detection, %d views: %d found, worst %.2f deg, "
-              "%.1f mm\n",
-              kViews, n_found, worst_rotation * 180.0f / kPi,
-              1000.0f * worst_translation);
+  testing::Figure(
+      "depth global detection, %d views: %d found, worst %.2f deg, "
+      "%.1f mm\n",
+      kViews, n_found, worst_rotation * 180.0f / kPi,
+      1000.0f * worst_translation);
   EXPECT_EQ(n_found, kViews);
   EXPECT_LT(worst_rotation, 5.0f * kPi / 180.0f);
   EXPECT_LT(worst_translation, 0.01f);

@@ -114,9 +114,10 @@ TEST(MarkerDetector, FindsTheBodyPoseFromARenderedMarker) {
   // A single marker's tilt is poorly observed once it is small in the
   // image: a 6 cm marker at 0.7 m (55 px) was off by 7 deg in one view of
   // eight (the planar pose ambiguity), so the views stay within 0.55 m.
-  std::printf("marker 8 cm at 0.30-0.55 m, tilted 9 to 34 deg: worst %.3f "
-              "deg, %.2f mm\n",
-              worst_rotation * 180.0f / kPi, 1000.0f * worst_translation);
+  testing::Figure(
+      "marker 8 cm at 0.30-0.55 m, tilted 9 to 34 deg: worst %.3f "
+      "deg, %.2f mm\n",
+      worst_rotation * 180.0f / kPi, 1000.0f * worst_translation);
   EXPECT_LT(worst_rotation, 0.5f * kPi / 180.0f);
   EXPECT_LT(worst_translation, 0.002f);
 

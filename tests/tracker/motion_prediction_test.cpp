@@ -106,7 +106,7 @@ TEST(MotionPrediction, FollowsFastConstantMotionThePlainTrackerLoses) {
       ConstantVelocityThenStop(12, 0, 0.7f, 2.5f);
   const RunErrors plain = Track("kitchen_scale", truth, 0.0f);
   const RunErrors predicted = Track("kitchen_scale", truth, 0.5f);
-  std::printf(
+  testing::Figure(
       "23 deg + 60 mm per frame: plain %.2f deg / %.1f mm mean, %d of 12 "
       "lost; prediction 0.5: %.2f deg / %.1f mm, %d lost\n",
       plain.mean_rotation * 180.0f / kPi, plain.mean_translation * 1e3f,
@@ -126,8 +126,8 @@ TEST(MotionPrediction, RecoversWhenTheBodyStopsSuddenly) {
   const RunErrors predicted = Track("kitchen_scale", truth, 0.5f);
   for (size_t i = 8; i < predicted.frames.size(); ++i) {
     const PoseError &e = predicted.frames[i];
-    std::printf("still frame %zu: %.2f deg, %.1f mm\n", i - 7,
-                e.rotation * 180.0f / kPi, e.translation * 1e3f);
+    testing::Figure("still frame %zu: %.2f deg, %.1f mm\n", i - 7,
+                    e.rotation * 180.0f / kPi, e.translation * 1e3f);
     EXPECT_TRUE(SuccessCriterion{}(e)) << "still frame " << i - 7;
   }
   const PoseError &last = predicted.frames.back();

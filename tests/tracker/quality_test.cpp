@@ -114,15 +114,15 @@ void ExpectGoodTrackNotFlaggedAndWrongStartFlagged(bool with_depth) {
       TrackFrom(rig, *tracker, testing::Perturb(TruthAt(0), 0.7f, 0.06f, 7), 6);
   float highest_wrong = 0.0f;
   for (float q : wrong.qualities) highest_wrong = std::max(highest_wrong, q);
-  std::printf("%s: quality on the good track >= %.2f; from a wrong start <= "
-              "%.2f (threshold %.2f), lost at frame %d\n",
-              with_depth ? "region + depth" : "region",
-              lowest_good, highest_wrong, threshold,
-              static_cast<int>(std::find(wrong.states.begin(),
-                                         wrong.states.end(),
-                                         TrackingState::kLost) -
-                               wrong.states.begin()) +
-                  1);
+  testing::Figure(
+      "%s: quality on the good track >= %.2f; from a wrong start <= "
+      "%.2f (threshold %.2f), lost at frame %d\n",
+      with_depth ? "region + depth" : "region", lowest_good, highest_wrong,
+      threshold,
+      static_cast<int>(std::find(wrong.states.begin(), wrong.states.end(),
+                                 TrackingState::kLost) -
+                       wrong.states.begin()) +
+          1);
   EXPECT_GE(lowest_good, threshold + 0.1f);
   ASSERT_GE(wrong.states.size(), 3u);
   EXPECT_EQ(wrong.states[2], TrackingState::kLost);  // within 3 frames
@@ -168,10 +168,11 @@ TEST(TrackingQuality, ObjectLeavesTheImageGoesLostAndIsFoundAgain) {
                 state == TrackingState::kDetecting;
     states += TrackingStateName(state)[0];
   }
-  std::printf("states per frame (t tracking, l lost, d detecting, s "
-              "starting): %s; %d losses, %d recoveries\n",
-              states.c_str(), tracker->n_losses(rig.optimizer),
-              tracker->n_recoveries(rig.optimizer));
+  testing::Figure(
+      "states per frame (t tracking, l lost, d detecting, s "
+      "starting): %s; %d losses, %d recoveries\n",
+      states.c_str(), tracker->n_losses(rig.optimizer),
+      tracker->n_recoveries(rig.optimizer));
   EXPECT_TRUE(was_lost);
   EXPECT_GE(tracker->n_recoveries(rig.optimizer), 1);
   EXPECT_EQ(tracker->state(rig.optimizer), TrackingState::kTracking);
@@ -201,8 +202,8 @@ TEST(TrackingQuality, APoseWithoutEvidenceGoesLost) {
       tracker->RunCycle(frame);
       states += TrackingStateName(tracker->state(rig.optimizer))[0];
     }
-    std::printf("x %.1f: quality %.2f, states %s\n", x,
-                tracker->quality(rig.optimizer), states.c_str());
+    testing::Figure("x %.1f: quality %.2f, states %s\n", x,
+                    tracker->quality(rig.optimizer), states.c_str());
     EXPECT_LE(tracker->quality(rig.optimizer), 0.0f);
     EXPECT_EQ(tracker->state(rig.optimizer), TrackingState::kLost) << states;
     EXPECT_EQ(tracker->n_losses(rig.optimizer), 1);

@@ -150,8 +150,8 @@ TEST_F(TrackerProcess,
     worst_translation = std::max(
         worst_translation, TranslationDifference(TruthAt(frame), poses[frame]));
   }
-  std::printf("%d frames: worst %.3f deg, %.2f mm\n", kFrames,
-              worst_rotation * 180 / kPi, 1000 * worst_translation);
+  testing::Figure("%d frames: worst %.3f deg, %.2f mm\n", kFrames,
+                  worst_rotation * 180 / kPi, 1000 * worst_translation);
   EXPECT_LT(worst_rotation, 2.0f * kPi / 180.0f);
   EXPECT_LT(worst_translation, 0.005f);
   EXPECT_EQ(setup.tracker->state("optimizer"), TrackingState::kTracking);
@@ -215,9 +215,9 @@ TEST_F(TrackerProcess,
   setup.tracker->ExecuteDetection();
   setup.tracker->RunCycle(0);
   const Transform3fA refined = setup.body->body2world_pose();
-  std::printf("after refinement: %.3f deg, %.2f mm\n",
-              RotationDifference(TruthAt(0), refined) * 180 / kPi,
-              1000 * TranslationDifference(TruthAt(0), refined));
+  testing::Figure("after refinement: %.3f deg, %.2f mm\n",
+                  RotationDifference(TruthAt(0), refined) * 180 / kPi,
+                  1000 * TranslationDifference(TruthAt(0), refined));
   EXPECT_TRUE(
       testing::PosesNear(TruthAt(0), refined, 2.0f * kPi / 180.0f, 0.005f));
 }
