@@ -52,6 +52,7 @@ int main(int argc, char **argv) {
     if (n_frames < 1 || window < 1)
       throw Error("frames and window must be >= 1");
     constexpr int kSequenceFrames = 300;
+    constexpr int kListedFailures = 30;  // printed one by one
     SynthOptions synth;
     synth.objects_directory = objects_dir;
     synth.objects = {object};
@@ -126,8 +127,15 @@ int main(int argc, char **argv) {
       window_ms.push_back(step.ms());
       const OptimizationSummary *summary = tracker.last_summary(*optimizer);
       if (summary && !summary->step_accepted) ++not_accepted;
-      if (!options.criterion(
-              ComputePoseError(body->body2world_pose(), truth[index]))) {
+      const PoseError error =
+          ComputePoseError(body->body2world_pose(), truth[index]);
+      if (!options.criterion(error)) {
+        if (total_off + off_truth < kListedFailures)
+          std::printf(
+              "  off the truth at frame %ld (sequence frame %d): %.1f "
+              "mm, %.2f deg\n",
+              frame, index, 1000.0 * error.translation,
+              error.rotation * 180.0 / kPi);
         ++off_truth;
         restart(index, frame);
       }
