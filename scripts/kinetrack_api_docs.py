@@ -45,8 +45,13 @@ class ApiDocs:
                 return candidate
         return None
 
-    def keys(self, compound):
-        """{metafile key: description} of a struct's Visit."""
+    VISIT_CALL = re.compile(
+        r'v\.\w+\(\s*"([^"]+)"\s*,\s*&([\w.]+)|(\w+(?:::\w+)*)(\.|::)Visit\(\s*v\s*\)')
+
+    def key_fields(self, compound):
+        """{metafile key: (type, description, (file, line))} of the fields a
+        struct's Visit reads, through base classes (Base::Visit(v)) and
+        composed groups (member.Visit(v))."""
         info = self.compounds.get(compound)
         out = {}
         if not info or not info["visit"]:
@@ -54,20 +59,22 @@ class ApiDocs:
         f, start, end = info["visit"]
         if not os.path.isabs(f):
             f = os.path.join(self.include_dir, f)
-        body = "".join(open(f).readlines()[start - 1:end])
-        scope = compound
-        for m in re.finditer(r'v\.\w+\(\s*"([^"]+)"\s*,\s*&([\w.]+)|(\w+(?:::\w+)*)(\.|::)Visit\(\s*v\s*\)', body):
+        with open(f) as source:
+            body = "".join(source.readlines()[start - 1:end])
+        for m in self.VISIT_CALL.finditer(body):
             if m.group(1):
-                out[m.group(1)] = self.describe(compound, m.group(2))
+                out[m.group(1)] = self.resolve(compound, m.group(2))
             else:
                 target, sep = m.group(3), m.group(4)
-                if sep == "::":
-                    sub = self.find(target, compound)
-                else:
-                    sub = self.field_type(compound, target)
+                sub = self.find(target, compound) if sep == "::" else self.field_type(compound, target)
                 if sub:
-                    out.update(self.keys(sub))
+                    out.update(self.key_fields(sub))
         return out
+
+    def keys(self, compound):
+        """{metafile key: description} of a struct's Visit."""
+        return {key: field[1] if field else ""
+                for key, field in self.key_fields(compound).items()}
 
     def field(self, compound, name):
         seen = [compound]
@@ -85,42 +92,12 @@ class ApiDocs:
         c, f = self.field(compound, name)
         return self.find(f[0], c) if f else None
 
-    def locate(self, compound, expr):
+    def resolve(self, compound, expr):
+        """The field `expr` ("occlusion.measured_occlusion_radius") names."""
         parts = expr.split(".")
         c = compound
         for p in parts[:-1]:
             c = self.field_type(c, p)
             if not c:
                 return None
-        _, f = self.field(c, parts[-1])
-        return f[2] if f else None
-
-    def key_fields(self, compound):
-        """{metafile key: field location} of a struct's Visit."""
-        info = self.compounds.get(compound)
-        out = {}
-        if not info or not info["visit"]:
-            return out
-        f, start, end = info["visit"]
-        if not os.path.isabs(f):
-            f = os.path.join(self.include_dir, f)
-        body = "".join(open(f).readlines()[start - 1:end])
-        for m in re.finditer(r'v\.\w+\(\s*"([^"]+)"\s*,\s*&([\w.]+)|(\w+(?:::\w+)*)(\.|::)Visit\(\s*v\s*\)', body):
-            if m.group(1):
-                out[m.group(1)] = self.locate(compound, m.group(2))
-            else:
-                target, sep = m.group(3), m.group(4)
-                sub = self.find(target, compound) if sep == "::" else self.field_type(compound, target)
-                if sub:
-                    out.update(self.key_fields(sub))
-        return out
-
-    def describe(self, compound, expr):
-        parts = expr.split(".")
-        c = compound
-        for p in parts[:-1]:
-            c = self.field_type(c, p)
-            if not c:
-                return ""
-        _, f = self.field(c, parts[-1])
-        return f[1] if f else ""
+        return self.field(c, parts[-1])[1]
