@@ -52,13 +52,8 @@ TEST(DepthModality, GradientAndHessianMatchFiniteDifferences) {
   // Gauss-Newton Hessian against central differences of the gradient: they
   // differ by residual times curvature of the point-to-plane distance, small
   // near a fit.
-  const Matrix6f symmetric = testing::NumericHessianOfGradient(
-      [&](const Vector6f &theta) {
-        scene.body().set_body2world_pose(start * PoseIncrement(theta));
-        modality.CalculateGradientAndHessian(0, corr, 0);
-        return Vector6f(modality.gradient());
-      },
-      1e-3f);
+  const Matrix6f symmetric = testing::NumericModalityHessian(
+      scene.body(), start, modality, corr, 1e-3f);
   EXPECT_LT((symmetric - hessian).norm(), 0.05f * hessian.norm())
       << "analytic\n"
       << hessian << "\nnumeric\n"

@@ -65,14 +65,8 @@ TEST(RegionModality, GradientAndHessianMatchFiniteDifferences) {
   // second derivative up to the residual-weighted curvature of the predicted
   // positions, which is small near the truth; compare with central
   // differences of the analytic gradient.
-  const Matrix6f symmetric = testing::NumericHessianOfGradient(
-      [&](const Vector6f &theta) {
-        scene.body().set_body2world_pose(start * PoseIncrement(theta));
-        modality.CalculateGradientAndHessian(0, corr, 0);
-        return Vector6f(modality.gradient());
-      },
-      1e-3f);
-  scene.body().set_body2world_pose(start);
+  const Matrix6f symmetric = testing::NumericModalityHessian(
+      scene.body(), start, modality, corr, 1e-3f);
   EXPECT_LT((symmetric - hessian).norm(), 0.05f * hessian.norm())
       << "analytic\n"
       << hessian << "\nnumeric\n"

@@ -5,7 +5,9 @@
 
 #include <gtest/gtest.h>
 #include <kinetrack/core/intrinsics.h>
+#include <kinetrack/core/lie.h>
 #include <kinetrack/core/types.h>
+#include <kinetrack/geometry/body.h>
 
 #include <filesystem>
 #include <functional>
@@ -40,6 +42,23 @@ inline Matrix6f NumericHessianOfGradient(
     hessian.col(i) = (gradient(e) - gradient(-e)) / (2 * h);
   }
   return 0.5f * (hessian + hessian.transpose());
+}
+
+/// NumericHessianOfGradient of `modality`'s gradient (correspondence
+/// iteration `corr`, first optimization iteration) as `body` moves by pose
+/// increments about `start`; leaves the body at `start`.
+template <typename Modality>
+Matrix6f NumericModalityHessian(Body &body, const Transform3fA &start,
+                                Modality &modality, int corr, float h) {
+  const Matrix6f hessian = NumericHessianOfGradient(
+      [&](const Vector6f &theta) {
+        body.set_body2world_pose(start * PoseIncrement(theta));
+        modality.CalculateGradientAndHessian(0, corr, 0);
+        return Vector6f(modality.gradient());
+      },
+      h);
+  body.set_body2world_pose(start);
+  return hessian;
 }
 
 /// A figure a test measured ("worst 0.21 deg, 0.8 mm"), printf-style. It is
