@@ -69,11 +69,16 @@ struct SynthArguments {
   bool video_backgrounds = false;
   bool no_depth = false;
   int supersampling = 3;
+  /// rbot, or bop: the BOP layout at `output`, made from the RBOT layout
+  /// rendered into `output`/rbot.
+  std::string format = "rbot";
 };
 int RunSynth(const SynthArguments &arguments);
 
 struct EvalArguments {
   std::filesystem::path dataset;
+  std::string format;  ///< auto (""), rbot or bop
+  std::string split;   ///< BOP's split folder ("": test)
   std::vector<std::string> objects;
   std::vector<std::string> variants;
   EvaluationSettings settings;

@@ -1,12 +1,13 @@
 // SPDX-License-Identifier: MIT
 // `kinetrack synth` and `kinetrack eval`.
 #include <kinetrack/core/error.h>
+#include <kinetrack/eval/bop_dataset.h>
 #include <kinetrack/eval/evaluation_config.h>
 #include <kinetrack/eval/evaluation_settings.h>
 #include <kinetrack/eval/rbot_evaluator.h>
 #include <kinetrack/eval/study.h>
-#include <kinetrack/io/binary_file.h>
 #include <kinetrack/eval/synth.h>
+#include <kinetrack/io/binary_file.h>
 #include <kinetrack/io/metafile.h>
 
 #include <chrono>
@@ -40,9 +41,11 @@ int RunSynth(const SynthArguments &arguments) {
   // Ctrl-C stops at the next frame; finished sequences are kept (with their
   // stamps) and the same command renders the rest.
   options.stop_requested = InterruptPollInstallingHandler();
+  const bool bop = arguments.format == "bop";
+  const fs::path rbot_root = bop ? arguments.output / "rbot" : arguments.output;
   const auto start = std::chrono::steady_clock::now();
   ProgressBar bar("rendering sequences");
-  GenerateRbotStyleDataset(options, arguments.output, [&](int done, int total) {
+  GenerateRbotStyleDataset(options, rbot_root, [&](int done, int total) {
     bar.Update(done, total);
   });
   if (InterruptRequested()) {
@@ -57,15 +60,36 @@ int RunSynth(const SynthArguments &arguments) {
           .count();
   std::printf("synth: %zu objects x %zu variants x %d frames in %s (%.1f s)\n",
               options.objects.size(), options.variants.size(), options.n_frames,
-              arguments.output.string().c_str(), seconds);
+              rbot_root.string().c_str(), seconds);
+  if (bop) {
+    const std::vector<std::string> scenes = WriteBopDatasetFromRbot(
+        RbotDataset(rbot_root), options.variants, arguments.output);
+    std::printf(
+        "synth: BOP layout in %s: objects obj_000001.. in the order "
+        "given%s, scenes (test/):\n",
+        arguments.output.string().c_str(),
+        std::find(options.variants.begin(), options.variants.end(),
+                  kRbotOcclusionVariant) != options.variants.end()
+            ? " (the occluder after them)"
+            : "");
+    size_t s = 0;
+    for (const std::string &object : options.objects)
+      for (const std::string &variant : options.variants)
+        std::printf("  %s: %s %s\n", scenes[s++].c_str(), object.c_str(),
+                    variant.c_str());
+  }
   return 0;
 }
 
 void PrintEvaluation(const EvaluationResult &result) {
-  std::printf("\nsuccess rate (%s%s):\n%s",
+  std::printf("\nsuccess rate (%s%s; 5 cm and 5 degrees):\n%s",
               EvaluatedModalitiesName(result.modalities),
               result.model_occlusions ? ", occlusions modelled" : "",
               FormatSuccessTable(result).c_str());
+  const std::vector<AverageDistanceSummary> auc =
+      SummarizeAverageDistances(result, 0.1f);
+  if (!auc.empty())
+    std::printf("\n%s", FormatAverageDistanceTable(auc, 0.1f).c_str());
   CycleTimings sum;
   size_t n = 0;
   for (const SequenceResult &s : result.sequences) {
@@ -157,7 +181,8 @@ int RunMerge(const EvalArguments &arguments) {
 }  // namespace
 
 // `eval --write-configs`: the trackers the evaluation would build, as files.
-int WriteConfigs(const RbotDataset &dataset, const EvalArguments &arguments,
+int WriteConfigs(const EvaluationDataset &dataset,
+                 const EvalArguments &arguments,
                  const EvaluationOptions &options) {
   const fs::path &root = arguments.write_configs;
   std::error_code error;
@@ -171,19 +196,20 @@ int WriteConfigs(const RbotDataset &dataset, const EvalArguments &arguments,
   ResolveObjectsAndVariants(dataset, &objects, &variants);
   if (objects.empty())
     throw Error("the dataset names no objects", dataset.root());
-  int n = 0;
-  for (const std::string &object : objects)
-    for (const std::string &variant : variants) {
-      WriteEvaluationConfig(dataset, object, variant, options,
-                            EvaluationCameras::kLoader, root / object / variant);
-      ++n;
-    }
-  std::printf("eval: wrote %d configurations to %s; track one with\n"
-              "  kinetrack track %s\n",
-              n, root.string().c_str(),
-              (root / objects.front() / variants.front() / "config.yaml")
-                  .string()
-                  .c_str());
+  const auto sequences = EvaluationSequences(dataset, objects, variants);
+  for (const auto &[object, variant] : sequences)
+    dataset.CheckSequence(object, variant, options.max_frames);
+  for (const auto &[object, variant] : sequences)
+    WriteEvaluationConfig(dataset, object, variant, options,
+                          EvaluationCameras::kLoader, root / object / variant);
+  std::printf(
+      "eval: wrote %zu configurations to %s; track one with\n"
+      "  kinetrack track %s\n",
+      sequences.size(), root.string().c_str(),
+      (root / sequences.front().first / sequences.front().second /
+       "config.yaml")
+          .string()
+          .c_str());
   return 0;
 }
 
@@ -197,17 +223,22 @@ int RunEval(const EvalArguments &arguments) {
     throw Error("--shard needs --out: the shard's part is written there for "
                 "--merge");
   PrepareOutputFolder(arguments.output);
-  const RbotDataset dataset(arguments.dataset);
-  const EvaluationOptions options = MakeEvaluationOptions(settings, dataset.root());
+  const std::unique_ptr<EvaluationDataset> opened = OpenEvaluationDataset(
+      arguments.dataset, arguments.format, arguments.split);
+  const EvaluationDataset &dataset = *opened;
+  EvaluationOptions options = MakeEvaluationOptions(settings, dataset.root());
+  if (!dataset.ResetsOnFailure()) options.reset_on_failure = false;
   if (!arguments.write_configs.empty())
     return WriteConfigs(dataset, arguments, options);
   std::printf(
-      "eval: preset %s, %s, %d x %d iterations, motion prediction %.2g, "
-      "region checking %s, measured occlusions %s%s\n",
+      "eval: %s dataset (%s), preset %s, %s, %d x %d iterations, motion "
+      "prediction %.2g, region checking %s, measured occlusions %s%s\n",
+      dataset.format(),
+      options.reset_on_failure ? "restarts after failures"
+                               : "no restarts after failures",
       settings.preset.c_str(), EvaluatedModalitiesName(options.modalities),
       options.tracker.n_corr_iterations, options.tracker.n_update_iterations,
-      options.tracker.motion_prediction,
-      options.region_checking ? "on" : "off",
+      options.tracker.motion_prediction, options.region_checking ? "on" : "off",
       options.measure_occlusions ? "on" : "off",
       settings.n_shards > 1 ? (", shard " + arguments.shard).c_str() : "");
 
@@ -260,6 +291,12 @@ int RunEval(const EvalArguments &arguments) {
     WriteEvaluationOutputs(part, options.criterion, arguments.output, true);
     std::printf("wrote results.csv, results.json, plots/ and %s to %s\n",
                 kPartFile, arguments.output.string().c_str());
+    if (const auto *bop = dynamic_cast<const BopDataset *>(&dataset)) {
+      const fs::path csv = arguments.output / "bop_results.csv";
+      WriteBopResultsCsv(csv, BopResultRows(*bop, result));
+      std::printf("wrote %s (BOP's results format, for the BOP toolkit)\n",
+                  csv.string().c_str());
+    }
   }
   return 0;
 }
@@ -270,7 +307,9 @@ int RunStudy(const StudyArguments &arguments) {
   if (arguments.threads >= 0)
     for (EvaluationSettings &settings : plan.settings)
       settings.threads = arguments.threads;
-  const RbotDataset dataset(plan.options.dataset);
+  const std::unique_ptr<EvaluationDataset> opened =
+      OpenEvaluationDataset(plan.options.dataset);
+  const EvaluationDataset &dataset = *opened;
   std::printf("study: %zu settings x %zu parameters on %s\n",
               plan.settings.size(), plan.parameters.size(),
               dataset.root().string().c_str());

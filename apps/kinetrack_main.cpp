@@ -180,17 +180,32 @@ int main(int argc, char **argv) {
                   "do not render depth images");
   synth->add_option("--supersampling", synth_arguments.supersampling,
                     "anti-aliasing samples per pixel and axis");
+  synth
+      ->add_option(
+          "--format", synth_arguments.format,
+          "rbot (default) or bop: the BOP layout (models/, test/<scene>/"
+          "scene_camera.json, scene_gt.json, rgb/, depth/), made from "
+          "the RBOT layout rendered into OUTPUT/rbot")
+      ->check(CLI::IsMember({"rbot", "bop"}));
 
   cli::EvalArguments eval_arguments;
   CLI::App *eval = app.add_subcommand(
-      "eval", "evaluate on an RBOT-layout dataset (RBOT protocol)");
+      "eval",
+      "evaluate on an RBOT-layout dataset (RBOT protocol) or a BOP dataset "
+      "(YCB-Video's tracking protocol: ADD and ADD-S)");
   eval->add_option("dataset", eval_arguments.dataset,
                    "dataset folder (not with --merge)");
+  eval->add_option("--format", eval_arguments.format,
+                   "dataset layout: auto (default: bop where the folder has "
+                   "models/models_info.json), rbot or bop")
+      ->check(CLI::IsMember({"auto", "rbot", "bop"}));
+  eval->add_option("--split", eval_arguments.split,
+                   "BOP: the split folder to evaluate (default: test)");
   eval->add_option("--objects", eval_arguments.objects,
                    "objects (default: all)")
       ->delimiter(',');
   eval->add_option("--variants", eval_arguments.variants,
-                   "variants (default: all four)")
+                   "variants (default: all four; BOP: scenes, default all)")
       ->delimiter(',');
   eval->add_option("--preset", eval_arguments.settings.preset,
                    "kinetrack (default) or m3t-rbot: M3T's RBOT evaluator "

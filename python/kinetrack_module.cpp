@@ -618,8 +618,8 @@ PYBIND11_MODULE(_kinetrack, m) {
         const EvaluationSettings settings = MakeSettings(kwargs);
         PyEvaluationPart p;
         py::gil_scoped_release release;
-        const RbotDataset dataset(dataset_path);
-        p.part = EvaluateShard(dataset, objects, variants, settings);
+        const auto dataset = OpenEvaluationDataset(dataset_path);
+        p.part = EvaluateShard(*dataset, objects, variants, settings);
         return p;
       });
 
@@ -684,7 +684,7 @@ PYBIND11_MODULE(_kinetrack, m) {
            });
 
   m.def("_dataset_objects", [](const fs::path &dataset) {
-    return RbotDataset(dataset).info().objects;
+    return OpenEvaluationDataset(dataset)->objects();
   });
 
   m.def("read_image", [](const fs::path &path) {

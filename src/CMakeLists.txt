@@ -12,6 +12,7 @@ kinetrack_add_library(core
 
 kinetrack_add_library(io
   SOURCES io/metafile.cpp io/mesh.cpp io/obj_mesh.cpp io/binary_file.cpp io/image_io.cpp
+          io/json_file.cpp
   PUBLIC_DEPS kinetrack::core opencv_core
   PRIVATE_DEPS opencv_imgcodecs tinyobjloader::tinyobjloader)
 if(KINETRACK_HAVE_ASSIMP)
@@ -92,7 +93,7 @@ kinetrack_add_library(config
 kinetrack_add_library(eval
   SOURCES eval/metrics.cpp eval/rbot_dataset.cpp eval/synth.cpp eval/rbot_evaluator.cpp
           eval/evaluation_result.cpp eval/evaluation_settings.cpp eval/study.cpp
-          eval/evaluation_config.cpp
+          eval/evaluation_config.cpp eval/evaluation_dataset.cpp eval/bop_dataset.cpp
   PUBLIC_DEPS kinetrack::config
   PRIVATE_DEPS opencv_imgproc opencv_imgcodecs opencv_videoio ${KINETRACK_OPENMP_TARGET})
 

@@ -9,6 +9,8 @@
 #include <kinetrack/render/renderer.h>
 #include <kinetrack/tracker/detector.h>
 
+#include <algorithm>
+#include <cctype>
 #include <fstream>
 #include <map>
 #include <sstream>
@@ -101,19 +103,57 @@ class ConfigText {
 
 }  // namespace
 
-bool EvaluationTracksOccluder(const EvaluationOptions &options,
+bool EvaluationTracksOccluder(const EvaluationDataset &dataset,
+                              const EvaluationOptions &options,
                               const std::string &variant) {
-  return options.model_occlusions && variant == kRbotOcclusionVariant;
+  return options.model_occlusions && dataset.HasOccluder(variant);
 }
 
-fs::path WriteEvaluationConfig(const RbotDataset &dataset,
+namespace {
+// Loader options that name `frames[0]`, `frames[1]`, ...: the file name's
+// trailing digits are the index (RBOT: a_regular0000.png, BOP: 000001.png).
+LoaderCameraOptions LoaderFor(const EvaluationDataset &dataset,
+                              const std::string &object,
+                              const std::string &variant,
+                              const Intrinsics &intrinsics, bool depth) {
+  auto frame = [&](int index) {
+    return depth ? dataset.DepthPath(object, variant, index)
+                 : dataset.FramePath(object, variant, index);
+  };
+  const fs::path first = frame(0);
+  const std::string stem = first.stem().string();
+  size_t digits = stem.size();
+  while (digits > 0 &&
+         std::isdigit(static_cast<unsigned char>(stem[digits - 1])))
+    --digits;
+  LoaderCameraOptions loader;
+  loader.load_directory = first.parent_path();
+  loader.intrinsics = intrinsics;
+  loader.image_name_pre = stem.substr(0, digits);
+  loader.n_leading_zeros = static_cast<int>(stem.size() - digits);
+  loader.load_index = digits < stem.size() ? std::stoi(stem.substr(digits)) : 0;
+  loader.load_image_type =
+      first.extension().string().substr(first.extension().empty() ? 0 : 1);
+  const int n = std::min(dataset.CountFrames(object, variant), 3);
+  for (int i = 0; i < n; ++i)
+    if (loader.ImagePath(loader.load_index + i) != frame(i))
+      throw Error(
+          "the frames are not numbered consecutively, which a loader "
+          "camera needs (frame " +
+              std::to_string(i) + " is " + frame(i).filename().string() + ")",
+          frame(i));
+  return loader;
+}
+}  // namespace
+
+fs::path WriteEvaluationConfig(const EvaluationDataset &dataset,
                                const std::string &object,
                                const std::string &variant,
                                const EvaluationOptions &options,
                                EvaluationCameras cameras,
                                const fs::path &directory) {
   using Names = EvaluationConfigNames;
-  const RbotDatasetInfo &info = dataset.info();
+  const Intrinsics intrinsics = dataset.SequenceIntrinsics(object, variant);
   const bool uses_region = UsesRegion(options.modalities);
   const bool uses_depth = UsesDepth(options.modalities);
   const bool uses_texture = UsesTexture(options.modalities);
@@ -127,7 +167,7 @@ fs::path WriteEvaluationConfig(const RbotDataset &dataset,
                 dataset.DepthPath(object, variant, 0));
   const bool depth_camera =
       uses_depth || (options.measure_occlusions && has_depth);
-  const bool occluder = EvaluationTracksOccluder(options, variant);
+  const bool occluder = EvaluationTracksOccluder(dataset, options, variant);
   std::error_code error;
   fs::create_directories(directory, error);
   if (error)
@@ -141,7 +181,8 @@ fs::path WriteEvaluationConfig(const RbotDataset &dataset,
     Body::Options body_options;
     body_options.geometry_path =
         body == object ? dataset.MeshPath(object) : dataset.OccluderPath();
-    body_options.geometry_unit_in_meter = info.geometry_unit_in_meter;
+    body_options.geometry_unit_in_meter =
+        dataset.geometry_unit_in_meter(object);
     config.Add("Body", body, &body_options);
   }
   config.Add("RendererGeometry", "geometry", {"bodies: " + List(bodies)});
@@ -151,35 +192,23 @@ fs::path WriteEvaluationConfig(const RbotDataset &dataset,
   const std::string depth_camera_name = Names::kDepthCamera;
   if (cameras == EvaluationCameras::kExternal) {
     ExternalColorCamera::Options color;
-    color.intrinsics = info.intrinsics;
+    color.intrinsics = intrinsics;
     config.Add("ExternalColorCamera", color_camera, &color);
     if (depth_camera) {
       ExternalDepthCamera::Options depth;
-      depth.intrinsics = info.intrinsics;
-      depth.depth_scale = info.depth_scale;
+      depth.intrinsics = intrinsics;
+      depth.depth_scale = dataset.SequenceDepthScale(object, variant);
       config.Add("ExternalDepthCamera", depth_camera_name, &depth);
     }
   } else {
-    auto loader = [&](const fs::path &first_frame) {
-      LoaderCameraOptions loader_options;
-      loader_options.load_directory = first_frame.parent_path();
-      loader_options.intrinsics = info.intrinsics;
-      loader_options.image_name_pre = variant;
-      loader_options.n_leading_zeros = 4;
-      loader_options.load_image_type = "png";
-      if (loader_options.ImagePath(0) != first_frame)
-        throw Error("internal: the loader camera does not name the frames",
-                    first_frame);
-      return loader_options;
-    };
     const LoaderColorCamera::Options color =
-        loader(dataset.FramePath(object, variant, 0));
+        LoaderFor(dataset, object, variant, intrinsics, false);
     config.Add("LoaderColorCamera", color_camera, &color);
     if (depth_camera) {
       LoaderDepthCamera::Options depth;
       static_cast<LoaderCameraOptions &>(depth) =
-          loader(dataset.DepthPath(object, variant, 0));
-      depth.depth_scale = info.depth_scale;
+          LoaderFor(dataset, object, variant, intrinsics, true);
+      depth.depth_scale = dataset.SequenceDepthScale(object, variant);
       config.Add("LoaderDepthCamera", depth_camera_name, &depth);
     }
   }
@@ -303,9 +332,9 @@ fs::path WriteEvaluationConfig(const RbotDataset &dataset,
   if (cameras == EvaluationCameras::kLoader) {
     // Started at the first frame's true poses, then tracked on its own.
     std::vector<std::string> detectors;
-    const std::vector<Transform3fA> truth = dataset.ReadFirstPoses(object);
+    const std::vector<Transform3fA> truth = dataset.ReadTruth(object, variant);
     std::vector<Transform3fA> occluder_truth;
-    if (occluder) occluder_truth = dataset.ReadSecondPoses(object);
+    if (occluder) occluder_truth = dataset.ReadOccluderTruth(object, variant);
     for (size_t i = 0; i < bodies.size(); ++i) {
       StaticDetectorOptions detector;
       detector.link2world_pose = i == 0 ? truth.at(0) : occluder_truth.at(0);

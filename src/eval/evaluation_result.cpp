@@ -7,8 +7,9 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
-#include <opencv2/imgproc.hpp>
 #include <map>
+#include <opencv2/imgproc.hpp>
+#include <set>
 #include <sstream>
 
 namespace fs = std::filesystem;
@@ -142,9 +143,33 @@ void WriteEvaluationJson(const EvaluationResult &result, const fs::path &path) {
     out << "],\n     \"flagged_lost\": [";
     for (size_t f = 0; f < s.frames.size(); ++f)
       out << (f ? "," : "") << (s.frames[f].flagged_lost ? 1 : 0);
+    if (!s.frames.empty() && s.frames.front().add >= 0.0f) {
+      out << "],\n     \"add_mm\": [";
+      for (size_t f = 0; f < s.frames.size(); ++f)
+        out << (f ? "," : "") << 1000.0f * s.frames[f].add;
+      out << "],\n     \"add_s_mm\": [";
+      for (size_t f = 0; f < s.frames.size(); ++f)
+        out << (f ? "," : "") << 1000.0f * s.frames[f].add_s;
+    }
     out << "]}";
   }
-  out << "\n  ]\n}\n";
+  out << "\n  ]";
+  const std::vector<AverageDistanceSummary> auc =
+      SummarizeAverageDistances(result, 0.1f);
+  if (!auc.empty()) {
+    out << ",\n  \"auc_10cm\": [";
+    for (size_t i = 0; i < auc.size(); ++i)
+      out << (i ? "," : "") << "\n    {\"object\": \"" << auc[i].object
+          << "\", \"frames\": " << auc[i].n_frames
+          << ", \"symmetric\": " << (auc[i].symmetric ? "true" : "false")
+          << ", \"add\": " << auc[i].add_auc
+          << ", \"add_s\": " << auc[i].add_s_auc
+          << ", \"add_or_add_s\": " << auc[i].add_or_add_s_auc
+          << ", \"mean_add_mm\": " << 1000.0f * auc[i].mean_add
+          << ", \"mean_add_s_mm\": " << 1000.0f * auc[i].mean_add_s << "}";
+    out << "\n  ]";
+  }
+  out << "\n}\n";
   WriteFileAtomically(path, out.str());
 }
 
@@ -235,12 +260,14 @@ void PlotSequenceErrors(const SequenceResult &sequence,
 
 std::string FormatSuccessTable(const EvaluationResult &result) {
   std::vector<std::string> objects, variants;
+  std::set<std::pair<std::string, std::string>> present;
   for (const SequenceResult &s : result.sequences) {
     if (std::find(objects.begin(), objects.end(), s.object) == objects.end())
       objects.push_back(s.object);
     if (std::find(variants.begin(), variants.end(), s.variant) ==
         variants.end())
       variants.push_back(s.variant);
+    present.emplace(s.object, s.variant);
   }
   std::ostringstream out;
   char cell[64];
@@ -255,8 +282,11 @@ std::string FormatSuccessTable(const EvaluationResult &result) {
     std::snprintf(cell, sizeof(cell), "%-16s", o.c_str());
     out << cell;
     for (const std::string &v : variants) {
-      std::snprintf(cell, sizeof(cell), " %14.1f%%",
-                    100.0 * result.SuccessRate(o, v));
+      if (present.count({o, v}))
+        std::snprintf(cell, sizeof(cell), " %14.1f%%",
+                      100.0 * result.SuccessRate(o, v));
+      else
+        std::snprintf(cell, sizeof(cell), " %15s", "-");
       out << cell;
     }
     std::snprintf(cell, sizeof(cell), " %10.1f%%\n",
@@ -273,6 +303,70 @@ std::string FormatSuccessTable(const EvaluationResult &result) {
   std::snprintf(cell, sizeof(cell), " %10.1f%%\n",
                 100.0 * result.SuccessRate());
   out << cell;
+  return out.str();
+}
+
+std::vector<AverageDistanceSummary> SummarizeAverageDistances(
+    const EvaluationResult &result, float max_threshold) {
+  std::vector<std::string> objects;
+  for (const SequenceResult &s : result.sequences)
+    if (std::find(objects.begin(), objects.end(), s.object) == objects.end())
+      objects.push_back(s.object);
+  objects.push_back("");  // all
+  std::vector<AverageDistanceSummary> rows;
+  for (const std::string &object : objects) {
+    std::vector<float> add, add_s, add_or_add_s;
+    AverageDistanceSummary row;
+    row.object = object.empty() ? "all" : object;
+    for (const SequenceResult &s : result.sequences) {
+      if (!object.empty() && s.object != object) continue;
+      if (!object.empty()) row.symmetric = s.symmetric;
+      for (const FrameResult &f : s.frames) {
+        if (f.add < 0.0f || f.add_s < 0.0f) continue;
+        add.push_back(f.add);
+        add_s.push_back(f.add_s);
+        add_or_add_s.push_back(s.symmetric ? f.add_s : f.add);
+      }
+    }
+    if (add.empty()) continue;
+    row.n_frames = static_cast<int>(add.size());
+    row.add_auc = ComputeAccuracyCurve(add, max_threshold).area;
+    row.add_s_auc = ComputeAccuracyCurve(add_s, max_threshold).area;
+    row.add_or_add_s_auc =
+        ComputeAccuracyCurve(add_or_add_s, max_threshold).area;
+    double sum_add = 0.0, sum_add_s = 0.0;
+    for (size_t i = 0; i < add.size(); ++i) {
+      sum_add += add[i];
+      sum_add_s += add_s[i];
+    }
+    row.mean_add = static_cast<float>(sum_add / add.size());
+    row.mean_add_s = static_cast<float>(sum_add_s / add.size());
+    rows.push_back(row);
+  }
+  if (rows.size() == 1) rows.clear();  // "all" of nothing
+  return rows;
+}
+
+std::string FormatAverageDistanceTable(
+    const std::vector<AverageDistanceSummary> &rows, float max_threshold) {
+  std::ostringstream out;
+  char line[160];
+  std::snprintf(line, sizeof(line), "%-16s %7s %9s %9s %9s %11s %11s\n",
+                "object", "frames", "ADD", "ADD-S", "ADD(-S)", "mean ADD",
+                "mean ADD-S");
+  out << "area under the accuracy curve up to " << 100.0f * max_threshold
+      << " cm:\n"
+      << line;
+  for (const AverageDistanceSummary &row : rows) {
+    std::snprintf(line, sizeof(line),
+                  "%-16s %7d %8.1f%% %8.1f%% %8.1f%%%s %8.1f mm %8.1f mm\n",
+                  row.object.c_str(), row.n_frames, 100.0f * row.add_auc,
+                  100.0f * row.add_s_auc, 100.0f * row.add_or_add_s_auc,
+                  row.symmetric ? "s" : " ", 1000.0f * row.mean_add,
+                  1000.0f * row.mean_add_s);
+    out << line;
+  }
+  out << "(s: symmetric, ADD(-S) takes ADD-S)\n";
   return out.str();
 }
 
@@ -302,6 +396,13 @@ std::string Hex(double value) {
   return text;
 }
 
+// The 3x4 top of a pose, row by row, each value with a leading space.
+std::string PoseHex(const Transform3fA &pose) {
+  std::string text;
+  for (int k = 0; k < 12; ++k) text += " " + Hex(pose.matrix()(k / 4, k % 4));
+  return text;
+}
+
 class PartReader {
  public:
   PartReader(const std::string &text, const fs::path &source)
@@ -311,8 +412,10 @@ class PartReader {
                     std::to_string(line_number_) + ": " + what + ")",
                 source_);
   }
-  // The tokens of the next line, whose first token must be `tag`.
-  std::vector<std::string> Line(const char *tag, size_t n_values) {
+  // The tokens of the next line, whose first token must be `tag`, with one
+  // of `counts` values (parts written before a field was added have fewer).
+  std::vector<std::string> Line(const char *tag,
+                                std::initializer_list<size_t> counts) {
     std::string line;
     if (!std::getline(in_, line)) Fail(std::string("expected '") + tag + "'");
     ++line_number_;
@@ -322,10 +425,13 @@ class PartReader {
     tokens >> token;
     if (token != tag) Fail(std::string("expected '") + tag + "'");
     while (tokens >> token) values.push_back(token);
-    if (values.size() != n_values)
-      Fail(std::string("'") + tag + "' needs " + std::to_string(n_values) +
-           " values");
+    if (std::find(counts.begin(), counts.end(), values.size()) == counts.end())
+      Fail(std::string("'") + tag + "' needs " +
+           std::to_string(*std::prev(counts.end())) + " values");
     return values;
+  }
+  std::vector<std::string> Line(const char *tag, size_t n_values) {
+    return Line(tag, {n_values});
   }
   std::string Decode(const std::string &token) const {
     if (token == "%") return {};
@@ -382,7 +488,7 @@ std::string SerializeEvaluationPart(const EvaluationPart &part) {
     out << "sequence " << Encode(s.object) << " " << Encode(s.variant) << " "
         << s.frames.size() << " " << s.n_success << " "
         << Hex(s.texture_detection) << " " << Hex(s.texture_matching) << " "
-        << Hex(s.total_milliseconds) << "\n";
+        << Hex(s.total_milliseconds) << " " << (s.symmetric ? 1 : 0) << "\n";
     const CycleTimings &t = s.timings;
     out << "timings";
     for (double v : {t.cameras, t.subscribers, t.detection, t.starting,
@@ -394,7 +500,8 @@ std::string SerializeEvaluationPart(const EvaluationPart &part) {
       out << "frame " << f.frame << " " << Hex(f.error.translation) << " "
           << Hex(f.error.rotation) << " " << (f.success ? 1 : 0) << " "
           << Hex(f.milliseconds) << " " << Hex(f.quality) << " "
-          << (f.flagged_lost ? 1 : 0) << "\n";
+          << (f.flagged_lost ? 1 : 0) << " " << Hex(f.add) << " "
+          << Hex(f.add_s) << PoseHex(f.body2camera_pose) << "\n";
   }
   out << "end\n";
   return out.str();
@@ -427,7 +534,7 @@ EvaluationPart ParseEvaluationPart(const std::string &text,
   const long n_sequences = body.Integer(body.Line("sequences", 1)[0]);
   if (n_sequences < 0) body.Fail("negative count");
   for (long i = 0; i < n_sequences; ++i) {
-    const auto head = body.Line("sequence", 7);
+    const auto head = body.Line("sequence", {7, 8});
     SequenceResult s;
     s.object = body.Decode(head[0]);
     s.variant = body.Decode(head[1]);
@@ -437,6 +544,7 @@ EvaluationPart ParseEvaluationPart(const std::string &text,
     s.texture_detection = body.Number(head[4]);
     s.texture_matching = body.Number(head[5]);
     s.total_milliseconds = body.Number(head[6]);
+    if (head.size() > 7) s.symmetric = body.Integer(head[7]) != 0;
     const auto t = body.Line("timings", 11);
     double *fields[] = {&s.timings.cameras,      &s.timings.subscribers,
                         &s.timings.detection,    &s.timings.starting,
@@ -446,7 +554,7 @@ EvaluationPart ParseEvaluationPart(const std::string &text,
                         &s.timings.total};
     for (int k = 0; k < 11; ++k) *fields[k] = body.Number(t[k]);
     for (long f = 0; f < n_frames; ++f) {
-      const auto v = body.Line("frame", 7);
+      const auto v = body.Line("frame", {7, 21});
       FrameResult frame;
       frame.frame = static_cast<int>(body.Integer(v[0]));
       frame.error.translation = static_cast<float>(body.Number(v[1]));
@@ -455,6 +563,14 @@ EvaluationPart ParseEvaluationPart(const std::string &text,
       frame.milliseconds = body.Number(v[4]);
       frame.quality = static_cast<float>(body.Number(v[5]));
       frame.flagged_lost = body.Integer(v[6]) != 0;
+      if (v.size() > 7) {
+        frame.add = static_cast<float>(body.Number(v[7]));
+        frame.add_s = static_cast<float>(body.Number(v[8]));
+        Eigen::Matrix4f m = Eigen::Matrix4f::Identity();
+        for (int k = 0; k < 12; ++k)
+          m(k / 4, k % 4) = static_cast<float>(body.Number(v[9 + k]));
+        frame.body2camera_pose.matrix() = m;
+      }
       s.frames.push_back(frame);
     }
     part.result.sequences.push_back(std::move(s));

@@ -6,11 +6,22 @@
 
 #include <algorithm>
 #include <cstdio>
+#include <cstring>
 #include <set>
 
 namespace fs = std::filesystem;
 
 namespace kinetrack {
+
+namespace {
+std::string JoinNames(const std::vector<std::string> &names) {
+  std::string text;
+  for (size_t i = 0; i < names.size() && i < 20; ++i)
+    text += (i ? ", " : "") + names[i];
+  if (names.size() > 20) text += ", ...";
+  return text;
+}
+}  // namespace
 
 EvaluationOptions MakeEvaluationOptions(const EvaluationSettings &settings,
                                         const fs::path &dataset_root) {
@@ -108,12 +119,34 @@ std::vector<std::string> EvaluationSequenceNames(
   return names;
 }
 
-void ResolveObjectsAndVariants(const RbotDataset &dataset,
+std::vector<std::pair<std::string, std::string>> EvaluationSequences(
+    const EvaluationDataset &dataset, const std::vector<std::string> &objects,
+    const std::vector<std::string> &variants) {
+  std::vector<std::pair<std::string, std::string>> sequences;
+  for (const std::string &object : objects)
+    for (const std::string &variant : variants)
+      if (dataset.HasSequence(object, variant))
+        sequences.emplace_back(object, variant);
+  if (sequences.empty())
+    throw Error("none of the objects is annotated in the chosen " +
+                    std::string(strcmp(dataset.format(), "bop") ? "variants"
+                                                                : "scenes") +
+                    ": nothing to evaluate",
+                dataset.root());
+  return sequences;
+}
+
+void ResolveObjectsAndVariants(const EvaluationDataset &dataset,
                                std::vector<std::string> *objects,
                                std::vector<std::string> *variants) {
-  if (objects->empty()) *objects = dataset.info().objects;
-  if (variants->empty())
-    variants->assign(kRbotVariants.begin(), kRbotVariants.end());
+  if (objects->empty()) *objects = dataset.objects();
+  if (variants->empty()) *variants = dataset.variants();
+  const std::vector<std::string> known = dataset.objects();
+  for (const std::string &object : *objects)
+    if (std::find(known.begin(), known.end(), object) == known.end())
+      throw Error("the dataset has no object '" + object + "' (it has " +
+                      JoinNames(known) + ")",
+                  dataset.root());
   for (const auto *list : {objects, variants}) {
     std::set<std::string> seen;
     for (const std::string &name : *list)
@@ -122,7 +155,7 @@ void ResolveObjectsAndVariants(const RbotDataset &dataset,
   }
 }
 
-EvaluationPart EvaluateShard(const RbotDataset &dataset,
+EvaluationPart EvaluateShard(const EvaluationDataset &dataset,
                              std::vector<std::string> objects,
                              std::vector<std::string> variants,
                              const EvaluationSettings &settings,
@@ -132,18 +165,21 @@ EvaluationPart EvaluateShard(const RbotDataset &dataset,
   ResolveObjectsAndVariants(dataset, &objects, &variants);
   EvaluationOptions options = MakeEvaluationOptions(settings, dataset.root());
   options.stop_requested = std::move(stop_requested);
+  // The protocol's reset rule (YCB-Video/BOP tracking never restarts).
+  if (!dataset.ResetsOnFailure()) options.reset_on_failure = false;
+  const std::vector<std::pair<std::string, std::string>> sequences =
+      EvaluationSequences(dataset, objects, variants);
   EvaluationPart part;
   part.settings = DescribeEvaluationSettings(settings, dataset.root());
-  part.all_sequences = EvaluationSequenceNames(objects, variants);
+  for (const auto &[object, variant] : sequences)
+    part.all_sequences.push_back(object + "/" + variant);
   part.shard = settings.shard;
   part.n_shards = settings.n_shards;
   const std::vector<int> share = ShardSequenceIndices(
       static_cast<int>(part.all_sequences.size()), settings.shard,
       settings.n_shards);
   std::vector<std::pair<std::string, std::string>> selected;
-  for (int index : share)
-    selected.emplace_back(objects[index / variants.size()],
-                          variants[index % variants.size()]);
+  for (int index : share) selected.push_back(sequences[index]);
   // Only this shard's objects' models are generated.
   part.result = EvaluateRbotSequences(dataset, selected, options, progress,
                                       model_progress);

@@ -6,6 +6,7 @@
 #include <kinetrack/io/metafile.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <fstream>
 #include <sstream>
@@ -130,17 +131,26 @@ RbotDataset::RbotDataset(fs::path root) : root_(std::move(root)) {
     if (fs::exists(root_ / "camera_calibration.txt")) {
       // RBOT's calibration file: a header line, then fx fy cx cy (and
       // distortion coefficients, which the dataset's frames do not need).
-      std::ifstream in(root_ / "camera_calibration.txt");
+      const fs::path file = root_ / "camera_calibration.txt";
+      std::ifstream in(file);
       std::string header;
       std::getline(in, header);
       float fx, fy, cx, cy;
-      if (in >> fx >> fy >> cx >> cy) {
-        info_.intrinsics.f_u = fx;
-        info_.intrinsics.f_v = fy;
-        info_.intrinsics.pp_x = cx;
-        info_.intrinsics.pp_y = cy;
-      }
+      if (!(in >> fx >> fy >> cx >> cy) || !(fx > 0.0f) || !(fy > 0.0f) ||
+          !std::isfinite(cx) || !std::isfinite(cy))
+        throw Error("expected a header line, then fx fy cx cy (> 0)", file);
+      info_.intrinsics.f_u = fx;
+      info_.intrinsics.f_v = fy;
+      info_.intrinsics.pp_x = cx;
+      info_.intrinsics.pp_y = cy;
     }
+    // RBOT's frames were rendered with OpenGL, whose pixel (i, j) spans
+    // [i, i + 1) x [j, j + 1): its principal point is in pixel-corner
+    // coordinates. kinetrack (as OpenCV) puts pixel centres at integers, so
+    // the same camera has its principal point half a pixel lower, as M3T's
+    // RBOT evaluator sets it (docs/eval.md, "RBOT's principal point").
+    info_.intrinsics.pp_x -= kRbotPixelCornerOffset;
+    info_.intrinsics.pp_y -= kRbotPixelCornerOffset;
   }
   if (info_.objects.empty())
     throw Error(
@@ -191,6 +201,53 @@ int RbotDataset::CountFrames(const std::string &object,
   int n = 0;
   while (n < limit && fs::exists(FramePath(object, variant, n))) ++n;
   return n;
+}
+
+std::vector<std::string> RbotDataset::variants() const {
+  return {kRbotVariants.begin(), kRbotVariants.end()};
+}
+
+// Every object in every variant; a variant missing on disk is an error
+// (CheckSequence), not a sequence left out.
+bool RbotDataset::HasSequence(const std::string &object,
+                              const std::string &) const {
+  return std::find(info_.objects.begin(), info_.objects.end(), object) !=
+         info_.objects.end();
+}
+
+void RbotDataset::CheckSequence(const std::string &object,
+                                const std::string &variant,
+                                int max_frames) const {
+  const size_t n_poses = ReadFirstPoses(object).size();
+  const int n = CountFrames(object, variant);
+  if (n < 2)
+    throw Error("sequence " + object + "/" + variant +
+                    " has no frames to track (variant missing?)",
+                FramePath(object, variant, n));
+  if (static_cast<int>(n_poses) == n && n < info_.n_frames &&
+      fs::exists(FramePath(object, variant, n)))
+    throw Error("the ground truth holds " + std::to_string(n_poses) +
+                    " poses, fewer than the frames of " + object + "/" +
+                    variant,
+                fs::exists(root_ / object / "poses_first.txt")
+                    ? root_ / object / "poses_first.txt"
+                    : root_ / "poses_first.txt");
+  if (fs::exists(FramePath(object, variant, n + 1)))
+    throw Error("frame " + std::to_string(n) + " of " + object + "/" + variant +
+                    " is missing in the middle of the sequence",
+                FramePath(object, variant, n));
+  // A sequence that ends early (an interrupted kinetrack synth, a copy cut
+  // short) would be scored on fewer frames without a word.
+  const int expected = std::min(info_.n_frames, static_cast<int>(n_poses));
+  const bool limited = max_frames > 0 && n >= max_frames;
+  if (n < expected && !limited)
+    throw Error("sequence " + object + "/" + variant + " ends after " +
+                    std::to_string(n) + " of " + std::to_string(expected) +
+                    " frames (frame " + std::to_string(n) +
+                    " is missing); if kinetrack synth was interrupted, run "
+                    "the same command again to finish the dataset, or "
+                    "evaluate fewer frames with --frames",
+                FramePath(object, variant, n));
 }
 
 }  // namespace kinetrack

@@ -263,7 +263,7 @@ class TemporaryFolder {
 // eval --write-configs` writes, built by the generator `kinetrack track`
 // uses, with unknown keys as errors.
 std::unique_ptr<ConfiguredTracker> BuildEvaluationTracker(
-    const RbotDataset &dataset, const std::string &object,
+    const EvaluationDataset &dataset, const std::string &object,
     const std::string &variant, const EvaluationOptions &options,
     const ModelGenerationProgress &progress = {}) {
   const TemporaryFolder folder;
@@ -286,7 +286,7 @@ struct TrackedBody {
 
 class SequenceTracker {
  public:
-  SequenceTracker(const RbotDataset &dataset, const std::string &object,
+  SequenceTracker(const EvaluationDataset &dataset, const std::string &object,
                   const std::string &variant, const EvaluationOptions &options)
       : dataset_(dataset),
         object_(object),
@@ -301,26 +301,41 @@ class SequenceTracker {
     if (n_frames_ < 2)
       throw Error("a sequence needs at least 2 frames",
                   dataset.FramePath(object, variant, 1));
-    truth_ = dataset.ReadFirstPoses(object);
+    truth_ = dataset.ReadTruth(object, variant);
+    if (static_cast<int>(truth_.size()) < n_frames_)
+      throw Error("the ground truth of " + object + "/" + variant +
+                      " holds fewer poses than the sequence has frames",
+                  dataset.FramePath(object, variant, 0));
     configured_ = BuildEvaluationTracker(dataset, object, variant, options);
     color_camera_ = dynamic_cast<ExternalColorCamera *>(
         configured_->camera(Names::kColorCamera));
     depth_camera_ = dynamic_cast<ExternalDepthCamera *>(
         configured_->camera(Names::kDepthCamera));
     main_ = Find(object);
-    if (EvaluationTracksOccluder(options, variant)) {
-      occluder_truth_ = dataset.ReadSecondPoses(object);
+    if (EvaluationTracksOccluder(dataset, options, variant)) {
+      occluder_truth_ = dataset.ReadOccluderTruth(object, variant);
       occluder_ = std::make_unique<TrackedBody>(Find(Names::kOccluder));
     }
     if (!color_camera_ || !main_.body || !main_.optimizer ||
         (occluder_ && (!occluder_->body || !occluder_->optimizer)))
       throw Error("internal: the evaluation configuration lacks an entry");
     tracker_ = &configured_->tracker();
+    if (dataset.ScoresAverageDistances()) {
+      // ADD and ADD-S over the mesh's vertices in the body frame (at most
+      // 4000, evenly strided).
+      std::vector<Eigen::Vector3f> points;
+      const Transform3fA geometry2body =
+          main_.body->options().geometry2body_pose;
+      for (const Eigen::Vector3f &v : main_.body->mesh().vertices)
+        points.push_back(geometry2body * v);
+      points_f_body_ = SubsamplePoints(points, 4000);
+    }
   }
 
   SequenceResult Run() {
     SequenceResult result;
     result.object = object_;
+    result.symmetric = dataset_.IsSymmetric(object_);
     result.variant = variant_;
     LoadImages(0);
     Reset(&main_, truth_[0], 0);
@@ -354,7 +369,14 @@ class SequenceTracker {
 
       FrameResult f;
       f.frame = frame;
-      f.error = ComputePoseError(main_.body->body2world_pose(), truth_[frame]);
+      f.body2camera_pose = main_.body->body2world_pose();
+      f.error = ComputePoseError(f.body2camera_pose, truth_[frame]);
+      if (!points_f_body_.empty()) {
+        f.add =
+            AverageDistance(points_f_body_, f.body2camera_pose, truth_[frame]);
+        f.add_s = AverageDistanceSymmetric(points_f_body_, f.body2camera_pose,
+                                           truth_[frame]);
+      }
       f.success = options_.criterion(f.error);
       f.milliseconds = ms;
       f.quality = tracker_->quality(*main_.optimizer);
@@ -408,8 +430,9 @@ class SequenceTracker {
     tracker_->ExecuteStartingStep(frame);
   }
 
-  const RbotDataset &dataset_;
+  const EvaluationDataset &dataset_;
   std::string object_, variant_;
+  std::vector<Eigen::Vector3f> points_f_body_;
   const EvaluationOptions &options_;
   int n_frames_ = 0;
   std::vector<Transform3fA> truth_, occluder_truth_;
@@ -423,7 +446,7 @@ class SequenceTracker {
 
 }  // namespace
 
-void PrepareEvaluationModels(const RbotDataset &dataset,
+void PrepareEvaluationModels(const EvaluationDataset &dataset,
                              const std::vector<std::string> &objects,
                              const std::vector<std::string> &variants,
                              const EvaluationOptions &options,
@@ -436,8 +459,10 @@ void PrepareEvaluationModels(const RbotDataset &dataset,
   for (const std::string &object : objects) {
     std::string chosen;
     for (const std::string &variant : variants) {
-      if (!fs::exists(dataset.FramePath(object, variant, 0))) continue;
-      if (chosen.empty() || EvaluationTracksOccluder(options, variant))
+      if (!dataset.HasSequence(object, variant) ||
+          !fs::exists(dataset.FramePath(object, variant, 0)))
+        continue;
+      if (chosen.empty() || EvaluationTracksOccluder(dataset, options, variant))
         chosen = variant;
     }
     if (!chosen.empty())
@@ -445,7 +470,7 @@ void PrepareEvaluationModels(const RbotDataset &dataset,
   }
 }
 
-EvaluationResult EvaluateRbot(const RbotDataset &dataset,
+EvaluationResult EvaluateRbot(const EvaluationDataset &dataset,
                               const std::vector<std::string> &objects,
                               const std::vector<std::string> &variants,
                               const EvaluationOptions &options,
@@ -453,12 +478,13 @@ EvaluationResult EvaluateRbot(const RbotDataset &dataset,
   std::vector<std::pair<std::string, std::string>> sequences;
   for (const std::string &object : objects)
     for (const std::string &variant : variants)
-      sequences.emplace_back(object, variant);
+      if (dataset.HasSequence(object, variant))
+        sequences.emplace_back(object, variant);
   return EvaluateRbotSequences(dataset, sequences, options, progress);
 }
 
 EvaluationResult EvaluateRbotSequences(
-    const RbotDataset &dataset,
+    const EvaluationDataset &dataset,
     const std::vector<std::pair<std::string, std::string>> &sequences,
     const EvaluationOptions &options, const EvaluationProgress &progress,
     const ModelGenerationProgress &model_progress) {
@@ -475,42 +501,8 @@ EvaluationResult EvaluateRbotSequences(
       throw Error("object mesh not found", dataset.MeshPath(object));
   // Every sequence is checked before any model is generated or frame
   // tracked, so that a missing variant fails at once, not at the end.
-  for (const std::string &object : objects) {
-    const size_t n_poses = dataset.ReadFirstPoses(object).size();
-    for (const auto &[sequence_object, variant] : sequences) {
-      if (sequence_object != object) continue;
-      const int n = dataset.CountFrames(object, variant);
-      if (n < 2)
-        throw Error("sequence " + object + "/" + variant +
-                        " has no frames to track (variant missing?)",
-                    dataset.FramePath(object, variant, n));
-      if (static_cast<int>(n_poses) == n && n < dataset.info().n_frames &&
-          fs::exists(dataset.FramePath(object, variant, n)))
-        throw Error("the ground truth holds " + std::to_string(n_poses) +
-                        " poses, fewer than the frames of " + object + "/" +
-                        variant,
-                    fs::exists(dataset.root() / object / "poses_first.txt")
-                        ? dataset.root() / object / "poses_first.txt"
-                        : dataset.root() / "poses_first.txt");
-      if (fs::exists(dataset.FramePath(object, variant, n + 1)))
-        throw Error("frame " + std::to_string(n) + " of " + object + "/" +
-                        variant + " is missing in the middle of the sequence",
-                    dataset.FramePath(object, variant, n));
-      // A sequence that ends early (an interrupted kinetrack synth, a
-      // copy cut short) would be scored on fewer frames without a word.
-      const int expected =
-          std::min(dataset.info().n_frames, static_cast<int>(n_poses));
-      const bool limited = options.max_frames > 0 && n >= options.max_frames;
-      if (n < expected && !limited)
-        throw Error("sequence " + object + "/" + variant + " ends after " +
-                        std::to_string(n) + " of " + std::to_string(expected) +
-                        " frames (frame " + std::to_string(n) +
-                        " is missing); if kinetrack synth was interrupted, "
-                        "run the same command again to finish the dataset, "
-                        "or evaluate fewer frames with --frames",
-                    dataset.FramePath(object, variant, n));
-    }
-  }
+  for (const auto &[object, variant] : sequences)
+    dataset.CheckSequence(object, variant, options.max_frames);
   // Models first (generation uses all cores), then sequences in parallel.
   PrepareEvaluationModels(dataset, objects, variants, options, model_progress);
   struct Task {

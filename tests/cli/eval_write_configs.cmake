@@ -19,7 +19,7 @@ if(NOT result EQUAL 0)
 endif()
 run(eval "${OUT}/dataset" --modalities region_depth --model-occlusions
     --n-divides 1 --write-configs "${OUT}/configs" --variants b_dynamiclight)
-if(result EQUAL 0 OR NOT output MATCHES "kitchen_scale/b_dynamiclight not found")
+if(result EQUAL 0 OR NOT output MATCHES "kitchen_scale/b_dynamiclight has no frames to track \\(variant")
   message(FATAL_ERROR "a missing variant was not one clear error: ${output}")
 endif()
 run(eval "${OUT}/dataset" --modalities region_depth --model-occlusions

@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: MIT
 #include <gtest/gtest.h>
 #include <kinetrack/core/lie.h>
+#include <kinetrack/eval/evaluation_result.h>
 #include <kinetrack/eval/metrics.h>
 #include <kinetrack/eval/rbot_dataset.h>
 #include <kinetrack/io/binary_file.h>
@@ -98,6 +99,48 @@ TEST(Metrics, AccuracyCurveAreaOfUniformErrorsIsOneHalf) {
   EXPECT_FLOAT_EQ(perfect.area, 1.0f);
 }
 
+// A constant 1 cm offset of every frame: ADD is 1 cm for any shape, ADD-S
+// at most that, and the area of ADD's curve up to 10 cm is 1 - 1/10.
+TEST(Metrics, AConstantOffsetGivesTheAnalyticAreaUnderTheCurve) {
+  std::vector<Eigen::Vector3f> points;
+  for (int i = 0; i < 500; ++i)
+    points.emplace_back(0.05f * std::sin(0.37f * i), 0.03f * std::cos(1.3f * i),
+                        0.0001f * i);
+  EvaluationResult result;
+  SequenceResult s;
+  s.object = "box";
+  Transform3fA truth = Transform3fA::Identity();
+  truth.translation() << 0.1f, -0.05f, 0.7f;
+  for (int frame = 1; frame <= 20; ++frame) {
+    Transform3fA estimate = truth;
+    estimate.translation() += Eigen::Vector3f(0.006f, 0.0f, 0.008f);
+    FrameResult f;
+    f.frame = frame;
+    f.add = AverageDistance(points, estimate, truth);
+    f.add_s = AverageDistanceSymmetric(points, estimate, truth);
+    EXPECT_NEAR(f.add, 0.01f, 1e-6f);
+    EXPECT_LE(f.add_s, f.add + 1e-6f);
+    s.frames.push_back(f);
+  }
+  result.sequences.push_back(s);
+  result.sequences.push_back(s);
+  result.sequences.back().object = "bowl";
+  result.sequences.back().symmetric = true;
+  const std::vector<AverageDistanceSummary> rows =
+      SummarizeAverageDistances(result, 0.1f);
+  ASSERT_EQ(rows.size(), 3u);
+  EXPECT_NEAR(rows[0].add_auc, 0.9f, 1e-3f);
+  EXPECT_FLOAT_EQ(rows[0].add_or_add_s_auc, rows[0].add_auc);
+  EXPECT_TRUE(rows[1].symmetric);
+  EXPECT_FLOAT_EQ(rows[1].add_or_add_s_auc, rows[1].add_s_auc);
+  EXPECT_EQ(rows[2].object, "all");
+  EXPECT_EQ(rows[2].n_frames, 40);
+  EXPECT_NEAR(rows[2].mean_add, 0.01f, 1e-6f);
+  EXPECT_NE(FormatAverageDistanceTable(rows, 0.1f).find("90.0%"),
+            std::string::npos)
+      << FormatAverageDistanceTable(rows, 0.1f);
+}
+
 TEST(RbotDataset, PoseFilesRoundTripInMillimetres) {
   const auto dir = testing::CreateTestDir();
   const std::vector<Transform3fA> poses = {
@@ -141,6 +184,20 @@ TEST(RbotDataset, RealRbotLayoutIsRecognizedWithoutDatasetYaml) {
             dir / "ape" / "frames" / "a_regular0007.png");
   EXPECT_EQ(dataset.OccluderPath(), dir / "squirrel_small.obj");
   EXPECT_THROW(RbotDataset(dir / "ape"), Error);
+  // RBOT's principal point is in pixel-corner coordinates: half a pixel
+  // less in kinetrack's (CpuRenderer.PixelCentresAreAtIntegerCoordinates).
+  EXPECT_FLOAT_EQ(dataset.info().intrinsics.pp_x, 324.328f - 0.5f);
+  EXPECT_FLOAT_EQ(dataset.info().intrinsics.pp_y, 257.323f - 0.5f);
+  testing::WriteTextFile(dir / "camera_calibration.txt",
+                         "fx\tfy\tcx\tcy\n640.5\t641.5\t320.25\t250.75\n");
+  const RbotDataset calibrated(dir);
+  EXPECT_FLOAT_EQ(calibrated.info().intrinsics.f_u, 640.5f);
+  EXPECT_FLOAT_EQ(calibrated.info().intrinsics.f_v, 641.5f);
+  EXPECT_FLOAT_EQ(calibrated.info().intrinsics.pp_x, 319.75f);
+  EXPECT_FLOAT_EQ(calibrated.info().intrinsics.pp_y, 250.25f);
+  testing::WriteTextFile(dir / "camera_calibration.txt",
+                         "fx fy cx cy\n650 x\n");
+  EXPECT_THROW(RbotDataset{dir}, Error);
 }
 
 }  // namespace

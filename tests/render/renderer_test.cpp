@@ -90,6 +90,40 @@ TEST(CpuRenderer, PlaneDepthEqualsRayPlaneIntersection) {
   EXPECT_NEAR(normal.dot(p - point), 0.0f, 1e-4f);
 }
 
+// kinetrack's pixel (u, v) is centred at integer (u, v), as OpenCV's: a
+// square facing the camera has its silhouette's centroid where its centre
+// projects, and a principal point half a pixel off moves it by half a pixel.
+// (RBOT's OpenGL renderer had pixel corners at integers, hence
+// kRbotPixelCornerOffset.)
+TEST(CpuRenderer, PixelCentresAreAtIntegerCoordinates) {
+  const fs::path dir = testing::CreateTestDir();
+  WritePlaneObj(dir / "plane.obj", 0.05f);
+  auto plane = MakeBody(dir / "plane.obj", "plane", false);
+  plane->set_body2world_pose(Pose(0, 0, 0, 0.0123f, -0.0071f, 0.5f));
+  RendererGeometry geometry("geometry");
+  geometry.AddBody(*plane);
+  for (const float shift : {0.0f, 0.5f}) {
+    Intrinsics k = kIntrinsics;
+    k.pp_x += shift;
+    k.pp_y += shift;
+    FullSilhouetteRenderer renderer("silhouette", geometry, k,
+                                    Transform3fA::Identity());
+    renderer.StartRendering();
+    // The square projects to the rectangle [a, b] x [c, d]; the pixels
+    // whose centres (integers) lie inside it are covered, exactly.
+    const Eigen::Vector2f low = k.Project(
+        plane->body2world_pose() * Eigen::Vector3f(-0.025f, -0.025f, 0.0f));
+    const Eigen::Vector2f high = k.Project(
+        plane->body2world_pose() * Eigen::Vector3f(0.025f, 0.025f, 0.0f));
+    const double u0 = std::ceil(low.x()), u1 = std::floor(high.x());
+    const double v0 = std::ceil(low.y()), v1 = std::floor(high.y());
+    const cv::Moments m = cv::moments(renderer.silhouette_image(), true);
+    EXPECT_EQ(m.m00, (u1 - u0 + 1) * (v1 - v0 + 1)) << "shift " << shift;
+    EXPECT_NEAR(m.m10 / m.m00, 0.5 * (u0 + u1), 1e-9) << "shift " << shift;
+    EXPECT_NEAR(m.m01 / m.m00, 0.5 * (v0 + v1), 1e-9) << "shift " << shift;
+  }
+}
+
 TEST(CpuRenderer, BoxAndTriangleSilhouetteAreasMatchProjection) {
   const fs::path dir = testing::CreateTestDir();
   testing::WriteBoxObj(dir / "box.obj", 0.1f, 0.08f, 0.06f);

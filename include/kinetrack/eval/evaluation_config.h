@@ -40,7 +40,8 @@ struct EvaluationConfigNames {
 };
 
 /// Whether the sequence is tracked with the occluder as a second body.
-bool EvaluationTracksOccluder(const EvaluationOptions &options,
+bool EvaluationTracksOccluder(const EvaluationDataset &dataset,
+                              const EvaluationOptions &options,
                               const std::string &variant);
 
 /// Writes `<directory>/config.yaml` and one metafile per entry that has
@@ -48,9 +49,10 @@ bool EvaluationTracksOccluder(const EvaluationOptions &options,
 /// sequence (object, variant) of `dataset`; returns the configuration's
 /// path. Model entries point at the evaluation's model caches
 /// (options.model_directory). Creates `directory`; files of the same name in
-/// it are replaced.
+/// it are replaced. Loader cameras need frames numbered consecutively
+/// (`<prefix><zero-padded index>.<extension>`).
 std::filesystem::path WriteEvaluationConfig(
-    const RbotDataset &dataset, const std::string &object,
+    const EvaluationDataset &dataset, const std::string &object,
     const std::string &variant, const EvaluationOptions &options,
     EvaluationCameras cameras, const std::filesystem::path &directory);
 

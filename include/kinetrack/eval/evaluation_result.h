@@ -35,7 +35,12 @@ bool UsesTexture(EvaluatedModalities modalities);
 
 struct FrameResult {
   int frame = 0;
+  /// The tracked pose (body2camera, or body2world of the first camera).
+  Transform3fA body2camera_pose = Transform3fA::Identity();
   PoseError error;
+  /// ADD and ADD-S against the truth, m (-1 where the dataset's protocol
+  /// does not score them, EvaluationDataset::ScoresAverageDistances).
+  float add = -1.0f, add_s = -1.0f;
   bool success = false;
   double milliseconds = 0.0;  ///< tracking step (images already loaded)
   float quality = -1.0f;      ///< the tracker's quality of the step
@@ -61,6 +66,9 @@ LossDetectionSummary SummarizeLossDetection(
 
 struct SequenceResult {
   std::string object, variant;
+  /// The object is symmetric: ADD(-S) takes ADD-S (the dataset's models'
+  /// symmetries, EvaluationDataset::IsSymmetric).
+  bool symmetric = false;
   std::vector<FrameResult> frames;  ///< frames 1 .. n-1
   int n_success = 0;
   CycleTimings timings;  ///< per-phase sums over the tracked frames
@@ -106,8 +114,28 @@ void WriteEvaluationJson(const EvaluationResult &result,
 void PlotSequenceErrors(const SequenceResult &sequence,
                         const SuccessCriterion &criterion,
                         const std::filesystem::path &path);
-/// A text table: objects as rows, variants as columns, success in percent.
+/// A text table: objects as rows, variants as columns, success in percent
+/// ("-" where an object has no sequence in a variant).
 std::string FormatSuccessTable(const EvaluationResult &result);
+
+/// Areas under the accuracy curves of ADD, ADD-S and ADD(-S) (ADD-S for
+/// symmetric objects, ADD for the others) up to a threshold, as YCB-Video
+/// tables report them (PoseCNN, Xiang et al. 2018: 10 cm), per object over
+/// all its frames, in [0, 1].
+struct AverageDistanceSummary {
+  std::string object;  ///< "all" for the last row: every frame
+  int n_frames = 0;
+  bool symmetric = false;
+  float add_auc = 0.0f, add_s_auc = 0.0f, add_or_add_s_auc = 0.0f;
+  float mean_add = 0.0f, mean_add_s = 0.0f;  ///< m
+};
+/// One row per object in result order and "all" last; empty when no frame
+/// has ADD (EvaluationDataset::ScoresAverageDistances).
+std::vector<AverageDistanceSummary> SummarizeAverageDistances(
+    const EvaluationResult &result, float max_threshold = 0.1f);
+/// Those rows as a text table (AUC in percent).
+std::string FormatAverageDistanceTable(
+    const std::vector<AverageDistanceSummary> &rows, float max_threshold);
 
 /// The CSV's columns, and its rows as text (WriteEvaluationCsv writes
 /// exactly these).

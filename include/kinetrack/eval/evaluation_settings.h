@@ -62,17 +62,25 @@ std::vector<std::string> EvaluationSequenceNames(
     const std::vector<std::string> &objects,
     const std::vector<std::string> &variants);
 
+/// The sequences of objects x variants that the dataset has
+/// (EvaluationDataset::HasSequence), in that order; throws Error if none.
+std::vector<std::pair<std::string, std::string>> EvaluationSequences(
+    const EvaluationDataset &dataset, const std::vector<std::string> &objects,
+    const std::vector<std::string> &variants);
+
 /// The objects and variants an evaluation covers: the lists as given, or all
-/// objects of the dataset and the four RBOT variants where a list is empty.
-/// Throws Error for a name listed twice.
-void ResolveObjectsAndVariants(const RbotDataset &dataset,
+/// objects and the default variants of the dataset (RBOT: its four; BOP:
+/// every scene) where a list is empty. Throws Error for a name listed twice
+/// or an object the dataset does not have.
+void ResolveObjectsAndVariants(const EvaluationDataset &dataset,
                                std::vector<std::string> *objects,
                                std::vector<std::string> *variants);
 
-/// Evaluates this settings' shard of objects x variants (all objects of the
-/// dataset and the four RBOT variants where the lists are empty) and returns
-/// it as a part of the whole evaluation (EvaluationPart).
-EvaluationPart EvaluateShard(const RbotDataset &dataset,
+/// Evaluates this settings' shard of the sequences of objects x variants
+/// (ResolveObjectsAndVariants, EvaluationSequences) under the dataset's
+/// protocol and returns it as a part of the whole evaluation
+/// (EvaluationPart).
+EvaluationPart EvaluateShard(const EvaluationDataset &dataset,
                              std::vector<std::string> objects,
                              std::vector<std::string> variants,
                              const EvaluationSettings &settings,

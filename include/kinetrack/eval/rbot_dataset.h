@@ -23,6 +23,7 @@
 
 #include <kinetrack/core/intrinsics.h>
 #include <kinetrack/core/types.h>
+#include <kinetrack/eval/evaluation_dataset.h>
 
 #include <array>
 #include <filesystem>
@@ -36,8 +37,15 @@ inline const std::array<std::string, 4> kRbotVariants = {
     "a_regular", "b_dynamiclight", "c_noisy", "d_occlusion"};
 inline const std::string kRbotOcclusionVariant = "d_occlusion";
 
-/// RBOT's camera: 640x512, fx 650.048, fy 647.183, cx 324.328, cy 257.323.
+/// RBOT's camera as its camera_calibration.txt gives it: 640x512, fx
+/// 650.048, fy 647.183, cx 324.328, cy 257.323 (`kinetrack synth` renders
+/// with it, in kinetrack's convention).
 Intrinsics RbotIntrinsics();
+/// RBOT's calibration is in OpenGL's pixel-corner convention (pixel i spans
+/// [i, i + 1)); kinetrack's pixel centres are at integers. Reading the real
+/// dataset (no dataset.yaml) subtracts this from cx and cy, as M3T's RBOT
+/// evaluator does.
+inline constexpr float kRbotPixelCornerOffset = 0.5f;
 
 /// Reads a pose file (header line, 12 numbers per line, millimetres) into
 /// body2camera poses in metres. Throws Error naming the file and line.
@@ -55,31 +63,70 @@ struct RbotDatasetInfo {
   /// The occluding object's mesh, relative to the root.
   std::filesystem::path occluder_path = "squirrel_small.obj";
   float depth_scale = 0.001f;  ///< m per depth image unit
+  /// In kinetrack's convention (for the real RBOT layout: its
+  /// camera_calibration.txt less kRbotPixelCornerOffset).
   Intrinsics intrinsics = RbotIntrinsics();
 };
 
-class RbotDataset {
+class RbotDataset : public EvaluationDataset {
  public:
   /// Throws Error if `root` holds no RBOT-style sequence.
   explicit RbotDataset(std::filesystem::path root);
 
-  const std::filesystem::path &root() const { return root_; }
   const RbotDatasetInfo &info() const { return info_; }
 
-  std::filesystem::path MeshPath(const std::string &object) const;
-  std::filesystem::path OccluderPath() const;
-  std::filesystem::path FramePath(const std::string &object,
-                                  const std::string &variant, int index) const;
-  std::filesystem::path DepthPath(const std::string &object,
-                                  const std::string &variant, int index) const;
-  bool HasDepth(const std::string &object, const std::string &variant) const;
+  std::filesystem::path OccluderPath() const override;
   /// Per-object file if present, else the root's.
   std::vector<Transform3fA> ReadFirstPoses(const std::string &object) const;
   std::vector<Transform3fA> ReadSecondPoses(const std::string &object) const;
 
+  // EvaluationDataset: every object in every variant, the root's camera,
+  // the RBOT protocol (restarts after failures, no ADD).
+  const char *format() const override { return "rbot"; }
+  const std::filesystem::path &root() const override { return root_; }
+  std::vector<std::string> objects() const override { return info_.objects; }
+  std::vector<std::string> variants() const override;
+  bool HasSequence(const std::string &object,
+                   const std::string &variant) const override;
+  std::filesystem::path MeshPath(const std::string &object) const override;
+  float geometry_unit_in_meter(const std::string &) const override {
+    return info_.geometry_unit_in_meter;
+  }
+  Intrinsics SequenceIntrinsics(const std::string &,
+                                const std::string &) const override {
+    return info_.intrinsics;
+  }
+  float SequenceDepthScale(const std::string &,
+                           const std::string &) const override {
+    return info_.depth_scale;
+  }
+  std::filesystem::path FramePath(const std::string &object,
+                                  const std::string &variant,
+                                  int index) const override;
+  std::filesystem::path DepthPath(const std::string &object,
+                                  const std::string &variant,
+                                  int index) const override;
+  bool HasDepth(const std::string &object,
+                const std::string &variant) const override;
   /// Number of frames of a sequence actually on disk (stops at the first
   /// missing frame, at most info().n_frames and the pose file's length).
-  int CountFrames(const std::string &object, const std::string &variant) const;
+  int CountFrames(const std::string &object,
+                  const std::string &variant) const override;
+  std::vector<Transform3fA> ReadTruth(const std::string &object,
+                                      const std::string &) const override {
+    return ReadFirstPoses(object);
+  }
+  bool HasOccluder(const std::string &variant) const override {
+    return variant == kRbotOcclusionVariant;
+  }
+  std::vector<Transform3fA> ReadOccluderTruth(
+      const std::string &object, const std::string &) const override {
+    return ReadSecondPoses(object);
+  }
+  void CheckSequence(const std::string &object, const std::string &variant,
+                     int max_frames) const override;
+  bool ResetsOnFailure() const override { return true; }
+  bool ScoresAverageDistances() const override { return false; }
 
  private:
   std::filesystem::path root_;

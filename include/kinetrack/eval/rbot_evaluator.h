@@ -9,6 +9,7 @@
 #ifndef KINETRACK_EVAL_RBOT_EVALUATOR_H_
 #define KINETRACK_EVAL_RBOT_EVALUATOR_H_
 
+#include <kinetrack/eval/evaluation_dataset.h>
 #include <kinetrack/eval/evaluation_result.h>
 #include <kinetrack/eval/metrics.h>
 #include <kinetrack/eval/rbot_dataset.h>
@@ -101,22 +102,24 @@ using ModelGenerationProgress = std::function<void(
 
 /// Generates (or loads and validates) the models the evaluation needs,
 /// once per object, before sequences are tracked in parallel.
-void PrepareEvaluationModels(const RbotDataset &dataset,
+void PrepareEvaluationModels(const EvaluationDataset &dataset,
                              const std::vector<std::string> &objects,
                              const std::vector<std::string> &variants,
                              const EvaluationOptions &options,
                              const ModelGenerationProgress &progress = {});
 
-/// Evaluates objects x variants. Results do not depend on n_threads.
-/// Throws Error for a missing sequence, mesh or (for depth) depth images.
-EvaluationResult EvaluateRbot(const RbotDataset &dataset,
+/// Evaluates objects x variants (the pairs that are sequences of the
+/// dataset, EvaluationDataset::HasSequence). Results do not depend on
+/// n_threads. Throws Error for a missing sequence, mesh or (for depth) depth
+/// images.
+EvaluationResult EvaluateRbot(const EvaluationDataset &dataset,
                               const std::vector<std::string> &objects,
                               const std::vector<std::string> &variants,
                               const EvaluationOptions &options,
                               const EvaluationProgress &progress = {});
 /// The same for a list of (object, variant) sequences, in that order.
 EvaluationResult EvaluateRbotSequences(
-    const RbotDataset &dataset,
+    const EvaluationDataset &dataset,
     const std::vector<std::pair<std::string, std::string>> &sequences,
     const EvaluationOptions &options, const EvaluationProgress &progress = {},
     const ModelGenerationProgress &model_progress = {});

@@ -1,0 +1,609 @@
+// SPDX-License-Identifier: MIT
+#include <kinetrack/core/error.h>
+#include <kinetrack/core/lie.h>
+#include <kinetrack/eval/bop_dataset.h>
+#include <kinetrack/eval/evaluation_result.h>
+#include <kinetrack/eval/rbot_dataset.h>
+#include <kinetrack/io/binary_file.h>
+#include <kinetrack/io/json_file.h>
+#include <kinetrack/io/mesh.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <opencv2/imgcodecs.hpp>
+#include <set>
+#include <sstream>
+
+namespace fs = std::filesystem;
+
+namespace kinetrack {
+
+std::string BopObjectName(int obj_id) {
+  char name[32];
+  std::snprintf(name, sizeof(name), "obj_%06d", obj_id);
+  return name;
+}
+
+namespace {
+
+std::string ImageName(int id, const std::string &extension) {
+  char name[32];
+  std::snprintf(name, sizeof(name), "%06d", id);
+  return name + extension;
+}
+
+bool IsSplitFolder(const fs::path &folder) {
+  std::error_code error;
+  if (!fs::is_directory(folder, error)) return false;
+  for (const auto &entry : fs::directory_iterator(folder, error))
+    if (entry.is_directory() && fs::exists(entry.path() / "scene_gt.json"))
+      return true;
+  return false;
+}
+
+// A key of BOP's per-image mappings: the image id as a decimal integer.
+int ImageId(const std::string &key, const fs::path &file) {
+  char *end = nullptr;
+  const long id = std::strtol(key.c_str(), &end, 10);
+  if (key.empty() || *end != '\0' || id < 0 || id > 99999999)
+    throw Error("expected image ids as keys, found '" + key + "'", file, key);
+  return static_cast<int>(id);
+}
+
+}  // namespace
+
+BopDataset::BopDataset(fs::path root, std::string split)
+    : root_(std::move(root)) {
+  if (!fs::is_directory(root_))
+    throw Error("the dataset folder does not exist", root_);
+  if (fs::exists(root_ / "models" / "models_info.json")) {
+    dataset_ = root_;
+    if (!split.empty()) {
+      split_ = dataset_ / split;
+      if (!IsSplitFolder(split_))
+        throw Error("no BOP split '" + split +
+                        "' here (expected scene folders with scene_gt.json)",
+                    split_);
+    } else if (IsSplitFolder(dataset_ / "test")) {
+      split_ = dataset_ / "test";
+    } else {
+      std::vector<fs::path> splits;
+      for (const auto &entry : fs::directory_iterator(dataset_))
+        if (IsSplitFolder(entry.path())) splits.push_back(entry.path());
+      if (splits.size() != 1)
+        throw Error(splits.empty()
+                        ? "no split folder with scenes (e.g. test/000048/"
+                          "scene_gt.json) in this BOP dataset"
+                        : "several split folders; choose one with --split",
+                    dataset_);
+      split_ = splits.front();
+    }
+  } else if (IsSplitFolder(root_) &&
+             fs::exists(root_.parent_path() / "models" / "models_info.json")) {
+    split_ = root_;
+    dataset_ = root_.parent_path();
+  } else {
+    throw Error(
+        "not a BOP dataset (expected models/models_info.json and a "
+        "split folder such as test/ with scene folders)",
+        root_);
+  }
+  ReadModelsInfo();
+  std::vector<fs::path> folders;
+  for (const auto &entry : fs::directory_iterator(split_))
+    if (entry.is_directory() && fs::exists(entry.path() / "scene_gt.json"))
+      folders.push_back(entry.path());
+  std::sort(folders.begin(), folders.end());
+  for (const fs::path &folder : folders) scenes_.push_back(ReadScene(folder));
+}
+
+void BopDataset::ReadModelsInfo() {
+  const JsonFile file(dataset_ / "models" / "models_info.json");
+  for (const std::string &key : file.Keys(file.root(), "")) {
+    const cv::FileNode node = file.root()[key];
+    Object object;
+    object.id = ImageId(key, file.path());
+    object.name = BopObjectName(object.id);
+    object.diameter =
+        static_cast<float>(file.Number(node["diameter"], key + ".diameter")) *
+        0.001f;
+    if (!(object.diameter > 0.0f))
+      throw Error("the diameter must be > 0 mm", file.path(),
+                  key + ".diameter");
+    for (const char *symmetries :
+         {"symmetries_discrete", "symmetries_continuous"}) {
+      const cv::FileNode s = node[symmetries];
+      if (s.empty() || s.isNone()) continue;
+      if (!s.isSeq())
+        throw Error("expected a list of symmetries", file.path(),
+                    key + "." + symmetries);
+      if (s.size() > 0) object.symmetric = true;
+    }
+    objects_.push_back(object);
+  }
+  if (objects_.empty())
+    throw Error("models_info.json lists no objects", file.path());
+  std::sort(objects_.begin(), objects_.end(),
+            [](const Object &a, const Object &b) { return a.id < b.id; });
+}
+
+BopDataset::Scene BopDataset::ReadScene(const fs::path &folder) const {
+  Scene scene;
+  scene.name = folder.filename().string();
+  scene.folder = folder;
+
+  // Cameras: one per scene (kinetrack tracks with fixed intrinsics).
+  const JsonFile cameras(folder / "scene_camera.json");
+  const cv::FileNode camera_root = cameras.root();
+  std::vector<int> ids;
+  bool first = true;
+  for (const std::string &key : cameras.Keys(camera_root, "")) {
+    const int id = ImageId(key, cameras.path());
+    ids.push_back(id);
+    const cv::FileNode image = camera_root[key];
+    const std::vector<double> k =
+        cameras.Numbers(image["cam_K"], 9, key + ".cam_K");
+    float depth_scale = 1.0f;
+    if (!image["depth_scale"].empty()) {
+      depth_scale = static_cast<float>(
+          cameras.Number(image["depth_scale"], key + ".depth_scale"));
+      if (!(depth_scale > 0.0f))
+        throw Error(
+            "depth_scale must be > 0 (depth in mm = value x "
+            "depth_scale)",
+            cameras.path(), key + ".depth_scale");
+    }
+    Intrinsics intrinsics;
+    intrinsics.f_u = static_cast<float>(k[0]);
+    intrinsics.f_v = static_cast<float>(k[4]);
+    intrinsics.pp_x = static_cast<float>(k[2]);
+    intrinsics.pp_y = static_cast<float>(k[5]);
+    if (!(intrinsics.f_u > 0.0f && intrinsics.f_v > 0.0f) || k[1] != 0.0 ||
+        k[3] != 0.0 || k[6] != 0.0 || k[7] != 0.0 || k[8] != 1.0)
+      throw Error(
+          "expected a pinhole camera matrix [fx 0 cx 0 fy cy 0 0 1] "
+          "with fx, fy > 0",
+          cameras.path(), key + ".cam_K");
+    if (first) {
+      scene.intrinsics = intrinsics;
+      scene.depth_scale = depth_scale * 0.001f;
+      first = false;
+    } else if (intrinsics.f_u != scene.intrinsics.f_u ||
+               intrinsics.f_v != scene.intrinsics.f_v ||
+               intrinsics.pp_x != scene.intrinsics.pp_x ||
+               intrinsics.pp_y != scene.intrinsics.pp_y ||
+               depth_scale * 0.001f != scene.depth_scale) {
+      throw Error(
+          "the camera changes within the scene (cam_K or "
+          "depth_scale differ from the first image's); kinetrack "
+          "tracks a scene with one camera",
+          cameras.path(), key);
+    }
+  }
+  if (ids.empty()) throw Error("the scene has no images", cameras.path());
+  std::sort(ids.begin(), ids.end());
+  if (std::adjacent_find(ids.begin(), ids.end()) != ids.end())
+    throw Error("an image id is given twice", cameras.path());
+  scene.image_ids = ids;
+
+  // Images: rgb/, with the extension of the first image.
+  const fs::path rgb = folder / "rgb";
+  scene.color_extension.clear();
+  for (const char *extension : {".png", ".jpg", ".tif"})
+    if (fs::exists(rgb / ImageName(ids.front(), extension))) {
+      scene.color_extension = extension;
+      break;
+    }
+  if (scene.color_extension.empty())
+    throw Error("the first image of the scene is missing (expected rgb/" +
+                    ImageName(ids.front(), ".png") + " or .jpg)",
+                rgb / ImageName(ids.front(), ".png"));
+  const cv::Mat first_image =
+      cv::imread((rgb / ImageName(ids.front(), scene.color_extension)).string(),
+                 cv::IMREAD_UNCHANGED);
+  if (first_image.empty())
+    throw Error("cannot read the image",
+                rgb / ImageName(ids.front(), scene.color_extension));
+  scene.intrinsics.width = first_image.cols;
+  scene.intrinsics.height = first_image.rows;
+  scene.has_depth =
+      fs::exists(folder / "depth" / ImageName(ids.front(), ".png"));
+
+  // Ground truth of the objects in the first image, through every image.
+  const JsonFile gt(folder / "scene_gt.json");
+  const cv::FileNode gt_root = gt.root();
+  std::set<int> camera_ids(ids.begin(), ids.end());
+  std::map<int, cv::FileNode> per_image;
+  for (const std::string &key : gt.Keys(gt_root, "")) {
+    const int id = ImageId(key, gt.path());
+    if (!camera_ids.count(id))
+      throw Error("image " + key +
+                      " has ground truth but no camera in "
+                      "scene_camera.json",
+                  gt.path(), key);
+    per_image[id] = gt_root[key];
+  }
+  std::set<std::string> known;
+  for (const Object &o : objects_) known.insert(o.name);
+  for (size_t i = 0; i < ids.size(); ++i) {
+    const std::string key = std::to_string(ids[i]);
+    const auto found = per_image.find(ids[i]);
+    std::map<std::string, int> seen;
+    if (found != per_image.end()) {
+      const cv::FileNode list = found->second;
+      if (!list.isSeq())
+        throw Error("expected a list of object poses", gt.path(), key);
+      for (size_t j = 0; j < list.size(); ++j) {
+        const cv::FileNode entry = list[static_cast<int>(j)];
+        const std::string where = key + "[" + std::to_string(j) + "]";
+        const int obj_id = gt.Integer(entry["obj_id"], where + ".obj_id");
+        const std::string name = BopObjectName(obj_id);
+        if (!known.count(name))
+          throw Error("object " + std::to_string(obj_id) +
+                          " is not in models/models_info.json",
+                      gt.path(), where + ".obj_id");
+        const std::vector<double> r =
+            gt.Numbers(entry["cam_R_m2c"], 9, where + ".cam_R_m2c");
+        const std::vector<double> t =
+            gt.Numbers(entry["cam_t_m2c"], 3, where + ".cam_t_m2c");
+        Eigen::Matrix3f rotation;
+        for (int k = 0; k < 9; ++k)
+          rotation(k / 3, k % 3) = static_cast<float>(r[k]);
+        if ((rotation.transpose() * rotation - Eigen::Matrix3f::Identity())
+                    .cwiseAbs()
+                    .maxCoeff() > 1e-3f ||
+            rotation.determinant() < 0.0f)
+          throw Error(
+              "cam_R_m2c is not a rotation (not orthonormal with "
+              "determinant 1)",
+              gt.path(), where + ".cam_R_m2c");
+        Transform3fA pose = Transform3fA::Identity();
+        pose.linear() = Orthonormalize(rotation);
+        pose.translation() =
+            Eigen::Vector3d(t[0], t[1], t[2]).cast<float>() * 0.001f;
+        if (++seen[name] > 1) {
+          if (!scene.problems.count(name))
+            scene.problems[name] = "object " + std::to_string(obj_id) +
+                                   " appears more than "
+                                   "once in image " +
+                                   key +
+                                   "; tracking several instances of "
+                                   "one object is not supported yet";
+          continue;
+        }
+        if (i == 0)
+          scene.truth[name].push_back(pose);
+        else if (scene.truth.count(name) && scene.truth[name].size() == i)
+          scene.truth[name].push_back(pose);
+      }
+    }
+    // Objects of the first image that this image does not show.
+    for (auto &[name, poses] : scene.truth)
+      if (poses.size() == i && !scene.problems.count(name))
+        scene.problems[name] = "object " + name +
+                               " has no ground truth in "
+                               "image " +
+                               key + " (" + gt.path().string() +
+                               "); tracking needs it in every image";
+  }
+  return scene;
+}
+
+const BopDataset::Object &BopDataset::object(const std::string &name) const {
+  for (const Object &o : objects_)
+    if (o.name == name) return o;
+  throw Error("the dataset has no object '" + name + "'", dataset_);
+}
+
+const BopDataset::Scene &BopDataset::scene(const std::string &name) const {
+  for (const Scene &s : scenes_)
+    if (s.name == name) return s;
+  std::string names;
+  for (size_t i = 0; i < scenes_.size() && i < 20; ++i)
+    names += (i ? ", " : "") + scenes_[i].name;
+  throw Error("the split has no scene '" + name + "' (it has " + names + ")",
+              split_);
+}
+
+std::vector<std::string> BopDataset::objects() const {
+  std::vector<std::string> names;
+  for (const Object &o : objects_) names.push_back(o.name);
+  return names;
+}
+
+std::vector<std::string> BopDataset::variants() const {
+  std::vector<std::string> names;
+  for (const Scene &s : scenes_) names.push_back(s.name);
+  return names;
+}
+
+bool BopDataset::HasSequence(const std::string &object,
+                             const std::string &scene_name) const {
+  const Scene &s = scene(scene_name);
+  return s.truth.count(object) || s.problems.count(object);
+}
+
+fs::path BopDataset::MeshPath(const std::string &object_name) const {
+  return dataset_ / "models" / (object(object_name).name + ".ply");
+}
+
+bool BopDataset::IsSymmetric(const std::string &object_name) const {
+  return object(object_name).symmetric;
+}
+
+Intrinsics BopDataset::SequenceIntrinsics(const std::string &,
+                                          const std::string &scene_name) const {
+  return scene(scene_name).intrinsics;
+}
+
+float BopDataset::SequenceDepthScale(const std::string &,
+                                     const std::string &scene_name) const {
+  return scene(scene_name).depth_scale;
+}
+
+fs::path BopDataset::FramePath(const std::string &,
+                               const std::string &scene_name, int index) const {
+  const Scene &s = scene(scene_name);
+  const int id = index >= 0 && index < static_cast<int>(s.image_ids.size())
+                     ? s.image_ids[index]
+                     : (s.image_ids.back() + 1 + index -
+                        static_cast<int>(s.image_ids.size()));
+  return s.folder / "rgb" / ImageName(id, s.color_extension);
+}
+
+fs::path BopDataset::DepthPath(const std::string &,
+                               const std::string &scene_name, int index) const {
+  const Scene &s = scene(scene_name);
+  const int id = index >= 0 && index < static_cast<int>(s.image_ids.size())
+                     ? s.image_ids[index]
+                     : (s.image_ids.back() + 1 + index -
+                        static_cast<int>(s.image_ids.size()));
+  return s.folder / "depth" / ImageName(id, ".png");
+}
+
+bool BopDataset::HasDepth(const std::string &,
+                          const std::string &scene_name) const {
+  return scene(scene_name).has_depth;
+}
+
+int BopDataset::CountFrames(const std::string &object_name,
+                            const std::string &scene_name) const {
+  const Scene &s = scene(scene_name);
+  const auto truth = s.truth.find(object_name);
+  const int limit =
+      truth == s.truth.end() ? 0 : static_cast<int>(truth->second.size());
+  int n = 0;
+  while (n < limit && fs::exists(FramePath(object_name, scene_name, n))) ++n;
+  return n;
+}
+
+std::vector<Transform3fA> BopDataset::ReadTruth(
+    const std::string &object_name, const std::string &scene_name) const {
+  const Scene &s = scene(scene_name);
+  const auto truth = s.truth.find(object_name);
+  if (truth == s.truth.end())
+    throw Error(object_name + " is not annotated in the first image of scene " +
+                    scene_name,
+                s.folder / "scene_gt.json");
+  return truth->second;
+}
+
+void BopDataset::CheckSequence(const std::string &object_name,
+                               const std::string &scene_name,
+                               int max_frames) const {
+  const Scene &s = scene(scene_name);
+  object(object_name);
+  const auto problem = s.problems.find(object_name);
+  if (problem != s.problems.end())
+    throw Error(problem->second, s.folder / "scene_gt.json");
+  if (s.image_ids.size() < 2)
+    throw Error("a scene needs at least 2 images to track",
+                s.folder / "scene_camera.json");
+  int n = static_cast<int>(s.image_ids.size());
+  if (max_frames > 0) n = std::min(n, max_frames);
+  for (int i = 0; i < n; ++i) {
+    if (!fs::exists(FramePath(object_name, scene_name, i)))
+      throw Error("image " + std::to_string(s.image_ids[i]) + " of scene " +
+                      scene_name + " is missing",
+                  FramePath(object_name, scene_name, i));
+    if (s.has_depth && !fs::exists(DepthPath(object_name, scene_name, i)))
+      throw Error("depth image " + std::to_string(s.image_ids[i]) +
+                      " of scene " + scene_name + " is missing",
+                  DepthPath(object_name, scene_name, i));
+  }
+}
+
+std::vector<BopResultRow> BopResultRows(const BopDataset &dataset,
+                                        const EvaluationResult &result) {
+  std::vector<BopResultRow> rows;
+  for (const SequenceResult &s : result.sequences) {
+    const BopDataset::Scene &scene = dataset.scene(s.variant);
+    BopResultRow row;
+    row.scene_id = ImageId(scene.name, scene.folder);
+    row.obj_id = dataset.object(s.object).id;
+    row.im_id = scene.image_ids.front();
+    row.body2camera_pose = dataset.ReadTruth(s.object, s.variant).front();
+    rows.push_back(row);
+    for (const FrameResult &f : s.frames) {
+      row.im_id = scene.image_ids.at(f.frame);
+      row.score = f.quality >= 0.0f ? f.quality : 1.0f;
+      row.body2camera_pose = f.body2camera_pose;
+      row.seconds = 0.001 * f.milliseconds;
+      rows.push_back(row);
+    }
+  }
+  return rows;
+}
+
+void WriteBopResultsCsv(const fs::path &path,
+                        const std::vector<BopResultRow> &rows) {
+  std::ostringstream out;
+  out << "scene_id,im_id,obj_id,score,R,t,time\n";
+  char buffer[96];
+  for (const BopResultRow &row : rows) {
+    out << row.scene_id << "," << row.im_id << "," << row.obj_id << ",";
+    std::snprintf(buffer, sizeof(buffer), "%.6g,", row.score);
+    out << buffer;
+    for (int k = 0; k < 9; ++k) {
+      std::snprintf(buffer, sizeof(buffer), "%.9g%s",
+                    row.body2camera_pose.linear()(k / 3, k % 3),
+                    k < 8 ? " " : ",");
+      out << buffer;
+    }
+    for (int k = 0; k < 3; ++k) {
+      std::snprintf(buffer, sizeof(buffer), "%.6f%s",
+                    1000.0 * row.body2camera_pose.translation()[k],
+                    k < 2 ? " " : ",");
+      out << buffer;
+    }
+    std::snprintf(buffer, sizeof(buffer), "%.6f\n", row.seconds);
+    out << buffer;
+  }
+  WriteFileAtomically(path, out.str());
+}
+
+namespace {
+
+std::string Number(double value) {
+  char text[40];
+  std::snprintf(text, sizeof(text), "%.9g", value);
+  return text;
+}
+
+std::string NumberList(const double *values, int n) {
+  std::string text = "[";
+  for (int i = 0; i < n; ++i) text += (i ? ", " : "") + Number(values[i]);
+  return text + "]";
+}
+
+std::string PoseEntry(int obj_id, const Transform3fA &pose) {
+  double r[9], t[3];
+  for (int k = 0; k < 9; ++k) r[k] = pose.linear()(k / 3, k % 3);
+  for (int k = 0; k < 3; ++k) t[k] = 1000.0 * pose.translation()[k];
+  return "{\"cam_R_m2c\": " + NumberList(r, 9) +
+         ", \"cam_t_m2c\": " + NumberList(t, 3) +
+         ", \"obj_id\": " + std::to_string(obj_id) + "}";
+}
+
+// The frame at `to`: a hard link to `from`, or a copy where links fail.
+void LinkOrCopy(const fs::path &from, const fs::path &to) {
+  std::error_code error;
+  fs::create_hard_link(from, to, error);
+  if (!error) return;
+  fs::copy_file(from, to, fs::copy_options::overwrite_existing, error);
+  if (error) throw Error("could not write the image: " + error.message(), to);
+}
+
+// Diameter (largest vertex distance, over at most 2000 evenly strided
+// vertices) and extent of a mesh, in its units.
+std::string ModelInfo(const Mesh &mesh) {
+  const auto &v = mesh.vertices;
+  const size_t stride = std::max<size_t>(1, v.size() / 2000);
+  double diameter = 0.0;
+  for (size_t i = 0; i < v.size(); i += stride)
+    for (size_t j = i + stride; j < v.size(); j += stride)
+      diameter = std::max(diameter, static_cast<double>((v[i] - v[j]).norm()));
+  Eigen::Vector3f lo = v.front(), hi = v.front();
+  for (const Eigen::Vector3f &p : v) {
+    lo = lo.cwiseMin(p);
+    hi = hi.cwiseMax(p);
+  }
+  const Eigen::Vector3f size = hi - lo;
+  return "{\"diameter\": " + Number(diameter) +
+         ", \"min_x\": " + Number(lo.x()) + ", \"min_y\": " + Number(lo.y()) +
+         ", \"min_z\": " + Number(lo.z()) +
+         ", \"size_x\": " + Number(size.x()) +
+         ", \"size_y\": " + Number(size.y()) +
+         ", \"size_z\": " + Number(size.z()) + "}";
+}
+
+}  // namespace
+
+std::vector<std::string> WriteBopDatasetFromRbot(
+    const RbotDataset &source, const std::vector<std::string> &variants,
+    const fs::path &bop_root, const std::string &split) {
+  const RbotDatasetInfo &info = source.info();
+  const float unit_to_mm = 1000.0f * info.geometry_unit_in_meter;
+  std::error_code error;
+  fs::create_directories(bop_root / "models", error);
+  if (error)
+    throw Error("could not create the folder: " + error.message(),
+                bop_root / "models");
+  // Models: the objects, then the occluder where a variant has it.
+  bool any_occluder = false;
+  for (const std::string &variant : variants)
+    any_occluder = any_occluder || source.HasOccluder(variant);
+  std::vector<fs::path> meshes;
+  for (const std::string &object : info.objects)
+    meshes.push_back(source.MeshPath(object));
+  if (any_occluder) meshes.push_back(source.OccluderPath());
+  std::string models_info = "{";
+  for (size_t k = 0; k < meshes.size(); ++k) {
+    Mesh mesh = ReadMesh(meshes[k]);
+    const int id = static_cast<int>(k) + 1;
+    WritePlyMesh(mesh, bop_root / "models" / (BopObjectName(id) + ".ply"),
+                 unit_to_mm);
+    for (Eigen::Vector3f &p : mesh.vertices) p *= unit_to_mm;
+    models_info += std::string(k ? ",\n " : "\n ") + "\"" + std::to_string(id) +
+                   "\": " + ModelInfo(mesh);
+  }
+  WriteFileAtomically(bop_root / "models" / "models_info.json",
+                      models_info + "\n}\n");
+  const int occluder_id = static_cast<int>(info.objects.size()) + 1;
+
+  const Intrinsics &k = info.intrinsics;
+  const double cam_k[9] = {k.f_u,  0.0, k.pp_x, 0.0, k.f_v,
+                           k.pp_y, 0.0, 0.0,    1.0};
+  // In float, as the reader multiplies it back (1000 x 0.001f is 1).
+  const double depth_scale_mm = static_cast<double>(1000.0f * info.depth_scale);
+  WriteFileAtomically(
+      bop_root / "camera.json",
+      "{\"cx\": " + Number(k.pp_x) + ", \"cy\": " + Number(k.pp_y) +
+          ", \"depth_scale\": " + Number(depth_scale_mm) +
+          ", \"fx\": " + Number(k.f_u) + ", \"fy\": " + Number(k.f_v) +
+          ", \"height\": " + std::to_string(k.height) +
+          ", \"width\": " + std::to_string(k.width) + "}\n");
+
+  std::vector<std::string> scenes;
+  for (size_t o = 0; o < info.objects.size(); ++o)
+    for (size_t v = 0; v < variants.size(); ++v) {
+      const std::string &object = info.objects[o];
+      const std::string &variant = variants[v];
+      source.CheckSequence(object, variant, -1);
+      const int n = source.CountFrames(object, variant);
+      char name[16];
+      std::snprintf(name, sizeof(name), "%06zu", o * variants.size() + v + 1);
+      scenes.push_back(name);
+      const fs::path scene = bop_root / split / name;
+      fs::remove_all(scene, error);
+      fs::create_directories(scene / "rgb");
+      const bool depth = source.HasDepth(object, variant);
+      if (depth) fs::create_directories(scene / "depth");
+      const std::vector<Transform3fA> truth = source.ReadFirstPoses(object);
+      std::vector<Transform3fA> occluder;
+      if (source.HasOccluder(variant))
+        occluder = source.ReadSecondPoses(object);
+      std::string cameras = "{", gt = "{";
+      for (int i = 0; i < n; ++i) {
+        const int id = i + 1;
+        LinkOrCopy(source.FramePath(object, variant, i),
+                   scene / "rgb" / ImageName(id, ".png"));
+        if (depth)
+          LinkOrCopy(source.DepthPath(object, variant, i),
+                     scene / "depth" / ImageName(id, ".png"));
+        const std::string key = std::string(i ? ",\n " : "\n ") + "\"" +
+                                std::to_string(id) + "\": ";
+        cameras += key + "{\"cam_K\": " + NumberList(cam_k, 9) +
+                   ", \"depth_scale\": " + Number(depth_scale_mm) + "}";
+        gt += key + "[" + PoseEntry(static_cast<int>(o) + 1, truth.at(i));
+        if (!occluder.empty())
+          gt += ", " + PoseEntry(occluder_id, occluder.at(i));
+        gt += "]";
+      }
+      WriteFileAtomically(scene / "scene_camera.json", cameras + "\n}\n");
+      WriteFileAtomically(scene / "scene_gt.json", gt + "\n}\n");
+    }
+  return scenes;
+}
+
+}  // namespace kinetrack

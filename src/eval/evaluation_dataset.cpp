@@ -1,0 +1,51 @@
+// SPDX-License-Identifier: MIT
+#include <kinetrack/core/error.h>
+#include <kinetrack/eval/bop_dataset.h>
+#include <kinetrack/eval/evaluation_dataset.h>
+#include <kinetrack/eval/rbot_dataset.h>
+
+namespace fs = std::filesystem;
+
+namespace kinetrack {
+
+fs::path EvaluationDataset::OccluderPath() const {
+  throw Error(std::string("a ") + format() + " dataset has no occluder",
+              root());
+}
+
+std::vector<Transform3fA> EvaluationDataset::ReadOccluderTruth(
+    const std::string &, const std::string &) const {
+  throw Error(std::string("a ") + format() + " dataset has no occluder",
+              root());
+}
+
+std::unique_ptr<EvaluationDataset> OpenEvaluationDataset(
+    const fs::path &root, const std::string &format, const std::string &split) {
+  std::string layout = format;
+  if (layout.empty() || layout == "auto") {
+    std::error_code error;
+    if (!fs::is_directory(root, error))
+      throw Error(fs::exists(root, error)
+                      ? "expected a dataset folder, this is a file"
+                      : "the dataset folder does not exist",
+                  root);
+    const bool bop =
+        !fs::exists(root / "dataset.yaml") &&
+        (fs::exists(root / "models" / "models_info.json") ||
+         fs::exists(root.parent_path() / "models" / "models_info.json") ||
+         fs::exists(fs::absolute(root).lexically_normal().parent_path() /
+                    "models" / "models_info.json"));
+    layout = bop ? "bop" : "rbot";
+  }
+  if (!split.empty() && layout != "bop")
+    throw Error(
+        "--split names a BOP split folder; this is an " + layout + " dataset",
+        root);
+  if (layout == "rbot") return std::make_unique<RbotDataset>(root);
+  if (layout == "bop") return std::make_unique<BopDataset>(root, split);
+  throw Error(
+      "unknown dataset format '" + format + "' (expected auto, rbot or bop)",
+      {}, "format");
+}
+
+}  // namespace kinetrack
