@@ -4,6 +4,7 @@
 #include <kinetrack/eval/bop_dataset.h>
 #include <kinetrack/eval/evaluation_config.h>
 #include <kinetrack/eval/evaluation_settings.h>
+#include <kinetrack/eval/opt_dataset.h>
 #include <kinetrack/eval/rbot_evaluator.h>
 #include <kinetrack/eval/study.h>
 #include <kinetrack/eval/synth.h>
@@ -12,6 +13,7 @@
 
 #include <chrono>
 #include <cstdio>
+#include <cstring>
 #include <mutex>
 #include <optional>
 
@@ -41,8 +43,9 @@ int RunSynth(const SynthArguments &arguments) {
   // Ctrl-C stops at the next frame; finished sequences are kept (with their
   // stamps) and the same command renders the rest.
   options.stop_requested = InterruptPollInstallingHandler();
-  const bool bop = arguments.format == "bop";
-  const fs::path rbot_root = bop ? arguments.output / "rbot" : arguments.output;
+  const bool bop = arguments.format == "bop", opt = arguments.format == "opt";
+  const fs::path rbot_root =
+      bop || opt ? arguments.output / "rbot" : arguments.output;
   const auto start = std::chrono::steady_clock::now();
   ProgressBar bar("rendering sequences");
   GenerateRbotStyleDataset(options, rbot_root, [&](int done, int total) {
@@ -78,18 +81,30 @@ int RunSynth(const SynthArguments &arguments) {
         std::printf("  %s: %s %s\n", scenes[s++].c_str(), object.c_str(),
                     variant.c_str());
   }
+  if (opt) {
+    const auto sequences = WriteOptDatasetFromRbot(
+        RbotDataset(rbot_root), options.variants, arguments.output);
+    std::printf(
+        "synth: OPT layout in %s: %zu sequences (Model3D/, 3D/, "
+        "3D/poses/), e.g. %s/%s\n",
+        arguments.output.string().c_str(), sequences.size(),
+        sequences.front().first.c_str(), sequences.front().second.c_str());
+  }
   return 0;
 }
 
-void PrintEvaluation(const EvaluationResult &result) {
+// `relative`: OPT's protocol (ADD relative to the diameter, up to 0.2).
+void PrintEvaluation(const EvaluationResult &result, bool relative = false) {
   std::printf("\nsuccess rate (%s%s; 5 cm and 5 degrees):\n%s",
               EvaluatedModalitiesName(result.modalities),
               result.model_occlusions ? ", occlusions modelled" : "",
               FormatSuccessTable(result).c_str());
+  const float threshold = relative ? 0.2f : 0.1f;
   const std::vector<AverageDistanceSummary> auc =
-      SummarizeAverageDistances(result, 0.1f);
+      SummarizeAverageDistances(result, threshold, relative);
   if (!auc.empty())
-    std::printf("\n%s", FormatAverageDistanceTable(auc, 0.1f).c_str());
+    std::printf("\n%s",
+                FormatAverageDistanceTable(auc, threshold, relative).c_str());
   CycleTimings sum;
   size_t n = 0;
   for (const SequenceResult &s : result.sequences) {
@@ -275,7 +290,8 @@ int RunEval(const EvalArguments &arguments) {
     std::printf("eval: interrupted; %zu of %d sequences were tracked to their "
                 "end and are reported, the others are left out\n",
                 result.sequences.size(), result.n_planned);
-    if (!result.sequences.empty()) PrintEvaluation(result);
+    if (!result.sequences.empty())
+      PrintEvaluation(result, !strcmp(dataset.format(), "opt"));
     if (!arguments.output.empty() && !result.sequences.empty()) {
       WriteEvaluationOutputs(part, options.criterion, arguments.output, false);
       std::printf("wrote results.csv, results.json (\"interrupted\": true) "
@@ -284,7 +300,7 @@ int RunEval(const EvalArguments &arguments) {
     }
     return 130;
   }
-  PrintEvaluation(result);
+  PrintEvaluation(result, !strcmp(dataset.format(), "opt"));
   std::printf("evaluated %zu sequences in %.1f s with %d thread(s)\n",
               result.sequences.size(), seconds, options.n_threads);
   if (!arguments.output.empty()) {

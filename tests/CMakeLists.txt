@@ -73,7 +73,7 @@ target_compile_definitions(kinetrack_config_tests PRIVATE KINETRACK_SOURCE_DIR="
 
 kinetrack_add_test(kinetrack_eval_tests
   SOURCES eval/metrics_test.cpp eval/synth_test.cpp eval/rbot_evaluator_test.cpp
-          eval/bop_dataset_test.cpp
+          eval/bop_dataset_test.cpp eval/opt_dataset_test.cpp
   DEPS kinetrack::eval opencv_videoio
   FIXTURES objects
   TIMEOUT 600)
@@ -155,6 +155,13 @@ if(KINETRACK_BUILD_APPS)
              -P ${CMAKE_CURRENT_SOURCE_DIR}/cli/eval_bop.cmake)
   set_tests_properties(cli.eval_bop PROPERTIES
     FIXTURES_REQUIRED objects TIMEOUT 300)
+  add_test(NAME cli.eval_opt
+           COMMAND ${CMAKE_COMMAND} -DKINETRACK=$<TARGET_FILE:kinetrack>
+             -DOBJECTS=${KINETRACK_TEST_OBJECTS_DIR}
+             -DOUT=${CMAKE_CURRENT_BINARY_DIR}/test_tmp/cli_eval_opt
+             -P ${CMAKE_CURRENT_SOURCE_DIR}/cli/eval_opt.cmake)
+  set_tests_properties(cli.eval_opt PROPERTIES
+    FIXTURES_REQUIRED objects TIMEOUT 300)
   add_test(NAME cli.record_and_replay
            COMMAND ${CMAKE_COMMAND} -DKINETRACK=$<TARGET_FILE:kinetrack>
              -DCONFIG=${CMAKE_CURRENT_BINARY_DIR}/test_tmp/examples/examples/configs/single_body_region/tracker.yaml
@@ -187,7 +194,7 @@ endif()
 # The command-line runs and the README's example track sequences: slow.
 if(KINETRACK_BUILD_APPS)
   set_tests_properties(cli.track_example cli.track_overlays_and_pacing
-    cli.calibrate cli.poses_output_is_checked cli.eval_write_configs cli.eval_bop
+    cli.calibrate cli.poses_output_is_checked cli.eval_write_configs cli.eval_bop cli.eval_opt
     cli.record_and_replay example.cpp_track_region PROPERTIES LABELS slow)
 endif()
 # The API reference builds without a warning, every options field is

@@ -327,6 +327,10 @@ fs::path BopDataset::MeshPath(const std::string &object_name) const {
   return dataset_ / "models" / (object(object_name).name + ".ply");
 }
 
+float BopDataset::ObjectDiameter(const std::string &object_name) const {
+  return object(object_name).diameter;
+}
+
 bool BopDataset::IsSymmetric(const std::string &object_name) const {
   return object(object_name).symmetric;
 }

@@ -196,7 +196,9 @@ fs::path WriteEvaluationConfig(const EvaluationDataset &dataset,
     config.Add("ExternalColorCamera", color_camera, &color);
     if (depth_camera) {
       ExternalDepthCamera::Options depth;
-      depth.intrinsics = intrinsics;
+      depth.intrinsics = dataset.SequenceDepthIntrinsics(object, variant);
+      depth.camera2world_pose =
+          dataset.SequenceDepth2ColorPose(object, variant);
       depth.depth_scale = dataset.SequenceDepthScale(object, variant);
       config.Add("ExternalDepthCamera", depth_camera_name, &depth);
     }
@@ -207,7 +209,10 @@ fs::path WriteEvaluationConfig(const EvaluationDataset &dataset,
     if (depth_camera) {
       LoaderDepthCamera::Options depth;
       static_cast<LoaderCameraOptions &>(depth) =
-          LoaderFor(dataset, object, variant, intrinsics, true);
+          LoaderFor(dataset, object, variant,
+                    dataset.SequenceDepthIntrinsics(object, variant), true);
+      depth.camera2world_pose =
+          dataset.SequenceDepth2ColorPose(object, variant);
       depth.depth_scale = dataset.SequenceDepthScale(object, variant);
       config.Add("LoaderDepthCamera", depth_camera_name, &depth);
     }
@@ -237,10 +242,15 @@ fs::path WriteEvaluationConfig(const EvaluationDataset &dataset,
                  {geometry, "camera: " + Quoted(color_camera), all_bodies});
     }
   }
+  const bool registered =
+      dataset.SequenceDepth2ColorPose(object, variant)
+          .isApprox(Transform3fA::Identity()) &&
+      dataset.SequenceDepthIntrinsics(object, variant).f_u == intrinsics.f_u &&
+      dataset.SequenceDepthIntrinsics(object, variant).pp_x == intrinsics.pp_x;
   if (uses_depth && occluder) {
-    // Depth is registered to colour (same intrinsics and pose): one render
+    // Depth registered to colour (same intrinsics and pose): one render
     // serves both modalities.
-    depth_occlusions = color_occlusions;
+    if (registered) depth_occlusions = color_occlusions;
     if (depth_occlusions.empty()) {
       depth_occlusions = object + "_depth_occlusions";
       config.Add(

@@ -2,6 +2,7 @@
 #include <kinetrack/core/error.h>
 #include <kinetrack/eval/bop_dataset.h>
 #include <kinetrack/eval/evaluation_dataset.h>
+#include <kinetrack/eval/opt_dataset.h>
 #include <kinetrack/eval/rbot_dataset.h>
 
 namespace fs = std::filesystem;
@@ -35,7 +36,9 @@ std::unique_ptr<EvaluationDataset> OpenEvaluationDataset(
          fs::exists(root.parent_path() / "models" / "models_info.json") ||
          fs::exists(fs::absolute(root).lexically_normal().parent_path() /
                     "models" / "models_info.json"));
-    layout = bop ? "bop" : "rbot";
+    const bool opt = !bop && fs::is_directory(root / "Model3D") &&
+                     fs::is_directory(root / "3D");
+    layout = bop ? "bop" : opt ? "opt" : "rbot";
   }
   if (!split.empty() && layout != "bop")
     throw Error(
@@ -43,9 +46,10 @@ std::unique_ptr<EvaluationDataset> OpenEvaluationDataset(
         root);
   if (layout == "rbot") return std::make_unique<RbotDataset>(root);
   if (layout == "bop") return std::make_unique<BopDataset>(root, split);
-  throw Error(
-      "unknown dataset format '" + format + "' (expected auto, rbot or bop)",
-      {}, "format");
+  if (layout == "opt") return std::make_unique<OptDataset>(root);
+  throw Error("unknown dataset format '" + format +
+                  "' (expected auto, rbot, bop or opt)",
+              {}, "format");
 }
 
 }  // namespace kinetrack

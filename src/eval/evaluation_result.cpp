@@ -169,6 +169,18 @@ void WriteEvaluationJson(const EvaluationResult &result, const fs::path &path) {
           << ", \"mean_add_s_mm\": " << 1000.0f * auc[i].mean_add_s << "}";
     out << "\n  ]";
   }
+  const std::vector<AverageDistanceSummary> relative =
+      SummarizeAverageDistances(result, 0.2f, true);
+  if (!relative.empty()) {
+    out << ",\n  \"auc_0.2d\": [";
+    for (size_t i = 0; i < relative.size(); ++i)
+      out << (i ? "," : "") << "\n    {\"object\": \"" << relative[i].object
+          << "\", \"frames\": " << relative[i].n_frames
+          << ", \"add\": " << relative[i].add_auc
+          << ", \"add_s\": " << relative[i].add_s_auc
+          << ", \"opt_auc\": " << 20.0f * relative[i].add_auc << "}";
+    out << "\n  ]";
+  }
   out << "\n}\n";
   WriteFileAtomically(path, out.str());
 }
@@ -307,7 +319,11 @@ std::string FormatSuccessTable(const EvaluationResult &result) {
 }
 
 std::vector<AverageDistanceSummary> SummarizeAverageDistances(
-    const EvaluationResult &result, float max_threshold) {
+    const EvaluationResult &result, float max_threshold,
+    bool relative_to_diameter) {
+  if (relative_to_diameter)
+    for (const SequenceResult &s : result.sequences)
+      if (!(s.diameter > 0.0f)) return {};
   std::vector<std::string> objects;
   for (const SequenceResult &s : result.sequences)
     if (std::find(objects.begin(), objects.end(), s.object) == objects.end())
@@ -321,11 +337,12 @@ std::vector<AverageDistanceSummary> SummarizeAverageDistances(
     for (const SequenceResult &s : result.sequences) {
       if (!object.empty() && s.object != object) continue;
       if (!object.empty()) row.symmetric = s.symmetric;
+      const float scale = relative_to_diameter ? 1.0f / s.diameter : 1.0f;
       for (const FrameResult &f : s.frames) {
         if (f.add < 0.0f || f.add_s < 0.0f) continue;
-        add.push_back(f.add);
-        add_s.push_back(f.add_s);
-        add_or_add_s.push_back(s.symmetric ? f.add_s : f.add);
+        add.push_back(scale * f.add);
+        add_s.push_back(scale * f.add_s);
+        add_or_add_s.push_back(scale * (s.symmetric ? f.add_s : f.add));
       }
     }
     if (add.empty()) continue;
@@ -348,22 +365,38 @@ std::vector<AverageDistanceSummary> SummarizeAverageDistances(
 }
 
 std::string FormatAverageDistanceTable(
-    const std::vector<AverageDistanceSummary> &rows, float max_threshold) {
+    const std::vector<AverageDistanceSummary> &rows, float max_threshold,
+    bool relative_to_diameter) {
   std::ostringstream out;
   char line[160];
   std::snprintf(line, sizeof(line), "%-16s %7s %9s %9s %9s %11s %11s\n",
-                "object", "frames", "ADD", "ADD-S", "ADD(-S)", "mean ADD",
-                "mean ADD-S");
-  out << "area under the accuracy curve up to " << 100.0f * max_threshold
-      << " cm:\n"
-      << line;
+                "object", "frames", "ADD", "ADD-S", "ADD(-S)",
+                relative_to_diameter ? "mean ADD/d" : "mean ADD",
+                relative_to_diameter ? "mean ADD-S/d" : "mean ADD-S");
+  if (relative_to_diameter)
+    out << "area under the accuracy curve of ADD / diameter up to "
+        << max_threshold << ", x " << 100.0f * max_threshold
+        << " (OPT's AUC, 0-" << 100.0f * max_threshold << "):\n";
+  else
+    out << "area under the accuracy curve up to " << 100.0f * max_threshold
+        << " cm:\n";
+  out << line;
   for (const AverageDistanceSummary &row : rows) {
-    std::snprintf(line, sizeof(line),
-                  "%-16s %7d %8.1f%% %8.1f%% %8.1f%%%s %8.1f mm %8.1f mm\n",
-                  row.object.c_str(), row.n_frames, 100.0f * row.add_auc,
-                  100.0f * row.add_s_auc, 100.0f * row.add_or_add_s_auc,
-                  row.symmetric ? "s" : " ", 1000.0f * row.mean_add,
-                  1000.0f * row.mean_add_s);
+    if (relative_to_diameter)
+      std::snprintf(line, sizeof(line),
+                    "%-16s %7d %9.2f %9.2f %9.2f%s %10.4f  %10.4f\n",
+                    row.object.c_str(), row.n_frames,
+                    100.0f * max_threshold * row.add_auc,
+                    100.0f * max_threshold * row.add_s_auc,
+                    100.0f * max_threshold * row.add_or_add_s_auc,
+                    row.symmetric ? "s" : " ", row.mean_add, row.mean_add_s);
+    else
+      std::snprintf(line, sizeof(line),
+                    "%-16s %7d %8.1f%% %8.1f%% %8.1f%%%s %8.1f mm %8.1f mm\n",
+                    row.object.c_str(), row.n_frames, 100.0f * row.add_auc,
+                    100.0f * row.add_s_auc, 100.0f * row.add_or_add_s_auc,
+                    row.symmetric ? "s" : " ", 1000.0f * row.mean_add,
+                    1000.0f * row.mean_add_s);
     out << line;
   }
   out << "(s: symmetric, ADD(-S) takes ADD-S)\n";
@@ -488,7 +521,8 @@ std::string SerializeEvaluationPart(const EvaluationPart &part) {
     out << "sequence " << Encode(s.object) << " " << Encode(s.variant) << " "
         << s.frames.size() << " " << s.n_success << " "
         << Hex(s.texture_detection) << " " << Hex(s.texture_matching) << " "
-        << Hex(s.total_milliseconds) << " " << (s.symmetric ? 1 : 0) << "\n";
+        << Hex(s.total_milliseconds) << " " << (s.symmetric ? 1 : 0) << " "
+        << Hex(s.diameter) << "\n";
     const CycleTimings &t = s.timings;
     out << "timings";
     for (double v : {t.cameras, t.subscribers, t.detection, t.starting,
@@ -534,7 +568,7 @@ EvaluationPart ParseEvaluationPart(const std::string &text,
   const long n_sequences = body.Integer(body.Line("sequences", 1)[0]);
   if (n_sequences < 0) body.Fail("negative count");
   for (long i = 0; i < n_sequences; ++i) {
-    const auto head = body.Line("sequence", {7, 8});
+    const auto head = body.Line("sequence", {7, 8, 9});
     SequenceResult s;
     s.object = body.Decode(head[0]);
     s.variant = body.Decode(head[1]);
@@ -545,6 +579,7 @@ EvaluationPart ParseEvaluationPart(const std::string &text,
     s.texture_matching = body.Number(head[5]);
     s.total_milliseconds = body.Number(head[6]);
     if (head.size() > 7) s.symmetric = body.Integer(head[7]) != 0;
+    if (head.size() > 8) s.diameter = static_cast<float>(body.Number(head[8]));
     const auto t = body.Line("timings", 11);
     double *fields[] = {&s.timings.cameras,      &s.timings.subscribers,
                         &s.timings.detection,    &s.timings.starting,

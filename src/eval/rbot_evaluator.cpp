@@ -336,6 +336,7 @@ class SequenceTracker {
     SequenceResult result;
     result.object = object_;
     result.symmetric = dataset_.IsSymmetric(object_);
+    result.diameter = dataset_.ObjectDiameter(object_);
     result.variant = variant_;
     LoadImages(0);
     Reset(&main_, truth_[0], 0);

@@ -83,6 +83,7 @@ class BopDataset : public EvaluationDataset {
     return 0.001f;
   }
   bool IsSymmetric(const std::string &object) const override;
+  float ObjectDiameter(const std::string &object) const override;
   Intrinsics SequenceIntrinsics(const std::string &object,
                                 const std::string &scene) const override;
   float SequenceDepthScale(const std::string &object,

@@ -22,7 +22,7 @@ class EvaluationDataset {
  public:
   virtual ~EvaluationDataset() = default;
 
-  /// The layout's name: "rbot" or "bop".
+  /// The layout's name: "rbot", "bop" or "opt".
   virtual const char *format() const = 0;
   /// The folder the dataset was opened from.
   virtual const std::filesystem::path &root() const = 0;
@@ -51,6 +51,20 @@ class EvaluationDataset {
   /// Metres per depth image unit.
   virtual float SequenceDepthScale(const std::string &object,
                                    const std::string &variant) const = 0;
+  /// The depth camera: its intrinsics and its pose in the colour camera's
+  /// frame (default: registered to the colour camera, the same intrinsics
+  /// and the identity; OPT's Kinect has its own pose).
+  virtual Intrinsics SequenceDepthIntrinsics(const std::string &object,
+                                             const std::string &variant) const {
+    return SequenceIntrinsics(object, variant);
+  }
+  virtual Transform3fA SequenceDepth2ColorPose(const std::string &,
+                                               const std::string &) const {
+    return Transform3fA::Identity();
+  }
+  /// The object's diameter (largest distance of two of its points), m; 0
+  /// where the protocol does not need it (OPT scores ADD relative to it).
+  virtual float ObjectDiameter(const std::string &) const { return 0.0f; }
   /// Frame `index` (0 .. CountFrames - 1) of the sequence.
   virtual std::filesystem::path FramePath(const std::string &object,
                                           const std::string &variant,
@@ -94,10 +108,11 @@ class EvaluationDataset {
   virtual bool ScoresAverageDistances() const = 0;
 };
 
-/// Opens `root` in the given layout ("rbot" or "bop"), or with "" (auto)
-/// in the layout it has: BOP where `root` holds models/models_info.json
-/// (or is a split folder of such a dataset), RBOT otherwise. `split` names
-/// BOP's split folder ("" : test). Throws Error naming the folder.
+/// Opens `root` in the given layout ("rbot", "bop" or "opt"), or with ""
+/// (auto) in the layout it has: BOP where `root` holds
+/// models/models_info.json (or is a split folder of such a dataset), OPT
+/// where it holds Model3D/ and 3D/, RBOT otherwise. `split` names BOP's
+/// split folder ("" : test). Throws Error naming the folder.
 std::unique_ptr<EvaluationDataset> OpenEvaluationDataset(
     const std::filesystem::path &root, const std::string &format = "",
     const std::string &split = "");

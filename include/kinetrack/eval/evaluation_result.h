@@ -69,6 +69,8 @@ struct SequenceResult {
   /// The object is symmetric: ADD(-S) takes ADD-S (the dataset's models'
   /// symmetries, EvaluationDataset::IsSymmetric).
   bool symmetric = false;
+  /// The object's diameter, m (0: not known; OPT scores ADD relative to it).
+  float diameter = 0.0f;
   std::vector<FrameResult> frames;  ///< frames 1 .. n-1
   int n_success = 0;
   CycleTimings timings;  ///< per-phase sums over the tracked frames
@@ -130,12 +132,16 @@ struct AverageDistanceSummary {
   float mean_add = 0.0f, mean_add_s = 0.0f;  ///< m
 };
 /// One row per object in result order and "all" last; empty when no frame
-/// has ADD (EvaluationDataset::ScoresAverageDistances).
+/// has ADD (EvaluationDataset::ScoresAverageDistances). With
+/// `relative_to_diameter`, errors are divided by each sequence's diameter
+/// first (OPT: up to 0.2 diameters; empty unless every sequence has one).
 std::vector<AverageDistanceSummary> SummarizeAverageDistances(
-    const EvaluationResult &result, float max_threshold = 0.1f);
+    const EvaluationResult &result, float max_threshold = 0.1f,
+    bool relative_to_diameter = false);
 /// Those rows as a text table (AUC in percent).
 std::string FormatAverageDistanceTable(
-    const std::vector<AverageDistanceSummary> &rows, float max_threshold);
+    const std::vector<AverageDistanceSummary> &rows, float max_threshold,
+    bool relative_to_diameter = false);
 
 /// The CSV's columns, and its rows as text (WriteEvaluationCsv writes
 /// exactly these).

@@ -1,0 +1,30 @@
+// SPDX-License-Identifier: MIT
+// libFuzzer target: any bytes as an image file (the first byte picks the
+// extension: png, jpg, tif, pgm), read as the cameras, the evaluators and
+// the dataset readers read frames. Reading must succeed or throw
+// kinetrack::Error; a crash, abort, hang or sanitizer report is a bug.
+#include <kinetrack/core/error.h>
+#include <kinetrack/io/binary_file.h>
+#include <kinetrack/io/image_io.h>
+#include <unistd.h>
+
+#include <cstddef>
+#include <cstdint>
+#include <string>
+
+extern "C" int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
+  if (size < 1) return 0;
+  static const char *kExtensions[] = {".png", ".jpg", ".tif", ".pgm"};
+  const std::string path = "/tmp/kinetrack_image_fuzz_" +
+                           std::to_string(::getpid()) +
+                           kExtensions[data[0] % 4];
+  kinetrack::WriteFileAtomically(
+      path, std::string(reinterpret_cast<const char *>(data + 1), size - 1));
+  try {
+    cv::Mat image = kinetrack::ReadImage(path);
+    std::vector<unsigned char> bytes;
+    kinetrack::ReadImageInto(path, &image, &bytes);
+  } catch (const kinetrack::Error &) {
+  }
+  return 0;
+}
