@@ -107,6 +107,18 @@ void CheckPlyHeader(const fs::path &path) {
     throw Error("PLY header has no end_header line in its first 64 KB "
                 "(truncated or not a PLY file)",
                 path);
+  // end_header must be a line of its own, at a line's start and followed
+  // by the line's end: Assimp loops forever on "end_headerA5 0 0 ..."
+  // (found by fuzz/mesh_fuzzer).
+  const size_t after = end + std::string("end_header").size();
+  if ((end > 0 && head[end - 1] != '\n') ||
+      (after < head.size() && head[after] != '\n' && head[after] != '\r') ||
+      (after < head.size() && head[after] == '\r' &&
+       (after + 1 >= head.size() || head[after + 1] != '\n')))
+    throw Error(
+        "PLY header's end_header is not a line of its own (expected "
+        "a line break right after it)",
+        path);
   // Every header line is one PLY defines, with known types (Assimp also
   // hangs on malformed property lines).
   static const char *const kTypes[] = {

@@ -133,6 +133,32 @@ void CheckRootIndentation(const std::string &text, const fs::path &path) {
   }
 }
 
+// Content on a document marker's line ("--- a: 1", "---L: 2"): OpenCV's
+// parser reads only part of such a document and can loop forever on it
+// (found by fuzz/metafile_fuzzer: "--- L:2\n--@-\nx"). Neither M3T nor
+// kinetrack writes one.
+void CheckDocumentMarkers(const std::string &text, const fs::path &path) {
+  size_t start = 0;
+  int line_number = 0;
+  while (start < text.size()) {
+    size_t end = text.find('\n', start);
+    if (end == std::string::npos) end = text.size();
+    ++line_number;
+    for (const char *marker : {"---", "..."}) {
+      if (text.compare(start, 3, marker) != 0) continue;
+      size_t rest = start + 3;
+      while (rest < end && (text[rest] == ' ' || text[rest] == '\r')) ++rest;
+      if (rest < end && text[rest] != '#')
+        throw Error("line " + std::to_string(line_number) +
+                        " has content "
+                        "after the document marker '" +
+                        marker + "'; put '" + marker + "' on a line of its own",
+                    path);
+    }
+    start = end + 1;
+  }
+}
+
 void CheckMetafileText(const std::string &text, const fs::path &path) {
   const size_t nul = text.find('\0');
   if (nul != std::string::npos)
@@ -140,6 +166,7 @@ void CheckMetafileText(const std::string &text, const fs::path &path) {
                     "); a metafile is YAML text, and everything after the NUL "
                     "would be ignored",
                 path);
+  CheckDocumentMarkers(text, path);
   CheckRootIndentation(text, path);
   // Flow nesting ([ { ) outside quotes and comments, and block nesting
   // (indentation, and "- " items opened on one line).

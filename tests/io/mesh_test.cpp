@@ -332,6 +332,20 @@ TEST(Mesh, BadFilesAreOneClearError) {
   EXPECT_TRUE(ThrowsErrorContaining(
       [&] { ReadMesh(dir / "no_end_header.ply"); },
       {"no_end_header.ply", "no end_header"}));
+  // Found by fuzz/mesh_fuzzer (2026-12-20): Assimp also loops forever when
+  // end_header runs into the data ("end_headerA5 0 0 255 ...").
+  std::string glued = AsciiPly(false);
+  glued.erase(glued.find("end_header") + 10, 1);
+  WriteTextFile(dir / "glued.ply", glued);
+  EXPECT_TRUE(ThrowsErrorContaining(
+      [&] { ReadMesh(dir / "glued.ply"); },
+      {"glued.ply", "end_header is not a line of its own"}));
+  std::string crlf = AsciiPly(false);
+  crlf.insert(crlf.find("end_header") + 10, "\r");
+  WriteTextFile(dir / "crlf.ply", crlf);
+  WriteTextFile(dir / "valid.ply", AsciiPly(false));
+  EXPECT_EQ(ReadMesh(dir / "crlf.ply").triangles.size(),
+            ReadMesh(dir / "valid.ply").triangles.size());
   std::string bad_property = AsciiPly(false);
   bad_property.replace(bad_property.find("property float y"), 16, "prt y");
   WriteTextFile(dir / "bad_property.ply", bad_property);

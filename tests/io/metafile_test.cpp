@@ -104,6 +104,26 @@ TEST(MetafileFuzzFindings, KeysLeftOfTheFirstKeyAreAnErrorNotAHang) {
   EXPECT_TRUE(reader.Has("b"));
 }
 
+// Found by fuzz/metafile_fuzzer (2026-12-20, reduced): content on the
+// line of a document marker ("--- L:2") and a line "--@-" make OpenCV's
+// parser loop forever; such a line is an error naming it. A marker on a
+// line of its own (as kinetrack and M3T write files) stays valid.
+TEST(MetafileFuzzFindings, ContentOnADocumentMarkerLineIsAnErrorNotAHang) {
+  const std::filesystem::path dir = testing::CreateTestDir();
+  for (const char *text : {"--- L:2\n--@-\nx", "---L:2\n--@-\nx",
+                           "%YAML:1.2\n--- {a: 1}\n--@-\nx", "a: 1\n...b\n"}) {
+    testing::WriteTextFile(dir / "marker.yaml", text);
+    EXPECT_TRUE(testing::ThrowsErrorContaining(
+        [&] { MetafileReader reader(dir / "marker.yaml"); },
+        {"marker.yaml", "after the document marker"}))
+        << text;
+  }
+  testing::WriteTextFile(dir / "plain.yaml",
+                         "%YAML:1.2\n---   # a comment\na: 1\n...\n");
+  MetafileReader reader(dir / "plain.yaml");
+  EXPECT_TRUE(reader.Has("a"));
+}
+
 // Found by fuzz/metafile_fuzzer in a mangled copy of an example
 // configuration (reduced): an entry whose key is empty makes OpenCV's YAML
 // parser throw std::length_error; one clear error naming the file.
