@@ -24,6 +24,15 @@ std::string BopObjectName(int obj_id) {
   return name;
 }
 
+std::string BopInstanceName(int obj_id, int instance) {
+  return BopObjectName(obj_id) +
+         (instance > 1 ? "#" + std::to_string(instance) : std::string());
+}
+
+std::string BopBaseObjectName(const std::string &sequence_object) {
+  return sequence_object.substr(0, sequence_object.find('#'));
+}
+
 namespace {
 
 std::string ImageName(int id, const std::string &extension) {
@@ -261,20 +270,15 @@ BopDataset::Scene BopDataset::ReadScene(const fs::path &folder) const {
         pose.linear() = Orthonormalize(rotation);
         pose.translation() =
             Eigen::Vector3d(t[0], t[1], t[2]).cast<float>() * 0.001f;
-        if (++seen[name] > 1) {
-          if (!scene.problems.count(name))
-            scene.problems[name] = "object " + std::to_string(obj_id) +
-                                   " appears more than "
-                                   "once in image " +
-                                   key +
-                                   "; tracking several instances of "
-                                   "one object is not supported yet";
-          continue;
-        }
+        // The k-th entry of an object in an image is its k-th instance
+        // (BOP keeps the order of a scene's ground truth across images).
+        const int instance = ++seen[name];
+        const std::string sequence_object = BopInstanceName(obj_id, instance);
         if (i == 0)
-          scene.truth[name].push_back(pose);
-        else if (scene.truth.count(name) && scene.truth[name].size() == i)
-          scene.truth[name].push_back(pose);
+          scene.truth[sequence_object].push_back(pose);
+        else if (scene.truth.count(sequence_object) &&
+                 scene.truth[sequence_object].size() == i)
+          scene.truth[sequence_object].push_back(pose);
       }
     }
     // Objects of the first image that this image does not show.
@@ -290,8 +294,9 @@ BopDataset::Scene BopDataset::ReadScene(const fs::path &folder) const {
 }
 
 const BopDataset::Object &BopDataset::object(const std::string &name) const {
+  const std::string base = BopBaseObjectName(name);
   for (const Object &o : objects_)
-    if (o.name == name) return o;
+    if (o.name == base) return o;
   throw Error("the dataset has no object '" + name + "'", dataset_);
 }
 
@@ -325,6 +330,24 @@ bool BopDataset::HasSequence(const std::string &object,
 
 fs::path BopDataset::MeshPath(const std::string &object_name) const {
   return dataset_ / "models" / (object(object_name).name + ".ply");
+}
+
+std::vector<std::string> BopDataset::SequenceObjects(
+    const std::string &object_name, const std::string &scene_name) const {
+  // The object's instances annotated in the scene's first image, in order.
+  const Scene &s = scene(scene_name);
+  if (object_name.find('#') != std::string::npos)  // one instance, named
+    return HasSequence(object_name, scene_name)
+               ? std::vector<std::string>{object_name}
+               : std::vector<std::string>{};
+  std::vector<std::string> instances;
+  const std::string base = BopBaseObjectName(object_name);
+  for (int k = 1;; ++k) {
+    const std::string name = BopInstanceName(object(base).id, k);
+    if (!s.truth.count(name)) break;
+    instances.push_back(name);
+  }
+  return instances;
 }
 
 float BopDataset::ObjectDiameter(const std::string &object_name) const {

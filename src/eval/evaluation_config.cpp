@@ -110,6 +110,13 @@ bool EvaluationTracksOccluder(const EvaluationDataset &dataset,
 }
 
 namespace {
+// The name a body's model caches are keyed on: the dataset's for the
+// evaluated object (instances share models), the body's own otherwise.
+std::string ModelNameOf(const EvaluationDataset &dataset,
+                        const std::string &body, const std::string &object) {
+  return body == object ? dataset.ModelName(object) : body;
+}
+
 // Loader options that name `frames[0]`, `frames[1]`, ...: the file name's
 // trailing digits are the index (RBOT: a_regular0000.png, BOP: 000001.png).
 LoaderCameraOptions LoaderFor(const EvaluationDataset &dataset,
@@ -279,14 +286,16 @@ fs::path WriteEvaluationConfig(const EvaluationDataset &dataset,
     // Models: the evaluation's caches.
     if (uses_region) {
       ModelOptions model = options.region_model;
-      model.model_path =
-          fs::absolute(options.model_directory / (body + "_region_model.bin"));
+      model.model_path = fs::absolute(
+          options.model_directory /
+          (ModelNameOf(dataset, body, object) + "_region_model.bin"));
       config.Add("RegionModel", body + "_region_model", &model, {body_ref});
     }
     if (uses_depth) {
       ModelOptions model = options.depth_model;
-      model.model_path =
-          fs::absolute(options.model_directory / (body + "_depth_model.bin"));
+      model.model_path = fs::absolute(
+          options.model_directory /
+          (ModelNameOf(dataset, body, object) + "_depth_model.bin"));
       config.Add("DepthModel", body + "_depth_model", &model, {body_ref});
     }
     std::vector<std::string> modalities;

@@ -125,8 +125,9 @@ std::vector<std::pair<std::string, std::string>> EvaluationSequences(
   std::vector<std::pair<std::string, std::string>> sequences;
   for (const std::string &object : objects)
     for (const std::string &variant : variants)
-      if (dataset.HasSequence(object, variant))
-        sequences.emplace_back(object, variant);
+      for (const std::string &instance :
+           dataset.SequenceObjects(object, variant))
+        sequences.emplace_back(instance, variant);
   if (sequences.empty())
     throw Error("none of the objects is annotated in the chosen " +
                     std::string(strcmp(dataset.format(), "bop") ? "variants"
@@ -143,7 +144,8 @@ void ResolveObjectsAndVariants(const EvaluationDataset &dataset,
   if (variants->empty()) *variants = dataset.variants();
   const std::vector<std::string> known = dataset.objects();
   for (const std::string &object : *objects)
-    if (std::find(known.begin(), known.end(), object) == known.end())
+    if (std::find(known.begin(), known.end(), dataset.ModelName(object)) ==
+        known.end())
       throw Error("the dataset has no object '" + object + "' (it has " +
                       JoinNames(known) + ")",
                   dataset.root());

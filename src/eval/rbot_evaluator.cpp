@@ -479,8 +479,9 @@ EvaluationResult EvaluateRbot(const EvaluationDataset &dataset,
   std::vector<std::pair<std::string, std::string>> sequences;
   for (const std::string &object : objects)
     for (const std::string &variant : variants)
-      if (dataset.HasSequence(object, variant))
-        sequences.emplace_back(object, variant);
+      for (const std::string &instance :
+           dataset.SequenceObjects(object, variant))
+        sequences.emplace_back(instance, variant);
   return EvaluateRbotSequences(dataset, sequences, options, progress);
 }
 

@@ -249,6 +249,63 @@ TEST_F(BopLayout, AnEvaluationCoversTheObjectsOfEachScene) {
   EXPECT_THROW(EvaluationSequences(bop, {"obj_000002"}, {"000001"}), Error);
   std::vector<std::string> unknown = {"obj_000009"};
   EXPECT_THROW(ResolveObjectsAndVariants(bop, &unknown, &variants), Error);
+
+  // Two instances of one object (as in T-LESS): the k-th entry of the
+  // object in each image is its k-th instance, a sequence of its own that
+  // shares the object's mesh and models.
+  const fs::path copy = testing::CreateTestDir() / "bop";
+  fs::copy(bop_, copy, fs::copy_options::recursive);
+  const fs::path gt = copy / "test" / "000001" / "scene_gt.json";
+  std::string text = ReadFileToString(gt);
+  // Each image's list [entry] becomes [entry, entry shifted by 10 cm in x].
+  std::string doubled;
+  size_t at = 0;
+  while (true) {
+    const size_t open = text.find(": [{", at);
+    if (open == std::string::npos) break;
+    const size_t close = text.find("}]", open);
+    std::string entry = text.substr(open + 3, close - open - 2);
+    const size_t t = entry.find("\"cam_t_m2c\": [") + 14;
+    std::string second = entry;  // the same pose, 10 cm further in x
+    const size_t comma = second.find(',', t);
+    const double x = std::stod(second.substr(t, comma - t));
+    second =
+        second.substr(0, t) + std::to_string(x + 100.0) + second.substr(comma);
+    doubled += text.substr(at, open + 3 - at) + entry + ", " + second;
+    at = close + 1;
+  }
+  doubled += text.substr(at);
+  WriteFileAtomically(gt, doubled);
+  const BopDataset two(copy);
+  EXPECT_EQ(two.SequenceObjects("obj_000001", "000001"),
+            (std::vector<std::string>{"obj_000001", "obj_000001#2"}));
+  EXPECT_EQ(two.MeshPath("obj_000001#2"), two.MeshPath("obj_000001"));
+  EXPECT_EQ(two.ModelName("obj_000001#2"), "obj_000001");
+  const auto first = two.ReadTruth("obj_000001", "000001");
+  const auto second = two.ReadTruth("obj_000001#2", "000001");
+  ASSERT_EQ(second.size(), first.size());
+  EXPECT_NEAR(second[3].translation().x() - first[3].translation().x(), 0.1f,
+              1e-5f);
+  EXPECT_NO_THROW(two.CheckSequence("obj_000001#2", "000001", -1));
+  EXPECT_EQ(EvaluationSequences(two, {"obj_000001"}, {"000001"}).size(), 2u);
+  // Both are evaluated, with one model cache for the object. (The second
+  // instance is a phantom beside the rendered object: only that it runs
+  // and is scored is checked.)
+  EvaluationOptions options = Options();
+  options.modalities = EvaluatedModalities::kRegion;
+  options.max_frames = 4;
+  options.model_directory = copy / "models_cache";
+  const EvaluationResult result =
+      EvaluateRbot(two, {"obj_000001"}, {"000001"}, options);
+  ASSERT_EQ(result.sequences.size(), 2u);
+  EXPECT_EQ(result.sequences[1].object, "obj_000001#2");
+  EXPECT_EQ(result.sequences[1].frames.size(), 3u);
+  EXPECT_GE(result.sequences[1].frames[0].add, 0.0f);
+  int n_caches = 0;
+  for (const auto &entry : fs::directory_iterator(copy / "models_cache"))
+    n_caches += entry.path().extension() == ".bin";
+  EXPECT_EQ(n_caches, 1);
+  EXPECT_EQ(BopResultRows(two, result).back().obj_id, 1);
 }
 
 TEST_F(BopLayout, BadFilesAreOneClearErrorNamingTheFileAndKey) {

@@ -14,12 +14,13 @@
 //   <dataset>/<split>/<scene>/rgb/NNNNNN.png|jpg  colour images
 //   <dataset>/<split>/<scene>/depth/NNNNNN.png    uint16 depth (optional)
 //
-// A sequence is one object of one scene (the variant is the scene's folder
-// name, e.g. 000048), tracked through the scene's images in the order of
-// their ids from the first image's ground truth, as in YCB-Video's tracking
-// protocol (M3T's YCB-Video evaluator): no restarts after failures, frames
-// scored by ADD and ADD-S. Everything is checked when the dataset is
-// opened, so that bad files fail before any work.
+// A sequence is one object (instance) of one scene (the variant is the
+// scene's folder name, e.g. 000048; a second instance of obj_000005 is
+// obj_000005#2, the k-th entry of the object in every image), tracked through
+// the scene's images in the order of their ids from the first image's ground
+// truth, as in YCB-Video's tracking protocol (M3T's YCB-Video evaluator): no
+// restarts after failures, frames scored by ADD and ADD-S. Everything is
+// checked when the dataset is opened, so that bad files fail before any work.
 #ifndef KINETRACK_EVAL_BOP_DATASET_H_
 #define KINETRACK_EVAL_BOP_DATASET_H_
 
@@ -34,6 +35,12 @@ namespace kinetrack {
 
 /// "obj_000001" for object id 1 (BOP's mesh file stem).
 std::string BopObjectName(int obj_id);
+/// The name of a scene's `instance`-th instance (1, 2, ...) of an object as
+/// a sequence names it: "obj_000001" for the first, "obj_000001#2" for the
+/// second (T-LESS scenes show several of one object).
+std::string BopInstanceName(int obj_id, int instance);
+/// "obj_000001" for "obj_000001#2".
+std::string BopBaseObjectName(const std::string &sequence_object);
 
 class BopDataset : public EvaluationDataset {
  public:
@@ -57,11 +64,11 @@ class BopDataset : public EvaluationDataset {
     float depth_scale = 0.001f;  ///< m per depth unit
     std::string color_extension = ".png";
     bool has_depth = false;
-    /// Object name -> its pose in every image (body2camera, m), for objects
-    /// annotated in the first image.
+    /// Instance name (BopInstanceName) -> its pose in every image
+    /// (body2camera, m), for instances annotated in the first image.
     std::map<std::string, std::vector<Transform3fA>> truth;
-    /// Objects with problems found while reading (an image without the
-    /// object, two instances): CheckSequence reports them.
+    /// Instances with problems found while reading (an image without
+    /// them): CheckSequence reports them.
     std::map<std::string, std::string> problems;
   };
 
@@ -78,6 +85,13 @@ class BopDataset : public EvaluationDataset {
   std::vector<std::string> variants() const override;
   bool HasSequence(const std::string &object,
                    const std::string &scene) const override;
+  /// Every instance of the object in the scene: "obj_000005",
+  /// "obj_000005#2", ... (MeshPath, ModelName and the rest take either).
+  std::vector<std::string> SequenceObjects(
+      const std::string &object, const std::string &scene) const override;
+  std::string ModelName(const std::string &object) const override {
+    return BopBaseObjectName(object);
+  }
   std::filesystem::path MeshPath(const std::string &object) const override;
   float geometry_unit_in_meter(const std::string &) const override {
     return 0.001f;

@@ -35,6 +35,20 @@ class EvaluationDataset {
   /// BOP: the object is annotated in the scene).
   virtual bool HasSequence(const std::string &object,
                            const std::string &variant) const = 0;
+  /// The sequences' objects of (object, variant): the object itself where
+  /// HasSequence, or its instances where the variant shows several (BOP:
+  /// "obj_000005", "obj_000005#2"); every method taking an object takes
+  /// these names.
+  virtual std::vector<std::string> SequenceObjects(
+      const std::string &object, const std::string &variant) const {
+    if (HasSequence(object, variant)) return {object};
+    return {};
+  }
+  /// The name model caches are keyed on: instances of one object share
+  /// their models.
+  virtual std::string ModelName(const std::string &object) const {
+    return object;
+  }
 
   virtual std::filesystem::path MeshPath(const std::string &object) const = 0;
   /// Metres per mesh unit (RBOT's and BOP's meshes: millimetres).
