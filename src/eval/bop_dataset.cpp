@@ -14,6 +14,8 @@
 #include <set>
 #include <sstream>
 
+#include "dataset_internal.h"
+
 namespace fs = std::filesystem;
 
 namespace kinetrack {
@@ -258,16 +260,9 @@ BopDataset::Scene BopDataset::ReadScene(const fs::path &folder) const {
         Eigen::Matrix3f rotation;
         for (int k = 0; k < 9; ++k)
           rotation(k / 3, k % 3) = static_cast<float>(r[k]);
-        if ((rotation.transpose() * rotation - Eigen::Matrix3f::Identity())
-                    .cwiseAbs()
-                    .maxCoeff() > 1e-3f ||
-            rotation.determinant() < 0.0f)
-          throw Error(
-              "cam_R_m2c is not a rotation (not orthonormal with "
-              "determinant 1)",
-              gt.path(), where + ".cam_R_m2c");
         Transform3fA pose = Transform3fA::Identity();
-        pose.linear() = Orthonormalize(rotation);
+        pose.linear() = internal::CheckedRotation(rotation, gt.path(),
+                                                  where + ".cam_R_m2c");
         pose.translation() =
             Eigen::Vector3d(t[0], t[1], t[2]).cast<float>() * 0.001f;
         // The k-th entry of an object in an image is its k-th instance
@@ -368,24 +363,23 @@ float BopDataset::SequenceDepthScale(const std::string &,
   return scene(scene_name).depth_scale;
 }
 
+int BopDataset::ImageIdAt(const Scene &s, int index) {
+  // Indices past the end name the ids after the last (as missing frames).
+  const int n = static_cast<int>(s.image_ids.size());
+  return index >= 0 && index < n ? s.image_ids[index]
+                                 : s.image_ids.back() + 1 + index - n;
+}
+
 fs::path BopDataset::FramePath(const std::string &,
                                const std::string &scene_name, int index) const {
   const Scene &s = scene(scene_name);
-  const int id = index >= 0 && index < static_cast<int>(s.image_ids.size())
-                     ? s.image_ids[index]
-                     : (s.image_ids.back() + 1 + index -
-                        static_cast<int>(s.image_ids.size()));
-  return s.folder / "rgb" / ImageName(id, s.color_extension);
+  return s.folder / "rgb" / ImageName(ImageIdAt(s, index), s.color_extension);
 }
 
 fs::path BopDataset::DepthPath(const std::string &,
                                const std::string &scene_name, int index) const {
   const Scene &s = scene(scene_name);
-  const int id = index >= 0 && index < static_cast<int>(s.image_ids.size())
-                     ? s.image_ids[index]
-                     : (s.image_ids.back() + 1 + index -
-                        static_cast<int>(s.image_ids.size()));
-  return s.folder / "depth" / ImageName(id, ".png");
+  return s.folder / "depth" / ImageName(ImageIdAt(s, index), ".png");
 }
 
 bool BopDataset::HasDepth(const std::string &,

@@ -5,6 +5,8 @@
 #include <kinetrack/eval/opt_dataset.h>
 #include <kinetrack/eval/rbot_dataset.h>
 
+#include <cstring>
+
 namespace fs = std::filesystem;
 
 namespace kinetrack {
@@ -18,6 +20,24 @@ std::vector<Transform3fA> EvaluationDataset::ReadOccluderTruth(
     const std::string &, const std::string &) const {
   throw Error(std::string("a ") + format() + " dataset has no occluder",
               root());
+}
+
+std::vector<std::pair<std::string, std::string>> EvaluationSequences(
+    const EvaluationDataset &dataset, const std::vector<std::string> &objects,
+    const std::vector<std::string> &variants) {
+  std::vector<std::pair<std::string, std::string>> sequences;
+  for (const std::string &object : objects)
+    for (const std::string &variant : variants)
+      for (const std::string &instance :
+           dataset.SequenceObjects(object, variant))
+        sequences.emplace_back(instance, variant);
+  if (sequences.empty())
+    throw Error("none of the objects is annotated in the chosen " +
+                    std::string(strcmp(dataset.format(), "bop") ? "variants"
+                                                                : "scenes") +
+                    ": nothing to evaluate",
+                dataset.root());
+  return sequences;
 }
 
 std::unique_ptr<EvaluationDataset> OpenEvaluationDataset(

@@ -119,24 +119,6 @@ std::vector<std::string> EvaluationSequenceNames(
   return names;
 }
 
-std::vector<std::pair<std::string, std::string>> EvaluationSequences(
-    const EvaluationDataset &dataset, const std::vector<std::string> &objects,
-    const std::vector<std::string> &variants) {
-  std::vector<std::pair<std::string, std::string>> sequences;
-  for (const std::string &object : objects)
-    for (const std::string &variant : variants)
-      for (const std::string &instance :
-           dataset.SequenceObjects(object, variant))
-        sequences.emplace_back(instance, variant);
-  if (sequences.empty())
-    throw Error("none of the objects is annotated in the chosen " +
-                    std::string(strcmp(dataset.format(), "bop") ? "variants"
-                                                                : "scenes") +
-                    ": nothing to evaluate",
-                dataset.root());
-  return sequences;
-}
-
 void ResolveObjectsAndVariants(const EvaluationDataset &dataset,
                                std::vector<std::string> *objects,
                                std::vector<std::string> *variants) {

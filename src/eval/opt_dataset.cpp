@@ -15,6 +15,8 @@
 #include <set>
 #include <sstream>
 
+#include "dataset_internal.h"
+
 namespace fs = std::filesystem;
 
 namespace kinetrack {
@@ -61,44 +63,20 @@ OptDatasetInfo OptDatasetInfo::Opt() {
 }
 
 std::vector<Transform3fA> ReadOptPoses(const fs::path &path) {
-  std::istringstream in(ReadFileToString(path));
+  const std::vector<std::array<float, 12>> rows =
+      internal::ReadTwelveNumberLines(path, 0, "the 3x4 pose column by column");
   std::vector<Transform3fA> poses;
-  std::string line;
-  int line_number = 0;
-  while (std::getline(in, line)) {
-    ++line_number;
-    if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
-    std::istringstream numbers(line);
-    float v[12];
-    for (int i = 0; i < 12; ++i)
-      if (!(numbers >> v[i]) || !std::isfinite(v[i]))
-        throw Error(
-            "expected 12 finite numbers (the 3x4 pose column by "
-            "column) on line " +
-                std::to_string(line_number),
-            path);
+  for (size_t i = 0; i < rows.size(); ++i) {
+    const std::array<float, 12> &v = rows[i];
     Eigen::Matrix3f rotation;
-    Eigen::Vector3f translation;
-    for (int c = 0; c < 4; ++c)
-      for (int r = 0; r < 3; ++r) {
-        if (c < 3)
-          rotation(r, c) = v[c * 3 + r];
-        else
-          translation(r) = v[c * 3 + r];
-      }
-    if ((rotation.transpose() * rotation - Eigen::Matrix3f::Identity())
-                .cwiseAbs()
-                .maxCoeff() > 1e-3f ||
-        rotation.determinant() < 0.0f)
-      throw Error("the rotation on line " + std::to_string(line_number) +
-                      " is not one (not orthonormal with determinant 1)",
-                  path);
+    for (int c = 0; c < 3; ++c)
+      for (int r = 0; r < 3; ++r) rotation(r, c) = v[c * 3 + r];
     Transform3fA pose = Transform3fA::Identity();
-    pose.linear() = Orthonormalize(rotation);
-    pose.translation() = translation;
+    pose.linear() = internal::CheckedRotation(
+        rotation, path, "the rotation on line " + std::to_string(i + 1));
+    pose.translation() << v[9], v[10], v[11];
     poses.push_back(pose);
   }
-  if (poses.empty()) throw Error("the pose file holds no poses", path);
   return poses;
 }
 

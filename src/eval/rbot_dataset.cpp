@@ -11,6 +11,8 @@
 #include <fstream>
 #include <sstream>
 
+#include "dataset_internal.h"
+
 namespace fs = std::filesystem;
 
 namespace kinetrack {
@@ -27,34 +29,20 @@ Intrinsics RbotIntrinsics() {
 }
 
 std::vector<Transform3fA> ReadRbotPoses(const fs::path &path) {
-  std::ifstream in(path);
-  if (!in) throw Error("cannot open the pose file", path);
-  std::string line;
-  std::getline(in, line);  // header
+  // A header line, then r11 .. r33 tx ty tz per frame, translation in mm.
+  const std::vector<std::array<float, 12>> rows =
+      internal::ReadTwelveNumberLines(path, 1, "r11 .. r33 tx ty tz");
   std::vector<Transform3fA> poses;
-  int line_number = 1;
-  while (std::getline(in, line)) {
-    ++line_number;
-    if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
-    std::istringstream numbers(line);
-    float v[12];
-    for (int i = 0; i < 12; ++i)
-      if (!(numbers >> v[i]))
-        throw Error("expected 12 numbers (r11 .. r33 tx ty tz) on line " +
-                        std::to_string(line_number),
-                    path);
-    Eigen::Matrix4f m = Eigen::Matrix4f::Identity();
-    for (int r = 0; r < 3; ++r)
-      for (int c = 0; c < 3; ++c) m(r, c) = v[r * 3 + c];
-    m.block<3, 1>(0, 3) << v[9] * 0.001f, v[10] * 0.001f, v[11] * 0.001f;
-    if (!m.allFinite())
-      throw Error("non-finite pose on line " + std::to_string(line_number),
-                  path);
-    Transform3fA pose = PoseFromMatrix(m);
-    pose.linear() = Orthonormalize(Eigen::Matrix3f(pose.linear()));
+  for (size_t i = 0; i < rows.size(); ++i) {
+    const std::array<float, 12> &v = rows[i];
+    Eigen::Matrix3f rotation;
+    for (int k = 0; k < 9; ++k) rotation(k / 3, k % 3) = v[k];
+    Transform3fA pose = Transform3fA::Identity();
+    pose.linear() = internal::CheckedRotation(
+        rotation, path, "the rotation of pose " + std::to_string(i + 1));
+    pose.translation() << v[9] * 0.001f, v[10] * 0.001f, v[11] * 0.001f;
     poses.push_back(pose);
   }
-  if (poses.empty()) throw Error("the pose file holds no poses", path);
   return poses;
 }
 

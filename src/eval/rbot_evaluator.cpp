@@ -476,13 +476,9 @@ EvaluationResult EvaluateRbot(const EvaluationDataset &dataset,
                               const std::vector<std::string> &variants,
                               const EvaluationOptions &options,
                               const EvaluationProgress &progress) {
-  std::vector<std::pair<std::string, std::string>> sequences;
-  for (const std::string &object : objects)
-    for (const std::string &variant : variants)
-      for (const std::string &instance :
-           dataset.SequenceObjects(object, variant))
-        sequences.emplace_back(instance, variant);
-  return EvaluateRbotSequences(dataset, sequences, options, progress);
+  return EvaluateRbotSequences(dataset,
+                               EvaluationSequences(dataset, objects, variants),
+                               options, progress);
 }
 
 EvaluationResult EvaluateRbotSequences(

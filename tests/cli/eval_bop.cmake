@@ -6,13 +6,7 @@
 # BOP's image ids that `kinetrack track` runs.
 # Arguments: -DKINETRACK=<binary> -DOBJECTS=<objects folder> -DOUT=<work folder>
 file(REMOVE_RECURSE "${OUT}")
-function(run)
-  execute_process(COMMAND "${KINETRACK}" ${ARGN}
-                  RESULT_VARIABLE result OUTPUT_VARIABLE output
-                  ERROR_VARIABLE errors)
-  set(result "${result}" PARENT_SCOPE)
-  set(output "${output}${errors}" PARENT_SCOPE)
-endfunction()
+include("${CMAKE_CURRENT_LIST_DIR}/run_kinetrack.cmake")
 run(synth "${OUT}/bop" --objects kitchen_scale --objects-dir "${OBJECTS}"
     --variants a_regular,d_occlusion --frames 6 --supersampling 1
     --format bop)

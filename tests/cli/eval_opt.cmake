@@ -4,13 +4,7 @@
 # ADD relative to the diameter printed and in results.json.
 # Arguments: -DKINETRACK=<binary> -DOBJECTS=<objects folder> -DOUT=<work folder>
 file(REMOVE_RECURSE "${OUT}")
-function(run)
-  execute_process(COMMAND "${KINETRACK}" ${ARGN}
-                  RESULT_VARIABLE result OUTPUT_VARIABLE output
-                  ERROR_VARIABLE errors)
-  set(result "${result}" PARENT_SCOPE)
-  set(output "${output}${errors}" PARENT_SCOPE)
-endfunction()
+include("${CMAKE_CURRENT_LIST_DIR}/run_kinetrack.cmake")
 run(synth "${OUT}/opt" --objects kitchen_scale --objects-dir "${OBJECTS}"
     --variants a_regular --frames 6 --supersampling 1 --format opt)
 if(NOT result EQUAL 0 OR NOT output MATCHES "OPT layout")

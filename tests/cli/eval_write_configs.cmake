@@ -5,13 +5,7 @@
 # a folder that already holds something is refused, not overwritten.
 # Arguments: -DKINETRACK=<binary> -DOBJECTS=<objects folder> -DOUT=<work folder>
 file(REMOVE_RECURSE "${OUT}")
-function(run)
-  execute_process(COMMAND "${KINETRACK}" ${ARGN}
-                  RESULT_VARIABLE result OUTPUT_VARIABLE output
-                  ERROR_VARIABLE errors)
-  set(result "${result}" PARENT_SCOPE)
-  set(output "${output}${errors}" PARENT_SCOPE)
-endfunction()
+include("${CMAKE_CURRENT_LIST_DIR}/run_kinetrack.cmake")
 run(synth "${OUT}/dataset" --objects kitchen_scale --objects-dir "${OBJECTS}"
     --variants a_regular,d_occlusion --frames 6 --supersampling 1)
 if(NOT result EQUAL 0)

@@ -170,6 +170,18 @@ TEST(RbotDataset, ReportsTheLineOfABadPose) {
         << e.what();
     EXPECT_NE(std::string(e.what()).find("poses.txt"), std::string::npos);
   }
+  // A matrix that is not a rotation (issue 24: was orthonormalized without
+  // a word), and inf, are errors too.
+  testing::WriteTextFile(dir / "scaled.txt",
+                         "header\n1 0 0 0 1 0 0 0 1 0 0 500\n"
+                         "2 0 0 0 1 0 0 0 1 0 0 500\n");
+  EXPECT_TRUE(testing::ThrowsErrorContaining(
+      [&] { ReadRbotPoses(dir / "scaled.txt"); },
+      {"scaled.txt", "the rotation of pose 2 is not a rotation"}));
+  testing::WriteTextFile(dir / "inf.txt",
+                         "header\n1 0 0 0 1 0 0 0 1 0 0 inf\n");
+  EXPECT_TRUE(testing::ThrowsErrorContaining(
+      [&] { ReadRbotPoses(dir / "inf.txt"); }, {"inf.txt", "line 2"}));
 }
 
 TEST(RbotDataset, RealRbotLayoutIsRecognizedWithoutDatasetYaml) {

@@ -165,7 +165,7 @@ TEST_F(OptLayout, BadFilesAreOneClearError) {
                  {"ki_a_regular_b.txt", "12 finite numbers", "line 1"});
     WriteFileAtomically(poses, "2 0 0 0 1 0 0 0 1 0 0 0.5\n");
     expect_error([&] { opt.ReadTruth("kitchen_scale", "a_regular_b"); },
-                 {"line 1 is not one"});
+                 {"the rotation on line 1 is not a rotation"});
   }
   fs::remove_all(copy / "3D");
   expect_error([&] { OptDataset{copy}; }, {"not an OPT dataset"});

@@ -120,6 +120,7 @@ class BopDataset : public EvaluationDataset {
   bool ScoresAverageDistances() const override { return true; }
 
  private:
+  static int ImageIdAt(const Scene &scene, int index);
   void ReadModelsInfo();
   Scene ReadScene(const std::filesystem::path &folder) const;
 

@@ -14,6 +14,7 @@
 #include <filesystem>
 #include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace kinetrack {
@@ -121,6 +122,13 @@ class EvaluationDataset {
   virtual bool ResetsOnFailure() const = 0;
   virtual bool ScoresAverageDistances() const = 0;
 };
+
+/// The sequences (object or instance, variant) of objects x variants that
+/// the dataset has (EvaluationDataset::SequenceObjects), in that order;
+/// throws Error if there is none.
+std::vector<std::pair<std::string, std::string>> EvaluationSequences(
+    const EvaluationDataset &dataset, const std::vector<std::string> &objects,
+    const std::vector<std::string> &variants);
 
 /// Opens `root` in the given layout ("rbot", "bop" or "opt"), or with ""
 /// (auto) in the layout it has: BOP where `root` holds

@@ -62,12 +62,6 @@ std::vector<std::string> EvaluationSequenceNames(
     const std::vector<std::string> &objects,
     const std::vector<std::string> &variants);
 
-/// The sequences of objects x variants that the dataset has
-/// (EvaluationDataset::HasSequence), in that order; throws Error if none.
-std::vector<std::pair<std::string, std::string>> EvaluationSequences(
-    const EvaluationDataset &dataset, const std::vector<std::string> &objects,
-    const std::vector<std::string> &variants);
-
 /// The objects and variants an evaluation covers: the lists as given, or all
 /// objects and the default variants of the dataset (RBOT: its four; BOP:
 /// every scene) where a list is empty. Throws Error for a name listed twice
