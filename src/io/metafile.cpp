@@ -147,8 +147,12 @@ void CheckDocumentMarkers(const std::string &text, const fs::path &path) {
     for (const char *marker : {"---", "..."}) {
       if (text.compare(start, 3, marker) != 0) continue;
       size_t rest = start + 3;
+      // A comment needs a space before its '#' ("...#x" hangs OpenCV too,
+      // found by fuzz/metafile_fuzzer).
+      const bool separated = rest >= end || text[rest] == ' ' ||
+                             text[rest] == '\t' || text[rest] == '\r';
       while (rest < end && (text[rest] == ' ' || text[rest] == '\r')) ++rest;
-      if (rest < end && text[rest] != '#')
+      if (!separated || (rest < end && text[rest] != '#'))
         throw Error("line " + std::to_string(line_number) +
                         " has content "
                         "after the document marker '" +

@@ -110,8 +110,9 @@ TEST(MetafileFuzzFindings, KeysLeftOfTheFirstKeyAreAnErrorNotAHang) {
 // line of its own (as kinetrack and M3T write files) stays valid.
 TEST(MetafileFuzzFindings, ContentOnADocumentMarkerLineIsAnErrorNotAHang) {
   const std::filesystem::path dir = testing::CreateTestDir();
-  for (const char *text : {"--- L:2\n--@-\nx", "---L:2\n--@-\nx",
-                           "%YAML:1.2\n--- {a: 1}\n--@-\nx", "a: 1\n...b\n"}) {
+  for (const char *text :
+       {"--- L:2\n--@-\nx", "---L:2\n--@-\nx", "%YAML:1.2\n--- {a: 1}\n--@-\nx",
+        "a: 1\n...b\n", "a:\n  x: 1\n...#c\n  - name: l"}) {
     testing::WriteTextFile(dir / "marker.yaml", text);
     EXPECT_TRUE(testing::ThrowsErrorContaining(
         [&] { MetafileReader reader(dir / "marker.yaml"); },
