@@ -95,6 +95,18 @@ void CheckReadableFile(const fs::path &path) {
 
 // Assimp's PLY reader loops forever on a header without end_header (found
 // by fuzz/mesh_fuzzer); the header is checked here first.
+// Whether the file starts with PLY's magic line ("ply" and a line break),
+// which Assimp's signature check accepts.
+bool StartsLikePly(const fs::path &path) {
+  std::ifstream in(path, std::ios::binary);
+  char head[5] = {};
+  in.read(head, 4);
+  if (in.gcount() < 4) return false;
+  const std::string start(head, 4);
+  return (start.compare(0, 3, "ply") == 0 || start.compare(0, 3, "PLY") == 0) &&
+         (start[3] == '\n' || start[3] == '\r' || start[3] == ' ');
+}
+
 void CheckPlyHeader(const fs::path &path) {
   std::ifstream in(path, std::ios::binary);
   std::string head(65536, '\0');
@@ -390,7 +402,12 @@ Mesh ReadAssimpMesh(const fs::path &path, const MeshReadOptions &options) {
               path);
 #else
   CheckReadableFile(path);
-  if (LowerExtension(path) == ".ply") CheckPlyHeader(path);
+  // Also for a PLY under another extension: where the extension's importer
+  // fails, Assimp tries every importer whose signature matches the content,
+  // and its PLY reader hangs on bad headers (found by fuzz/mesh_fuzzer: PLY
+  // text in a .glb file).
+  if (LowerExtension(path) == ".ply" || StartsLikePly(path))
+    CheckPlyHeader(path);
   Assimp::Importer importer;
   // Normals are recomputed from the triangles (as for OBJ); vertices are
   // merged by position below (MergeVerticesByPosition).

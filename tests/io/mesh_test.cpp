@@ -340,6 +340,13 @@ TEST(Mesh, BadFilesAreOneClearError) {
   EXPECT_TRUE(ThrowsErrorContaining(
       [&] { ReadMesh(dir / "glued.ply"); },
       {"glued.ply", "end_header is not a line of its own"}));
+  // ... and under another extension (found by fuzz/mesh_fuzzer: Assimp
+  // falls back to its PLY reader for PLY text in a .glb file).
+  std::string mangled = AsciiPly(false);
+  mangled.replace(mangled.find("end_header"), 4, "\xec\xec\xec\xec");
+  WriteTextFile(dir / "ply_text.glb", mangled);
+  EXPECT_TRUE(ThrowsErrorContaining([&] { ReadMesh(dir / "ply_text.glb"); },
+                                    {"ply_text.glb", "no end_header"}));
   std::string crlf = AsciiPly(false);
   crlf.insert(crlf.find("end_header") + 10, "\r");
   WriteTextFile(dir / "crlf.ply", crlf);
