@@ -33,7 +33,10 @@ class BopLayout : public ::testing::Test {
     options.variants = {"a_regular", "d_occlusion"};
     options.n_frames = kFrames;
     options.supersampling = 1;
-    GenerateRbotStyleDataset(options, root_ / "rbot");  // cached between runs
+    // Cached between runs; CTest's parallel processes build it in turn.
+    testing::WithFileLock(root_ / "rbot", [&] {
+      GenerateRbotStyleDataset(options, root_ / "rbot");
+    });
     // CTest runs each case in a process of its own, in parallel: each
     // process writes its own BOP copy (the writer replaces scene folders).
     bop_ = root_ / ("bop_" + std::to_string(::getpid()));

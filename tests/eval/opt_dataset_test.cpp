@@ -29,7 +29,10 @@ class OptLayout : public ::testing::Test {
     options.variants = {"a_regular"};
     options.n_frames = kFrames;
     options.supersampling = 1;
-    GenerateRbotStyleDataset(options, root_ / "rbot");  // cached between runs
+    // Cached between runs; CTest's parallel processes build it in turn.
+    testing::WithFileLock(root_ / "rbot", [&] {
+      GenerateRbotStyleDataset(options, root_ / "rbot");
+    });
     // One copy per test process (CTest runs cases in parallel).
     opt_ = root_ / ("opt_" + std::to_string(::getpid()));
     sequences_ = WriteOptDatasetFromRbot(RbotDataset(root_ / "rbot"),

@@ -24,7 +24,9 @@ class RbotEvaluation : public ::testing::Test {
     options.variants = {"a_regular", "d_occlusion"};
     options.n_frames = kFrames;
     options.supersampling = 2;
-    GenerateRbotStyleDataset(options, root_);  // cached between runs
+    // Cached between runs; CTest's parallel processes build it in turn.
+    testing::WithFileLock(root_,
+                          [&] { GenerateRbotStyleDataset(options, root_); });
   }
   static EvaluationOptions Options(EvaluatedModalities modalities) {
     EvaluationOptions options = EvaluationOptions::Tuned(modalities);

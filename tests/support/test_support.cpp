@@ -1,7 +1,10 @@
 // SPDX-License-Identifier: MIT
 #include "test_support.h"
 
+#include <fcntl.h>
 #include <kinetrack/core/lie.h>
+#include <sys/file.h>
+#include <unistd.h>
 
 #include <cstdarg>
 #include <cstdio>
@@ -150,6 +153,24 @@ cv::Mat LensDistorter::Apply(const cv::Mat &ideal) const {
   cv::Mat distorted;
   cv::remap(ideal, distorted, map_x_, map_y_, cv::INTER_LINEAR);
   return distorted;
+}
+
+void WithFileLock(const std::filesystem::path &path,
+                  const std::function<void()> &generate) {
+  std::filesystem::create_directories(path.parent_path());
+  const std::string lock_path = path.string() + ".lock";
+  const int fd = ::open(lock_path.c_str(), O_CREAT | O_RDWR, 0644);
+  if (fd < 0) throw std::runtime_error("cannot open " + lock_path);
+  ::flock(fd, LOCK_EX);
+  try {
+    generate();
+  } catch (...) {
+    ::flock(fd, LOCK_UN);
+    ::close(fd);
+    throw;
+  }
+  ::flock(fd, LOCK_UN);
+  ::close(fd);
 }
 
 }  // namespace kinetrack::testing

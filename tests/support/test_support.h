@@ -73,6 +73,12 @@ void Figure(const char *format, ...);
 /// A fresh, empty directory for the current test, under the build tree.
 std::filesystem::path CreateTestDir();
 
+/// Runs `generate` while holding an exclusive lock on `<path>.lock`, so that
+/// test processes CTest runs in parallel build a shared cached dataset one
+/// after the other (the later ones find it done) instead of at once.
+void WithFileLock(const std::filesystem::path &path,
+                  const std::function<void()> &generate);
+
 void WriteTextFile(const std::filesystem::path &path, const std::string &text);
 
 /// An axis-aligned box mesh centred at the origin (counterclockwise faces
