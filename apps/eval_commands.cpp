@@ -93,18 +93,19 @@ int RunSynth(const SynthArguments &arguments) {
   return 0;
 }
 
-// `relative`: OPT's protocol (ADD relative to the diameter, up to 0.2).
-void PrintEvaluation(const EvaluationResult &result, bool relative = false) {
+// `scoring`: how the dataset's protocol reports ADD (where it scores it).
+void PrintEvaluation(const EvaluationResult &result,
+                     const AverageDistanceScoring &scoring = {}) {
   std::printf("\nsuccess rate (%s%s; 5 cm and 5 degrees):\n%s",
               EvaluatedModalitiesName(result.modalities),
               result.model_occlusions ? ", occlusions modelled" : "",
               FormatSuccessTable(result).c_str());
-  const float threshold = relative ? 0.2f : 0.1f;
-  const std::vector<AverageDistanceSummary> auc =
-      SummarizeAverageDistances(result, threshold, relative);
+  const std::vector<AverageDistanceSummary> auc = SummarizeAverageDistances(
+      result, scoring.max_threshold, scoring.relative_to_diameter);
   if (!auc.empty())
-    std::printf("\n%s",
-                FormatAverageDistanceTable(auc, threshold, relative).c_str());
+    std::printf("\n%s", FormatAverageDistanceTable(auc, scoring.max_threshold,
+                                                   scoring.relative_to_diameter)
+                            .c_str());
   CycleTimings sum;
   size_t n = 0;
   for (const SequenceResult &s : result.sequences) {
@@ -291,7 +292,7 @@ int RunEval(const EvalArguments &arguments) {
                 "end and are reported, the others are left out\n",
                 result.sequences.size(), result.n_planned);
     if (!result.sequences.empty())
-      PrintEvaluation(result, !strcmp(dataset.format(), "opt"));
+      PrintEvaluation(result, dataset.ScoringOfAverageDistances());
     if (!arguments.output.empty() && !result.sequences.empty()) {
       WriteEvaluationOutputs(part, options.criterion, arguments.output, false);
       std::printf("wrote results.csv, results.json (\"interrupted\": true) "
@@ -300,7 +301,7 @@ int RunEval(const EvalArguments &arguments) {
     }
     return 130;
   }
-  PrintEvaluation(result, !strcmp(dataset.format(), "opt"));
+  PrintEvaluation(result, dataset.ScoringOfAverageDistances());
   std::printf("evaluated %zu sequences in %.1f s with %d thread(s)\n",
               result.sequences.size(), seconds, options.n_threads);
   if (!arguments.output.empty()) {

@@ -506,24 +506,10 @@ std::string PoseEntry(int obj_id, const Transform3fA &pose) {
          ", \"obj_id\": " + std::to_string(obj_id) + "}";
 }
 
-// The frame at `to`: a hard link to `from`, or a copy where links fail.
-void LinkOrCopy(const fs::path &from, const fs::path &to) {
-  std::error_code error;
-  fs::create_hard_link(from, to, error);
-  if (!error) return;
-  fs::copy_file(from, to, fs::copy_options::overwrite_existing, error);
-  if (error) throw Error("could not write the image: " + error.message(), to);
-}
-
-// Diameter (largest vertex distance, over at most 2000 evenly strided
-// vertices) and extent of a mesh, in its units.
+// Diameter and extent of a mesh, in its units.
 std::string ModelInfo(const Mesh &mesh) {
   const auto &v = mesh.vertices;
-  const size_t stride = std::max<size_t>(1, v.size() / 2000);
-  double diameter = 0.0;
-  for (size_t i = 0; i < v.size(); i += stride)
-    for (size_t j = i + stride; j < v.size(); j += stride)
-      diameter = std::max(diameter, static_cast<double>((v[i] - v[j]).norm()));
+  const double diameter = internal::MeshDiameter(v);
   Eigen::Vector3f lo = v.front(), hi = v.front();
   for (const Eigen::Vector3f &p : v) {
     lo = lo.cwiseMin(p);
@@ -607,11 +593,11 @@ std::vector<std::string> WriteBopDatasetFromRbot(
       std::string cameras = "{", gt = "{";
       for (int i = 0; i < n; ++i) {
         const int id = i + 1;
-        LinkOrCopy(source.FramePath(object, variant, i),
-                   scene / "rgb" / ImageName(id, ".png"));
+        internal::LinkOrCopyFile(source.FramePath(object, variant, i),
+                                 scene / "rgb" / ImageName(id, ".png"));
         if (depth)
-          LinkOrCopy(source.DepthPath(object, variant, i),
-                     scene / "depth" / ImageName(id, ".png"));
+          internal::LinkOrCopyFile(source.DepthPath(object, variant, i),
+                                   scene / "depth" / ImageName(id, ".png"));
         const std::string key = std::string(i ? ",\n " : "\n ") + "\"" +
                                 std::to_string(id) + "\": ";
         cameras += key + "{\"cam_K\": " + NumberList(cam_k, 9) +

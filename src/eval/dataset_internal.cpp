@@ -5,6 +5,7 @@
 #include <kinetrack/core/lie.h>
 #include <kinetrack/io/binary_file.h>
 
+#include <algorithm>
 #include <cmath>
 #include <sstream>
 
@@ -52,6 +53,24 @@ Eigen::Matrix3f CheckedRotation(const Eigen::Matrix3f &rotation,
   // Orthonormalize): the write-configs test checks that a truth written to
   // a metafile and read back (reading orthonormalizes) tracks bit for bit.
   return Orthonormalize(Orthonormalize(rotation));
+}
+
+void LinkOrCopyFile(const fs::path &from, const fs::path &to) {
+  std::error_code error;
+  fs::create_hard_link(from, to, error);
+  if (!error) return;
+  error.clear();
+  fs::copy_file(from, to, fs::copy_options::overwrite_existing, error);
+  if (error) throw Error("could not write the file: " + error.message(), to);
+}
+
+float MeshDiameter(const std::vector<Eigen::Vector3f> &vertices) {
+  const size_t stride = std::max<size_t>(1, vertices.size() / 3000);
+  float diameter = 0.0f;
+  for (size_t i = 0; i < vertices.size(); i += stride)
+    for (size_t j = i + stride; j < vertices.size(); j += stride)
+      diameter = std::max(diameter, (vertices[i] - vertices[j]).norm());
+  return diameter;
 }
 
 }  // namespace kinetrack::internal

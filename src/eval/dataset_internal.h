@@ -24,6 +24,15 @@ Eigen::Matrix3f CheckedRotation(const Eigen::Matrix3f &rotation,
                                 const std::filesystem::path &path,
                                 const std::string &where);
 
+/// `to` as a hard link to `from`, or a copy where the file system does not
+/// link; Error naming `to` if neither works.
+void LinkOrCopyFile(const std::filesystem::path &from,
+                    const std::filesystem::path &to);
+
+/// The largest distance of two of the vertices (over at most 3000 evenly
+/// strided ones), in the mesh's units.
+float MeshDiameter(const std::vector<Eigen::Vector3f> &vertices);
+
 }  // namespace kinetrack::internal
 
 #endif  // KINETRACK_SRC_EVAL_DATASET_INTERNAL_H_

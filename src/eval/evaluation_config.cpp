@@ -252,8 +252,7 @@ fs::path WriteEvaluationConfig(const EvaluationDataset &dataset,
   const bool registered =
       dataset.SequenceDepth2ColorPose(object, variant)
           .isApprox(Transform3fA::Identity()) &&
-      dataset.SequenceDepthIntrinsics(object, variant).f_u == intrinsics.f_u &&
-      dataset.SequenceDepthIntrinsics(object, variant).pp_x == intrinsics.pp_x;
+      dataset.SequenceDepthIntrinsics(object, variant) == intrinsics;
   if (uses_depth && occluder) {
     // Depth registered to colour (same intrinsics and pose): one render
     // serves both modalities.

@@ -152,15 +152,9 @@ fs::path OptDataset::MeshPath(const std::string &body) const {
 float OptDataset::ObjectDiameter(const std::string &body) const {
   const auto known = diameters_.find(body);
   if (known != diameters_.end()) return known->second;
-  // The largest vertex distance (over at most 3000 evenly strided
-  // vertices; M3T's evaluator uses OPT's precomputed values, within 0.1%).
-  const Mesh mesh = ReadMesh(MeshPath(body));
-  const auto &v = mesh.vertices;
-  const size_t stride = std::max<size_t>(1, v.size() / 3000);
-  float diameter = 0.0f;
-  for (size_t i = 0; i < v.size(); i += stride)
-    for (size_t j = i + stride; j < v.size(); j += stride)
-      diameter = std::max(diameter, (v[i] - v[j]).norm());
+  // The largest vertex distance (M3T's evaluator uses OPT's precomputed
+  // values, within 0.1%).
+  float diameter = internal::MeshDiameter(ReadMesh(MeshPath(body)).vertices);
   diameter *= info_.geometry_unit_in_meter;
   diameters_[body] = diameter;
   return diameter;
@@ -262,17 +256,11 @@ std::vector<std::pair<std::string, std::string>> WriteOptDatasetFromRbot(
       std::ostringstream poses;
       char number[32];
       for (int i = 0; i < n; ++i) {
-        auto link = [&](const fs::path &from, const fs::path &to) {
-          std::error_code link_error;
-          fs::create_hard_link(from, to, link_error);
-          if (link_error)
-            fs::copy_file(from, to, fs::copy_options::overwrite_existing);
-        };
-        link(source.FramePath(object, rbot_variant, i),
-             folder / "color" / FrameName(i));
+        internal::LinkOrCopyFile(source.FramePath(object, rbot_variant, i),
+                                 folder / "color" / FrameName(i));
         if (depth)
-          link(source.DepthPath(object, rbot_variant, i),
-               folder / "depth" / FrameName(i));
+          internal::LinkOrCopyFile(source.DepthPath(object, rbot_variant, i),
+                                   folder / "depth" / FrameName(i));
         const Eigen::Matrix4f m = truth.at(i).matrix();
         for (int c = 0; c < 4; ++c)
           for (int r = 0; r < 3; ++r) {

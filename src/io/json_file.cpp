@@ -2,6 +2,7 @@
 #include <kinetrack/core/error.h>
 #include <kinetrack/io/binary_file.h>
 #include <kinetrack/io/json_file.h>
+#include <kinetrack/io/metafile.h>
 
 #include <cmath>
 #include <opencv2/core.hpp>
@@ -45,13 +46,6 @@ void CheckJsonText(const std::string &text, const fs::path &path) {
   }
 }
 
-std::string Describe(const cv::FileNode &node) {
-  if (node.empty() || node.isNone()) return "nothing";
-  if (node.isMap()) return "a mapping";
-  if (node.isSeq()) return "a sequence of " + std::to_string(node.size());
-  if (node.isString()) return "the text '" + std::string(node) + "'";
-  return "a number";
-}
 }  // namespace
 
 JsonFile::JsonFile(const fs::path &path) : path_(path) {
@@ -77,7 +71,8 @@ JsonFile::JsonFile(const fs::path &path) : path_(path) {
 std::vector<std::string> JsonFile::Keys(const cv::FileNode &node,
                                         const std::string &where) const {
   if (!node.isMap())
-    throw Error("expected a mapping, found " + Describe(node), path_, where);
+    throw Error("expected a mapping, found " + DescribeFileNode(node), path_,
+                where);
   std::vector<std::string> keys;
   for (auto it = node.begin(); it != node.end(); ++it)
     keys.push_back((*it).name());
@@ -87,15 +82,15 @@ std::vector<std::string> JsonFile::Keys(const cv::FileNode &node,
 std::vector<double> JsonFile::Numbers(const cv::FileNode &node, size_t n,
                                       const std::string &key) const {
   if (!node.isSeq() || node.size() != n)
-    throw Error(
-        "expected " + std::to_string(n) + " numbers, found " + Describe(node),
-        path_, key);
+    throw Error("expected " + std::to_string(n) + " numbers, found " +
+                    DescribeFileNode(node),
+                path_, key);
   std::vector<double> values;
   for (size_t i = 0; i < n; ++i) {
     const cv::FileNode item = node[static_cast<int>(i)];
     if (!item.isReal() && !item.isInt())
       throw Error("expected a number at index " + std::to_string(i) +
-                      ", found " + Describe(item),
+                      ", found " + DescribeFileNode(item),
                   path_, key);
     const double value = item.real();
     if (!std::isfinite(value))
@@ -109,7 +104,8 @@ std::vector<double> JsonFile::Numbers(const cv::FileNode &node, size_t n,
 double JsonFile::Number(const cv::FileNode &node,
                         const std::string &key) const {
   if (!node.isReal() && !node.isInt())
-    throw Error("expected a number, found " + Describe(node), path_, key);
+    throw Error("expected a number, found " + DescribeFileNode(node), path_,
+                key);
   const double value = node.real();
   if (!std::isfinite(value)) throw Error("non-finite number", path_, key);
   return value;
@@ -117,7 +113,8 @@ double JsonFile::Number(const cv::FileNode &node,
 
 int JsonFile::Integer(const cv::FileNode &node, const std::string &key) const {
   if (!node.isInt())
-    throw Error("expected an integer, found " + Describe(node), path_, key);
+    throw Error("expected an integer, found " + DescribeFileNode(node), path_,
+                key);
   return static_cast<int>(node);
 }
 

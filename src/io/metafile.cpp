@@ -18,9 +18,7 @@
 
 namespace kinetrack {
 namespace fs = std::filesystem;
-namespace {
-
-std::string Describe(const cv::FileNode &node) {
+std::string DescribeFileNode(const cv::FileNode &node) {
   if (node.empty() || node.isNone()) return "nothing";
   if (node.isInt())
     return "the integer " + std::to_string(static_cast<int>(node));
@@ -35,6 +33,8 @@ std::string Describe(const cv::FileNode &node) {
   if (node.isMap()) return "a mapping";
   return "an unsupported value";
 }
+
+namespace {
 
 bool IsMatrixNode(const cv::FileNode &node) {
   return node.isMap() && !node["rows"].empty() && !node["cols"].empty() &&
@@ -295,7 +295,7 @@ MetafileReader MetafileReader::Open(const std::string &text,
   if (!root.empty() && !root.isNone() && !root.isMap())
     throw Error(
         "expected a mapping of keys to values at the top level, found " +
-            Describe(root),
+            DescribeFileNode(root),
         path);
   fs::path absolute =
       path.empty() ? path : fs::absolute(path).lexically_normal();
@@ -305,7 +305,8 @@ MetafileReader MetafileReader::Open(const std::string &text,
 
 MetafileReader MetafileReader::Child(const std::string &key) const {
   cv::FileNode node = Get(key);
-  if (!node.isMap()) Fail(key, "expected a mapping, found " + Describe(node));
+  if (!node.isMap())
+    Fail(key, "expected a mapping, found " + DescribeFileNode(node));
   return MetafileReader(storage_, node, file_, Qualified(key) + ".",
                         entry_name_);
 }
@@ -320,14 +321,15 @@ std::vector<MetafileReader> MetafileReader::Items(
     return items;
   }
   if (!node.isSeq())
-    Fail(key, "expected a sequence of entries, found " + Describe(node));
+    Fail(key,
+         "expected a sequence of entries, found " + DescribeFileNode(node));
   int index = 0;
   for (const cv::FileNode &item : node) {
     const std::string label =
         Qualified(key) + "[" + std::to_string(index++) + "]";
     if (!item.isMap())
       throw Error("expected an entry with keys such as name: ..., found " +
-                      Describe(item),
+                      DescribeFileNode(item),
                   file_, label);
     items.push_back(
         MetafileReader(storage_, item, file_, label + ".", entry_name_));
@@ -465,10 +467,10 @@ double MetafileReader::ReadNumber(const std::string &key,
   if (node.isReal()) {
     const double value = static_cast<double>(node);
     if (!std::isfinite(value))
-      Fail(key, "expected a finite number, found " + Describe(node));
+      Fail(key, "expected a finite number, found " + DescribeFileNode(node));
     return value;
   }
-  Fail(key, "expected a number, found " + Describe(node));
+  Fail(key, "expected a number, found " + DescribeFileNode(node));
 }
 
 bool MetafileReader::Read(const std::string &key, bool *value) const {
@@ -477,7 +479,8 @@ bool MetafileReader::Read(const std::string &key, bool *value) const {
   if (node.isInt()) {
     const int number = static_cast<int>(node);
     if (number != 0 && number != 1)
-      Fail(key, "expected 0 or 1 (or true/false), found " + Describe(node));
+      Fail(key,
+           "expected 0 or 1 (or true/false), found " + DescribeFileNode(node));
     *value = number == 1;
     return true;
   }
@@ -492,7 +495,7 @@ bool MetafileReader::Read(const std::string &key, bool *value) const {
       return true;
     }
   }
-  Fail(key, "expected 0 or 1 (or true/false), found " + Describe(node));
+  Fail(key, "expected 0 or 1 (or true/false), found " + DescribeFileNode(node));
 }
 
 bool MetafileReader::Read(const std::string &key, int *value) const {
@@ -506,7 +509,8 @@ bool MetafileReader::Read(const std::string &key, int *value) const {
       return true;
     }
   }
-  if (!node.isInt()) Fail(key, "expected an integer, found " + Describe(node));
+  if (!node.isInt())
+    Fail(key, "expected an integer, found " + DescribeFileNode(node));
   *value = static_cast<int>(node);
   return true;
 }
@@ -516,7 +520,8 @@ bool MetafileReader::Read(const std::string &key, float *value) const {
   if (node.empty() || node.isNone()) return false;
   const double number = ReadNumber(key, node);
   if (std::abs(number) > std::numeric_limits<float>::max())
-    Fail(key, "number out of single-precision range: " + Describe(node));
+    Fail(key,
+         "number out of single-precision range: " + DescribeFileNode(node));
   *value = static_cast<float>(number);
   return true;
 }
@@ -531,7 +536,8 @@ bool MetafileReader::Read(const std::string &key, double *value) const {
 bool MetafileReader::Read(const std::string &key, std::string *value) const {
   const cv::FileNode node = Get(key);
   if (node.empty() || node.isNone()) return false;
-  if (!node.isString()) Fail(key, "expected a string, found " + Describe(node));
+  if (!node.isString())
+    Fail(key, "expected a string, found " + DescribeFileNode(node));
   *value = node.string();
   return true;
 }
@@ -594,7 +600,7 @@ bool MetafileReader::Read(const std::string &key,
   return ReadSequence<float>(Get(key), value, [&](const cv::FileNode &item) {
     if (!item.isInt() && !item.isReal())
       Fail(key, "expected a sequence of numbers, found an item that is " +
-                    Describe(item));
+                    DescribeFileNode(item));
     return static_cast<float>(ReadNumber(key, item));
   });
 }
@@ -604,7 +610,7 @@ bool MetafileReader::Read(const std::string &key,
   return ReadSequence<int>(Get(key), value, [&](const cv::FileNode &item) {
     if (!item.isInt())
       Fail(key, "expected a sequence of integers, found an item that is " +
-                    Describe(item));
+                    DescribeFileNode(item));
     return static_cast<int>(item);
   });
 }
@@ -619,7 +625,7 @@ bool MetafileReader::Read(const std::string &key,
         (item.string() == "true" || item.string() == "false"))
       return item.string() == "true";
     Fail(key, "expected a sequence of 0/1 values, found an item that is " +
-                  Describe(item));
+                  DescribeFileNode(item));
   });
 }
 
@@ -629,7 +635,7 @@ bool MetafileReader::Read(const std::string &key,
       Get(key), value, [&](const cv::FileNode &item) {
         if (!item.isString())
           Fail(key, "expected a sequence of strings, found an item that is " +
-                        Describe(item));
+                        DescribeFileNode(item));
         return item.string();
       });
 }
@@ -641,7 +647,7 @@ bool MetafileReader::Read(const std::string &key,
   if (!IsMatrixNode(node))
     Fail(key,
          "expected an !!opencv-matrix with rows, cols, dt and data, found " +
-             Describe(node));
+             DescribeFileNode(node));
   // rows and cols are checked against data before OpenCV allocates
   // rows x cols (a mistyped size would otherwise ask for gigabytes).
   const cv::FileNode data = node["data"];
@@ -650,7 +656,7 @@ bool MetafileReader::Read(const std::string &key,
     if (!n.isInt() || static_cast<int>(n) < 1 || static_cast<int>(n) > 100000)
       Fail(key, std::string("invalid !!opencv-matrix: ") + size +
                     " must be a whole number in 1..100000, found " +
-                    Describe(n));
+                    DescribeFileNode(n));
   }
   const int rows = static_cast<int>(node["rows"]);
   const int cols = static_cast<int>(node["cols"]);
@@ -732,14 +738,14 @@ bool MetafileReader::Read(const std::string &key,
   const cv::FileNode node = Get(key);
   if (node.empty() || node.isNone()) return false;
   if (!node.isSeq())
-    Fail(key,
-         "expected a sequence of [x, y, z] points, found " + Describe(node));
+    Fail(key, "expected a sequence of [x, y, z] points, found " +
+                  DescribeFileNode(node));
   std::vector<Eigen::Vector3f> points;
   for (const cv::FileNode &item : node) {
     if (!item.isSeq() || item.size() != 3)
       Fail(key,
            "expected a sequence of [x, y, z] points, found an item that is " +
-               Describe(item));
+               DescribeFileNode(item));
     Eigen::Vector3f point;
     for (int i = 0; i < 3; ++i)
       point(i) = static_cast<float>(ReadNumber(key, item[i]));

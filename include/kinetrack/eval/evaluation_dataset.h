@@ -19,6 +19,13 @@
 
 namespace kinetrack {
 
+/// How a protocol reports ADD: the area under the accuracy curve up to
+/// `max_threshold` metres, or diameters where `relative_to_diameter`.
+struct AverageDistanceScoring {
+  float max_threshold = 0.1f;  ///< YCB-Video: 10 cm
+  bool relative_to_diameter = false;
+};
+
 class EvaluationDataset {
  public:
   virtual ~EvaluationDataset() = default;
@@ -121,6 +128,10 @@ class EvaluationDataset {
   /// errors.
   virtual bool ResetsOnFailure() const = 0;
   virtual bool ScoresAverageDistances() const = 0;
+  /// Where it does, how they are reported (default: up to 10 cm).
+  virtual AverageDistanceScoring ScoringOfAverageDistances() const {
+    return {};
+  }
 };
 
 /// The sequences (object or instance, variant) of objects x variants that

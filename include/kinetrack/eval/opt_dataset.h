@@ -93,6 +93,10 @@ class OptDataset : public EvaluationDataset {
                      int max_frames) const override;
   bool ResetsOnFailure() const override { return false; }
   bool ScoresAverageDistances() const override { return true; }
+  /// OPT's AUC: ADD relative to the diameter, up to 0.2 diameters.
+  AverageDistanceScoring ScoringOfAverageDistances() const override {
+    return {0.2f, true};
+  }
 
  private:
   std::filesystem::path PosePath(const std::string &body,

@@ -156,6 +156,10 @@ class MetafileKeyAudit {
   MetafileKeyAudit *previous_;
 };
 
+/// What a parsed YAML or JSON value is, for messages: "nothing", "the
+/// integer 3", "the string 'x'", "a sequence of 4 items", "a mapping".
+std::string DescribeFileNode(const cv::FileNode &node);
+
 /// Reads the mapping at the root of a metafile, or a nested mapping of it.
 class MetafileReader {
  public:
