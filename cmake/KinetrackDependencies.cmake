@@ -3,7 +3,7 @@
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs highgui calib3d features2d videoio
-             OPTIONAL_COMPONENTS xfeatures2d aruco surface_matching)
+             OPTIONAL_COMPONENTS xfeatures2d aruco surface_matching rgbd)
 find_package(tinyobjloader REQUIRED)
 find_package(Threads REQUIRED)
 # Model files are zstd-compressed (libzstd-dev).
@@ -20,6 +20,11 @@ endif()
 set(KINETRACK_HAVE_SURFACE_MATCHING OFF)
 if(TARGET opencv_surface_matching)
   set(KINETRACK_HAVE_SURFACE_MATCHING ON)
+endif()
+# LINE-2D templates (ColorGlobalDetector).
+set(KINETRACK_HAVE_RGBD OFF)
+if(TARGET opencv_rgbd)
+  set(KINETRACK_HAVE_RGBD ON)
 endif()
 set(KINETRACK_HAVE_VIDEOIO OFF)
 if(TARGET opencv_videoio)

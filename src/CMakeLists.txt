@@ -77,6 +77,7 @@ kinetrack_add_library(optim
 kinetrack_add_library(tracker
   SOURCES tracker/detector.cpp tracker/refiner.cpp tracker/viewer.cpp tracker/tracker.cpp
           tracker/pose_io.cpp tracker/depth_global_detector.cpp
+          tracker/color_global_detector.cpp
   PUBLIC_DEPS kinetrack::optim
   PRIVATE_DEPS opencv_calib3d opencv_highgui opencv_imgproc)
 if(KINETRACK_HAVE_SURFACE_MATCHING)
@@ -84,6 +85,13 @@ if(KINETRACK_HAVE_SURFACE_MATCHING)
   target_compile_definitions(kinetrack_tracker PRIVATE KINETRACK_HAVE_SURFACE_MATCHING=1)
 else()
   target_compile_definitions(kinetrack_tracker PRIVATE KINETRACK_HAVE_SURFACE_MATCHING=0)
+endif()
+
+if(KINETRACK_HAVE_RGBD)
+  target_link_libraries(kinetrack_tracker PRIVATE opencv_rgbd)
+  target_compile_definitions(kinetrack_tracker PRIVATE KINETRACK_HAVE_RGBD=1)
+else()
+  target_compile_definitions(kinetrack_tracker PRIVATE KINETRACK_HAVE_RGBD=0)
 endif()
 
 kinetrack_add_library(config

@@ -488,6 +488,10 @@ Built BuildDepthGlobalDetector(BuildContext &c, ConfigEntry &e) {
   return Keep(c, DepthGlobalDetector::FromMetafile(
                      e.name, e.metafile, OptimizerOf(e), DepthCameraOf(e)));
 }
+Built BuildColorGlobalDetector(BuildContext &c, ConfigEntry &e) {
+  return Keep(c, ColorGlobalDetector::FromMetafile(
+                     e.name, e.metafile, OptimizerOf(e), ColorCameraOf(e)));
+}
 Built BuildManualDetector(BuildContext &c, ConfigEntry &e) {
   return Keep(c, ManualDetector::FromMetafile(
                      e.name, e.metafile, OptimizerOf(e), ColorCameraOf(e)));
@@ -862,6 +866,14 @@ const std::vector<ClassSpec> &Classes() {
        kDetector,
        CheckMetafile<DepthGlobalDetector::Options>,
        BuildDepthGlobalDetector},
+      {"ColorGlobalDetector",
+       Metafile::kOptional,
+       {{"optimizer", Shape::kOne, kOptimizer, true},
+        {"color_camera", Shape::kOne, kColorCamera, true}},
+       KeysOf<ColorGlobalDetector::Options>,
+       kDetector,
+       CheckMetafile<ColorGlobalDetector::Options>,
+       BuildColorGlobalDetector},
       {"ManualDetector",
        Metafile::kRequired,
        {{"optimizer", Shape::kOne, kOptimizer, true},

@@ -55,6 +55,12 @@ bool Refiner::Refines(const Optimizer &optimizer) const {
 }
 
 void Refiner::RefinePoses(const std::vector<Optimizer *> &optimizers) {
+  RefineStructures(optimizers, options_.n_corr_iterations,
+                   options_.n_update_iterations);
+}
+
+void RefineStructures(const std::vector<Optimizer *> &optimizers,
+                      int n_corr_iterations, int n_update_iterations) {
   std::vector<Modality *> modalities;
   std::vector<Renderer *> start_renderers, correspondence_renderers;
   std::set<ColorHistograms *> shared;
@@ -69,7 +75,7 @@ void Refiner::RefinePoses(const std::vector<Optimizer *> &optimizers) {
         shared.insert(m->shared_color_histograms());
     }
   }
-  for (int corr = 0; corr < options_.n_corr_iterations; ++corr) {
+  for (int corr = 0; corr < n_corr_iterations; ++corr) {
     for (Optimizer *optimizer : optimizers)
       optimizer->CalculateConsistentPoses();
     StartRenderers(start_renderers, /*force=*/true);
@@ -78,7 +84,7 @@ void Refiner::RefinePoses(const std::vector<Optimizer *> &optimizers) {
     for (ColorHistograms *h : shared) h->InitializeHistograms();
     StartRenderers(correspondence_renderers);
     for (Modality *m : modalities) m->CalculateCorrespondences(0, corr);
-    for (int update = 0; update < options_.n_update_iterations; ++update) {
+    for (int update = 0; update < n_update_iterations; ++update) {
       for (Modality *m : modalities)
         m->CalculateGradientAndHessian(0, corr, update);
       for (Optimizer *optimizer : optimizers)

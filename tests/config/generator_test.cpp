@@ -651,11 +651,20 @@ TEST_F(Configurations, ErrorsNameTheFileEntryAndKey) {
        "",
        "",
        {"texture.yaml", "'orb_n_feature'", "did you mean 'orb_n_features'"}},
+      {"colour detector range",
+       "ColorGlobalDetector:\n  - name: color_detector\n    metafile_path: "
+       "\"color_detector.yaml\"\n    optimizer: optimizer\n    "
+       "color_camera: color_camera\n",
+       "",
+       "",
+       {"color_detector.yaml", "max_distance", "must be >= min_distance"}},
   };
   for (const BadCase &c : cases) {
     const fs::path dir = testing::CreateTestDir() / c.description;
     WriteM3TConfig(dir, c.extra_main);
     WriteTextFile(dir / "texture.yaml", "%YAML:1.2\norb_n_feature: 500\n");
+    WriteTextFile(dir / "color_detector.yaml",
+                  "%YAML:1.2\nmin_distance: 0.5\nmax_distance: 0.3\n");
     std::string main = ReadFileToStringForTest(dir / "config.yaml");
     if (!c.replace_from.empty()) {
       const size_t at = main.find(c.replace_from);

@@ -221,6 +221,133 @@ class DepthGlobalDetector : public Detector {
   Transform3fA body2camera_ = Transform3fA::Identity();
 };
 
+/// True if this build has OpenCV's rgbd module (LINE-2D templates), which
+/// ColorGlobalDetector needs.
+bool ColorGlobalDetectorAvailable();
+
+/// Keys of ColorGlobalDetector (kinetrack extension).
+struct ColorGlobalDetectorOptions {
+  /// Range of distances from the camera to the body's centre that the
+  /// templates cover, metres; templates are rendered at distances spaced by
+  /// distance_ratio from min_distance up to max_distance.
+  float min_distance = 0.4f;
+  float max_distance = 1.0f;     ///< m, see min_distance
+  float distance_ratio = 1.25f;  ///< between neighbouring template distances
+  /// Viewpoints: a geodesic sphere (10 * 4^n + 2 views; 2: 162 views, about
+  /// 17 deg apart).
+  int n_divides = 2;
+  /// In-plane rotation steps of the templates, degrees.
+  float in_plane_step = 15.0f;
+  /// Gradient features per template (LINE-2D, Hinterstoisser et al. 2012).
+  int n_features = 63;
+  /// Templates are rendered and matched at this fraction of the camera's
+  /// resolution (refinement uses the full image); 0: automatic, the body
+  /// about 160 pixels wide at the middle distance (at most 1, at least 0.25).
+  float image_scale = 0.0f;
+  /// Template matches below this similarity (percent) are not candidates.
+  float min_similarity = 80.0f;
+  /// Candidates refined and verified per detection, best matches first, at
+  /// least 20% of the template size apart or 45 deg apart in rotation.
+  int n_candidates = 24;
+  /// Refinement of each candidate with the optimizer's modalities (their
+  /// histograms restarted each correspondence iteration, as the Refiner);
+  /// 0: no refinement, and the best match is accepted unverified.
+  int n_corr_iterations = 8;
+  /// Update iterations per correspondence iteration of the refinement.
+  int n_update_iterations = 2;
+  /// A refined candidate is accepted if its tracking quality (the mean of
+  /// its modalities' quality, docs/tracker.md) reaches this; without a
+  /// modality that reports a quality, the best match is accepted unverified.
+  float min_quality = 0.3f;
+  /// Where the mesh has textures or vertex colours, refined candidates are
+  /// also ranked by how well the body's unlit colours rendered at them
+  /// correlate with the image over the silhouette (normalised
+  /// cross-correlation of grey values): the silhouette and the histograms
+  /// cannot tell a box from itself turned by 180 deg, its print can.
+  bool appearance_check = true;
+  /// With the appearance check: the three best hypotheses are also tried
+  /// turned by 180 deg about each principal axis of the mesh (the turns
+  /// that keep a symmetric silhouette).
+  bool symmetry_flips = true;
+  /// Also restore the configured joint poses.
+  bool reset_joint_poses = true;
+
+  void Validate() const;
+  template <typename Visitor>
+  void Visit(Visitor &v) {
+    v.Optional("min_distance", &min_distance);
+    v.Optional("max_distance", &max_distance);
+    v.Optional("distance_ratio", &distance_ratio);
+    v.Optional("n_divides", &n_divides);
+    v.Optional("in_plane_step", &in_plane_step);
+    v.Optional("n_features", &n_features);
+    v.Optional("image_scale", &image_scale);
+    v.Optional("min_similarity", &min_similarity);
+    v.Optional("n_candidates", &n_candidates);
+    v.Optional("n_corr_iterations", &n_corr_iterations);
+    v.Optional("n_update_iterations", &n_update_iterations);
+    v.Optional("min_quality", &min_quality);
+    v.Optional("appearance_check", &appearance_check);
+    v.Optional("symmetry_flips", &symmetry_flips);
+    v.Optional("reset_joint_poses", &reset_joint_poses);
+  }
+};
+
+namespace internal {
+class TemplateSet;
+class AppearanceCheck;
+}  // namespace internal
+
+/// Timings and counts of ColorGlobalDetector's last detection.
+struct ColorDetectionReport {
+  double matching_ms = 0.0;      ///< template matching
+  double refinement_ms = 0.0;    ///< refining and verifying the candidates
+  int n_matches = 0;             ///< template matches above min_similarity
+  int n_candidates = 0;          ///< of those, refined
+  float best_similarity = 0.0f;  ///< of the accepted (or best) candidate
+  float best_quality = -1.0f;    ///< of the accepted (or best) candidate
+  /// Its appearance correlation in [-1, 1] (0 without the check).
+  float best_appearance = 0.0f;
+  /// The best refined candidate, accepted or not.
+  Transform3fA best_body2camera_pose = Transform3fA::Identity();
+};
+
+/// Finds the root link's body in the colour image alone: gradient-orientation
+/// templates (LINE-2D) of its silhouette and shading, rendered from a
+/// geodesic sphere of viewpoints at several in-plane rotations and
+/// distances, are matched over the image; the best distinct matches become
+/// body2camera candidates, each is refined by the optimizer's modalities and
+/// verified by their tracking quality, and the best verified one is set.
+class ColorGlobalDetector : public Detector {
+ public:
+  using Options = ColorGlobalDetectorOptions;
+  /// Renders the templates (a few seconds). Throws Error if the root link
+  /// has no body, the camera has no intrinsics, min_distance is within the
+  /// body, or the build has no rgbd module.
+  ColorGlobalDetector(std::string name, Optimizer &optimizer,
+                      const ColorCamera &camera, const Options &options);
+  ~ColorGlobalDetector() override;
+  static std::unique_ptr<ColorGlobalDetector> FromMetafile(
+      const std::string &name, const std::filesystem::path &path,
+      Optimizer &optimizer, const ColorCamera &camera);
+  /// False (the pose untouched) when no candidate is verified.
+  bool DetectPoses() override;
+  const Options &options() const { return options_; }
+  int n_templates() const;
+  /// Bytes held by the templates.
+  size_t memory_bytes() const;
+  const ColorDetectionReport &last_report() const { return report_; }
+  const Transform3fA &body2camera_pose() const { return body2camera_; }
+
+ private:
+  const ColorCamera *camera_;
+  Options options_;
+  std::unique_ptr<internal::TemplateSet> templates_;
+  std::unique_ptr<internal::AppearanceCheck> appearance_;
+  ColorDetectionReport report_;
+  Transform3fA body2camera_ = Transform3fA::Identity();
+};
+
 /// M3T's ManualDetector keys.
 struct ManualDetectorOptions {
   /// At least four points of the root link's body, in its frame (metres).

@@ -53,6 +53,13 @@ class Refiner {
   Options options_;
 };
 
+/// The refinement loop of Refiner (and of detectors that verify their
+/// candidates): n_corr_iterations times, restart the modalities at the
+/// current poses (histograms and keyframes from the current image), find
+/// correspondences, then n_update_iterations optimization steps.
+void RefineStructures(const std::vector<Optimizer *> &optimizers,
+                      int n_corr_iterations, int n_update_iterations);
+
 /// Renders each distinct renderer once, in order.
 void StartRenderers(const std::vector<Renderer *> &renderers,
                     bool force = false);

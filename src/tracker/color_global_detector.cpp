@@ -1,0 +1,729 @@
+// SPDX-License-Identifier: MIT
+// ColorGlobalDetector: gradient-orientation templates (OpenCV's LINE-2D,
+// rgbd module) rendered from the body's mesh, matched over the colour image;
+// candidates refined and verified by the optimizer's own modalities.
+#include <kinetrack/core/error.h>
+#include <kinetrack/core/lie.h>
+#include <kinetrack/core/logging.h>
+#include <kinetrack/core/stopwatch.h>
+#include <kinetrack/io/metafile.h>
+#include <kinetrack/model/model.h>
+#include <kinetrack/render/color_shading.h>
+#include <kinetrack/render/raster.h>
+#include <kinetrack/render/renderer.h>
+#include <kinetrack/tracker/detector.h>
+#include <kinetrack/tracker/refiner.h>
+
+#include <Eigen/Eigenvalues>
+#include <algorithm>
+#include <array>
+#include <atomic>
+#include <cmath>
+#include <exception>
+#include <limits>
+#include <mutex>
+#include <opencv2/imgproc.hpp>
+#include <thread>
+
+#if KINETRACK_HAVE_RGBD
+#include <opencv2/rgbd/linemod.hpp>
+#endif
+
+namespace kinetrack {
+
+bool ColorGlobalDetectorAvailable() { return KINETRACK_HAVE_RGBD; }
+
+void ColorGlobalDetectorOptions::Validate() const {
+  auto positive = [](float value, const char *key) {
+    if (!(std::isfinite(value) && value > 0.0f))
+      throw Error("must be a positive number, got " + std::to_string(value), {},
+                  key);
+  };
+  positive(min_distance, "min_distance");
+  positive(max_distance, "max_distance");
+  if (max_distance < min_distance)
+    throw Error("must be >= min_distance (" + std::to_string(min_distance) +
+                    "), got " + std::to_string(max_distance),
+                {}, "max_distance");
+  if (!(distance_ratio >= 1.05f && distance_ratio <= 4.0f))
+    throw Error("must be in [1.05, 4], got " + std::to_string(distance_ratio),
+                {}, "distance_ratio");
+  if (n_divides < 0 || n_divides > 4)
+    throw Error("must be in 0..4, got " + std::to_string(n_divides), {},
+                "n_divides");
+  if (!(in_plane_step >= 1.0f && in_plane_step <= 360.0f))
+    throw Error(
+        "must be in [1, 360] degrees, got " + std::to_string(in_plane_step), {},
+        "in_plane_step");
+  if (n_features < 8 || n_features > 8191)
+    throw Error("must be in 8..8191, got " + std::to_string(n_features), {},
+                "n_features");
+  if (!(min_similarity > 0.0f && min_similarity <= 100.0f))
+    throw Error(
+        "must be in (0, 100] percent, got " + std::to_string(min_similarity),
+        {}, "min_similarity");
+  if (!(image_scale == 0.0f || (image_scale >= 0.1f && image_scale <= 1.0f)))
+    throw Error("must be 0 (automatic) or in [0.1, 1], got " +
+                    std::to_string(image_scale),
+                {}, "image_scale");
+  if (n_candidates < 1)
+    throw Error("must be at least 1, got " + std::to_string(n_candidates), {},
+                "n_candidates");
+  if (n_corr_iterations < 0 || n_corr_iterations > 100)
+    throw Error("must be in 0..100, got " + std::to_string(n_corr_iterations),
+                {}, "n_corr_iterations");
+  if (n_update_iterations < 1 || n_update_iterations > 100)
+    throw Error("must be in 1..100, got " + std::to_string(n_update_iterations),
+                {}, "n_update_iterations");
+  if (!(min_quality >= 0.0f && min_quality <= 1.0f))
+    throw Error("must be in [0, 1], got " + std::to_string(min_quality), {},
+                "min_quality");
+}
+
+namespace internal {
+
+// One template: the body's rotation in the camera frame, its distance, and
+// where its centre lies relative to the template's feature bounding box.
+struct TemplatePose {
+  Eigen::Matrix3f body2camera_rotation;
+  float distance = 0.0f;
+  Eigen::Vector2f centre_from_corner = Eigen::Vector2f::Zero();
+  float size = 0.0f;  // larger side of the feature bounding box, pixels
+};
+
+class TemplateSet {
+ public:
+  Intrinsics intrinsics;  // the camera's, at training
+  Eigen::Vector3f body_centre = Eigen::Vector3f::Zero();  // body frame
+  float image_scale = 1.0f;                     // of the matched image
+  std::vector<Eigen::Vector3f> principal_axes;  // of the mesh, body frame
+  std::vector<TemplatePose> poses;
+  size_t bytes = 0;
+#if KINETRACK_HAVE_RGBD
+  cv::Ptr<cv::linemod::Detector> detector;
+#endif
+};
+
+// The body with its textures, rendered unlit at a candidate pose and
+// correlated with the camera image over its silhouette.
+class AppearanceCheck {
+ public:
+  AppearanceCheck(const Body &body, const ColorCamera &camera)
+      : body_(body.name(), body.options(), /*load_textures=*/true),
+        geometry_("color_global_detector_appearance") {
+    geometry_.AddBody(body_);
+    RendererOptions options;
+    options.rerender_displacement = 0.0f;
+    renderer_ = std::make_unique<FullBasicDepthRenderer>(
+        "appearance", geometry_, camera.intrinsics(), Transform3fA::Identity(),
+        options);
+    shading_.ambient = 1.0f;
+    shading_.diffuse = 0.0f;
+    shading_.specular = 0.0f;
+  }
+  static bool Applies(const Body &body) {
+    const Mesh &mesh = body.mesh();
+    if (!mesh.vertex_colors.empty()) return true;
+    for (const Material &m : mesh.materials)
+      if (!m.diffuse_texture_path.empty()) return true;
+    return false;
+  }
+  const Intrinsics &intrinsics() const { return renderer_->view().intrinsics; }
+
+  // Normalised cross-correlation of grey values over the body's pixels at
+  // body2camera; 0 where fewer than 50 pixels are seen or either is flat.
+  float Correlate(const Transform3fA &body2camera, const cv::Mat &image) {
+    body_.set_body2world_pose(body2camera);
+    renderer_->StartRendering(/*force=*/true);
+    ShadeColorImage(*renderer_, shading_, &color_, &alpha_);
+    double sum_a = 0, sum_b = 0, sum_aa = 0, sum_bb = 0, sum_ab = 0;
+    int n = 0;
+    for (int v = 0; v < image.rows; ++v) {
+      const cv::Vec3b *observed = image.ptr<cv::Vec3b>(v);
+      const cv::Vec3f *rendered = color_.ptr<cv::Vec3f>(v);
+      const float *alpha = alpha_.ptr<float>(v);
+      for (int u = 0; u < image.cols; ++u) {
+        if (alpha[u] < 0.99f) continue;
+        const double a = 0.114 * rendered[u][0] + 0.587 * rendered[u][1] +
+                         0.299 * rendered[u][2];
+        const double b = (0.114 * observed[u][0] + 0.587 * observed[u][1] +
+                          0.299 * observed[u][2]) /
+                         255.0;
+        sum_a += a;
+        sum_b += b;
+        sum_aa += a * a;
+        sum_bb += b * b;
+        sum_ab += a * b;
+        ++n;
+      }
+    }
+    if (n < 50) return 0.0f;
+    const double cov = sum_ab / n - (sum_a / n) * (sum_b / n);
+    const double var_a = sum_aa / n - (sum_a / n) * (sum_a / n);
+    const double var_b = sum_bb / n - (sum_b / n) * (sum_b / n);
+    if (var_a < 1e-6 || var_b < 1e-6) return 0.0f;
+    return static_cast<float>(cov / std::sqrt(var_a * var_b));
+  }
+
+ private:
+  Body body_;
+  RendererGeometry geometry_;
+  std::unique_ptr<FullBasicDepthRenderer> renderer_;
+  ShadingOptions shading_;
+  cv::Mat color_, alpha_;
+};
+
+}  // namespace internal
+
+namespace {
+
+// LINE-2D's spreading steps at pyramid levels 0 and 1 need image heights
+// that are multiples of 4 * 1 and 8 * 2 pixels; OpenCV 4.6's matcher also
+// reads past the end of rows unless the width is a multiple of 32 (found
+// here: every width of 16 * odd crashed it).
+constexpr int kImageHeightMultiple = 16;
+constexpr int kImageWidthMultiple = 32;
+constexpr char kClassId[] = "body";
+
+// The body's bounding-box centre (body frame) and the radius about it.
+void BodySphere(const Body &body, Eigen::Vector3f *centre, float *radius) {
+  const Mesh &mesh = body.mesh();
+  const Transform3fA &geometry2body = body.options().geometry2body_pose;
+  Eigen::Vector3f lo = Eigen::Vector3f::Constant(1e30f), hi = -lo;
+  for (const Eigen::Vector3f &v : mesh.vertices) {
+    const Eigen::Vector3f p = geometry2body * v;
+    lo = lo.cwiseMin(p);
+    hi = hi.cwiseMax(p);
+  }
+  *centre = 0.5f * (lo + hi);
+  float r2 = 0.0f;
+  for (const Eigen::Vector3f &v : mesh.vertices)
+    r2 = std::max(r2, (geometry2body * v - *centre).squaredNorm());
+  *radius = std::sqrt(r2);
+}
+
+// The rotation taking the camera's optical axis onto `ray` (shortest arc).
+Eigen::Matrix3f AlignOpticalAxis(const Eigen::Vector3f &ray) {
+  return Eigen::Quaternionf::FromTwoVectors(Eigen::Vector3f::UnitZ(),
+                                            ray.normalized())
+      .toRotationMatrix();
+}
+
+float RotationAngle(const Eigen::Matrix3f &a, const Eigen::Matrix3f &b) {
+  const float c = 0.5f * ((a.transpose() * b).trace() - 1.0f);
+  return std::acos(std::clamp(c, -1.0f, 1.0f));
+}
+
+}  // namespace
+
+#if KINETRACK_HAVE_RGBD
+namespace {
+
+constexpr int kPyramidLevels = 2;
+
+// Shifts the features of one template's pyramid levels so that the smallest
+// level-0 coordinate is zero (even, as LINE-2D's matching expects) and sets
+// their sizes; returns the features' bounding box in level-0 pixels.
+cv::Rect CropFeatures(std::vector<cv::linemod::Template> *levels) {
+  int min_x = std::numeric_limits<int>::max(), min_y = min_x;
+  int max_x = std::numeric_limits<int>::min(), max_y = max_x;
+  for (const cv::linemod::Template &level : *levels) {
+    for (const cv::linemod::Feature &f : level.features) {
+      min_x = std::min(min_x, f.x << level.pyramid_level);
+      min_y = std::min(min_y, f.y << level.pyramid_level);
+      max_x = std::max(max_x, f.x << level.pyramid_level);
+      max_y = std::max(max_y, f.y << level.pyramid_level);
+    }
+  }
+  min_x -= min_x & 1;
+  min_y -= min_y & 1;
+  for (cv::linemod::Template &level : *levels) {
+    const int shift = level.pyramid_level;
+    level.width = (max_x - min_x) >> shift;
+    level.height = (max_y - min_y) >> shift;
+    for (cv::linemod::Feature &f : level.features) {
+      f.x -= min_x >> shift;
+      f.y -= min_y >> shift;
+    }
+  }
+  return {min_x, min_y, max_x - min_x, max_y - min_y};
+}
+
+// A template whose features nearly all share one orientation (a thin body
+// seen edge-on: two parallel lines) matches every straight edge of a scene,
+// and LINE-2D's cost grows with the matches; such views are left out.
+bool IsLineLike(const cv::linemod::Template &level) {
+  std::array<int, 8> histogram{};
+  for (const cv::linemod::Feature &f : level.features)
+    ++histogram[static_cast<size_t>(f.label) & 7];
+  int best = 0;
+  for (int i = 0; i < 8; ++i)
+    best = std::max(best, histogram[i] + histogram[(i + 1) % 8]);
+  return best > 0.92f * static_cast<float>(level.features.size());
+}
+
+struct RenderedTemplate {
+  std::vector<cv::linemod::Template> levels;
+  internal::TemplatePose pose;
+};
+
+// The templates of one viewpoint at one distance, for every in-plane
+// rotation: the body rendered shaded as by a light at the camera (creases
+// and the silhouette give gradients; background black), cropped to the
+// circle that holds its silhouette, rotated, quantised.
+class TemplateRenderer {
+ public:
+  TemplateRenderer(const Body &body, const Intrinsics &k,
+                   const ColorGlobalDetectorOptions &options,
+                   const Eigen::Vector3f &centre, float radius, float scale)
+      : body_(&body),
+        options_(options),
+        centre_(centre),
+        radius_(radius),
+        f_u_(k.f_u * scale),
+        f_v_(k.f_v * scale),
+        image_width_(static_cast<int>(std::lround(k.width * scale))),
+        image_height_(static_cast<int>(std::lround(k.height * scale))),
+        geometry_("color_global_detector"),
+        backend_(CreateCpuRasterBackend()),
+        gradient_(cv::makePtr<cv::linemod::ColorGradient>(
+            10.0f, options.n_features, 55.0f)) {
+    geometry_.AddBody(body);
+  }
+
+  void Render(float distance, const Transform3fA &camera2body, int n_rotations,
+              std::vector<RenderedTemplate> *out) {
+    const int half = static_cast<int>(
+        std::ceil(std::max(f_u_, f_v_) * radius_ / (distance - radius_)) + 4);
+    const int size = 2 * half;
+    RasterView view;
+    view.intrinsics = {
+        f_u_, f_v_, static_cast<float>(half), static_cast<float>(half),
+        size, size};
+    view.z_min = std::max(0.01f, distance - 2.0f * radius_);
+    view.z_max = distance + 2.0f * radius_;
+    const std::vector<Transform3fA> identity = {Transform3fA::Identity()};
+    view.body2world_poses = &identity;
+    Transform3fA camera2body_centred = camera2body;
+    camera2body_centred.translation() += centre_;
+    const Transform3fA body2camera = camera2body_centred.inverse();
+    view.world2camera_pose = body2camera;
+    backend_->Render(geometry_, view, &buffer_);
+    const Mesh &mesh = body_->mesh();
+    const Eigen::Matrix3f geometry2camera =
+        body2camera.linear() * body_->options().geometry2body_pose.linear();
+    cv::Mat image(size, size, CV_8UC3, cv::Scalar::all(0));
+    cv::Mat mask(size, size, CV_8UC1, cv::Scalar(0));
+    float reach = 0.0f;
+    for (int v = 0; v < size; ++v) {
+      for (int u = 0; u < size; ++u) {
+        const uint32_t primitive = buffer_.primitive[buffer_.Index(u, v)];
+        if (!primitive) continue;
+        const Eigen::Vector3f n =
+            geometry2camera *
+            mesh.face_normals[VisibilityBuffer::Triangle(primitive)];
+        const Eigen::Vector3f ray((u - half) / f_u_, (v - half) / f_v_, 1.0f);
+        const float shade = std::abs(n.dot(ray.normalized()));
+        const uint8_t value =
+            cv::saturate_cast<uint8_t>(60.0f + 190.0f * shade);
+        image.at<cv::Vec3b>(v, u) = cv::Vec3b(value, value, value);
+        mask.at<uint8_t>(v, u) = 255;
+        reach = std::max(reach, std::hypot(static_cast<float>(u - half),
+                                           static_cast<float>(v - half)));
+      }
+    }
+    const int crop_half =
+        std::min(half, static_cast<int>(std::ceil(reach)) + 6);
+    const cv::Rect crop(half - crop_half, half - crop_half, 2 * crop_half,
+                        2 * crop_half);
+    image = image(crop).clone();
+    mask = mask(crop).clone();
+    const float cx = static_cast<float>(crop_half), cy = cx;
+    for (int r = 0; r < n_rotations; ++r) {
+      const float angle = 2.0f * kPi * r / n_rotations;
+      const float c = std::cos(angle), s = std::sin(angle);
+      // The body turned by `angle` about the optical axis turns the image
+      // by `angle` about the principal point.
+      const cv::Matx23f warp(c, -s, cx - c * cx + s * cy, s, c,
+                             cy - s * cx - c * cy);
+      cv::Mat rotated_image, rotated_mask;
+      cv::warpAffine(image, rotated_image, warp, image.size(), cv::INTER_LINEAR,
+                     cv::BORDER_CONSTANT);
+      cv::warpAffine(mask, rotated_mask, warp, mask.size(), cv::INTER_NEAREST,
+                     cv::BORDER_CONSTANT);
+      RenderedTemplate t;
+      t.levels.resize(kPyramidLevels);
+      const cv::Ptr<cv::linemod::QuantizedPyramid> pyramid =
+          gradient_->process(rotated_image, rotated_mask);
+      bool complete = true;
+      for (int level = 0; level < kPyramidLevels && complete; ++level) {
+        if (level > 0) pyramid->pyrDown();
+        complete = pyramid->extractTemplate(t.levels[level]);
+      }
+      if (!complete || IsLineLike(t.levels[0])) continue;
+      const cv::Rect box = CropFeatures(&t.levels);
+      // LINE-2D cannot slide a template larger than the image over it.
+      if (box.width + 8 > image_width_ || box.height + 8 > image_height_)
+        continue;
+      Eigen::Matrix3f in_plane;
+      in_plane << c, -s, 0, s, c, 0, 0, 0, 1;
+      t.pose.body2camera_rotation = in_plane * body2camera.linear();
+      t.pose.distance = distance;
+      t.pose.centre_from_corner = {cx - box.x, cy - box.y};
+      t.pose.size = static_cast<float>(std::max(box.width, box.height));
+      out->push_back(std::move(t));
+    }
+  }
+
+ private:
+  const Body *body_;
+  ColorGlobalDetectorOptions options_;
+  Eigen::Vector3f centre_;
+  float radius_;
+  float f_u_, f_v_;
+  int image_width_, image_height_;  // of the matched image
+  RendererGeometry geometry_;
+  std::unique_ptr<RasterBackend> backend_;
+  cv::Ptr<cv::linemod::ColorGradient> gradient_;
+  VisibilityBuffer buffer_;
+};
+
+// Renders every template of `body` for a camera with `k`'s focal lengths,
+// the viewpoints spread over the cores; template ids follow the viewpoint
+// order, so the set is the same for any number of threads.
+std::unique_ptr<internal::TemplateSet> RenderTemplates(
+    const Body &body, const Intrinsics &k,
+    const ColorGlobalDetectorOptions &options, const std::string &who) {
+  auto set = std::make_unique<internal::TemplateSet>();
+  set->intrinsics = k;
+  std::vector<cv::Ptr<cv::linemod::Modality>> modalities = {
+      cv::makePtr<cv::linemod::ColorGradient>(10.0f, options.n_features,
+                                              55.0f)};
+  set->detector =
+      cv::makePtr<cv::linemod::Detector>(modalities, std::vector<int>{4, 8});
+  float radius = 0.0f;
+  BodySphere(body, &set->body_centre, &radius);
+  {
+    Eigen::Matrix3f covariance = Eigen::Matrix3f::Zero();
+    for (const Eigen::Vector3f &v : body.mesh().vertices) {
+      const Eigen::Vector3f p =
+          body.options().geometry2body_pose * v - set->body_centre;
+      covariance += p * p.transpose();
+    }
+    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3f> solver(covariance);
+    for (int i = 0; i < 3; ++i)
+      set->principal_axes.push_back(solver.eigenvectors().col(i).normalized());
+  }
+  if (options.min_distance < 1.5f * radius)
+    throw Error("must be at least 1.5 times the body's radius (" +
+                    std::to_string(1.5f * radius) + " m), got " +
+                    std::to_string(options.min_distance),
+                {}, "min_distance");
+  // Automatic scale: the body about kAutomaticTemplateSize pixels wide at
+  // the middle distance (LINE-2D's spreading tolerates a fixed number of
+  // pixels, so large templates need finer viewpoint steps).
+  constexpr float kAutomaticTemplateSize = 160.0f;
+  const float middle = std::sqrt(options.min_distance * options.max_distance);
+  const float diameter_px = std::max(k.f_u, k.f_v) * 2.0f * radius / middle;
+  set->image_scale =
+      options.image_scale > 0.0f
+          ? options.image_scale
+          : std::clamp(kAutomaticTemplateSize / diameter_px, 0.25f, 1.0f);
+  std::vector<float> distances;
+  for (float d = options.min_distance;
+       d <= options.max_distance * 1.0001f || distances.empty();
+       d *= options.distance_ratio)
+    distances.push_back(d);
+  const int n_rotations = std::max(
+      1, static_cast<int>(std::lround(360.0f / options.in_plane_step)));
+  std::vector<std::pair<float, Transform3fA>> jobs;
+  for (const float distance : distances)
+    for (const Transform3fA &camera2body :
+         GeodesicCamera2BodyPoses(options.n_divides, distance))
+      jobs.emplace_back(distance, camera2body);
+  Stopwatch watch;
+  std::vector<std::vector<RenderedTemplate>> rendered(jobs.size());
+  std::atomic<size_t> next{0};
+  std::exception_ptr failure;
+  std::mutex failure_mutex;
+  auto work = [&] {
+    try {
+      TemplateRenderer renderer(body, k, options, set->body_centre, radius,
+                                set->image_scale);
+      for (size_t i = next++; i < jobs.size(); i = next++)
+        renderer.Render(jobs[i].first, jobs[i].second, n_rotations,
+                        &rendered[i]);
+    } catch (...) {
+      const std::lock_guard<std::mutex> lock(failure_mutex);
+      if (!failure) failure = std::current_exception();
+      next = jobs.size();
+    }
+  };
+  const int n_threads =
+      std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
+  std::vector<std::thread> threads;
+  for (int t = 1; t < n_threads; ++t) threads.emplace_back(work);
+  work();
+  for (std::thread &thread : threads) thread.join();
+  if (failure) std::rethrow_exception(failure);
+  for (std::vector<RenderedTemplate> &view : rendered) {
+    for (RenderedTemplate &t : view) {
+      const int id = set->detector->addSyntheticTemplate(t.levels, kClassId);
+      if (id != static_cast<int>(set->poses.size()))
+        throw Error(who + ": template ids out of order");
+      for (const cv::linemod::Template &level : t.levels)
+        set->bytes += sizeof(level) +
+                      level.features.size() * sizeof(cv::linemod::Feature);
+      set->poses.push_back(t.pose);
+    }
+  }
+  const size_t n_possible = jobs.size() * n_rotations;
+  if (set->poses.empty())
+    throw Error(who +
+                ": no template has enough gradient features (n_features " +
+                std::to_string(options.n_features) +
+                "); the body is too small in the image at these distances");
+  set->bytes += set->poses.size() * sizeof(internal::TemplatePose);
+  KINETRACK_LOG(kInfo) << who << ": " << set->poses.size() << " templates ("
+                       << "image scale " << set->image_scale << ", "
+                       << distances.size() << " distances, " << n_rotations
+                       << " in-plane rotations, "
+                       << n_possible - set->poses.size()
+                       << " without enough features or line-like) in "
+                       << static_cast<int>(watch.ms()) << " ms";
+  return set;
+}
+
+}  // namespace
+#endif
+
+ColorGlobalDetector::ColorGlobalDetector(std::string name, Optimizer &optimizer,
+                                         const ColorCamera &camera,
+                                         const Options &options)
+    : Detector(std::move(name), optimizer),
+      camera_(&camera),
+      options_((options.Validate(), options)) {
+  const Body *body = optimizer.root_link().body();
+  if (!body)
+    throw Error("detector '" + this->name() +
+                "': the root link of optimizer '" + optimizer.name() +
+                "' has no body to detect");
+#if KINETRACK_HAVE_RGBD
+  if (camera.intrinsics().width > 0)
+    templates_ = RenderTemplates(*body, camera.intrinsics(), options_,
+                                 "detector '" + this->name() + "'");
+#else
+  throw Error("detector '" + this->name() +
+              "': ColorGlobalDetector needs OpenCV's rgbd module "
+              "(Debian libopencv-contrib-dev), which this build lacks");
+#endif
+}
+
+ColorGlobalDetector::~ColorGlobalDetector() = default;
+
+std::unique_ptr<ColorGlobalDetector> ColorGlobalDetector::FromMetafile(
+    const std::string &name, const std::filesystem::path &path,
+    Optimizer &optimizer, const ColorCamera &camera) {
+  return std::make_unique<ColorGlobalDetector>(
+      name, optimizer, camera, ReadOptionsFromMetafile<Options>(path, name));
+}
+
+int ColorGlobalDetector::n_templates() const {
+  return templates_ ? static_cast<int>(templates_->poses.size()) : 0;
+}
+
+size_t ColorGlobalDetector::memory_bytes() const {
+  return templates_ ? templates_->bytes : 0;
+}
+
+bool ColorGlobalDetector::DetectPoses() {
+  report_ = ColorDetectionReport{};
+#if KINETRACK_HAVE_RGBD
+  const cv::Mat &image = camera_->image();
+  if (image.empty() || image.type() != CV_8UC3) return false;
+  const Intrinsics &k = camera_->intrinsics();
+  if (!templates_ || templates_->intrinsics.f_u != k.f_u ||
+      templates_->intrinsics.f_v != k.f_v)
+    templates_ = RenderTemplates(*optimizer().root_link().body(), k, options_,
+                                 "detector '" + name() + "'");
+  Stopwatch watch;
+  // LINE-2D needs sizes divisible by its spreading steps; replicated
+  // borders add no gradients.
+  cv::Mat padded;
+  const float s = templates_->image_scale;
+  if (s == 1.0f)
+    padded = image;
+  else
+    cv::resize(
+        image, padded,
+        cv::Size(std::max(1, static_cast<int>(std::lround(image.cols * s))),
+                 std::max(1, static_cast<int>(std::lround(image.rows * s)))),
+        0.0, 0.0, cv::INTER_AREA);
+  const cv::Mat scaled = padded;
+  const int pad_u = (kImageWidthMultiple - scaled.cols % kImageWidthMultiple) %
+                    kImageWidthMultiple;
+  const int pad_v =
+      (kImageHeightMultiple - scaled.rows % kImageHeightMultiple) %
+      kImageHeightMultiple;
+  if (pad_u || pad_v)
+    cv::copyMakeBorder(scaled, padded, 0, pad_v, 0, pad_u,
+                       cv::BORDER_REPLICATE);
+  std::vector<cv::linemod::Match> matches;
+  templates_->detector->match({padded}, options_.min_similarity, matches,
+                              std::vector<cv::String>{kClassId});
+  report_.matching_ms = watch.ms();
+  report_.n_matches = static_cast<int>(matches.size());
+  if (matches.empty()) return false;
+
+  // The best distinct matches, as body2camera poses.
+  struct Candidate {
+    Transform3fA body2camera;
+    Eigen::Vector2f centre;
+    float similarity;
+  };
+  std::vector<Candidate> candidates;
+  for (const cv::linemod::Match &match : matches) {
+    if (static_cast<int>(candidates.size()) >= options_.n_candidates) break;
+    const internal::TemplatePose &t = templates_->poses[match.template_id];
+    // Pixel centres at integer coordinates in both images.
+    const Eigen::Vector2f centre =
+        ((Eigen::Vector2f(match.x, match.y) + t.centre_from_corner).array() +
+         0.5f) /
+            s -
+        0.5f;
+    const Eigen::Vector3f ray((centre.x() - k.pp_x) / k.f_u,
+                              (centre.y() - k.pp_y) / k.f_v, 1.0f);
+    Transform3fA body2camera = Transform3fA::Identity();
+    body2camera.linear() = AlignOpticalAxis(ray) * t.body2camera_rotation;
+    const Eigen::Vector3f centre_in_camera = t.distance * ray.normalized();
+    // The template's body centre sat on its optical axis at t.distance.
+    body2camera.translation() =
+        centre_in_camera - body2camera.linear() * templates_->body_centre;
+    bool distinct = true;
+    for (const Candidate &c : candidates) {
+      if ((c.centre - centre).norm() < 0.2f * t.size / s &&
+          RotationAngle(c.body2camera.linear(), body2camera.linear()) <
+              45.0f * kPi / 180.0f) {
+        distinct = false;
+        break;
+      }
+    }
+    if (distinct) {
+      candidates.push_back({body2camera, centre, match.similarity});
+    }
+  }
+  report_.n_candidates = static_cast<int>(candidates.size());
+
+  // Refine each with the optimizer's modalities; keep the best verified.
+  watch.Restart();
+  Link &root = optimizer().root_link();
+  const Transform3fA original = root.link2world_pose();
+  const Transform3fA body2link =
+      root.link2world_pose().inverse() * root.body()->body2world_pose();
+  bool verifiable = false;
+  if (options_.appearance_check && !appearance_ &&
+      internal::AppearanceCheck::Applies(*root.body()))
+    appearance_ =
+        std::make_unique<internal::AppearanceCheck>(*root.body(), *camera_);
+  if (appearance_ && (appearance_->intrinsics().f_u != k.f_u ||
+                      appearance_->intrinsics().width != k.width))
+    appearance_ =
+        std::make_unique<internal::AppearanceCheck>(*root.body(), *camera_);
+  struct Scored {
+    float quality = -1.0f, appearance = 0.0f, score = -1.0f, similarity = 0.0f;
+    Transform3fA link2world, body2camera;
+  };
+  // Refines one hypothesis with the optimizer's modalities and scores it.
+  auto evaluate = [&](const Transform3fA &body2camera, float similarity) {
+    optimizer().SetRootLinkPose(
+        camera_->camera2world_pose() * body2camera * body2link.inverse(),
+        options_.reset_joint_poses);
+    optimizer().CalculateConsistentPoses();
+    float sum = 0.0f;
+    int n = 0;
+    if (options_.n_corr_iterations > 0) {
+      RefineStructures({&optimizer()}, options_.n_corr_iterations,
+                       options_.n_update_iterations);
+      optimizer().CalculateConsistentPoses();
+      for (Modality *m : optimizer().modalities()) {
+        StartRenderers(m->results_renderers(), /*force=*/true);
+        m->CalculateResults(0);
+        if (m->quality() >= 0.0f) {
+          sum += m->quality();
+          ++n;
+        }
+      }
+    }
+    Scored scored;
+    scored.similarity = similarity;
+    scored.quality = n ? sum / n : -1.0f;
+    verifiable |= n > 0;
+    scored.link2world = root.link2world_pose();
+    scored.body2camera =
+        camera_->world2camera_pose() * root.body()->body2world_pose();
+    // Appearance only decides between hypotheses the modalities accept.
+    if (appearance_ && (!n || scored.quality >= options_.min_quality))
+      scored.appearance = appearance_->Correlate(scored.body2camera, image);
+    scored.score = (n ? scored.quality : similarity / 100.0f) *
+                   (appearance_ ? 0.5f * (1.0f + scored.appearance) : 1.0f);
+    return scored;
+  };
+  std::vector<Scored> scored;
+  for (const Candidate &candidate : candidates)
+    scored.push_back(evaluate(candidate.body2camera, candidate.similarity));
+  auto by_score = [](const Scored &a, const Scored &b) {
+    return a.score > b.score;
+  };
+  std::sort(scored.begin(), scored.end(), by_score);
+  // A silhouette is the same for the body turned by 180 deg about an axis
+  // of its symmetry (a box, a can): the best hypotheses are tried so turned
+  // about the body's principal axes, which appearance may tell apart.
+  if (options_.symmetry_flips && appearance_) {
+    const size_t n_flipped = std::min<size_t>(3, scored.size());
+    for (size_t i = 0; i < n_flipped; ++i) {
+      if (scored[i].quality < options_.min_quality && verifiable) continue;
+      for (const Eigen::Vector3f &axis : templates_->principal_axes) {
+        for (const float angle : {0.5f * kPi, kPi, 1.5f * kPi}) {
+          Transform3fA turn = Transform3fA::Identity();
+          turn.linear() = Eigen::AngleAxisf(angle, axis).toRotationMatrix();
+          turn.translation() =
+              templates_->body_centre - turn.linear() * templates_->body_centre;
+          scored.push_back(
+              evaluate(scored[i].body2camera * turn, scored[i].similarity));
+        }
+      }
+    }
+    std::sort(scored.begin(), scored.end(), by_score);
+  }
+  const Scored best = scored.empty() ? Scored{} : scored.front();
+  const float best_quality = best.quality;
+  const float best_similarity = best.similarity;
+  const float best_appearance = best.appearance;
+  const Transform3fA best_link2world =
+      scored.empty() ? original : best.link2world;
+  const Transform3fA best_body2camera =
+      scored.empty() ? Transform3fA::Identity() : best.body2camera;
+  report_.refinement_ms = watch.ms();
+  report_.best_quality = best_quality;
+  report_.best_similarity = best_similarity;
+  report_.best_body2camera_pose = best_body2camera;
+  report_.best_appearance = best_appearance;
+  KINETRACK_LOG(kDebug) << "detector '" << name() << "': " << matches.size()
+                        << " matches, " << candidates.size()
+                        << " candidates, matching " << report_.matching_ms
+                        << " ms, refinement " << report_.refinement_ms
+                        << " ms, best quality " << best_quality
+                        << ", appearance " << best_appearance;
+  if (verifiable && best_quality < options_.min_quality) {
+    optimizer().SetRootLinkPose(original, false);
+    return false;
+  }
+  body2camera_ = best_body2camera;
+  optimizer().SetRootLinkPose(best_link2world, false);
+  return true;
+#else
+  return false;
+#endif
+}
+
+}  // namespace kinetrack

@@ -1,0 +1,121 @@
+// SPDX-License-Identifier: MIT
+// ColorGlobalDetector: a real textured object rendered over a real photo at
+// poses the detector is not told is found from the colour image alone (then
+// within 5 cm / 5 deg after the region modality's refinement); the photo
+// without the object gives nothing and leaves the pose untouched.
+#include <gtest/gtest.h>
+#include <kinetrack/eval/metrics.h>
+#include <kinetrack/modality/region_modality.h>
+#include <kinetrack/tracker/detector.h>
+
+#include <random>
+
+#include "../support/synthetic_scene.h"
+#include "../support/test_support.h"
+
+namespace kinetrack {
+namespace {
+using testing::MakePose;
+
+// A uniformly random rotation and a position in the camera's view at a
+// distance in [0.6, 0.9] m, seeded.
+Transform3fA RandomVisiblePose(std::mt19937 *generator) {
+  std::normal_distribution<float> normal;
+  std::uniform_real_distribution<float> uniform(0.0f, 1.0f);
+  Eigen::Quaternionf q(normal(*generator), normal(*generator),
+                       normal(*generator), normal(*generator));
+  Transform3fA pose = Transform3fA::Identity();
+  pose.linear() = q.normalized().toRotationMatrix();
+  const float z = 0.6f + 0.3f * uniform(*generator);
+  pose.translation() << (uniform(*generator) - 0.5f) * 0.35f * z,
+      (uniform(*generator) - 0.5f) * 0.3f * z, z;
+  return pose;
+}
+
+struct DetectionSetup {
+  explicit DetectionSetup(const std::string &object)
+      : scene({object}, "building.jpg"),
+        model("region_model", scene.body(),
+              testing::CachedModelOptions(object, "region")),
+        region("region", scene.body(), scene.color_camera(), model),
+        link("link", &scene.body(), {&region}),
+        optimizer("optimizer", link) {}
+  testing::SyntheticScene scene;
+  RegionModel model;
+  RegionModality region;
+  Link link;
+  Optimizer optimizer;
+};
+
+TEST(ColorGlobalDetector, FindsTheBodyInAColourImageWithoutAStartPose) {
+  if (!ColorGlobalDetectorAvailable()) GTEST_SKIP() << "no rgbd module";
+  DetectionSetup setup("kitchen_scale");
+  ColorGlobalDetector::Options options;
+  options.min_distance = 0.55f;
+  options.max_distance = 0.95f;
+  ColorGlobalDetector detector("detector", setup.optimizer,
+                               setup.scene.color_camera(), options);
+  std::mt19937 generator(5);
+  constexpr int kPoses = 10;
+  int n_correct = 0, n_wrong = 0;
+  double matching_ms = 0.0, refinement_ms = 0.0;
+  const SuccessCriterion criterion;
+  for (int n = 0; n < kPoses; ++n) {
+    const Transform3fA truth = RandomVisiblePose(&generator);
+    setup.scene.Render({truth});
+    setup.optimizer.SetRootLinkPose(MakePose(0, 0, 0, 0.5f, 0.5f, 2.0f), true);
+    const bool found = detector.DetectPoses();
+    const ColorDetectionReport &report = detector.last_report();
+    matching_ms += report.matching_ms;
+    refinement_ms += report.refinement_ms;
+    const PoseError error =
+        ComputePoseError(setup.scene.body().body2world_pose(), truth);
+    if (found && criterion(error)) ++n_correct;
+    if (found && !criterion(error)) ++n_wrong;
+    testing::Figure(
+        "pose %d: %s, %.1f deg / %.1f mm, %d matches, %d candidates, "
+        "similarity %.0f, quality %.2f, appearance %.2f\n",
+        n, found ? "found" : "not found", error.rotation * 180.0f / kPi,
+        1000.0f * error.translation, report.n_matches, report.n_candidates,
+        report.best_similarity, report.best_quality, report.best_appearance);
+  }
+  testing::Figure(
+      "colour global detection, %d templates (%.1f MB): %d of %d within "
+      "5 cm / 5 deg, %d wrong; %.0f ms matching, %.0f ms refinement per "
+      "detection\n",
+      detector.n_templates(), detector.memory_bytes() / 1e6, n_correct, kPoses,
+      n_wrong, matching_ms / kPoses, refinement_ms / kPoses);
+  // Measured: 5 of 10 correct, none wrong; the misses are views whose
+  // silhouette the kitchen scale shares with itself turned by 90 deg, which
+  // the verification rejects rather than accepting wrongly.
+  EXPECT_GE(n_correct, 5);
+  EXPECT_LE(n_wrong, 1);
+
+  // The photo alone: nothing is accepted and the pose stays.
+  setup.scene.Render({MakePose(0, 0, 0, 0.0f, 0.0f, -5.0f)});
+  const Transform3fA before = setup.scene.body().body2world_pose();
+  EXPECT_FALSE(detector.DetectPoses())
+      << "quality " << detector.last_report().best_quality;
+  EXPECT_TRUE(setup.scene.body().body2world_pose().isApprox(before));
+}
+
+TEST(ColorGlobalDetector, BadOptionsAreErrorsNamingTheKey) {
+  ColorGlobalDetector::Options options;
+  options.max_distance = 0.1f;
+  EXPECT_THROW(
+      try { options.Validate(); } catch (const Error &e) {
+        EXPECT_NE(std::string(e.what()).find("max_distance"), std::string::npos)
+            << e.what();
+        throw;
+      },
+      Error);
+  options = {};
+  options.min_similarity = 0.0f;
+  EXPECT_THROW(options.Validate(), Error);
+  options = {};
+  options.in_plane_step = 0.0f;
+  EXPECT_THROW(options.Validate(), Error);
+}
+
+}  // namespace
+}  // namespace kinetrack
