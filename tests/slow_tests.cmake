@@ -39,6 +39,7 @@ set(KINETRACK_SLOW_TESTS
   Synth.AStoppedRunIsFinishedByTheSameCall
   TextureModality.FastInPlaneRotationTracksBetterWithTexture
   TextureModality.TextureAloneConvergesFromFiveDegreesAndOneCentimetre
+  TrackingQuality.ColourOnlyRelocalisationFindsTheObjectElsewhere
   TrackingQuality.ObjectLeavesTheImageGoesLostAndIsFoundAgain
   TrackingQuality.RegionAndDepthFlagAWrongStartAndNotAGoodTrack
   TrackingQuality.RegionFlagsAWrongStartAndNotAGoodTrack

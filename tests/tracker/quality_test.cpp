@@ -4,6 +4,7 @@
 // (flagged lost within 3 frames); an object that leaves the image goes
 // lost and is found again by relocalisation.
 #include <gtest/gtest.h>
+#include <kinetrack/core/lie.h>
 #include <kinetrack/eval/metrics.h>
 #include <kinetrack/modality/depth_modality.h>
 #include <kinetrack/modality/region_modality.h>
@@ -178,6 +179,65 @@ TEST(TrackingQuality, ObjectLeavesTheImageGoesLostAndIsFoundAgain) {
   EXPECT_EQ(tracker->state(rig.optimizer), TrackingState::kTracking);
   const PoseError error =
       ComputePoseError(rig.body.body2world_pose(), truth(30));
+  EXPECT_LT(error.rotation, 3.0f * kPi / 180.0f);
+  EXPECT_LT(error.translation, 0.01f);
+}
+
+// Colour only, with no pose given back: the object leaves the image, the
+// tracker goes lost, ColorGlobalDetector searches every frame and finds the
+// object where it has come back (not where it left), and tracking goes on.
+// The pose it comes back at is one the detector finds (with the body turned
+// by 0.5 rad about its y axis instead, it does not: about half of all views
+// are found, ColorGlobalDetector's test and bench measure the rate); what
+// this checks is the way from lost through detecting back to tracking.
+TEST(TrackingQuality, ColourOnlyRelocalisationFindsTheObjectElsewhere) {
+  if (!ColorGlobalDetectorAvailable()) GTEST_SKIP() << "no rgbd module";
+  Rig rig(false);
+  ColorGlobalDetector::Options detector_options;
+  detector_options.min_distance = 0.5f;
+  detector_options.max_distance = 0.8f;
+  ColorGlobalDetector detector("color_detector", rig.optimizer,
+                               rig.scene.color_camera(), detector_options);
+  TrackerOptions options;
+  options.n_corr_iterations = 7;
+  options.relocalize = true;
+  TrackerComponents components;
+  components.optimizers = {&rig.optimizer};
+  components.detectors = {&detector};
+  Tracker tracker("tracker", components, options);
+  // 0-5 tracked, 6-11 out to the left and gone, 12-17 back at another
+  // place and turned, then still.
+  Transform3fA back = TruthAt(0);
+  back.translation() += Eigen::Vector3f(0.06f, -0.04f, 0.08f);
+  back.linear() = back.linear() * ExpSO3(Eigen::Vector3f(0.0f, 0.0f, 0.4f));
+  auto truth = [&](int frame) {
+    if (frame <= 5) return TruthAt(frame);
+    Transform3fA pose = TruthAt(5);
+    if (frame <= 11) {
+      pose.translation().x() -= 0.5f * (frame - 5) / 6.0f;
+      return pose;
+    }
+    return back;
+  };
+  rig.scene.Render({truth(0)});
+  rig.optimizer.SetRootLinkPose(truth(0), true);
+  tracker.StartTracking();
+  std::string states;
+  for (int frame = 0; frame <= 24; ++frame) {
+    rig.scene.Render({truth(frame)});
+    tracker.RunCycle(frame);
+    states += TrackingStateName(tracker.state(rig.optimizer))[0];
+  }
+  const PoseError error = ComputePoseError(rig.body.body2world_pose(), back);
+  testing::Figure(
+      "colour-only relocalisation, states per frame: %s; %d losses, %d "
+      "recoveries; final error %.2f deg / %.1f mm\n",
+      states.c_str(), tracker.n_losses(rig.optimizer),
+      tracker.n_recoveries(rig.optimizer), error.rotation * 180.0f / kPi,
+      1000.0f * error.translation);
+  EXPECT_NE(states.find('l'), std::string::npos);
+  EXPECT_GE(tracker.n_recoveries(rig.optimizer), 1);
+  EXPECT_EQ(tracker.state(rig.optimizer), TrackingState::kTracking);
   EXPECT_LT(error.rotation, 3.0f * kPi / 180.0f);
   EXPECT_LT(error.translation, 0.01f);
 }
