@@ -115,6 +115,23 @@ TEST(ColorGlobalDetector, BadOptionsAreErrorsNamingTheKey) {
   options = {};
   options.in_plane_step = 0.0f;
   EXPECT_THROW(options.Validate(), Error);
+
+  // Templates from inside the body: one error naming the key, before any
+  // template is rendered.
+  if (!ColorGlobalDetectorAvailable()) return;
+  DetectionSetup setup("kitchen_scale");
+  options = {};
+  options.min_distance = 0.05f;
+  try {
+    ColorGlobalDetector detector("detector", setup.optimizer,
+                                 setup.scene.color_camera(), options);
+    ADD_FAILURE() << "no error";
+  } catch (const Error &e) {
+    EXPECT_NE(std::string(e.what()).find("min_distance"), std::string::npos)
+        << e.what();
+    EXPECT_NE(std::string(e.what()).find("radius"), std::string::npos)
+        << e.what();
+  }
 }
 
 }  // namespace
