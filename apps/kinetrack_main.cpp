@@ -243,6 +243,11 @@ int main(int argc, char **argv) {
   eval->add_flag("--no-measure-occlusions",
                  eval_arguments.settings.no_measure_occlusions,
                  "do not use depth images to detect occlusions");
+  eval->add_flag("--cold-start", eval_arguments.settings.cold_start,
+                 "no pose at all, not even the first frame's: the object is "
+                 "found by ColorGlobalDetector (templates for the sequence's "
+                 "distances) and found again whenever it is lost; implies "
+                 "--no-reset");
   eval->add_flag("--no-reset", eval_arguments.settings.no_reset,
                  "no restart at the true pose after a failed frame: the "
                  "tracker runs from the first frame's pose only; prints how "

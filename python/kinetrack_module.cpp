@@ -386,6 +386,8 @@ EvaluationSettings MakeSettings(const py::dict &kwargs) {
     else if (key == "silhouette_checking") s.silhouette_checking = value.cast<bool>();
     else if (key == "reset_on_failure") s.no_reset = !value.cast<bool>();
     else if (key == "free_occluder") s.free_occluder = value.cast<bool>();
+    else if (key == "cold_start")
+      s.cold_start = value.cast<bool>();
     else if (key == "threads") s.threads = value.cast<int>();
     else if (key == "frames") s.frames = value.cast<int>();
     else if (key == "n_corr_iterations") s.n_corr_iterations = value.cast<int>();
@@ -420,6 +422,7 @@ py::dict SettingsToDict(const EvaluationSettings &s) {
   d["silhouette_checking"] = s.silhouette_checking;
   d["reset_on_failure"] = !s.no_reset;
   d["free_occluder"] = s.free_occluder;
+  d["cold_start"] = s.cold_start;
   d["threads"] = s.threads;
   d["frames"] = s.frames;
   d["n_corr_iterations"] = s.n_corr_iterations;

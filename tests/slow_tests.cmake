@@ -30,6 +30,7 @@ set(KINETRACK_SLOW_TESTS
   M3TSequenceLayout.RealRgbdStillFrameThroughAnM3TConfig
   ModelCache.RoundTripIsBitIdenticalAndDeterministic
   RbotEvaluation.AStopKeepsTheFinishedSequencesOnly
+  RbotEvaluation.ColdStartFindsTheBodyWithoutAnyPose
   RbotEvaluation.FusedTrackingHandlesTheOccluderModelledOrMeasured
   RbotEvaluation.ResultsDoNotDependOnTheThreadCount
   RbotEvaluation.TextureFusesWithRegionAndDepth

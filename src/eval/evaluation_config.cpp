@@ -12,6 +12,7 @@
 #include <algorithm>
 #include <cctype>
 #include <fstream>
+#include <limits>
 #include <map>
 #include <sstream>
 
@@ -347,6 +348,25 @@ fs::path WriteEvaluationConfig(const EvaluationDataset &dataset,
 
   TrackerOptions tracker = options.tracker;
   std::vector<std::string> tracker_refs = {"optimizers: " + List(optimizers)};
+  // Cold start: the main body is found from colour, over the distances
+  // its truth spans (with a 10% margin), and found again when lost.
+  std::string color_detector;
+  if (options.cold_start) {
+    ColorGlobalDetectorOptions detector;
+    float near = std::numeric_limits<float>::max(), far = 0.0f;
+    for (const Transform3fA &pose : dataset.ReadTruth(object, variant)) {
+      near = std::min(near, pose.translation().norm());
+      far = std::max(far, pose.translation().norm());
+    }
+    detector.min_distance = 0.9f * near;
+    detector.max_distance = 1.1f * far;
+    color_detector = object + "_color_detector";
+    config.Add("ColorGlobalDetector", color_detector, &detector,
+               {"optimizer: " + Quoted(optimizers[0]),
+                "color_camera: " + Quoted(color_camera)});
+    tracker.relocalize = true;
+    tracker.start_tracking_after_detection = true;
+  }
   if (cameras == EvaluationCameras::kLoader) {
     // Started at the first frame's true poses, then tracked on its own.
     std::vector<std::string> detectors;
@@ -354,6 +374,10 @@ fs::path WriteEvaluationConfig(const EvaluationDataset &dataset,
     std::vector<Transform3fA> occluder_truth;
     if (occluder) occluder_truth = dataset.ReadOccluderTruth(object, variant);
     for (size_t i = 0; i < bodies.size(); ++i) {
+      if (i == 0 && !color_detector.empty()) {
+        detectors.push_back(color_detector);
+        continue;
+      }
       StaticDetectorOptions detector;
       detector.link2world_pose = i == 0 ? truth.at(0) : occluder_truth.at(0);
       detectors.push_back(bodies[i] + "_detector");
@@ -362,6 +386,8 @@ fs::path WriteEvaluationConfig(const EvaluationDataset &dataset,
     }
     tracker_refs.push_back("detectors: " + List(detectors));
     tracker.start_tracking_after_detection = true;
+  } else if (!color_detector.empty()) {
+    tracker_refs.push_back("detectors: " + List({color_detector}));
   }
   config.Add("Tracker", Names::kTracker, &tracker, tracker_refs);
   return config.Write();

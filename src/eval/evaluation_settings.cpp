@@ -39,7 +39,8 @@ EvaluationOptions MakeEvaluationOptions(const EvaluationSettings &settings,
       options.silhouette_checking || settings.silhouette_checking;
   options.n_threads = settings.threads;
   options.max_frames = settings.frames;
-  options.reset_on_failure = !settings.no_reset;
+  options.reset_on_failure = !settings.no_reset && !settings.cold_start;
+  options.cold_start = settings.cold_start;
   options.reset_occluder_every_frame = !settings.free_occluder;
   if (settings.n_corr_iterations > 0)
     options.tracker.n_corr_iterations = settings.n_corr_iterations;
@@ -101,6 +102,7 @@ std::string DescribeEvaluationSettings(const EvaluationSettings &settings,
          " silhouette_checking=" +
          std::to_string(settings.silhouette_checking) +
          " no_reset=" + std::to_string(settings.no_reset) +
+         " cold_start=" + std::to_string(settings.cold_start) +
          " free_occluder=" + std::to_string(settings.free_occluder) + numbers +
          file("region_options", settings.region_options) +
          file("depth_options", settings.depth_options) +

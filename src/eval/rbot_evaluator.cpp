@@ -229,6 +229,16 @@ void EvaluationOptions::Validate() const {
   region_model.Validate();
   depth_model.Validate();
   if (n_threads < 0) throw Error("must be >= 0", "", "n_threads");
+  if (cold_start && reset_on_failure)
+    throw Error(
+        "a cold start has no true pose to restart at: set "
+        "reset_on_failure false",
+        "", "cold_start");
+  if (cold_start && !ColorGlobalDetectorAvailable())
+    throw Error(
+        "needs ColorGlobalDetector, which this build lacks (OpenCV's "
+        "rgbd module)",
+        "", "cold_start");
   if (model_directory.empty())
     throw Error("a folder for model caches is needed", "", "model_directory");
 }
@@ -339,7 +349,15 @@ class SequenceTracker {
     result.diameter = dataset_.ObjectDiameter(object_);
     result.variant = variant_;
     LoadImages(0);
-    Reset(&main_, truth_[0], 0);
+    if (options_.cold_start) {
+      // No pose: the body starts wherever the colour detector finds it.
+      tracker_->CalculateConsistentPoses();
+      tracker_->ExecuteDetectionAndStartTracking({main_.optimizer->name()});
+      tracker_->ExecuteDetectingStep(0);
+      tracker_->ExecuteStartingStep(0);
+    } else {
+      Reset(&main_, truth_[0], 0);
+    }
     if (occluder_) Reset(occluder_.get(), occluder_truth_[0], 0);
     for (int frame = 1; frame < n_frames_; ++frame) {
       if (options_.stop_requested && options_.stop_requested()) {
@@ -352,6 +370,12 @@ class SequenceTracker {
           main_.texture ? main_.texture->timings() : TextureModality::Timings{};
       const Stopwatch step;
       tracker_->CalculateConsistentPoses();
+      if (options_.cold_start) {
+        // Detection (at the start, or after a loss) is part of the frame.
+        tracker_->StartRelocalization();
+        tracker_->ExecuteDetectingStep(frame);
+        tracker_->ExecuteStartingStep(frame);
+      }
       tracker_->ExecuteTrackingStep(frame);
       const double ms = step.ms();
       const CycleTimings &after = tracker_->last_report().timings;

@@ -6,6 +6,7 @@
 #include <kinetrack/eval/synth.h>
 #include <kinetrack/io/binary_file.h>
 #include <kinetrack/io/image_io.h>
+#include <kinetrack/tracker/detector.h>
 
 #include "../support/test_support.h"
 
@@ -249,6 +250,39 @@ TEST_F(RbotEvaluation, WrittenConfigsTrackExactlyAsTheEvaluator) {
 // A stop request (Ctrl-C in eval) during the second sequence: the first,
 // tracked to its end, is the result; the second is left out, not scored on
 // the frames it got to.
+// No pose at all: the colour detector finds the body, the tracker follows
+// it, and it is found again when lost; a cold start with RBOT's restarts at
+// the truth is a contradiction, refused before any work.
+TEST_F(RbotEvaluation, ColdStartFindsTheBodyWithoutAnyPose) {
+  if (!ColorGlobalDetectorAvailable()) GTEST_SKIP() << "no rgbd module";
+  const RbotDataset dataset(root_);
+  EvaluationOptions options = Options(EvaluatedModalities::kRegion);
+  options.cold_start = true;
+  EXPECT_THROW(
+      try { options.Validate(); } catch (const Error &e) {
+        EXPECT_NE(std::string(e.what()).find("cold_start"), std::string::npos)
+            << e.what();
+        throw;
+      },
+      Error);
+  options.reset_on_failure = false;
+  const EvaluationResult result =
+      EvaluateRbot(dataset, {"kitchen_scale"}, {"a_regular"}, options);
+  ASSERT_EQ(result.sequences.size(), 1u);
+  const SequenceResult &s = result.sequences[0];
+  int first_success = -1;
+  for (const FrameResult &f : s.frames)
+    if (f.success) {
+      first_success = f.frame;
+      break;
+    }
+  testing::Figure("cold start: %.1f%% success, first tracked frame %d\n",
+                  100.0 * s.success_rate(), first_success);
+  EXPECT_GE(first_success, 1);
+  EXPECT_LE(first_success, 5);
+  EXPECT_GE(s.success_rate(), 0.8);
+}
+
 TEST_F(RbotEvaluation, AStopKeepsTheFinishedSequencesOnly) {
   const RbotDataset dataset(root_);
   EvaluationOptions options = Options(EvaluatedModalities::kRegion);

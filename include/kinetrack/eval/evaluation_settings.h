@@ -24,6 +24,9 @@ struct EvaluationSettings {
   bool no_region_checking = false;
   bool silhouette_checking = false;
   bool no_reset = false;
+  /// No pose at all: detection from colour, then relocalisation (implies
+  /// no_reset).
+  bool cold_start = false;
   bool free_occluder = false;  ///< reset the occluder only when it fails
   int threads = 1;
   int frames = -1;

@@ -75,6 +75,12 @@ struct EvaluationOptions {
   /// failed frame; false runs each sequence from the first frame's pose
   /// only, as a robot would (`kinetrack eval --no-reset`).
   bool reset_on_failure = true;
+  /// No pose is given, not even the first frame's (`kinetrack eval
+  /// --cold-start`): the main body starts from a ColorGlobalDetector whose
+  /// templates cover the sequence's true distances with a 10% margin (a
+  /// camera's working range), and the tracker relocalises with it whenever
+  /// the body goes lost. Needs reset_on_failure false.
+  bool cold_start = false;
   /// d_occlusion with the occluder modelled: the tracked occluder restarts
   /// at its true pose after every frame, as in M3T's RBOT evaluator (its
   /// occluder check compares the main body's pose with the occluder's

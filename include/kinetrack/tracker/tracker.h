@@ -178,6 +178,9 @@ class Tracker {
   bool UpdateCameras();
   void UpdateSubscribers(int iteration);
   void CalculateConsistentPoses();
+  /// With `relocalize`: lost optimizers that have detectors go to
+  /// detecting (and start tracking once detected).
+  void StartRelocalization();
   void ExecuteDetectingStep(int iteration);
   void ExecuteStartingStep(int iteration);
   void ExecuteTrackingStep(int iteration);
@@ -243,7 +246,6 @@ class Tracker {
   std::map<const Optimizer *, QualityHistory> quality_;
   std::map<const Optimizer *, OptimizationSummary> summaries_;
   void UpdateQuality(const std::vector<Optimizer *> &tracking);
-  void StartRelocalization();
   void PredictMotion(const std::vector<Optimizer *> &tracking);
   void RecordMotion(const std::vector<Optimizer *> &tracking);
   std::set<const Optimizer *> start_after_detection_;
