@@ -478,6 +478,10 @@ void PrepareEvaluationModels(const EvaluationDataset &dataset,
                              const ModelGenerationProgress &progress) {
   options.Validate();
   fs::create_directories(options.model_directory);
+  // Models do not depend on detectors: a cold start's templates are
+  // rendered by the sequences' own trackers only.
+  EvaluationOptions models_only = options;
+  models_only.cold_start = false;
   // The models of each object's tracker (and the occluder's, where a
   // variant tracks it), built as that object's sequences build them: from
   // one of its own sequences, the one that tracks the occluder if any.
@@ -491,7 +495,7 @@ void PrepareEvaluationModels(const EvaluationDataset &dataset,
         chosen = variant;
     }
     if (!chosen.empty())
-      BuildEvaluationTracker(dataset, object, chosen, options, progress);
+      BuildEvaluationTracker(dataset, object, chosen, models_only, progress);
   }
 }
 
