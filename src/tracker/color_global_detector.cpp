@@ -209,10 +209,6 @@ Eigen::Matrix3f AlignOpticalAxis(const Eigen::Vector3f &ray) {
       .toRotationMatrix();
 }
 
-float RotationAngle(const Eigen::Matrix3f &a, const Eigen::Matrix3f &b) {
-  const float c = 0.5f * ((a.transpose() * b).trace() - 1.0f);
-  return std::acos(std::clamp(c, -1.0f, 1.0f));
-}
 
 }  // namespace
 
@@ -277,7 +273,6 @@ class TemplateRenderer {
                    const ColorGlobalDetectorOptions &options,
                    const Eigen::Vector3f &centre, float radius, float scale)
       : body_(&body),
-        options_(options),
         centre_(centre),
         radius_(radius),
         f_u_(k.f_u * scale),
@@ -377,7 +372,6 @@ class TemplateRenderer {
 
  private:
   const Body *body_;
-  ColorGlobalDetectorOptions options_;
   Eigen::Vector3f centre_;
   float radius_;
   float f_u_, f_v_;
@@ -602,7 +596,7 @@ bool ColorGlobalDetector::DetectPoses() {
     bool distinct = true;
     for (const Candidate &c : candidates) {
       if ((c.centre - centre).norm() < 0.2f * t.size / s &&
-          RotationAngle(c.body2camera.linear(), body2camera.linear()) <
+          RotationDifference(c.body2camera, body2camera) <
               45.0f * kPi / 180.0f) {
         distinct = false;
         break;
