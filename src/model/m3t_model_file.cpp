@@ -34,8 +34,13 @@ void ExpectEqual(float file_value, float ours, const char *what) {
 bool SamePath(const fs::path &file_path, const fs::path &ours) {
   std::error_code error;
   if (fs::equivalent(file_path, ours, error)) return true;
-  return fs::absolute(file_path).lexically_normal() ==
-         fs::absolute(ours).lexically_normal();
+  // A path from a corrupt file (an embedded NUL, say) cannot be made
+  // absolute: it then names no file of ours.
+  const fs::path file_absolute = fs::absolute(file_path, error);
+  if (error) return false;
+  const fs::path ours_absolute = fs::absolute(ours, error);
+  if (error) return false;
+  return file_absolute.lexically_normal() == ours_absolute.lexically_normal();
 }
 
 void ReadHeader(BinaryReader &reader, char type, int version,

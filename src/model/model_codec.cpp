@@ -189,7 +189,9 @@ CompactViews::CompactViews(std::string payload, int n_planes, int n_views,
   for (int axis = 0; axis < 3; ++axis) {
     grid_.origin[axis] = reader.Read<float>();
     grid_.step[axis] = reader.Read<float>();
-    if (!std::isfinite(grid_.origin[axis]) || !(grid_.step[axis] > 0.0f))
+    // Every code must decode to a finite point (origin + 65535 steps).
+    if (!std::isfinite(grid_.origin[axis]) || !(grid_.step[axis] > 0.0f) ||
+        !std::isfinite(grid_.origin[axis] + 65535.0f * grid_.step[axis]))
       throw Error("corrupt model: bad point grid", file);
   }
   directions_.assign(n_views, Eigen::Vector3f::Zero());
@@ -203,7 +205,8 @@ CompactViews::CompactViews(std::string payload, int n_planes, int n_views,
     first_points_[i] = n_points;
     n_points_[i] = reader.Read<uint32_t>();
     if (n_points_[i] > static_cast<uint32_t>(max_points) ||
-        !(std::abs(directions_[i].norm() - 1.0f) <= 1e-3f))
+        !(std::abs(directions_[i].norm() - 1.0f) <= 1e-3f) ||
+        !(measures_[i] >= 0.0f && std::isfinite(measures_[i])))
       throw Error("corrupt model: inconsistent view data", file);
     n_points += n_points_[i];
   }

@@ -142,6 +142,18 @@ TEST(BinaryFile, WriterReaderRoundTripAndTruncation) {
                                     {"short.bin", "truncated"}));
 }
 
+// Found by the model cache fuzzer: an M3T model file with a byte of 35
+// where a bool belongs was copied into a bool (undefined behaviour).
+TEST(BinaryFile, BooleansOtherThanZeroOrOneAreRefused) {
+  const std::string bytes{'\x00', '\x01', '\x23'};
+  BinaryReader reader(bytes, "flags.bin");
+  EXPECT_FALSE(reader.Read<bool>());
+  EXPECT_TRUE(reader.Read<bool>());
+  EXPECT_TRUE(ThrowsErrorContaining(
+      [&] { reader.Read<bool>(); },
+      {"flags.bin", "boolean stored as 35", "byte 2", "expected 0 or 1"}));
+}
+
 TEST(BinaryFile, AtomicWriteReplacesWholeFileAndLeavesNoTemporary) {
   const fs::path dir = testing::CreateTestDir();
   WriteFileAtomically(dir / "a.bin", "first");

@@ -8,6 +8,7 @@
 #include <kinetrack/modality/region_modality.h>
 
 #include <cstdio>
+#include <cstring>
 
 #include "../support/m3t_model_writer.h"
 #include "../support/synthetic_scene.h"
@@ -131,7 +132,31 @@ TEST(M3TModelFiles, AMismatchingOrDamagedFileIsNotTrusted) {
   testing::WriteM3TRegionModelFile(dir / "wood.bin", generated);
   const RegionModel other_mesh("region", other_scene.body(),
                                OptionsAt(dir / "wood.bin"));
+  // Found by the model cache fuzzer. M3T's header is 30 bytes (type,
+  // version, sphere_radius, n_divides, n_points, two offsets' floats,
+  // use_random_seed at byte 25, image_size), then the mesh path as a 64-bit
+  // length and its characters. A use_random_seed byte of 35 (copying it
+  // into a bool was undefined behaviour):
+  testing::WriteM3TRegionModelFile(dir / "bool.bin", generated);
+  std::string damaged = ReadFileToString(dir / "bool.bin");
+  damaged[25] = '\x23';
+  WriteFileAtomically(dir / "bool.bin", damaged);
+  const RegionModel bad_bool("region", scene.body(),
+                             OptionsAt(dir / "bool.bin"));
+  // An empty mesh path (std::filesystem::absolute threw out of the importer
+  // as a filesystem_error, not our Error):
+  testing::WriteM3TRegionModelFile(dir / "empty_path.bin", generated);
+  damaged = ReadFileToString(dir / "empty_path.bin");
+  uint64_t path_length = 0;
+  std::memcpy(&path_length, damaged.data() + 30, sizeof(path_length));
+  damaged.erase(38, path_length);
+  std::memset(damaged.data() + 30, 0, sizeof(path_length));
+  WriteFileAtomically(dir / "empty_path.bin", damaged);
+  const RegionModel empty_path("region", scene.body(),
+                               OptionsAt(dir / "empty_path.bin"));
   ResetLogSink();
+  EXPECT_EQ(bad_bool.source(), ModelSource::kGenerated);
+  EXPECT_EQ(empty_path.source(), ModelSource::kGenerated);
   EXPECT_EQ(mismatched.source(), ModelSource::kGenerated);
   EXPECT_EQ(cut.source(), ModelSource::kGenerated);
   EXPECT_EQ(other_mesh.source(), ModelSource::kGenerated);
@@ -144,6 +169,8 @@ TEST(M3TModelFiles, AMismatchingOrDamagedFileIsNotTrusted) {
   EXPECT_TRUE(warned("sphere_radius is 0.8 in the file, 0.9 here"));
   EXPECT_TRUE(warned("truncated"));
   EXPECT_TRUE(warned("the file was made from"));
+  EXPECT_TRUE(warned("a boolean stored as 35 at byte 25"));
+  EXPECT_TRUE(warned("the file was made from '', not"));
   // A rejected M3T file is never overwritten.
   EXPECT_EQ(ReadFileToString(dir / "cut.bin"), bytes.substr(0, bytes.size() / 2));
 }

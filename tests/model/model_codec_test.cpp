@@ -119,5 +119,48 @@ TEST(ModelCodec, CompressedPayloadRoundTripsAndDamageIsAnError) {
   EXPECT_THROW(DecompressPayload("not a payload at all", "x.bin"), Error);
 }
 
+// A one-view, one-point payload in format 3 (n_planes 4, 2 depth offsets),
+// with the grid step and the view's measure given.
+std::string OnePointPayload(float step, float measure) {
+  BinaryWriter writer;
+  writer.Write<uint32_t>(1);    // views
+  writer.Write<float>(0.002f);  // depth offset quantum
+  for (int axis = 0; axis < 3; ++axis) {
+    writer.Write<float>(-0.5f);  // origin
+    writer.Write<float>(step);
+  }
+  for (float c : {0.0f, 0.0f, 1.0f}) writer.Write<float>(c);
+  writer.Write<float>(measure);
+  writer.Write<uint32_t>(1);  // points
+  for (int plane = 0; plane < 4; ++plane)
+    writer.WriteVector(std::vector<uint16_t>{65535});
+  writer.WriteVector(std::vector<uint8_t>{3, 1});
+  return writer.buffer();
+}
+
+// Found by the model cache fuzzer: a payload that passes its checksum but
+// holds a grid whose codes decode to infinity (or a NaN measure) gave a
+// model with non-finite points.
+TEST(ModelCodec, PayloadsThatDecodeToNonFiniteValuesAreRefused) {
+  const auto load = [](const std::string &payload) {
+    return CompactViews(payload, 4, 1, 10, 2, 0.002f, "m.bin");
+  };
+  const CompactViews good = load(OnePointPayload(1.0f / 1024.0f, 0.3f));
+  EXPECT_EQ(good.n_views(), 1);
+  EXPECT_FLOAT_EQ(good.measure(0), 0.3f);
+  for (float step : {std::numeric_limits<float>::infinity(), 1e36f, 0.0f,
+                     std::numeric_limits<float>::quiet_NaN()})
+    EXPECT_TRUE(testing::ThrowsErrorContaining(
+        [&] { load(OnePointPayload(step, 0.3f)); },
+        {"m.bin", "bad point grid"}))
+        << step;
+  for (float measure : {std::numeric_limits<float>::quiet_NaN(),
+                        std::numeric_limits<float>::infinity(), -1.0f})
+    EXPECT_TRUE(testing::ThrowsErrorContaining(
+        [&] { load(OnePointPayload(1.0f / 1024.0f, measure)); },
+        {"m.bin", "inconsistent view data"}))
+        << measure;
+}
+
 }  // namespace
 }  // namespace kinetrack::internal

@@ -117,9 +117,20 @@ class BinaryReader {
  public:
   BinaryReader(const std::string &buffer, std::filesystem::path file)
       : buffer_(buffer), file_(std::move(file)) {}
+  /// A bool is one byte, 0 or 1; any other value throws Error (copying it
+  /// into a bool would be undefined behaviour).
   template <typename T>
   T Read() {
     static_assert(IsPlainBytes<T>::value, "plain values only");
+    if constexpr (std::is_same_v<T, bool>) {
+      const uint8_t byte = Read<uint8_t>();
+      if (byte > 1)
+        throw Error("corrupt file: a boolean stored as " +
+                        std::to_string(byte) + " at byte " +
+                        std::to_string(offset_ - 1) + " (expected 0 or 1)",
+                    file_);
+      return byte == 1;
+    }
     Require(sizeof(T));
     T value;
     std::memcpy(&value, buffer_.data() + offset_, sizeof(T));
