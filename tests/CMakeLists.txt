@@ -149,6 +149,17 @@ if(KINETRACK_BUILD_APPS)
              -P ${CMAKE_CURRENT_SOURCE_DIR}/cli/eval_write_configs.cmake)
   set_tests_properties(cli.eval_write_configs PROPERTIES
     FIXTURES_REQUIRED objects TIMEOUT 300)
+  # SIGINT / SIGTERM end synth, eval (during model generation) and track
+  # within a second, leaving no partial file; track flushes its poses.
+  find_package(Python3 COMPONENTS Interpreter QUIET)
+  if(Python3_Interpreter_FOUND)
+    add_test(NAME cli.signals_end_commands_cleanly
+             COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/cli/signals_test.py
+               $<TARGET_FILE:kinetrack> ${KINETRACK_TEST_OBJECTS_DIR}
+               ${CMAKE_CURRENT_BINARY_DIR}/test_tmp/cli_signals)
+    set_tests_properties(cli.signals_end_commands_cleanly PROPERTIES
+      FIXTURES_REQUIRED objects TIMEOUT 300)
+  endif()
   add_test(NAME cli.eval_bop
            COMMAND ${CMAKE_COMMAND} -DKINETRACK=$<TARGET_FILE:kinetrack>
              -DOBJECTS=${KINETRACK_TEST_OBJECTS_DIR}
@@ -180,7 +191,18 @@ if(KINETRACK_BUILD_APPS)
     PASS_REGULAR_EXPRESSION "tracked 12 frames")
 endif()
 
-# The Python module's tests (unittest), one CTest test per file.
+# The Python module's tests (unittest), one CTest test per file. Under
+# `scripts/test --sanitize` the interpreter is not instrumented: the
+# sanitizer runtimes are preloaded into it (KINETRACK_SANITIZER_PRELOAD),
+# Python allocates with malloc so that ASan sees its objects, and leaks are
+# not checked (CPython frees little at exit).
+set(KINETRACK_SANITIZER_PRELOAD "" CACHE STRING
+    "Sanitizer runtimes to preload into python3 for the Python tests (scripts/test --sanitize)")
+set(kinetrack_python_test_env "")
+if(KINETRACK_SANITIZER_PRELOAD)
+  set(kinetrack_python_test_env
+      ";LD_PRELOAD=${KINETRACK_SANITIZER_PRELOAD};PYTHONMALLOC=malloc;ASAN_OPTIONS=detect_leaks=0:strict_string_checks=1:detect_stack_use_after_return=1")
+endif()
 if(KINETRACK_HAVE_PYTHON AND KINETRACK_BUILD_APPS)
   foreach(python_test tracker eval dask)
     add_test(NAME python.${python_test}
@@ -188,7 +210,7 @@ if(KINETRACK_HAVE_PYTHON AND KINETRACK_BUILD_APPS)
              WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
     set_tests_properties(python.${python_test} PROPERTIES
       FIXTURES_REQUIRED objects TIMEOUT 600 LABELS "python;slow"
-      ENVIRONMENT "PYTHONPATH=${PROJECT_BINARY_DIR}/python:${CMAKE_CURRENT_SOURCE_DIR}/python;KINETRACK_CLI=$<TARGET_FILE:kinetrack>;KINETRACK_TEST_OBJECTS_DIR=${KINETRACK_TEST_OBJECTS_DIR};PYTHONDONTWRITEBYTECODE=1")
+      ENVIRONMENT "PYTHONPATH=${PROJECT_BINARY_DIR}/python:${CMAKE_CURRENT_SOURCE_DIR}/python;KINETRACK_CLI=$<TARGET_FILE:kinetrack>;KINETRACK_TEST_OBJECTS_DIR=${KINETRACK_TEST_OBJECTS_DIR};PYTHONDONTWRITEBYTECODE=1${kinetrack_python_test_env}")
   endforeach()
 endif()
 
@@ -196,6 +218,7 @@ endif()
 if(KINETRACK_BUILD_APPS)
   set_tests_properties(cli.track_example cli.track_overlays_and_pacing
     cli.calibrate cli.poses_output_is_checked cli.eval_write_configs cli.eval_bop cli.eval_opt
+    cli.signals_end_commands_cleanly
     cli.record_and_replay example.cpp_track_region PROPERTIES LABELS slow)
 endif()
 # The API reference builds without a warning, every options field is
