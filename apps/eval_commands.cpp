@@ -11,11 +11,13 @@
 #include <kinetrack/io/binary_file.h>
 #include <kinetrack/io/metafile.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <cstring>
 #include <mutex>
 #include <optional>
+#include <vector>
 
 #include "cli_common.h"
 #include "commands.h"
@@ -94,8 +96,43 @@ int RunSynth(const SynthArguments &arguments) {
 }
 
 // `scoring`: how the dataset's protocol reports ADD (where it scores it).
+// --detect-every: each frame of the result is one detection.
+void PrintDetections(const EvaluationResult &result) {
+  std::vector<double> ms;
+  int correct = 0, wrong = 0, missed = 0;
+  for (const SequenceResult &s : result.sequences)
+    for (const FrameResult &f : s.frames) {
+      ms.push_back(f.milliseconds);
+      if (f.success)
+        ++correct;
+      else if (f.flagged_lost)
+        ++missed;
+      else
+        ++wrong;
+    }
+  const double n = std::max<size_t>(1, ms.size());
+  std::sort(ms.begin(), ms.end());
+  const auto quantile = [&](double q) {
+    return ms.empty() ? 0.0 : ms[static_cast<size_t>(q * (ms.size() - 1))];
+  };
+  std::printf(
+      "\ndetection from no pose (%s; 5 cm and 5 degrees after refinement):\n"
+      "%s%zu detections: %.1f%% correct, %.1f%% wrong (a pose accepted off "
+      "the truth), %.1f%% none accepted\nms per detection: median %.1f, "
+      "p90 %.1f, max %.1f\n",
+      EvaluatedModalitiesName(result.modalities),
+      FormatSuccessTable(result).c_str(), ms.size(), 100.0 * correct / n,
+      100.0 * wrong / n, 100.0 * missed / n, quantile(0.5), quantile(0.9),
+      quantile(1.0));
+}
+
 void PrintEvaluation(const EvaluationResult &result,
-                     const AverageDistanceScoring &scoring = {}) {
+                     const AverageDistanceScoring &scoring = {},
+                     bool detections = false) {
+  if (detections) {
+    PrintDetections(result);
+    return;
+  }
   std::printf("\nsuccess rate (%s%s; 5 cm and 5 degrees):\n%s",
               EvaluatedModalitiesName(result.modalities),
               result.model_occlusions ? ", occlusions modelled" : "",
@@ -181,7 +218,9 @@ int RunMerge(const EvalArguments &arguments) {
     sources.push_back(file);
   }
   const EvaluationResult result = MergeEvaluationParts(parts, sources);
-  PrintEvaluation(result);
+  PrintEvaluation(
+      result, {},
+      parts.front().settings.find(" detect_every=") != std::string::npos);
   std::printf("merged %zu shards: %zu sequences\n", parts.size(),
               result.sequences.size());
   if (!arguments.output.empty()) {
@@ -292,7 +331,8 @@ int RunEval(const EvalArguments &arguments) {
                 "end and are reported, the others are left out\n",
                 result.sequences.size(), result.n_planned);
     if (!result.sequences.empty())
-      PrintEvaluation(result, dataset.ScoringOfAverageDistances());
+      PrintEvaluation(result, dataset.ScoringOfAverageDistances(),
+                      options.detect_every > 0);
     if (!arguments.output.empty() && !result.sequences.empty()) {
       WriteEvaluationOutputs(part, options.criterion, arguments.output, false);
       std::printf("wrote results.csv, results.json (\"interrupted\": true) "
@@ -301,7 +341,8 @@ int RunEval(const EvalArguments &arguments) {
     }
     return 130;
   }
-  PrintEvaluation(result, dataset.ScoringOfAverageDistances());
+  PrintEvaluation(result, dataset.ScoringOfAverageDistances(),
+                  options.detect_every > 0);
   std::printf("evaluated %zu sequences in %.1f s with %d thread(s)\n",
               result.sequences.size(), seconds, options.n_threads);
   if (!arguments.output.empty()) {

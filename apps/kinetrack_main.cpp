@@ -245,9 +245,22 @@ int main(int argc, char **argv) {
                  "do not use depth images to detect occlusions");
   eval->add_flag("--cold-start", eval_arguments.settings.cold_start,
                  "no pose at all, not even the first frame's: the object is "
-                 "found by ColorGlobalDetector (templates for the sequence's "
-                 "distances) and found again whenever it is lost; implies "
-                 "--no-reset");
+                 "found by the global detector (--detector; colour: templates "
+                 "for the sequence's distances) and found again whenever it "
+                 "is lost; implies --no-reset");
+  eval->add_option("--detect-every", eval_arguments.settings.detect_every,
+                   "measure detection instead of tracking: on frames 0, N, "
+                   "2N, ... the object is found from that frame alone by the "
+                   "global detector (--detector), refined and verified by the "
+                   "modalities; prints how often it is within 5 cm and 5 "
+                   "degrees, and ms per detection")
+      ->check(CLI::Range(1, 1 << 30, "N >= 1"));
+  eval->add_option("--detector", eval_arguments.settings.detector,
+                   "global detector of --cold-start and --detect-every: "
+                   "color (ColorGlobalDetector, templates) or depth "
+                   "(DepthGlobalDetector, point-pair features; needs depth "
+                   "frames)")
+      ->check(CLI::IsMember({"color", "depth"}));
   eval->add_flag("--no-reset", eval_arguments.settings.no_reset,
                  "no restart at the true pose after a failed frame: the "
                  "tracker runs from the first frame's pose only; prints how "

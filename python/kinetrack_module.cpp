@@ -388,6 +388,10 @@ EvaluationSettings MakeSettings(const py::dict &kwargs) {
     else if (key == "free_occluder") s.free_occluder = value.cast<bool>();
     else if (key == "cold_start")
       s.cold_start = value.cast<bool>();
+    else if (key == "detect_every")
+      s.detect_every = value.cast<int>();
+    else if (key == "detector")
+      s.detector = value.cast<std::string>();
     else if (key == "threads") s.threads = value.cast<int>();
     else if (key == "frames") s.frames = value.cast<int>();
     else if (key == "n_corr_iterations") s.n_corr_iterations = value.cast<int>();
@@ -423,6 +427,8 @@ py::dict SettingsToDict(const EvaluationSettings &s) {
   d["reset_on_failure"] = !s.no_reset;
   d["free_occluder"] = s.free_occluder;
   d["cold_start"] = s.cold_start;
+  d["detect_every"] = s.detect_every;
+  d["detector"] = s.detector;
   d["threads"] = s.threads;
   d["frames"] = s.frames;
   d["n_corr_iterations"] = s.n_corr_iterations;

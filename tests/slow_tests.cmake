@@ -31,6 +31,7 @@ set(KINETRACK_SLOW_TESTS
   ModelCache.RoundTripIsBitIdenticalAndDeterministic
   RbotEvaluation.AStopKeepsTheFinishedSequencesOnly
   RbotEvaluation.ColdStartFindsTheBodyWithoutAnyPose
+  RbotEvaluation.DetectEveryNthFrameMeasuresDetectionFromNoPose
   RbotEvaluation.FusedTrackingHandlesTheOccluderModelledOrMeasured
   RbotEvaluation.ResultsDoNotDependOnTheThreadCount
   RbotEvaluation.TextureFusesWithRegionAndDepth

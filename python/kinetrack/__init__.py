@@ -588,7 +588,8 @@ def evaluate(dataset: PathLike, *, objects: Optional[Sequence[str]] = None,
              model_occlusions: bool = False, measure_occlusions: bool = True,
              region_checking: bool = True, silhouette_checking: bool = False,
              reset_on_failure: bool = True, free_occluder: bool = False,
-             cold_start: bool = False,
+             cold_start: bool = False, detect_every: int = 0,
+             detector: str = "color",
              threads: int = 1, frames: int = -1, n_corr_iterations: int = 0,
              n_update_iterations: int = 0, n_divides: int = 0,
              motion_prediction: float = -1.0,
@@ -605,8 +606,10 @@ def evaluate(dataset: PathLike, *, objects: Optional[Sequence[str]] = None,
     name; measure_occlusions, region_checking and reset_on_failure are the
     positive forms of --no-...). The *_options take a metafile path or a
     dict of its keys (M3T's names); keys left out keep the preset's values.
-    shard=(K, N) evaluates every N-th sequence from the K-th. The GIL is
-    released while it runs.
+    shard=(K, N) evaluates every N-th sequence from the K-th. detect_every=N
+    measures detection from no pose on every N-th frame instead of tracking
+    (each frame of the result is one detection; detector "color" or
+    "depth"). The GIL is released while it runs.
 
     Raises:
       kinetrack.Error: a missing sequence, mesh or file, a bad option.
@@ -620,7 +623,8 @@ def evaluate(dataset: PathLike, *, objects: Optional[Sequence[str]] = None,
             region_checking=region_checking,
             silhouette_checking=silhouette_checking,
             reset_on_failure=reset_on_failure, free_occluder=free_occluder,
-            cold_start=cold_start,
+            cold_start=cold_start, detect_every=detect_every,
+            detector=detector,
             threads=threads, frames=frames,
             n_corr_iterations=n_corr_iterations,
             n_update_iterations=n_update_iterations, n_divides=n_divides,

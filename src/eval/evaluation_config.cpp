@@ -173,8 +173,15 @@ fs::path WriteEvaluationConfig(const EvaluationDataset &dataset,
   if (uses_depth && !has_depth)
     throw Error("depth images needed for depth tracking",
                 dataset.DepthPath(object, variant, 0));
+  const bool global_detector = options.cold_start || options.detect_every > 0;
+  const bool depth_detector =
+      global_detector &&
+      options.detector == EvaluationOptions::Detector::kDepth;
+  if (depth_detector && !has_depth)
+    throw Error("depth images needed for the depth detector",
+                dataset.DepthPath(object, variant, 0));
   const bool depth_camera =
-      uses_depth || (options.measure_occlusions && has_depth);
+      uses_depth || depth_detector || (options.measure_occlusions && has_depth);
   const bool occluder = EvaluationTracksOccluder(dataset, options, variant);
   std::error_code error;
   fs::create_directories(directory, error);
@@ -348,10 +355,12 @@ fs::path WriteEvaluationConfig(const EvaluationDataset &dataset,
 
   TrackerOptions tracker = options.tracker;
   std::vector<std::string> tracker_refs = {"optimizers: " + List(optimizers)};
-  // Cold start: the main body is found from colour, over the distances
-  // its truth spans (with a 10% margin), and found again when lost.
-  std::string color_detector;
-  if (options.cold_start) {
+  // Cold start and --detect-every: the main body is found by a global
+  // detector (colour: over the distances its truth spans, with a 10%
+  // margin, as a camera's working range), and with a cold start found
+  // again when lost.
+  std::string global_detector_name;
+  if (global_detector && !depth_detector) {
     ColorGlobalDetectorOptions detector;
     float near = std::numeric_limits<float>::max(), far = 0.0f;
     for (const Transform3fA &pose : dataset.ReadTruth(object, variant)) {
@@ -360,11 +369,19 @@ fs::path WriteEvaluationConfig(const EvaluationDataset &dataset,
     }
     detector.min_distance = 0.9f * near;
     detector.max_distance = 1.1f * far;
-    color_detector = object + "_color_detector";
-    config.Add("ColorGlobalDetector", color_detector, &detector,
+    global_detector_name = object + "_color_detector";
+    config.Add("ColorGlobalDetector", global_detector_name, &detector,
                {"optimizer: " + Quoted(optimizers[0]),
                 "color_camera: " + Quoted(color_camera)});
-    tracker.relocalize = true;
+  } else if (depth_detector) {
+    DepthGlobalDetectorOptions detector;
+    global_detector_name = object + "_depth_detector";
+    config.Add("DepthGlobalDetector", global_detector_name, &detector,
+               {"optimizer: " + Quoted(optimizers[0]),
+                "depth_camera: " + Quoted(depth_camera_name)});
+  }
+  if (global_detector) {
+    tracker.relocalize = options.cold_start;
     tracker.start_tracking_after_detection = true;
   }
   if (cameras == EvaluationCameras::kLoader) {
@@ -374,8 +391,8 @@ fs::path WriteEvaluationConfig(const EvaluationDataset &dataset,
     std::vector<Transform3fA> occluder_truth;
     if (occluder) occluder_truth = dataset.ReadOccluderTruth(object, variant);
     for (size_t i = 0; i < bodies.size(); ++i) {
-      if (i == 0 && !color_detector.empty()) {
-        detectors.push_back(color_detector);
+      if (i == 0 && !global_detector_name.empty()) {
+        detectors.push_back(global_detector_name);
         continue;
       }
       StaticDetectorOptions detector;
@@ -386,8 +403,8 @@ fs::path WriteEvaluationConfig(const EvaluationDataset &dataset,
     }
     tracker_refs.push_back("detectors: " + List(detectors));
     tracker.start_tracking_after_detection = true;
-  } else if (!color_detector.empty()) {
-    tracker_refs.push_back("detectors: " + List({color_detector}));
+  } else if (!global_detector_name.empty()) {
+    tracker_refs.push_back("detectors: " + List({global_detector_name}));
   }
   config.Add("Tracker", Names::kTracker, &tracker, tracker_refs);
   return config.Write();

@@ -41,6 +41,14 @@ EvaluationOptions MakeEvaluationOptions(const EvaluationSettings &settings,
   options.max_frames = settings.frames;
   options.reset_on_failure = !settings.no_reset && !settings.cold_start;
   options.cold_start = settings.cold_start;
+  options.detect_every = settings.detect_every;
+  if (settings.detector == "color")
+    options.detector = EvaluationOptions::Detector::kColor;
+  else if (settings.detector == "depth")
+    options.detector = EvaluationOptions::Detector::kDepth;
+  else
+    throw Error("must be color or depth, got '" + settings.detector + "'", "",
+                "detector");
   options.reset_occluder_every_frame = !settings.free_occluder;
   if (settings.n_corr_iterations > 0)
     options.tracker.n_corr_iterations = settings.n_corr_iterations;
@@ -103,6 +111,12 @@ std::string DescribeEvaluationSettings(const EvaluationSettings &settings,
          std::to_string(settings.silhouette_checking) +
          " no_reset=" + std::to_string(settings.no_reset) +
          " cold_start=" + std::to_string(settings.cold_start) +
+         (settings.detect_every > 0
+              ? " detect_every=" + std::to_string(settings.detect_every)
+              : std::string()) +
+         (settings.cold_start || settings.detect_every > 0
+              ? " detector=" + settings.detector
+              : std::string()) +
          " free_occluder=" + std::to_string(settings.free_occluder) + numbers +
          file("region_options", settings.region_options) +
          file("depth_options", settings.depth_options) +

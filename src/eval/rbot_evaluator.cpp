@@ -234,11 +234,27 @@ void EvaluationOptions::Validate() const {
         "a cold start has no true pose to restart at: set "
         "reset_on_failure false",
         "", "cold_start");
-  if (cold_start && !ColorGlobalDetectorAvailable())
+  if (detect_every < 0)
+    throw Error("must be >= 0 (0: off), got " + std::to_string(detect_every),
+                "", "detect_every");
+  if (detect_every > 0 && cold_start)
+    throw Error(
+        "detects on every Nth frame instead of tracking; it cannot be "
+        "combined with cold_start",
+        "", "detect_every");
+  const char *detector_user = cold_start ? "cold_start" : "detect_every";
+  if ((cold_start || detect_every > 0) && detector == Detector::kColor &&
+      !ColorGlobalDetectorAvailable())
     throw Error(
         "needs ColorGlobalDetector, which this build lacks (OpenCV's "
         "rgbd module)",
-        "", "cold_start");
+        "", detector_user);
+  if ((cold_start || detect_every > 0) && detector == Detector::kDepth &&
+      !DepthGlobalDetectorAvailable())
+    throw Error(
+        "needs DepthGlobalDetector, which this build lacks (OpenCV's "
+        "surface_matching module)",
+        "", detector_user);
   if (model_directory.empty())
     throw Error("a folder for model caches is needed", "", "model_directory");
 }
@@ -348,6 +364,7 @@ class SequenceTracker {
     result.symmetric = dataset_.IsSymmetric(object_);
     result.diameter = dataset_.ObjectDiameter(object_);
     result.variant = variant_;
+    if (options_.detect_every > 0) return Detect(result);
     LoadImages(0);
     if (options_.cold_start) {
       // No pose: the body starts wherever the colour detector finds it.
@@ -423,6 +440,50 @@ class SequenceTracker {
   }
 
  private:
+  // --detect-every: the body put far out of sight (so that a detection
+  // that accepts nothing leaves a failed pose, not the last frame's), then
+  // searched from this frame alone as at a cold start.
+  SequenceResult Detect(SequenceResult &result) {
+    const Transform3fA out_of_sight(Eigen::Translation3f(0.0f, 0.0f, -100.0f));
+    for (int frame = 0; frame < n_frames_; frame += options_.detect_every) {
+      if (options_.stop_requested && options_.stop_requested()) {
+        result.complete = false;
+        return result;
+      }
+      LoadImages(frame);
+      if (occluder_) Reset(occluder_.get(), occluder_truth_[frame], frame);
+      main_.optimizer->SetRootLinkPose(out_of_sight, true);
+      tracker_->StopTracking({main_.optimizer->name()});
+      const Stopwatch step;
+      tracker_->CalculateConsistentPoses();
+      tracker_->ExecuteDetectionAndStartTracking({main_.optimizer->name()});
+      tracker_->ExecuteDetectingStep(frame);
+      tracker_->ExecuteStartingStep(frame);
+      const double ms = step.ms();
+      FrameResult f;
+      f.frame = frame;
+      f.body2camera_pose = main_.body->body2world_pose();
+      f.error = ComputePoseError(f.body2camera_pose, truth_[frame]);
+      if (!points_f_body_.empty()) {
+        f.add =
+            AverageDistance(points_f_body_, f.body2camera_pose, truth_[frame]);
+        f.add_s = AverageDistanceSymmetric(points_f_body_, f.body2camera_pose,
+                                           truth_[frame]);
+      }
+      f.success = options_.criterion(f.error);
+      f.milliseconds = ms;
+      f.quality = tracker_->quality(*main_.optimizer);
+      // No candidate accepted: the optimizer did not reach tracking.
+      const TrackingState state = tracker_->state(*main_.optimizer);
+      f.flagged_lost = state != TrackingState::kTracking &&
+                       state != TrackingState::kStarting;
+      result.total_milliseconds += ms;
+      result.frames.push_back(f);
+      if (f.success) ++result.n_success;
+    }
+    return result;
+  }
+
   TrackedBody Find(const std::string &body) const {
     using Names = EvaluationConfigNames;
     return {configured_->body(body),
@@ -482,6 +543,7 @@ void PrepareEvaluationModels(const EvaluationDataset &dataset,
   // rendered by the sequences' own trackers only.
   EvaluationOptions models_only = options;
   models_only.cold_start = false;
+  models_only.detect_every = 0;
   // The models of each object's tracker (and the occluder's, where a
   // variant tracks it), built as that object's sequences build them: from
   // one of its own sequences, the one that tracks the occluder if any.

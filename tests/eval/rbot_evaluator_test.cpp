@@ -283,6 +283,54 @@ TEST_F(RbotEvaluation, ColdStartFindsTheBodyWithoutAnyPose) {
   EXPECT_GE(s.success_rate(), 0.8);
 }
 
+TEST_F(RbotEvaluation, DetectEveryNthFrameMeasuresDetectionFromNoPose) {
+  if (!ColorGlobalDetectorAvailable()) GTEST_SKIP() << "no rgbd module";
+  const RbotDataset dataset(root_);
+  EvaluationOptions options = Options(EvaluatedModalities::kRegion);
+  options.detect_every = 8;
+  const EvaluationResult result =
+      EvaluateRbot(dataset, {"kitchen_scale"}, {"a_regular"}, options);
+  ASSERT_EQ(result.sequences.size(), 1u);
+  const SequenceResult &s = result.sequences[0];
+  // Frames 0, 8, ..., 32: one detection each, from that frame alone.
+  ASSERT_EQ(s.frames.size(), 5u);
+  int n_correct = 0, n_missed = 0;
+  for (size_t i = 0; i < s.frames.size(); ++i) {
+    const FrameResult &f = s.frames[i];
+    EXPECT_EQ(f.frame, static_cast<int>(8 * i));
+    EXPECT_GT(f.milliseconds, 0.0);
+    EXPECT_EQ(f.success, SuccessCriterion{}(f.error));
+    n_correct += f.success;
+    // Nothing accepted leaves the body where it was put out of sight (100 m
+    // behind the camera), not at the previous detection's pose.
+    if (f.flagged_lost) {
+      ++n_missed;
+      EXPECT_GT(f.error.translation, 50.0f);
+    }
+    testing::Figure("detection at frame %d: %s, %.1f mm, %.1f deg, %.0f ms\n",
+                    f.frame,
+                    f.success        ? "correct"
+                    : f.flagged_lost ? "none accepted"
+                                     : "wrong",
+                    1000.0f * f.error.translation, f.error.rotation * 57.2958f,
+                    f.milliseconds);
+  }
+  // Measured: 3 of 5 correct here (ColorGlobalDetector, region only; 45%
+  // over both variants at every 4th frame). The bound asks for at least
+  // one, so that a detector that never succeeds fails.
+  EXPECT_GE(n_correct, 1);
+  EXPECT_EQ(s.n_success, n_correct);
+
+  options.detect_every = -1;
+  EXPECT_TRUE(testing::ThrowsErrorContaining([&] { options.Validate(); },
+                                             {"detect_every", ">= 0"}));
+  options.detect_every = 4;
+  options.cold_start = true;
+  options.reset_on_failure = false;
+  EXPECT_TRUE(testing::ThrowsErrorContaining([&] { options.Validate(); },
+                                             {"detect_every", "cold_start"}));
+}
+
 TEST_F(RbotEvaluation, AStopKeepsTheFinishedSequencesOnly) {
   const RbotDataset dataset(root_);
   EvaluationOptions options = Options(EvaluatedModalities::kRegion);

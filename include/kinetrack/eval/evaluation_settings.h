@@ -27,6 +27,12 @@ struct EvaluationSettings {
   /// No pose at all: detection from colour, then relocalisation (implies
   /// no_reset).
   bool cold_start = false;
+  /// Detection from no pose on every Nth frame instead of tracking
+  /// (`kinetrack eval --detect-every N`; 0: off).
+  int detect_every = 0;
+  /// The global detector of cold_start and detect_every: "color"
+  /// (ColorGlobalDetector) or "depth" (DepthGlobalDetector).
+  std::string detector = "color";
   bool free_occluder = false;  ///< reset the occluder only when it fails
   int threads = 1;
   int frames = -1;

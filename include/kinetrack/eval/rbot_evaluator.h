@@ -81,6 +81,22 @@ struct EvaluationOptions {
   /// camera's working range), and the tracker relocalises with it whenever
   /// the body goes lost. Needs reset_on_failure false.
   bool cold_start = false;
+  /// Detection instead of tracking (`kinetrack eval --detect-every N`): on
+  /// frames 0, N, 2N, ... the main body is put out of sight, then found by
+  /// the global detector from that frame alone (candidates, refinement by
+  /// the configured modalities, acceptance by their quality), as at a cold
+  /// start. Each such frame is one FrameResult: `success` when the detected
+  /// pose meets the criterion, `milliseconds` the detection (detecting and
+  /// starting steps), `flagged_lost` when no candidate was accepted. 0: off.
+  int detect_every = 0;
+  /// Global detectors the evaluation can configure.
+  enum class Detector {
+    kColor,  ///< ColorGlobalDetector: colour templates
+    kDepth,  ///< DepthGlobalDetector: point-pair features on depth images
+  };
+  /// The detector of cold_start and detect_every (kDepth needs depth
+  /// frames).
+  Detector detector = Detector::kColor;
   /// d_occlusion with the occluder modelled: the tracked occluder restarts
   /// at its true pose after every frame, as in M3T's RBOT evaluator (its
   /// occluder check compares the main body's pose with the occluder's
