@@ -274,6 +274,8 @@ int RunEval(const EvalArguments &arguments) {
     throw Error("eval needs a dataset folder (or --merge with shard folders)");
   EvaluationSettings settings = arguments.settings;
   ParseShard(arguments.shard, &settings);
+  // A sequence that fails late (a corrupt frame) keeps the finished ones.
+  settings.keep_results_on_error = true;
   if (settings.n_shards > 1 && arguments.output.empty())
     throw Error("--shard needs --out: the shard's part is written there for "
                 "--merge");
@@ -327,9 +329,14 @@ int RunEval(const EvalArguments &arguments) {
   const EvaluationResult &result = part.result;
   if (result.interrupted) {
     // No part file: a shard with sequences missing must not be merged.
-    std::printf("eval: interrupted; %zu of %d sequences were tracked to their "
-                "end and are reported, the others are left out\n",
-                result.sequences.size(), result.n_planned);
+    if (!result.error.empty())
+      std::fprintf(stderr, "kinetrack: error: evaluation: %s\n",
+                   result.error.c_str());
+    std::printf(
+        "eval: %s; %zu of %d sequences were tracked to their "
+        "end and are reported, the others are left out\n",
+        result.error.empty() ? "interrupted" : "stopped by the error",
+        result.sequences.size(), result.n_planned);
     if (!result.sequences.empty())
       PrintEvaluation(result, dataset.ScoringOfAverageDistances(),
                       options.detect_every > 0);
@@ -339,7 +346,7 @@ int RunEval(const EvalArguments &arguments) {
                   "and plots/ of those to %s\n",
                   arguments.output.string().c_str());
     }
-    return 130;
+    return result.error.empty() ? 130 : 1;
   }
   PrintEvaluation(result, dataset.ScoringOfAverageDistances(),
                   options.detect_every > 0);

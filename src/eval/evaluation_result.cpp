@@ -103,6 +103,26 @@ void WriteEvaluationCsv(const EvaluationResult &result, const fs::path &path) {
   WriteFileAtomically(path, out);
 }
 
+namespace {
+// `text` as the inside of a JSON string.
+std::string JsonEscaped(const std::string &text) {
+  std::string escaped;
+  for (const char c : text) {
+    if (c == '"' || c == '\\') {
+      escaped += '\\';
+      escaped += c;
+    } else if (static_cast<unsigned char>(c) < 0x20) {
+      char code[8];
+      std::snprintf(code, sizeof(code), "\\u%04x", c);
+      escaped += code;
+    } else {
+      escaped += c;
+    }
+  }
+  return escaped;
+}
+}  // namespace
+
 void WriteEvaluationJson(const EvaluationResult &result, const fs::path &path) {
   std::ostringstream out;
   out.precision(7);
@@ -113,6 +133,9 @@ void WriteEvaluationJson(const EvaluationResult &result, const fs::path &path) {
               ? ",\n  \"interrupted\": true,\n  \"planned_sequences\": " +
                     std::to_string(result.n_planned)
               : std::string())
+      << (result.error.empty()
+              ? std::string()
+              : ",\n  \"error\": \"" + JsonEscaped(result.error) + "\"")
       << ",\n  \"success_rate\": " << result.SuccessRate()
       << ",\n  \"mean_ms\": " << result.MeanMilliseconds()
       << ",\n  \"median_ms\": " << result.MedianMilliseconds()

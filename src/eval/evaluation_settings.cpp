@@ -41,6 +41,7 @@ EvaluationOptions MakeEvaluationOptions(const EvaluationSettings &settings,
   options.max_frames = settings.frames;
   options.reset_on_failure = !settings.no_reset && !settings.cold_start;
   options.cold_start = settings.cold_start;
+  options.keep_results_on_error = settings.keep_results_on_error;
   options.detect_every = settings.detect_every;
   if (settings.detector == "color")
     options.detector = EvaluationOptions::Detector::kColor;

@@ -16,6 +16,7 @@
 #include <stdlib.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cerrno>
 #include <cmath>
 #include <cstdio>
@@ -610,6 +611,7 @@ EvaluationResult EvaluateRbotSequences(
   };
   std::mutex mutex;
   std::string failure;
+  std::atomic<bool> failed{false};
   int done = 0;
   int n_threads = options.n_threads;
 #ifdef _OPENMP
@@ -620,7 +622,7 @@ EvaluationResult EvaluateRbotSequences(
   n_threads = std::max(1, n_threads);
 #pragma omp parallel for schedule(dynamic, 1) num_threads(n_threads)
   for (int t = 0; t < static_cast<int>(tasks.size()); ++t) {
-    if (stopped()) {
+    if (stopped() || failed) {
       result.sequences[t].complete = false;
       continue;
     }
@@ -629,15 +631,19 @@ EvaluationResult EvaluateRbotSequences(
                               options);
       result.sequences[t] = tracker.Run();
     } catch (const std::exception &e) {
+      result.sequences[t].complete = false;
       std::lock_guard<std::mutex> lock(mutex);
       if (failure.empty()) failure = e.what();
+      failed = true;
     }
     std::lock_guard<std::mutex> lock(mutex);
     ++done;
     if (progress && failure.empty() && result.sequences[t].complete)
       progress(result.sequences[t], done, static_cast<int>(tasks.size()));
   }
-  if (!failure.empty()) throw Error("evaluation: " + failure);
+  if (!failure.empty() && !options.keep_results_on_error)
+    throw Error("evaluation: " + failure);
+  result.error = failure;
   // Interrupted: only sequences tracked to their end are results.
   const auto unfinished =
       std::remove_if(result.sequences.begin(), result.sequences.end(),

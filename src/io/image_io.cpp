@@ -4,9 +4,9 @@
 #include <kinetrack/io/image_io.h>
 
 #include <cstdio>
-
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
+#include <vector>
 
 namespace kinetrack {
 namespace fs = std::filesystem;
@@ -27,6 +27,40 @@ cv::Mat ReadImage(const fs::path &path) {
                 path);
   return image;
 }
+
+namespace {
+// cv::imdecode into an existing image reuses its memory when the size and
+// type stay, but leaves it untouched when it finds no decoder or no valid
+// header (OpenCV 4.6), so a corrupt frame would silently repeat the
+// previous one. Its first and last bytes are set to marks first: an image
+// that still holds both was not decoded, or (rarely) decoded to exactly
+// those values, which a second decode into fresh memory tells apart.
+bool DecodeReusing(const std::vector<unsigned char> &bytes, cv::Mat *image) {
+  constexpr unsigned char kFirstMark = 0x5A, kLastMark = 0xA5;
+  unsigned char *first = nullptr, *last = nullptr;
+  if (!image->empty() && image->isContinuous()) {
+    first = image->data;
+    last = image->data + image->total() * image->elemSize() - 1;
+    *first = kFirstMark;
+    *last = kLastMark;
+  } else {
+    image->release();
+  }
+  cv::imdecode(bytes, cv::IMREAD_UNCHANGED, image);
+  if (image->empty()) return false;
+  if (first && image->data == first && *first == kFirstMark &&
+      image->data + image->total() * image->elemSize() - 1 == last &&
+      *last == kLastMark) {
+    cv::Mat fresh = cv::imdecode(bytes, cv::IMREAD_UNCHANGED);
+    if (fresh.empty()) {
+      image->release();
+      return false;
+    }
+    *image = fresh;
+  }
+  return true;
+}
+}  // namespace
 
 void ReadImageInto(const fs::path &path, cv::Mat *image,
                    std::vector<unsigned char> *buffer) {
@@ -49,8 +83,7 @@ void ReadImageInto(const fs::path &path, cv::Mat *image,
   if (read_error) throw Error("image file cannot be read", path);
   bool decoded = false;
   try {
-    decoded = !buffer->empty() &&
-              !cv::imdecode(*buffer, cv::IMREAD_UNCHANGED, image).empty();
+    decoded = !buffer->empty() && DecodeReusing(*buffer, image);
   } catch (const cv::Exception &exception) {
     throw Error("image cannot be decoded: " + exception.err, path);
   }

@@ -331,6 +331,46 @@ TEST_F(RbotEvaluation, DetectEveryNthFrameMeasuresDetectionFromNoPose) {
                                              {"detect_every", "cold_start"}));
 }
 
+// A corrupt frame in the middle of a sequence is an error (it was read as
+// the previous frame); with keep_results_on_error the sequences finished
+// before it are kept and the error is reported with them.
+TEST_F(RbotEvaluation, ACorruptFrameFailsItsSequenceAndKeepsTheFinishedOnes) {
+  const fs::path copy = testing::CreateTestDir() / "dataset";
+  fs::copy(root_, copy,
+           fs::copy_options::recursive | fs::copy_options::skip_symlinks);
+  fs::remove_all(copy / "models");
+  const fs::path corrupt =
+      copy / "kitchen_scale" / "frames" / "d_occlusion0005.png";
+  ASSERT_TRUE(fs::exists(corrupt));
+  testing::WriteTextFile(corrupt, "not a png");
+  const RbotDataset dataset(copy);
+  EvaluationOptions options = Options(EvaluatedModalities::kRegion);
+  options.n_threads = 1;
+  EXPECT_TRUE(testing::ThrowsErrorContaining(
+      [&] {
+        EvaluateRbot(dataset, {"kitchen_scale"}, {"a_regular", "d_occlusion"},
+                     options);
+      },
+      {"d_occlusion0005.png", "cannot be decoded"}));
+  options.keep_results_on_error = true;
+  const EvaluationResult result = EvaluateRbot(
+      dataset, {"kitchen_scale"}, {"a_regular", "d_occlusion"}, options);
+  EXPECT_TRUE(result.interrupted);
+  EXPECT_NE(result.error.find("d_occlusion0005.png"), std::string::npos)
+      << result.error;
+  ASSERT_EQ(result.sequences.size(), 1u);
+  EXPECT_EQ(result.sequences[0].variant, "a_regular");
+  EXPECT_EQ(result.sequences[0].frames.size(),
+            static_cast<size_t>(kFrames - 1));
+  const fs::path out = copy.parent_path() / "out";
+  fs::create_directories(out);
+  WriteEvaluationJson(result, out / "results.json");
+  const std::string json =
+      testing::ReadFileToStringForTest(out / "results.json");
+  EXPECT_NE(json.find("\"error\": \"" + corrupt.string()), std::string::npos)
+      << json.substr(0, 400);
+}
+
 TEST_F(RbotEvaluation, AStopKeepsTheFinishedSequencesOnly) {
   const RbotDataset dataset(root_);
   EvaluationOptions options = Options(EvaluatedModalities::kRegion);

@@ -193,5 +193,41 @@ TEST(ImageIo, ReadsWritesAndReportsErrors) {
   EXPECT_EQ(DescribeImageType(CV_8UC3), "8-bit unsigned, 3 channels");
 }
 
+// cv::imdecode leaves an image it cannot decode untouched: a corrupt frame
+// in the middle of a sequence was read as the previous frame (an
+// evaluation scored it, `kinetrack track` tracked it).
+TEST(ImageIo, ACorruptFrameAfterAGoodOneIsAnErrorNotTheGoodOneAgain) {
+  const fs::path dir = testing::CreateTestDir();
+  cv::Mat first(4, 6, CV_8UC3, cv::Scalar(10, 20, 30));
+  cv::Mat second(4, 6, CV_8UC3, cv::Scalar(40, 50, 60));
+  WriteImage(dir / "0.png", first);
+  WriteImage(dir / "1.png", second);
+  // Exactly the marks' values at the first and last byte: decoded, not
+  // mistaken for an untouched image.
+  cv::Mat marked(4, 6, CV_8UC3, cv::Scalar(7, 7, 7));
+  marked.data[0] = 0x5A;
+  marked.data[marked.total() * marked.elemSize() - 1] = 0xA5;
+  WriteImage(dir / "marked.png", marked);
+  WriteTextFile(dir / "corrupt.png", "not an image at all");
+  std::string png = ReadFileToString(dir / "1.png");
+  WriteTextFile(dir / "truncated_header.png", png.substr(0, 20));
+  cv::Mat image;
+  std::vector<unsigned char> buffer;
+  ReadImageInto(dir / "0.png", &image, &buffer);
+  const unsigned char *memory = image.data;
+  ReadImageInto(dir / "1.png", &image, &buffer);
+  EXPECT_EQ(image.data, memory);  // reused
+  EXPECT_EQ(image.at<cv::Vec3b>(3, 5), cv::Vec3b(40, 50, 60));
+  ReadImageInto(dir / "marked.png", &image, &buffer);
+  EXPECT_EQ(cv::norm(image, marked, cv::NORM_INF), 0.0);
+  for (const char *bad : {"corrupt.png", "truncated_header.png"}) {
+    ReadImageInto(dir / "1.png", &image, &buffer);
+    EXPECT_TRUE(ThrowsErrorContaining(
+        [&] { ReadImageInto(dir / bad, &image, &buffer); },
+        {bad, "cannot be decoded"}))
+        << bad;
+  }
+}
+
 }  // namespace
 }  // namespace kinetrack

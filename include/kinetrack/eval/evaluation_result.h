@@ -98,6 +98,11 @@ struct EvaluationResult {
   /// only the sequences tracked to their end, of `n_planned`.
   bool interrupted = false;
   int n_planned = 0;
+  /// A sequence failed (a corrupt frame, say) and the evaluation kept its
+  /// results (EvaluationOptions::keep_results_on_error): the first error.
+  /// `interrupted` is then set too and `sequences` holds those tracked to
+  /// their end.
+  std::string error;
   /// Frame-weighted success over the sequences matching the filters (empty:
   /// any).
   double SuccessRate(const std::string &object = "",

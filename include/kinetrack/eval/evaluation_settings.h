@@ -49,6 +49,9 @@ struct EvaluationSettings {
   /// This run evaluates shard `shard` of `n_shards` (every n_shards-th
   /// sequence of objects x variants).
   int shard = 1, n_shards = 1;
+  /// EvaluationOptions::keep_results_on_error (results are not changed by
+  /// it, so it is not part of the description).
+  bool keep_results_on_error = false;
 };
 
 /// The preset's options with the settings applied. Throws Error for an

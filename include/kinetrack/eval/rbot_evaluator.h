@@ -107,6 +107,11 @@ struct EvaluationOptions {
   /// true, no sequence starts, the running ones stop, and the result holds
   /// the finished sequences with `interrupted` set (Ctrl-C in eval).
   std::function<bool()> stop_requested;
+  /// A sequence that fails (a corrupt frame, a mesh that cannot be read)
+  /// throws its Error out of EvaluateRbot (false), or stops the evaluation
+  /// as stop_requested does and is reported in EvaluationResult::error,
+  /// keeping the sequences finished before it (true; `kinetrack eval`).
+  bool keep_results_on_error = false;
   int n_threads = 1;    ///< sequences tracked at once; 0: one per core
   int max_frames = -1;  ///< per sequence, -1: all
   /// Defaults tuned on kinetrack's synthetic dev sets (see docs/eval.md).
