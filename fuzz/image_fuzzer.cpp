@@ -10,14 +10,17 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <filesystem>
 #include <string>
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
   if (size < 1) return 0;
   static const char *kExtensions[] = {".png", ".jpg", ".tif", ".pgm"};
-  const std::string path = "/tmp/kinetrack_image_fuzz_" +
-                           std::to_string(::getpid()) +
-                           kExtensions[data[0] % 4];
+  const std::string path =
+      (std::filesystem::temp_directory_path() /
+       ("kinetrack_image_fuzz_" + std::to_string(::getpid()) +
+        kExtensions[data[0] % 4]))
+          .string();
   kinetrack::WriteFileAtomically(
       path, std::string(reinterpret_cast<const char *>(data + 1), size - 1));
   try {

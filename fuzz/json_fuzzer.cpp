@@ -10,6 +10,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <filesystem>
 #include <string>
 
 namespace {
@@ -48,7 +49,9 @@ void Walk(const kinetrack::JsonFile &file, const cv::FileNode &node,
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
   static const std::string path =
-      "/tmp/kinetrack_json_fuzz_" + std::to_string(::getpid()) + ".json";
+      (std::filesystem::temp_directory_path() /
+       ("kinetrack_json_fuzz_" + std::to_string(::getpid()) + ".json"))
+          .string();
   kinetrack::WriteFileAtomically(
       path, std::string(reinterpret_cast<const char *>(data), size));
   try {
