@@ -137,13 +137,46 @@ void CheckRootIndentation(const std::string &text, const fs::path &path) {
 // parser reads only part of such a document and can loop forever on it
 // (found by fuzz/metafile_fuzzer: "--- L:2\n--@-\nx"). Neither M3T nor
 // kinetrack writes one.
+//
+// A metafile is one YAML document. OpenCV reads only the first of several
+// (a second "---" document was dropped unread), and content after a
+// document end "..." can loop its parser forever (found by
+// fuzz/pose_file_fuzzer through a calibration file: "---\n...\n-\n").
 void CheckDocumentMarkers(const std::string &text, const fs::path &path) {
   size_t start = 0;
   int line_number = 0;
+  int content_line = 0, end_line = 0;  // first content line, "..." line
   while (start < text.size()) {
     size_t end = text.find('\n', start);
     if (end == std::string::npos) end = text.size();
     ++line_number;
+    size_t first = start;
+    while (first < end &&
+           (text[first] == ' ' || text[first] == '\t' || text[first] == '\r'))
+      ++first;
+    const bool blank = first == end || text[first] == '#';
+    const bool directive = first == start && text[first] == '%' &&
+                           content_line == 0 && end_line == 0;
+    const bool document_start = text.compare(start, 3, "---") == 0;
+    const bool document_end = text.compare(start, 3, "...") == 0;
+    if (!blank && end_line > 0)
+      throw Error("line " + std::to_string(line_number) +
+                      " follows the end of the document ('...' on line " +
+                      std::to_string(end_line) +
+                      "); a metafile holds one YAML document",
+                  path);
+    if (document_start && content_line > 0)
+      throw Error("line " + std::to_string(line_number) +
+                      " starts a second YAML document (the first has "
+                      "content from line " +
+                      std::to_string(content_line) +
+                      "); a metafile holds one document, and OpenCV would "
+                      "ignore the second",
+                  path);
+    if (document_end) end_line = line_number;
+    if (!blank && !directive && !document_start && !document_end &&
+        content_line == 0)
+      content_line = line_number;
     for (const char *marker : {"---", "..."}) {
       if (text.compare(start, 3, marker) != 0) continue;
       size_t rest = start + 3;

@@ -125,6 +125,33 @@ TEST(MetafileFuzzFindings, ContentOnADocumentMarkerLineIsAnErrorNotAHang) {
   EXPECT_TRUE(reader.Has("a"));
 }
 
+// Found by fuzz/pose_file_fuzzer through a calibration file (2026-12-21):
+// "---\n...\n-\n" (content after the document end) made OpenCV's parser
+// loop forever; and a second "---" document was dropped unread. A metafile
+// is one document: both are errors naming the line.
+TEST(MetafileFuzzFindings, OneDocumentPerMetafile) {
+  const std::filesystem::path dir = testing::CreateTestDir();
+  for (const char *text :
+       {"---\n...\n-\n", "---\n...\n-\n\xcb", "a: 1\n...\nb: 2\n",
+        "%YAML:1.2\n---\na: 1\n...\n# c\n-"}) {
+    testing::WriteTextFile(dir / "after_end.yaml", text);
+    EXPECT_TRUE(testing::ThrowsErrorContaining(
+        [&] { MetafileReader reader(dir / "after_end.yaml"); },
+        {"after_end.yaml", "follows the end of the document",
+         "one YAML document"}))
+        << text;
+  }
+  testing::WriteTextFile(dir / "two.yaml", "%YAML:1.2\n---\na: 1\n---\nb: 2\n");
+  EXPECT_TRUE(testing::ThrowsErrorContaining(
+      [&] { MetafileReader reader(dir / "two.yaml"); },
+      {"two.yaml", "line 4 starts a second YAML document", "line 3"}));
+  // Comments and blank lines after the end, a marker before any content.
+  testing::WriteTextFile(dir / "one.yaml",
+                         "%YAML:1.2\n# header\n---\na: 1\n...\n\n# done\n");
+  MetafileReader reader(dir / "one.yaml");
+  EXPECT_TRUE(reader.Has("a"));
+}
+
 // Found by fuzz/metafile_fuzzer in a mangled copy of an example
 // configuration (reduced): an entry whose key is empty makes OpenCV's YAML
 // parser throw std::length_error; one clear error naming the file.
