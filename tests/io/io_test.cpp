@@ -193,6 +193,30 @@ TEST(ImageIo, ReadsWritesAndReportsErrors) {
   EXPECT_EQ(DescribeImageType(CV_8UC3), "8-bit unsigned, 3 channels");
 }
 
+// Found by fuzz/image_fuzzer: a 97-byte JPEG whose header declares 27285 x
+// 22950 pixels took OpenCV 2 s and 670 MB to decode. A header declaring
+// more than 2^27 pixels is refused before decoding.
+TEST(ImageIo, AHeaderDeclaringAHugeImageIsRefusedBeforeDecoding) {
+  const fs::path dir = testing::CreateTestDir();
+  const cv::Mat small(8, 12, CV_8UC3, cv::Scalar(1, 2, 3));
+  WriteImage(dir / "small.png", small);
+  WriteImage(dir / "small.jpg", small);
+  EXPECT_EQ(ReadImage(dir / "small.png").size(), small.size());
+  EXPECT_EQ(ReadImage(dir / "small.jpg").size(), small.size());
+  std::string png = ReadFileToString(dir / "small.png");
+  for (int i : {16, 20}) png.replace(i, 4, std::string("\x00\x01\x00\x00", 4));
+  WriteTextFile(dir / "huge.png", png);
+  EXPECT_TRUE(ThrowsErrorContaining([&] { ReadImage(dir / "huge.png"); },
+                                    {"huge.png", "65536 x 65536 image"}));
+  std::string jpg = ReadFileToString(dir / "small.jpg");
+  const size_t sof = jpg.find("\xFF\xC0");
+  ASSERT_NE(sof, std::string::npos);
+  jpg.replace(sof + 5, 4, "\x59\xA6\x6A\x95");  // height, width
+  WriteTextFile(dir / "huge.jpg", jpg);
+  EXPECT_TRUE(ThrowsErrorContaining([&] { ReadImage(dir / "huge.jpg"); },
+                                    {"huge.jpg", "27285 x 22950 image"}));
+}
+
 // cv::imdecode leaves an image it cannot decode untouched: a corrupt frame
 // in the middle of a sequence was read as the previous frame (an
 // evaluation scored it, `kinetrack track` tracked it).
