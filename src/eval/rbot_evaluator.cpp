@@ -409,20 +409,7 @@ class SequenceTracker {
         result.texture_matching +=
             main_.texture->timings().matching - texture_before.matching;
       }
-
-      FrameResult f;
-      f.frame = frame;
-      f.body2camera_pose = main_.body->body2world_pose();
-      f.error = ComputePoseError(f.body2camera_pose, truth_[frame]);
-      if (!points_f_body_.empty()) {
-        f.add =
-            AverageDistance(points_f_body_, f.body2camera_pose, truth_[frame]);
-        f.add_s = AverageDistanceSymmetric(points_f_body_, f.body2camera_pose,
-                                           truth_[frame]);
-      }
-      f.success = options_.criterion(f.error);
-      f.milliseconds = ms;
-      f.quality = tracker_->quality(*main_.optimizer);
+      FrameResult f = Score(frame, ms);
       f.flagged_lost =
           tracker_->state(*main_.optimizer) == TrackingState::kLost;
       result.frames.push_back(f);
@@ -441,6 +428,25 @@ class SequenceTracker {
   }
 
  private:
+  // The main body's pose after frame `frame`'s step of `ms` against the
+  // truth (the caller sets flagged_lost).
+  FrameResult Score(int frame, double ms) const {
+    FrameResult f;
+    f.frame = frame;
+    f.body2camera_pose = main_.body->body2world_pose();
+    f.error = ComputePoseError(f.body2camera_pose, truth_[frame]);
+    if (!points_f_body_.empty()) {
+      f.add =
+          AverageDistance(points_f_body_, f.body2camera_pose, truth_[frame]);
+      f.add_s = AverageDistanceSymmetric(points_f_body_, f.body2camera_pose,
+                                         truth_[frame]);
+    }
+    f.success = options_.criterion(f.error);
+    f.milliseconds = ms;
+    f.quality = tracker_->quality(*main_.optimizer);
+    return f;
+  }
+
   // --detect-every: the body put far out of sight (so that a detection
   // that accepts nothing leaves a failed pose, not the last frame's), then
   // searched from this frame alone as at a cold start.
@@ -461,19 +467,7 @@ class SequenceTracker {
       tracker_->ExecuteDetectingStep(frame);
       tracker_->ExecuteStartingStep(frame);
       const double ms = step.ms();
-      FrameResult f;
-      f.frame = frame;
-      f.body2camera_pose = main_.body->body2world_pose();
-      f.error = ComputePoseError(f.body2camera_pose, truth_[frame]);
-      if (!points_f_body_.empty()) {
-        f.add =
-            AverageDistance(points_f_body_, f.body2camera_pose, truth_[frame]);
-        f.add_s = AverageDistanceSymmetric(points_f_body_, f.body2camera_pose,
-                                           truth_[frame]);
-      }
-      f.success = options_.criterion(f.error);
-      f.milliseconds = ms;
-      f.quality = tracker_->quality(*main_.optimizer);
+      FrameResult f = Score(frame, ms);
       // No candidate accepted: the optimizer did not reach tracking.
       const TrackingState state = tracker_->state(*main_.optimizer);
       f.flagged_lost = state != TrackingState::kTracking &&
