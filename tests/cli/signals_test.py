@@ -75,10 +75,14 @@ os.makedirs(WORK)
 objects = ["--objects", "kitchen_scale", "--objects-dir", OBJECTS,
            "--variants", "a_regular", "--supersampling", "1"]
 
-# synth: a long sequence, interrupted while it renders.
+# synth: a long sequence, interrupted once it renders (its first frame is
+# written; before that, during set-up, a signal ends it at once).
 long_dataset = os.path.join(WORK, "long")
+first_frame = os.path.join(long_dataset, "kitchen_scale", "frames",
+                           "a_regular0000.png")
 status, elapsed, output = interrupt(
-    ["synth", long_dataset, *objects, "--frames", "300"], 1.5, signal.SIGINT)
+    ["synth", long_dataset, *objects, "--frames", "300"], 0.3, signal.SIGINT,
+    lambda: os.path.exists(first_frame))
 check(status == 130, f"synth: exit status {status}, expected 130:\n{output}")
 check(elapsed < BOUND_S, f"synth: {elapsed:.2f} s after SIGINT")
 check("interrupted" in output and "incomplete" in output,
