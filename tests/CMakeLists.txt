@@ -199,7 +199,10 @@ endif()
 set(KINETRACK_SANITIZER_PRELOAD "" CACHE STRING
     "Sanitizer runtimes to preload into python3 for the Python tests (scripts/test --sanitize)")
 set(kinetrack_python_test_env "")
+set(kinetrack_python_test_timeout 600)
 if(KINETRACK_SANITIZER_PRELOAD)
+  # The tracker tests took 442 s under the sanitizers (2 busy cores).
+  set(kinetrack_python_test_timeout 1800)
   set(kinetrack_python_test_env
       ";LD_PRELOAD=${KINETRACK_SANITIZER_PRELOAD};PYTHONMALLOC=malloc;ASAN_OPTIONS=detect_leaks=0:strict_string_checks=1:detect_stack_use_after_return=1")
 endif()
@@ -209,7 +212,7 @@ if(KINETRACK_HAVE_PYTHON AND KINETRACK_BUILD_APPS)
              COMMAND ${Python_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/python/test_${python_test}.py
              WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
     set_tests_properties(python.${python_test} PROPERTIES
-      FIXTURES_REQUIRED objects TIMEOUT 600 LABELS "python;slow"
+      FIXTURES_REQUIRED objects TIMEOUT ${kinetrack_python_test_timeout} LABELS "python;slow"
       ENVIRONMENT "PYTHONPATH=${PROJECT_BINARY_DIR}/python:${CMAKE_CURRENT_SOURCE_DIR}/python;KINETRACK_CLI=$<TARGET_FILE:kinetrack>;KINETRACK_TEST_OBJECTS_DIR=${KINETRACK_TEST_OBJECTS_DIR};PYTHONDONTWRITEBYTECODE=1${kinetrack_python_test_env}")
   endforeach()
 endif()
