@@ -173,7 +173,7 @@ fs::path WriteEvaluationConfig(const EvaluationDataset &dataset,
   if (uses_depth && !has_depth)
     throw Error("depth images needed for depth tracking",
                 dataset.DepthPath(object, variant, 0));
-  const bool global_detector = options.cold_start || options.detect_every > 0;
+  const bool global_detector = options.uses_global_detector();
   const bool depth_detector =
       global_detector &&
       options.detector == EvaluationOptions::Detector::kDepth;

@@ -243,19 +243,14 @@ void EvaluationOptions::Validate() const {
         "detects on every Nth frame instead of tracking; it cannot be "
         "combined with cold_start",
         "", "detect_every");
-  const char *detector_user = cold_start ? "cold_start" : "detect_every";
-  if ((cold_start || detect_every > 0) && detector == Detector::kColor &&
-      !ColorGlobalDetectorAvailable())
-    throw Error(
-        "needs ColorGlobalDetector, which this build lacks (OpenCV's "
-        "rgbd module)",
-        "", detector_user);
-  if ((cold_start || detect_every > 0) && detector == Detector::kDepth &&
-      !DepthGlobalDetectorAvailable())
-    throw Error(
-        "needs DepthGlobalDetector, which this build lacks (OpenCV's "
-        "surface_matching module)",
-        "", detector_user);
+  const bool color = detector == Detector::kColor;
+  if (uses_global_detector() && !(color ? ColorGlobalDetectorAvailable()
+                                        : DepthGlobalDetectorAvailable()))
+    throw Error(std::string("needs ") +
+                    (color ? "ColorGlobalDetector" : "DepthGlobalDetector") +
+                    ", which this build lacks (OpenCV's " +
+                    (color ? "rgbd" : "surface_matching") + " module)",
+                "", cold_start ? "cold_start" : "detect_every");
   if (model_directory.empty())
     throw Error("a folder for model caches is needed", "", "model_directory");
 }
@@ -365,7 +360,10 @@ class SequenceTracker {
     result.symmetric = dataset_.IsSymmetric(object_);
     result.diameter = dataset_.ObjectDiameter(object_);
     result.variant = variant_;
-    if (options_.detect_every > 0) return Detect(result);
+    if (options_.detect_every > 0) {
+      Detect(&result);
+      return result;
+    }
     LoadImages(0);
     if (options_.cold_start) {
       // No pose: the body starts wherever the colour detector finds it.
@@ -450,12 +448,12 @@ class SequenceTracker {
   // --detect-every: the body put far out of sight (so that a detection
   // that accepts nothing leaves a failed pose, not the last frame's), then
   // searched from this frame alone as at a cold start.
-  SequenceResult Detect(SequenceResult &result) {
+  void Detect(SequenceResult *result) {
     const Transform3fA out_of_sight(Eigen::Translation3f(0.0f, 0.0f, -100.0f));
     for (int frame = 0; frame < n_frames_; frame += options_.detect_every) {
       if (options_.stop_requested && options_.stop_requested()) {
-        result.complete = false;
-        return result;
+        result->complete = false;
+        return;
       }
       LoadImages(frame);
       if (occluder_) Reset(occluder_.get(), occluder_truth_[frame], frame);
@@ -472,11 +470,10 @@ class SequenceTracker {
       const TrackingState state = tracker_->state(*main_.optimizer);
       f.flagged_lost = state != TrackingState::kTracking &&
                        state != TrackingState::kStarting;
-      result.total_milliseconds += ms;
-      result.frames.push_back(f);
-      if (f.success) ++result.n_success;
+      result->total_milliseconds += ms;
+      result->frames.push_back(f);
+      if (f.success) ++result->n_success;
     }
-    return result;
   }
 
   TrackedBody Find(const std::string &body) const {

@@ -97,6 +97,8 @@ struct EvaluationOptions {
   /// The detector of cold_start and detect_every (kDepth needs depth
   /// frames).
   Detector detector = Detector::kColor;
+  /// A global detector is configured (cold_start or detect_every).
+  bool uses_global_detector() const { return cold_start || detect_every > 0; }
   /// d_occlusion with the occluder modelled: the tracked occluder restarts
   /// at its true pose after every frame, as in M3T's RBOT evaluator (its
   /// occluder check compares the main body's pose with the occluder's
