@@ -235,7 +235,7 @@ void DepthModality::CalculateCorrespondences(int iteration,
       model_visible ? extras_.model_occlusions : nullptr, body());
   for (int attempt = 0; attempt < 2; ++attempt) {
     const bool handle_occlusions =
-        attempt == 0 &&
+        attempt == 0 && !occlusion_handling_suspended_ &&
         iteration - first_iteration_ >= options_.n_unoccluded_iterations;
     n_points_in_image_ = 0;
     points_.resize(n_points);

@@ -451,7 +451,8 @@ void RegionModality::StartModality(int iteration, int /*corr_iteration*/) {
   view_index_ = -1;
   measured_view_ = -1;
   UpdatePoseVariables();
-  const bool handle_occlusions = options_.n_unoccluded_iterations == 0;
+  const bool handle_occlusions =
+      options_.n_unoccluded_iterations == 0 && !occlusion_handling_suspended_;
   if (!extras_.shared_color_histograms) histograms_->ClearMemory();
   AddLinePixelColorsToHistograms(handle_occlusions);
   if (!extras_.shared_color_histograms) histograms_->InitializeHistograms();
@@ -487,7 +488,7 @@ void RegionModality::CalculateCorrespondences(int iteration,
 
   for (int attempt = 0; attempt < 2; ++attempt) {
     const bool handle_occlusions =
-        attempt == 0 &&
+        attempt == 0 && !occlusion_handling_suspended_ &&
         iteration - first_iteration_ >= options_.n_unoccluded_iterations;
     if (handle_occlusions && extras_.measure_occlusions)
       occluded_now_.assign(n_lines, 0);
@@ -680,8 +681,9 @@ void RegionModality::CalculateResults(int iteration) {
   UpdatePoseVariables();
   quality_ = CalculateQuality();
   if (!extras_.shared_color_histograms) histograms_->ClearMemory();
-  AddLinePixelColorsToHistograms(iteration - first_iteration_ >=
-                                 options_.n_unoccluded_iterations);
+  AddLinePixelColorsToHistograms(!occlusion_handling_suspended_ &&
+                                 iteration - first_iteration_ >=
+                                     options_.n_unoccluded_iterations);
   if (!extras_.shared_color_histograms) histograms_->UpdateHistograms();
 }
 

@@ -80,6 +80,33 @@ void ColorGlobalDetectorOptions::Validate() const {
                 "min_quality");
 }
 
+namespace {
+
+// Suspends the modalities' occlusion handling for its lifetime.
+class OcclusionHandlingSuspension {
+ public:
+  explicit OcclusionHandlingSuspension(std::vector<Modality *> modalities)
+      : modalities_(std::move(modalities)) {
+    for (Modality *m : modalities_) {
+      was_suspended_.push_back(m->occlusion_handling_suspended());
+      m->set_occlusion_handling_suspended(true);
+    }
+  }
+  ~OcclusionHandlingSuspension() {
+    for (size_t i = 0; i < modalities_.size(); ++i)
+      modalities_[i]->set_occlusion_handling_suspended(was_suspended_[i]);
+  }
+  OcclusionHandlingSuspension(const OcclusionHandlingSuspension &) = delete;
+  OcclusionHandlingSuspension &operator=(const OcclusionHandlingSuspension &) =
+      delete;
+
+ private:
+  std::vector<Modality *> modalities_;
+  std::vector<bool> was_suspended_;
+};
+
+}  // namespace
+
 namespace internal {
 
 // One template: the body's rotation in the camera frame, its distance, and
@@ -636,9 +663,24 @@ bool ColorGlobalDetector::DetectPoses() {
     float sum = 0.0f;
     int n = 0;
     if (options_.n_corr_iterations > 0) {
-      RefineStructures({&optimizer()}, options_.n_corr_iterations,
-                       options_.n_update_iterations);
+      // Refined without occlusion handling, as a tracker starting from a
+      // rough pose does: measured occlusions would let a candidate behind
+      // the body take the body for its occluder and stay there. Verified
+      // with it, at the refined pose, so that a candidate whose lines the
+      // depth image shows hidden is not accepted. Region only, dev_x
+      // (creamer, milk_carton, tv_remote; a_regular, d_occlusion), 120
+      // detections: correct 25.0% -> 37.5%, wrong 58.3% -> 47.5%
+      // (docs/eval.md).
+      {
+        const OcclusionHandlingSuspension suspension(optimizer().modalities());
+        RefineStructures({&optimizer()}, options_.n_corr_iterations,
+                         options_.n_update_iterations);
+      }
       optimizer().CalculateConsistentPoses();
+      for (Modality *m : optimizer().modalities()) {
+        StartRenderers(m->correspondence_renderers(), /*force=*/true);
+        m->CalculateCorrespondences(0, options_.n_corr_iterations - 1);
+      }
       for (Modality *m : optimizer().modalities()) {
         StartRenderers(m->results_renderers(), /*force=*/true);
         m->CalculateResults(0);

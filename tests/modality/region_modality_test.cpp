@@ -276,6 +276,64 @@ TEST(RegionModality, TracksOneHundredFramesOfSmoothMotion) {
   EXPECT_LT(translations[50], 0.003f);
 }
 
+// A start a few centimetres behind the body (as a global detector's
+// candidates are): with measured occlusions the depth image shows the body
+// itself in front of the start's contour, so its lines are taken as
+// occluded and the start is never pulled onto the body. With the
+// modality's occlusion handling suspended (ColorGlobalDetector refines so)
+// the same start converges.
+TEST(RegionModality,
+     SuspendedOcclusionHandlingLetsAStartBehindTheBodyConverge) {
+  SyntheticScene scene({"milk_carton"}, "building.jpg");
+  const Transform3fA truth =
+      MakePose(0.5f, -0.8f, 0.3f, 0.02f, 0.01f,
+               2.5f * scene.body().maximum_body_diameter());
+  scene.Render({truth});
+  RegionModel model("model", scene.body(),
+                    testing::CachedModelOptions("milk_carton", "region"));
+  RegionModality::Options options;
+  options.n_unoccluded_iterations = 0;  // occlusions handled at once
+  RegionModality::Extras extras;
+  extras.measure_occlusions = &scene.depth_camera();
+  RegionModality modality("region", scene.body(), scene.color_camera(), model,
+                          options, extras);
+  struct Run {
+    int first_lines;
+    float rotation, translation;
+  };
+  auto run = [&](bool suspended) {
+    modality.set_occlusion_handling_suspended(suspended);
+    Transform3fA start = Perturb(truth, 5.0f * kPi / 180.0f, 0.01f, 3);
+    start.translation().z() += 0.05f;  // behind the body
+    scene.body().set_body2world_pose(start);
+    testing::StartModalities({&modality}, 0);
+    Run result{-1, 0.0f, 0.0f};
+    for (int step = 0; step < 10; ++step) {
+      testing::TrackingStep(&scene.body(), {&modality}, step);
+      if (step == 0) result.first_lines = modality.n_correspondences();
+    }
+    result.rotation =
+        Degrees(RotationDifference(truth, scene.body().body2world_pose()));
+    result.translation =
+        TranslationDifference(truth, scene.body().body2world_pose());
+    return result;
+  };
+  const Run handled = run(false);
+  const Run suspended = run(true);
+  testing::Figure(
+      "start 5 cm behind: occlusions handled %d lines at first, %.2f deg / "
+      "%.1f mm after 10 steps; suspended %d lines, %.2f deg / %.1f mm\n",
+      handled.first_lines, handled.rotation, 1000.0f * handled.translation,
+      suspended.first_lines, suspended.rotation,
+      1000.0f * suspended.translation);
+  // Measured: handled 3 of 200 lines, the pose stays 56 mm off; suspended
+  // 200 lines, 0.89 deg / 0.8 mm.
+  EXPECT_LT(handled.first_lines, suspended.first_lines / 2);
+  EXPECT_GT(handled.translation, 0.02f);
+  EXPECT_LT(suspended.rotation, 1.5f);
+  EXPECT_LT(suspended.translation, 0.003f);
+}
+
 TEST(RegionModality, BadInputKeepsPoseFiniteAndReportsNoLines) {
   RenderedMilkCarton carton;
   SyntheticScene &scene = carton.scene;

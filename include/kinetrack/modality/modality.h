@@ -126,6 +126,18 @@ class Modality {
   /// modality has none (not tracked yet, or it does not estimate one).
   virtual float quality() const { return -1.0f; }
 
+  /// While suspended the modality handles no occlusions, measured or
+  /// modelled, as in its first n_unoccluded_iterations after a start. A
+  /// global detector refines its candidates so: a candidate off the body's
+  /// true depth would take the body itself, measured in the depth image,
+  /// for its occluder and never be pulled onto it.
+  void set_occlusion_handling_suspended(bool suspended) {
+    occlusion_handling_suspended_ = suspended;
+  }
+  bool occlusion_handling_suspended() const {
+    return occlusion_handling_suspended_;
+  }
+
   const std::string &name() const { return name_; }
   const Body &body() const { return *body_; }
 
@@ -134,6 +146,7 @@ class Modality {
       : name_(std::move(name)), body_(&body) {}
   Vector6f gradient_ = Vector6f::Zero();
   Matrix6f hessian_ = Matrix6f::Zero();
+  bool occlusion_handling_suspended_ = false;
 
  private:
   std::string name_;

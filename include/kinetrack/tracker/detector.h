@@ -250,7 +250,8 @@ struct ColorGlobalDetectorOptions {
   /// least 20% of the template size apart or 45 deg apart in rotation.
   int n_candidates = 24;
   /// Refinement of each candidate with the optimizer's modalities (their
-  /// histograms restarted each correspondence iteration, as the Refiner);
+  /// histograms restarted each correspondence iteration, as the Refiner;
+  /// occlusion handling suspended, and on again for the quality);
   /// 0: no refinement, and the best match is accepted unverified.
   int n_corr_iterations = 8;
   /// Update iterations per correspondence iteration of the refinement.
