@@ -17,6 +17,7 @@ set(KINETRACK_SLOW_TESTS
   Configurations.TextureModalityFusesWithRegionAndDepth
   Configurations.VideoColorCameraTracksLikeTheLoader
   ColorGlobalDetector.FindsTheBodyInAColourImageWithoutAStartPose
+  ColorGlobalDetector.TemplateCacheIsReadBackExactlyAndNeverTrustedBlindly
   DepthGlobalDetector.FindsTheBodyInNoisyDepthWithoutAStartPose
   DepthModality.FusedWithRegionBeatsEitherAlone
   Examples.ArticulatedObjectWithAConstraint

@@ -11,6 +11,7 @@
 
 #include <algorithm>
 #include <cctype>
+#include <cmath>
 #include <fstream>
 #include <limits>
 #include <map>
@@ -367,8 +368,16 @@ fs::path WriteEvaluationConfig(const EvaluationDataset &dataset,
       near = std::min(near, pose.translation().norm());
       far = std::max(far, pose.translation().norm());
     }
-    detector.min_distance = 0.9f * near;
-    detector.max_distance = 1.1f * far;
+    // Whole millimetres, so that the sequences of one trajectory (RBOT's
+    // four variants) share one template cache, named by them.
+    const int near_mm = static_cast<int>(std::floor(900.0f * near));
+    const int far_mm = static_cast<int>(std::ceil(1100.0f * far));
+    detector.min_distance = 0.001f * static_cast<float>(near_mm);
+    detector.max_distance = 0.001f * static_cast<float>(far_mm);
+    detector.template_path = fs::absolute(
+        options.model_directory /
+        (ModelNameOf(dataset, object, object) + "_color_templates_" +
+         std::to_string(near_mm) + "_" + std::to_string(far_mm) + "mm.bin"));
     global_detector_name = object + "_color_detector";
     config.Add("ColorGlobalDetector", global_detector_name, &detector,
                {"optimizer: " + Quoted(optimizers[0]),

@@ -6,6 +6,7 @@
 #include <kinetrack/core/lie.h>
 #include <kinetrack/core/logging.h>
 #include <kinetrack/core/stopwatch.h>
+#include <kinetrack/io/binary_file.h>
 #include <kinetrack/io/metafile.h>
 #include <kinetrack/model/model.h>
 #include <kinetrack/render/color_shading.h>
@@ -19,7 +20,9 @@
 #include <array>
 #include <atomic>
 #include <cmath>
+#include <cstring>
 #include <exception>
+#include <filesystem>
 #include <limits>
 #include <mutex>
 #include <opencv2/imgproc.hpp>
@@ -30,6 +33,7 @@
 #endif
 
 namespace kinetrack {
+namespace fs = std::filesystem;
 
 bool ColorGlobalDetectorAvailable() { return KINETRACK_HAVE_RGBD; }
 
@@ -409,12 +413,8 @@ class TemplateRenderer {
   VisibilityBuffer buffer_;
 };
 
-// Renders every template of `body` for a camera with `k`'s focal lengths,
-// the viewpoints spread over the cores; template ids follow the viewpoint
-// order, so the set is the same for any number of threads.
-std::unique_ptr<internal::TemplateSet> RenderTemplates(
-    const Body &body, const Intrinsics &k,
-    const ColorGlobalDetectorOptions &options, const std::string &who) {
+std::unique_ptr<internal::TemplateSet> NewTemplateSet(
+    const Intrinsics &k, const ColorGlobalDetectorOptions &options) {
   auto set = std::make_unique<internal::TemplateSet>();
   set->intrinsics = k;
   std::vector<cv::Ptr<cv::linemod::Modality>> modalities = {
@@ -422,6 +422,16 @@ std::unique_ptr<internal::TemplateSet> RenderTemplates(
                                               55.0f)};
   set->detector =
       cv::makePtr<cv::linemod::Detector>(modalities, std::vector<int>{4, 8});
+  return set;
+}
+
+// Renders every template of `body` for a camera with `k`'s focal lengths,
+// the viewpoints spread over the cores; template ids follow the viewpoint
+// order, so the set is the same for any number of threads.
+std::unique_ptr<internal::TemplateSet> RenderTemplates(
+    const Body &body, const Intrinsics &k,
+    const ColorGlobalDetectorOptions &options, const std::string &who) {
+  std::unique_ptr<internal::TemplateSet> set = NewTemplateSet(k, options);
   float radius = 0.0f;
   BodySphere(body, &set->body_centre, &radius);
   {
@@ -515,6 +525,227 @@ std::unique_ptr<internal::TemplateSet> RenderTemplates(
   return set;
 }
 
+// The template cache file (ColorGlobalDetectorOptions::template_path):
+// magic, format version, the key of what the templates depend on, the set,
+// and a checksum of everything before it.
+constexpr std::array<char, 8> kTemplateMagic = {'K', 'T', 'T', 'E',
+                                                'M', 'P', 'L', '\0'};
+constexpr uint32_t kTemplateFormatVersion = 1;
+
+uint64_t TemplateKey(const Body &body, const Intrinsics &k,
+                     const ColorGlobalDetectorOptions &options) {
+  Hasher hasher;
+  hasher.Add(kTemplateFormatVersion);
+  hasher.Add(std::string(CV_VERSION));  // LINE-2D's quantisation
+  hasher.Add(body.geometry_hash());
+  hasher.Add(k.f_u);
+  hasher.Add(k.f_v);
+  hasher.Add(k.width);
+  hasher.Add(k.height);
+  hasher.Add(options.min_distance);
+  hasher.Add(options.max_distance);
+  hasher.Add(options.distance_ratio);
+  hasher.Add(options.n_divides);
+  hasher.Add(options.in_plane_step);
+  hasher.Add(options.n_features);
+  hasher.Add(options.image_scale);
+  return hasher.digest();
+}
+
+using PackedFeature = std::array<int16_t, 3>;  // x, y, label
+
+std::string SerializeTemplates(const internal::TemplateSet &set, uint64_t key) {
+  BinaryWriter writer;
+  writer.Write(kTemplateMagic);
+  writer.Write(kTemplateFormatVersion);
+  writer.Write(key);
+  writer.Write(set.image_scale);
+  writer.Write(set.body_centre);
+  writer.Write<uint32_t>(static_cast<uint32_t>(set.principal_axes.size()));
+  for (const Eigen::Vector3f &axis : set.principal_axes) writer.Write(axis);
+  writer.Write<uint64_t>(set.poses.size());
+  std::vector<PackedFeature> features;
+  for (size_t id = 0; id < set.poses.size(); ++id) {
+    const internal::TemplatePose &pose = set.poses[id];
+    writer.Write(pose.body2camera_rotation);
+    writer.Write(pose.distance);
+    writer.Write(pose.centre_from_corner);
+    writer.Write(pose.size);
+    const std::vector<cv::linemod::Template> &levels =
+        set.detector->getTemplates(kClassId, static_cast<int>(id));
+    writer.Write<uint8_t>(static_cast<uint8_t>(levels.size()));
+    for (const cv::linemod::Template &level : levels) {
+      writer.Write<int32_t>(level.width);
+      writer.Write<int32_t>(level.height);
+      writer.Write<int32_t>(level.pyramid_level);
+      features.clear();
+      for (const cv::linemod::Feature &f : level.features)
+        features.push_back({static_cast<int16_t>(f.x),
+                            static_cast<int16_t>(f.y),
+                            static_cast<int16_t>(f.label)});
+      writer.WriteVector(features);
+    }
+  }
+  Hasher checksum;
+  checksum.Add(writer.buffer().data(), writer.buffer().size());
+  writer.Write(checksum.digest());
+  return writer.buffer();
+}
+
+// The set in a cache file, or nullptr with `reason` saying why not (absent,
+// stale, damaged). Throws Error for a file that is not a template cache.
+std::unique_ptr<internal::TemplateSet> ReadTemplates(
+    const fs::path &path, uint64_t key, const Intrinsics &k,
+    const ColorGlobalDetectorOptions &options, std::string *reason) {
+  std::error_code error;
+  if (!fs::exists(path, error)) {
+    *reason = "does not exist yet";
+    return nullptr;
+  }
+  const std::string bytes = ReadFileToString(path);  // refuses FIFOs, dirs
+  if (bytes.empty()) {
+    *reason = "is empty";
+    return nullptr;
+  }
+  if (bytes.size() < kTemplateMagic.size() ||
+      std::memcmp(bytes.data(), kTemplateMagic.data(), kTemplateMagic.size()))
+    throw Error(
+        "is not a kinetrack template cache and is left as it is (expected a "
+        "file this detector wrote, or a path where it may write one)",
+        path, "template_path");
+  try {
+    BinaryReader reader(bytes, path);
+    reader.Read<std::array<char, 8>>();
+    const uint32_t version = reader.Read<uint32_t>();
+    if (version != kTemplateFormatVersion) {
+      *reason = "has format version " + std::to_string(version) +
+                " (this build reads " + std::to_string(kTemplateFormatVersion) +
+                ")";
+      return nullptr;
+    }
+    if (reader.Read<uint64_t>() != key) {
+      *reason = "was made for another mesh, camera, OpenCV or template options";
+      return nullptr;
+    }
+    Hasher checksum;
+    checksum.Add(bytes.data(), bytes.size() - 8);
+    uint64_t stored = 0;
+    std::memcpy(&stored, bytes.data() + bytes.size() - 8, 8);
+    if (checksum.digest() != stored) {
+      *reason = "is damaged (checksum)";
+      return nullptr;
+    }
+    auto set = NewTemplateSet(k, options);
+    auto finite_positive = [](float value) {
+      return std::isfinite(value) && value > 0.0f;
+    };
+    set->image_scale = reader.Read<float>();
+    set->body_centre = reader.Read<Eigen::Vector3f>();
+    const uint32_t n_axes = reader.Read<uint32_t>();
+    if (!finite_positive(set->image_scale) || set->image_scale > 1.0f ||
+        !set->body_centre.allFinite() || n_axes != 3)
+      throw Error("implausible header values", path);
+    for (uint32_t i = 0; i < n_axes; ++i) {
+      set->principal_axes.push_back(reader.Read<Eigen::Vector3f>());
+      if (!(std::abs(set->principal_axes.back().norm() - 1.0f) < 1e-3f))
+        throw Error("a principal axis is not a unit vector", path);
+    }
+    const uint64_t n_templates = reader.Read<uint64_t>();
+    if (n_templates == 0 || n_templates > (1u << 24))
+      throw Error("implausible template count", path);
+    for (uint64_t id = 0; id < n_templates; ++id) {
+      internal::TemplatePose pose;
+      pose.body2camera_rotation = reader.Read<Eigen::Matrix3f>();
+      pose.distance = reader.Read<float>();
+      pose.centre_from_corner = reader.Read<Eigen::Vector2f>();
+      pose.size = reader.Read<float>();
+      const Eigen::Matrix3f &r = pose.body2camera_rotation;
+      if (!r.allFinite() ||
+          !(r * r.transpose()).isApprox(Eigen::Matrix3f::Identity(), 1e-3f) ||
+          !(r.determinant() > 0.0f) || !finite_positive(pose.distance) ||
+          !pose.centre_from_corner.allFinite() || !finite_positive(pose.size))
+        throw Error("implausible template pose", path);
+      const int n_levels = reader.Read<uint8_t>();
+      if (n_levels != kPyramidLevels)
+        throw Error("a template with " + std::to_string(n_levels) +
+                        " pyramid levels (expected " +
+                        std::to_string(kPyramidLevels) + ")",
+                    path);
+      std::vector<cv::linemod::Template> levels(n_levels);
+      for (int l = 0; l < n_levels; ++l) {
+        cv::linemod::Template &level = levels[l];
+        level.width = reader.Read<int32_t>();
+        level.height = reader.Read<int32_t>();
+        level.pyramid_level = reader.Read<int32_t>();
+        const std::vector<PackedFeature> features =
+            reader.ReadVector<PackedFeature>(
+                static_cast<uint64_t>(options.n_features));
+        if (level.pyramid_level != l || level.width < 0 || level.height < 0 ||
+            level.width > 32767 || level.height > 32767 || features.empty())
+          throw Error("implausible template level", path);
+        for (const PackedFeature &f : features) {
+          if (f[0] < 0 || f[1] < 0 || f[0] > level.width ||
+              f[1] > level.height || f[2] < 0 || f[2] > 7)
+            throw Error("a feature outside its template", path);
+          level.features.emplace_back(f[0], f[1], f[2]);
+        }
+      }
+      const int added = set->detector->addSyntheticTemplate(levels, kClassId);
+      if (added != static_cast<int>(id))
+        throw Error("template ids out of order", path);
+      for (const cv::linemod::Template &level : levels)
+        set->bytes += sizeof(level) +
+                      level.features.size() * sizeof(cv::linemod::Feature);
+      set->poses.push_back(pose);
+    }
+    set->bytes += set->poses.size() * sizeof(internal::TemplatePose);
+    if (bytes.size() - reader.offset() != 8)
+      throw Error("unexpected bytes after the templates", path);
+    return set;
+  } catch (const Error &damage) {
+    *reason = std::string("is damaged (") + damage.what() + ")";
+    return nullptr;
+  }
+}
+
+// The templates from options.template_path where it holds them for this
+// body, camera and options; else rendered (and written there).
+std::unique_ptr<internal::TemplateSet> LoadOrRenderTemplates(
+    const Body &body, const Intrinsics &k,
+    const ColorGlobalDetectorOptions &options, const std::string &who,
+    bool *from_cache) {
+  *from_cache = false;
+  if (options.template_path.empty())
+    return RenderTemplates(body, k, options, who);
+  const fs::path &path = options.template_path;
+  const uint64_t key = TemplateKey(body, k, options);
+  Stopwatch watch;
+  std::string reason;
+  std::unique_ptr<internal::TemplateSet> set =
+      ReadTemplates(path, key, k, options, &reason);
+  if (set) {
+    *from_cache = true;
+    KINETRACK_LOG(kInfo) << who << ": " << set->poses.size()
+                         << " templates read from " << path.string() << " in "
+                         << static_cast<int>(watch.ms()) << " ms";
+    return set;
+  }
+  KINETRACK_LOG(kInfo) << who << ": template cache " << path.string() << " "
+                       << reason << "; rendering the templates";
+  set = RenderTemplates(body, k, options, who);
+  try {
+    std::error_code error;
+    if (path.has_parent_path())
+      fs::create_directories(path.parent_path(), error);
+    WriteFileAtomically(path, SerializeTemplates(*set, key));
+  } catch (const Error &failure) {
+    KINETRACK_LOG(kWarning)
+        << who << ": could not write the template cache (" << failure.what()
+        << "); the templates are rendered at every start";
+  }
+  return set;
+}
+
 }  // namespace
 #endif
 
@@ -531,8 +762,9 @@ ColorGlobalDetector::ColorGlobalDetector(std::string name, Optimizer &optimizer,
                 "' has no body to detect");
 #if KINETRACK_HAVE_RGBD
   if (camera.intrinsics().width > 0)
-    templates_ = RenderTemplates(*body, camera.intrinsics(), options_,
-                                 "detector '" + this->name() + "'");
+    templates_ = LoadOrRenderTemplates(*body, camera.intrinsics(), options_,
+                                       "detector '" + this->name() + "'",
+                                       &templates_from_cache_);
 #else
   throw Error("detector '" + this->name() +
               "': ColorGlobalDetector needs OpenCV's rgbd module "
@@ -557,6 +789,10 @@ size_t ColorGlobalDetector::memory_bytes() const {
   return templates_ ? templates_->bytes : 0;
 }
 
+bool ColorGlobalDetector::templates_from_cache() const {
+  return templates_from_cache_;
+}
+
 bool ColorGlobalDetector::DetectPoses() {
   report_ = ColorDetectionReport{};
 #if KINETRACK_HAVE_RGBD
@@ -564,9 +800,12 @@ bool ColorGlobalDetector::DetectPoses() {
   if (image.empty() || image.type() != CV_8UC3) return false;
   const Intrinsics &k = camera_->intrinsics();
   if (!templates_ || templates_->intrinsics.f_u != k.f_u ||
-      templates_->intrinsics.f_v != k.f_v)
-    templates_ = RenderTemplates(*optimizer().root_link().body(), k, options_,
-                                 "detector '" + name() + "'");
+      templates_->intrinsics.f_v != k.f_v ||
+      templates_->intrinsics.width != k.width ||
+      templates_->intrinsics.height != k.height)
+    templates_ = LoadOrRenderTemplates(*optimizer().root_link().body(), k,
+                                       options_, "detector '" + name() + "'",
+                                       &templates_from_cache_);
   Stopwatch watch;
   // LINE-2D needs sizes divisible by its spreading steps; replicated
   // borders add no gradients.

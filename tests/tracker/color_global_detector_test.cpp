@@ -8,6 +8,9 @@
 #include <kinetrack/modality/region_modality.h>
 #include <kinetrack/tracker/detector.h>
 
+#include <filesystem>
+#include <fstream>
+#include <iterator>
 #include <random>
 
 #include "../support/synthetic_scene.h"
@@ -132,6 +135,107 @@ TEST(ColorGlobalDetector, BadOptionsAreErrorsNamingTheKey) {
     EXPECT_NE(std::string(e.what()).find("radius"), std::string::npos)
         << e.what();
   }
+}
+
+// The template cache: a second detector reads what the first rendered and
+// detects exactly as it does; a cache made for other options, a damaged one
+// and an empty file are rendered again (and rewritten); a file that is not a
+// template cache is an error naming the key, and is left as it was.
+TEST(ColorGlobalDetector,
+     TemplateCacheIsReadBackExactlyAndNeverTrustedBlindly) {
+  if (!ColorGlobalDetectorAvailable()) GTEST_SKIP() << "no rgbd module";
+  DetectionSetup setup("kitchen_scale");
+  const std::filesystem::path dir = testing::CreateTestDir();
+  ColorGlobalDetector::Options options;
+  options.min_distance = 0.7f;  // one distance: 162 views x 24 rotations
+  options.max_distance = 0.7f;
+  options.template_path = dir / "templates.bin";
+  const Transform3fA truth = MakePose(0.4f, -0.3f, 0.2f, 0.03f, -0.02f, 0.7f);
+  setup.scene.Render({truth});
+  struct Outcome {
+    bool found;
+    ColorDetectionReport report;
+  };
+  auto detect = [&](ColorGlobalDetector &detector) {
+    setup.optimizer.SetRootLinkPose(MakePose(0, 0, 0, 0.5f, 0.5f, 2.0f), true);
+    const bool found = detector.DetectPoses();
+    return Outcome{found, detector.last_report()};
+  };
+  ColorGlobalDetector rendered("detector", setup.optimizer,
+                               setup.scene.color_camera(), options);
+  EXPECT_FALSE(rendered.templates_from_cache());
+  ASSERT_TRUE(std::filesystem::is_regular_file(options.template_path));
+  const auto cache_size = std::filesystem::file_size(options.template_path);
+  ColorGlobalDetector cached("detector", setup.optimizer,
+                             setup.scene.color_camera(), options);
+  EXPECT_TRUE(cached.templates_from_cache());
+  EXPECT_EQ(cached.n_templates(), rendered.n_templates());
+  EXPECT_EQ(cached.memory_bytes(), rendered.memory_bytes());
+  const Outcome a = detect(rendered), b = detect(cached);
+  testing::Figure(
+      "%d templates, cache %.2f MB; found %d / %d, %d / %d matches\n",
+      cached.n_templates(), cache_size / 1e6, a.found, b.found,
+      a.report.n_matches, b.report.n_matches);
+  EXPECT_TRUE(a.found);
+  EXPECT_EQ(a.found, b.found);
+  EXPECT_EQ(a.report.n_matches, b.report.n_matches);
+  EXPECT_EQ(a.report.best_similarity, b.report.best_similarity);
+  EXPECT_TRUE(a.report.best_body2camera_pose.matrix() ==
+              b.report.best_body2camera_pose.matrix());
+
+  auto read_bytes = [&] {
+    std::ifstream in(options.template_path, std::ios::binary);
+    return std::string(std::istreambuf_iterator<char>(in), {});
+  };
+  auto write_bytes = [&](const std::string &bytes) {
+    std::ofstream(options.template_path, std::ios::binary) << bytes;
+  };
+  const std::string good = read_bytes();
+  // Other template options: rendered again and the cache rewritten for them.
+  ColorGlobalDetector::Options other = options;
+  other.n_features = 40;
+  ColorGlobalDetector for_other("detector", setup.optimizer,
+                                setup.scene.color_camera(), other);
+  EXPECT_FALSE(for_other.templates_from_cache());
+  EXPECT_NE(read_bytes(), good);
+  write_bytes(good);
+  // One byte changed in the middle: the checksum refuses it.
+  std::string damaged = good;
+  damaged[damaged.size() / 2] ^= 0x40;
+  write_bytes(damaged);
+  {
+    ColorGlobalDetector detector("detector", setup.optimizer,
+                                 setup.scene.color_camera(), options);
+    EXPECT_FALSE(detector.templates_from_cache());
+    EXPECT_EQ(detector.n_templates(), rendered.n_templates());
+    EXPECT_EQ(read_bytes(), good);  // rewritten, byte for byte
+  }
+  // Cut short: rendered again.
+  write_bytes(good.substr(0, good.size() / 3));
+  {
+    ColorGlobalDetector detector("detector", setup.optimizer,
+                                 setup.scene.color_camera(), options);
+    EXPECT_FALSE(detector.templates_from_cache());
+    EXPECT_EQ(read_bytes(), good);
+  }
+  // An empty file: rendered and written.
+  write_bytes("");
+  {
+    ColorGlobalDetector detector("detector", setup.optimizer,
+                                 setup.scene.color_camera(), options);
+    EXPECT_FALSE(detector.templates_from_cache());
+    EXPECT_EQ(read_bytes(), good);
+  }
+  // A file of the user's: an error naming the key, the file untouched.
+  const std::string users = "my notes, not templates\n";
+  write_bytes(users);
+  EXPECT_TRUE(testing::ThrowsErrorContaining(
+      [&] {
+        ColorGlobalDetector("detector", setup.optimizer,
+                            setup.scene.color_camera(), options);
+      },
+      {"template_path", "templates.bin", "not a kinetrack template cache"}));
+  EXPECT_EQ(read_bytes(), users);
 }
 
 }  // namespace

@@ -272,10 +272,18 @@ struct ColorGlobalDetectorOptions {
   bool symmetry_flips = true;
   /// Also restore the configured joint poses.
   bool reset_joint_poses = true;
+  /// Cache file of the rendered templates (INFER_FROM_NAME:
+  /// `<metafile dir>/<name>.bin`): read where it was written for the same
+  /// mesh, camera intrinsics and template keys (the distances, viewpoints,
+  /// rotations, features and scale above), else rendered and written. A file
+  /// there that is not a kinetrack template cache is an error, never
+  /// overwritten. Empty: rendered at every start.
+  std::filesystem::path template_path;
 
   void Validate() const;
   template <typename Visitor>
   void Visit(Visitor &v) {
+    v.InferablePath("template_path", &template_path, ".bin", false);
     v.Optional("min_distance", &min_distance);
     v.Optional("max_distance", &max_distance);
     v.Optional("distance_ratio", &distance_ratio);
@@ -337,6 +345,8 @@ class ColorGlobalDetector : public Detector {
   int n_templates() const;
   /// Bytes held by the templates.
   size_t memory_bytes() const;
+  /// True when the templates were read from template_path, not rendered.
+  bool templates_from_cache() const;
   const ColorDetectionReport &last_report() const { return report_; }
   const Transform3fA &body2camera_pose() const { return body2camera_; }
 
@@ -345,6 +355,7 @@ class ColorGlobalDetector : public Detector {
   Options options_;
   std::unique_ptr<internal::TemplateSet> templates_;
   std::unique_ptr<internal::AppearanceCheck> appearance_;
+  bool templates_from_cache_ = false;
   ColorDetectionReport report_;
   Transform3fA body2camera_ = Transform3fA::Identity();
 };
