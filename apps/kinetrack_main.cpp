@@ -235,6 +235,11 @@ int main(int argc, char **argv) {
                    "Tracker metafile (M3T keys and kinetrack's, e.g. "
                    "motion_prediction, retry_quality_ratio): its keys "
                    "override the preset's");
+  eval->add_option("--detector-options",
+                   eval_arguments.settings.detector_options,
+                   "ColorGlobalDetector or DepthGlobalDetector metafile (as "
+                   "--detector says; e.g. min_quality): its keys override "
+                   "the defaults (not the colour detector's distances)");
   eval->add_flag("--no-region-checking", eval_arguments.settings.no_region_checking,
                  "do not validate region lines against a rendered region "
                  "silhouette (on by default)");

@@ -579,7 +579,7 @@ class _OptionsFiles:
 
 
 _OPTION_KEYS = ("region_options", "depth_options", "texture_options",
-                "optimizer_options", "tracker_options")
+                "optimizer_options", "tracker_options", "detector_options")
 
 
 def evaluate(dataset: PathLike, *, objects: Optional[Sequence[str]] = None,
@@ -598,6 +598,7 @@ def evaluate(dataset: PathLike, *, objects: Optional[Sequence[str]] = None,
              texture_options: Union[None, PathLike, Dict[str, Any]] = None,
              optimizer_options: Union[None, PathLike, Dict[str, Any]] = None,
              tracker_options: Union[None, PathLike, Dict[str, Any]] = None,
+             detector_options: Union[None, PathLike, Dict[str, Any]] = None,
              models: Optional[PathLike] = None,
              shard: Tuple[int, int] = (1, 1),
              out: Optional[PathLike] = None) -> EvaluationResult:
@@ -608,8 +609,10 @@ def evaluate(dataset: PathLike, *, objects: Optional[Sequence[str]] = None,
     dict of its keys (M3T's names); keys left out keep the preset's values.
     shard=(K, N) evaluates every N-th sequence from the K-th. detect_every=N
     measures detection from no pose on every N-th frame instead of tracking
-    (each frame of the result is one detection; detector "color" or
-    "depth"). The GIL is released while it runs.
+    (each frame of the result is one detection, its quality the detector's
+    score of its best candidate; detector "color" or "depth", with
+    detector_options its keys, e.g. ``{"min_quality": 0.5}``). The GIL is
+    released while it runs.
 
     Raises:
       kinetrack.Error: a missing sequence, mesh or file, a bad option.
@@ -634,7 +637,8 @@ def evaluate(dataset: PathLike, *, objects: Optional[Sequence[str]] = None,
         given = dict(region_options=region_options, depth_options=depth_options,
                      texture_options=texture_options,
                      optimizer_options=optimizer_options,
-                     tracker_options=tracker_options)
+                     tracker_options=tracker_options,
+                     detector_options=detector_options)
         for key in _OPTION_KEYS:
             settings[key] = files.path(key, given[key])
         part = _kinetrack._evaluate(

@@ -362,7 +362,7 @@ fs::path WriteEvaluationConfig(const EvaluationDataset &dataset,
   // again when lost.
   std::string global_detector_name;
   if (global_detector && !depth_detector) {
-    ColorGlobalDetectorOptions detector;
+    ColorGlobalDetectorOptions detector = options.color_detector;
     float near = std::numeric_limits<float>::max(), far = 0.0f;
     for (const Transform3fA &pose : dataset.ReadTruth(object, variant)) {
       near = std::min(near, pose.translation().norm());
@@ -383,7 +383,7 @@ fs::path WriteEvaluationConfig(const EvaluationDataset &dataset,
                {"optimizer: " + Quoted(optimizers[0]),
                 "color_camera: " + Quoted(color_camera)});
   } else if (depth_detector) {
-    DepthGlobalDetectorOptions detector;
+    DepthGlobalDetectorOptions detector = options.depth_detector;
     global_detector_name = object + "_depth_detector";
     config.Add("DepthGlobalDetector", global_detector_name, &detector,
                {"optimizer: " + Quoted(optimizers[0]),

@@ -73,6 +73,14 @@ EvaluationOptions MakeEvaluationOptions(const EvaluationSettings &settings,
   if (!settings.optimizer_options.empty())
     options.optimizer = ReadOptionsFromMetafile(settings.optimizer_options, {},
                                                 options.optimizer);
+  if (!settings.detector_options.empty()) {
+    if (options.detector == EvaluationOptions::Detector::kColor)
+      options.color_detector = ReadOptionsFromMetafile(
+          settings.detector_options, {}, options.color_detector);
+    else
+      options.depth_detector = ReadOptionsFromMetafile(
+          settings.detector_options, {}, options.depth_detector);
+  }
   if (settings.n_divides > 0) {
     options.region_model.n_divides = settings.n_divides;
     options.depth_model.n_divides = settings.n_divides;
@@ -123,7 +131,8 @@ std::string DescribeEvaluationSettings(const EvaluationSettings &settings,
          file("depth_options", settings.depth_options) +
          file("texture_options", settings.texture_options) +
          file("optimizer_options", settings.optimizer_options) +
-         file("tracker_options", settings.tracker_options);
+         file("tracker_options", settings.tracker_options) +
+         file("detector_options", settings.detector_options);
 }
 
 std::vector<std::string> EvaluationSequenceNames(

@@ -229,6 +229,8 @@ void EvaluationOptions::Validate() const {
   optimizer.Validate();
   region_model.Validate();
   depth_model.Validate();
+  color_detector.Validate();
+  depth_detector.Validate();
   if (n_threads < 0) throw Error("must be >= 0", "", "n_threads");
   if (cold_start && reset_on_failure)
     throw Error(
@@ -466,6 +468,9 @@ class SequenceTracker {
       tracker_->ExecuteStartingStep(frame);
       const double ms = step.ms();
       FrameResult f = Score(frame, ms);
+      // The detector's own score of its best candidate, accepted or not
+      // (calibrates min_quality: docs/eval.md).
+      f.quality = DetectorQuality();
       // No candidate accepted: the optimizer did not reach tracking.
       const TrackingState state = tracker_->state(*main_.optimizer);
       f.flagged_lost = state != TrackingState::kTracking &&
@@ -474,6 +479,16 @@ class SequenceTracker {
       result->frames.push_back(f);
       if (f.success) ++result->n_success;
     }
+  }
+
+  float DetectorQuality() const {
+    for (Detector *detector : tracker_->components().detectors) {
+      if (const auto *color = dynamic_cast<ColorGlobalDetector *>(detector))
+        return color->last_report().best_quality;
+      if (const auto *depth = dynamic_cast<DepthGlobalDetector *>(detector))
+        return depth->last_inlier_fraction();
+    }
+    return -1.0f;
   }
 
   TrackedBody Find(const std::string &body) const {

@@ -936,8 +936,11 @@ bool ColorGlobalDetector::DetectPoses() {
     scored.link2world = root.link2world_pose();
     scored.body2camera =
         camera_->world2camera_pose() * root.body()->body2world_pose();
-    // Appearance only decides between hypotheses the modalities accept.
-    if (appearance_ && (!n || scored.quality >= options_.min_quality))
+    // Every hypothesis is ranked with its appearance, also those below
+    // min_quality: a flipped one may reach it (dev_x and dev_y, region:
+    // gating the appearance and the flips by min_quality 0.45 lost 2-4
+    // points of correct detections).
+    if (appearance_)
       scored.appearance = appearance_->Correlate(scored.body2camera, image);
     scored.score = (n ? scored.quality : similarity / 100.0f) *
                    (appearance_ ? 0.5f * (1.0f + scored.appearance) : 1.0f);
@@ -956,7 +959,6 @@ bool ColorGlobalDetector::DetectPoses() {
   if (options_.symmetry_flips && appearance_) {
     const size_t n_flipped = std::min<size_t>(3, scored.size());
     for (size_t i = 0; i < n_flipped; ++i) {
-      if (scored[i].quality < options_.min_quality && verifiable) continue;
       for (const Eigen::Vector3f &axis : templates_->principal_axes) {
         for (const float angle : {0.5f * kPi, kPi, 1.5f * kPi}) {
           Transform3fA turn = Transform3fA::Identity();

@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 #include <kinetrack/config/generator.h>
 #include <kinetrack/eval/evaluation_config.h>
+#include <kinetrack/eval/evaluation_settings.h>
 #include <kinetrack/eval/rbot_evaluator.h>
 #include <kinetrack/eval/synth.h>
 #include <kinetrack/io/binary_file.h>
@@ -320,6 +321,35 @@ TEST_F(RbotEvaluation, DetectEveryNthFrameMeasuresDetectionFromNoPose) {
   // one, so that a detector that never succeeds fails.
   EXPECT_GE(n_correct, 1);
   EXPECT_EQ(s.n_success, n_correct);
+  // Each detection's quality is the detector's score of its best candidate:
+  // accepted ones reach min_quality, the others do not.
+  const float min_quality = options.color_detector.min_quality;
+  for (const FrameResult &f : s.frames) {
+    EXPECT_GE(f.quality, 0.0f);
+    EXPECT_LE(f.quality, 1.0f);
+    EXPECT_EQ(f.flagged_lost, f.quality < min_quality) << f.frame;
+  }
+  // min_quality 0 accepts every detection's best candidate: the same
+  // candidates (the selection does not depend on the threshold), the
+  // templates read from the evaluation's cache.
+  options.color_detector.min_quality = 0.0f;
+  const EvaluationResult all =
+      EvaluateRbot(dataset, {"kitchen_scale"}, {"a_regular"}, options);
+  ASSERT_EQ(all.sequences.size(), 1u);
+  ASSERT_EQ(all.sequences[0].frames.size(), s.frames.size());
+  for (size_t i = 0; i < s.frames.size(); ++i) {
+    const FrameResult &f = all.sequences[0].frames[i];
+    EXPECT_FALSE(f.flagged_lost) << f.frame;
+    EXPECT_EQ(f.quality, s.frames[i].quality) << f.frame;
+    if (!s.frames[i].flagged_lost) {
+      EXPECT_EQ(f.error.translation, s.frames[i].error.translation);
+    }
+  }
+  bool cached = false;
+  for (const auto &entry : fs::directory_iterator(options.model_directory))
+    cached |= entry.path().filename().string().find("_color_templates_") !=
+              std::string::npos;
+  EXPECT_TRUE(cached);
 
   options.detect_every = -1;
   EXPECT_TRUE(testing::ThrowsErrorContaining([&] { options.Validate(); },
@@ -446,6 +476,37 @@ namespace {
 
 // --preset m3t-rbot is M3T's RBOT evaluator (examples/evaluate_rbot_dataset
 // .cpp and rbot_evaluator.cpp): each setter value it calls, key by key.
+// --detector-options: the keys of the detector --detector names override its
+// defaults; a misspelled key is an error naming it and the file.
+TEST(EvaluationSettingsTest, DetectorOptionsOverrideTheChosenDetectorsKeys) {
+  const fs::path dir = testing::CreateTestDir();
+  const fs::path file = dir / "detector.yaml";
+  testing::WriteTextFile(file, "%YAML:1.2\nmin_quality: 0.6\n");
+  EvaluationSettings settings;
+  settings.detect_every = 5;
+  settings.detector_options = file;
+  EvaluationOptions options = MakeEvaluationOptions(settings, dir);
+  EXPECT_EQ(options.color_detector.min_quality, 0.6f);
+  EXPECT_EQ(options.depth_detector.min_inlier_fraction,
+            DepthGlobalDetectorOptions{}.min_inlier_fraction);
+  testing::WriteTextFile(file, "%YAML:1.2\nmin_inlier_fraction: 0.7\n");
+  settings.detector = "depth";
+  options = MakeEvaluationOptions(settings, dir);
+  EXPECT_EQ(options.depth_detector.min_inlier_fraction, 0.7f);
+  EXPECT_EQ(options.color_detector.min_quality,
+            ColorGlobalDetectorOptions{}.min_quality);
+  // A misspelt key is an error naming it (a key of the other detector is
+  // only a warning, as unknown keys are in M3T's files).
+  testing::WriteTextFile(file, "%YAML:1.2\nmin_inlier_fractoin: 0.6\n");
+  EXPECT_TRUE(testing::ThrowsErrorContaining(
+      [&] { MakeEvaluationOptions(settings, dir); },
+      {"detector.yaml", "min_inlier_fractoin", "min_inlier_fraction"}));
+  // The description changes with the file's content.
+  const std::string before = DescribeEvaluationSettings(settings, dir);
+  testing::WriteTextFile(file, "%YAML:1.2\nmin_inlier_fraction: 0.5\n");
+  EXPECT_NE(DescribeEvaluationSettings(settings, dir), before);
+}
+
 TEST(EvaluationPresets, M3TRbotIsM3TsRbotEvaluatorKeyByKey) {
   const EvaluationOptions o = EvaluationOptions::Preset(
       EvaluationPreset::kM3TRbot, EvaluatedModalities::kRegion);

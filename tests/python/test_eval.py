@@ -152,6 +152,11 @@ class EvalTest(unittest.TestCase):
                                region_options={"n_lines_mx": 60})
         self.assertIn("n_lines_mx", str(error.exception))
         with self.assertRaises(kinetrack.Error) as error:
+            kinetrack.evaluate(self.dataset, objects=["tv_remote"],
+                               variants=["c_noisy"], detect_every=5,
+                               detector_options={"min_qualty": 0.5})
+        self.assertIn("min_qualty", str(error.exception))
+        with self.assertRaises(kinetrack.Error) as error:
             kinetrack.evaluate(self.dataset, variants=["b_dynamiclight"])
         self.assertIn("b_dynamiclight", str(error.exception))
         with self.assertRaises(TypeError):

@@ -88,10 +88,11 @@ TEST(ColorGlobalDetector, FindsTheBodyInAColourImageWithoutAStartPose) {
       "detection\n",
       detector.n_templates(), detector.memory_bytes() / 1e6, n_correct, kPoses,
       n_wrong, matching_ms / kPoses, refinement_ms / kPoses);
-  // Measured: 5 of 10 correct, none wrong; the misses are views whose
-  // silhouette the kitchen scale shares with itself turned by 90 deg, which
-  // the verification rejects rather than accepting wrongly.
-  EXPECT_GE(n_correct, 5);
+  // Measured: 9 of 10 correct (0.1-1.0 deg, 0.4-3.0 mm), none wrong; the
+  // miss is a view whose best candidate reaches quality 0.09, which the
+  // verification rejects rather than accepting wrongly. (5 of 10 while the
+  // turned hypotheses were tried only for candidates above min_quality.)
+  EXPECT_GE(n_correct, 7);
   EXPECT_LE(n_wrong, 1);
 
   // The photo alone: nothing is accepted and the pose stays.

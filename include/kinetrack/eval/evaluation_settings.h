@@ -44,6 +44,11 @@ struct EvaluationSettings {
   /// leave out keep the preset's values.
   std::filesystem::path region_options, depth_options, texture_options,
       optimizer_options, tracker_options;
+  /// Keys of the global detector of cold_start and detect_every
+  /// (ColorGlobalDetector's or DepthGlobalDetector's, as `detector` says;
+  /// the colour detector's distances and template_path stay the
+  /// evaluation's).
+  std::filesystem::path detector_options;
   /// Model caches (empty: `<dataset>/kinetrack_models`).
   std::filesystem::path models;
   /// This run evaluates shard `shard` of `n_shards` (every n_shards-th

@@ -18,6 +18,7 @@
 #include <kinetrack/modality/texture_modality.h>
 #include <kinetrack/model/model.h>
 #include <kinetrack/optim/optimizer.h>
+#include <kinetrack/tracker/detector.h>
 #include <kinetrack/tracker/tracker.h>
 
 #include <filesystem>
@@ -97,6 +98,12 @@ struct EvaluationOptions {
   /// The detector of cold_start and detect_every (kDepth needs depth
   /// frames).
   Detector detector = Detector::kColor;
+  /// Keys of the colour detector; min_distance, max_distance and
+  /// template_path are set per sequence (its true distances with a 10%
+  /// margin, a cache in model_directory).
+  ColorGlobalDetectorOptions color_detector;
+  /// Keys of the depth detector.
+  DepthGlobalDetectorOptions depth_detector;
   /// A global detector is configured (cold_start or detect_every).
   bool uses_global_detector() const { return cold_start || detect_every > 0; }
   /// d_occlusion with the occluder modelled: the tracked occluder restarts

@@ -259,16 +259,16 @@ struct ColorGlobalDetectorOptions {
   /// A refined candidate is accepted if its tracking quality (the mean of
   /// its modalities' quality, docs/tracker.md) reaches this; without a
   /// modality that reports a quality, the best match is accepted unverified.
-  float min_quality = 0.3f;
-  /// Where the mesh has textures or vertex colours, refined candidates are
-  /// also ranked by how well the body's unlit colours rendered at them
+  float min_quality = 0.35f;
+  /// Where the mesh has textures or vertex colours, all refined candidates
+  /// are also ranked by how well the body's unlit colours rendered at them
   /// correlate with the image over the silhouette (normalised
   /// cross-correlation of grey values): the silhouette and the histograms
   /// cannot tell a box from itself turned by 180 deg, its print can.
   bool appearance_check = true;
-  /// With the appearance check: the three best hypotheses are also tried
-  /// turned by 180 deg about each principal axis of the mesh (the turns
-  /// that keep a symmetric silhouette).
+  /// With the appearance check: the three best hypotheses (accepted or
+  /// not) are also tried turned by 90, 180 and 270 deg about each principal
+  /// axis of the mesh (the turns that keep a symmetric silhouette).
   bool symmetry_flips = true;
   /// Also restore the configured joint poses.
   bool reset_joint_poses = true;
