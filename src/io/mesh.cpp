@@ -108,6 +108,8 @@ bool StartsLikePly(const fs::path &path) {
 }
 
 void CheckPlyHeader(const fs::path &path) {
+  std::error_code size_error;
+  const uintmax_t file_size = fs::file_size(path, size_error);
   std::ifstream in(path, std::ios::binary);
   std::string head(65536, '\0');
   in.read(&head[0], static_cast<std::streamsize>(head.size()));
@@ -168,6 +170,14 @@ void CheckPlyHeader(const fs::path &path) {
               w[2].find_first_not_of("0123456789") == std::string::npos &&
               w[2].size() <= 10;
       element = valid;
+      // Assimp reserves the count before reading (as for OFF); every
+      // element takes at least a byte.
+      if (valid && std::stoull(w[2]) > file_size)
+        throw Error("PLY header declares " + w[2] + " " + w[1] +
+                        " elements, more than a file of " +
+                        std::to_string(file_size) +
+                        " bytes holds (truncated or not a PLY file)",
+                    path);
     } else if (keyword == "property") {
       valid = element &&
               ((w.size() == 3 && is_type(w[1])) ||
@@ -185,6 +195,46 @@ void CheckPlyHeader(const fs::path &path) {
     throw Error("PLY header names no format (ascii, binary_little_endian or "
                 "binary_big_endian)",
                 path);
+}
+
+// Assimp's OFF reader allocates the vertex and face counts of the header
+// before reading any (found by fuzz/mesh_fuzzer: a 100-byte file asked for
+// 53 GB): counts larger than the file could hold are an error here.
+void CheckOffHeader(const fs::path &path) {
+  std::error_code error;
+  const uintmax_t file_size = fs::file_size(path, error);
+  if (error) return;  // CheckReadableFile has said what it could
+  std::ifstream in(path, std::ios::binary);
+  std::string head(65536, '\0');
+  in.read(&head[0], static_cast<std::streamsize>(head.size()));
+  head.resize(static_cast<size_t>(in.gcount()));
+  std::istringstream lines(head);
+  std::vector<std::string> tokens;
+  for (std::string line; tokens.size() < 4 && std::getline(lines, line);) {
+    const size_t comment = line.find('#');
+    if (comment != std::string::npos) line.erase(comment);
+    std::istringstream words(line);
+    for (std::string word; tokens.size() < 4 && words >> word;)
+      tokens.push_back(word);
+  }
+  size_t first = 0;
+  // [ST][C][N][4][n]OFF, optionally BINARY (whose counts are binary too).
+  if (!tokens.empty() && tokens[0].size() >= 3 &&
+      tokens[0].compare(tokens[0].size() - 3, 3, "OFF") == 0) {
+    if (tokens.size() > 1 && tokens[1] == "BINARY") return;
+    first = 1;
+  }
+  const char *const kWhat[] = {"vertices", "faces"};
+  for (size_t i = 0; i < 2 && first + i < tokens.size(); ++i) {
+    const std::string &count = tokens[first + i];
+    if (count.find_first_not_of("0123456789") != std::string::npos) return;
+    // Every vertex or face takes at least two bytes of text.
+    if (count.size() > 15 || std::stoull(count) > file_size / 2)
+      throw Error("OFF header declares " + count + " " + kWhat[i] +
+                      ", more than a file of " + std::to_string(file_size) +
+                      " bytes holds (truncated or not an OFF file)",
+                  path);
+  }
 }
 
 // Texture paths in the files may use backslashes.
@@ -408,6 +458,7 @@ Mesh ReadAssimpMesh(const fs::path &path, const MeshReadOptions &options) {
   // text in a .glb file).
   if (LowerExtension(path) == ".ply" || StartsLikePly(path))
     CheckPlyHeader(path);
+  if (LowerExtension(path) == ".off") CheckOffHeader(path);
   Assimp::Importer importer;
   // Normals are recomputed from the triangles (as for OBJ); vertices are
   // merged by position below (MergeVerticesByPosition).

@@ -359,6 +359,33 @@ TEST(Mesh, BadFilesAreOneClearError) {
   EXPECT_TRUE(ThrowsErrorContaining(
       [&] { ReadMesh(dir / "bad_property.ply"); },
       {"bad_property.ply", "header line 5 is not valid PLY: 'prt y'"}));
+  // Found by fuzz/mesh_fuzzer (2026-12-21): Assimp allocates the counts of
+  // an OFF header before reading (a 100-byte file asked for 53 GB), and
+  // reserves PLY's element counts: counts the file cannot hold are errors.
+  WriteTextFile(dir / "huge.off",
+                "OFF\n2000000000 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n");
+  EXPECT_TRUE(ThrowsErrorContaining(
+      [&] { ReadMesh(dir / "huge.off"); },
+      {"huge.off", "declares 2000000000 vertices", "more than a file"}));
+  WriteTextFile(dir / "digits.off",
+                std::string(40, '1') + "\r" + std::string(40, '1') + "v ste\r");
+  EXPECT_TRUE(ThrowsErrorContaining([&] { ReadMesh(dir / "digits.off"); },
+                                    {"digits.off", "OFF header declares"}));
+  WriteTextFile(dir / "many_faces.off",
+                "OFF 3 900000000 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n");
+  EXPECT_TRUE(
+      ThrowsErrorContaining([&] { ReadMesh(dir / "many_faces.off"); },
+                            {"many_faces.off", "900000000 faces"}));
+  WriteTextFile(dir / "triangle.off",
+                "OFF\n# a comment\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n");
+  EXPECT_EQ(ReadMesh(dir / "triangle.off").triangles.size(), 1u);
+  std::string huge_ply = AsciiPly(false);
+  const size_t count = huge_ply.find("element vertex ") + 15;
+  huge_ply.replace(count, huge_ply.find('\n', count) - count, "999999999");
+  WriteTextFile(dir / "huge.ply", huge_ply);
+  EXPECT_TRUE(ThrowsErrorContaining(
+      [&] { ReadMesh(dir / "huge.ply"); },
+      {"huge.ply", "declares 999999999 vertex elements"}));
   WriteTextFile(dir / "not.ply", "solid box\nendsolid box\n");
   EXPECT_TRUE(ThrowsErrorContaining([&] { ReadMesh(dir / "not.ply"); },
                                     {"not.ply", "not a PLY file"}));
