@@ -373,9 +373,8 @@ TEST(Mesh, BadFilesAreOneClearError) {
                                     {"digits.off", "OFF header declares"}));
   WriteTextFile(dir / "many_faces.off",
                 "OFF 3 900000000 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n");
-  EXPECT_TRUE(
-      ThrowsErrorContaining([&] { ReadMesh(dir / "many_faces.off"); },
-                            {"many_faces.off", "900000000 faces"}));
+  EXPECT_TRUE(ThrowsErrorContaining([&] { ReadMesh(dir / "many_faces.off"); },
+                                    {"many_faces.off", "900000000 faces"}));
   WriteTextFile(dir / "triangle.off",
                 "OFF\n# a comment\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n");
   EXPECT_EQ(ReadMesh(dir / "triangle.off").triangles.size(), 1u);
