@@ -18,6 +18,7 @@ set(KINETRACK_SLOW_TESTS
   Configurations.VideoColorCameraTracksLikeTheLoader
   ColorGlobalDetector.FindsTheBodyInAColourImageWithoutAStartPose
   ColorGlobalDetector.TemplateCacheIsReadBackExactlyAndNeverTrustedBlindly
+  Examples.ColdStartFindsTheBodyWithoutAStartPose
   DepthGlobalDetector.FindsTheBodyInNoisyDepthWithoutAStartPose
   DepthModality.FusedWithRegionBeatsEitherAlone
   Examples.ArticulatedObjectWithAConstraint
