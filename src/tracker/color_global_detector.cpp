@@ -79,6 +79,10 @@ void ColorGlobalDetectorOptions::Validate() const {
   if (n_update_iterations < 1 || n_update_iterations > 100)
     throw Error("must be in 1..100, got " + std::to_string(n_update_iterations),
                 {}, "n_update_iterations");
+  if (!(blur_sigma >= 0.0f && blur_sigma <= 10.0f))
+    throw Error("must be in [0, 10] pixels (0: no smoothing), got " +
+                    std::to_string(blur_sigma),
+                {}, "blur_sigma");
   if (!(min_quality >= 0.0f && min_quality <= 1.0f))
     throw Error("must be in [0, 1], got " + std::to_string(min_quality), {},
                 "min_quality");
@@ -829,6 +833,12 @@ bool ColorGlobalDetector::DetectPoses() {
     cv::copyMakeBorder(scaled, padded, 0, pad_v, 0, pad_u,
                        cv::BORDER_REPLICATE);
   std::vector<cv::linemod::Match> matches;
+  // Smoothed at the templates' scale: sensor noise and background texture
+  // otherwise give gradient features that the clean templates match.
+  if (options_.blur_sigma > 0.0f) {
+    cv::GaussianBlur(padded, blurred_, cv::Size(0, 0), options_.blur_sigma);
+    padded = blurred_;
+  }
   templates_->detector->match({padded}, options_.min_similarity, matches,
                               std::vector<cv::String>{kClassId});
   report_.matching_ms = watch.ms();

@@ -119,6 +119,10 @@ TEST(ColorGlobalDetector, BadOptionsAreErrorsNamingTheKey) {
   options = {};
   options.in_plane_step = 0.0f;
   EXPECT_THROW(options.Validate(), Error);
+  options = {};
+  options.blur_sigma = -1.0f;
+  EXPECT_TRUE(testing::ThrowsErrorContaining([&] { options.Validate(); },
+                                             {"blur_sigma", "[0, 10]"}));
 
   // Templates from inside the body: one error naming the key, before any
   // template is rendered.

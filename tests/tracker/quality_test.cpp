@@ -196,6 +196,10 @@ TEST(TrackingQuality, ColourOnlyRelocalisationFindsTheObjectElsewhere) {
   ColorGlobalDetector::Options detector_options;
   detector_options.min_distance = 0.5f;
   detector_options.max_distance = 0.8f;
+  // The pose below was chosen as one the detector found before it smoothed
+  // the image (blur_sigma); smoothed, it finds more views over the dev sets
+  // but not this one. This test is about the states, so it keeps the pose.
+  detector_options.blur_sigma = 0.0f;
   ColorGlobalDetector detector("color_detector", rig.optimizer,
                                rig.scene.color_camera(), detector_options);
   TrackerOptions options;

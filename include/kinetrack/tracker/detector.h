@@ -9,6 +9,7 @@
 
 #include <filesystem>
 #include <memory>
+#include <opencv2/core/mat.hpp>
 #include <opencv2/core/types.hpp>
 #include <string>
 #include <vector>
@@ -244,6 +245,11 @@ struct ColorGlobalDetectorOptions {
   /// resolution (refinement uses the full image); 0: automatic, the body
   /// about 160 pixels wide at the middle distance (at most 1, at least 0.25).
   float image_scale = 0.0f;
+  /// The image is smoothed by a Gaussian of this standard deviation (pixels
+  /// at image_scale) before matching; 0: not smoothed. Region, dev_x and
+  /// dev_y_small detection from no pose: 0 -> 2 raised correct detections
+  /// 36.2 -> 42.1% and 31.2 -> 34.4% (docs/eval.md).
+  float blur_sigma = 2.0f;
   /// Template matches below this similarity (percent) are not candidates.
   float min_similarity = 80.0f;
   /// Candidates refined and verified per detection, best matches first, at
@@ -291,6 +297,7 @@ struct ColorGlobalDetectorOptions {
     v.Optional("in_plane_step", &in_plane_step);
     v.Optional("n_features", &n_features);
     v.Optional("image_scale", &image_scale);
+    v.Optional("blur_sigma", &blur_sigma);
     v.Optional("min_similarity", &min_similarity);
     v.Optional("n_candidates", &n_candidates);
     v.Optional("n_corr_iterations", &n_corr_iterations);
@@ -356,6 +363,7 @@ class ColorGlobalDetector : public Detector {
   std::unique_ptr<internal::TemplateSet> templates_;
   std::unique_ptr<internal::AppearanceCheck> appearance_;
   bool templates_from_cache_ = false;
+  cv::Mat blurred_;  // the smoothed image, reused between detections
   ColorDetectionReport report_;
   Transform3fA body2camera_ = Transform3fA::Identity();
 };
