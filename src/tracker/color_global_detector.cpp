@@ -903,6 +903,14 @@ bool ColorGlobalDetector::DetectPoses() {
     float quality = -1.0f, appearance = 0.0f, score = -1.0f, similarity = 0.0f;
     Transform3fA link2world, body2camera;
   };
+  // Renderers the verification needs, each drawn once per hypothesis
+  // (modalities may share them).
+  std::vector<Renderer *> correspondence_renderers, results_renderers;
+  for (Modality *m : optimizer().modalities()) {
+    for (Renderer *r : m->correspondence_renderers())
+      correspondence_renderers.push_back(r);
+    for (Renderer *r : m->results_renderers()) results_renderers.push_back(r);
+  }
   // Refines one hypothesis with the optimizer's modalities and scores it.
   auto evaluate = [&](const Transform3fA &body2camera, float similarity) {
     optimizer().SetRootLinkPose(
@@ -926,12 +934,11 @@ bool ColorGlobalDetector::DetectPoses() {
                          options_.n_update_iterations);
       }
       optimizer().CalculateConsistentPoses();
-      for (Modality *m : optimizer().modalities()) {
-        StartRenderers(m->correspondence_renderers(), /*force=*/true);
+      StartRenderers(correspondence_renderers, /*force=*/true);
+      for (Modality *m : optimizer().modalities())
         m->CalculateCorrespondences(0, options_.n_corr_iterations - 1);
-      }
+      StartRenderers(results_renderers, /*force=*/true);
       for (Modality *m : optimizer().modalities()) {
-        StartRenderers(m->results_renderers(), /*force=*/true);
         m->CalculateResults(0);
         if (m->quality() >= 0.0f) {
           sum += m->quality();
