@@ -271,6 +271,7 @@ void TextureModality::StartModality(int /*iteration*/, int /*corr_iteration*/) {
 bool TextureModality::IsUnoccluded(
     const Eigen::Vector3f &center_f_body,
     const internal::RenderedBodyProjector &model_projector) const {
+  if (occlusion_handling_suspended_) return true;
   const Eigen::Vector3f center_f_world =
       body().body2world_pose() * center_f_body;
   if (extras_.measure_occlusions) {

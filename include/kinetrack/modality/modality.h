@@ -127,7 +127,8 @@ class Modality {
   virtual float quality() const { return -1.0f; }
 
   /// While suspended the modality handles no occlusions, measured or
-  /// modelled, as in its first n_unoccluded_iterations after a start. A
+  /// modelled (region and depth: as in their first n_unoccluded_iterations
+  /// after a start; texture: every keypoint is taken as unoccluded). A
   /// global detector refines its candidates so: a candidate off the body's
   /// true depth would take the body itself, measured in the depth image,
   /// for its occluder and never be pulled onto it.
