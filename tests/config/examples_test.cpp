@@ -255,45 +255,25 @@ TEST(Examples, RegionDepthWithMeasuredOcclusions) {
 // template_path instead of rendering them.
 TEST(Examples, ColdStartFindsTheBodyWithoutAStartPose) {
   if (!ColorGlobalDetectorAvailable()) GTEST_SKIP() << "no rgbd module";
-  Scene scene;
-  scene.objects = {"kitchen_scale"};
-  scene.tracked = {"kitchen_scale"};
-  scene.cameras = {{"color"}};
-  const Transform3fA start = ReadPose(
-      kExamples / "single_body_region" / "detector.yaml", "link2world_pose");
-  scene.truth = [start](int frame) {
-    return std::vector<Transform3fA>{
-        Moving(start, frame, Eigen::Vector3f(0.3f, 1.0f, 0.2f))};
-  };
+  // The single-body example's motion; this example is given no pose of it.
+  const Scene scene = SingleBodyScene("single_body_region");
   const fs::path dir = PrepareExample("cold_start_color", scene);
   const fs::path templates =
       dir.parent_path() / "models" / "kitchen_scale_color_templates.bin";
   fs::remove(templates);
   for (const bool second_start : {false, true}) {
-    Accuracy after_detection;
     bool cached = false;
-    TrackExample(dir, scene, [&](ConfiguredTracker &configured, int frame) {
-      if (frame == 0)
-        for (Detector *d : configured.tracker().components().detectors)
-          if (auto *color = dynamic_cast<ColorGlobalDetector *>(d))
-            cached = color->templates_from_cache();
-      const PoseError e =
-          ComputePoseError(configured.body("kitchen_scale")->body2world_pose(),
-                           scene.truth(frame)[0]);
-      after_detection.max_translation =
-          std::max(after_detection.max_translation, e.translation);
-      after_detection.max_rotation =
-          std::max(after_detection.max_rotation, e.rotation);
-    });
-    testing::Figure("cold start %s: worst %.2f mm %.2f deg\n",
-                    second_start ? "(templates read)" : "(templates rendered)",
-                    1000 * after_detection.max_translation,
-                    after_detection.max_rotation * 57.3f);
+    const auto accuracy =
+        TrackExample(dir, scene, [&](ConfiguredTracker &configured, int frame) {
+          if (frame != 0) return;
+          for (Detector *d : configured.tracker().components().detectors)
+            if (auto *color = dynamic_cast<ColorGlobalDetector *>(d))
+              cached = color->templates_from_cache();
+        });
     EXPECT_EQ(cached, second_start);
     EXPECT_TRUE(fs::is_regular_file(templates));
-    // Found in the first frame (its pose is the detection's, refined).
-    EXPECT_LT(after_detection.max_translation, 0.01f);
-    EXPECT_LT(after_detection.max_rotation, 0.05f);
+    // Found in the first frame (every frame's error counts, frame 0's too).
+    ExpectAccurate(accuracy);
   }
 }
 
