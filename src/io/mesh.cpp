@@ -226,8 +226,11 @@ void CheckOffHeader(const fs::path &path) {
   }
   const char *const kWhat[] = {"vertices", "faces"};
   for (size_t i = 0; i < 2 && first + i < tokens.size(); ++i) {
-    const std::string &count = tokens[first + i];
-    if (count.find_first_not_of("0123456789") != std::string::npos) return;
+    // The digits a number parser would take ("333\xd7..." reads as 333).
+    const std::string &token = tokens[first + i];
+    const std::string count =
+        token.substr(0, token.find_first_not_of("0123456789"));
+    if (count.empty()) return;
     // Every vertex or face takes at least two bytes of text.
     if (count.size() > 15 || std::stoull(count) > file_size / 2)
       throw Error("OFF header declares " + count + " " + kWhat[i] +

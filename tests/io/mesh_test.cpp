@@ -371,6 +371,11 @@ TEST(Mesh, BadFilesAreOneClearError) {
                 std::string(40, '1') + "\r" + std::string(40, '1') + "v ste\r");
   EXPECT_TRUE(ThrowsErrorContaining([&] { ReadMesh(dir / "digits.off"); },
                                     {"digits.off", "OFF header declares"}));
+  // Found by the CI fuzz step: digits run into other bytes.
+  WriteTextFile(dir / "glued_count.off", "6\n333333333333333\xd7333\n");
+  EXPECT_TRUE(
+      ThrowsErrorContaining([&] { ReadMesh(dir / "glued_count.off"); },
+                            {"glued_count.off", "OFF header declares"}));
   WriteTextFile(dir / "many_faces.off",
                 "OFF 3 900000000 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n");
   EXPECT_TRUE(ThrowsErrorContaining([&] { ReadMesh(dir / "many_faces.off"); },
