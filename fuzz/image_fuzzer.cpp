@@ -13,14 +13,14 @@
 #include <filesystem>
 #include <string>
 
+#include "stable_temp_path.h"
+
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
   if (size < 1) return 0;
   static const char *kExtensions[] = {".png", ".jpg", ".tif", ".pgm"};
-  const std::string path =
-      (std::filesystem::temp_directory_path() /
-       ("kinetrack_image_fuzz_" + std::to_string(::getpid()) +
-        kExtensions[data[0] % 4]))
-          .string();
+  static const std::string stem =
+      kinetrack_fuzz::StableTempPath("kinetrack_image_fuzz").string();
+  const std::string path = stem + kExtensions[data[0] % 4];
   kinetrack::WriteFileAtomically(
       path, std::string(reinterpret_cast<const char *>(data + 1), size - 1));
   try {

@@ -13,6 +13,8 @@
 #include <filesystem>
 #include <string>
 
+#include "stable_temp_path.h"
+
 namespace {
 // Every accessor on a node and its children, two levels down (BOP's files
 // nest image -> list -> entry -> values).
@@ -49,9 +51,7 @@ void Walk(const kinetrack::JsonFile &file, const cv::FileNode &node,
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
   static const std::string path =
-      (std::filesystem::temp_directory_path() /
-       ("kinetrack_json_fuzz_" + std::to_string(::getpid()) + ".json"))
-          .string();
+      kinetrack_fuzz::StableTempPath("kinetrack_json_fuzz").string() + ".json";
   kinetrack::WriteFileAtomically(
       path, std::string(reinterpret_cast<const char *>(data), size));
   try {

@@ -4,26 +4,29 @@
 // throw kinetrack::Error; a crash, abort, hang or sanitizer report is a bug.
 #include <kinetrack/core/error.h>
 #include <kinetrack/io/mesh.h>
+#include <unistd.h>
 
 #include <cstddef>
 #include <cstdint>
 #include <filesystem>
 #include <fstream>
 #include <string>
-#include <unistd.h>
+
+#include "stable_temp_path.h"
 
 namespace {
 const char *const kExtensions[] = {".obj", ".ply", ".stl", ".off",
                                    ".gltf", ".glb", ".dae", ".3ds"};
+
 }  // namespace
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
   if (size < 1) return 0;
   const std::string extension =
       kExtensions[data[0] % (sizeof(kExtensions) / sizeof(kExtensions[0]))];
-  const std::filesystem::path path =
-      std::filesystem::temp_directory_path() /
-      ("kinetrack_mesh_fuzz_" + std::to_string(getpid()) + extension);
+  static const std::string stem =
+      kinetrack_fuzz::StableTempPath("kinetrack_mesh_fuzz").string();
+  const std::filesystem::path path = stem + extension;
   {
     std::ofstream out(path, std::ios::binary);
     out.write(reinterpret_cast<const char *>(data + 1),

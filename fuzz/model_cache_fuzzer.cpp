@@ -39,6 +39,7 @@
 #include "../src/model/model_codec.h"
 #include "../src/model/model_internal.h"
 #include "../tests/support/m3t_model_writer.h"
+#include "stable_temp_path.h"
 
 namespace fs = std::filesystem;
 using kinetrack::Body;
@@ -167,8 +168,11 @@ void WriteSeeds(const fs::path &folder) {
 extern "C" int LLVMFuzzerInitialize(int *, char ***) {
   kinetrack::SetLogLevel(kinetrack::LogLevel::kError);
   fixture = new Fixture;
-  fixture->folder = fs::temp_directory_path() /
-                    ("kinetrack_model_fuzz_" + std::to_string(::getpid()));
+  fixture->folder = kinetrack_fuzz::StableTempPath("kinetrack_model_fuzz");
+  // What an earlier run left (its model files) would change what this run
+  // explores.
+  std::error_code ignored;
+  fs::remove_all(fixture->folder, ignored);
   fs::create_directories(fixture->folder);
   const fs::path mesh = fixture->folder / "box.obj";
   kinetrack::WriteFileAtomically(

@@ -27,6 +27,8 @@
 #include <string>
 #include <vector>
 
+#include "stable_temp_path.h"
+
 namespace fs = std::filesystem;
 
 namespace {
@@ -57,8 +59,9 @@ void CheckIntrinsics(const kinetrack::Intrinsics &intrinsics) {
 
 extern "C" int LLVMFuzzerInitialize(int *, char ***) {
   kinetrack::SetLogLevel(kinetrack::LogLevel::kError);
-  folder = fs::temp_directory_path() /
-           ("kinetrack_pose_fuzz_" + std::to_string(::getpid()));
+  folder = kinetrack_fuzz::StableTempPath("kinetrack_pose_fuzz");
+  std::error_code ignored;  // what an earlier run left
+  fs::remove_all(folder, ignored);
   // An RBOT-style dataset folder whose calibration the input replaces.
   fs::create_directories(folder / "rbot" / "box" / "frames");
   kinetrack::WriteFileAtomically(folder / "rbot" / "box" / "box.obj",

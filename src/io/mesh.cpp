@@ -11,15 +11,18 @@
 #include <cmath>
 #include <cstring>
 #include <fstream>
-#include <unordered_map>
 #include <opencv2/imgcodecs.hpp>
+#include <set>
 #include <sstream>
+#include <unordered_map>
 
 #if KINETRACK_HAVE_ASSIMP
-#include <assimp/Importer.hpp>
+#include <assimp/BaseImporter.h>
 #include <assimp/material.h>
 #include <assimp/postprocess.h>
 #include <assimp/scene.h>
+
+#include <assimp/Importer.hpp>
 #endif
 
 namespace kinetrack {
@@ -219,10 +222,19 @@ void CheckOffHeader(const fs::path &path) {
   }
   size_t first = 0;
   // [ST][C][N][4][n]OFF, optionally BINARY (whose counts are binary too).
-  if (!tokens.empty() && tokens[0].size() >= 3 &&
-      tokens[0].compare(tokens[0].size() - 3, 3, "OFF") == 0) {
-    if (tokens.size() > 1 && tokens[1] == "BINARY") return;
-    first = 1;
+  // A count may follow the keyword without a space ("OFF777..." reads as
+  // the vertex count 777...; found by fuzz/mesh_fuzzer: Assimp looped over
+  // the wrapped-around count for minutes).
+  const size_t keyword =
+      tokens.empty() ? std::string::npos : tokens[0].find("OFF");
+  if (keyword != std::string::npos && keyword <= 4) {
+    const std::string rest = tokens[0].substr(keyword + 3);
+    if (rest.empty()) {
+      if (tokens.size() > 1 && tokens[1] == "BINARY") return;
+      first = 1;
+    } else {
+      tokens[0] = rest;
+    }
   }
   const char *const kWhat[] = {"vertices", "faces"};
   for (size_t i = 0; i < 2 && first + i < tokens.size(); ++i) {
@@ -238,6 +250,49 @@ void CheckOffHeader(const fs::path &path) {
                       " bytes holds (truncated or not an OFF file)",
                   path);
   }
+}
+
+// Where several of Assimp's importers claim a file's extension (.gltf and
+// .glb: glTF 1 and 2), Assimp asks each whether it recognises the content,
+// and where none does it tries every importer whose signature check passes
+// (found by fuzz/mesh_fuzzer: a .glb holding "quick3ds..." went to the Quick3D
+// reader, which asked for 900 GB). A file that is not what its extension says
+// is an error here, before that fallback. The importers are chosen as Assimp
+// chooses them: by the end of the file name, ignoring case.
+void CheckContentMatchesExtension(const Assimp::Importer &importer,
+                                  const fs::path &path) {
+  const std::string name = path.filename().string();
+  std::vector<Assimp::BaseImporter *> claiming;
+  std::string format;
+  for (size_t i = 0; i < importer.GetImporterCount(); ++i) {
+    Assimp::BaseImporter *reader = importer.GetImporter(i);
+    if (!reader) continue;
+    std::set<std::string> extensions;
+    reader->GetExtensionList(extensions);
+    for (const std::string &extension : extensions) {
+      const std::string ending = "." + extension;
+      if (ending.size() <= name.size() &&
+          std::equal(ending.rbegin(), ending.rend(), name.rbegin(),
+                     [](char a, char b) {
+                       return std::tolower(static_cast<unsigned char>(a)) ==
+                              std::tolower(static_cast<unsigned char>(b));
+                     })) {
+        claiming.push_back(reader);
+        if (reader->GetInfo())
+          format += (format.empty() ? "" : ", ") +
+                    std::string(reader->GetInfo()->mName);
+        break;
+      }
+    }
+  }
+  if (claiming.size() == 1)
+    return;  // Assimp reads it with that one, no fallback
+  for (Assimp::BaseImporter *reader : claiming)
+    if (reader->CanRead(path.string(), importer.GetIOHandler(), true)) return;
+  throw Error("the content is not a " + LowerExtension(path) +
+                  " file (none of the readers for the extension recognises it" +
+                  (format.empty() ? std::string() : ": " + format) + ")",
+              path);
 }
 
 // Texture paths in the files may use backslashes.
@@ -463,6 +518,7 @@ Mesh ReadAssimpMesh(const fs::path &path, const MeshReadOptions &options) {
     CheckPlyHeader(path);
   if (LowerExtension(path) == ".off") CheckOffHeader(path);
   Assimp::Importer importer;
+  CheckContentMatchesExtension(importer, path);
   // Normals are recomputed from the triangles (as for OBJ); vertices are
   // merged by position below (MergeVerticesByPosition).
   importer.SetPropertyInteger(

@@ -162,10 +162,12 @@ void ReadViews(BinaryReader &reader, int n_points, const ModelOptions &options,
     for (int p = 0; p < n_points; ++p) {
       for (float &value : values) value = reader.Read<float>();
       if (p >= options.n_points) continue;  // M3T keeps the first ones
+      // Centre, normal and (region) the distances the modality steps along.
+      for (int k = 0; k < n_own; ++k)
+        if (!std::isfinite(values[k]))
+          throw Mismatch{"view " + std::to_string(j) +
+                         " holds a non-finite point"};
       const auto point = make_point(values.data());
-      if (!point.center_f_body.allFinite() || !point.normal_f_body.allFinite())
-        throw Mismatch{"view " + std::to_string(j) +
-                       " holds a non-finite point"};
       view.data_points.push_back(point);
       const size_t start = view.depth_offsets.size();
       view.depth_offsets.resize(start + n_offsets);
@@ -174,6 +176,12 @@ void ReadViews(BinaryReader &reader, int n_points, const ModelOptions &options,
     }
     for (int c = 0; c < 3; ++c) orientations[j][c] = reader.Read<float>();
     view.*area = reader.Read<float>();
+    // Found by fuzz/model_cache_fuzzer: a NaN or negative contour length or
+    // surface area was taken into the model.
+    if (!std::isfinite(view.*area) || view.*area < 0.0f)
+      throw Mismatch{"view " + std::to_string(j) + " has a " +
+                     (std::isfinite(view.*area) ? "negative" : "non-finite") +
+                     " contour length or surface area"};
   }
   if (!reader.AtEnd()) throw Mismatch{"trailing bytes after the views"};
   const std::vector<int> index = MatchViews(orientations, options.n_divides);

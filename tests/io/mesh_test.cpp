@@ -140,12 +140,18 @@ std::string Base64(const std::string &bytes) {
 
 // glTF 2.0 with the buffer embedded as a data URI; the node moves the box
 // by `translation` (applied by the reader).
-std::string Gltf(const Eigen::Vector3f &translation) {
+// The box's corners (float) and triangle indices (uint16), as glTF's buffer.
+std::string GltfBuffer() {
   std::string buffer;
   for (const auto &c : kCorners)
     for (int k = 0; k < 3; ++k) Append(&buffer, c[k]);
   for (const auto &t : kTriangles)
     for (int k = 0; k < 3; ++k) Append<uint16_t>(&buffer, t[k]);
+  return buffer;
+}
+
+std::string Gltf(const Eigen::Vector3f &translation) {
+  const std::string buffer = GltfBuffer();
   std::ostringstream out;
   out << R"({"asset": {"version": "2.0"}, "scene": 0,
   "scenes": [{"nodes": [0]}],
@@ -167,6 +173,28 @@ std::string Gltf(const Eigen::Vector3f &translation) {
                  "type": "SCALAR"}]
 })";
   return out.str();
+}
+
+// The same glTF in the binary container: a 12-byte header, the JSON chunk
+// (padded with spaces to four bytes) without the buffer's URI, and the
+// buffer as the BIN chunk.
+std::string Glb(const Eigen::Vector3f &translation) {
+  std::string json = Gltf(translation);
+  const size_t uri = json.find(R"(, "uri": ")");
+  json.erase(uri, json.find('"', uri + 10) + 1 - uri);
+  while (json.size() % 4 != 0) json += ' ';
+  std::string buffer = GltfBuffer();
+  while (buffer.size() % 4 != 0) buffer += '\0';
+  std::string glb = "glTF";
+  Append<uint32_t>(&glb, 2);
+  Append<uint32_t>(
+      &glb, static_cast<uint32_t>(12 + 8 + json.size() + 8 + buffer.size()));
+  Append<uint32_t>(&glb, static_cast<uint32_t>(json.size()));
+  Append<uint32_t>(&glb, 0x4E4F534Au);  // "JSON"
+  glb += json;
+  Append<uint32_t>(&glb, static_cast<uint32_t>(buffer.size()));
+  Append<uint32_t>(&glb, 0x004E4942u);  // "BIN\0"
+  return glb + buffer;
 }
 
 // The signed volume of a closed mesh (divergence theorem): positive when
@@ -232,8 +260,9 @@ TEST(Mesh, EveryFormatReadsAsTheSameSolid) {
   WriteBinaryFile(dir / "binary.STL", BinaryStl());
   WriteTextFile(dir / "box.off", Off());
   WriteTextFile(dir / "box.gltf", Gltf(Eigen::Vector3f::Zero()));
+  WriteBinaryFile(dir / "box.GLB", Glb(Eigen::Vector3f::Zero()));
   for (const char *name : {"box.ply", "binary.ply", "box.stl", "binary.STL",
-                           "box.off", "box.gltf"}) {
+                           "box.off", "box.gltf", "box.GLB"}) {
     const Mesh mesh = ReadMesh(dir / name);
     EXPECT_TRUE(IsTheBox(mesh)) << name;
     EXPECT_TRUE(mesh.vertex_colors.empty()) << name;
@@ -372,7 +401,9 @@ TEST(Mesh, BadFilesAreOneClearError) {
   EXPECT_TRUE(ThrowsErrorContaining([&] { ReadMesh(dir / "digits.off"); },
                                     {"digits.off", "OFF header declares"}));
   // Found by the CI fuzz step: digits run into other bytes.
-  WriteTextFile(dir / "glued_count.off", "6\n333333333333333\xd7333\n");
+  WriteTextFile(dir / "glued_count.off",
+                "6\n333333333333333\xd7"
+                "333\n");
   EXPECT_TRUE(
       ThrowsErrorContaining([&] { ReadMesh(dir / "glued_count.off"); },
                             {"glued_count.off", "OFF header declares"}));
@@ -380,6 +411,25 @@ TEST(Mesh, BadFilesAreOneClearError) {
                 "OFF 3 900000000 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n");
   EXPECT_TRUE(ThrowsErrorContaining([&] { ReadMesh(dir / "many_faces.off"); },
                                     {"many_faces.off", "900000000 faces"}));
+  // Found by fuzz/mesh_fuzzer (2026-12-22): a count right after the keyword
+  // ("OFF777...": Assimp looped over the wrapped-around count for minutes).
+  WriteTextFile(dir / "glued_keyword.off",
+                "OFF" + std::string(90, '7') + "\n3 10 5\n3 0 1 2\n");
+  EXPECT_TRUE(
+      ThrowsErrorContaining([&] { ReadMesh(dir / "glued_keyword.off"); },
+                            {"glued_keyword.off", "OFF header declares"}));
+  WriteTextFile(dir / "glued_keyword_small.off",
+                "OFF3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n");
+  EXPECT_NO_THROW(ReadMesh(dir / "glued_keyword_small.off"));
+  // ... and a .glb that is no glTF: Assimp's fallback handed it to its
+  // Quick3D reader, which asked for 900 GB.
+  WriteTextFile(dir / "quick3d.glb", "quick3dsK1dae \x03 02(0\n\xcd");
+  EXPECT_TRUE(ThrowsErrorContaining(
+      [&] { ReadMesh(dir / "quick3d.glb"); },
+      {"quick3d.glb", "the content is not a .glb file", "glTF"}));
+  WriteTextFile(dir / "text.gltf", "solid t\nendsolid t\n");
+  EXPECT_TRUE(ThrowsErrorContaining([&] { ReadMesh(dir / "text.gltf"); },
+                                    {"text.gltf", "not a .gltf file"}));
   WriteTextFile(dir / "triangle.off",
                 "OFF\n# a comment\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n");
   EXPECT_EQ(ReadMesh(dir / "triangle.off").triangles.size(), 1u);

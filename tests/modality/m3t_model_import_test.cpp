@@ -9,6 +9,7 @@
 
 #include <cstdio>
 #include <cstring>
+#include <limits>
 
 #include "../support/m3t_model_writer.h"
 #include "../support/synthetic_scene.h"
@@ -154,7 +155,23 @@ TEST(M3TModelFiles, AMismatchingOrDamagedFileIsNotTrusted) {
   WriteFileAtomically(dir / "empty_path.bin", damaged);
   const RegionModel empty_path("region", scene.body(),
                                OptionsAt(dir / "empty_path.bin"));
+  // The last view's contour length, the file's last 4 bytes, NaN or
+  // negative (found by the model cache fuzzer: taken into the model):
+  auto with_last_float = [&](const std::string &name, float value) {
+    testing::WriteM3TRegionModelFile(dir / name, generated);
+    std::string file = ReadFileToString(dir / name);
+    std::memcpy(file.data() + file.size() - sizeof(float), &value,
+                sizeof(float));
+    WriteFileAtomically(dir / name, file);
+    return RegionModel("region", scene.body(), OptionsAt(dir / name));
+  };
+  const RegionModel nan_length = with_last_float(
+      "nan_length.bin", std::numeric_limits<float>::quiet_NaN());
+  const RegionModel negative_length =
+      with_last_float("negative_length.bin", -2.0f);
   ResetLogSink();
+  EXPECT_EQ(nan_length.source(), ModelSource::kGenerated);
+  EXPECT_EQ(negative_length.source(), ModelSource::kGenerated);
   EXPECT_EQ(bad_bool.source(), ModelSource::kGenerated);
   EXPECT_EQ(empty_path.source(), ModelSource::kGenerated);
   EXPECT_EQ(mismatched.source(), ModelSource::kGenerated);
@@ -171,6 +188,8 @@ TEST(M3TModelFiles, AMismatchingOrDamagedFileIsNotTrusted) {
   EXPECT_TRUE(warned("the file was made from"));
   EXPECT_TRUE(warned("a boolean stored as 35 at byte 25"));
   EXPECT_TRUE(warned("the file was made from '', not"));
+  EXPECT_TRUE(warned("has a non-finite contour length or surface area"));
+  EXPECT_TRUE(warned("has a negative contour length or surface area"));
   // A rejected M3T file is never overwritten.
   EXPECT_EQ(ReadFileToString(dir / "cut.bin"), bytes.substr(0, bytes.size() / 2));
 }
