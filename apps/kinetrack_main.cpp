@@ -211,8 +211,9 @@ int main(int argc, char **argv) {
                    "variants (default: all four; BOP: scenes, default all)")
       ->delimiter(',');
   eval->add_option("--preset", eval_arguments.settings.preset,
-                   "kinetrack (default) or m3t-rbot: M3T's RBOT evaluator "
-                   "settings, key by key (docs/eval.md)");
+                   "kinetrack (default), m3t-rbot, m3t-ycb or m3t-opt: M3T's "
+                   "RBOT, YCB-Video or OPT evaluator settings, key by key "
+                   "(docs/eval.md)");
   eval->add_option("--modalities", eval_arguments.settings.modalities,
                    "region, depth, region_depth, texture, region_texture or "
                    "region_depth_texture");

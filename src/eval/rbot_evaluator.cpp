@@ -140,22 +140,189 @@ EvaluationOptions EvaluationOptions::Tuned(EvaluatedModalities modalities) {
   return options;
 }
 
+namespace {
+constexpr EvaluationPreset kPresets[] = {
+    EvaluationPreset::kKinetrack, EvaluationPreset::kM3TRbot,
+    EvaluationPreset::kM3TYcb, EvaluationPreset::kM3TOpt};
+
+// The texture modality keys M3T's evaluators set alike (ORB, 300 features,
+// the other descriptors' keys); each sets its own standard deviations.
+void UseM3TEvaluatorTextureParameters(TextureModalityOptions *t) {
+  t->descriptor_type = DescriptorType::kOrb;
+  t->focused_image_size = 200;
+  t->descriptor_distance_threshold = 0.7f;
+  t->tukey_norm_constant = 20.0f;
+  t->max_keyframe_rotation_difference = 10.0f * kPi / 180.0f;
+  t->max_keyframe_age = 1000;
+  t->n_keyframes = 1;
+  t->orb_n_features = 300;
+  t->orb_scale_factor = 1.2f;
+  t->orb_n_levels = 3;
+  t->brisk_threshold = 35;
+  t->brisk_octave = 3;
+  t->brisk_pattern_scale = 0.6f;
+  t->daisy_radius = 8.0f;
+  t->daisy_q_radius = 3;
+  t->daisy_q_theta = 4;
+  t->daisy_q_hist = 8;
+  t->freak_orientation_normalized = true;
+  t->freak_scale_normalized = true;
+  t->freak_pattern_scale = 16.0f;
+  t->freak_n_octaves = 4;
+  t->sift_n_features = 0;
+  t->sift_n_octave_layers = 3;
+  t->sift_contrast_threshold = 0.04;
+  t->sift_edge_threshold = 10.0;
+  t->sift_sigma = 0.7;
+}
+
+// The region modality keys the YCB-Video and OPT evaluators share (M3T's
+// header values for the step function, 200 lines, 16 bins).
+void UseM3TEvaluatorRegionBase(RegionModalityOptions *r) {
+  r->n_lines_max = 200;
+  r->use_adaptive_coverage = false;
+  r->min_continuous_distance = 3.0f;
+  r->function_length = 8;
+  r->distribution_length = 12;
+  r->function_amplitude = 0.43f;
+  r->function_slope = 0.5f;
+  r->learning_rate = 1.3f;
+  r->n_histogram_bins = 16;
+  r->learning_rate_f = 0.2f;
+  r->learning_rate_b = 0.2f;
+  r->unconsidered_line_length = 0.5f;
+  r->max_considered_line_length = 20.0f;
+}
+
+// The YCB-Video and OPT evaluators' models: sphere 0.8 m, n_divides 4, 500
+// points, depth offsets to 5 cm in 2 mm strides, fixed seed, 2000 px.
+void UseM3TEvaluatorModels(EvaluationOptions *options) {
+  for (ModelOptions *model : {&options->region_model, &options->depth_model}) {
+    model->sphere_radius = 0.8f;
+    model->n_divides = 4;
+    model->n_points = 500;
+    model->max_radius_depth_offset = 0.05f;
+    model->stride_depth_offset = 0.002f;
+    model->use_random_seed = false;
+    model->image_size = 2000;
+  }
+}
+
+// M3T's YCB-Video evaluator (evaluate_ycb_dataset.cpp's setters, and what
+// ycb_evaluator.cpp sets on every modality).
+void UseM3TYcbEvaluator(EvaluationOptions *options) {
+  RegionModalityOptions &r = options->region;
+  r = RegionModalityOptions{};
+  UseM3TEvaluatorRegionBase(&r);
+  r.scales = {7, 4, 2};
+  r.standard_deviations = {25.0f, 15.0f, 10.0f};
+  r.measured_depth_offset_radius = 0.01f;
+  r.occlusion.measured_occlusion_radius = 0.01f;
+  r.occlusion.measured_occlusion_threshold = 0.03f;
+  r.n_unoccluded_iterations = 0;  // set by its SetUpTracker
+  DepthModalityOptions &d = options->depth;
+  d = DepthModalityOptions{};
+  d.n_points_max = 200;
+  d.use_adaptive_coverage = false;
+  d.use_depth_scaling = false;
+  d.stride_length = 0.005f;
+  d.considered_distances = {0.07f, 0.05f, 0.04f};
+  d.standard_deviations = {0.05f, 0.03f, 0.02f};
+  d.measured_depth_offset_radius = 0.01f;
+  d.occlusion.measured_occlusion_radius = 0.01f;
+  d.occlusion.measured_occlusion_threshold = 0.03f;
+  d.n_unoccluded_iterations = 0;  // set by its SetUpTracker
+  TextureModalityOptions &t = options->texture;
+  t = TextureModalityOptions{};
+  UseM3TEvaluatorTextureParameters(&t);
+  t.standard_deviations = {10.0f, 10.0f, 3.0f};
+  t.occlusion.measured_occlusion_radius = 0.01f;
+  t.occlusion.measured_occlusion_threshold = 0.03f;
+  options->optimizer.tikhonov_parameter_rotation = 1000.0f;
+  options->optimizer.tikhonov_parameter_translation = 30000.0f;
+  options->tracker.n_corr_iterations = 4;
+  options->tracker.n_update_iterations = 2;
+  options->tracker.motion_prediction = 0.0f;
+  UseM3TEvaluatorModels(options);
+  // Occlusions measured in all three modalities, none modelled, no
+  // silhouette checks (it gives the modalities no silhouette renderer).
+  options->measure_occlusions = true;
+  options->model_occlusions = false;
+  options->region_checking = false;
+  options->silhouette_checking = false;
+}
+
+// M3T's OPT evaluator (evaluate_opt_dataset.cpp's setters; opt_evaluator.cpp
+// adds no occlusion handling).
+void UseM3TOptEvaluator(EvaluationOptions *options) {
+  RegionModalityOptions &r = options->region;
+  r = RegionModalityOptions{};
+  UseM3TEvaluatorRegionBase(&r);
+  r.scales = {6, 4, 1};
+  r.standard_deviations = {15.0f, 5.0f, 1.5f};
+  DepthModalityOptions &d = options->depth;
+  d = DepthModalityOptions{};
+  d.n_points_max = 200;
+  d.use_adaptive_coverage = false;
+  d.use_depth_scaling = false;
+  d.stride_length = 0.005f;
+  d.considered_distances = {0.05f, 0.02f, 0.01f};
+  d.standard_deviations = {0.035f, 0.035f, 0.025f};
+  TextureModalityOptions &t = options->texture;
+  t = TextureModalityOptions{};
+  UseM3TEvaluatorTextureParameters(&t);
+  t.standard_deviations = {5.0f, 1.0f, 0.5f};
+  options->optimizer.tikhonov_parameter_rotation = 1000.0f;
+  options->optimizer.tikhonov_parameter_translation = 30000.0f;
+  options->tracker.n_corr_iterations = 4;
+  options->tracker.n_update_iterations = 2;
+  options->tracker.motion_prediction = 0.0f;
+  UseM3TEvaluatorModels(options);
+  options->measure_occlusions = false;
+  options->model_occlusions = false;
+  options->region_checking = false;
+  options->silhouette_checking = false;
+}
+}  // namespace
+
 const char *EvaluationPresetName(EvaluationPreset preset) {
-  return preset == EvaluationPreset::kM3TRbot ? "m3t-rbot" : "kinetrack";
+  switch (preset) {
+    case EvaluationPreset::kM3TRbot:
+      return "m3t-rbot";
+    case EvaluationPreset::kM3TYcb:
+      return "m3t-ycb";
+    case EvaluationPreset::kM3TOpt:
+      return "m3t-opt";
+    case EvaluationPreset::kKinetrack:
+      break;
+  }
+  return "kinetrack";
 }
 
 EvaluationPreset ParseEvaluationPreset(const std::string &name) {
-  for (EvaluationPreset preset :
-       {EvaluationPreset::kKinetrack, EvaluationPreset::kM3TRbot})
+  std::string expected;
+  for (EvaluationPreset preset : kPresets) {
     if (name == EvaluationPresetName(preset)) return preset;
-  throw Error("unknown preset '" + name + "' (expected kinetrack or m3t-rbot)",
-              {}, "preset");
+    expected += (expected.empty() ? "" : ", ") +
+                std::string(EvaluationPresetName(preset));
+  }
+  throw Error(
+      "unknown preset '" + name + "' (expected one of " + expected + ")", {},
+      "preset");
 }
 
 EvaluationOptions EvaluationOptions::Preset(EvaluationPreset preset,
                                             EvaluatedModalities modalities) {
   EvaluationOptions options = Tuned(modalities);
   if (preset == EvaluationPreset::kKinetrack) return options;
+  if (preset == EvaluationPreset::kM3TYcb) {
+    UseM3TYcbEvaluator(&options);
+    return options;
+  }
+  if (preset == EvaluationPreset::kM3TOpt) {
+    UseM3TOptEvaluator(&options);
+    return options;
+  }
   // M3T's RBOT evaluator: its region modality setter,
   RegionModalityOptions &r = options.region;
   UseM3TRbotRegionParameters(&r);
@@ -165,33 +332,8 @@ EvaluationOptions EvaluationOptions::Preset(EvaluationPreset preset,
   r.n_unoccluded_iterations = 0;  // set by its SetUpTracker
   // its texture modality setter,
   TextureModalityOptions &t = options.texture;
-  t.descriptor_type = DescriptorType::kOrb;
-  t.focused_image_size = 200;
-  t.descriptor_distance_threshold = 0.7f;
-  t.tukey_norm_constant = 20.0f;
+  UseM3TEvaluatorTextureParameters(&t);
   t.standard_deviations = {5.0f, 1.0f};
-  t.max_keyframe_rotation_difference = 10.0f * kPi / 180.0f;
-  t.max_keyframe_age = 1000;
-  t.n_keyframes = 1;
-  t.orb_n_features = 300;
-  t.orb_scale_factor = 1.2f;
-  t.orb_n_levels = 3;
-  t.brisk_threshold = 35;
-  t.brisk_octave = 3;
-  t.brisk_pattern_scale = 0.6f;
-  t.daisy_radius = 8.0f;
-  t.daisy_q_radius = 3;
-  t.daisy_q_theta = 4;
-  t.daisy_q_hist = 8;
-  t.freak_orientation_normalized = true;
-  t.freak_scale_normalized = true;
-  t.freak_pattern_scale = 16.0f;
-  t.freak_n_octaves = 4;
-  t.sift_n_features = 0;
-  t.sift_n_octave_layers = 3;
-  t.sift_contrast_threshold = 0.04;
-  t.sift_edge_threshold = 10.0;
-  t.sift_sigma = 0.7;
   t.occlusion.modeled_occlusion_radius = 0.0f;
   t.occlusion.modeled_occlusion_threshold = 0.03f;
   // the depth modality's header values (its RBOT evaluator sets none),

@@ -48,6 +48,14 @@ run(track "${OUT}/configs/obj_000001/000002/config.yaml" --headless
 if(NOT result EQUAL 0 OR NOT output MATCHES "tracked 6 frames")
   message(FATAL_ERROR "track on the written BOP configuration: ${output}")
 endif()
+# M3T's YCB-Video evaluator settings run on the layout, all three modalities.
+run(eval "${OUT}/bop" --preset m3t-ycb --modalities region_depth_texture
+    --n-divides 1 --objects obj_000001 --variants 000001)
+if(NOT result EQUAL 0 OR NOT output MATCHES
+   "preset m3t-ycb, region_depth_texture, 4 x 2 iterations, motion prediction 0, region checking off, measured occlusions on"
+   OR NOT output MATCHES "area under the accuracy curve")
+  message(FATAL_ERROR "eval --preset m3t-ycb on BOP: ${output}")
+endif()
 run(eval "${OUT}/bop" --split val)
 if(result EQUAL 0 OR NOT output MATCHES "no BOP split 'val'")
   message(FATAL_ERROR "a missing split was not one clear error: ${output}")

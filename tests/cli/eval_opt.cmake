@@ -27,6 +27,13 @@ file(READ "${OUT}/results/results.json" json)
 if(NOT json MATCHES "\"auc_0.2d\"" OR NOT json MATCHES "\"opt_auc\"")
   message(FATAL_ERROR "results.json lacks OPT's AUC: ${json}")
 endif()
+# M3T's OPT evaluator settings run on the layout.
+run(eval "${OUT}/opt" --preset m3t-opt --modalities region_depth --n-divides 1)
+if(NOT result EQUAL 0 OR NOT output MATCHES
+   "preset m3t-opt, region_depth, 4 x 2 iterations, motion prediction 0, region checking off, measured occlusions off"
+   OR NOT output MATCHES "OPT's AUC, 0-20")
+  message(FATAL_ERROR "eval --preset m3t-opt on OPT: ${output}")
+endif()
 run(eval "${OUT}/opt" --variants tr_1_b)
 if(result EQUAL 0 OR NOT output MATCHES "none of the objects")
   message(FATAL_ERROR "a missing sequence was not one clear error: ${output}")

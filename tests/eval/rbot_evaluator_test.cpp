@@ -579,7 +579,98 @@ TEST(EvaluationPresets, M3TRbotIsM3TsRbotEvaluatorKeyByKey) {
   EXPECT_EQ(ParseEvaluationPreset("m3t-rbot"), EvaluationPreset::kM3TRbot);
   EXPECT_TRUE(testing::ThrowsErrorContaining(
       [] { ParseEvaluationPreset("m3t"); },
-      {"unknown preset 'm3t'", "kinetrack or m3t-rbot"}));
+      {"unknown preset 'm3t'", "kinetrack, m3t-rbot, m3t-ycb, m3t-opt"}));
+}
+
+// --preset m3t-ycb and m3t-opt are M3T's YCB-Video and OPT evaluators
+// (examples/evaluate_{ycb,opt}_dataset.cpp and {ycb,opt}_evaluator.cpp):
+// each setter value they call, key by key, and what their SetUpTracker sets.
+TEST(EvaluationPresets, M3TYcbAndOptAreM3TsEvaluatorsKeyByKey) {
+  for (EvaluationPreset preset :
+       {EvaluationPreset::kM3TYcb, EvaluationPreset::kM3TOpt}) {
+    const bool ycb = preset == EvaluationPreset::kM3TYcb;
+    SCOPED_TRACE(EvaluationPresetName(preset));
+    EXPECT_EQ(ParseEvaluationPreset(ycb ? "m3t-ycb" : "m3t-opt"), preset);
+    const EvaluationOptions o =
+        EvaluationOptions::Preset(preset, EvaluatedModalities::kRegionAndDepth);
+    const RegionModalityOptions &r = o.region;
+    EXPECT_EQ(r.n_lines_max, 200);
+    EXPECT_FALSE(r.use_adaptive_coverage);
+    EXPECT_EQ(r.min_continuous_distance, 3.0f);
+    EXPECT_EQ(r.function_length, 8);
+    EXPECT_EQ(r.distribution_length, 12);
+    EXPECT_EQ(r.function_amplitude, 0.43f);
+    EXPECT_EQ(r.function_slope, 0.5f);
+    EXPECT_EQ(r.learning_rate, 1.3f);
+    EXPECT_EQ(r.scales,
+              ycb ? (std::vector<int>{7, 4, 2}) : (std::vector<int>{6, 4, 1}));
+    EXPECT_EQ(r.standard_deviations,
+              ycb ? (std::vector<float>{25.0f, 15.0f, 10.0f})
+                  : (std::vector<float>{15.0f, 5.0f, 1.5f}));
+    EXPECT_EQ(r.n_histogram_bins, 16);
+    EXPECT_EQ(r.learning_rate_f, 0.2f);
+    EXPECT_EQ(r.learning_rate_b, 0.2f);
+    EXPECT_EQ(r.unconsidered_line_length, 0.5f);
+    EXPECT_EQ(r.max_considered_line_length, 20.0f);
+    EXPECT_EQ(r.measured_depth_offset_radius, 0.01f);
+    EXPECT_EQ(r.occlusion.measured_occlusion_radius, 0.01f);
+    EXPECT_EQ(r.occlusion.measured_occlusion_threshold, 0.03f);
+    // The YCB evaluator's SetUpTracker; OPT keeps the header value.
+    EXPECT_EQ(r.n_unoccluded_iterations, ycb ? 0 : 10);
+    const DepthModalityOptions &d = o.depth;
+    EXPECT_EQ(d.n_points_max, 200);
+    EXPECT_FALSE(d.use_adaptive_coverage);
+    EXPECT_FALSE(d.use_depth_scaling);
+    EXPECT_EQ(d.stride_length, 0.005f);
+    EXPECT_EQ(d.considered_distances,
+              ycb ? (std::vector<float>{0.07f, 0.05f, 0.04f})
+                  : (std::vector<float>{0.05f, 0.02f, 0.01f}));
+    EXPECT_EQ(d.standard_deviations,
+              ycb ? (std::vector<float>{0.05f, 0.03f, 0.02f})
+                  : (std::vector<float>{0.035f, 0.035f, 0.025f}));
+    EXPECT_EQ(d.n_unoccluded_iterations, ycb ? 0 : 10);
+    const TextureModalityOptions &t = o.texture;
+    EXPECT_EQ(t.descriptor_type, DescriptorType::kOrb);
+    EXPECT_EQ(t.focused_image_size, 200);
+    EXPECT_EQ(t.descriptor_distance_threshold, 0.7f);
+    EXPECT_EQ(t.tukey_norm_constant, 20.0f);
+    EXPECT_EQ(t.standard_deviations,
+              ycb ? (std::vector<float>{10.0f, 10.0f, 3.0f})
+                  : (std::vector<float>{5.0f, 1.0f, 0.5f}));
+    EXPECT_NEAR(t.max_keyframe_rotation_difference, 0.174533f, 1e-6f);
+    EXPECT_EQ(t.max_keyframe_age, 1000);
+    EXPECT_EQ(t.n_keyframes, 1);
+    EXPECT_EQ(t.orb_n_features, 300);
+    EXPECT_EQ(t.orb_scale_factor, 1.2f);
+    EXPECT_EQ(t.orb_n_levels, 3);
+    EXPECT_EQ(t.brisk_threshold, 35);
+    EXPECT_EQ(t.daisy_radius, 8.0f);
+    EXPECT_EQ(t.freak_pattern_scale, 16.0f);
+    EXPECT_EQ(t.sift_n_octave_layers, 3);
+    EXPECT_EQ(o.optimizer.tikhonov_parameter_rotation, 1000.0f);
+    EXPECT_EQ(o.optimizer.tikhonov_parameter_translation, 30000.0f);
+    EXPECT_EQ(o.tracker.n_corr_iterations, 4);
+    EXPECT_EQ(o.tracker.n_update_iterations, 2);
+    EXPECT_EQ(o.tracker.motion_prediction, 0.0f);
+    for (const ModelOptions *model : {&o.region_model, &o.depth_model}) {
+      EXPECT_EQ(model->sphere_radius, 0.8f);
+      EXPECT_EQ(model->n_divides, 4);
+      EXPECT_EQ(model->n_points, 500);
+      EXPECT_EQ(model->max_radius_depth_offset, 0.05f);
+      EXPECT_EQ(model->stride_depth_offset, 0.002f);
+      EXPECT_FALSE(model->use_random_seed);
+      EXPECT_EQ(model->image_size, 2000);
+    }
+    EXPECT_EQ(o.measure_occlusions, ycb);
+    EXPECT_FALSE(o.model_occlusions);
+    EXPECT_FALSE(o.region_checking);
+    EXPECT_FALSE(o.silhouette_checking);
+    EXPECT_NO_THROW(o.region.Validate());
+    EXPECT_NO_THROW(o.depth.Validate());
+    EXPECT_NO_THROW(o.texture.Validate());
+    EXPECT_NO_THROW(o.tracker.Validate());
+    EXPECT_NO_THROW(o.region_model.Validate());
+  }
 }
 
 }  // namespace

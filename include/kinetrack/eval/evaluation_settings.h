@@ -16,7 +16,8 @@
 namespace kinetrack {
 
 struct EvaluationSettings {
-  /// kinetrack (default) or m3t-rbot (M3T's RBOT evaluator, key by key).
+  /// kinetrack (default), m3t-rbot, m3t-ycb or m3t-opt (M3T's RBOT,
+  /// YCB-Video or OPT evaluator, key by key).
   std::string preset = "kinetrack";
   std::string modalities = "region";
   bool model_occlusions = false;

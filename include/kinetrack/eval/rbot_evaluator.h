@@ -36,9 +36,20 @@ enum class EvaluationPreset {
   /// rbot_evaluator.cpp of DLR-RM/3DObjectTracking), key by key: the
   /// reference run beside kinetrack's figures.
   kM3TRbot,
+  /// M3T's YCB-Video evaluator (examples/evaluate_ycb_dataset.cpp and
+  /// ycb_evaluator.cpp), key by key, for `--format bop` on YCB-V: coarser
+  /// region scales, depth weighted for a real sensor, 4 x 2 iterations,
+  /// occlusions measured in every modality. Its multi-region bodies (an
+  /// object split into parts with their own histograms) are not
+  /// reproduced: each object is one region.
+  kM3TYcb,
+  /// M3T's OPT evaluator (examples/evaluate_opt_dataset.cpp and
+  /// opt_evaluator.cpp), key by key, for `--format opt`: no occlusion
+  /// handling, 4 x 2 iterations.
+  kM3TOpt,
 };
-/// "kinetrack" or "m3t-rbot"; ParseEvaluationPreset throws Error naming the
-/// valid names.
+/// "kinetrack", "m3t-rbot", "m3t-ycb" or "m3t-opt"; ParseEvaluationPreset
+/// throws Error naming the valid names.
 const char *EvaluationPresetName(EvaluationPreset preset);
 EvaluationPreset ParseEvaluationPreset(const std::string &name);
 
