@@ -289,7 +289,7 @@ int RunEval(const EvalArguments &arguments) {
     return WriteConfigs(dataset, arguments, options);
   std::printf(
       "eval: %s dataset (%s), preset %s, %s, %d x %d iterations, motion "
-      "prediction %.2g, region checking %s, measured occlusions %s%s\n",
+      "prediction %.2g, region checking %s, measured occlusions %s%s%s\n",
       dataset.format(),
       options.reset_on_failure ? "restarts after failures"
                                : "no restarts after failures",
@@ -297,6 +297,9 @@ int RunEval(const EvalArguments &arguments) {
       options.tracker.n_corr_iterations, options.tracker.n_update_iterations,
       options.tracker.motion_prediction, options.region_checking ? "on" : "off",
       options.measure_occlusions ? "on" : "off",
+      settings.init_poses.empty()
+          ? ""
+          : (", starts from " + settings.init_poses.string()).c_str(),
       settings.n_shards > 1 ? (", shard " + arguments.shard).c_str() : "");
 
   std::string current;

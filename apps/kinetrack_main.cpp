@@ -241,6 +241,10 @@ int main(int argc, char **argv) {
                    "ColorGlobalDetector or DepthGlobalDetector metafile (as "
                    "--detector says; e.g. min_quality): its keys override "
                    "the defaults (not the colour detector's distances)");
+  eval->add_option("--init-poses", eval_arguments.settings.init_poses,
+                   "BOP results CSV (a detector's poses, e.g. CosyPose's): "
+                   "each sequence starts from its object's pose in the "
+                   "scene's first image instead of the truth (BOP layout)");
   eval->add_flag("--no-region-checking", eval_arguments.settings.no_region_checking,
                  "do not validate region lines against a rendered region "
                  "silhouette (on by default)");

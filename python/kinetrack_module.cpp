@@ -405,6 +405,8 @@ EvaluationSettings MakeSettings(const py::dict &kwargs) {
     else if (key == "tracker_options") s.tracker_options = value.cast<fs::path>();
     else if (key == "detector_options")
       s.detector_options = value.cast<fs::path>();
+    else if (key == "init_poses")
+      s.init_poses = value.cast<fs::path>();
     else if (key == "models") s.models = value.cast<fs::path>();
     else if (key == "shard") {
       const auto shard = value.cast<std::pair<int, int>>();
@@ -446,6 +448,7 @@ py::dict SettingsToDict(const EvaluationSettings &s) {
   d["optimizer_options"] = path(s.optimizer_options);
   d["tracker_options"] = path(s.tracker_options);
   d["detector_options"] = path(s.detector_options);
+  d["init_poses"] = path(s.init_poses);
   d["models"] = path(s.models);
   return d;
 }

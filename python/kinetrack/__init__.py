@@ -600,6 +600,7 @@ def evaluate(dataset: PathLike, *, objects: Optional[Sequence[str]] = None,
              tracker_options: Union[None, PathLike, Dict[str, Any]] = None,
              detector_options: Union[None, PathLike, Dict[str, Any]] = None,
              models: Optional[PathLike] = None,
+             init_poses: Optional[PathLike] = None,
              shard: Tuple[int, int] = (1, 1),
              out: Optional[PathLike] = None) -> EvaluationResult:
     """Runs the RBOT protocol on an RBOT-layout dataset, as ``kinetrack
@@ -611,8 +612,10 @@ def evaluate(dataset: PathLike, *, objects: Optional[Sequence[str]] = None,
     measures detection from no pose on every N-th frame instead of tracking
     (each frame of the result is one detection, its quality the detector's
     score of its best candidate; detector "color" or "depth", with
-    detector_options its keys, e.g. ``{"min_quality": 0.5}``). The GIL is
-    released while it runs.
+    detector_options its keys, e.g. ``{"min_quality": 0.5}``). init_poses
+    (BOP layout): a BOP results CSV whose poses in each scene's first image
+    start the sequences instead of the truth. The GIL is released while it
+    runs.
 
     Raises:
       kinetrack.Error: a missing sequence, mesh or file, a bad option.
@@ -633,6 +636,8 @@ def evaluate(dataset: PathLike, *, objects: Optional[Sequence[str]] = None,
             n_update_iterations=n_update_iterations, n_divides=n_divides,
             motion_prediction=motion_prediction,
             models=os.fspath(models) if models is not None else None,
+            init_poses=(os.fspath(init_poses) if init_poses is not None
+                        else None),
             shard=tuple(shard))
         given = dict(region_options=region_options, depth_options=depth_options,
                      texture_options=texture_options,

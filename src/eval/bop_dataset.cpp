@@ -9,6 +9,7 @@
 #include <kinetrack/io/mesh.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <opencv2/imgcodecs.hpp>
 #include <set>
@@ -481,6 +482,116 @@ void WriteBopResultsCsv(const fs::path &path,
     out << buffer;
   }
   WriteFileAtomically(path, out.str());
+}
+
+std::vector<BopResultRow> ReadBopResultsCsv(const fs::path &path) {
+  std::error_code error;
+  if (!fs::is_regular_file(path, error))
+    throw Error(fs::exists(path, error) ? "expected a regular file"
+                                        : "the poses file does not exist",
+                path);
+  std::istringstream in(ReadFileToString(path));
+  std::string line;
+  int line_number = 0;
+  auto fail = [&](const std::string &what) {
+    return Error("line " + std::to_string(line_number) + ": " + what +
+                     " (BOP's results format: scene_id,im_id,obj_id,score,R "
+                     "as 9 numbers row-major,t as 3 numbers in mm,time)",
+                 path);
+  };
+  std::vector<BopResultRow> rows;
+  while (std::getline(in, line)) {
+    ++line_number;
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    if (line.find_first_not_of(" \t") == std::string::npos) continue;
+    if (line_number == 1 && line.rfind("scene_id", 0) == 0) continue;
+    std::vector<std::string> fields;
+    std::istringstream columns(line);
+    for (std::string field; std::getline(columns, field, ',');)
+      fields.push_back(field);
+    if (fields.size() != 7)
+      throw fail("expected 7 comma-separated fields, found " +
+                 std::to_string(fields.size()));
+    auto numbers = [&](const std::string &field, size_t n, const char *what) {
+      std::vector<double> values;
+      std::istringstream words(field);
+      for (std::string word; words >> word;) {
+        char *end = nullptr;
+        const double value = std::strtod(word.c_str(), &end);
+        if (end == word.c_str() || *end != '\0' || !std::isfinite(value))
+          throw fail(std::string(what) + ": '" + word +
+                     "' is not a finite number");
+        values.push_back(value);
+      }
+      if (values.size() != n)
+        throw fail(std::string(what) + ": expected " + std::to_string(n) +
+                   " numbers, found " + std::to_string(values.size()));
+      return values;
+    };
+    auto id = [&](const std::string &field, const char *what) {
+      const double value = numbers(field, 1, what)[0];
+      if (value < 0.0 || value > 99999999.0 || value != std::floor(value))
+        throw fail(std::string(what) + ": expected an id >= 0, found '" +
+                   field + "'");
+      return static_cast<int>(value);
+    };
+    BopResultRow row;
+    row.scene_id = id(fields[0], "scene_id");
+    row.im_id = id(fields[1], "im_id");
+    row.obj_id = id(fields[2], "obj_id");
+    row.score = static_cast<float>(numbers(fields[3], 1, "score")[0]);
+    const std::vector<double> r = numbers(fields[4], 9, "R");
+    const std::vector<double> t = numbers(fields[5], 3, "t");
+    row.seconds = numbers(fields[6], 1, "time")[0];
+    Eigen::Matrix3f rotation;
+    for (int k = 0; k < 9; ++k)
+      rotation(k / 3, k % 3) = static_cast<float>(r[k]);
+    row.body2camera_pose.linear() = internal::CheckedRotation(
+        rotation, path, "R of line " + std::to_string(line_number));
+    row.body2camera_pose.translation() = Eigen::Vector3f(
+        static_cast<float>(0.001 * t[0]), static_cast<float>(0.001 * t[1]),
+        static_cast<float>(0.001 * t[2]));
+    rows.push_back(row);
+  }
+  if (rows.empty()) throw Error("the poses file holds no pose", path);
+  return rows;
+}
+
+std::map<std::string, Transform3fA> BopStartPoses(
+    const BopDataset &dataset,
+    const std::vector<std::pair<std::string, std::string>> &sequences,
+    const std::vector<BopResultRow> &rows, const fs::path &path) {
+  std::map<std::string, Transform3fA> poses;
+  for (const auto &[object, scene_name] : sequences) {
+    const BopDataset::Scene &scene = dataset.scene(scene_name);
+    const int scene_id = ImageId(scene.name, scene.folder);
+    const int im_id = scene.image_ids.front();
+    const int obj_id = dataset.object(object).id;
+    const size_t hash = object.find('#');
+    const int instance =
+        hash == std::string::npos ? 1 : std::stoi(object.substr(hash + 1));
+    std::vector<const BopResultRow *> candidates;
+    for (const BopResultRow &row : rows)
+      if (row.scene_id == scene_id && row.im_id == im_id &&
+          row.obj_id == obj_id)
+        candidates.push_back(&row);
+    if (static_cast<int>(candidates.size()) < instance)
+      throw Error("no pose of " + object + " (obj_id " +
+                      std::to_string(obj_id) + ") in image " +
+                      std::to_string(im_id) + ", the first of scene " +
+                      scene.name +
+                      (instance > 1 ? " (instance " + std::to_string(instance) +
+                                          " needs as many rows)"
+                                    : std::string()),
+                  path);
+    std::stable_sort(candidates.begin(), candidates.end(),
+                     [](const BopResultRow *a, const BopResultRow *b) {
+                       return a->score > b->score;
+                     });
+    poses[object + "/" + scene_name] =
+        candidates[static_cast<size_t>(instance - 1)]->body2camera_pose;
+  }
+  return poses;
 }
 
 namespace {

@@ -1,5 +1,6 @@
 // SPDX-License-Identifier: MIT
 #include <kinetrack/core/error.h>
+#include <kinetrack/eval/bop_dataset.h>
 #include <kinetrack/eval/evaluation_settings.h>
 #include <kinetrack/io/binary_file.h>
 #include <kinetrack/io/metafile.h>
@@ -132,7 +133,8 @@ std::string DescribeEvaluationSettings(const EvaluationSettings &settings,
          file("texture_options", settings.texture_options) +
          file("optimizer_options", settings.optimizer_options) +
          file("tracker_options", settings.tracker_options) +
-         file("detector_options", settings.detector_options);
+         file("detector_options", settings.detector_options) +
+         file("init_poses", settings.init_poses);
 }
 
 std::vector<std::string> EvaluationSequenceNames(
@@ -179,6 +181,17 @@ EvaluationPart EvaluateShard(const EvaluationDataset &dataset,
   if (!dataset.ResetsOnFailure()) options.reset_on_failure = false;
   const std::vector<std::pair<std::string, std::string>> sequences =
       EvaluationSequences(dataset, objects, variants);
+  if (!settings.init_poses.empty()) {
+    const auto *bop = dynamic_cast<const BopDataset *>(&dataset);
+    if (!bop)
+      throw Error(std::string("start poses from a file need the BOP layout, "
+                              "this is ") +
+                      dataset.format(),
+                  settings.init_poses, "init_poses");
+    options.start_poses =
+        BopStartPoses(*bop, sequences, ReadBopResultsCsv(settings.init_poses),
+                      settings.init_poses);
+  }
   EvaluationPart part;
   part.settings = DescribeEvaluationSettings(settings, dataset.root());
   for (const auto &[object, variant] : sequences)

@@ -516,7 +516,9 @@ class SequenceTracker {
       tracker_->ExecuteDetectingStep(0);
       tracker_->ExecuteStartingStep(0);
     } else {
-      Reset(&main_, truth_[0], 0);
+      const auto start = options_.start_poses.find(object_ + "/" + variant_);
+      Reset(&main_,
+            start != options_.start_poses.end() ? start->second : truth_[0], 0);
     }
     if (occluder_) Reset(occluder_.get(), occluder_truth_[0], 0);
     for (int frame = 1; frame < n_frames_; ++frame) {

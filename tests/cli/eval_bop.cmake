@@ -48,6 +48,22 @@ run(track "${OUT}/configs/obj_000001/000002/config.yaml" --headless
 if(NOT result EQUAL 0 OR NOT output MATCHES "tracked 6 frames")
   message(FATAL_ERROR "track on the written BOP configuration: ${output}")
 endif()
+# Start poses from a BOP results CSV (here the one just written: its first
+# row of each sequence is the start), and a broken one is one clear error
+# before any tracking.
+run(eval "${OUT}/bop" --modalities region --n-divides 1 --objects obj_000001
+    --variants 000001 --init-poses "${OUT}/results/bop_results.csv")
+if(NOT result EQUAL 0 OR NOT output MATCHES "starts from .*bop_results.csv"
+   OR NOT output MATCHES "obj_000001 +000001 +100.0% success")
+  message(FATAL_ERROR "eval --init-poses: ${output}")
+endif()
+file(WRITE "${OUT}/broken.csv" "scene_id,im_id,obj_id,score,R,t,time\n1,1,1,0.5,1 0 0,0 0 500,0.1\n")
+run(eval "${OUT}/bop" --modalities region --n-divides 1 --objects obj_000001
+    --variants 000001 --init-poses "${OUT}/broken.csv")
+if(result EQUAL 0 OR NOT output MATCHES "broken.csv: line 2: R: expected 9 numbers, found 3"
+   OR output MATCHES "success")
+  message(FATAL_ERROR "a broken --init-poses file was not one clear error: ${output}")
+endif()
 # M3T's YCB-Video evaluator settings run on the layout, all three modalities.
 run(eval "${OUT}/bop" --preset m3t-ycb --modalities region_depth_texture
     --n-divides 1 --objects obj_000001 --variants 000001)

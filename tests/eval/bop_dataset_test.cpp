@@ -311,6 +311,117 @@ TEST_F(BopLayout, AnEvaluationCoversTheObjectsOfEachScene) {
   EXPECT_EQ(BopResultRows(two, result).back().obj_id, 1);
 }
 
+// --init-poses: BOP's results CSV (a detector's output) read back exactly;
+// each sequence starts from the best-scored row of its object in the
+// scene's first image, and tracking starts there, not at the truth.
+TEST_F(BopLayout, StartPosesFromADetectionsFileReplaceTheTruth) {
+  const BopDataset bop(bop_);
+  const fs::path dir = testing::CreateTestDir();
+  const auto sequences = EvaluationSequences(bop, {"obj_000001"}, {"000001"});
+  const BopDataset::Scene &scene = bop.scene("000001");
+  const Transform3fA truth = bop.ReadTruth("obj_000001", "000001").front();
+  auto shifted = [&](float dx) {
+    Transform3fA pose = truth;
+    pose.translation().x() += dx;
+    return pose;
+  };
+  auto row = [&](int im_id, int obj_id, float score, const Transform3fA &pose) {
+    BopResultRow r;
+    r.scene_id = 1;
+    r.im_id = im_id;
+    r.obj_id = obj_id;
+    r.score = score;
+    r.body2camera_pose = pose;
+    r.seconds = 0.05;
+    return r;
+  };
+  const int first = scene.image_ids.front();
+  const std::vector<BopResultRow> rows = {
+      row(first, 1, 0.2f, shifted(0.3f)),       // a worse detection
+      row(first, 1, 0.9f, shifted(0.01f)),      // the best: 1 cm off
+      row(first, 2, 0.95f, shifted(0.5f)),      // another object
+      row(first + 1, 1, 1.0f, shifted(0.4f))};  // another image
+  const fs::path file = dir / "detections.csv";
+  WriteBopResultsCsv(file, rows);
+  const std::vector<BopResultRow> read = ReadBopResultsCsv(file);
+  ASSERT_EQ(read.size(), rows.size());
+  for (size_t i = 0; i < rows.size(); ++i) {
+    EXPECT_EQ(read[i].scene_id, rows[i].scene_id);
+    EXPECT_EQ(read[i].im_id, rows[i].im_id);
+    EXPECT_EQ(read[i].obj_id, rows[i].obj_id);
+    EXPECT_FLOAT_EQ(read[i].score, rows[i].score);
+    EXPECT_NEAR(read[i].seconds, 0.05, 1e-9);
+    EXPECT_TRUE(read[i].body2camera_pose.matrix().isApprox(
+        rows[i].body2camera_pose.matrix(), 1e-5f));
+  }
+  const auto starts = BopStartPoses(bop, sequences, read, file);
+  ASSERT_EQ(starts.count("obj_000001/000001"), 1u);
+  EXPECT_NEAR(starts.at("obj_000001/000001").translation().x() -
+                  truth.translation().x(),
+              0.01f, 1e-5f);
+
+  EvaluationOptions options = Options();
+  options.max_frames = 6;
+  options.model_directory = root_ / "bop_models";
+  options.start_poses = starts;
+  const EvaluationResult near_start =
+      EvaluateRbot(bop, {"obj_000001"}, {"000001"}, options);
+  ASSERT_EQ(near_start.sequences.size(), 1u);
+  const SequenceResult &near = near_start.sequences[0];
+  testing::Figure("start 1 cm off: %d of %zu frames tracked, frame 1 %.2f mm\n",
+                  near.n_success, near.frames.size(),
+                  1000.0f * near.frames[0].error.translation);
+  EXPECT_EQ(near.n_success, static_cast<int>(near.frames.size()));
+  // The start is really the file's: 30 cm off, the first frame is lost.
+  options.start_poses["obj_000001/000001"] = shifted(0.3f);
+  const EvaluationResult far_start =
+      EvaluateRbot(bop, {"obj_000001"}, {"000001"}, options);
+  EXPECT_FALSE(far_start.sequences[0].frames[0].success);
+  EXPECT_GT(far_start.sequences[0].frames[0].error.translation, 0.1f);
+
+  // No row for the sequence's first image: one error naming the file, the
+  // object and the image.
+  WriteBopResultsCsv(dir / "other_image.csv", {rows[3]});
+  EXPECT_TRUE(testing::ThrowsErrorContaining(
+      [&] {
+        BopStartPoses(bop, sequences,
+                      ReadBopResultsCsv(dir / "other_image.csv"),
+                      dir / "other_image.csv");
+      },
+      {"other_image.csv", "no pose of obj_000001",
+       "image " + std::to_string(first), "the first of scene 000001"}));
+  // Malformed rows name the line.
+  const std::string header = "scene_id,im_id,obj_id,score,R,t,time\n";
+  const std::string good = "1,1,1,0.9,1 0 0 0 1 0 0 0 1,0 0 500,0.1\n";
+  const std::vector<std::pair<std::string, std::vector<std::string>>> bad = {
+      {header + good + "1,1,1,0.9,1 0 0 0 1 0 0 0 1,0 0 500\n",
+       {"line 3", "expected 7 comma-separated fields, found 6"}},
+      {header + "1,1,1,0.9,1 0 0 0 1 0 0 0,0 0 500,0.1\n",
+       {"line 2", "R: expected 9 numbers, found 8"}},
+      {header + "1,1,1,0.9,1 0 0 0 1 0 0 0 1,0 nan 500,0.1\n",
+       {"line 2", "t: 'nan' is not a finite number"}},
+      {header + "1,1,1,0.9,2 0 0 0 1 0 0 0 1,0 0 500,0.1\n",
+       {"R of line 2", "not a rotation"}},
+      {header + "-1,1,1,0.9,1 0 0 0 1 0 0 0 1,0 0 500,0.1\n",
+       {"line 2", "scene_id: expected an id >= 0"}},
+      {header, {"holds no pose"}}};
+  for (const auto &[text, fragments] : bad) {
+    WriteFileAtomically(dir / "bad.csv", text);
+    try {
+      ReadBopResultsCsv(dir / "bad.csv");
+      ADD_FAILURE() << "accepted: " << text;
+    } catch (const Error &error) {
+      const std::string message = error.what();
+      EXPECT_NE(message.find("bad.csv"), std::string::npos) << message;
+      for (const std::string &fragment : fragments)
+        EXPECT_NE(message.find(fragment), std::string::npos) << message;
+    }
+  }
+  EXPECT_TRUE(testing::ThrowsErrorContaining(
+      [&] { ReadBopResultsCsv(dir / "missing.csv"); },
+      {"missing.csv", "does not exist"}));
+}
+
 TEST_F(BopLayout, BadFilesAreOneClearErrorNamingTheFileAndKey) {
   auto expect_error = [](const std::function<void()> &f,
                          const std::vector<std::string> &parts) {

@@ -145,6 +145,20 @@ std::vector<BopResultRow> BopResultRows(const BopDataset &dataset,
 /// Writes the rows as BOP's results CSV (atomically).
 void WriteBopResultsCsv(const std::filesystem::path &path,
                         const std::vector<BopResultRow> &rows);
+/// Reads BOP's results CSV (as WriteBopResultsCsv and bop_toolkit write
+/// it; a detector's or pose estimator's output): the header line, then one
+/// row per pose. A malformed row, a non-finite number or a matrix that is
+/// not a rotation is an Error naming the file and line.
+std::vector<BopResultRow> ReadBopResultsCsv(const std::filesystem::path &path);
+/// The start pose of each sequence (object or instance, scene) from `rows`
+/// read from `path` (detections): the row of the scene's first image and
+/// the object with the highest score, the k-th highest for its k-th
+/// instance. Keys "object/scene". Error naming `path`, the object and the
+/// image where a sequence has none.
+std::map<std::string, Transform3fA> BopStartPoses(
+    const BopDataset &dataset,
+    const std::vector<std::pair<std::string, std::string>> &sequences,
+    const std::vector<BopResultRow> &rows, const std::filesystem::path &path);
 
 class RbotDataset;
 /// Writes an RBOT-layout dataset (e.g. `kinetrack synth`'s) as a BOP

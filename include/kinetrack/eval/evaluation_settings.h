@@ -50,6 +50,10 @@ struct EvaluationSettings {
   /// the colour detector's distances and template_path stay the
   /// evaluation's).
   std::filesystem::path detector_options;
+  /// BOP results CSV (a detector's poses, `kinetrack eval --init-poses`):
+  /// each sequence starts from its object's pose in the scene's first image
+  /// instead of the truth (BOP layout only; empty: the truth).
+  std::filesystem::path init_poses;
   /// Model caches (empty: `<dataset>/kinetrack_models`).
   std::filesystem::path models;
   /// This run evaluates shard `shard` of `n_shards` (every n_shards-th

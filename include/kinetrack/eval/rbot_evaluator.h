@@ -23,6 +23,7 @@
 
 #include <filesystem>
 #include <functional>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -87,6 +88,10 @@ struct EvaluationOptions {
   /// failed frame; false runs each sequence from the first frame's pose
   /// only, as a robot would (`kinetrack eval --no-reset`).
   bool reset_on_failure = true;
+  /// Where a sequence ("object/variant") has an entry, its main body starts
+  /// there instead of at the first frame's truth (a detector's pose:
+  /// `kinetrack eval --init-poses`); body2camera, m.
+  std::map<std::string, Transform3fA> start_poses;
   /// No pose is given, not even the first frame's (`kinetrack eval
   /// --cold-start`): the main body starts from a ColorGlobalDetector whose
   /// templates cover the sequence's true distances with a 10% margin (a
