@@ -59,6 +59,9 @@ void ColorGlobalDetectorOptions::Validate() const {
     throw Error(
         "must be in [1, 360] degrees, got " + std::to_string(in_plane_step), {},
         "in_plane_step");
+  if (n_refined_flips < 0 || n_refined_flips > 9)
+    throw Error("must be in 0..9, got " + std::to_string(n_refined_flips), {},
+                "n_refined_flips");
   if (n_features < 8 || n_features > 8191)
     throw Error("must be in 8..8191, got " + std::to_string(n_features), {},
                 "n_features");
@@ -913,6 +916,7 @@ bool ColorGlobalDetector::DetectPoses() {
   }
   // Refines one hypothesis with the optimizer's modalities and scores it.
   auto evaluate = [&](const Transform3fA &body2camera, float similarity) {
+    ++report_.n_refined;
     optimizer().SetRootLinkPose(
         camera_->camera2world_pose() * body2camera * body2link.inverse(),
         options_.reset_joint_poses);
@@ -975,17 +979,35 @@ bool ColorGlobalDetector::DetectPoses() {
   // about the body's principal axes, which appearance may tell apart.
   if (options_.symmetry_flips && appearance_) {
     const size_t n_flipped = std::min<size_t>(3, scored.size());
+    struct Turned {
+      Transform3fA body2camera;
+      float appearance;
+    };
+    std::vector<Turned> turned;
     for (size_t i = 0; i < n_flipped; ++i) {
+      turned.clear();
       for (const Eigen::Vector3f &axis : templates_->principal_axes) {
         for (const float angle : {0.5f * kPi, kPi, 1.5f * kPi}) {
           Transform3fA turn = Transform3fA::Identity();
           turn.linear() = Eigen::AngleAxisf(angle, axis).toRotationMatrix();
           turn.translation() =
               templates_->body_centre - turn.linear() * templates_->body_centre;
-          scored.push_back(
-              evaluate(scored[i].body2camera * turn, scored[i].similarity));
+          const Transform3fA pose = scored[i].body2camera * turn;
+          // Ranked by appearance only where not all are refined (one
+          // render each, far cheaper than a refinement).
+          turned.push_back({pose, options_.n_refined_flips < 9
+                                      ? appearance_->Correlate(pose, image)
+                                      : 0.0f});
         }
       }
+      const size_t n_refined =
+          std::min<size_t>(options_.n_refined_flips, turned.size());
+      std::stable_sort(turned.begin(), turned.end(),
+                       [](const Turned &a, const Turned &b) {
+                         return a.appearance > b.appearance;
+                       });
+      for (size_t j = 0; j < n_refined; ++j)
+        scored.push_back(evaluate(turned[j].body2camera, scored[i].similarity));
     }
     std::sort(scored.begin(), scored.end(), by_score);
   }

@@ -16,6 +16,8 @@
 #include "../support/synthetic_scene.h"
 #include "../support/test_support.h"
 
+namespace fs = std::filesystem;
+
 namespace kinetrack {
 namespace {
 using testing::MakePose;
@@ -95,6 +97,39 @@ TEST(ColorGlobalDetector, FindsTheBodyInAColourImageWithoutAStartPose) {
   EXPECT_GE(n_correct, 7);
   EXPECT_LE(n_wrong, 1);
 
+  // n_refined_flips 3: of the 9 turns of each of the 3 best hypotheses only
+  // the 3 that look most like the image are refined (the templates come
+  // from the same cache: the key leaves the refinement out).
+  {
+    const fs::path cache = testing::CreateTestDir() / "templates.bin";
+    ColorGlobalDetector::Options all = options, some = options;
+    all.template_path = some.template_path = cache;
+    some.n_refined_flips = 3;
+    ColorGlobalDetector with_all("all", setup.optimizer,
+                                 setup.scene.color_camera(), all);
+    ColorGlobalDetector with_some("some", setup.optimizer,
+                                  setup.scene.color_camera(), some);
+    const Transform3fA truth = RandomVisiblePose(&generator);
+    setup.scene.Render({truth});
+    setup.optimizer.SetRootLinkPose(MakePose(0, 0, 0, 0.5f, 0.5f, 2.0f), true);
+    with_all.DetectPoses();
+    setup.optimizer.SetRootLinkPose(MakePose(0, 0, 0, 0.5f, 0.5f, 2.0f), true);
+    const bool found = with_some.DetectPoses();
+    EXPECT_TRUE(with_some.templates_from_cache());
+    const ColorDetectionReport &a = with_all.last_report();
+    const ColorDetectionReport &b = with_some.last_report();
+    const int n_turned = std::min(3, a.n_candidates);
+    testing::Figure(
+        "n_refined_flips 9 / 3: %d / %d hypotheses refined, "
+        "%.0f / %.0f ms refinement, found %d\n",
+        a.n_refined, b.n_refined, a.refinement_ms, b.refinement_ms, found);
+    EXPECT_EQ(b.n_candidates, a.n_candidates);
+    EXPECT_EQ(a.n_refined - a.n_candidates, 9 * n_turned);  // textured
+    EXPECT_EQ(b.n_refined - b.n_candidates, 3 * n_turned);
+    EXPECT_TRUE(found && criterion(ComputePoseError(
+                             setup.scene.body().body2world_pose(), truth)));
+  }
+
   // The photo alone: nothing is accepted and the pose stays.
   setup.scene.Render({MakePose(0, 0, 0, 0.0f, 0.0f, -5.0f)});
   const Transform3fA before = setup.scene.body().body2world_pose();
@@ -119,6 +154,10 @@ TEST(ColorGlobalDetector, BadOptionsAreErrorsNamingTheKey) {
   options = {};
   options.in_plane_step = 0.0f;
   EXPECT_THROW(options.Validate(), Error);
+  options = {};
+  options.n_refined_flips = 10;
+  EXPECT_TRUE(testing::ThrowsErrorContaining([&] { options.Validate(); },
+                                             {"n_refined_flips", "0..9"}));
   options = {};
   options.blur_sigma = -1.0f;
   EXPECT_TRUE(testing::ThrowsErrorContaining([&] { options.Validate(); },

@@ -276,6 +276,10 @@ struct ColorGlobalDetectorOptions {
   /// not) are also tried turned by 90, 180 and 270 deg about each principal
   /// axis of the mesh (the turns that keep a symmetric silhouette).
   bool symmetry_flips = true;
+  /// Of the 9 turns of each of those hypotheses, only the n that look most
+  /// like the image before refinement (their appearance at the turned
+  /// pose) are refined and verified; 9: all of them.
+  int n_refined_flips = 9;
   /// Also restore the configured joint poses.
   bool reset_joint_poses = true;
   /// Cache file of the rendered templates (INFER_FROM_NAME:
@@ -305,6 +309,7 @@ struct ColorGlobalDetectorOptions {
     v.Optional("min_quality", &min_quality);
     v.Optional("appearance_check", &appearance_check);
     v.Optional("symmetry_flips", &symmetry_flips);
+    v.Optional("n_refined_flips", &n_refined_flips);
     v.Optional("reset_joint_poses", &reset_joint_poses);
   }
 };
@@ -320,6 +325,8 @@ struct ColorDetectionReport {
   double refinement_ms = 0.0;    ///< refining and verifying the candidates
   int n_matches = 0;             ///< template matches above min_similarity
   int n_candidates = 0;          ///< of those, refined
+  /// Hypotheses refined and verified: the candidates and their turns.
+  int n_refined = 0;
   float best_similarity = 0.0f;  ///< of the accepted (or best) candidate
   float best_quality = -1.0f;    ///< of the accepted (or best) candidate
   /// Its appearance correlation in [-1, 1] (0 without the check).
