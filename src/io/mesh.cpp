@@ -110,6 +110,130 @@ bool StartsLikePly(const fs::path &path) {
          (start[3] == '\n' || start[3] == '\r' || start[3] == ' ');
 }
 
+struct PlyProperty {
+  std::string name;
+  bool list = false;
+  int count_size = 0;  ///< bytes of a list's count (binary)
+  int value_size = 0;  ///< bytes of the value, or of each list entry
+};
+struct PlyElement {
+  std::string name;
+  unsigned long long count = 0;
+  std::vector<PlyProperty> properties;
+};
+
+int PlyTypeSize(const std::string &type) {
+  if (type == "char" || type == "uchar" || type == "int8" || type == "uint8")
+    return 1;
+  if (type == "short" || type == "ushort" || type == "int16" ||
+      type == "uint16")
+    return 2;
+  if (type == "double" || type == "float64") return 8;
+  return 4;
+}
+
+// Assimp reads every list's count and then that many entries, whatever its
+// line holds (found by fuzz/mesh_fuzzer: an ASCII face whose count is
+// 2222222222222222 took gigabytes and minutes). The body is walked by the
+// header's layout as Assimp reads it: in ASCII one element per line (an
+// empty line too, tokens split at spaces and tabs, a count its leading
+// digits), in binary by the types' sizes. A list that claims more entries
+// than its line (ASCII) or the rest of the file (binary) holds is an error;
+// a body that ends early is left to Assimp, which says it is truncated.
+void CheckPlyListCounts(const fs::path &path, const std::string &encoding,
+                        const std::vector<PlyElement> &layout,
+                        size_t header_end) {
+  bool any_list = false;
+  for (const PlyElement &e : layout)
+    for (const PlyProperty &p : e.properties) any_list |= p.list;
+  if (!any_list) return;
+  const std::string bytes = ReadFileToString(path);
+  size_t at = bytes.find('\n', header_end);
+  if (at == std::string::npos) return;
+  ++at;
+  auto refuse = [&](const PlyElement &element, unsigned long long i,
+                    const PlyProperty &property, const std::string &count,
+                    const std::string &room) {
+    return Error("PLY " + element.name + " " + std::to_string(i + 1) +
+                     ": list '" + property.name + "' declares " + count +
+                     " entries, more than " + room +
+                     " holds (truncated or not a PLY file)",
+                 path);
+  };
+  if (encoding == "ascii") {
+    std::vector<std::string> tokens;
+    auto next_line = [&]() {
+      if (at >= bytes.size()) return false;
+      size_t end = bytes.find('\n', at);
+      if (end == std::string::npos) end = bytes.size();
+      tokens.clear();
+      size_t k = at;
+      while (k < end) {
+        while (k < end &&
+               (bytes[k] == ' ' || bytes[k] == '\t' || bytes[k] == '\r'))
+          ++k;
+        const size_t start = k;
+        while (k < end && bytes[k] != ' ' && bytes[k] != '\t' &&
+               bytes[k] != '\r')
+          ++k;
+        if (k > start) tokens.push_back(bytes.substr(start, k - start));
+      }
+      at = end + 1;
+      return true;
+    };
+    for (const PlyElement &element : layout) {
+      for (unsigned long long i = 0; i < element.count; ++i) {
+        if (!next_line()) return;
+        size_t index = 0;
+        for (const PlyProperty &property : element.properties) {
+          if (!property.list) {
+            ++index;
+            continue;
+          }
+          if (index >= tokens.size()) break;
+          const std::string &token = tokens[index++];
+          const std::string digits =
+              token.substr(0, token.find_first_not_of("0123456789"));
+          const size_t room = tokens.size() - index;
+          if (digits.size() > 18 ||
+              (!digits.empty() && std::stoull(digits) > room))
+            throw refuse(element, i, property, digits.substr(0, 40),
+                         "its line (" + std::to_string(room) + " values)");
+          index += digits.empty() ? 0 : std::stoull(digits);
+        }
+      }
+    }
+    return;
+  }
+  const bool big_endian = encoding == "binary_big_endian";
+  for (const PlyElement &element : layout) {
+    for (unsigned long long i = 0; i < element.count; ++i) {
+      for (const PlyProperty &property : element.properties) {
+        if (!property.list) {
+          at += property.value_size;
+          if (at > bytes.size()) return;
+          continue;
+        }
+        const int size = property.count_size;
+        if (at + size > bytes.size()) return;
+        unsigned long long count = 0;
+        for (int b = 0; b < size; ++b)
+          count =
+              (count << 8) | static_cast<unsigned char>(
+                                 bytes[at + (big_endian ? b : size - 1 - b)]);
+        at += size;
+        // A negative signed count reads as huge and is refused too.
+        const size_t room = (bytes.size() - at) / property.value_size;
+        if (count > room)
+          throw refuse(
+              element, i, property, std::to_string(count),
+              "the rest of the file (" + std::to_string(room) + " values)");
+        at += count * property.value_size;
+      }
+    }
+  }
+}
+
 void CheckPlyHeader(const fs::path &path) {
   std::error_code size_error;
   const uintmax_t file_size = fs::file_size(path, size_error);
@@ -151,6 +275,8 @@ void CheckPlyHeader(const fs::path &path) {
   std::string line;
   int line_number = 0;
   bool format = false, element = false;
+  std::string encoding;
+  std::vector<PlyElement> layout;
   while (std::getline(lines, line)) {
     ++line_number;
     if (!line.empty() && line.back() == '\r') line.pop_back();
@@ -168,6 +294,7 @@ void CheckPlyHeader(const fs::path &path) {
               (w[1] == "ascii" || w[1] == "binary_little_endian" ||
                w[1] == "binary_big_endian");
       format = valid;
+      if (valid) encoding = w[1];
     } else if (keyword == "element") {
       valid = w.size() == 3 &&
               w[2].find_first_not_of("0123456789") == std::string::npos &&
@@ -181,11 +308,17 @@ void CheckPlyHeader(const fs::path &path) {
                         std::to_string(file_size) +
                         " bytes holds (truncated or not a PLY file)",
                     path);
+      if (valid) layout.push_back({w[1], std::stoull(w[2]), {}});
     } else if (keyword == "property") {
       valid = element &&
               ((w.size() == 3 && is_type(w[1])) ||
                (w.size() == 5 && w[1] == "list" && is_type(w[2]) &&
                 is_type(w[3])));
+      if (valid)
+        layout.back().properties.push_back(
+            w.size() == 5
+                ? PlyProperty{w[4], true, PlyTypeSize(w[2]), PlyTypeSize(w[3])}
+                : PlyProperty{w[2], false, 0, PlyTypeSize(w[1])});
     } else {
       valid = false;
     }
@@ -198,6 +331,7 @@ void CheckPlyHeader(const fs::path &path) {
     throw Error("PLY header names no format (ascii, binary_little_endian or "
                 "binary_big_endian)",
                 path);
+  CheckPlyListCounts(path, encoding, layout, end + 10);
 }
 
 // Assimp's OFF reader allocates the vertex and face counts of the header

@@ -440,6 +440,34 @@ TEST(Mesh, BadFilesAreOneClearError) {
   EXPECT_TRUE(ThrowsErrorContaining(
       [&] { ReadMesh(dir / "huge.ply"); },
       {"huge.ply", "declares 999999999 vertex elements"}));
+  // Found by fuzz/mesh_fuzzer (2026-12-22): a list count larger than its
+  // line holds (Assimp read 2222222222222222 entries: gigabytes, minutes);
+  // an empty line is an element to Assimp, so here the count is a face's.
+  WriteTextFile(dir / "long_list.ply",
+                "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\n"
+                "property float y\nproperty float z\nelement face 1\n"
+                "property list uchar int vertex_indices\nend_header\n"
+                "0 0 0\n\n1 0 0\n2222222222222222\n");
+  EXPECT_TRUE(
+      ThrowsErrorContaining([&] { ReadMesh(dir / "long_list.ply"); },
+                            {"long_list.ply",
+                             "PLY face 1: list 'vertex_indices' declares "
+                             "2222222222222222 entries, more than its line (0 "
+                             "values) holds"}));
+  // The same in binary: a face whose int count is 2^31 - 1.
+  std::string binary = BinaryPly();
+  binary.replace(binary.find("uchar int"), 9, "int int");
+  const size_t body = binary.find("end_header\n") + 11;
+  std::string long_binary = binary.substr(0, body + 8 * 12);
+  Append<int32_t>(&long_binary, 0x7fffffff);
+  for (int k = 0; k < 3; ++k) Append<int32_t>(&long_binary, k);
+  WriteBinaryFile(dir / "long_list_binary.ply", long_binary);
+  EXPECT_TRUE(
+      ThrowsErrorContaining([&] { ReadMesh(dir / "long_list_binary.ply"); },
+                            {"long_list_binary.ply",
+                             "PLY face 1: list 'vertex_indices' declares "
+                             "2147483647 entries, more than the rest of "
+                             "the file (3 values) holds"}));
   WriteTextFile(dir / "not.ply", "solid box\nendsolid box\n");
   EXPECT_TRUE(ThrowsErrorContaining([&] { ReadMesh(dir / "not.ply"); },
                                     {"not.ply", "not a PLY file"}));
