@@ -308,6 +308,15 @@ void CheckPlyHeader(const fs::path &path) {
                         std::to_string(file_size) +
                         " bytes holds (truncated or not a PLY file)",
                     path);
+      // Found by fuzz/mesh_fuzzer: a second element of the same name (two
+      // "vertex" elements) left Assimp's scene broken, and freeing it
+      // crashed the process.
+      if (valid)
+        for (const PlyElement &previous : layout)
+          if (previous.name == w[1])
+            throw Error("PLY header line " + std::to_string(line_number) +
+                            " declares a second element '" + w[1] + "'",
+                        path);
       if (valid) layout.push_back({w[1], std::stoull(w[2]), {}});
     } else if (keyword == "property") {
       valid = element &&

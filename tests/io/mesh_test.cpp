@@ -454,6 +454,15 @@ TEST(Mesh, BadFilesAreOneClearError) {
                              "PLY face 1: list 'vertex_indices' declares "
                              "2222222222222222 entries, more than its line (0 "
                              "values) holds"}));
+  // ... and two elements of one name (two "vertex" elements left Assimp's
+  // scene broken; freeing it crashed the process).
+  WriteTextFile(dir / "two_vertex_elements.ply",
+                "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\n"
+                "element vertex 1\nproperty float y\nend_header\n0\n0\n");
+  EXPECT_TRUE(ThrowsErrorContaining(
+      [&] { ReadMesh(dir / "two_vertex_elements.ply"); },
+      {"two_vertex_elements.ply",
+       "PLY header line 5 declares a second element 'vertex'"}));
   // The same in binary: a face whose int count is 2^31 - 1.
   std::string binary = BinaryPly();
   binary.replace(binary.find("uchar int"), 9, "int int");
