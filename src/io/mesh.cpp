@@ -137,9 +137,10 @@ int PlyTypeSize(const std::string &type) {
 // 2222222222222222 took gigabytes and minutes). The body is walked by the
 // header's layout as Assimp reads it: in ASCII one element per line (an
 // empty line too, tokens split at spaces and tabs, a count its leading
-// digits), in binary by the types' sizes. A list that claims more entries
-// than its line (ASCII) or the rest of the file (binary) holds is an error;
-// a body that ends early is left to Assimp, which says it is truncated.
+// digits; past the end its last line again), in binary by the types'
+// sizes. A list that claims more entries than its line (ASCII) or the rest
+// of the file (binary) holds is an error; a binary body that ends early is
+// left to Assimp, which says it is truncated.
 void CheckPlyListCounts(const fs::path &path, const std::string &encoding,
                         const std::vector<PlyElement> &layout,
                         size_t header_end) {
@@ -162,8 +163,13 @@ void CheckPlyListCounts(const fs::path &path, const std::string &encoding,
   };
   if (encoding == "ascii") {
     std::vector<std::string> tokens;
+    // Past the end Assimp reads its last line again for every element left
+    // (found by fuzz/mesh_fuzzer: a file without its faces had its last
+    // vertex line, "5111...130 1 2", read as a face of that many entries).
+    bool any_line = false;
     auto next_line = [&]() {
-      if (at >= bytes.size()) return false;
+      if (at >= bytes.size()) return any_line;
+      any_line = true;
       size_t end = bytes.find('\n', at);
       if (end == std::string::npos) end = bytes.size();
       tokens.clear();

@@ -454,6 +454,18 @@ TEST(Mesh, BadFilesAreOneClearError) {
                              "PLY face 1: list 'vertex_indices' declares "
                              "2222222222222222 entries, more than its line (0 "
                              "values) holds"}));
+  // ... and past the end: Assimp reads the last line again for each element
+  // left, so a file without its faces had its last vertex line read as one.
+  WriteTextFile(dir / "no_faces.ply",
+                "ply\nformat ascii 1.0\nelement vertex 2\nproperty float x\n"
+                "property float y\nproperty float z\nelement face 1\n"
+                "property list uchar int vertex_indices\nend_header\n"
+                "0 0 0\n511111111111 1 2\n");
+  EXPECT_TRUE(
+      ThrowsErrorContaining([&] { ReadMesh(dir / "no_faces.ply"); },
+                            {"no_faces.ply",
+                             "PLY face 1: list 'vertex_indices' declares "
+                             "511111111111 entries"}));
   // ... and two elements of one name (two "vertex" elements left Assimp's
   // scene broken; freeing it crashed the process).
   WriteTextFile(dir / "two_vertex_elements.ply",
