@@ -162,6 +162,14 @@ void CheckPlyListCounts(const fs::path &path, const std::string &encoding,
                  path);
   };
   if (encoding == "ascii") {
+    // A NUL byte ends Assimp's lines where this walk cannot follow (found
+    // by fuzz/mesh_fuzzer: digits after one became a face's count); ASCII
+    // PLY never holds one.
+    const size_t nul = bytes.find('\0', at);
+    if (nul != std::string::npos)
+      throw Error("ASCII PLY body holds a NUL byte at byte " +
+                      std::to_string(nul) + " (not a text file)",
+                  path);
     std::vector<std::string> tokens;
     // Past the end Assimp reads its last line again for every element left
     // (found by fuzz/mesh_fuzzer: a file without its faces had its last

@@ -466,6 +466,17 @@ TEST(Mesh, BadFilesAreOneClearError) {
                             {"no_faces.ply",
                              "PLY face 1: list 'vertex_indices' declares "
                              "511111111111 entries"}));
+  // A NUL byte in an ASCII body (Assimp took the digits after one for a
+  // face's count).
+  WriteTextFile(dir / "nul.ply",
+                std::string("ply\nformat ascii 1.0\nelement vertex 1\n"
+                            "property float x\nelement face 1\n"
+                            "property list uchar int vertex_indices\n"
+                            "end_header\n0 ") +
+                    std::string(1, '\0') + "99999999999\n3 0 0 0\n");
+  EXPECT_TRUE(
+      ThrowsErrorContaining([&] { ReadMesh(dir / "nul.ply"); },
+                            {"nul.ply", "ASCII PLY body holds a NUL byte"}));
   // ... and two elements of one name (two "vertex" elements left Assimp's
   // scene broken; freeing it crashed the process).
   WriteTextFile(dir / "two_vertex_elements.ply",
