@@ -194,9 +194,30 @@ void UseM3TEvaluatorRegionBase(RegionModalityOptions *r) {
   r->max_considered_line_length = 20.0f;
 }
 
-// The YCB-Video and OPT evaluators' models: sphere 0.8 m, n_divides 4, 500
-// points, depth offsets to 5 cm in 2 mm strides, fixed seed, 2000 px.
-void UseM3TEvaluatorModels(EvaluationOptions *options) {
+// What the YCB-Video and OPT evaluators set alike: the modalities from
+// their header values with the shared region and texture keys, a depth
+// modality of 200 points at 5 mm strides without depth scaling, Tikhonov
+// 1000 / 30000, 4 x 2 iterations without motion prediction, models (sphere
+// 0.8 m, n_divides 4, 500 points, depth offsets to 5 cm in 2 mm strides,
+// fixed seed, 2000 px), and no modelled occlusions or silhouette checks
+// (they give the modalities no silhouette renderer). Each then sets its
+// scales, standard deviations and occlusion handling.
+void UseM3TEvaluatorBase(EvaluationOptions *options) {
+  options->region = RegionModalityOptions{};
+  UseM3TEvaluatorRegionBase(&options->region);
+  DepthModalityOptions &d = options->depth;
+  d = DepthModalityOptions{};
+  d.n_points_max = 200;
+  d.use_adaptive_coverage = false;
+  d.use_depth_scaling = false;
+  d.stride_length = 0.005f;
+  options->texture = TextureModalityOptions{};
+  UseM3TEvaluatorTextureParameters(&options->texture);
+  options->optimizer.tikhonov_parameter_rotation = 1000.0f;
+  options->optimizer.tikhonov_parameter_translation = 30000.0f;
+  options->tracker.n_corr_iterations = 4;
+  options->tracker.n_update_iterations = 2;
+  options->tracker.motion_prediction = 0.0f;
   for (ModelOptions *model : {&options->region_model, &options->depth_model}) {
     model->sphere_radius = 0.8f;
     model->n_divides = 4;
@@ -206,82 +227,43 @@ void UseM3TEvaluatorModels(EvaluationOptions *options) {
     model->use_random_seed = false;
     model->image_size = 2000;
   }
-}
-
-// M3T's YCB-Video evaluator (evaluate_ycb_dataset.cpp's setters, and what
-// ycb_evaluator.cpp sets on every modality).
-void UseM3TYcbEvaluator(EvaluationOptions *options) {
-  RegionModalityOptions &r = options->region;
-  r = RegionModalityOptions{};
-  UseM3TEvaluatorRegionBase(&r);
-  r.scales = {7, 4, 2};
-  r.standard_deviations = {25.0f, 15.0f, 10.0f};
-  r.measured_depth_offset_radius = 0.01f;
-  r.occlusion.measured_occlusion_radius = 0.01f;
-  r.occlusion.measured_occlusion_threshold = 0.03f;
-  r.n_unoccluded_iterations = 0;  // set by its SetUpTracker
-  DepthModalityOptions &d = options->depth;
-  d = DepthModalityOptions{};
-  d.n_points_max = 200;
-  d.use_adaptive_coverage = false;
-  d.use_depth_scaling = false;
-  d.stride_length = 0.005f;
-  d.considered_distances = {0.07f, 0.05f, 0.04f};
-  d.standard_deviations = {0.05f, 0.03f, 0.02f};
-  d.measured_depth_offset_radius = 0.01f;
-  d.occlusion.measured_occlusion_radius = 0.01f;
-  d.occlusion.measured_occlusion_threshold = 0.03f;
-  d.n_unoccluded_iterations = 0;  // set by its SetUpTracker
-  TextureModalityOptions &t = options->texture;
-  t = TextureModalityOptions{};
-  UseM3TEvaluatorTextureParameters(&t);
-  t.standard_deviations = {10.0f, 10.0f, 3.0f};
-  t.occlusion.measured_occlusion_radius = 0.01f;
-  t.occlusion.measured_occlusion_threshold = 0.03f;
-  options->optimizer.tikhonov_parameter_rotation = 1000.0f;
-  options->optimizer.tikhonov_parameter_translation = 30000.0f;
-  options->tracker.n_corr_iterations = 4;
-  options->tracker.n_update_iterations = 2;
-  options->tracker.motion_prediction = 0.0f;
-  UseM3TEvaluatorModels(options);
-  // Occlusions measured in all three modalities, none modelled, no
-  // silhouette checks (it gives the modalities no silhouette renderer).
-  options->measure_occlusions = true;
   options->model_occlusions = false;
   options->region_checking = false;
   options->silhouette_checking = false;
+}
+
+// M3T's YCB-Video evaluator (evaluate_ycb_dataset.cpp's setters, and what
+// ycb_evaluator.cpp sets on every modality): occlusions measured in all
+// three modalities (radius 1 cm, threshold 3 cm) from the first iteration.
+void UseM3TYcbEvaluator(EvaluationOptions *options) {
+  UseM3TEvaluatorBase(options);
+  RegionModalityOptions &r = options->region;
+  r.scales = {7, 4, 2};
+  r.standard_deviations = {25.0f, 15.0f, 10.0f};
+  DepthModalityOptions &d = options->depth;
+  d.considered_distances = {0.07f, 0.05f, 0.04f};
+  d.standard_deviations = {0.05f, 0.03f, 0.02f};
+  options->texture.standard_deviations = {10.0f, 10.0f, 3.0f};
+  r.measured_depth_offset_radius = d.measured_depth_offset_radius = 0.01f;
+  for (OcclusionOptions *occlusion :
+       {&r.occlusion, &d.occlusion, &options->texture.occlusion}) {
+    occlusion->measured_occlusion_radius = 0.01f;
+    occlusion->measured_occlusion_threshold = 0.03f;
+  }
+  r.n_unoccluded_iterations = d.n_unoccluded_iterations = 0;  // SetUpTracker
+  options->measure_occlusions = true;
 }
 
 // M3T's OPT evaluator (evaluate_opt_dataset.cpp's setters; opt_evaluator.cpp
 // adds no occlusion handling).
 void UseM3TOptEvaluator(EvaluationOptions *options) {
-  RegionModalityOptions &r = options->region;
-  r = RegionModalityOptions{};
-  UseM3TEvaluatorRegionBase(&r);
-  r.scales = {6, 4, 1};
-  r.standard_deviations = {15.0f, 5.0f, 1.5f};
-  DepthModalityOptions &d = options->depth;
-  d = DepthModalityOptions{};
-  d.n_points_max = 200;
-  d.use_adaptive_coverage = false;
-  d.use_depth_scaling = false;
-  d.stride_length = 0.005f;
-  d.considered_distances = {0.05f, 0.02f, 0.01f};
-  d.standard_deviations = {0.035f, 0.035f, 0.025f};
-  TextureModalityOptions &t = options->texture;
-  t = TextureModalityOptions{};
-  UseM3TEvaluatorTextureParameters(&t);
-  t.standard_deviations = {5.0f, 1.0f, 0.5f};
-  options->optimizer.tikhonov_parameter_rotation = 1000.0f;
-  options->optimizer.tikhonov_parameter_translation = 30000.0f;
-  options->tracker.n_corr_iterations = 4;
-  options->tracker.n_update_iterations = 2;
-  options->tracker.motion_prediction = 0.0f;
-  UseM3TEvaluatorModels(options);
+  UseM3TEvaluatorBase(options);
+  options->region.scales = {6, 4, 1};
+  options->region.standard_deviations = {15.0f, 5.0f, 1.5f};
+  options->depth.considered_distances = {0.05f, 0.02f, 0.01f};
+  options->depth.standard_deviations = {0.035f, 0.035f, 0.025f};
+  options->texture.standard_deviations = {5.0f, 1.0f, 0.5f};
   options->measure_occlusions = false;
-  options->model_occlusions = false;
-  options->region_checking = false;
-  options->silhouette_checking = false;
 }
 }  // namespace
 

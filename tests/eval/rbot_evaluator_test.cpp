@@ -507,6 +507,25 @@ TEST(EvaluationSettingsTest, DetectorOptionsOverrideTheChosenDetectorsKeys) {
   EXPECT_NE(DescribeEvaluationSettings(settings, dir), before);
 }
 
+// The texture keys every M3T evaluator sets alike (their texture setters;
+// each sets its own standard deviations).
+void ExpectM3TEvaluatorTextureKeys(const TextureModalityOptions &t) {
+  EXPECT_EQ(t.descriptor_type, DescriptorType::kOrb);
+  EXPECT_EQ(t.focused_image_size, 200);
+  EXPECT_EQ(t.descriptor_distance_threshold, 0.7f);
+  EXPECT_EQ(t.tukey_norm_constant, 20.0f);
+  EXPECT_NEAR(t.max_keyframe_rotation_difference, 0.174533f, 1e-6f);
+  EXPECT_EQ(t.max_keyframe_age, 1000);
+  EXPECT_EQ(t.n_keyframes, 1);
+  EXPECT_EQ(t.orb_n_features, 300);
+  EXPECT_EQ(t.orb_scale_factor, 1.2f);
+  EXPECT_EQ(t.orb_n_levels, 3);
+  EXPECT_EQ(t.brisk_threshold, 35);
+  EXPECT_EQ(t.daisy_radius, 8.0f);
+  EXPECT_EQ(t.freak_pattern_scale, 16.0f);
+  EXPECT_EQ(t.sift_n_octave_layers, 3);
+}
+
 TEST(EvaluationPresets, M3TRbotIsM3TsRbotEvaluatorKeyByKey) {
   const EvaluationOptions o = EvaluationOptions::Preset(
       EvaluationPreset::kM3TRbot, EvaluatedModalities::kRegion);
@@ -535,17 +554,8 @@ TEST(EvaluationPresets, M3TRbotIsM3TsRbotEvaluatorKeyByKey) {
   // makes compares the main body's pose with the occluder's truth.
   EXPECT_TRUE(o.reset_occluder_every_frame);
   const TextureModalityOptions &t = o.texture;
-  EXPECT_EQ(t.descriptor_type, DescriptorType::kOrb);
-  EXPECT_EQ(t.focused_image_size, 200);
+  ExpectM3TEvaluatorTextureKeys(t);
   EXPECT_EQ(t.standard_deviations, (std::vector<float>{5.0f, 1.0f}));
-  EXPECT_NEAR(t.max_keyframe_rotation_difference, 0.174533f, 1e-6f);
-  EXPECT_EQ(t.max_keyframe_age, 1000);
-  EXPECT_EQ(t.n_keyframes, 1);
-  EXPECT_EQ(t.orb_n_features, 300);
-  EXPECT_EQ(t.brisk_threshold, 35);
-  EXPECT_EQ(t.daisy_radius, 8.0f);
-  EXPECT_EQ(t.freak_pattern_scale, 16.0f);
-  EXPECT_EQ(t.sift_n_octave_layers, 3);
   EXPECT_EQ(t.occlusion.modeled_occlusion_radius, 0.0f);
   EXPECT_EQ(o.optimizer.tikhonov_parameter_rotation, 1000.0f);
   EXPECT_EQ(o.optimizer.tikhonov_parameter_translation, 30000.0f);
@@ -630,23 +640,10 @@ TEST(EvaluationPresets, M3TYcbAndOptAreM3TsEvaluatorsKeyByKey) {
                   : (std::vector<float>{0.035f, 0.035f, 0.025f}));
     EXPECT_EQ(d.n_unoccluded_iterations, ycb ? 0 : 10);
     const TextureModalityOptions &t = o.texture;
-    EXPECT_EQ(t.descriptor_type, DescriptorType::kOrb);
-    EXPECT_EQ(t.focused_image_size, 200);
-    EXPECT_EQ(t.descriptor_distance_threshold, 0.7f);
-    EXPECT_EQ(t.tukey_norm_constant, 20.0f);
+    ExpectM3TEvaluatorTextureKeys(t);
     EXPECT_EQ(t.standard_deviations,
               ycb ? (std::vector<float>{10.0f, 10.0f, 3.0f})
                   : (std::vector<float>{5.0f, 1.0f, 0.5f}));
-    EXPECT_NEAR(t.max_keyframe_rotation_difference, 0.174533f, 1e-6f);
-    EXPECT_EQ(t.max_keyframe_age, 1000);
-    EXPECT_EQ(t.n_keyframes, 1);
-    EXPECT_EQ(t.orb_n_features, 300);
-    EXPECT_EQ(t.orb_scale_factor, 1.2f);
-    EXPECT_EQ(t.orb_n_levels, 3);
-    EXPECT_EQ(t.brisk_threshold, 35);
-    EXPECT_EQ(t.daisy_radius, 8.0f);
-    EXPECT_EQ(t.freak_pattern_scale, 16.0f);
-    EXPECT_EQ(t.sift_n_octave_layers, 3);
     EXPECT_EQ(o.optimizer.tikhonov_parameter_rotation, 1000.0f);
     EXPECT_EQ(o.optimizer.tikhonov_parameter_translation, 30000.0f);
     EXPECT_EQ(o.tracker.n_corr_iterations, 4);
