@@ -237,8 +237,7 @@ int RunMerge(const EvalArguments &arguments) {
 
 // `eval --write-configs`: the trackers the evaluation would build, as files.
 int WriteConfigs(const EvaluationDataset &dataset,
-                 const EvalArguments &arguments,
-                 const EvaluationOptions &options) {
+                 const EvalArguments &arguments, EvaluationOptions options) {
   const fs::path &root = arguments.write_configs;
   std::error_code error;
   if (fs::exists(root, error) &&
@@ -254,6 +253,7 @@ int WriteConfigs(const EvaluationDataset &dataset,
   const auto sequences = EvaluationSequences(dataset, objects, variants);
   for (const auto &[object, variant] : sequences)
     dataset.CheckSequence(object, variant, options.max_frames);
+  ResolveStartPoses(arguments.settings, dataset, sequences, &options);
   for (const auto &[object, variant] : sequences)
     WriteEvaluationConfig(dataset, object, variant, options,
                           EvaluationCameras::kLoader, root / object / variant);

@@ -485,12 +485,7 @@ void WriteBopResultsCsv(const fs::path &path,
 }
 
 std::vector<BopResultRow> ReadBopResultsCsv(const fs::path &path) {
-  std::error_code error;
-  if (!fs::is_regular_file(path, error))
-    throw Error(fs::exists(path, error) ? "expected a regular file"
-                                        : "the poses file does not exist",
-                path);
-  std::istringstream in(ReadFileToString(path));
+  std::istringstream in(ReadFileToString(path));  // names a missing file
   std::string line;
   int line_number = 0;
   auto fail = [&](const std::string &what) {

@@ -394,7 +394,9 @@ fs::path WriteEvaluationConfig(const EvaluationDataset &dataset,
     tracker.start_tracking_after_detection = true;
   }
   if (cameras == EvaluationCameras::kLoader) {
-    // Started at the first frame's true poses, then tracked on its own.
+    // Started at the first frame's true poses (the main body where a start
+    // pose is given, e.g. a detector's: --init-poses, at that), then tracked
+    // on its own.
     std::vector<std::string> detectors;
     const std::vector<Transform3fA> truth = dataset.ReadTruth(object, variant);
     std::vector<Transform3fA> occluder_truth;
@@ -405,7 +407,11 @@ fs::path WriteEvaluationConfig(const EvaluationDataset &dataset,
         continue;
       }
       StaticDetectorOptions detector;
-      detector.link2world_pose = i == 0 ? truth.at(0) : occluder_truth.at(0);
+      const auto start = options.start_poses.find(object + "/" + variant);
+      detector.link2world_pose = i > 0 ? occluder_truth.at(0)
+                                 : start != options.start_poses.end()
+                                     ? start->second
+                                     : truth.at(0);
       detectors.push_back(bodies[i] + "_detector");
       config.Add("StaticDetector", detectors.back(), &detector,
                  {"optimizer: " + Quoted(optimizers[i])});

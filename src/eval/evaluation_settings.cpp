@@ -137,6 +137,22 @@ std::string DescribeEvaluationSettings(const EvaluationSettings &settings,
          file("init_poses", settings.init_poses);
 }
 
+void ResolveStartPoses(
+    const EvaluationSettings &settings, const EvaluationDataset &dataset,
+    const std::vector<std::pair<std::string, std::string>> &sequences,
+    EvaluationOptions *options) {
+  if (settings.init_poses.empty()) return;
+  const auto *bop = dynamic_cast<const BopDataset *>(&dataset);
+  if (!bop)
+    throw Error(std::string("start poses from a file need the BOP layout, "
+                            "this is ") +
+                    dataset.format(),
+                settings.init_poses, "init_poses");
+  options->start_poses =
+      BopStartPoses(*bop, sequences, ReadBopResultsCsv(settings.init_poses),
+                    settings.init_poses);
+}
+
 std::vector<std::string> EvaluationSequenceNames(
     const std::vector<std::string> &objects,
     const std::vector<std::string> &variants) {
@@ -181,17 +197,7 @@ EvaluationPart EvaluateShard(const EvaluationDataset &dataset,
   if (!dataset.ResetsOnFailure()) options.reset_on_failure = false;
   const std::vector<std::pair<std::string, std::string>> sequences =
       EvaluationSequences(dataset, objects, variants);
-  if (!settings.init_poses.empty()) {
-    const auto *bop = dynamic_cast<const BopDataset *>(&dataset);
-    if (!bop)
-      throw Error(std::string("start poses from a file need the BOP layout, "
-                              "this is ") +
-                      dataset.format(),
-                  settings.init_poses, "init_poses");
-    options.start_poses =
-        BopStartPoses(*bop, sequences, ReadBopResultsCsv(settings.init_poses),
-                      settings.init_poses);
-  }
+  ResolveStartPoses(settings, dataset, sequences, &options);
   EvaluationPart part;
   part.settings = DescribeEvaluationSettings(settings, dataset.root());
   for (const auto &[object, variant] : sequences)

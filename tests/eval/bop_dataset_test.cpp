@@ -6,11 +6,14 @@
 #include <gtest/gtest.h>
 #include <kinetrack/core/error.h>
 #include <kinetrack/eval/bop_dataset.h>
+#include <kinetrack/eval/evaluation_config.h>
 #include <kinetrack/eval/evaluation_settings.h>
 #include <kinetrack/eval/rbot_evaluator.h>
 #include <kinetrack/eval/synth.h>
 #include <kinetrack/io/binary_file.h>
 #include <kinetrack/io/mesh.h>
+#include <kinetrack/io/metafile.h>
+#include <kinetrack/tracker/detector.h>
 #include <unistd.h>
 
 #include <fstream>
@@ -378,6 +381,15 @@ TEST_F(BopLayout, StartPosesFromADetectionsFileReplaceTheTruth) {
       EvaluateRbot(bop, {"obj_000001"}, {"000001"}, options);
   EXPECT_FALSE(far_start.sequences[0].frames[0].success);
   EXPECT_GT(far_start.sequences[0].frames[0].error.translation, 0.1f);
+
+  // A written configuration (--write-configs) starts there too.
+  const fs::path written =
+      WriteEvaluationConfig(bop, "obj_000001", "000001", options,
+                            EvaluationCameras::kLoader, dir / "config");
+  const auto detector = ReadOptionsFromMetafile<StaticDetectorOptions>(
+      written.parent_path() / "obj_000001_detector.yaml");
+  EXPECT_TRUE(detector.link2world_pose.matrix().isApprox(shifted(0.3f).matrix(),
+                                                         1e-5f));
 
   // No row for the sequence's first image: one error naming the file, the
   // object and the image.

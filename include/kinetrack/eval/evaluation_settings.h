@@ -92,6 +92,15 @@ void ResolveObjectsAndVariants(const EvaluationDataset &dataset,
                                std::vector<std::string> *objects,
                                std::vector<std::string> *variants);
 
+/// With settings.init_poses, each sequence's start pose from that BOP
+/// results CSV (BopStartPoses) into options->start_poses, before any model
+/// is generated; the evaluation and the written configurations both start
+/// there. Error naming the file on another layout, or for a bad file.
+void ResolveStartPoses(
+    const EvaluationSettings &settings, const EvaluationDataset &dataset,
+    const std::vector<std::pair<std::string, std::string>> &sequences,
+    EvaluationOptions *options);
+
 /// Evaluates this settings' shard of the sequences of objects x variants
 /// (ResolveObjectsAndVariants, EvaluationSequences) under the dataset's
 /// protocol and returns it as a part of the whole evaluation
