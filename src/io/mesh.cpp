@@ -14,6 +14,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <set>
 #include <sstream>
+#include <string_view>
 #include <unordered_map>
 
 #if KINETRACK_HAVE_ASSIMP
@@ -170,27 +171,27 @@ void CheckPlyListCounts(const fs::path &path, const std::string &encoding,
       throw Error("ASCII PLY body holds a NUL byte at byte " +
                       std::to_string(nul) + " (not a text file)",
                   path);
-    std::vector<std::string> tokens;
+    // Tokens point into `bytes` (no copy per token).
+    std::vector<std::string_view> tokens;
+    const std::string_view text(bytes);
+    auto blank = [&](size_t k) {
+      return text[k] == ' ' || text[k] == '\t' || text[k] == '\r';
+    };
     // Past the end Assimp reads its last line again for every element left
     // (found by fuzz/mesh_fuzzer: a file without its faces had its last
     // vertex line, "5111...130 1 2", read as a face of that many entries).
     bool any_line = false;
     auto next_line = [&]() {
-      if (at >= bytes.size()) return any_line;
+      if (at >= text.size()) return any_line;
       any_line = true;
-      size_t end = bytes.find('\n', at);
-      if (end == std::string::npos) end = bytes.size();
+      size_t end = text.find('\n', at);
+      if (end == std::string_view::npos) end = text.size();
       tokens.clear();
-      size_t k = at;
-      while (k < end) {
-        while (k < end &&
-               (bytes[k] == ' ' || bytes[k] == '\t' || bytes[k] == '\r'))
-          ++k;
+      for (size_t k = at; k < end;) {
+        while (k < end && blank(k)) ++k;
         const size_t start = k;
-        while (k < end && bytes[k] != ' ' && bytes[k] != '\t' &&
-               bytes[k] != '\r')
-          ++k;
-        if (k > start) tokens.push_back(bytes.substr(start, k - start));
+        while (k < end && !blank(k)) ++k;
+        if (k > start) tokens.push_back(text.substr(start, k - start));
       }
       at = end + 1;
       return true;
@@ -205,15 +206,20 @@ void CheckPlyListCounts(const fs::path &path, const std::string &encoding,
             continue;
           }
           if (index >= tokens.size()) break;
-          const std::string &token = tokens[index++];
-          const std::string digits =
+          // Its leading digits, as Assimp's number parser reads them.
+          const std::string_view token = tokens[index++];
+          const std::string_view digits =
               token.substr(0, token.find_first_not_of("0123456789"));
           const size_t room = tokens.size() - index;
-          if (digits.size() > 18 ||
-              (!digits.empty() && std::stoull(digits) > room))
-            throw refuse(element, i, property, digits.substr(0, 40),
+          const unsigned long long count =
+              digits.empty() || digits.size() > 18
+                  ? 0
+                  : std::stoull(std::string(digits));
+          if (digits.size() > 18 || count > room)
+            throw refuse(element, i, property,
+                         std::string(digits.substr(0, 40)),
                          "its line (" + std::to_string(room) + " values)");
-          index += digits.empty() ? 0 : std::stoull(digits);
+          index += count;
         }
       }
     }
