@@ -1,8 +1,9 @@
 // SPDX-License-Identifier: MIT
 // Reading meshes: kinetrack's OBJ loader (tinyobjloader with its own checks)
 // against Assimp on the same OBJ files, and the same meshes as binary PLY
-// and STL through Assimp. Prints milliseconds per read (median of repeats),
-// vertex and triangle counts, and whether the loaders agree on the surface.
+// (kinetrack's own reader) and STL (Assimp). Prints milliseconds per read
+// (median of repeats), vertex and triangle counts, and whether the loaders
+// agree on the surface.
 //   build/bench/mesh_load_bench build/test_data/objects [repeats]
 #include <kinetrack/core/error.h>
 #include <kinetrack/io/mesh.h>

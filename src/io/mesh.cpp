@@ -5,6 +5,7 @@
 #include <kinetrack/io/binary_file.h>
 #include <kinetrack/io/mesh.h>
 #include <kinetrack/io/obj_mesh.h>
+#include <kinetrack/io/ply_mesh.h>
 
 #include <algorithm>
 #include <cctype>
@@ -25,6 +26,8 @@
 
 #include <assimp/Importer.hpp>
 #endif
+
+#include "mesh_internal.h"
 
 namespace kinetrack {
 namespace fs = std::filesystem;
@@ -97,8 +100,6 @@ void CheckReadableFile(const fs::path &path) {
 
 #if KINETRACK_HAVE_ASSIMP
 
-// Assimp's PLY reader loops forever on a header without end_header (found
-// by fuzz/mesh_fuzzer); the header is checked here first.
 // Whether the file starts with PLY's magic line ("ply" and a line break),
 // which Assimp's signature check accepts.
 bool StartsLikePly(const fs::path &path) {
@@ -109,258 +110,6 @@ bool StartsLikePly(const fs::path &path) {
   const std::string start(head, 4);
   return (start.compare(0, 3, "ply") == 0 || start.compare(0, 3, "PLY") == 0) &&
          (start[3] == '\n' || start[3] == '\r' || start[3] == ' ');
-}
-
-struct PlyProperty {
-  std::string name;
-  bool list = false;
-  int count_size = 0;  ///< bytes of a list's count (binary)
-  int value_size = 0;  ///< bytes of the value, or of each list entry
-};
-struct PlyElement {
-  std::string name;
-  unsigned long long count = 0;
-  std::vector<PlyProperty> properties;
-};
-
-int PlyTypeSize(const std::string &type) {
-  if (type == "char" || type == "uchar" || type == "int8" || type == "uint8")
-    return 1;
-  if (type == "short" || type == "ushort" || type == "int16" ||
-      type == "uint16")
-    return 2;
-  if (type == "double" || type == "float64") return 8;
-  return 4;
-}
-
-// Assimp reads every list's count and then that many entries, whatever its
-// line holds (found by fuzz/mesh_fuzzer: an ASCII face whose count is
-// 2222222222222222 took gigabytes and minutes). The body is walked by the
-// header's layout as Assimp reads it: in ASCII one element per line (an
-// empty line too, tokens split at spaces and tabs, a count its leading
-// digits; past the end its last line again), in binary by the types'
-// sizes. A list that claims more entries than its line (ASCII) or the rest
-// of the file (binary) holds is an error; a binary body that ends early is
-// left to Assimp, which says it is truncated.
-void CheckPlyListCounts(const fs::path &path, const std::string &encoding,
-                        const std::vector<PlyElement> &layout,
-                        size_t header_end) {
-  bool any_list = false;
-  for (const PlyElement &e : layout)
-    for (const PlyProperty &p : e.properties) any_list |= p.list;
-  if (!any_list) return;
-  const std::string bytes = ReadFileToString(path);
-  size_t at = bytes.find('\n', header_end);
-  if (at == std::string::npos) return;
-  ++at;
-  auto refuse = [&](const PlyElement &element, unsigned long long i,
-                    const PlyProperty &property, const std::string &count,
-                    const std::string &room) {
-    return Error("PLY " + element.name + " " + std::to_string(i + 1) +
-                     ": list '" + property.name + "' declares " + count +
-                     " entries, more than " + room +
-                     " holds (truncated or not a PLY file)",
-                 path);
-  };
-  if (encoding == "ascii") {
-    // A NUL byte ends Assimp's lines where this walk cannot follow (found
-    // by fuzz/mesh_fuzzer: digits after one became a face's count); ASCII
-    // PLY never holds one.
-    const size_t nul = bytes.find('\0', at);
-    if (nul != std::string::npos)
-      throw Error("ASCII PLY body holds a NUL byte at byte " +
-                      std::to_string(nul) + " (not a text file)",
-                  path);
-    // Tokens point into `bytes` (no copy per token).
-    std::vector<std::string_view> tokens;
-    const std::string_view text(bytes);
-    auto blank = [&](size_t k) {
-      return text[k] == ' ' || text[k] == '\t' || text[k] == '\r';
-    };
-    // Past the end Assimp reads its last line again for every element left
-    // (found by fuzz/mesh_fuzzer: a file without its faces had its last
-    // vertex line, "5111...130 1 2", read as a face of that many entries).
-    bool any_line = false;
-    auto next_line = [&]() {
-      if (at >= text.size()) return any_line;
-      any_line = true;
-      size_t end = text.find('\n', at);
-      if (end == std::string_view::npos) end = text.size();
-      tokens.clear();
-      for (size_t k = at; k < end;) {
-        while (k < end && blank(k)) ++k;
-        const size_t start = k;
-        while (k < end && !blank(k)) ++k;
-        if (k > start) tokens.push_back(text.substr(start, k - start));
-      }
-      at = end + 1;
-      return true;
-    };
-    for (const PlyElement &element : layout) {
-      for (unsigned long long i = 0; i < element.count; ++i) {
-        if (!next_line()) return;
-        size_t index = 0;
-        for (const PlyProperty &property : element.properties) {
-          if (!property.list) {
-            ++index;
-            continue;
-          }
-          if (index >= tokens.size()) break;
-          // Its leading digits, as Assimp's number parser reads them.
-          const std::string_view token = tokens[index++];
-          const std::string_view digits =
-              token.substr(0, token.find_first_not_of("0123456789"));
-          const size_t room = tokens.size() - index;
-          const unsigned long long count =
-              digits.empty() || digits.size() > 18
-                  ? 0
-                  : std::stoull(std::string(digits));
-          if (digits.size() > 18 || count > room)
-            throw refuse(element, i, property,
-                         std::string(digits.substr(0, 40)),
-                         "its line (" + std::to_string(room) + " values)");
-          index += count;
-        }
-      }
-    }
-    return;
-  }
-  const bool big_endian = encoding == "binary_big_endian";
-  for (const PlyElement &element : layout) {
-    for (unsigned long long i = 0; i < element.count; ++i) {
-      for (const PlyProperty &property : element.properties) {
-        if (!property.list) {
-          at += property.value_size;
-          if (at > bytes.size()) return;
-          continue;
-        }
-        const int size = property.count_size;
-        if (at + size > bytes.size()) return;
-        unsigned long long count = 0;
-        for (int b = 0; b < size; ++b)
-          count =
-              (count << 8) | static_cast<unsigned char>(
-                                 bytes[at + (big_endian ? b : size - 1 - b)]);
-        at += size;
-        // A negative signed count reads as huge and is refused too.
-        const size_t room = (bytes.size() - at) / property.value_size;
-        if (count > room)
-          throw refuse(
-              element, i, property, std::to_string(count),
-              "the rest of the file (" + std::to_string(room) + " values)");
-        at += count * property.value_size;
-      }
-    }
-  }
-}
-
-void CheckPlyHeader(const fs::path &path) {
-  std::error_code size_error;
-  const uintmax_t file_size = fs::file_size(path, size_error);
-  std::ifstream in(path, std::ios::binary);
-  std::string head(65536, '\0');
-  in.read(&head[0], static_cast<std::streamsize>(head.size()));
-  head.resize(static_cast<size_t>(in.gcount()));
-  if (head.compare(0, 3, "ply") != 0)
-    throw Error("not a PLY file (it does not start with 'ply')", path);
-  const size_t end = head.find("end_header");
-  if (end == std::string::npos)
-    throw Error("PLY header has no end_header line in its first 64 KB "
-                "(truncated or not a PLY file)",
-                path);
-  // end_header must be a line of its own, at a line's start and followed
-  // by the line's end: Assimp loops forever on "end_headerA5 0 0 ..."
-  // (found by fuzz/mesh_fuzzer).
-  const size_t after = end + std::string("end_header").size();
-  if ((end > 0 && head[end - 1] != '\n') ||
-      (after < head.size() && head[after] != '\n' && head[after] != '\r') ||
-      (after < head.size() && head[after] == '\r' &&
-       (after + 1 >= head.size() || head[after + 1] != '\n')))
-    throw Error(
-        "PLY header's end_header is not a line of its own (expected "
-        "a line break right after it)",
-        path);
-  // Every header line is one PLY defines, with known types (Assimp also
-  // hangs on malformed property lines).
-  static const char *const kTypes[] = {
-      "char",  "uchar",  "short",   "ushort", "int",    "uint",
-      "float", "double", "int8",    "uint8",  "int16",  "uint16",
-      "int32", "uint32", "float32", "float64"};
-  auto is_type = [](const std::string &word) {
-    for (const char *type : kTypes)
-      if (word == type) return true;
-    return false;
-  };
-  std::istringstream lines(head.substr(0, end));
-  std::string line;
-  int line_number = 0;
-  bool format = false, element = false;
-  std::string encoding;
-  std::vector<PlyElement> layout;
-  while (std::getline(lines, line)) {
-    ++line_number;
-    if (!line.empty() && line.back() == '\r') line.pop_back();
-    std::istringstream words(line);
-    std::vector<std::string> w;
-    for (std::string word; words >> word;) w.push_back(word);
-    if (w.empty()) continue;
-    const std::string &keyword = w[0];
-    bool valid = true;
-    if (line_number == 1) {
-      valid = w.size() == 1 && keyword == "ply";
-    } else if (keyword == "comment" || keyword == "obj_info") {
-    } else if (keyword == "format") {
-      valid = w.size() == 3 &&
-              (w[1] == "ascii" || w[1] == "binary_little_endian" ||
-               w[1] == "binary_big_endian");
-      format = valid;
-      if (valid) encoding = w[1];
-    } else if (keyword == "element") {
-      valid = w.size() == 3 &&
-              w[2].find_first_not_of("0123456789") == std::string::npos &&
-              w[2].size() <= 10;
-      element = valid;
-      // Assimp reserves the count before reading (as for OFF); every
-      // element takes at least a byte.
-      if (valid && std::stoull(w[2]) > file_size)
-        throw Error("PLY header declares " + w[2] + " " + w[1] +
-                        " elements, more than a file of " +
-                        std::to_string(file_size) +
-                        " bytes holds (truncated or not a PLY file)",
-                    path);
-      // Found by fuzz/mesh_fuzzer: a second element of the same name (two
-      // "vertex" elements) left Assimp's scene broken, and freeing it
-      // crashed the process.
-      if (valid)
-        for (const PlyElement &previous : layout)
-          if (previous.name == w[1])
-            throw Error("PLY header line " + std::to_string(line_number) +
-                            " declares a second element '" + w[1] + "'",
-                        path);
-      if (valid) layout.push_back({w[1], std::stoull(w[2]), {}});
-    } else if (keyword == "property") {
-      valid = element &&
-              ((w.size() == 3 && is_type(w[1])) ||
-               (w.size() == 5 && w[1] == "list" && is_type(w[2]) &&
-                is_type(w[3])));
-      if (valid)
-        layout.back().properties.push_back(
-            w.size() == 5
-                ? PlyProperty{w[4], true, PlyTypeSize(w[2]), PlyTypeSize(w[3])}
-                : PlyProperty{w[2], false, 0, PlyTypeSize(w[1])});
-    } else {
-      valid = false;
-    }
-    if (!valid)
-      throw Error("PLY header line " + std::to_string(line_number) +
-                      " is not valid PLY: '" + line + "'",
-                  path);
-  }
-  if (!format)
-    throw Error("PLY header names no format (ascii, binary_little_endian or "
-                "binary_big_endian)",
-                path);
-  CheckPlyListCounts(path, encoding, layout, end + 10);
 }
 
 // Assimp's OFF reader allocates the vertex and face counts of the header
@@ -527,6 +276,12 @@ Material ReadMaterial(const aiScene &scene, const aiMaterial &source,
   return material;
 }
 
+#endif  // KINETRACK_HAVE_ASSIMP
+
+}  // namespace
+
+namespace internal {
+
 // Assimp splits a vertex wherever its texture coordinates or colours differ
 // (texture seams); as in kinetrack's OBJ reader, a vertex is a position, with
 // texture coordinates per triangle corner, so that normals stay smooth across
@@ -565,9 +320,7 @@ void MergeVerticesByPosition(Mesh *mesh) {
   mesh->vertex_colors = std::move(colors);
 }
 
-#endif  // KINETRACK_HAVE_ASSIMP
-
-}  // namespace
+}  // namespace internal
 
 namespace {
 template <typename T>
@@ -624,7 +377,7 @@ bool HaveAssimp() { return KINETRACK_HAVE_ASSIMP != 0; }
 std::vector<std::string> ReadableMeshExtensions() {
   // Fixed for the process; asking Assimp builds every importer, so once.
   static const std::vector<std::string> extensions = [] {
-    std::vector<std::string> list = {".obj"};
+    std::vector<std::string> list = {".obj", ".ply"};
 #if KINETRACK_HAVE_ASSIMP
     Assimp::Importer importer;
     std::string joined;  // "*.3ds;*.obj;*.ply;..."
@@ -639,7 +392,7 @@ std::vector<std::string> ReadableMeshExtensions() {
           std::find(list.begin(), list.end(), item) == list.end())
         list.push_back(item);
     }
-    std::sort(list.begin() + 1, list.end());
+    std::sort(list.begin() + 2, list.end());
 #endif
     return list;
   }();
@@ -649,12 +402,16 @@ std::vector<std::string> ReadableMeshExtensions() {
 Mesh ReadMesh(const fs::path &path, const MeshReadOptions &options) {
   const std::string extension = LowerExtension(path);
   if (extension == ".obj") return ReadObjMesh(path, options);
+  if (extension == ".ply") {
+    CheckReadableFile(path);
+    return ReadPlyMesh(path, options);
+  }
   CheckReadableFile(path);
   if (!HaveAssimp())
     throw Error("cannot read '" + extension +
                     "' meshes: kinetrack was built without Assimp "
                     "(apt-get install libassimp-dev and rebuild); this build "
-                    "reads .obj only",
+                    "reads .obj and .ply only",
                 path);
   const std::vector<std::string> extensions = ReadableMeshExtensions();
   if (std::find(extensions.begin(), extensions.end(), extension) ==
@@ -673,12 +430,18 @@ Mesh ReadAssimpMesh(const fs::path &path, const MeshReadOptions &options) {
               path);
 #else
   CheckReadableFile(path);
-  // Also for a PLY under another extension: where the extension's importer
-  // fails, Assimp tries every importer whose signature matches the content,
-  // and its PLY reader hangs on bad headers (found by fuzz/mesh_fuzzer: PLY
-  // text in a .glb file).
-  if (LowerExtension(path) == ".ply" || StartsLikePly(path))
-    CheckPlyHeader(path);
+  // Assimp's PLY reader hung, asked for gigabytes or crashed on malformed
+  // files (found by fuzz/mesh_fuzzer, again and again), also where another
+  // importer handed PLY content on to it: PLY is read by ReadPlyMesh only.
+  if (LowerExtension(path) == ".ply")
+    throw Error(
+        "PLY files are read by kinetrack's own reader (ReadMesh or "
+        "ReadPlyMesh), not through Assimp",
+        path);
+  if (StartsLikePly(path))
+    throw Error("the content is a PLY file, not a '" + LowerExtension(path) +
+                    "' file (rename it .ply)",
+                path);
   if (LowerExtension(path) == ".off") CheckOffHeader(path);
   Assimp::Importer importer;
   CheckContentMatchesExtension(importer, path);
@@ -789,7 +552,7 @@ Mesh ReadAssimpMesh(const fs::path &path, const MeshReadOptions &options) {
   }
   if (mesh.triangles.empty())
     throw Error("mesh file has no triangles (a mesh needs at least one)", path);
-  MergeVerticesByPosition(&mesh);
+  internal::MergeVerticesByPosition(&mesh);
   mesh.ComputeNormals();
   return mesh;
 #endif

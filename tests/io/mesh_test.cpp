@@ -7,6 +7,7 @@
 #include <kinetrack/build_config.h>
 #include <kinetrack/io/mesh.h>
 #include <kinetrack/io/obj_mesh.h>
+#include <kinetrack/io/ply_mesh.h>
 
 #include <algorithm>
 #include <cstring>
@@ -246,8 +247,171 @@ TEST(Mesh, ObjIsReadByItsOwnLoaderWithoutAssimp) {
   testing::WriteBoxObj(dir / "box.OBJ", 2 * kX, 2 * kY, 2 * kZ);
   EXPECT_TRUE(IsTheBox(ReadMesh(dir / "box.OBJ")));
   const std::vector<std::string> extensions = ReadableMeshExtensions();
-  ASSERT_FALSE(extensions.empty());
-  EXPECT_EQ(extensions.front(), ".obj");
+  ASSERT_GE(extensions.size(), 2u);
+  EXPECT_EQ(extensions[0], ".obj");
+  EXPECT_EQ(extensions[1], ".ply");
+}
+
+// The box as BOP and MeshLab write it: big-endian binary, quads, float
+// colours, per-vertex texture coordinates or per-face "texcoord" lists and a
+// TextureFile comment, faces before vertices; all read by kinetrack's own
+// PLY reader (no Assimp needed).
+const int kQuads[6][4] = {{0, 3, 2, 1}, {4, 5, 6, 7}, {0, 1, 5, 4},
+                          {1, 2, 6, 5}, {2, 3, 7, 6}, {3, 0, 4, 7}};
+
+template <typename T>
+void AppendBigEndian(std::string *bytes, T value) {
+  char raw[sizeof(T)];
+  std::memcpy(raw, &value, sizeof(T));
+  std::reverse(raw, raw + sizeof(T));
+  bytes->append(raw, sizeof(T));
+}
+
+TEST(Mesh, PlyReaderReadsTheVariantsBopAndMeshLabWrite) {
+  const fs::path dir = testing::CreateTestDir();
+  // Big-endian, double coordinates, ushort colours, quads with an int count.
+  std::string big =
+      "ply\r\nformat binary_big_endian 1.0\r\ncomment made by hand\r\n"
+      "obj_info test\r\nelement vertex 8\r\nproperty double x\r\n"
+      "property double y\r\nproperty double z\r\nproperty float nx\r\n"
+      "property ushort red\r\nproperty ushort green\r\nproperty ushort "
+      "blue\r\nelement face 6\r\nproperty list int uint vertex_indices\r\n"
+      "element edge 1\r\nproperty int vertex1\r\nproperty int vertex2\r\n"
+      "end_header\r\n";
+  for (int i = 0; i < 8; ++i) {
+    for (int k = 0; k < 3; ++k) AppendBigEndian<double>(&big, kCorners[i][k]);
+    AppendBigEndian<float>(&big, 0.0f);
+    AppendBigEndian<uint16_t>(&big, static_cast<uint16_t>(65535 * i / 7));
+    AppendBigEndian<uint16_t>(&big, 0);
+    AppendBigEndian<uint16_t>(&big, 65535);
+  }
+  for (const auto &q : kQuads) {
+    AppendBigEndian<int32_t>(&big, 4);
+    for (int k = 0; k < 4; ++k) AppendBigEndian<uint32_t>(&big, q[k]);
+  }
+  AppendBigEndian<int32_t>(&big, 0);
+  AppendBigEndian<int32_t>(&big, 1);
+  WriteBinaryFile(dir / "big.ply", big);
+  const Mesh from_big = ReadPlyMesh(dir / "big.ply");
+  EXPECT_TRUE(IsTheBox(from_big));
+  ASSERT_EQ(from_big.vertex_colors.size(), 8u);
+  for (int i = 0; i < 8; ++i) {
+    const auto match =
+        std::find_if(from_big.vertices.begin(), from_big.vertices.end(),
+                     [&](const Eigen::Vector3f &v) {
+                       return (v - Corner(i)).norm() < 1e-6f;
+                     });
+    const size_t v = match - from_big.vertices.begin();
+    EXPECT_NEAR(from_big.vertex_colors[v].x(), i / 7.0f, 1e-4f);
+    EXPECT_NEAR(from_big.vertex_colors[v].z(), 1.0f, 1e-6f);
+  }
+  EXPECT_TRUE(from_big.materials.empty());
+
+  // ASCII, faces first, per-face texture coordinates and a texture file.
+  std::ostringstream faces_first;
+  faces_first << "ply\nformat ascii 1.0\ncomment TextureFile box texture.png\n"
+                 "element face 6\nproperty list uchar int vertex_indices\n"
+                 "property list uchar float texcoord\nelement vertex 8\n"
+                 "property float x\nproperty float y\nproperty float z\n"
+                 "end_header\n";
+  for (int f = 0; f < 6; ++f) {
+    faces_first << "4";
+    for (int k = 0; k < 4; ++k) faces_first << " " << kQuads[f][k];
+    faces_first << " 8";
+    for (int k = 0; k < 4; ++k)
+      faces_first << " " << 0.1f * f << " " << 0.25f * k;
+    faces_first << "\n";
+  }
+  for (const auto &c : kCorners)
+    faces_first << (c[0] >= 0 ? "+" : "") << c[0] << "\t" << c[1] << " " << c[2]
+                << "\n";
+  WriteTextFile(dir / "faces_first.ply", faces_first.str());
+  const Mesh textured = ReadMesh(dir / "faces_first.ply");
+  EXPECT_TRUE(IsTheBox(textured));
+  ASSERT_EQ(textured.materials.size(), 1u);
+  EXPECT_EQ(textured.materials[0].diffuse_texture_path,
+            dir / "box texture.png");
+  ASSERT_EQ(textured.triangle_texcoords.size(), 12u);
+  ASSERT_EQ(textured.triangle_materials.size(), 12u);
+  EXPECT_EQ(textured.triangle_materials[0], 0);
+  // Triangle 2 is the second half of quad 0: corners 0, 2, 3 of it.
+  const auto &corners = textured.triangle_texcoords[1];
+  EXPECT_TRUE(
+      textured.texcoords[corners[1]].isApprox(Eigen::Vector2f(0.0f, 0.5f)));
+  EXPECT_TRUE(
+      textured.texcoords[corners[2]].isApprox(Eigen::Vector2f(0.0f, 0.75f)));
+  const auto &last = textured.triangle_texcoords[11];
+  EXPECT_TRUE(
+      textured.texcoords[last[0]].isApprox(Eigen::Vector2f(0.5f, 0.0f)));
+
+  // Per-vertex texture coordinates (BOP's texture_u / texture_v).
+  std::ostringstream per_vertex;
+  per_vertex << "ply\nformat ascii 1.0\ncomment TextureFile tex.png\n"
+                "element vertex 8\nproperty float x\nproperty float y\n"
+                "property float z\nproperty float texture_u\nproperty float "
+                "texture_v\nelement face 12\nproperty list uchar int "
+                "vertex_index\nend_header\n";
+  for (int i = 0; i < 8; ++i)
+    per_vertex << kCorners[i][0] << " " << kCorners[i][1] << " "
+               << kCorners[i][2] << " " << 0.125f * i << " "
+               << 1.0f - 0.125f * i << "\n";
+  for (const auto &t : kTriangles)
+    per_vertex << "3 " << t[0] << " " << t[1] << " " << t[2] << "\n";
+  WriteTextFile(dir / "per_vertex.ply", per_vertex.str());
+  const Mesh uv = ReadMesh(dir / "per_vertex.ply");
+  EXPECT_TRUE(IsTheBox(uv));
+  ASSERT_EQ(uv.triangle_texcoords.size(), 12u);
+  for (size_t t = 0; t < 12; ++t)
+    for (int k = 0; k < 3; ++k) {
+      const Eigen::Vector2f &coordinate =
+          uv.texcoords[uv.triangle_texcoords[t][k]];
+      const int corner = kTriangles[t][k];
+      EXPECT_TRUE(coordinate.isApprox(
+          Eigen::Vector2f(0.125f * corner, 1.0f - 0.125f * corner)))
+          << t << " " << k;
+    }
+  EXPECT_EQ(uv.materials.size(), 1u);
+
+  // Bad values, each one clear error.
+  const std::string head =
+      "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\n"
+      "property float y\nproperty float z\nelement face 1\n"
+      "property list uchar int vertex_indices\nend_header\n";
+  const struct {
+    const char *name, *body, *expected;
+  } kBad[] = {
+      {"word.ply", "0 0 0\n1 zero 0\n0 1 0\n3 0 1 2\n",
+       "PLY vertex 2 of 3, property 'y': 'zero' is not a number"},
+      {"index.ply", "0 0 0\n1 0 0\n0 1 0\n3 0 1 3\n",
+       "references vertex 3 of 3"},
+      {"negative.ply", "0 0 0\n1 0 0\n0 1 0\n3 0 -1 2\n",
+       "vertex index -1 is negative"},
+      {"fraction.ply", "0 0 0\n1 0 0\n0 1 0\n3 0 1.5 2\n",
+       "'1.5' is not a whole number"},
+      {"huge_coordinate.ply", "0 0 0\n1e300 0 0\n0 1 0\n3 0 1 2\n",
+       "PLY vertex 2 of 3: a non-finite or out-of-range coordinate"},
+      {"line.ply", "0 0 0\n1 0 0\n0 1 0\n2 0 1\n", "has no triangles"},
+  };
+  for (const auto &bad : kBad) {
+    WriteTextFile(dir / bad.name, head + bad.body);
+    EXPECT_TRUE(ThrowsErrorContaining([&] { ReadMesh(dir / bad.name); },
+                                      {bad.name, bad.expected}))
+        << bad.name;
+  }
+  WriteTextFile(dir / "no_properties.ply",
+                "ply\nformat ascii 1.0\nelement vertex 3\nelement face 1\n"
+                "end_header\n");
+  EXPECT_TRUE(
+      ThrowsErrorContaining([&] { ReadMesh(dir / "no_properties.ply"); },
+                            {"no_properties.ply",
+                             "element 'vertex' (header line 3) has 3 entries "
+                             "but no properties"}));
+  WriteTextFile(dir / "same_property.ply",
+                "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\n"
+                "property float x\nend_header\n0 0\n");
+  EXPECT_TRUE(ThrowsErrorContaining(
+      [&] { ReadMesh(dir / "same_property.ply"); },
+      {"same_property.ply", "declares a second property 'x'"}));
 }
 
 #if KINETRACK_HAVE_ASSIMP
@@ -368,14 +532,16 @@ TEST(Mesh, BadFilesAreOneClearError) {
   WriteTextFile(dir / "glued.ply", glued);
   EXPECT_TRUE(ThrowsErrorContaining(
       [&] { ReadMesh(dir / "glued.ply"); },
-      {"glued.ply", "end_header is not a line of its own"}));
+      {"glued.ply", "header line 9 ('end_header-0.1", "is not a PLY header"}));
   // ... and under another extension (found by fuzz/mesh_fuzzer: Assimp
   // falls back to its PLY reader for PLY text in a .glb file).
   std::string mangled = AsciiPly(false);
   mangled.replace(mangled.find("end_header"), 4, "\xec\xec\xec\xec");
   WriteTextFile(dir / "ply_text.glb", mangled);
   EXPECT_TRUE(ThrowsErrorContaining([&] { ReadMesh(dir / "ply_text.glb"); },
-                                    {"ply_text.glb", "no end_header"}));
+                                    {"ply_text.glb",
+                                     "the content is a PLY file, not a "
+                                     "'.glb' file"}));
   std::string crlf = AsciiPly(false);
   crlf.insert(crlf.find("end_header") + 10, "\r");
   WriteTextFile(dir / "crlf.ply", crlf);
@@ -387,7 +553,7 @@ TEST(Mesh, BadFilesAreOneClearError) {
   WriteTextFile(dir / "bad_property.ply", bad_property);
   EXPECT_TRUE(ThrowsErrorContaining(
       [&] { ReadMesh(dir / "bad_property.ply"); },
-      {"bad_property.ply", "header line 5 is not valid PLY: 'prt y'"}));
+      {"bad_property.ply", "header line 5 ('prt y') is not a PLY header"}));
   // Found by fuzz/mesh_fuzzer (2026-12-21): Assimp allocates the counts of
   // an OFF header before reading (a 100-byte file asked for 53 GB), and
   // reserves PLY's element counts: counts the file cannot hold are errors.
@@ -442,7 +608,7 @@ TEST(Mesh, BadFilesAreOneClearError) {
       {"huge.ply", "declares 999999999 vertex elements"}));
   // Found by fuzz/mesh_fuzzer (2026-12-22): a list count larger than its
   // line holds (Assimp read 2222222222222222 entries: gigabytes, minutes);
-  // an empty line is an element to Assimp, so here the count is a face's.
+  // to kinetrack's reader the body is a sequence of values, lines or not.
   WriteTextFile(dir / "long_list.ply",
                 "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\n"
                 "property float y\nproperty float z\nelement face 1\n"
@@ -451,9 +617,8 @@ TEST(Mesh, BadFilesAreOneClearError) {
   EXPECT_TRUE(
       ThrowsErrorContaining([&] { ReadMesh(dir / "long_list.ply"); },
                             {"long_list.ply",
-                             "PLY face 1: list 'vertex_indices' declares "
-                             "2222222222222222 entries, more than its line (0 "
-                             "values) holds"}));
+                             "PLY vertex 3 of 3, property 'y': the file "
+                             "ends here (truncated)"}));
   // ... and past the end: Assimp reads the last line again for each element
   // left, so a file without its faces had its last vertex line read as one.
   WriteTextFile(dir / "no_faces.ply",
@@ -464,8 +629,8 @@ TEST(Mesh, BadFilesAreOneClearError) {
   EXPECT_TRUE(
       ThrowsErrorContaining([&] { ReadMesh(dir / "no_faces.ply"); },
                             {"no_faces.ply",
-                             "PLY face 1: list 'vertex_indices' declares "
-                             "511111111111 entries"}));
+                             "PLY face 1 of 1, property 'vertex_indices': "
+                             "the file ends here"}));
   // A NUL byte in an ASCII body (Assimp took the digits after one for a
   // face's count).
   WriteTextFile(dir / "nul.ply",
@@ -485,7 +650,8 @@ TEST(Mesh, BadFilesAreOneClearError) {
   EXPECT_TRUE(ThrowsErrorContaining(
       [&] { ReadMesh(dir / "two_vertex_elements.ply"); },
       {"two_vertex_elements.ply",
-       "PLY header line 5 declares a second element 'vertex'"}));
+       "PLY header line 5 ('element vertex 1') declares a second element "
+       "'vertex'"}));
   // The same in binary: a face whose int count is 2^31 - 1.
   std::string binary = BinaryPly();
   binary.replace(binary.find("uchar int"), 9, "int int");
@@ -497,9 +663,9 @@ TEST(Mesh, BadFilesAreOneClearError) {
   EXPECT_TRUE(
       ThrowsErrorContaining([&] { ReadMesh(dir / "long_list_binary.ply"); },
                             {"long_list_binary.ply",
-                             "PLY face 1: list 'vertex_indices' declares "
-                             "2147483647 entries, more than the rest of "
-                             "the file (3 values) holds"}));
+                             "PLY face 1 of 12, property 'vertex_indices': "
+                             "the list declares 2147483647 entries, more "
+                             "than the rest of the file holds (3;"}));
   WriteTextFile(dir / "not.ply", "solid box\nendsolid box\n");
   EXPECT_TRUE(ThrowsErrorContaining([&] { ReadMesh(dir / "not.ply"); },
                                     {"not.ply", "not a PLY file"}));
@@ -515,9 +681,9 @@ TEST(Mesh, BadFilesAreOneClearError) {
 
 TEST(Mesh, OtherFormatsNeedAssimpAndSaySo) {
   const fs::path dir = testing::CreateTestDir();
-  WriteTextFile(dir / "box.ply", AsciiPly(false));
-  EXPECT_TRUE(ThrowsErrorContaining([&] { ReadMesh(dir / "box.ply"); },
-                                    {"box.ply", "without Assimp"}));
+  WriteTextFile(dir / "box.stl", AsciiStl());
+  EXPECT_TRUE(ThrowsErrorContaining([&] { ReadMesh(dir / "box.stl"); },
+                                    {"box.stl", "without Assimp"}));
 }
 
 #endif  // KINETRACK_HAVE_ASSIMP

@@ -17,8 +17,9 @@ class Body {
  public:
   /// Metafile keys are the field names (M3T's Body metafile).
   struct Options {
-    /// Mesh file: OBJ, or PLY, STL, glTF/GLB, DAE, OFF, ... through Assimp
-    /// (ReadMesh); INFER_FROM_NAME gives `<metafile dir>/<name>.obj`.
+    /// Mesh file: OBJ or PLY (kinetrack's own readers), or STL, glTF/GLB,
+    /// DAE, OFF, ... through Assimp (ReadMesh); INFER_FROM_NAME gives
+    /// `<metafile dir>/<name>.obj`.
     std::filesystem::path geometry_path;
     /// Length of one mesh unit in metres (0.001 for a mesh in millimetres).
     float geometry_unit_in_meter = 1.0f;

@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: MIT
 // Triangle meshes and reading them from any common format: OBJ (with MTL
-// materials) through kinetrack's own loader, PLY, STL, glTF/GLB, DAE, OFF,
-// 3DS, FBX and the other formats Assimp reads.
+// materials) and PLY through kinetrack's own readers, STL, glTF/GLB, DAE,
+// OFF, 3DS, FBX and the other formats Assimp reads.
 #ifndef KINETRACK_IO_MESH_H_
 #define KINETRACK_IO_MESH_H_
 
@@ -60,19 +60,22 @@ struct MeshReadOptions {
 };
 
 /// Reads a mesh in any supported format, chosen by the file's extension
-/// (case-insensitive): .obj through ReadObjMesh, every other through
-/// ReadAssimpMesh. Polygons are triangulated, node transforms applied, points
-/// and lines dropped. Throws Error naming the file if it cannot be read, has
-/// no triangles, holds non-finite values, or if its format is not supported
-/// by this build (the message lists the supported extensions).
+/// (case-insensitive): .obj through ReadObjMesh, .ply through ReadPlyMesh,
+/// every other through ReadAssimpMesh. Polygons are triangulated, node
+/// transforms applied, points and lines dropped. Throws Error naming the file
+/// if it cannot be read, has no triangles, holds non-finite values, or if its
+/// format is not supported by this build (the message lists the supported
+/// extensions).
 Mesh ReadMesh(const std::filesystem::path &path,
               const MeshReadOptions &options = {});
 
-/// Reads any format Assimp supports (PLY, STL, glTF/GLB, DAE, OFF, 3DS, FBX,
-/// OBJ, ...). Vertices are merged by position, texture coordinates and
-/// colour; normals in the file are ignored (Mesh::ComputeNormals recomputes
-/// them from the triangles, as for OBJ). Embedded textures (GLB) are decoded.
-/// Throws Error if kinetrack was built without Assimp.
+/// Reads any format Assimp supports except PLY (STL, glTF/GLB, DAE, OFF,
+/// 3DS, FBX, OBJ, ...; PLY content is refused: ReadPlyMesh reads it, as
+/// Assimp's PLY reader hangs and crashes on malformed files). Vertices are
+/// merged by position, texture coordinates and colour; normals in the file are
+/// ignored (Mesh::ComputeNormals recomputes them from the triangles, as for
+/// OBJ). Embedded textures (GLB) are decoded. Throws Error if kinetrack was
+/// built without Assimp.
 Mesh ReadAssimpMesh(const std::filesystem::path &path,
                     const MeshReadOptions &options = {});
 

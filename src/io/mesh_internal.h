@@ -1,0 +1,17 @@
+// SPDX-License-Identifier: MIT
+// Shared by the mesh readers (not installed).
+#ifndef KINETRACK_SRC_IO_MESH_INTERNAL_H_
+#define KINETRACK_SRC_IO_MESH_INTERNAL_H_
+
+#include <kinetrack/io/mesh.h>
+
+namespace kinetrack::internal {
+
+/// Merges vertices whose positions are equal bit for bit (the first colour
+/// is kept), so that normals stay smooth across texture seams; texture
+/// coordinates stay per triangle corner.
+void MergeVerticesByPosition(Mesh *mesh);
+
+}  // namespace kinetrack::internal
+
+#endif  // KINETRACK_SRC_IO_MESH_INTERNAL_H_
