@@ -45,7 +45,8 @@ kinetrack_add_test(kinetrack_model_tests
   FIXTURES objects)
 
 kinetrack_add_test(kinetrack_modality_tests
-  SOURCES modality/region_modality_test.cpp modality/depth_modality_test.cpp
+  SOURCES modality/region_modality_test.cpp modality/region_kernels_test.cpp
+          modality/depth_modality_test.cpp
           modality/texture_modality_test.cpp modality/m3t_model_import_test.cpp
   DEPS kinetrack::modality
   FIXTURES objects

@@ -29,6 +29,7 @@ ColorHistograms::ColorHistograms(std::string name, const Options &options)
   n_bins_cubed_ = options_.n_bins * options_.n_bins * options_.n_bins;
   memory_f_.assign(n_bins_cubed_, 0.0f);
   memory_b_.assign(n_bins_cubed_, 0.0f);
+  touched_.reserve(n_bins_cubed_);  // never grows while tracking
   histogram_f_.assign(n_bins_cubed_, 1.0f / n_bins_cubed_);
   histogram_b_.assign(n_bins_cubed_, 1.0f / n_bins_cubed_);
   posterior_f_.assign(n_bins_cubed_, 0.5f);
@@ -41,45 +42,78 @@ std::unique_ptr<ColorHistograms> ColorHistograms::FromMetafile(
 }
 
 void ColorHistograms::ClearMemory() {
-  std::fill(memory_f_.begin(), memory_f_.end(), 0.0f);
-  std::fill(memory_b_.begin(), memory_b_.end(), 0.0f);
+  for (int index : touched_) memory_f_[index] = memory_b_[index] = 0.0f;
+  touched_.clear();
+  n_memory_f_ = n_memory_b_ = 0;
 }
 
-void ColorHistograms::Blend(float learning_rate,
-                            const std::vector<float> &memory,
-                            std::vector<float> *histogram) {
-  float sum = 0.0f;
-  for (float value : memory) sum += value;
-  if (sum == 0.0f) {
-    if (learning_rate == 1.0f)
-      std::fill(histogram->begin(), histogram->end(), 1.0f / n_bins_cubed_);
-    return;  // nothing seen: keep the old histogram
-  }
-  const float keep = 1.0f - learning_rate, add = learning_rate / sum;
-  for (int i = 0; i < n_bins_cubed_; ++i)
-    (*histogram)[i] = keep * (*histogram)[i] + add * memory[i];
-}
+namespace {
+// Below this a factor is folded into its histogram (about every 200
+// frames at a learning rate of 0.2), far from float's smallest normal.
+constexpr float kSmallestScale = 1e-20f;
+}  // namespace
 
-void ColorHistograms::UpdatePosteriors() {
-  for (int i = 0; i < n_bins_cubed_; ++i) {
-    const float sum = histogram_f_[i] + histogram_b_[i];
-    posterior_f_[i] = sum > 0.0f ? histogram_f_[i] / sum : 0.5f;
+void ColorHistograms::Blend(float learning_rate_f, float learning_rate_b) {
+  const size_t n = static_cast<size_t>(n_bins_cubed_);
+  bool full_posteriors = false;
+  // One side: a memory that saw nothing keeps its histogram or, at a
+  // learning rate of 1, makes it uniform; a learning rate of 1 replaces the
+  // histogram by the memory; otherwise the factor decays and the touched
+  // bins gain the memory's share. The pixel count is the memory's sum.
+  auto side = [&](float learning_rate, size_t n_pixels,
+                  const std::vector<float> &memory,
+                  std::vector<float> *histogram, float *scale) {
+    if (n_pixels == 0) {
+      if (learning_rate == 1.0f) {
+        std::fill(histogram->begin(), histogram->end(), 1.0f / n_bins_cubed_);
+        *scale = 1.0f;
+        full_posteriors = true;
+      }
+      return;
+    }
+    const float add = learning_rate / static_cast<float>(n_pixels);
+    if (learning_rate == 1.0f) {
+      for (size_t i = 0; i < n; ++i) (*histogram)[i] = add * memory[i];
+      *scale = 1.0f;
+      full_posteriors = true;
+      return;
+    }
+    *scale *= 1.0f - learning_rate;
+    const float gain = add / *scale;
+    for (int index : touched_) (*histogram)[index] += gain * memory[index];
+  };
+  const float ratio = scale_f_ / scale_b_;
+  side(learning_rate_f, n_memory_f_, memory_f_, &histogram_f_, &scale_f_);
+  side(learning_rate_b, n_memory_b_, memory_b_, &histogram_b_, &scale_b_);
+  if (scale_f_ < kSmallestScale || scale_b_ < kSmallestScale) {
+    for (size_t i = 0; i < n; ++i) {
+      histogram_f_[i] *= scale_f_;
+      histogram_b_[i] *= scale_b_;
+    }
+    scale_f_ = scale_b_ = 1.0f;
+    full_posteriors = true;
   }
+  const float scale_f = scale_f_, scale_b = scale_b_;
+  auto posterior = [&](size_t i) {
+    const float f = scale_f * histogram_f_[i];
+    const float sum = f + scale_b * histogram_b_[i];
+    posterior_f_[i] = sum > 0.0f ? f / sum : 0.5f;
+  };
+  if (full_posteriors || scale_f_ / scale_b_ != ratio) {
+    for (size_t i = 0; i < n; ++i) posterior(i);
+  } else {
+    for (int index : touched_) posterior(static_cast<size_t>(index));
+  }
+  ClearMemory();
 }
 
 void ColorHistograms::InitializeHistograms() {
-  Blend(1.0f, memory_f_, &histogram_f_);
-  Blend(1.0f, memory_b_, &histogram_b_);
-  UpdatePosteriors();
-  ClearMemory();
+  Blend(1.0f, 1.0f);
   initialized_ = true;
 }
 
 void ColorHistograms::UpdateHistograms() {
-  Blend(options_.learning_rate_f, memory_f_, &histogram_f_);
-  Blend(options_.learning_rate_b, memory_b_, &histogram_b_);
-  UpdatePosteriors();
-  ClearMemory();
+  Blend(options_.learning_rate_f, options_.learning_rate_b);
 }
 
 }  // namespace kinetrack

@@ -15,6 +15,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "modality_internal.h"
+#include "region_kernels.h"
 #include "visualization.h"
 
 namespace kinetrack {
@@ -352,64 +353,14 @@ void RegionModality::DynamicRegionDistances(
 bool RegionModality::SampleSegments(Line *line, float *segments_f,
                                     float *segments_b) const {
   const cv::Mat &image = color_camera_->image();
-  const int width = image.cols, height = image.rows;
-  const int length = line_length_;
-  const float half = 0.5f * static_cast<float>(length - 1);
-  const bool u_major = std::abs(line->normal_u) >= std::abs(line->normal_v);
-  const float major = u_major ? line->normal_u : line->normal_v;
-  const float minor = u_major ? line->normal_v : line->normal_u;
-  const float center_major = u_major ? line->center_u : line->center_v;
-  const float center_minor = u_major ? line->center_v : line->center_u;
-  const int start = RoundToInt(center_major - half);
-  const int end = start + length - 1;
-  const float slope = minor / major;
-  const float minor_start = center_minor + slope * (start - center_major);
-  const float minor_end = minor_start + slope * (length - 1);
-  const int major_limit = u_major ? width : height,
-            minor_limit = u_major ? height : width;
-  if (start < 0 || end >= major_limit) return false;
-  const int minor_low = RoundToInt(std::min(minor_start, minor_end));
-  const int minor_high = RoundToInt(std::max(minor_start, minor_end));
-  if (minor_low < 0 || minor_high >= minor_limit) return false;
-
-  const int n_segments = line_length_in_segments_;
-  // Pixels in outward order: i runs from the inside, along the major axis
-  // forwards or backwards; scale_ consecutive pixels form a segment.
-  const bool forward = major > 0.0f;
-  const int first = forward ? 0 : length - 1, step = forward ? 1 : -1;
-  const uchar *data = image.data;
-  const size_t row_step = image.step[0];
-  for (int s = 0, i = first; s < n_segments; ++s) {
-    float product_f = 1.0f, product_b = 1.0f;
-    for (int j = 0; j < scale_; ++j, i += step) {
-      const int a = start + i;
-      const int b = RoundToInt(minor_start + slope * i);
-      const uchar *pixel =
-          u_major ? data + b * row_step + 3 * a : data + a * row_step + 3 * b;
-      float posterior_f, posterior_b;
-      histograms_->GetPosteriors(*reinterpret_cast<const cv::Vec3b *>(pixel),
-                                 &posterior_f, &posterior_b);
-      product_f *= posterior_f;
-      product_b *= posterior_b;
-    }
-    segments_f[s] = product_f;
-    segments_b[s] = product_b;
-  }
-  if (scale_ > 1) {
-    for (int s = 0; s < n_segments; ++s) {
-      const float sum = segments_f[s] + segments_b[s];
-      if (sum > 0.0f) {
-        segments_f[s] /= sum;
-        segments_b[s] /= sum;
-      } else {
-        segments_f[s] = segments_b[s] = 0.5f;
-      }
-    }
-  }
-  line->normal_component_to_scale =
-      std::abs(major) / static_cast<float>(scale_);
-  line->delta_r = (static_cast<float>(start) + half - center_major) / major;
-  return true;
+  const internal::LineImage line_image{image.data, image.step[0], image.cols,
+                                       image.rows};
+  const internal::LineGeometry geometry{
+      line->center_u, line->center_v, line->normal_u,
+      line->normal_v, scale_,         line_length_in_segments_};
+  return internal::SampleLineSegments(
+      line_image, histograms_->posterior_table(), geometry, segments_f,
+      segments_b, &line->normal_component_to_scale, &line->delta_r);
 }
 
 void RegionModality::ComputeDistribution(const float *segments_f,
@@ -417,15 +368,11 @@ void RegionModality::ComputeDistribution(const float *segments_f,
                                          Line *line) const {
   const int d_length = options_.distribution_length,
             f_length = options_.function_length;
+  internal::ContourDistribution(segments_f, segments_b, function_f_.data(),
+                                function_b_.data(), d_length, f_length,
+                                line->distribution.data());
   float sum = 0.0f;
-  for (int j = 0; j < d_length; ++j) {
-    float p = 1.0f;
-    for (int m = 0; m < f_length; ++m)
-      p *= segments_f[j + m] * function_f_[m] +
-           segments_b[j + m] * function_b_[m];
-    line->distribution[j] = p;
-    sum += p;
-  }
+  for (int j = 0; j < d_length; ++j) sum += line->distribution[j];
   if (!(sum > 0.0f) || !std::isfinite(sum)) {
     std::fill(line->distribution.begin(), line->distribution.begin() + d_length,
               1.0f / d_length);

@@ -40,10 +40,16 @@ class ColorHistograms {
   /// Starts collecting the pixels of a new frame.
   void ClearMemory();
   void AddForegroundColor(const cv::Vec3b &color) {
-    memory_f_[Index(color)] += 1.0f;
+    const int index = Index(color);
+    Touch(index);
+    memory_f_[index] += 1.0f;
+    ++n_memory_f_;
   }
   void AddBackgroundColor(const cv::Vec3b &color) {
-    memory_b_[Index(color)] += 1.0f;
+    const int index = Index(color);
+    Touch(index);
+    memory_b_[index] += 1.0f;
+    ++n_memory_b_;
   }
   /// Replaces the histograms by the collected pixels (start of tracking).
   void InitializeHistograms();
@@ -58,12 +64,22 @@ class ColorHistograms {
     *posterior_f = posterior_f_[index];
     *posterior_b = 1.0f - posterior_f_[index];
   }
+  /// The posterior table P(foreground | bin) and how a BGR colour maps to
+  /// its bin: ((b >> shift) << 2 bits) | ((g >> shift) << bits) |
+  /// (r >> shift), for loops that look up many pixels.
+  struct PosteriorTable {
+    const float *posterior_f;
+    int shift, bits;
+  };
+  PosteriorTable posterior_table() const {
+    return {posterior_f_.data(), shift_, bits_};
+  }
   /// The histogram values (probability of the bin under each model).
   float ForegroundProbability(const cv::Vec3b &color) const {
-    return histogram_f_[Index(color)];
+    return scale_f_ * histogram_f_[Index(color)];
   }
   float BackgroundProbability(const cv::Vec3b &color) const {
-    return histogram_b_[Index(color)];
+    return scale_b_ * histogram_b_[Index(color)];
   }
 
   const std::string &name() const { return name_; }
@@ -76,15 +92,29 @@ class ColorHistograms {
     return ((color[0] >> shift_) << (2 * bits_)) |
            ((color[1] >> shift_) << bits_) | (color[2] >> shift_);
   }
-  void Blend(float learning_rate, const std::vector<float> &memory,
-             std::vector<float> *histogram);
-  void UpdatePosteriors();
+  /// Remembers the bins a frame touches (the first touch of each).
+  void Touch(int index) {
+    if (memory_f_[index] == 0.0f && memory_b_[index] == 0.0f)
+      touched_.push_back(index);
+  }
+  /// Blends the memories in at these rates, updates the posteriors and
+  /// clears the memories.
+  void Blend(float learning_rate_f, float learning_rate_b);
 
   std::string name_;
   Options options_;
   int bits_ = 4, shift_ = 4, n_bins_cubed_ = 4096;
-  std::vector<float> memory_f_, memory_b_, histogram_f_, histogram_b_,
-      posterior_f_;
+  std::vector<float> memory_f_, memory_b_, posterior_f_;
+  /// The histograms up to a factor: a bin's probability is scale_f_ *
+  /// histogram_f_[bin] (and _b). Decaying every bin by (1 - learning rate)
+  /// is a change of the factor, so that a frame updates only the bins its
+  /// pixels touched (touched_), not all n_bins^3; where the two factors
+  /// keep their ratio, so do the posteriors of the bins not touched.
+  std::vector<float> histogram_f_, histogram_b_;
+  float scale_f_ = 1.0f, scale_b_ = 1.0f;
+  std::vector<int> touched_;  ///< bins with memory, each once
+  /// Pixels in each memory (the sum of its bins); 0: the memory is clear.
+  size_t n_memory_f_ = 0, n_memory_b_ = 0;
   bool initialized_ = false;
 };
 
