@@ -47,6 +47,20 @@ Eigen::Matrix3f Orthonormalize(const Eigen::Matrix3f &m) {
   return (svd.matrixU() * D * svd.matrixV().transpose()).cast<float>();
 }
 
+Eigen::Matrix3f OrthonormalizeNearRotation(const Eigen::Matrix3f &m) {
+  const Eigen::Matrix3d r = m.cast<double>();
+  const Eigen::Matrix3d identity = Eigen::Matrix3d::Identity();
+  const Eigen::Matrix3d error = r.transpose() * r - identity;
+  // Also a NaN: not near a rotation.
+  if (!(error.cwiseAbs().maxCoeff() <= 1e-4) || !(r.determinant() > 0.0))
+    return Orthonormalize(m);
+  // Each step squares the distance from the polar factor: 1e-7 (float
+  // rounding) becomes 1e-14, then below double's precision.
+  Eigen::Matrix3d q = r * (1.5 * identity - 0.5 * r.transpose() * r);
+  q = q * (1.5 * identity - 0.5 * q.transpose() * q);
+  return q.cast<float>();
+}
+
 Transform3fA PoseFromMatrix(const Eigen::Matrix4f &m) {
   Transform3fA pose;
   pose.setIdentity();

@@ -27,8 +27,7 @@ ColorHistograms::ColorHistograms(std::string name, const Options &options)
   bits_ = static_cast<int>(std::lround(std::log2(options_.n_bins)));
   shift_ = 8 - bits_;
   n_bins_cubed_ = options_.n_bins * options_.n_bins * options_.n_bins;
-  memory_f_.assign(n_bins_cubed_, 0.0f);
-  memory_b_.assign(n_bins_cubed_, 0.0f);
+  memory_.assign(2 * static_cast<size_t>(n_bins_cubed_), 0);
   touched_.reserve(n_bins_cubed_);  // never grows while tracking
   histogram_f_.assign(n_bins_cubed_, 1.0f / n_bins_cubed_);
   histogram_b_.assign(n_bins_cubed_, 1.0f / n_bins_cubed_);
@@ -42,7 +41,7 @@ std::unique_ptr<ColorHistograms> ColorHistograms::FromMetafile(
 }
 
 void ColorHistograms::ClearMemory() {
-  for (int index : touched_) memory_f_[index] = memory_b_[index] = 0.0f;
+  for (int index : touched_) memory_[2 * index] = memory_[2 * index + 1] = 0;
   touched_.clear();
   n_memory_f_ = n_memory_b_ = 0;
 }
@@ -60,9 +59,9 @@ void ColorHistograms::Blend(float learning_rate_f, float learning_rate_b) {
   // learning rate of 1, makes it uniform; a learning rate of 1 replaces the
   // histogram by the memory; otherwise the factor decays and the touched
   // bins gain the memory's share. The pixel count is the memory's sum.
-  auto side = [&](float learning_rate, size_t n_pixels,
-                  const std::vector<float> &memory,
+  auto side = [&](float learning_rate, size_t n_pixels, int offset,
                   std::vector<float> *histogram, float *scale) {
+    const uint32_t *memory = memory_.data() + offset;  // stride 2
     if (n_pixels == 0) {
       if (learning_rate == 1.0f) {
         std::fill(histogram->begin(), histogram->end(), 1.0f / n_bins_cubed_);
@@ -73,18 +72,20 @@ void ColorHistograms::Blend(float learning_rate_f, float learning_rate_b) {
     }
     const float add = learning_rate / static_cast<float>(n_pixels);
     if (learning_rate == 1.0f) {
-      for (size_t i = 0; i < n; ++i) (*histogram)[i] = add * memory[i];
+      for (size_t i = 0; i < n; ++i)
+        (*histogram)[i] = add * static_cast<float>(memory[2 * i]);
       *scale = 1.0f;
       full_posteriors = true;
       return;
     }
     *scale *= 1.0f - learning_rate;
     const float gain = add / *scale;
-    for (int index : touched_) (*histogram)[index] += gain * memory[index];
+    for (int index : touched_)
+      (*histogram)[index] += gain * static_cast<float>(memory[2 * index]);
   };
   const float ratio = scale_f_ / scale_b_;
-  side(learning_rate_f, n_memory_f_, memory_f_, &histogram_f_, &scale_f_);
-  side(learning_rate_b, n_memory_b_, memory_b_, &histogram_b_, &scale_b_);
+  side(learning_rate_f, n_memory_f_, 0, &histogram_f_, &scale_f_);
+  side(learning_rate_b, n_memory_b_, 1, &histogram_b_, &scale_b_);
   if (scale_f_ < kSmallestScale || scale_b_ < kSmallestScale) {
     for (size_t i = 0; i < n; ++i) {
       histogram_f_[i] *= scale_f_;

@@ -692,17 +692,27 @@ void RegionModality::AddLinePixelColorsToHistograms(bool handle_occlusions) {
     const int steps_b = static_cast<int>(length_b * major + 0.5f);
     float pu = u - n.x() * options_.unconsidered_line_length;
     float pv = v - n.y() * options_.unconsidered_line_length;
+    // Rounded as RoundToInt does: a coordinate shifted by a half that is
+    // not negative truncates to the same integer.
+    const uchar *const data = image.data;
+    const size_t row_step = image.step[0];
     for (int s = 0; s < steps_f; ++s, pu -= step_u, pv -= step_v) {
-      const int x = RoundToInt(pu), y = RoundToInt(pv);
-      if (x < 0 || y < 0 || x >= k.width || y >= k.height) break;
-      histograms_->AddForegroundColor(image.at<cv::Vec3b>(y, x));
+      const float xs = pu + 0.5f, ys = pv + 0.5f;
+      if (xs < 0.0f || ys < 0.0f) break;
+      const int x = static_cast<int>(xs), y = static_cast<int>(ys);
+      if (x >= k.width || y >= k.height) break;
+      histograms_->AddForegroundColor(
+          *reinterpret_cast<const cv::Vec3b *>(data + y * row_step + 3 * x));
     }
     pu = u + n.x() * options_.unconsidered_line_length;
     pv = v + n.y() * options_.unconsidered_line_length;
     for (int s = 0; s < steps_b; ++s, pu += step_u, pv += step_v) {
-      const int x = RoundToInt(pu), y = RoundToInt(pv);
-      if (x < 0 || y < 0 || x >= k.width || y >= k.height) break;
-      histograms_->AddBackgroundColor(image.at<cv::Vec3b>(y, x));
+      const float xs = pu + 0.5f, ys = pv + 0.5f;
+      if (xs < 0.0f || ys < 0.0f) break;
+      const int x = static_cast<int>(xs), y = static_cast<int>(ys);
+      if (x >= k.width || y >= k.height) break;
+      histograms_->AddBackgroundColor(
+          *reinterpret_cast<const cv::Vec3b *>(data + y * row_step + 3 * x));
     }
   }
 }

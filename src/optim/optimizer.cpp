@@ -172,15 +172,15 @@ void Optimizer::ApplyParameterStep(const ParameterVector &theta) {
       const Transform3fA &body2joint = link.body2joint_pose();
       Transform3fA pose = link.link2world_pose() * body2joint.inverse() *
                           increment * body2joint;
-      pose.linear() = Orthonormalize(pose.linear());
+      pose.linear() = OrthonormalizeNearRotation(pose.linear());
       link.set_link2world_pose(pose);
     } else if (link.options().fixed_body2joint_pose) {
       Transform3fA joint2parent = link.joint2parent_pose() * increment;
-      joint2parent.linear() = Orthonormalize(joint2parent.linear());
+      joint2parent.linear() = OrthonormalizeNearRotation(joint2parent.linear());
       link.set_joint2parent_pose(joint2parent);
     } else {
       Transform3fA body2joint = increment * link.body2joint_pose();
-      body2joint.linear() = Orthonormalize(body2joint.linear());
+      body2joint.linear() = OrthonormalizeNearRotation(body2joint.linear());
       link.set_body2joint_pose(body2joint);
     }
   }

@@ -157,5 +157,36 @@ TEST(Orthonormalize, ReturnsNearestRotation) {
   EXPECT_LT((fixed - R).norm(), 2e-4f);
 }
 
+TEST(Orthonormalize, TheNearRotationFormAgreesWithTheSvd) {
+  std::mt19937 random(5);
+  std::normal_distribution<float> normal(0.0f, 1.0f);
+  float worst = 0.0f;
+  for (int trial = 0; trial < 2000; ++trial) {
+    const Eigen::Vector3f axis =
+        Eigen::Vector3f(normal(random), normal(random), normal(random))
+            .normalized();
+    Eigen::Matrix3f m =
+        Eigen::AngleAxisf(3.0f * normal(random), axis).toRotationMatrix();
+    // As an update step leaves a pose (rounding), up to the form's limit.
+    const float size = trial % 2 ? 1e-7f : 3e-5f;
+    for (int i = 0; i < 9; ++i) m(i) += size * normal(random);
+    const Eigen::Matrix3f svd = Orthonormalize(m);
+    const Eigen::Matrix3f fast = OrthonormalizeNearRotation(m);
+    worst = std::max(worst, (fast - svd).cwiseAbs().maxCoeff());
+    ASSERT_LT((fast - svd).cwiseAbs().maxCoeff(), 2e-7f) << "trial " << trial;
+    ASSERT_LT((fast.transpose() * fast - Eigen::Matrix3f::Identity())
+                  .cwiseAbs()
+                  .maxCoeff(),
+              1e-6f);
+  }
+  RecordProperty("worst_difference", std::to_string(worst));
+  // Far from a rotation, or a reflection: the SVD's answer.
+  Eigen::Matrix3f far = Eigen::Matrix3f::Identity();
+  far(0, 1) = 0.3f;
+  EXPECT_EQ(OrthonormalizeNearRotation(far), Orthonormalize(far));
+  const Eigen::Matrix3f reflection = Eigen::Vector3f(1, 1, -1).asDiagonal();
+  EXPECT_EQ(OrthonormalizeNearRotation(reflection), Orthonormalize(reflection));
+}
+
 }  // namespace
 }  // namespace kinetrack

@@ -148,6 +148,12 @@ bool IsRigid(const Eigen::Matrix4d &m, double tolerance = 1e-3);
 
 /// The nearest rotation to m (polar decomposition via SVD).
 Eigen::Matrix3f Orthonormalize(const Eigen::Matrix3f &m);
+/// The same for a matrix that is a rotation up to rounding (a pose after an
+/// update step): two Newton-Schulz steps towards the polar factor, about
+/// ten times cheaper than the SVD; a matrix further than 1e-4 from a
+/// rotation goes through Orthonormalize. The two agree to float precision
+/// (tests/core/lie_test.cpp).
+Eigen::Matrix3f OrthonormalizeNearRotation(const Eigen::Matrix3f &m);
 
 /// A pose from a 4x4 matrix, with the rotation re-orthonormalized (the
 /// matrix is assumed to have passed IsRigid).

@@ -6,6 +6,7 @@
 #define KINETRACK_MODALITY_COLOR_HISTOGRAMS_H_
 
 #include <cstdint>
+#include <cstring>
 #include <filesystem>
 #include <memory>
 #include <opencv2/core/matx.hpp>
@@ -40,15 +41,15 @@ class ColorHistograms {
   /// Starts collecting the pixels of a new frame.
   void ClearMemory();
   void AddForegroundColor(const cv::Vec3b &color) {
-    const int index = Index(color);
-    Touch(index);
-    memory_f_[index] += 1.0f;
+    uint32_t *memory = &memory_[2 * Index(color)];
+    if (IsClear(memory)) Touch(memory);
+    ++memory[0];
     ++n_memory_f_;
   }
   void AddBackgroundColor(const cv::Vec3b &color) {
-    const int index = Index(color);
-    Touch(index);
-    memory_b_[index] += 1.0f;
+    uint32_t *memory = &memory_[2 * Index(color)];
+    if (IsClear(memory)) Touch(memory);
+    ++memory[1];
     ++n_memory_b_;
   }
   /// Replaces the histograms by the collected pixels (start of tracking).
@@ -92,10 +93,15 @@ class ColorHistograms {
     return ((color[0] >> shift_) << (2 * bits_)) |
            ((color[1] >> shift_) << bits_) | (color[2] >> shift_);
   }
-  /// Remembers the bins a frame touches (the first touch of each).
-  void Touch(int index) {
-    if (memory_f_[index] == 0.0f && memory_b_[index] == 0.0f)
-      touched_.push_back(index);
+  /// Whether a bin's pair of counts is still 0 this frame (one load).
+  static bool IsClear(const uint32_t *memory) {
+    uint64_t pair;
+    std::memcpy(&pair, memory, sizeof(pair));
+    return pair == 0;
+  }
+  /// Remembers a bin a frame touches for the first time.
+  void Touch(const uint32_t *memory) {
+    touched_.push_back(static_cast<int>((memory - memory_.data()) / 2));
   }
   /// Blends the memories in at these rates, updates the posteriors and
   /// clears the memories.
@@ -104,7 +110,10 @@ class ColorHistograms {
   std::string name_;
   Options options_;
   int bits_ = 4, shift_ = 4, n_bins_cubed_ = 4096;
-  std::vector<float> memory_f_, memory_b_, posterior_f_;
+  /// This frame's pixel counts, foreground and background of each bin side
+  /// by side (one load for both), and the posterior table.
+  std::vector<uint32_t> memory_;
+  std::vector<float> posterior_f_;
   /// The histograms up to a factor: a bin's probability is scale_f_ *
   /// histogram_f_[bin] (and _b). Decaying every bin by (1 - learning rate)
   /// is a change of the factor, so that a frame updates only the bins its
