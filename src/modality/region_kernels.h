@@ -50,6 +50,55 @@ inline void ContourDistribution(const float *__restrict segments_f,
   }
 }
 
+/// Normalises a line's distribution to sum 1 (uniform where its sum is 0
+/// or not finite) and gives its mean, in positions from the centre, and
+/// its variance. The plain form runs a pass per sum on the normalised
+/// values; the fast one gathers the three sums about the centre in one
+/// pass over the unnormalised values (independent additions, where the
+/// plain passes wait on one another), then divides: the same values to
+/// about 1e-6 of a position.
+inline void NormalizeDistributionPlain(float *distribution, int d_length,
+                                       float *mean, float *variance) {
+  float sum = 0.0f;
+  for (int j = 0; j < d_length; ++j) sum += distribution[j];
+  if (!(sum > 0.0f) || !std::isfinite(sum)) {
+    for (int j = 0; j < d_length; ++j) distribution[j] = 1.0f / d_length;
+  } else {
+    const float inverse = 1.0f / sum;
+    for (int j = 0; j < d_length; ++j) distribution[j] *= inverse;
+  }
+  float first = 0.0f;
+  for (int j = 0; j < d_length; ++j) first += j * distribution[j];
+  float second = 0.0f;
+  for (int j = 0; j < d_length; ++j)
+    second += (j - first) * (j - first) * distribution[j];
+  *mean = first - 0.5f * static_cast<float>(d_length - 1);
+  *variance = second;
+}
+
+inline void NormalizeDistribution(float *__restrict distribution, int d_length,
+                                  float *mean, float *variance) {
+  const float centre = 0.5f * static_cast<float>(d_length - 1);
+  float sum = 0.0f, first = 0.0f, second = 0.0f;
+  for (int j = 0; j < d_length; ++j) {
+    const float p = distribution[j], k = static_cast<float>(j) - centre;
+    sum += p;
+    first += k * p;
+    second += k * k * p;
+  }
+  if (!(sum > 0.0f) || !std::isfinite(sum)) {
+    for (int j = 0; j < d_length; ++j) distribution[j] = 1.0f / d_length;
+    *mean = 0.0f;
+    *variance = (static_cast<float>(d_length) * d_length - 1.0f) / 12.0f;
+    return;
+  }
+  const float inverse = 1.0f / sum;
+  for (int j = 0; j < d_length; ++j) distribution[j] *= inverse;
+  const float m = first * inverse;
+  *mean = m;
+  *variance = std::max(second * inverse - m * m, 0.0f);
+}
+
 /// One frame's update of a pair of colour histograms and their posterior
 /// table, written the obvious way: histogram = keep * histogram + add *
 /// memory on each side, then posterior_f = histogram_f / (histogram_f +

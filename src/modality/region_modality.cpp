@@ -159,7 +159,6 @@ RegionModality::RegionModality(std::string name, const Body &body,
       1.0f / (2.0f * Square(std::atanh(2.0f * options_.function_amplitude)));
   min_expected_variance_ = std::max(laplace, options_.function_slope);
   lines_.reserve(options_.n_lines_max);
-  line_valid_.reserve(options_.n_lines_max);
 }
 
 std::vector<Renderer *> RegionModality::Renderers() const {
@@ -371,21 +370,10 @@ void RegionModality::ComputeDistribution(const float *segments_f,
   internal::ContourDistribution(segments_f, segments_b, function_f_.data(),
                                 function_b_.data(), d_length, f_length,
                                 line->distribution.data());
-  float sum = 0.0f;
-  for (int j = 0; j < d_length; ++j) sum += line->distribution[j];
-  if (!(sum > 0.0f) || !std::isfinite(sum)) {
-    std::fill(line->distribution.begin(), line->distribution.begin() + d_length,
-              1.0f / d_length);
-  } else {
-    const float inverse = 1.0f / sum;
-    for (int j = 0; j < d_length; ++j) line->distribution[j] *= inverse;
-  }
-  float mean = 0.0f;
-  for (int j = 0; j < d_length; ++j) mean += j * line->distribution[j];
-  float variance = 0.0f;
-  for (int j = 0; j < d_length; ++j)
-    variance += Square(j - mean) * line->distribution[j];
-  line->mean = mean - 0.5f * static_cast<float>(d_length - 1);
+  float mean, variance;
+  internal::NormalizeDistribution(line->distribution.data(), d_length, &mean,
+                                  &variance);
+  line->mean = mean;
   line->measured_variance = std::max(variance, min_expected_variance_);
 }
 
@@ -439,11 +427,13 @@ void RegionModality::CalculateCorrespondences(int iteration,
         iteration - first_iteration_ >= options_.n_unoccluded_iterations;
     if (handle_occlusions && extras_.measure_occlusions)
       occluded_now_.assign(n_lines, 0);
+    // Valid lines are written in model order, each where the last one
+    // ended (deterministic for any thread count, no copies).
     lines_.resize(n_lines);
-    line_valid_.assign(n_lines, 0);
+    int n_valid = 0;
     for (int i = 0; i < n_lines; ++i) {
       const RegionModel::DataPoint &point = view.data_points[i];
-      Line &line = lines_[i];
+      Line &line = lines_[n_valid];
       const Eigen::Vector3f center_f_camera =
           body2camera_pose_ * point.center_f_body;
       const float z = center_f_camera.z();
@@ -491,15 +481,8 @@ void RegionModality::CalculateCorrespondences(int iteration,
       float segments_b[kMaxFunctionLength + kMaxDistributionLength];
       if (!SampleSegments(&line, segments_f, segments_b)) continue;
       ComputeDistribution(segments_f, segments_b, &line);
-      line_valid_[i] = 1;
+      ++n_valid;
     }
-    // Keep valid lines in model order (deterministic for any thread count).
-    int n_valid = 0;
-    for (int i = 0; i < n_lines; ++i)
-      if (line_valid_[i]) {
-        if (n_valid != i) lines_[n_valid] = lines_[i];
-        ++n_valid;
-      }
     lines_.resize(n_valid);
     if (handle_occlusions && extras_.measure_occlusions) {
       measured_occluded_.swap(occluded_now_);

@@ -127,16 +127,41 @@ float ViewHysteresisMargin(size_t n_views) {
 
 int ClosestView(const std::vector<Eigen::Vector3f> &view_directions,
                 const Eigen::Vector3f &direction) {
-  int best = 0;
-  float best_dot = -2.0f;
-  for (size_t i = 0; i < view_directions.size(); ++i) {
-    const float dot = view_directions[i].dot(direction);
-    if (dot > best_dot) {
-      best_dot = dot;
-      best = static_cast<int>(i);
+  // The first view of the largest dot product, as a plain scan finds it,
+  // in four interleaved scans (each its own first maximum, ties to the
+  // lowest index), which the processor runs side by side: this runs at
+  // every correspondence iteration, over thousands of views.
+  const size_t n = view_directions.size();
+  const float dx = direction.x(), dy = direction.y(), dz = direction.z();
+  int best[4] = {0, 0, 0, 0};
+  float best_dot[4] = {-2.0f, -2.0f, -2.0f, -2.0f};
+  size_t i = 0;
+  for (; i + 4 <= n; i += 4)
+    for (int lane = 0; lane < 4; ++lane) {
+      const Eigen::Vector3f &v = view_directions[i + lane];
+      const float dot = v.x() * dx + v.y() * dy + v.z() * dz;
+      if (dot > best_dot[lane]) {
+        best_dot[lane] = dot;
+        best[lane] = static_cast<int>(i + lane);
+      }
+    }
+  for (; i < n; ++i) {
+    const Eigen::Vector3f &v = view_directions[i];
+    const float dot = v.x() * dx + v.y() * dy + v.z() * dz;
+    if (dot > best_dot[0]) {
+      best_dot[0] = dot;
+      best[0] = static_cast<int>(i);
     }
   }
-  return best;
+  int result = best[0];
+  float result_dot = best_dot[0];
+  for (int lane = 1; lane < 4; ++lane)
+    if (best_dot[lane] > result_dot ||
+        (best_dot[lane] == result_dot && best[lane] < result)) {
+      result_dot = best_dot[lane];
+      result = best[lane];
+    }
+  return result;
 }
 
 Eigen::Vector3f ViewDirection(const Transform3fA &body2camera_pose) {

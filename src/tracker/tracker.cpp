@@ -124,9 +124,14 @@ std::vector<Optimizer *> Tracker::Select(
 
 std::vector<Optimizer *> Tracker::InState(TrackingState state) const {
   std::vector<Optimizer *> result;
-  for (Optimizer *optimizer : components_.optimizers)
-    if (states_.at(optimizer) == state) result.push_back(optimizer);
+  AppendInState(state, &result);
   return result;
+}
+
+void Tracker::AppendInState(TrackingState state,
+                            std::vector<Optimizer *> *optimizers) const {
+  for (Optimizer *optimizer : components_.optimizers)
+    if (states_.at(optimizer) == state) optimizers->push_back(optimizer);
 }
 
 void Tracker::SetState(const std::vector<Optimizer *> &optimizers,
@@ -323,21 +328,30 @@ void Tracker::RecordMotion(const std::vector<Optimizer *> &tracking) {
 }
 
 void Tracker::ExecuteTrackingStep(int iteration) {
-  std::vector<Optimizer *> tracking = InState(TrackingState::kTracking);
-  for (Optimizer *optimizer : InState(TrackingState::kLost))
-    tracking.push_back(optimizer);
+  std::vector<Optimizer *> &tracking = step_.optimizers;
+  tracking.clear();
+  AppendInState(TrackingState::kTracking, &tracking);
+  AppendInState(TrackingState::kLost, &tracking);
   if (tracking.empty()) return;
-  std::vector<Modality *> modalities;
-  std::vector<Renderer *> correspondence_renderers, results_renderers;
-  std::set<ColorHistograms *> shared;
+  std::vector<Modality *> &modalities = step_.modalities;
+  std::vector<Renderer *> &correspondence_renderers =
+      step_.correspondence_renderers;
+  std::vector<Renderer *> &results_renderers = step_.results_renderers;
+  std::vector<ColorHistograms *> &shared = step_.shared_histograms;
+  modalities.clear();
+  correspondence_renderers.clear();
+  results_renderers.clear();
+  shared.clear();
   for (Optimizer *optimizer : tracking)
     for (Modality *m : optimizer->modalities()) {
       modalities.push_back(m);
       for (Renderer *r : m->correspondence_renderers())
         correspondence_renderers.push_back(r);
       for (Renderer *r : m->results_renderers()) results_renderers.push_back(r);
-      if (m->shared_color_histograms())
-        shared.insert(m->shared_color_histograms());
+      ColorHistograms *histograms = m->shared_color_histograms();
+      if (histograms &&
+          std::find(shared.begin(), shared.end(), histograms) == shared.end())
+        shared.push_back(histograms);
     }
   CycleTimings &t = report_.timings;
   PredictMotion(tracking);

@@ -62,6 +62,43 @@ TEST(RegionKernels, ContourDistributionEqualsThePlainProduct) {
   EXPECT_GT(compared, 3000);
 }
 
+TEST(RegionKernels, DistributionMomentsAgreeWithThePlainPasses) {
+  std::mt19937 random(13);
+  std::uniform_real_distribution<float> unit(0.0f, 1.0f);
+  float worst_mean = 0.0f, worst_variance = 0.0f;
+  for (int trial = 0; trial < 20000; ++trial) {
+    const int d_length = 1 + trial % 64;
+    std::vector<float> fast(d_length), plain;
+    // Peaked (a clear contour, tiny variance), flat, or with zeros, and
+    // scaled as unnormalised products of posteriors are (down to 1e-30).
+    const float peak = d_length * unit(random);
+    const float width = trial % 3 == 0 ? 0.3f : 0.3f + 10.0f * unit(random);
+    const float scale = std::pow(10.0f, -30.0f * unit(random));
+    for (int j = 0; j < d_length; ++j)
+      fast[j] = scale *
+                std::exp(-0.5f * (j - peak) * (j - peak) / (width * width)) *
+                (trial % 7 == 0 && j % 2 ? 0.0f : 1.0f);
+    if (trial % 101 == 0) std::fill(fast.begin(), fast.end(), 0.0f);
+    plain = fast;
+    float fast_mean, fast_variance, plain_mean, plain_variance;
+    internal::NormalizeDistribution(fast.data(), d_length, &fast_mean,
+                                    &fast_variance);
+    internal::NormalizeDistributionPlain(plain.data(), d_length, &plain_mean,
+                                         &plain_variance);
+    for (int j = 0; j < d_length; ++j)
+      ASSERT_NEAR(fast[j], plain[j], 1e-6f) << "trial " << trial;
+    // Positions and squared positions: 1e-5 of the line's extent.
+    ASSERT_NEAR(fast_mean, plain_mean, 1e-5f * d_length) << "trial " << trial;
+    ASSERT_NEAR(fast_variance, plain_variance, 1e-5f * d_length * d_length)
+        << "trial " << trial;
+    worst_mean = std::max(worst_mean, std::abs(fast_mean - plain_mean));
+    worst_variance =
+        std::max(worst_variance, std::abs(fast_variance - plain_variance));
+  }
+  RecordProperty("worst_mean_difference", std::to_string(worst_mean));
+  RecordProperty("worst_variance_difference", std::to_string(worst_variance));
+}
+
 TEST(RegionKernels, LineSamplingEqualsThePlainWalkEverywhereInTheImage) {
   std::mt19937 random(11);
   cv::Mat image(120, 160, CV_8UC3);

@@ -38,6 +38,40 @@ std::unique_ptr<Body> RealBody(const std::string &name) {
   return std::make_unique<Body>(name, options);
 }
 
+// The interleaved scan against the plain one: the first view of the
+// largest dot product, also where views repeat (ties) and for view counts
+// that are not multiples of four.
+TEST(ClosestView, FindsTheFirstBestViewAsAPlainScanDoes) {
+  std::mt19937 random(17);
+  std::normal_distribution<float> normal(0.0f, 1.0f);
+  auto unit = [&] {
+    return Eigen::Vector3f(normal(random), normal(random), normal(random))
+        .normalized();
+  };
+  for (int trial = 0; trial < 3000; ++trial) {
+    std::vector<Eigen::Vector3f> directions(1 + trial % 37);
+    for (auto &d : directions) d = unit();
+    // Repeats: the same best view at several indices.
+    if (trial % 3 == 0)
+      for (size_t i = 1; i < directions.size(); i += 2)
+        directions[i] = directions[(i * 7) % i];
+    const Eigen::Vector3f query =
+        trial % 5 == 0 ? directions[trial % directions.size()] : unit();
+    int plain = 0;
+    float plain_dot = -2.0f;
+    for (size_t i = 0; i < directions.size(); ++i) {
+      const float dot = directions[i].x() * query.x() +
+                        directions[i].y() * query.y() +
+                        directions[i].z() * query.z();
+      if (dot > plain_dot) {
+        plain_dot = dot;
+        plain = static_cast<int>(i);
+      }
+    }
+    ASSERT_EQ(ClosestView(directions, query), plain) << "trial " << trial;
+  }
+}
+
 TEST(Geodesic, PointCountsAndLookup) {
   EXPECT_EQ(GeodesicPoints(0).size(), 12u);
   EXPECT_EQ(GeodesicPoints(1).size(), 42u);

@@ -300,7 +300,6 @@ class RegionModality : public Modality {
   int first_iteration_ = 0;
 
   std::vector<Line> lines_;
-  std::vector<uint8_t> line_valid_;
   float quality_ = -1.0f;
 };
 

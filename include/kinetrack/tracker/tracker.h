@@ -220,6 +220,9 @@ class Tracker {
  private:
   std::vector<Optimizer *> Select(const std::vector<std::string> &names) const;
   std::vector<Optimizer *> InState(TrackingState state) const;
+  /// Appends the optimizers in `state` to `optimizers`.
+  void AppendInState(TrackingState state,
+                     std::vector<Optimizer *> *optimizers) const;
   void SetState(const std::vector<Optimizer *> &optimizers,
                 TrackingState state);
   void WaitForKeys(int milliseconds);
@@ -249,6 +252,14 @@ class Tracker {
   void PredictMotion(const std::vector<Optimizer *> &tracking);
   void RecordMotion(const std::vector<Optimizer *> &tracking);
   std::set<const Optimizer *> start_after_detection_;
+  /// What a tracking step works on, kept between frames so that a step
+  /// allocates nothing once the tracker has run.
+  struct StepScratch {
+    std::vector<Optimizer *> optimizers;
+    std::vector<Modality *> modalities;
+    std::vector<Renderer *> correspondence_renderers, results_renderers;
+    std::vector<ColorHistograms *> shared_histograms;
+  } step_;
   std::vector<Camera *> cameras_;
   std::atomic<bool> quit_{false};
   CycleReport report_;
