@@ -518,7 +518,7 @@ void RegionModality::CalculateGradientAndHessian(int /*iteration*/,
   const Eigen::Matrix3f rotation = body2camera_pose_.linear();
   const int d_length = options_.distribution_length;
   const bool global = opt_iteration < options_.n_global_iterations;
-  Matrix6f hessian = Matrix6f::Zero();
+  float upper[21] = {};  // the Hessian's upper triangle, row by row
   for (const Line &line : lines_) {
     const Eigen::Vector3f p = body2camera_pose_ * line.center_f_body;
     const float x = p.x(), y = p.y(), z = p.z();
@@ -541,8 +541,13 @@ void RegionModality::CalculateGradientAndHessian(int /*iteration*/,
       const float p_upper = line.distribution[upper],
                   p_lower = line.distribution[lower];
       if (!(p_upper > 0.0f && p_lower > 0.0f)) continue;
-      dloglikelihood = (std::log(p_upper) - std::log(p_lower)) *
-                       options_.learning_rate / line.measured_variance;
+      // One logarithm of the ratio (two where the ratio overflows).
+      const float ratio = p_upper / p_lower;
+      const float log_ratio = std::isfinite(ratio)
+                                  ? std::log(ratio)
+                                  : std::log(p_upper) - std::log(p_lower);
+      dloglikelihood =
+          log_ratio * options_.learning_rate / line.measured_variance;
     }
     // d delta / d (camera point), then through the pose increment.
     const Eigen::RowVector3f ddelta_dpoint(
@@ -552,19 +557,27 @@ void RegionModality::CalculateGradientAndHessian(int /*iteration*/,
         (ddelta_dpoint * rotation).transpose();
     const Eigen::Vector3f ddelta_drotation =
         Cross(line.center_f_body, ddelta_dtranslation);
-    RowVector6f jacobian;
+    float jacobian[6];
     for (int i = 0; i < 3; ++i) {
-      jacobian(i) = ddelta_drotation(i);
-      jacobian(3 + i) = ddelta_dtranslation(i);
+      jacobian[i] = ddelta_drotation(i);
+      jacobian[3 + i] = ddelta_dtranslation(i);
     }
     // The user's standard deviation (pixels) sets the weight of each line.
     const float weight = min_expected_variance_ / (ncs * ncs * variance_);
-    if (!std::isfinite(dloglikelihood) || !jacobian.allFinite()) continue;
-    gradient_ += (weight * dloglikelihood) * jacobian.transpose();
-    hessian.noalias() -=
-        (weight / line.measured_variance) * jacobian.transpose() * jacobian;
+    bool finite = std::isfinite(dloglikelihood);
+    for (float value : jacobian) finite = finite && std::isfinite(value);
+    if (!finite) continue;
+    const float gradient_weight = weight * dloglikelihood;
+    for (int a = 0; a < 6; ++a) gradient_(a) += gradient_weight * jacobian[a];
+    // The Hessian is symmetric: its upper triangle only, mirrored below.
+    const float hessian_weight = weight / line.measured_variance;
+    for (int a = 0, t = 0; a < 6; ++a) {
+      const float weighted = hessian_weight * jacobian[a];
+      for (int b = a; b < 6; ++b, ++t) upper[t] -= weighted * jacobian[b];
+    }
   }
-  hessian_ = hessian;
+  for (int a = 0, t = 0; a < 6; ++a)
+    for (int b = a; b < 6; ++b, ++t) hessian_(a, b) = hessian_(b, a) = upper[t];
 }
 
 float RegionModality::GaussianLogLikelihood(int corr_iteration) const {
