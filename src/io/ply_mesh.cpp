@@ -299,6 +299,13 @@ PlyHeader ReadHeader(const std::string &bytes, const fs::path &path) {
   return header;
 }
 
+template <typename T>
+double FromBytes(const unsigned char *raw) {
+  T value;
+  std::memcpy(&value, raw, sizeof(T));
+  return static_cast<double>(value);
+}
+
 // Reads the body's values in order, ASCII or binary.
 class PlyBodyReader {
  public:
@@ -400,43 +407,22 @@ class PlyBodyReader {
     at_ += size;
     if (swap_) std::reverse(raw, raw + size);
     switch (type) {
-      case PlyType::kInt8: {
-        int8_t v;
-        std::memcpy(&v, raw, 1);
-        return v;
-      }
+      case PlyType::kInt8:
+        return FromBytes<int8_t>(raw);
       case PlyType::kUint8:
-        return raw[0];
-      case PlyType::kInt16: {
-        int16_t v;
-        std::memcpy(&v, raw, 2);
-        return v;
-      }
-      case PlyType::kUint16: {
-        uint16_t v;
-        std::memcpy(&v, raw, 2);
-        return v;
-      }
-      case PlyType::kInt32: {
-        int32_t v;
-        std::memcpy(&v, raw, 4);
-        return v;
-      }
-      case PlyType::kUint32: {
-        uint32_t v;
-        std::memcpy(&v, raw, 4);
-        return v;
-      }
-      case PlyType::kFloat32: {
-        float v;
-        std::memcpy(&v, raw, 4);
-        return v;
-      }
-      case PlyType::kFloat64: {
-        double v;
-        std::memcpy(&v, raw, 8);
-        return v;
-      }
+        return FromBytes<uint8_t>(raw);
+      case PlyType::kInt16:
+        return FromBytes<int16_t>(raw);
+      case PlyType::kUint16:
+        return FromBytes<uint16_t>(raw);
+      case PlyType::kInt32:
+        return FromBytes<int32_t>(raw);
+      case PlyType::kUint32:
+        return FromBytes<uint32_t>(raw);
+      case PlyType::kFloat32:
+        return FromBytes<float>(raw);
+      case PlyType::kFloat64:
+        return FromBytes<double>(raw);
     }
     return 0.0;
   }
