@@ -139,56 +139,51 @@ struct LineGeometry {
   int n_segments;
 };
 
-/// Samples a line of n_segments * scale pixels centred on the contour
-/// point, walking one pixel along the normal's major axis per step, from
-/// the foreground side outwards: segments_f[s] and segments_b[s] are the
-/// products of the foreground and background posteriors of segment s's
-/// pixels, normalised to sum 1 where scale > 1. Returns false, and writes
-/// nothing, where the line leaves the image. normal_component_to_scale and
-/// delta_r are the line's projection factor and the offset of the sampled
-/// centre from the contour point (M3T's names).
-inline bool SampleLineSegmentsPlain(
-    const LineImage &image, const ColorHistograms::PosteriorTable &table,
-    const LineGeometry &line, float *segments_f, float *segments_b,
-    float *normal_component_to_scale, float *delta_r) {
-  const int length = line.n_segments * line.scale;
-  const float half = 0.5f * static_cast<float>(length - 1);
-  const bool u_major = std::abs(line.normal_u) >= std::abs(line.normal_v);
-  const float major = u_major ? line.normal_u : line.normal_v;
-  const float minor = u_major ? line.normal_v : line.normal_u;
-  const float center_major = u_major ? line.center_u : line.center_v;
-  const float center_minor = u_major ? line.center_v : line.center_u;
-  const int start = RoundToInt(center_major - half);
-  const int end = start + length - 1;
-  const float slope = minor / major;
-  const float minor_start = center_minor + slope * (start - center_major);
-  const float minor_end = minor_start + slope * (length - 1);
-  const int major_limit = u_major ? image.width : image.height,
-            minor_limit = u_major ? image.height : image.width;
-  if (start < 0 || end >= major_limit) return false;
-  const int minor_low = RoundToInt(std::min(minor_start, minor_end));
-  const int minor_high = RoundToInt(std::max(minor_start, minor_end));
+/// Where a line's pixels lie: n_segments * scale of them along the major
+/// axis of the normal from `start`, the minor coordinate of step i being
+/// minor_start + slope * i, walked from `first` by `step` (outwards).
+struct LineWalk {
+  bool u_major;
+  float major, slope, minor_start, half, center_major;
+  int start, length, first, step;
+};
+
+/// Plans the walk; false where the line leaves the image.
+inline bool PlanLineWalk(const LineImage &image, const LineGeometry &line,
+                         LineWalk *walk) {
+  LineWalk &w = *walk;
+  w.length = line.n_segments * line.scale;
+  w.half = 0.5f * static_cast<float>(w.length - 1);
+  w.u_major = std::abs(line.normal_u) >= std::abs(line.normal_v);
+  w.major = w.u_major ? line.normal_u : line.normal_v;
+  const float minor = w.u_major ? line.normal_v : line.normal_u;
+  w.center_major = w.u_major ? line.center_u : line.center_v;
+  const float center_minor = w.u_major ? line.center_v : line.center_u;
+  w.start = RoundToInt(w.center_major - w.half);
+  const int end = w.start + w.length - 1;
+  w.slope = minor / w.major;
+  w.minor_start = center_minor + w.slope * (w.start - w.center_major);
+  const float minor_end = w.minor_start + w.slope * (w.length - 1);
+  const int major_limit = w.u_major ? image.width : image.height,
+            minor_limit = w.u_major ? image.height : image.width;
+  if (w.start < 0 || end >= major_limit) return false;
+  const int minor_low = RoundToInt(std::min(w.minor_start, minor_end));
+  const int minor_high = RoundToInt(std::max(w.minor_start, minor_end));
   if (minor_low < 0 || minor_high >= minor_limit) return false;
-  const bool forward = major > 0.0f;
-  const int first = forward ? 0 : length - 1, step = forward ? 1 : -1;
-  for (int s = 0, i = first; s < line.n_segments; ++s) {
-    float product_f = 1.0f, product_b = 1.0f;
-    for (int j = 0; j < line.scale; ++j, i += step) {
-      const int a = start + i;
-      const int b = RoundToInt(minor_start + slope * i);
-      const unsigned char *pixel =
-          u_major ? image.data + b * image.row_step + 3 * a
-                  : image.data + a * image.row_step + 3 * b;
-      const int index = ((pixel[0] >> table.shift) << (2 * table.bits)) |
-                        ((pixel[1] >> table.shift) << table.bits) |
-                        (pixel[2] >> table.shift);
-      const float posterior_f = table.posterior_f[index];
-      product_f *= posterior_f;
-      product_b *= 1.0f - posterior_f;
-    }
-    segments_f[s] = product_f;
-    segments_b[s] = product_b;
-  }
+  const bool forward = w.major > 0.0f;
+  w.first = forward ? 0 : w.length - 1;
+  w.step = forward ? 1 : -1;
+  return true;
+}
+
+/// Normalises segment products to sum 1 (0.5 each where both are 0) where a
+/// segment has several pixels, and gives the line's projection factor and
+/// the offset of its sampled centre from the contour point (M3T's
+/// normal_component_to_scale and delta_r).
+inline void FinishLineSegments(const LineWalk &walk, const LineGeometry &line,
+                               float *segments_f, float *segments_b,
+                               float *normal_component_to_scale,
+                               float *delta_r) {
   if (line.scale > 1) {
     for (int s = 0; s < line.n_segments; ++s) {
       const float sum = segments_f[s] + segments_b[s];
@@ -200,54 +195,73 @@ inline bool SampleLineSegmentsPlain(
       }
     }
   }
-  *normal_component_to_scale = std::abs(major) / static_cast<float>(line.scale);
-  *delta_r = (static_cast<float>(start) + half - center_major) / major;
+  *normal_component_to_scale =
+      std::abs(walk.major) / static_cast<float>(line.scale);
+  *delta_r = (static_cast<float>(walk.start) + walk.half - walk.center_major) /
+             walk.major;
+}
+
+/// Samples a line of n_segments * scale pixels centred on the contour
+/// point, walking one pixel along the normal's major axis per step, from
+/// the foreground side outwards: segments_f[s] and segments_b[s] are the
+/// products of the foreground and background posteriors of segment s's
+/// pixels, normalised to sum 1 where scale > 1. Returns false, and writes
+/// nothing, where the line leaves the image.
+inline bool SampleLineSegmentsPlain(
+    const LineImage &image, const ColorHistograms::PosteriorTable &table,
+    const LineGeometry &line, float *segments_f, float *segments_b,
+    float *normal_component_to_scale, float *delta_r) {
+  LineWalk walk;
+  if (!PlanLineWalk(image, line, &walk)) return false;
+  for (int s = 0, i = walk.first; s < line.n_segments; ++s) {
+    float product_f = 1.0f, product_b = 1.0f;
+    for (int j = 0; j < line.scale; ++j, i += walk.step) {
+      const int a = walk.start + i;
+      const int b = RoundToInt(walk.minor_start + walk.slope * i);
+      const unsigned char *pixel =
+          walk.u_major ? image.data + b * image.row_step + 3 * a
+                       : image.data + a * image.row_step + 3 * b;
+      const int index = ((pixel[0] >> table.shift) << (2 * table.bits)) |
+                        ((pixel[1] >> table.shift) << table.bits) |
+                        (pixel[2] >> table.shift);
+      const float posterior_f = table.posterior_f[index];
+      product_f *= posterior_f;
+      product_b *= 1.0f - posterior_f;
+    }
+    segments_f[s] = product_f;
+    segments_b[s] = product_b;
+  }
+  FinishLineSegments(walk, line, segments_f, segments_b,
+                     normal_component_to_scale, delta_r);
   return true;
 }
 
-/// The same, faster: one loop per major axis, the table's shifts in
-/// registers, the walk's float position counted instead of converted, and
-/// rounding by truncation, which is exact here because the bounds check
-/// has made every minor coordinate at least -0.5. Gives the same floats as
-/// the plain form.
+/// The same, faster: the table's shifts in registers, one pointer walk for
+/// either major axis, the walk's float position counted instead of
+/// converted, and rounding by truncation, which is exact here because the
+/// bounds check has made every minor coordinate at least -0.5. Gives the
+/// same floats as the plain form.
 inline bool SampleLineSegments(const LineImage &image,
                                const ColorHistograms::PosteriorTable &table,
                                const LineGeometry &line, float *segments_f,
                                float *segments_b,
                                float *normal_component_to_scale,
                                float *delta_r) {
-  const int length = line.n_segments * line.scale;
-  const float half = 0.5f * static_cast<float>(length - 1);
-  const bool u_major = std::abs(line.normal_u) >= std::abs(line.normal_v);
-  const float major = u_major ? line.normal_u : line.normal_v;
-  const float minor = u_major ? line.normal_v : line.normal_u;
-  const float center_major = u_major ? line.center_u : line.center_v;
-  const float center_minor = u_major ? line.center_v : line.center_u;
-  const int start = RoundToInt(center_major - half);
-  const int end = start + length - 1;
-  const float slope = minor / major;
-  const float minor_start = center_minor + slope * (start - center_major);
-  const float minor_end = minor_start + slope * (length - 1);
-  const int major_limit = u_major ? image.width : image.height,
-            minor_limit = u_major ? image.height : image.width;
-  if (start < 0 || end >= major_limit) return false;
-  const int minor_low = RoundToInt(std::min(minor_start, minor_end));
-  const int minor_high = RoundToInt(std::max(minor_start, minor_end));
-  if (minor_low < 0 || minor_high >= minor_limit) return false;
-  const bool forward = major > 0.0f;
-  const int first = forward ? 0 : length - 1, step = forward ? 1 : -1;
+  LineWalk walk;
+  if (!PlanLineWalk(image, line, &walk)) return false;
   const float *const posterior = table.posterior_f;
   const int shift = table.shift, bits = table.bits, bits2 = 2 * table.bits;
-  const unsigned char *const data = image.data;
-  const size_t row_step = image.row_step;
   const int n_segments = line.n_segments, scale = line.scale;
+  const float minor_start = walk.minor_start, slope = walk.slope;
   // Byte offsets of one step along the major and the minor axis.
-  const ptrdiff_t major_stride = u_major ? 3 : static_cast<ptrdiff_t>(row_step);
-  const ptrdiff_t minor_stride = u_major ? static_cast<ptrdiff_t>(row_step) : 3;
-  const unsigned char *major_pixel = data + (start + first) * major_stride;
-  const ptrdiff_t major_step = step * major_stride;
-  float position = static_cast<float>(first);
-  const float position_step = static_cast<float>(step);
+  const ptrdiff_t row_step = static_cast<ptrdiff_t>(image.row_step);
+  const ptrdiff_t major_stride = walk.u_major ? 3 : row_step;
+  const ptrdiff_t minor_stride = walk.u_major ? row_step : 3;
+  const unsigned char *major_pixel =
+      image.data + (walk.start + walk.first) * major_stride;
+  const ptrdiff_t major_step = walk.step * major_stride;
+  float position = static_cast<float>(walk.first);
+  const float position_step = static_cast<float>(walk.step);
   for (int s = 0; s < n_segments; ++s) {
     float product_f = 1.0f, product_b = 1.0f;
     for (int j = 0; j < scale; ++j) {
@@ -264,19 +278,8 @@ inline bool SampleLineSegments(const LineImage &image,
     segments_f[s] = product_f;
     segments_b[s] = product_b;
   }
-  if (scale > 1) {
-    for (int s = 0; s < n_segments; ++s) {
-      const float sum = segments_f[s] + segments_b[s];
-      if (sum > 0.0f) {
-        segments_f[s] /= sum;
-        segments_b[s] /= sum;
-      } else {
-        segments_f[s] = segments_b[s] = 0.5f;
-      }
-    }
-  }
-  *normal_component_to_scale = std::abs(major) / static_cast<float>(scale);
-  *delta_r = (static_cast<float>(start) + half - center_major) / major;
+  FinishLineSegments(walk, line, segments_f, segments_b,
+                     normal_component_to_scale, delta_r);
   return true;
 }
 
