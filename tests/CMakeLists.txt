@@ -66,6 +66,12 @@ kinetrack_add_test(kinetrack_tracker_tests
   FIXTURES objects
   TIMEOUT 600)
 
+# Its own binary: it replaces the global operator new to count allocations.
+kinetrack_add_test(kinetrack_allocation_tests
+  SOURCES tracker/allocation_test.cpp
+  DEPS kinetrack::tracker
+  FIXTURES objects)
+
 kinetrack_add_test(kinetrack_config_tests
   SOURCES config/generator_test.cpp config/examples_test.cpp
   DEPS kinetrack::config opencv_videoio opencv_calib3d
