@@ -639,11 +639,6 @@ Mesh ReadPlyMesh(const fs::path &path, const MeshReadOptions &options) {
                     path);
   if (mesh.triangles.empty())
     throw Error("mesh file has no triangles (a mesh needs at least one)", path);
-  // Faces without texture coordinates where others have them.
-  if (!mesh.triangle_texcoords.empty() &&
-      mesh.triangle_texcoords.size() != mesh.triangles.size())
-    mesh.triangle_texcoords.resize(mesh.triangles.size(), {-1, -1, -1});
-
   int material = -1;
   if (!header.texture_file.empty() && !mesh.triangle_texcoords.empty()) {
     Material textured;

@@ -686,30 +686,28 @@ void RegionModality::AddLinePixelColorsToHistograms(bool handle_occlusions) {
     const float step_u = n.x() / major, step_v = n.y() / major;
     const int steps_f = static_cast<int>(length_f * major + 0.5f);
     const int steps_b = static_cast<int>(length_b * major + 0.5f);
-    float pu = u - n.x() * options_.unconsidered_line_length;
-    float pv = v - n.y() * options_.unconsidered_line_length;
-    // Rounded as RoundToInt does: a coordinate shifted by a half that is
-    // not negative truncates to the same integer.
+    // From the contour inwards (sign -1, the foreground) or outwards (+1),
+    // rounded as RoundToInt does: a coordinate shifted by a half that is
+    // not negative truncates to the same integer. (Negating is exact, so
+    // both sides walk the positions they walked as two loops.)
     const uchar *const data = image.data;
     const size_t row_step = image.step[0];
-    for (int s = 0; s < steps_f; ++s, pu -= step_u, pv -= step_v) {
-      const float xs = pu + 0.5f, ys = pv + 0.5f;
-      if (xs < 0.0f || ys < 0.0f) break;
-      const int x = static_cast<int>(xs), y = static_cast<int>(ys);
-      if (x >= k.width || y >= k.height) break;
-      histograms_->AddForegroundColor(
-          *reinterpret_cast<const cv::Vec3b *>(data + y * row_step + 3 * x));
-    }
-    pu = u + n.x() * options_.unconsidered_line_length;
-    pv = v + n.y() * options_.unconsidered_line_length;
-    for (int s = 0; s < steps_b; ++s, pu += step_u, pv += step_v) {
-      const float xs = pu + 0.5f, ys = pv + 0.5f;
-      if (xs < 0.0f || ys < 0.0f) break;
-      const int x = static_cast<int>(xs), y = static_cast<int>(ys);
-      if (x >= k.width || y >= k.height) break;
-      histograms_->AddBackgroundColor(
-          *reinterpret_cast<const cv::Vec3b *>(data + y * row_step + 3 * x));
-    }
+    auto walk = [&](float sign, int steps, auto add) {
+      float pu = u + sign * n.x() * options_.unconsidered_line_length;
+      float pv = v + sign * n.y() * options_.unconsidered_line_length;
+      for (int s = 0; s < steps;
+           ++s, pu += sign * step_u, pv += sign * step_v) {
+        const float xs = pu + 0.5f, ys = pv + 0.5f;
+        if (xs < 0.0f || ys < 0.0f) break;
+        const int x = static_cast<int>(xs), y = static_cast<int>(ys);
+        if (x >= k.width || y >= k.height) break;
+        add(*reinterpret_cast<const cv::Vec3b *>(data + y * row_step + 3 * x));
+      }
+    };
+    walk(-1.0f, steps_f,
+         [&](const cv::Vec3b &c) { histograms_->AddForegroundColor(c); });
+    walk(1.0f, steps_b,
+         [&](const cv::Vec3b &c) { histograms_->AddBackgroundColor(c); });
   }
 }
 
