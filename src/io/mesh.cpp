@@ -402,10 +402,7 @@ std::vector<std::string> ReadableMeshExtensions() {
 Mesh ReadMesh(const fs::path &path, const MeshReadOptions &options) {
   const std::string extension = LowerExtension(path);
   if (extension == ".obj") return ReadObjMesh(path, options);
-  if (extension == ".ply") {
-    CheckReadableFile(path);
-    return ReadPlyMesh(path, options);
-  }
+  if (extension == ".ply") return ReadPlyMesh(path, options);
   CheckReadableFile(path);
   if (!HaveAssimp())
     throw Error("cannot read '" + extension +
