@@ -264,15 +264,7 @@ Material ReadMaterial(const aiScene &scene, const aiMaterial &source,
   material.diffuse_texture_path =
       (path.parent_path() / CleanTexturePath(texture_name.C_Str()))
           .lexically_normal();
-  if (options.load_textures) {
-    material.diffuse_texture =
-        cv::imread(material.diffuse_texture_path.string(), cv::IMREAD_COLOR);
-    if (material.diffuse_texture.empty())
-      KINETRACK_LOG(kWarning)
-          << path.string() << ": texture "
-          << material.diffuse_texture_path.string() << " of material '"
-          << material.name << "' cannot be read; using its colour";
-  }
+  if (options.load_textures) internal::LoadDiffuseTexture(path, &material);
   return material;
 }
 
@@ -281,6 +273,16 @@ Material ReadMaterial(const aiScene &scene, const aiMaterial &source,
 }  // namespace
 
 namespace internal {
+
+void LoadDiffuseTexture(const fs::path &mesh_path, Material *material) {
+  material->diffuse_texture =
+      cv::imread(material->diffuse_texture_path.string(), cv::IMREAD_COLOR);
+  if (material->diffuse_texture.empty())
+    KINETRACK_LOG(kWarning)
+        << mesh_path.string() << ": texture "
+        << material->diffuse_texture_path.string() << " of material '"
+        << material->name << "' cannot be read; using its colour";
+}
 
 // Assimp splits a vertex wherever its texture coordinates or colours differ
 // (texture seams); as in kinetrack's OBJ reader, a vertex is a position, with

@@ -12,6 +12,12 @@ namespace kinetrack::internal {
 /// coordinates stay per triangle corner.
 void MergeVerticesByPosition(Mesh *mesh);
 
+/// Decodes material->diffuse_texture from its diffuse_texture_path; a
+/// texture that cannot be read is a warning naming the mesh file, and the
+/// material's colour is used instead.
+void LoadDiffuseTexture(const std::filesystem::path &mesh_path,
+                        Material *material);
+
 }  // namespace kinetrack::internal
 
 #endif  // KINETRACK_SRC_IO_MESH_INTERNAL_H_

@@ -14,6 +14,8 @@
 #include <opencv2/imgproc.hpp>
 #include <sstream>
 
+#include "mesh_internal.h"
+
 namespace kinetrack {
 namespace fs = std::filesystem;
 
@@ -190,16 +192,7 @@ Mesh ReadObjMesh(const fs::path &path, const ObjReadOptions &options) {
       material.diffuse_texture_path =
           (path.parent_path() / CleanTextureName(source.diffuse_texname))
               .lexically_normal();
-      if (options.load_textures) {
-        cv::Mat texture = cv::imread(material.diffuse_texture_path.string(),
-                                     cv::IMREAD_COLOR);
-        if (texture.empty())
-          KINETRACK_LOG(kWarning)
-              << path.string() << ": texture "
-              << material.diffuse_texture_path.string() << " of material '"
-              << material.name << "' cannot be read; using its diffuse color";
-        material.diffuse_texture = texture;
-      }
+      if (options.load_textures) internal::LoadDiffuseTexture(path, &material);
     }
     mesh.materials.push_back(std::move(material));
   }

@@ -4,7 +4,6 @@
 // crashed (docs/reliability.md); every count here is checked against what
 // the file can hold before anything is reserved.
 #include <kinetrack/core/error.h>
-#include <kinetrack/core/logging.h>
 #include <kinetrack/io/binary_file.h>
 #include <kinetrack/io/ply_mesh.h>
 
@@ -15,7 +14,6 @@
 #include <cstdio>
 #include <cstring>
 #include <limits>
-#include <opencv2/imgcodecs.hpp>
 #include <string_view>
 
 #include "mesh_internal.h"
@@ -647,15 +645,7 @@ Mesh ReadPlyMesh(const fs::path &path, const MeshReadOptions &options) {
     std::replace(name.begin(), name.end(), '\\', '/');
     textured.diffuse_texture_path =
         (path.parent_path() / fs::path(name)).lexically_normal();
-    if (options.load_textures) {
-      textured.diffuse_texture =
-          cv::imread(textured.diffuse_texture_path.string(), cv::IMREAD_COLOR);
-      if (textured.diffuse_texture.empty())
-        KINETRACK_LOG(kWarning)
-            << path.string() << ": texture "
-            << textured.diffuse_texture_path.string()
-            << " (its TextureFile comment) cannot be read; using its colours";
-    }
+    if (options.load_textures) internal::LoadDiffuseTexture(path, &textured);
     mesh.materials.push_back(std::move(textured));
     material = 0;
   }
