@@ -10,12 +10,22 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <opencv2/core.hpp>
 #include <random>
+#include <string>
 #include <vector>
 
 namespace kinetrack {
 namespace {
+
+// A recorded figure with its significant digits (to_string would print
+// differences below 1e-6 as 0).
+std::string Scientific(float value) {
+  char text[32];
+  std::snprintf(text, sizeof(text), "%.3g", value);
+  return text;
+}
 
 // M3T's smoothed step function at amplitude 0.36 and slope 0 (the shape
 // does not matter to the comparison; values in (0, 1) do).
@@ -95,8 +105,8 @@ TEST(RegionKernels, DistributionMomentsAgreeWithThePlainPasses) {
     worst_variance =
         std::max(worst_variance, std::abs(fast_variance - plain_variance));
   }
-  RecordProperty("worst_mean_difference", std::to_string(worst_mean));
-  RecordProperty("worst_variance_difference", std::to_string(worst_variance));
+  RecordProperty("worst_mean_difference", Scientific(worst_mean));
+  RecordProperty("worst_variance_difference", Scientific(worst_variance));
 }
 
 TEST(RegionKernels, LineSamplingEqualsThePlainWalkEverywhereInTheImage) {
@@ -246,7 +256,7 @@ TEST(RegionKernels, TouchedBinHistogramsAgreeWithThePlainUpdateOverManyFrames) {
           }
     }
     EXPECT_GT(compared, 100000);
-    RecordProperty("worst_posterior_difference", std::to_string(worst));
+    RecordProperty("worst_posterior_difference", Scientific(worst));
   }
 }
 
