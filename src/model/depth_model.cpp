@@ -4,6 +4,7 @@
 #include <kinetrack/io/metafile.h>
 #include <kinetrack/model/depth_model.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -24,36 +25,61 @@ using internal::ViewRenderer;
 constexpr float kMinNormalCosine = 0.1f;
 constexpr int kMaxSamplingTries = 200;
 
+// The visible pixels are counted per row, not listed: the k-th one in raster
+// order is found from the rows' running counts and a walk along its row (the
+// pixel a list of all of them would give, without writing millions).
 void GenerateView(const ViewRenderer &renderer,
                   const Transform3fA &camera2body_pose,
                   const DepthModel::Options &options, float offset_quantum,
-                  uint32_t seed, std::vector<int> *visible_scratch,
+                  uint32_t seed, std::vector<int> *row_scratch,
                   DepthModel::View *view) {
   const int size = renderer.size();
   const Intrinsics &k = renderer.intrinsics();
-  std::vector<int> &visible = *visible_scratch;
-  visible.clear();
   const VisibilityBuffer &buffer = renderer.buffer();
-  for (int v = std::max(buffer.dirty_v_min, 0);
-       v <= std::min(buffer.dirty_v_max, size - 1); ++v)
-    for (int u = std::max(buffer.dirty_u_min, 0);
-         u <= std::min(buffer.dirty_u_max, size - 1); ++u)
-      if (renderer.Label(u, v) == kLabelMain) visible.push_back(v * size + u);
+  const int u_begin = std::max(buffer.dirty_u_min, 0);
+  const int u_end = std::min(buffer.dirty_u_max, size - 1) + 1;
+  const int v_begin = std::max(buffer.dirty_v_min, 0);
+  const int v_end =
+      std::max(v_begin, std::min(buffer.dirty_v_max, size - 1) + 1);
+  // rows_before[i]: visible pixels in rows v_begin .. v_begin + i - 1.
+  std::vector<int> &rows_before = *row_scratch;
+  rows_before.assign(1, 0);
+  for (int v = v_begin; v < v_end; ++v)
+    rows_before.push_back(
+        rows_before.back() +
+        (u_end > u_begin ? renderer.CountMainInRow(v, u_begin, u_end) : 0));
+  const size_t n_visible = static_cast<size_t>(rows_before.back());
+  auto visible_pixel = [&](size_t index, int *u_out, int *v_out) {
+    const int row = static_cast<int>(std::upper_bound(rows_before.begin(),
+                                                      rows_before.end(),
+                                                      static_cast<int>(index)) -
+                                     rows_before.begin() - 1);
+    int remaining = static_cast<int>(index) - rows_before[row];
+    const int v = v_begin + row;
+    for (int u = u_begin; u < u_end; ++u) {
+      if (renderer.Label(u, v) != kLabelMain) continue;
+      if (remaining-- == 0) {
+        *u_out = u;
+        *v_out = v;
+        return;
+      }
+    }
+  };
   view->orientation = camera2body_pose.translation().normalized();
   const float pixel_to_meter = options.sphere_radius / k.f_u;
-  view->surface_area = visible.size() * pixel_to_meter * pixel_to_meter;
+  view->surface_area = n_visible * pixel_to_meter * pixel_to_meter;
   view->data_points.clear();
   view->depth_offsets.clear();
-  if (visible.empty()) return;
+  if (n_visible == 0) return;
   std::mt19937 generator(seed);
-  std::uniform_int_distribution<size_t> pick(0, visible.size() - 1);
+  std::uniform_int_distribution<size_t> pick(0, n_visible - 1);
   const int n_offsets = options.n_depth_offsets();
   const Eigen::Matrix3f rotation = camera2body_pose.linear();
   int n_failures = 0;
   while (static_cast<int>(view->data_points.size()) < options.n_points) {
     if (n_failures++ > kMaxSamplingTries) break;  // keep what was found
-    const int index = visible[pick(generator)];
-    const int u = index % size, v = index / size;
+    int u = 0, v = 0;
+    visible_pixel(pick(generator), &u, &v);
     const float depth = renderer.Depth(u, v);
     const Eigen::Vector3f center_f_camera = k.Unproject(u, v, depth);
     const Eigen::Vector3f normal_f_camera = renderer.FaceNormal(u, v);
@@ -128,7 +154,7 @@ std::vector<DepthModel::View> DepthModel::Generate(
     labeled.push_back({other, kLabelOther});
   struct Worker {
     ViewRenderer renderer;
-    std::vector<int> visible;
+    std::vector<int> rows_before;
   };
   return internal::GenerateViews<View>(
       kind(), name(), body(), options(), "shows any surface",
@@ -139,7 +165,7 @@ std::vector<DepthModel::View> DepthModel::Generate(
           View *view) {
         worker.renderer.Render(camera2body_pose);
         GenerateView(worker.renderer, camera2body_pose, options(),
-                     depth_offset_quantum(), seed, &worker.visible, view);
+                     depth_offset_quantum(), seed, &worker.rows_before, view);
       },
       progress);
 }

@@ -54,6 +54,8 @@ ViewRenderer::ViewRenderer(const std::vector<LabeledBody> &bodies,
     geometry_.AddBody(*labeled.body);
     slot_labels_.push_back(labeled.label);
   }
+  for (size_t slot = 0; slot < bodies.size(); ++slot)
+    mask_by_slot_[slot + 1] = slot_labels_[slot] == kLabelMain ? 255 : 0;
   identity_poses_.assign(bodies.size(), Transform3fA::Identity());
   view_.intrinsics = camera.intrinsics;
   view_.z_min = camera.z_min;
@@ -97,14 +99,66 @@ void ComputeDepthOffsets(const ViewRenderer &renderer, int u, int v,
             std::numeric_limits<float>::infinity());
   min_depth[0] = center_depth;
   const float inverse_stride = 1.0f / stride;
-  for (int dv = -reach; dv <= reach; dv += step) {
+  // Outside the rectangle the render drew every pixel is background, which
+  // never occludes: the grid is walked only where it meets the rectangle.
+  const VisibilityBuffer &buffer = renderer.buffer();
+  const int x_low = std::max(0, buffer.dirty_u_min);
+  const int x_high = std::min(size - 1, buffer.dirty_u_max);
+  const int y_low = std::max(0, buffer.dirty_v_min);
+  const int y_high = std::min(size - 1, buffer.dirty_v_max);
+  // The first grid offset -reach + i * step at or after `low - center`.
+  auto first_offset = [&](int low, int center) {
+    const int needed = low - center + reach;  // >= 0 steps' worth to skip
+    return needed <= 0 ? -reach : -reach + (needed + step - 1) / step * step;
+  };
+  const int du_first = first_offset(x_low, u);
+  const int du_last = std::min(reach, x_high - u);
+  const int dv_last = std::min(reach, y_high - v);
+  for (int dv = first_offset(y_low, v); dv <= dv_last; dv += step) {
     const int y = v + dv;
-    if (y < 0 || y >= size) continue;
-    for (int du = -reach; du <= reach; du += step) {
+    // Samples beyond the disc of radius `reach` fall in no ring; a step's
+    // margin keeps the float ring test the one that decides near its edge.
+    const int half_width = static_cast<int>(std::sqrt(
+                               static_cast<float>(reach * reach - dv * dv))) +
+                           step;
+    const int du_begin = std::max(du_first, first_offset(u - half_width, u));
+    const int du_end = std::min(du_last, half_width);
+    for (int du = du_begin; du <= du_end; du += step) {
       const int x = u + du;
-      if (x < 0 || x >= size) continue;
       const float depth = renderer.Depth(x, y);
       if (depth <= 0.0f) continue;  // background never occludes
+      const int ring = static_cast<int>(
+          std::sqrt(static_cast<float>(du * du + dv * dv)) * inverse_stride);
+      if (ring < n_values) min_depth[ring] = std::min(min_depth[ring], depth);
+    }
+  }
+  float running = min_depth[0];
+  for (int i = 0; i < n_values; ++i) {
+    running = std::min(running, min_depth[i]);
+    offsets[i] = std::max(0.0f, center_depth - running);
+  }
+}
+
+void ComputeDepthOffsetsPlain(const ViewRenderer &renderer, int u, int v,
+                              float pixel_to_meter, const ModelOptions &options,
+                              float *offsets) {
+  const int n_values = options.n_depth_offsets();
+  const float stride = options.stride_depth_offset / pixel_to_meter;
+  const int step = std::max(1, static_cast<int>(stride + 1.0f));
+  const int reach = static_cast<int>(std::ceil(n_values * stride));
+  const int size = renderer.size();
+  const float center_depth = renderer.Depth(u, v);
+  float min_depth[64];
+  std::fill(min_depth, min_depth + n_values,
+            std::numeric_limits<float>::infinity());
+  min_depth[0] = center_depth;
+  const float inverse_stride = 1.0f / stride;
+  for (int dv = -reach; dv <= reach; dv += step) {
+    for (int du = -reach; du <= reach; du += step) {
+      const int x = u + du, y = v + dv;
+      if (x < 0 || y < 0 || x >= size || y >= size) continue;
+      const float depth = renderer.Depth(x, y);
+      if (depth <= 0.0f) continue;
       const int ring = static_cast<int>(
           std::sqrt(static_cast<float>(du * du + dv * dv)) * inverse_stride);
       if (ring < n_values) min_depth[ring] = std::min(min_depth[ring], depth);

@@ -11,6 +11,7 @@
 #include <kinetrack/render/raster.h>
 #include <kinetrack/render/renderer_geometry.h>
 
+#include <array>
 #include <atomic>
 #include <chrono>
 #include <memory>
@@ -57,6 +58,22 @@ class ViewRenderer {
                      : kLabelNone;
   }
   float Depth(int u, int v) const { return buffer_.Depth(u, v); }
+  /// Row v of the main-label mask: out[i] = 255 where pixel (u_begin + i, v)
+  /// shows a body labelled main, else 0, for u_begin + i < u_end.
+  void MainMaskRow(int v, int u_begin, int u_end, uint8_t *out) const {
+    const uint32_t *row = buffer_.primitive.data() + buffer_.Index(0, v);
+    const uint8_t *mask_by_slot = mask_by_slot_.data();
+    for (int u = u_begin; u < u_end; ++u)
+      out[u - u_begin] = mask_by_slot[row[u] >> 24];
+  }
+  /// How many pixels (u_begin..u_end - 1, v) show a body labelled main.
+  int CountMainInRow(int v, int u_begin, int u_end) const {
+    const uint32_t *row = buffer_.primitive.data() + buffer_.Index(0, v);
+    const uint8_t *mask_by_slot = mask_by_slot_.data();
+    int count = 0;
+    for (int u = u_begin; u < u_end; ++u) count += mask_by_slot[row[u] >> 24];
+    return count / 255;
+  }
   /// Face normal (camera frame, facing the camera) at a pixel with a body.
   Eigen::Vector3f FaceNormal(int u, int v) const;
   const VisibilityBuffer &buffer() const { return buffer_; }
@@ -67,8 +84,18 @@ class ViewRenderer {
   RasterView view_;
   std::vector<Transform3fA> identity_poses_;
   std::vector<uint8_t> slot_labels_;
+  /// 255 for the primitive ids' top byte (slot + 1) of main bodies, else 0.
+  std::array<uint8_t, 256> mask_by_slot_{};
   VisibilityBuffer buffer_;
 };
+
+/// std::lround for |x| < 2^23 without the library call: x minus its integer
+/// part is exact in float, so the comparison with one half is too.
+inline int RoundHalfAwayFromZero(float x) {
+  const int i = static_cast<int>(x);
+  const float fraction = x - static_cast<float>(i);
+  return i + (fraction >= 0.5f) - (fraction <= -0.5f);
+}
 
 /// Depth offsets of the point at pixel (u, v): offsets[i] = depth(u, v) minus
 /// the smallest depth of `renderer` within radius (i + 1) * stride, in
@@ -76,6 +103,12 @@ class ViewRenderer {
 void ComputeDepthOffsets(const ViewRenderer &renderer, int u, int v,
                          float pixel_to_meter, const ModelOptions &options,
                          float *offsets);
+/// The same offsets from every sample of the square grid (the plain form
+/// that ComputeDepthOffsets, which walks only the samples that can count,
+/// is tested against).
+void ComputeDepthOffsetsPlain(const ViewRenderer &renderer, int u, int v,
+                              float pixel_to_meter, const ModelOptions &options,
+                              float *offsets);
 
 /// Identity of a model's inputs, stored in and compared with cache files.
 struct ModelKey {

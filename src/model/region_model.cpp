@@ -27,6 +27,7 @@ using internal::kLabelMain;
 using internal::kLabelNone;
 using internal::kLabelOther;
 using internal::LabeledBody;
+using internal::RoundHalfAwayFromZero;
 using internal::ViewRenderer;
 
 constexpr int kNormalApproximationRadius = 3;  // contour pixels on each side
@@ -47,6 +48,10 @@ struct ViewPasses {
       foreground;  // what counts as foreground along lines
   std::unique_ptr<ViewRenderer>
       background;  // what counts as foreground beyond the contour
+  // The main pass's main-label mask (255 / 0), kept between views: only
+  // the rows and columns a render drew are rewritten.
+  cv::Mat mask;
+  int mask_u_begin = 0, mask_u_end = 0, mask_v_begin = 0, mask_v_end = 0;
 };
 
 std::vector<LabeledBody> Label(const std::vector<const Body *> &bodies,
@@ -129,43 +134,52 @@ bool IsContourPointValid(const ViewPasses &passes, int u, int v,
            depth_sum / n_fixed < main.Depth(u, v) - max_depth_difference);
 }
 
-// Walks from (u, v) along `direction` until `stop(label)` holds; returns the
-// distance in pixels to the crossing, or infinity if the image border comes
-// first.
+// Walks from (u, v) along `direction` until `stop(x, y)` holds for the pixel
+// reached; returns the distance in pixels to the crossing, or infinity if the
+// image border comes first.
 template <typename Stop>
-float MarchToCrossing(const ViewRenderer &renderer, int u, int v,
-                      const Eigen::Vector2f &direction, Stop stop) {
+float MarchToCrossing(int size, int u, int v, const Eigen::Vector2f &direction,
+                      Stop stop) {
   const float scale =
       1.0f / std::max(std::abs(direction.x()), std::abs(direction.y()));
   const Eigen::Vector2f step =
       direction * scale;  // one pixel along the major axis
   const float step_length = step.norm();
-  const int size = renderer.size();
   for (int k = 1;; ++k) {
-    const int x = static_cast<int>(std::lround(u + k * step.x()));
-    const int y = static_cast<int>(std::lround(v + k * step.y()));
+    const int x = RoundHalfAwayFromZero(u + k * step.x());
+    const int y = RoundHalfAwayFromZero(v + k * step.y());
     if (x < 0 || y < 0 || x >= size || y >= size)
       return std::numeric_limits<float>::infinity();
-    if (stop(renderer.Label(x, y))) return (k - 0.5f) * step_length;
+    if (stop(x, y)) return (k - 0.5f) * step_length;
   }
 }
 
-void GenerateView(const ViewPasses &passes,
-                  const Transform3fA &camera2body_pose,
+void GenerateView(ViewPasses &passes, const Transform3fA &camera2body_pose,
                   const RegionModel::Options &options, float offset_quantum,
                   uint32_t seed, RegionModel::View *view) {
   const ViewRenderer &main = *passes.main;
   const int size = main.size();
   const Intrinsics &k = main.intrinsics();
-  cv::Mat mask(size, size, CV_8UC1, cv::Scalar(0));
-  const VisibilityBuffer &buffer = main.buffer();
-  for (int v = std::max(buffer.dirty_v_min, 0);
-       v <= std::min(buffer.dirty_v_max, size - 1); ++v) {
-    uint8_t *row = mask.ptr<uint8_t>(v);
-    for (int u = std::max(buffer.dirty_u_min, 0);
-         u <= std::min(buffer.dirty_u_max, size - 1); ++u)
-      row[u] = main.Label(u, v) == kLabelMain ? 255 : 0;
+  cv::Mat &mask = passes.mask;
+  if (mask.rows != size || mask.cols != size) {
+    mask.create(size, size, CV_8UC1);
+    mask.setTo(0);
+    passes.mask_u_begin = passes.mask_u_end = 0;
+    passes.mask_v_begin = passes.mask_v_end = 0;
   }
+  for (int v = passes.mask_v_begin; v < passes.mask_v_end; ++v)
+    std::fill(mask.ptr<uint8_t>(v) + passes.mask_u_begin,
+              mask.ptr<uint8_t>(v) + passes.mask_u_end, uint8_t{0});
+  const VisibilityBuffer &buffer = main.buffer();
+  passes.mask_u_begin = std::max(buffer.dirty_u_min, 0);
+  passes.mask_u_end =
+      std::max(passes.mask_u_begin, std::min(buffer.dirty_u_max, size - 1) + 1);
+  passes.mask_v_begin = std::max(buffer.dirty_v_min, 0);
+  passes.mask_v_end =
+      std::max(passes.mask_v_begin, std::min(buffer.dirty_v_max, size - 1) + 1);
+  for (int v = passes.mask_v_begin; v < passes.mask_v_end; ++v)
+    main.MainMaskRow(v, passes.mask_u_begin, passes.mask_u_end,
+                     mask.ptr<uint8_t>(v) + passes.mask_u_begin);
   std::vector<std::vector<cv::Point>> contours;
   cv::findContours(mask, contours, cv::RETR_LIST, cv::CHAIN_APPROX_NONE);
   contours.erase(std::remove_if(contours.begin(), contours.end(),
@@ -220,10 +234,10 @@ void GenerateView(const ViewPasses &passes,
         Eigen::Vector2f(-tangent.y(), tangent.x()).normalized();
     // Outwards is where the silhouette ends.
     auto label_at = [&](float du, float dv) {
-      const int x = static_cast<int>(std::lround(center.x + du));
-      const int y = static_cast<int>(std::lround(center.y + dv));
+      const int x = RoundHalfAwayFromZero(center.x + du);
+      const int y = RoundHalfAwayFromZero(center.y + dv);
       if (x < 0 || y < 0 || x >= size || y >= size) return kLabelNone;
-      return main.Label(x, y) == kLabelMain ? kLabelMain : kLabelNone;
+      return mask.ptr<uint8_t>(y)[x] != 0 ? kLabelMain : kLabelNone;
     };
     const bool ahead_inside =
         label_at(2.0f * normal.x(), 2.0f * normal.y()) == kLabelMain;
@@ -245,13 +259,26 @@ void GenerateView(const ViewPasses &passes,
     point.normal_f_body =
         rotation * Eigen::Vector3f(normal.x(), normal.y(), 0.0f);
     const float point_pixel_to_meter = depth / k.f_u;
-    point.foreground_distance =
-        point_pixel_to_meter *
-        MarchToCrossing(foreground, center.x, center.y, -normal,
-                        [](uint8_t label) { return label != kLabelMain; });
+    // Without the optional passes both walks read the main pass's mask.
+    const float foreground_pixels =
+        passes.foreground
+            ? MarchToCrossing(size, center.x, center.y, -normal,
+                              [&](int x, int y) {
+                                return foreground.Label(x, y) != kLabelMain;
+                              })
+            : MarchToCrossing(
+                  size, center.x, center.y, -normal,
+                  [&](int x, int y) { return mask.ptr<uint8_t>(y)[x] == 0; });
+    point.foreground_distance = point_pixel_to_meter * foreground_pixels;
     const float background_pixels =
-        MarchToCrossing(background, center.x, center.y, normal,
-                        [](uint8_t label) { return label == kLabelMain; });
+        passes.background
+            ? MarchToCrossing(size, center.x, center.y, normal,
+                              [&](int x, int y) {
+                                return background.Label(x, y) == kLabelMain;
+                              })
+            : MarchToCrossing(
+                  size, center.x, center.y, normal,
+                  [&](int x, int y) { return mask.ptr<uint8_t>(y)[x] != 0; });
     point.background_distance = std::isinf(background_pixels)
                                     ? std::numeric_limits<float>::max()
                                     : point_pixel_to_meter * background_pixels;

@@ -1,19 +1,18 @@
 // SPDX-License-Identifier: MIT
 #include <gtest/gtest.h>
-
 #include <kinetrack/core/lie.h>
 #include <kinetrack/core/logging.h>
 #include <kinetrack/io/binary_file.h>
 #include <kinetrack/model/depth_model.h>
 #include <kinetrack/model/region_model.h>
 #include <kinetrack/render/renderer.h>
+#include <sys/stat.h>
 
 #include <fstream>
 #include <random>
 #include <thread>
 
-#include <sys/stat.h>
-
+#include "../../src/model/model_internal.h"
 #include "../support/test_support.h"
 
 namespace kinetrack {
@@ -169,6 +168,76 @@ TEST(RegionModel, DepthOffsetRadiusIsRoundedToTheNearestStride) {
     }
   }
   EXPECT_GT(n_checked, 10);
+}
+
+TEST(ModelRounding, RoundHalfAwayFromZeroIsStdLround) {
+  std::mt19937 generator(3);
+  std::uniform_real_distribution<float> value(-3000.0f, 3000.0f);
+  std::vector<float> values = {0.0f,
+                               -0.0f,
+                               0.5f,
+                               -0.5f,
+                               1.5f,
+                               -1.5f,
+                               0.49999997f,
+                               -0.49999997f,
+                               2047.5f,
+                               -2047.5f,
+                               std::nextafter(0.5f, 1.0f),
+                               std::nextafter(-0.5f, -1.0f)};
+  for (int i = 0; i < 100000; ++i) values.push_back(value(generator));
+  for (int i = -4000; i <= 4000; ++i) values.push_back(0.5f * i);
+  for (const float x : values)
+    ASSERT_EQ(internal::RoundHalfAwayFromZero(x), std::lround(x)) << x;
+}
+
+// The walk over only the samples that can count (inside the drawn
+// rectangle and the disc) gives the offsets of every sample of the square
+// grid, exactly: at random surface pixels of a non-convex and a thin body,
+// and at pixels whose grid reaches past the image.
+TEST(DepthOffsets, TheClippedWalkGivesThePlainGridsOffsets) {
+  for (const std::string name : {"teddy_bear", "tv_remote"}) {
+    auto body = RealBody(name);
+    ModelOptions options = SmallOptions();
+    options.image_size = 600;
+    options.max_radius_depth_offset = 0.05f;
+    options.stride_depth_offset = 0.002f;
+    const internal::ModelCamera camera =
+        internal::ComputeModelCamera(options, *body, {});
+    internal::ViewRenderer renderer({{body.get(), internal::kLabelMain}},
+                                    camera);
+    std::mt19937 generator(5);
+    int n_compared = 0, n_nonzero = 0;
+    for (const Transform3fA &pose :
+         GeodesicCamera2BodyPoses(1, options.sphere_radius)) {
+      renderer.Render(pose);
+      std::vector<std::pair<int, int>> surface;
+      for (int v = 0; v < renderer.size(); ++v)
+        for (int u = 0; u < renderer.size(); ++u)
+          if (renderer.Depth(u, v) > 0.0f) surface.emplace_back(u, v);
+      ASSERT_FALSE(surface.empty());
+      std::uniform_int_distribution<size_t> pick(0, surface.size() - 1);
+      for (int i = 0; i < 20; ++i) {
+        const auto [u, v] = surface[pick(generator)];
+        // Odd strides in pixels too, not only the view's own.
+        const float pixel_to_meter =
+            renderer.Depth(u, v) / camera.intrinsics.f_u * (1.0f + 0.37f * i);
+        float fast[64], plain[64];
+        internal::ComputeDepthOffsets(renderer, u, v, pixel_to_meter, options,
+                                      fast);
+        internal::ComputeDepthOffsetsPlain(renderer, u, v, pixel_to_meter,
+                                           options, plain);
+        for (int k = 0; k < options.n_depth_offsets(); ++k) {
+          ASSERT_EQ(fast[k], plain[k]) << name << " pixel " << u << ", " << v;
+          n_nonzero += plain[k] > 0.0f;
+        }
+        ++n_compared;
+      }
+    }
+    EXPECT_EQ(n_compared, 42 * 20);
+    // The comparison means something: many offsets see nearer surface.
+    EXPECT_GT(n_nonzero, 1000) << name;
+  }
 }
 
 TEST(RegionModel, ContourPointsLieOnSilhouetteBoundaryWithOutwardNormals) {
