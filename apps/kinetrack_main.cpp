@@ -236,6 +236,10 @@ int main(int argc, char **argv) {
                    "Tracker metafile (M3T keys and kinetrack's, e.g. "
                    "motion_prediction, retry_quality_ratio): its keys "
                    "override the preset's");
+  eval->add_option("--model-options", eval_arguments.settings.model_options,
+                   "RegionModel / DepthModel metafile (e.g. image_size, "
+                   "contour_normal_radius, n_points): its keys override the "
+                   "preset's for both models");
   eval->add_option("--detector-options",
                    eval_arguments.settings.detector_options,
                    "ColorGlobalDetector or DepthGlobalDetector metafile (as "

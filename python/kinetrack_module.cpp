@@ -403,6 +403,8 @@ EvaluationSettings MakeSettings(const py::dict &kwargs) {
     else if (key == "texture_options") s.texture_options = value.cast<fs::path>();
     else if (key == "optimizer_options") s.optimizer_options = value.cast<fs::path>();
     else if (key == "tracker_options") s.tracker_options = value.cast<fs::path>();
+    else if (key == "model_options")
+      s.model_options = value.cast<fs::path>();
     else if (key == "detector_options")
       s.detector_options = value.cast<fs::path>();
     else if (key == "init_poses")
@@ -447,6 +449,7 @@ py::dict SettingsToDict(const EvaluationSettings &s) {
   d["texture_options"] = path(s.texture_options);
   d["optimizer_options"] = path(s.optimizer_options);
   d["tracker_options"] = path(s.tracker_options);
+  d["model_options"] = path(s.model_options);
   d["detector_options"] = path(s.detector_options);
   d["init_poses"] = path(s.init_poses);
   d["models"] = path(s.models);

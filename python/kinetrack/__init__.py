@@ -579,7 +579,8 @@ class _OptionsFiles:
 
 
 _OPTION_KEYS = ("region_options", "depth_options", "texture_options",
-                "optimizer_options", "tracker_options", "detector_options")
+                "optimizer_options", "tracker_options", "detector_options",
+                "model_options")
 
 
 def evaluate(dataset: PathLike, *, objects: Optional[Sequence[str]] = None,
@@ -598,6 +599,7 @@ def evaluate(dataset: PathLike, *, objects: Optional[Sequence[str]] = None,
              texture_options: Union[None, PathLike, Dict[str, Any]] = None,
              optimizer_options: Union[None, PathLike, Dict[str, Any]] = None,
              tracker_options: Union[None, PathLike, Dict[str, Any]] = None,
+             model_options: Union[None, PathLike, Dict[str, Any]] = None,
              detector_options: Union[None, PathLike, Dict[str, Any]] = None,
              models: Optional[PathLike] = None,
              init_poses: Optional[PathLike] = None,
@@ -643,7 +645,8 @@ def evaluate(dataset: PathLike, *, objects: Optional[Sequence[str]] = None,
                      texture_options=texture_options,
                      optimizer_options=optimizer_options,
                      tracker_options=tracker_options,
-                     detector_options=detector_options)
+                     detector_options=detector_options,
+                     model_options=model_options)
         for key in _OPTION_KEYS:
             settings[key] = files.path(key, given[key])
         part = _kinetrack._evaluate(

@@ -82,6 +82,12 @@ EvaluationOptions MakeEvaluationOptions(const EvaluationSettings &settings,
       options.depth_detector = ReadOptionsFromMetafile(
           settings.detector_options, {}, options.depth_detector);
   }
+  if (!settings.model_options.empty()) {
+    options.region_model = ReadOptionsFromMetafile(settings.model_options, {},
+                                                   options.region_model);
+    options.depth_model = ReadOptionsFromMetafile(settings.model_options, {},
+                                                  options.depth_model);
+  }
   if (settings.n_divides > 0) {
     options.region_model.n_divides = settings.n_divides;
     options.depth_model.n_divides = settings.n_divides;
@@ -133,6 +139,7 @@ std::string DescribeEvaluationSettings(const EvaluationSettings &settings,
          file("texture_options", settings.texture_options) +
          file("optimizer_options", settings.optimizer_options) +
          file("tracker_options", settings.tracker_options) +
+         file("model_options", settings.model_options) +
          file("detector_options", settings.detector_options) +
          file("init_poses", settings.init_poses);
 }

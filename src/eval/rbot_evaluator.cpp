@@ -226,6 +226,7 @@ void UseM3TEvaluatorBase(EvaluationOptions *options) {
     model->stride_depth_offset = 0.002f;
     model->use_random_seed = false;
     model->image_size = 2000;
+    model->contour_normal_radius = 3;
   }
   options->model_occlusions = false;
   options->region_checking = false;
@@ -336,6 +337,7 @@ EvaluationOptions EvaluationOptions::Preset(EvaluationPreset preset,
     model->stride_depth_offset = 0.002f;
     model->use_random_seed = false;
     model->image_size = 2000;
+    model->contour_normal_radius = 3;
   }
   // and no checks it does not make: no region checking, no occlusion
   // measurement (its RBOT runs have no depth).

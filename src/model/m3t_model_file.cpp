@@ -69,8 +69,10 @@ void ReadHeader(BinaryReader &reader, char type, int version,
               "stride_depth_offset");
   if (reader.Read<bool>() != options.use_random_seed)
     throw Mismatch{"use_random_seed differs"};
+  // image_size only says how finely the views were drawn: any size is taken
+  // unless the configuration asks for one.
   const int image_size = reader.Read<int32_t>();
-  if (image_size != options.image_size)
+  if (options.image_size != 0 && image_size != options.image_size)
     throw Mismatch{"image_size is " + std::to_string(image_size) +
                    " in the file, " + std::to_string(options.image_size) +
                    " here"};

@@ -41,9 +41,15 @@ void ModelOptions::Validate() const {
         "number of depth offsets per point), got " +
             std::to_string(max_radius_depth_offset / stride_depth_offset),
         {}, "max_radius_depth_offset");
-  if (image_size < 64 || image_size > 8192)
-    throw Error("must be in 64..8192 pixels, got " + std::to_string(image_size),
+  if (image_size != 0 && (image_size < 64 || image_size > 8192))
+    throw Error("must be 0 (kinetrack's " + std::to_string(kDefaultImageSize) +
+                    ") or in 64..8192 pixels, got " +
+                    std::to_string(image_size),
                 {}, "image_size");
+  if (contour_normal_radius < 1 || contour_normal_radius > 50)
+    throw Error("must be in 1..50 contour pixels, got " +
+                    std::to_string(contour_normal_radius),
+                {}, "contour_normal_radius");
 }
 
 int ModelOptions::n_depth_offsets() const {

@@ -32,13 +32,15 @@ ModelCamera ComputeModelCamera(const ModelOptions &options, const Body &body,
         {}, "sphere_radius");
   // The body's bounding sphere fills the image up to a 10-pixel border.
   const float half_angle = std::asin(0.5f * diameter / radius);
-  const float focal_length =
-      0.5f * static_cast<float>(options.image_size - 20) / std::tan(half_angle);
+  const float focal_length = 0.5f *
+                             static_cast<float>(options.view_size() - 20) /
+                             std::tan(half_angle);
   const float principal_point =
-      0.5f * static_cast<float>(options.image_size) - 0.5f;
+      0.5f * static_cast<float>(options.view_size()) - 0.5f;
   ModelCamera camera;
-  camera.intrinsics = {focal_length,    focal_length,       principal_point,
-                       principal_point, options.image_size, options.image_size};
+  camera.intrinsics = {focal_length,        focal_length,
+                       principal_point,     principal_point,
+                       options.view_size(), options.view_size()};
   float reach = 0.5f * diameter;
   for (const Body *other : other_bodies)
     reach = std::max(reach, 0.5f * other->maximum_body_diameter());
@@ -179,7 +181,8 @@ void ModelKey::Write(BinaryWriter *writer) const {
   writer->Write(options.max_radius_depth_offset);
   writer->Write(options.stride_depth_offset);
   writer->Write<uint8_t>(options.use_random_seed);
-  writer->Write(options.image_size);
+  writer->Write(options.view_size());
+  writer->Write(options.contour_normal_radius);
   writer->Write<uint32_t>(static_cast<uint32_t>(bodies.size()));
   for (const auto &[role, name, hash] : bodies) {
     writer->Write(role);
@@ -203,7 +206,9 @@ std::string ModelKey::Compare(BinaryReader *reader) const {
     return differs("stride_depth_offset");
   if (reader->Read<uint8_t>() != static_cast<uint8_t>(options.use_random_seed))
     return differs("use_random_seed");
-  if (reader->Read<int>() != options.image_size) return differs("image_size");
+  if (reader->Read<int>() != options.view_size()) return differs("image_size");
+  if (reader->Read<int>() != options.contour_normal_radius)
+    return differs("contour_normal_radius");
   const uint32_t n_bodies = reader->Read<uint32_t>();
   if (n_bodies != bodies.size())
     return "it was generated for another set of bodies";

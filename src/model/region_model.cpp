@@ -30,7 +30,6 @@ using internal::LabeledBody;
 using internal::RoundHalfAwayFromZero;
 using internal::ViewRenderer;
 
-constexpr int kNormalApproximationRadius = 3;  // contour pixels on each side
 constexpr int kMinContourLength = 15;          // pixels
 constexpr float kMaxSurfaceGradient =
     5.0f;  // depth step (pixels) seen as a real edge
@@ -224,12 +223,12 @@ void GenerateView(ViewPasses &passes, const Transform3fA &camera2body_pose,
     const std::vector<cv::Point> &contour = contours[c];
     const int n = static_cast<int>(contour.size());
     const cv::Point &center = contour[i];
-    const cv::Point &before = contour[(i - kNormalApproximationRadius + n) % n];
-    const cv::Point &after = contour[(i + kNormalApproximationRadius) % n];
+    const int radius = options.contour_normal_radius;  // may exceed n
+    const cv::Point &before = contour[((i - radius) % n + n) % n];
+    const cv::Point &after = contour[(i + radius) % n];
     const Eigen::Vector2f tangent(static_cast<float>(after.x - before.x),
                                   static_cast<float>(after.y - before.y));
-    if (tangent.norm() <= static_cast<float>(kNormalApproximationRadius))
-      continue;  // a corner
+    if (tangent.norm() <= static_cast<float>(radius)) continue;  // a corner
     Eigen::Vector2f normal =
         Eigen::Vector2f(-tangent.y(), tangent.x()).normalized();
     // Outwards is where the silhouette ends.

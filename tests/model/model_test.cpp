@@ -297,6 +297,96 @@ TEST(RegionModel, ContourPointsLieOnSilhouetteBoundaryWithOutwardNormals) {
   EXPECT_GE(n_outward, 0.97 * n_points) << n_outward << " of " << n_points;
 }
 
+// A UV sphere of `radius` (counterclockwise faces seen from outside).
+void WriteSphereObj(const fs::path &path, float radius, int n_segments,
+                    int n_rings) {
+  std::string text;
+  for (int r = 1; r < n_rings; ++r) {
+    const double theta = M_PI * r / n_rings;
+    for (int s = 0; s < n_segments; ++s) {
+      const double phi = 2.0 * M_PI * s / n_segments;
+      text += "v " + std::to_string(radius * std::sin(theta) * std::cos(phi)) +
+              " " + std::to_string(radius * std::sin(theta) * std::sin(phi)) +
+              " " + std::to_string(radius * std::cos(theta)) + "\n";
+    }
+  }
+  const int top = (n_rings - 1) * n_segments + 1, bottom = top + 1;
+  text += "v 0 0 " + std::to_string(radius) + "\nv 0 0 " +
+          std::to_string(-radius) + "\n";
+  auto vertex = [&](int ring, int segment) {  // ring 1 .. n_rings - 1
+    return (ring - 1) * n_segments + (segment % n_segments) + 1;
+  };
+  auto face = [&](int a, int b, int c) {
+    text += "f " + std::to_string(a) + " " + std::to_string(b) + " " +
+            std::to_string(c) + "\n";
+  };
+  for (int s = 0; s < n_segments; ++s) {
+    face(top, vertex(1, s), vertex(1, s + 1));
+    face(bottom, vertex(n_rings - 1, s + 1), vertex(n_rings - 1, s));
+    for (int r = 1; r + 1 < n_rings; ++r) {
+      face(vertex(r, s), vertex(r + 1, s), vertex(r + 1, s + 1));
+      face(vertex(r, s), vertex(r + 1, s + 1), vertex(r, s + 1));
+    }
+  }
+  testing::WriteTextFile(path, text);
+}
+
+// A sphere's silhouette is a circle about its centre's image, so every
+// contour point's true normal is known. kinetrack's normal chord (6 contour
+// pixels on each side) at its 1000-pixel views gives better normals than
+// M3T's 3, there and at M3T's 2000 pixels (figures in docs/eval.md).
+TEST(RegionModel, ContourNormalsOfASphereMatchTheCircle) {
+  const fs::path dir = testing::CreateTestDir();
+  WriteSphereObj(dir / "sphere.obj", 0.05f, 256, 128);
+  Body::Options body_options;
+  body_options.geometry_path = dir / "sphere.obj";
+  Body body("sphere", body_options);
+  // M3T's 3 at 1000 pixels, kinetrack's 6 there, and M3T's 3 at its 2000.
+  double mean_error_deg[3] = {0.0, 0.0, 0.0};
+  const int radii[3] = {3, 6, 3};
+  const int sizes[3] = {0, 0, 2000};
+  for (int r = 0; r < 3; ++r) {
+    ModelOptions options = SmallOptions();
+    options.image_size = sizes[r];  // 0: kinetrack's 1000
+    options.contour_normal_radius = radii[r];
+    RegionModel model("region", body, options);
+    ASSERT_EQ(model.view_intrinsics().width, sizes[r] == 0 ? 1000 : sizes[r]);
+    const auto poses = GeodesicCamera2BodyPoses(1, options.sphere_radius);
+    double sum = 0.0, largest = 0.0;
+    int n = 0;
+    for (size_t i = 0; i < poses.size(); ++i) {
+      const Transform3fA body2camera = poses[i].inverse();
+      const Eigen::Vector2f center =
+          model.view_intrinsics().Project(body2camera.translation());
+      for (const auto &point : model.view(static_cast<int>(i)).data_points) {
+        const Eigen::Vector2f pixel =
+            model.view_intrinsics().Project(body2camera * point.center_f_body);
+        const Eigen::Vector3f normal =
+            body2camera.linear() * point.normal_f_body;
+        const Eigen::Vector2f truth = (pixel - center).normalized();
+        const double error =
+            std::acos(std::clamp(
+                static_cast<double>(truth.dot(
+                    Eigen::Vector2f(normal.x(), normal.y()).normalized())),
+                -1.0, 1.0)) *
+            180.0 / M_PI;
+        sum += error;
+        largest = std::max(largest, error);
+        ++n;
+      }
+    }
+    ASSERT_GT(n, 1000);
+    mean_error_deg[r] = sum / n;
+    testing::Figure(
+        "contour_normal_radius %d at %d px: mean normal error %.2f deg, "
+        "largest %.2f deg (%d points)",
+        radii[r], model.view_intrinsics().width, mean_error_deg[r], largest, n);
+  }
+  EXPECT_LT(mean_error_deg[1], 0.75 * mean_error_deg[0]);
+  EXPECT_LT(mean_error_deg[1], 0.75 * mean_error_deg[2]);
+  EXPECT_LT(mean_error_deg[1], 2.0);
+}
+
 TEST(RegionModel, LineDistancesMatchBoxGeometry) {
   const fs::path dir = testing::CreateTestDir();
   testing::WriteBoxObj(dir / "box.obj", 0.2f, 0.1f, 0.1f);

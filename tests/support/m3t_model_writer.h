@@ -26,7 +26,7 @@ inline void WriteM3TModelHeader(BinaryWriter *w, char type, int version,
   w->Write<float>(o.max_radius_depth_offset);
   w->Write<float>(o.stride_depth_offset);
   w->Write<bool>(o.use_random_seed);
-  w->Write<int32_t>(o.image_size);
+  w->Write<int32_t>(o.view_size());
 }
 
 inline void WriteM3TBodyData(BinaryWriter *w, const Body &body) {

@@ -45,6 +45,10 @@ struct EvaluationSettings {
   /// leave out keep the preset's values.
   std::filesystem::path region_options, depth_options, texture_options,
       optimizer_options, tracker_options;
+  /// RegionModel / DepthModel metafile keys (e.g. image_size,
+  /// contour_normal_radius, n_points) for both models; empty: the preset's.
+  /// The models' cache names stay the same: a changed key regenerates them.
+  std::filesystem::path model_options;
   /// Keys of the global detector of cold_start and detect_every
   /// (ColorGlobalDetector's or DepthGlobalDetector's, as `detector` says;
   /// the colour detector's distances and template_path stay the

@@ -33,7 +33,21 @@ struct ModelOptions {
   float stride_depth_offset = 0.002f;  ///< radius step between depth offsets, m
   bool use_random_seed =
       false;              ///< sample points with a random (not fixed) seed
-  int image_size = 2000;  ///< Side of the rendered views, pixels.
+  /// Side of the rendered views, pixels; 0: kinetrack's 1000 (M3T renders
+  /// 2000, which takes four times as long and tracks no better, see
+  /// docs/eval.md "Models at 1000 pixels"). With 0 an M3T model file at
+  /// model_path is imported whatever size it was rendered at.
+  int image_size = 0;
+  /// Region models: a contour point's normal is the direction across the
+  /// chord between the contour pixels this many steps before and after it
+  /// (M3T: 3, at 2000 pixels; kinetrack's 6 keeps normals as good at 1000).
+  int contour_normal_radius = 6;
+  /// kinetrack's view size when image_size is 0.
+  static constexpr int kDefaultImageSize = 1000;
+  /// The side the views are rendered at: image_size, or kDefaultImageSize.
+  int view_size() const {
+    return image_size > 0 ? image_size : kDefaultImageSize;
+  }
 
   void Validate() const;
   /// Number of depth offsets per point.
@@ -48,6 +62,7 @@ struct ModelOptions {
     v.Optional("stride_depth_offset", &stride_depth_offset);
     v.Optional("use_random_seed", &use_random_seed);
     v.Optional("image_size", &image_size);
+    v.Optional("contour_normal_radius", &contour_normal_radius);
   }
 };
 
