@@ -567,6 +567,7 @@ TEST(EvaluationPresets, M3TRbotIsM3TsRbotEvaluatorKeyByKey) {
   EXPECT_EQ(o.region_model.max_radius_depth_offset, 0.01f);
   EXPECT_EQ(o.region_model.stride_depth_offset, 0.002f);
   EXPECT_EQ(o.region_model.image_size, 2000);
+  EXPECT_EQ(o.region_model.contour_normal_radius, 3);  // M3T's constant
   EXPECT_FALSE(o.region_checking);
   EXPECT_FALSE(o.measure_occlusions);
   // M3T's DepthModality header values (its RBOT evaluator sets none).
@@ -657,6 +658,7 @@ TEST(EvaluationPresets, M3TYcbAndOptAreM3TsEvaluatorsKeyByKey) {
       EXPECT_EQ(model->stride_depth_offset, 0.002f);
       EXPECT_FALSE(model->use_random_seed);
       EXPECT_EQ(model->image_size, 2000);
+      EXPECT_EQ(model->contour_normal_radius, 3);
     }
     EXPECT_EQ(o.measure_occlusions, ycb);
     EXPECT_FALSE(o.model_occlusions);

@@ -123,6 +123,16 @@ TEST(M3TModelFiles, AMismatchingOrDamagedFileIsNotTrusted) {
   ModelOptions other = OptionsAt(dir / "other_sphere.bin");
   other.sphere_radius = 0.9f;
   const RegionModel mismatched("region", scene.body(), other);
+  // image_size only says how finely M3T drew the views: with none given (0)
+  // any size is imported, a given one must match.
+  testing::WriteM3TRegionModelFile(dir / "any_size.bin", generated);
+  ModelOptions any_size = OptionsAt(dir / "any_size.bin");
+  any_size.image_size = 0;
+  const RegionModel any_size_model("region", scene.body(), any_size);
+  testing::WriteM3TRegionModelFile(dir / "other_size.bin", generated);
+  ModelOptions other_size = OptionsAt(dir / "other_size.bin");
+  other_size.image_size = 600;
+  const RegionModel other_size_model("region", scene.body(), other_size);
   // Cut short.
   testing::WriteM3TRegionModelFile(dir / "cut.bin", generated);
   std::string bytes = ReadFileToString(dir / "cut.bin");
@@ -175,6 +185,9 @@ TEST(M3TModelFiles, AMismatchingOrDamagedFileIsNotTrusted) {
   EXPECT_EQ(bad_bool.source(), ModelSource::kGenerated);
   EXPECT_EQ(empty_path.source(), ModelSource::kGenerated);
   EXPECT_EQ(mismatched.source(), ModelSource::kGenerated);
+  EXPECT_EQ(any_size_model.source(), ModelSource::kImportedFromM3T);
+  EXPECT_EQ(any_size_model.n_views(), generated.n_views());
+  EXPECT_EQ(other_size_model.source(), ModelSource::kGenerated);
   EXPECT_EQ(cut.source(), ModelSource::kGenerated);
   EXPECT_EQ(other_mesh.source(), ModelSource::kGenerated);
   auto warned = [&](const std::string &fragment) {
@@ -184,6 +197,7 @@ TEST(M3TModelFiles, AMismatchingOrDamagedFileIsNotTrusted) {
   };
   for (const auto &w : warnings) testing::Figure("%s\n", w.c_str());
   EXPECT_TRUE(warned("sphere_radius is 0.8 in the file, 0.9 here"));
+  EXPECT_TRUE(warned("image_size is 400 in the file, 600 here"));
   EXPECT_TRUE(warned("truncated"));
   EXPECT_TRUE(warned("the file was made from"));
   EXPECT_TRUE(warned("a boolean stored as 35 at byte 25"));
