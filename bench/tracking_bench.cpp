@@ -46,6 +46,7 @@ int main(int argc, char **argv) {
       bool model_occlusions;
       bool region_checking;      // region lines against a region silhouette
       bool silhouette_checking;  // depth points against a body silhouette
+      int tracker_threads = 1;   // Tracker::Options::n_threads
     };
     using M = EvaluatedModalities;
     const std::vector<Setup> setups = {
@@ -65,8 +66,14 @@ int main(int argc, char **argv) {
          true, false},
         {"region+depth+texture (ORB)", M::kRegionDepthAndTexture,
          "b_dynamiclight", false, true, false},
+        {"region+depth (region checking), 2 threads", M::kRegionAndDepth,
+         "b_dynamiclight", false, true, false, 2},
+        {"region+depth, + silhouette checking, 2 thr", M::kRegionAndDepth,
+         "b_dynamiclight", false, true, true, 2},
+        {"region+depth+texture (ORB), 2 threads", M::kRegionDepthAndTexture,
+         "b_dynamiclight", false, true, false, 2},
     };
-    std::printf("\n%-14s %-36s %8s %8s %8s | %8s %8s %8s %8s | %8s %8s\n",
+    std::printf("\n%-14s %-44s %8s %8s %8s | %8s %8s %8s %8s | %8s %8s\n",
                 "object", "setup", "median", "p90", "success", "render",
                 "corresp", "optim", "results", "tx-detect", "tx-match");
     for (const std::string &object : objects) {
@@ -76,6 +83,7 @@ int main(int argc, char **argv) {
         options.model_occlusions = setup.model_occlusions;
         options.region_checking = setup.region_checking;
         options.silhouette_checking = setup.silhouette_checking;
+        options.tracker.n_threads = setup.tracker_threads;
         options.model_directory = work_dir / "models";
         options.n_threads = 1;
         const EvaluationResult result =
@@ -86,7 +94,7 @@ int main(int argc, char **argv) {
         std::sort(ms.begin(), ms.end());
         const double n = std::max<size_t>(1, s.frames.size());
         std::printf(
-            "%-14s %-36s %6.3f ms %6.3f ms %7.1f%% | %8.3f %8.3f %8.3f %8.3f "
+            "%-14s %-44s %6.3f ms %6.3f ms %7.1f%% | %8.3f %8.3f %8.3f %8.3f "
             "| %8.3f %8.3f\n",
             object.c_str(), setup.label, s.median_milliseconds(),
             ms[static_cast<size_t>(0.9 * (ms.size() - 1))],

@@ -11,9 +11,14 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <exception>
 #include <opencv2/highgui.hpp>
 #include <set>
 #include <thread>
+
+#if defined(_OPENMP)
+#include <omp.h>
+#endif
 
 namespace kinetrack {
 
@@ -55,7 +60,47 @@ void TrackerOptions::Validate() const {
     throw Error(
         "must be >= 0 (0: never lost), got " + std::to_string(n_lost_frames),
         {}, "n_lost_frames");
+  if (n_threads < 0 || n_threads > 256)
+    throw Error(
+        "must be in 0..256 (0: one per core), got " + std::to_string(n_threads),
+        {}, "n_threads");
 }
+
+namespace {
+// Runs `work(m)` for every modality, on n_threads threads (0: one per core)
+// where OpenMP is built in and there is more than one. An exception ends
+// the step as in the serial loop: the first modality's (in list order) is
+// rethrown once all have run.
+template <typename Work>
+void ForEachModality(const std::vector<Modality *> &modalities, int n_threads,
+                     std::vector<std::exception_ptr> *errors_scratch,
+                     Work work) {
+#if defined(_OPENMP)
+  const int n = static_cast<int>(modalities.size());
+  if (n_threads != 1 && n > 1) {
+    const int threads =
+        std::min(n, n_threads == 0 ? omp_get_num_procs() : n_threads);
+    std::vector<std::exception_ptr> &errors = *errors_scratch;
+    errors.assign(n, nullptr);
+#pragma omp parallel for schedule(dynamic, 1) num_threads(threads)
+    for (int i = 0; i < n; ++i) {
+      try {
+        work(modalities[i]);
+      } catch (...) {
+        errors[i] = std::current_exception();
+      }
+    }
+    for (const std::exception_ptr &error : errors)
+      if (error) std::rethrow_exception(error);
+    return;
+  }
+#else
+  (void)n_threads;
+  (void)errors_scratch;
+#endif
+  for (Modality *m : modalities) work(m);
+}
+}  // namespace
 
 Tracker::Tracker(std::string name, const TrackerComponents &components,
                  const Options &options)
@@ -362,13 +407,17 @@ void Tracker::ExecuteTrackingStep(int iteration) {
     StartRenderers(correspondence_renderers);
     t.rendering += start.ms();
     start.Restart();
-    for (Modality *m : modalities) m->CalculateCorrespondences(iteration, corr);
+    ForEachModality(
+        modalities, options_.n_threads, &step_.modality_errors,
+        [&](Modality *m) { m->CalculateCorrespondences(iteration, corr); });
     t.correspondences += start.ms();
     for (Modality *m : modalities) m->VisualizeCorrespondences(corr_save_index);
     for (int update = 0; update < options_.n_update_iterations; ++update) {
       start.Restart();
-      for (Modality *m : modalities)
-        m->CalculateGradientAndHessian(iteration, corr, update);
+      ForEachModality(modalities, options_.n_threads, &step_.modality_errors,
+                      [&](Modality *m) {
+                        m->CalculateGradientAndHessian(iteration, corr, update);
+                      });
       for (Optimizer *optimizer : tracking) {
         OptimizationSummary &summary = summaries_[optimizer];
         summary = optimizer->CalculateOptimization();

@@ -16,6 +16,7 @@
 #include <kinetrack/tracker/viewer.h>
 
 #include <atomic>
+#include <exception>
 #include <filesystem>
 #include <map>
 #include <memory>
@@ -88,6 +89,13 @@ struct TrackerOptions {
   /// `detecting`) until one finds the object, then start tracking again
   /// (kinetrack extension; M3T detects only when asked).
   bool relocalize = false;
+  /// Threads for the modalities of a tracking step (kinetrack extension):
+  /// every modality's correspondences, and its gradient and Hessian, run in
+  /// parallel, bit for bit the results of one thread (each modality reads
+  /// shared images and renders and writes only its own state). 1: one
+  /// thread, as M3T; 0: one per core. Inside an evaluation that tracks
+  /// several sequences at once this runs on one thread.
+  int n_threads = 1;
 
   void Validate() const;
   template <typename Visitor>
@@ -104,6 +112,7 @@ struct TrackerOptions {
     v.Optional("lost_quality_threshold", &lost_quality_threshold);
     v.Optional("n_lost_frames", &n_lost_frames);
     v.Optional("relocalize", &relocalize);
+    v.Optional("n_threads", &n_threads);
   }
 };
 
@@ -259,6 +268,7 @@ class Tracker {
     std::vector<Modality *> modalities;
     std::vector<Renderer *> correspondence_renderers, results_renderers;
     std::vector<ColorHistograms *> shared_histograms;
+    std::vector<std::exception_ptr> modality_errors;  // of parallel phases
   } step_;
   std::vector<Camera *> cameras_;
   std::atomic<bool> quit_{false};
