@@ -87,9 +87,13 @@ Eigen::Vector3f ViewRenderer::FaceNormal(int u, int v) const {
   return normal;
 }
 
-void ComputeDepthOffsets(const ViewRenderer &renderer, int u, int v,
-                         float pixel_to_meter, const ModelOptions &options,
-                         float *offsets) {
+namespace {
+// Both forms of the depth offsets: `clip` walks only the grid samples that
+// can count (inside the drawn rectangle and the disc), the plain form every
+// sample of the square grid inside the image.
+void DepthOffsetsOnGrid(const ViewRenderer &renderer, int u, int v,
+                        float pixel_to_meter, const ModelOptions &options,
+                        bool clip, float *offsets) {
   const int n_values = options.n_depth_offsets();
   const float stride = options.stride_depth_offset / pixel_to_meter;  // pixels
   const int step = std::max(1, static_cast<int>(stride + 1.0f));
@@ -101,32 +105,36 @@ void ComputeDepthOffsets(const ViewRenderer &renderer, int u, int v,
             std::numeric_limits<float>::infinity());
   min_depth[0] = center_depth;
   const float inverse_stride = 1.0f / stride;
-  // Outside the rectangle the render drew every pixel is background, which
-  // never occludes: the grid is walked only where it meets the rectangle.
-  const VisibilityBuffer &buffer = renderer.buffer();
-  const int x_low = std::max(0, buffer.dirty_u_min);
-  const int x_high = std::min(size - 1, buffer.dirty_u_max);
-  const int y_low = std::max(0, buffer.dirty_v_min);
-  const int y_high = std::min(size - 1, buffer.dirty_v_max);
   // The first grid offset -reach + i * step at or after `low - center`.
   auto first_offset = [&](int low, int center) {
     const int needed = low - center + reach;  // >= 0 steps' worth to skip
     return needed <= 0 ? -reach : -reach + (needed + step - 1) / step * step;
   };
-  const int du_first = first_offset(x_low, u);
-  const int du_last = std::min(reach, x_high - u);
-  const int dv_last = std::min(reach, y_high - v);
-  for (int dv = first_offset(y_low, v); dv <= dv_last; dv += step) {
+  int du_first = -reach, du_last = reach, dv_first = -reach, dv_last = reach;
+  if (clip) {
+    // Outside the rectangle the render drew every pixel is background,
+    // which never occludes.
+    const VisibilityBuffer &buffer = renderer.buffer();
+    du_first = first_offset(std::max(0, buffer.dirty_u_min), u);
+    du_last = std::min(reach, std::min(size - 1, buffer.dirty_u_max) - u);
+    dv_first = first_offset(std::max(0, buffer.dirty_v_min), v);
+    dv_last = std::min(reach, std::min(size - 1, buffer.dirty_v_max) - v);
+  }
+  for (int dv = dv_first; dv <= dv_last; dv += step) {
     const int y = v + dv;
-    // Samples beyond the disc of radius `reach` fall in no ring; a step's
-    // margin keeps the float ring test the one that decides near its edge.
-    const int half_width = static_cast<int>(std::sqrt(
-                               static_cast<float>(reach * reach - dv * dv))) +
-                           step;
-    const int du_begin = std::max(du_first, first_offset(u - half_width, u));
-    const int du_end = std::min(du_last, half_width);
+    int du_begin = du_first, du_end = du_last;
+    if (clip) {
+      // Samples beyond the disc of radius `reach` fall in no ring; a step's
+      // margin keeps the float ring test the one that decides near its edge.
+      const int half_width = static_cast<int>(std::sqrt(
+                                 static_cast<float>(reach * reach - dv * dv))) +
+                             step;
+      du_begin = std::max(du_first, first_offset(u - half_width, u));
+      du_end = std::min(du_last, half_width);
+    }
     for (int du = du_begin; du <= du_end; du += step) {
       const int x = u + du;
+      if (!clip && (x < 0 || y < 0 || x >= size || y >= size)) continue;
       const float depth = renderer.Depth(x, y);
       if (depth <= 0.0f) continue;  // background never occludes
       const int ring = static_cast<int>(
@@ -140,37 +148,18 @@ void ComputeDepthOffsets(const ViewRenderer &renderer, int u, int v,
     offsets[i] = std::max(0.0f, center_depth - running);
   }
 }
+}  // namespace
+
+void ComputeDepthOffsets(const ViewRenderer &renderer, int u, int v,
+                         float pixel_to_meter, const ModelOptions &options,
+                         float *offsets) {
+  DepthOffsetsOnGrid(renderer, u, v, pixel_to_meter, options, true, offsets);
+}
 
 void ComputeDepthOffsetsPlain(const ViewRenderer &renderer, int u, int v,
                               float pixel_to_meter, const ModelOptions &options,
                               float *offsets) {
-  const int n_values = options.n_depth_offsets();
-  const float stride = options.stride_depth_offset / pixel_to_meter;
-  const int step = std::max(1, static_cast<int>(stride + 1.0f));
-  const int reach = static_cast<int>(std::ceil(n_values * stride));
-  const int size = renderer.size();
-  const float center_depth = renderer.Depth(u, v);
-  float min_depth[64];
-  std::fill(min_depth, min_depth + n_values,
-            std::numeric_limits<float>::infinity());
-  min_depth[0] = center_depth;
-  const float inverse_stride = 1.0f / stride;
-  for (int dv = -reach; dv <= reach; dv += step) {
-    for (int du = -reach; du <= reach; du += step) {
-      const int x = u + du, y = v + dv;
-      if (x < 0 || y < 0 || x >= size || y >= size) continue;
-      const float depth = renderer.Depth(x, y);
-      if (depth <= 0.0f) continue;
-      const int ring = static_cast<int>(
-          std::sqrt(static_cast<float>(du * du + dv * dv)) * inverse_stride);
-      if (ring < n_values) min_depth[ring] = std::min(min_depth[ring], depth);
-    }
-  }
-  float running = min_depth[0];
-  for (int i = 0; i < n_values; ++i) {
-    running = std::min(running, min_depth[i]);
-    offsets[i] = std::max(0.0f, center_depth - running);
-  }
+  DepthOffsetsOnGrid(renderer, u, v, pixel_to_meter, options, false, offsets);
 }
 
 void ModelKey::Write(BinaryWriter *writer) const {
