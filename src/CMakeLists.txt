@@ -79,7 +79,7 @@ kinetrack_add_library(tracker
           tracker/pose_io.cpp tracker/depth_global_detector.cpp
           tracker/color_global_detector.cpp
   PUBLIC_DEPS kinetrack::optim
-  PRIVATE_DEPS opencv_calib3d opencv_highgui opencv_imgproc ${KINETRACK_OPENMP_TARGET})
+  PRIVATE_DEPS opencv_calib3d opencv_highgui opencv_imgproc Threads::Threads)
 if(KINETRACK_HAVE_SURFACE_MATCHING)
   target_link_libraries(kinetrack_tracker PRIVATE opencv_surface_matching)
   target_compile_definitions(kinetrack_tracker PRIVATE KINETRACK_HAVE_SURFACE_MATCHING=1)

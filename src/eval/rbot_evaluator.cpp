@@ -754,6 +754,10 @@ EvaluationResult EvaluateRbotSequences(
   n_threads = 1;
 #endif
   n_threads = std::max(1, n_threads);
+  // Sequences tracked at once already fill the cores: their trackers take
+  // one thread each (Tracker::Options::n_threads).
+  EvaluationOptions sequence_options = options;
+  if (n_threads > 1 && tasks.size() > 1) sequence_options.tracker.n_threads = 1;
 #pragma omp parallel for schedule(dynamic, 1) num_threads(n_threads)
   for (int t = 0; t < static_cast<int>(tasks.size()); ++t) {
     if (stopped() || failed) {
@@ -762,7 +766,7 @@ EvaluationResult EvaluateRbotSequences(
     }
     try {
       SequenceTracker tracker(dataset, tasks[t].object, tasks[t].variant,
-                              options);
+                              sequence_options);
       result.sequences[t] = tracker.Run();
     } catch (const std::exception &e) {
       result.sequences[t].complete = false;

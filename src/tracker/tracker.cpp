@@ -10,15 +10,13 @@
 
 #include <algorithm>
 #include <chrono>
+#include <condition_variable>
 #include <cstdio>
 #include <exception>
+#include <mutex>
 #include <opencv2/highgui.hpp>
 #include <set>
 #include <thread>
-
-#if defined(_OPENMP)
-#include <omp.h>
-#endif
 
 namespace kinetrack {
 
@@ -66,46 +64,105 @@ void TrackerOptions::Validate() const {
         {}, "n_threads");
 }
 
-namespace {
-// Runs `work(m)` for every modality, on n_threads threads (0: one per core)
-// where OpenMP is built in and there is more than one. An exception ends
-// the step as in the serial loop: the first modality's (in list order) is
-// rethrown once all have run.
-template <typename Work>
-void ForEachModality(const std::vector<Modality *> &modalities, int n_threads,
-                     std::vector<std::exception_ptr> *errors_scratch,
-                     Work work) {
-#if defined(_OPENMP)
-  const int n = static_cast<int>(modalities.size());
-  if (n_threads != 1 && n > 1) {
-    const int threads =
-        std::min(n, n_threads == 0 ? omp_get_num_procs() : n_threads);
-    std::vector<std::exception_ptr> &errors = *errors_scratch;
-    errors.assign(n, nullptr);
-#pragma omp parallel for schedule(dynamic, 1) num_threads(threads)
-    for (int i = 0; i < n; ++i) {
-      try {
-        work(modalities[i]);
-      } catch (...) {
-        errors[i] = std::current_exception();
-      }
-    }
-    for (const std::exception_ptr &error : errors)
-      if (error) std::rethrow_exception(error);
-    return;
+// A fork-join pool for one phase of a step: Run(n, job) calls job(i) for
+// i in [0, n) on the caller and the workers and returns once every worker
+// is done with it. Every worker takes part in every phase (it waits for
+// no other), so no worker is still in one phase when the next is set up.
+// A phase lasts tens of microseconds, so workers spin for a while after
+// each (the next phase of the frame comes soon), then sleep until woken.
+class Tracker::WorkerPool {
+ public:
+  explicit WorkerPool(int n_workers) : n_workers_(n_workers) {
+    for (int i = 0; i < n_workers; ++i)
+      threads_.emplace_back([this] { WorkerLoop(); });
   }
-#else
-  (void)n_threads;
-  (void)errors_scratch;
+  ~WorkerPool() {
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      stop_ = true;
+      generation_.fetch_add(1, std::memory_order_release);
+    }
+    wake_.notify_all();
+    for (std::thread &thread : threads_) thread.join();
+  }
+  template <typename Job>
+  void Run(int n, Job &job) {
+    n_ = n;
+    context_ = &job;
+    invoke_ = [](void *context, int i) { (*static_cast<Job *>(context))(i); };
+    next_.store(0, std::memory_order_relaxed);
+    finished_.store(0, std::memory_order_relaxed);
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      generation_.fetch_add(1, std::memory_order_release);
+    }
+    wake_.notify_all();
+    Work();
+    while (finished_.load(std::memory_order_acquire) < n_workers_) Pause();
+  }
+
+ private:
+  static void Pause() {
+#if defined(__x86_64__) || defined(__i386__)
+    __builtin_ia32_pause();
 #endif
-  for (Modality *m : modalities) work(m);
-}
-}  // namespace
+  }
+  void Work() {
+    for (int i; (i = next_.fetch_add(1, std::memory_order_relaxed)) < n_;)
+      invoke_(context_, i);
+  }
+  void WorkerLoop() {
+    uint64_t seen = 0;
+    for (;;) {
+      uint64_t generation = generation_.load(std::memory_order_acquire);
+      const auto spin_start = std::chrono::steady_clock::now();
+      for (int spins = 1; generation == seen; ++spins) {
+        Pause();
+        generation = generation_.load(std::memory_order_acquire);
+        if (spins % 64 == 0 && std::chrono::steady_clock::now() - spin_start >
+                                   std::chrono::microseconds(200))
+          break;
+      }
+      if (generation == seen) {
+        std::unique_lock<std::mutex> lock(mutex_);
+        wake_.wait(lock, [&] {
+          return generation_.load(std::memory_order_acquire) != seen;
+        });
+        generation = generation_.load(std::memory_order_acquire);
+      }
+      seen = generation;
+      {
+        std::lock_guard<std::mutex> lock(mutex_);
+        if (stop_) return;
+      }
+      Work();
+      finished_.fetch_add(1, std::memory_order_release);
+    }
+  }
+
+  const int n_workers_;
+  std::vector<std::thread> threads_;
+  std::mutex mutex_;
+  std::condition_variable wake_;
+  std::atomic<uint64_t> generation_{0};
+  std::atomic<int> next_{0}, finished_{0};
+  int n_ = 0;  // written before generation_ is raised, read after
+  void *context_ = nullptr;
+  void (*invoke_)(void *, int) = nullptr;
+  bool stop_ = false;  // guarded by mutex_
+};
+
+Tracker::~Tracker() = default;
 
 Tracker::Tracker(std::string name, const TrackerComponents &components,
                  const Options &options)
     : name_(std::move(name)), components_(components), options_(options) {
   options_.Validate();
+  const int n_threads =
+      options_.n_threads == 0
+          ? static_cast<int>(std::max(1u, std::thread::hardware_concurrency()))
+          : options_.n_threads;
+  if (n_threads > 1) pool_ = std::make_unique<WorkerPool>(n_threads - 1);
   const std::string who = "tracker '" + name_ + "'";
   std::set<std::string> names;
   for (const Optimizer *optimizer : components_.optimizers) {
@@ -407,17 +464,31 @@ void Tracker::ExecuteTrackingStep(int iteration) {
     StartRenderers(correspondence_renderers);
     t.rendering += start.ms();
     start.Restart();
-    ForEachModality(
-        modalities, options_.n_threads, &step_.modality_errors,
-        [&](Modality *m) { m->CalculateCorrespondences(iteration, corr); });
+    if (pool_ && modalities.size() > 1) {
+      // An exception ends the step as in the serial loop: the first
+      // modality's (in list order) is rethrown once all have run.
+      std::vector<std::exception_ptr> &errors = step_.modality_errors;
+      errors.assign(modalities.size(), nullptr);
+      auto job = [&](int i) {
+        try {
+          modalities[i]->CalculateCorrespondences(iteration, corr);
+        } catch (...) {
+          errors[i] = std::current_exception();
+        }
+      };
+      pool_->Run(static_cast<int>(modalities.size()), job);
+      for (const std::exception_ptr &error : errors)
+        if (error) std::rethrow_exception(error);
+    } else {
+      for (Modality *m : modalities)
+        m->CalculateCorrespondences(iteration, corr);
+    }
     t.correspondences += start.ms();
     for (Modality *m : modalities) m->VisualizeCorrespondences(corr_save_index);
     for (int update = 0; update < options_.n_update_iterations; ++update) {
       start.Restart();
-      ForEachModality(modalities, options_.n_threads, &step_.modality_errors,
-                      [&](Modality *m) {
-                        m->CalculateGradientAndHessian(iteration, corr, update);
-                      });
+      for (Modality *m : modalities)
+        m->CalculateGradientAndHessian(iteration, corr, update);
       for (Optimizer *optimizer : tracking) {
         OptimizationSummary &summary = summaries_[optimizer];
         summary = optimizer->CalculateOptimization();

@@ -90,11 +90,11 @@ struct TrackerOptions {
   /// (kinetrack extension; M3T detects only when asked).
   bool relocalize = false;
   /// Threads for the modalities of a tracking step (kinetrack extension):
-  /// every modality's correspondences, and its gradient and Hessian, run in
-  /// parallel, bit for bit the results of one thread (each modality reads
-  /// shared images and renders and writes only its own state). 1: one
-  /// thread, as M3T; 0: one per core. Inside an evaluation that tracks
-  /// several sequences at once this runs on one thread.
+  /// the modalities' correspondences run in parallel, bit for bit the
+  /// results of one thread (each modality reads shared images and renders
+  /// and writes only its own state). 1: one thread, as M3T; 0: one per
+  /// core. `kinetrack eval --threads N` with N > 1 tracks on one thread per
+  /// sequence.
   int n_threads = 1;
 
   void Validate() const;
@@ -154,6 +154,9 @@ class Tracker {
   /// optimizer the tracker does not run, ...).
   Tracker(std::string name, const TrackerComponents &components,
           const Options &options = {});
+  ~Tracker();
+  Tracker(const Tracker &) = delete;
+  Tracker &operator=(const Tracker &) = delete;
   static std::unique_ptr<Tracker> FromMetafile(
       const std::string &name, const std::filesystem::path &path,
       const TrackerComponents &components);
@@ -270,6 +273,9 @@ class Tracker {
     std::vector<ColorHistograms *> shared_histograms;
     std::vector<std::exception_ptr> modality_errors;  // of parallel phases
   } step_;
+  /// Threads besides the caller's that run modalities (n_threads != 1).
+  class WorkerPool;
+  std::unique_ptr<WorkerPool> pool_;
   std::vector<Camera *> cameras_;
   std::atomic<bool> quit_{false};
   CycleReport report_;
