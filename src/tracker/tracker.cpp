@@ -152,6 +152,29 @@ class Tracker::WorkerPool {
   bool stop_ = false;  // guarded by mutex_
 };
 
+template <typename Call>
+void Tracker::ForEachModality(const std::vector<Modality *> &modalities,
+                              Call call) {
+  if (!pool_ || modalities.size() < 2) {
+    for (Modality *m : modalities) call(m);
+    return;
+  }
+  // An exception ends the step as in the serial loop: the first
+  // modality's (in list order) is rethrown once all have run.
+  std::vector<std::exception_ptr> &errors = step_.modality_errors;
+  errors.assign(modalities.size(), nullptr);
+  auto job = [&](int i) {
+    try {
+      call(modalities[i]);
+    } catch (...) {
+      errors[i] = std::current_exception();
+    }
+  };
+  pool_->Run(static_cast<int>(modalities.size()), job);
+  for (const std::exception_ptr &error : errors)
+    if (error) std::rethrow_exception(error);
+}
+
 Tracker::~Tracker() = default;
 
 Tracker::Tracker(std::string name, const TrackerComponents &components,
@@ -464,31 +487,16 @@ void Tracker::ExecuteTrackingStep(int iteration) {
     StartRenderers(correspondence_renderers);
     t.rendering += start.ms();
     start.Restart();
-    if (pool_ && modalities.size() > 1) {
-      // An exception ends the step as in the serial loop: the first
-      // modality's (in list order) is rethrown once all have run.
-      std::vector<std::exception_ptr> &errors = step_.modality_errors;
-      errors.assign(modalities.size(), nullptr);
-      auto job = [&](int i) {
-        try {
-          modalities[i]->CalculateCorrespondences(iteration, corr);
-        } catch (...) {
-          errors[i] = std::current_exception();
-        }
-      };
-      pool_->Run(static_cast<int>(modalities.size()), job);
-      for (const std::exception_ptr &error : errors)
-        if (error) std::rethrow_exception(error);
-    } else {
-      for (Modality *m : modalities)
-        m->CalculateCorrespondences(iteration, corr);
-    }
+    ForEachModality(modalities, [&](Modality *m) {
+      m->CalculateCorrespondences(iteration, corr);
+    });
     t.correspondences += start.ms();
     for (Modality *m : modalities) m->VisualizeCorrespondences(corr_save_index);
     for (int update = 0; update < options_.n_update_iterations; ++update) {
       start.Restart();
-      for (Modality *m : modalities)
+      ForEachModality(modalities, [&](Modality *m) {
         m->CalculateGradientAndHessian(iteration, corr, update);
+      });
       for (Optimizer *optimizer : tracking) {
         OptimizationSummary &summary = summaries_[optimizer];
         summary = optimizer->CalculateOptimization();

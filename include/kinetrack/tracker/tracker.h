@@ -90,11 +90,11 @@ struct TrackerOptions {
   /// (kinetrack extension; M3T detects only when asked).
   bool relocalize = false;
   /// Threads for the modalities of a tracking step (kinetrack extension):
-  /// the modalities' correspondences run in parallel, bit for bit the
-  /// results of one thread (each modality reads shared images and renders
-  /// and writes only its own state). 1: one thread, as M3T; 0: one per
-  /// core. `kinetrack eval --threads N` with N > 1 tracks on one thread per
-  /// sequence.
+  /// the modalities' correspondences, gradients and Hessians run in
+  /// parallel, bit for bit the results of one thread (each modality reads
+  /// shared images and renders and writes only its own state). 1: one
+  /// thread, as M3T; 0: one per core. `kinetrack eval --threads N` with
+  /// N > 1 tracks on one thread per sequence.
   int n_threads = 1;
 
   void Validate() const;
@@ -276,6 +276,10 @@ class Tracker {
   /// Threads besides the caller's that run modalities (n_threads != 1).
   class WorkerPool;
   std::unique_ptr<WorkerPool> pool_;
+  /// call(m) for every modality: on the pool where there is one, else in
+  /// order; the first modality's exception (in list order) is rethrown.
+  template <typename Call>
+  void ForEachModality(const std::vector<Modality *> &modalities, Call call);
   std::vector<Camera *> cameras_;
   std::atomic<bool> quit_{false};
   CycleReport report_;
