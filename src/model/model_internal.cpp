@@ -316,6 +316,7 @@ void WriteCache(const fs::path &file, const ModelKey &key,
 
 CacheLock::CacheLock(const fs::path &cache_file,
                      const std::string &model_name) {
+  if (cache_file.empty()) return;  // no cache: nothing to share or wait for
   std::error_code error;
   if (!cache_file.parent_path().empty())
     fs::create_directories(cache_file.parent_path(), error);

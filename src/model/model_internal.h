@@ -147,7 +147,9 @@ void WriteCache(const std::filesystem::path &file, const ModelKey &key,
 /// While alive, holds an exclusive lock on <cache_file>.lock (flock), so
 /// that of two processes or threads that need the same missing cache one
 /// generates it and the other waits, then loads it. Without a lockable
-/// file (a read-only folder) it holds nothing and says so in a log line.
+/// file (a read-only folder) it holds nothing and says so in a log line;
+/// without a cache file (an empty model_path) it holds nothing and writes
+/// nothing.
 class CacheLock {
  public:
   CacheLock(const std::filesystem::path &cache_file,

@@ -537,6 +537,21 @@ TEST(ModelCache, ConcurrentUsersGenerateOneCacheOnce) {
 
 // A model_path that names a FIFO (or a device) is an error, not a cache to
 // read (it would block) or to replace by a regenerated one.
+// Without a model_path nothing is written, not even a lock file in the
+// working directory (".lock" appeared there before).
+TEST(ModelCache, NoModelPathWritesNoFile) {
+  const fs::path dir = testing::CreateTestDir();
+  auto body = RealBody("milk_carton");
+  const fs::path before = fs::current_path();
+  fs::current_path(dir);
+  {
+    const RegionModel model("region", *body, SmallOptions());
+    EXPECT_EQ(model.source(), ModelSource::kGenerated);
+  }
+  fs::current_path(before);
+  EXPECT_TRUE(fs::is_empty(dir)) << fs::directory_iterator(dir)->path();
+}
+
 TEST(ModelCache, AModelPathThatIsNotAFileIsAnError) {
   const fs::path dir = testing::CreateTestDir();
   auto body = RealBody("wood_toy");
