@@ -16,6 +16,7 @@
 #include <mutex>
 #include <opencv2/highgui.hpp>
 #include <set>
+#include <system_error>
 #include <thread>
 
 namespace kinetrack {
@@ -73,18 +74,18 @@ void TrackerOptions::Validate() const {
 class Tracker::WorkerPool {
  public:
   explicit WorkerPool(int n_workers) : n_workers_(n_workers) {
-    for (int i = 0; i < n_workers; ++i)
-      threads_.emplace_back([this] { WorkerLoop(); });
-  }
-  ~WorkerPool() {
-    {
-      std::lock_guard<std::mutex> lock(mutex_);
-      stop_ = true;
-      generation_.fetch_add(1, std::memory_order_release);
+    try {
+      for (int i = 0; i < n_workers; ++i)
+        threads_.emplace_back([this] { WorkerLoop(); });
+    } catch (const std::system_error &error) {
+      Stop();  // the threads started so far
+      throw Error(std::string("n_threads: cannot start ") +
+                      std::to_string(n_workers) + " worker threads (" +
+                      error.what() + ")",
+                  {}, "n_threads");
     }
-    wake_.notify_all();
-    for (std::thread &thread : threads_) thread.join();
   }
+  ~WorkerPool() { Stop(); }
   template <typename Job>
   void Run(int n, Job &job) {
     n_ = n;
@@ -102,6 +103,16 @@ class Tracker::WorkerPool {
   }
 
  private:
+  void Stop() {
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      stop_ = true;
+      generation_.fetch_add(1, std::memory_order_release);
+    }
+    wake_.notify_all();
+    for (std::thread &thread : threads_) thread.join();
+    threads_.clear();
+  }
   static void Pause() {
 #if defined(__x86_64__) || defined(__i386__)
     __builtin_ia32_pause();
