@@ -35,19 +35,13 @@ void GenerateView(const ViewRenderer &renderer,
                   DepthModel::View *view) {
   const int size = renderer.size();
   const Intrinsics &k = renderer.intrinsics();
-  const VisibilityBuffer &buffer = renderer.buffer();
-  const int u_begin = std::max(buffer.dirty_u_min, 0);
-  const int u_end = std::min(buffer.dirty_u_max, size - 1) + 1;
-  const int v_begin = std::max(buffer.dirty_v_min, 0);
-  const int v_end =
-      std::max(v_begin, std::min(buffer.dirty_v_max, size - 1) + 1);
+  const auto [u_begin, u_end, v_begin, v_end] = renderer.drawn();
   // rows_before[i]: visible pixels in rows v_begin .. v_begin + i - 1.
   std::vector<int> &rows_before = *row_scratch;
   rows_before.assign(1, 0);
   for (int v = v_begin; v < v_end; ++v)
-    rows_before.push_back(
-        rows_before.back() +
-        (u_end > u_begin ? renderer.CountMainInRow(v, u_begin, u_end) : 0));
+    rows_before.push_back(rows_before.back() +
+                          renderer.CountMainInRow(v, u_begin, u_end));
   const size_t n_visible = static_cast<size_t>(rows_before.back());
   auto visible_pixel = [&](size_t index, int *u_out, int *v_out) {
     const int row = static_cast<int>(std::upper_bound(rows_before.begin(),

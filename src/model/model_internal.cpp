@@ -114,11 +114,11 @@ void DepthOffsetsOnGrid(const ViewRenderer &renderer, int u, int v,
   if (clip) {
     // Outside the rectangle the render drew every pixel is background,
     // which never occludes.
-    const VisibilityBuffer &buffer = renderer.buffer();
-    du_first = first_offset(std::max(0, buffer.dirty_u_min), u);
-    du_last = std::min(reach, std::min(size - 1, buffer.dirty_u_max) - u);
-    dv_first = first_offset(std::max(0, buffer.dirty_v_min), v);
-    dv_last = std::min(reach, std::min(size - 1, buffer.dirty_v_max) - v);
+    const ViewRenderer::DrawnRange drawn = renderer.drawn();
+    du_first = first_offset(drawn.u_begin, u);
+    du_last = std::min(reach, drawn.u_end - 1 - u);
+    dv_first = first_offset(drawn.v_begin, v);
+    dv_last = std::min(reach, drawn.v_end - 1 - v);
   }
   for (int dv = dv_first; dv <= dv_last; dv += step) {
     const int y = v + dv;

@@ -11,6 +11,7 @@
 #include <kinetrack/render/raster.h>
 #include <kinetrack/render/renderer_geometry.h>
 
+#include <algorithm>
 #include <array>
 #include <atomic>
 #include <chrono>
@@ -58,6 +59,22 @@ class ViewRenderer {
                      : kLabelNone;
   }
   float Depth(int u, int v) const { return buffer_.Depth(u, v); }
+  /// The pixels the last render may have drawn, as half-open ranges inside
+  /// the image (empty when it drew nothing); every other pixel is
+  /// background.
+  struct DrawnRange {
+    int u_begin = 0, u_end = 0, v_begin = 0, v_end = 0;
+  };
+  DrawnRange drawn() const {
+    DrawnRange range;
+    range.u_begin = std::max(buffer_.dirty_u_min, 0);
+    range.u_end =
+        std::max(range.u_begin, std::min(buffer_.dirty_u_max, size() - 1) + 1);
+    range.v_begin = std::max(buffer_.dirty_v_min, 0);
+    range.v_end =
+        std::max(range.v_begin, std::min(buffer_.dirty_v_max, size() - 1) + 1);
+    return range;
+  }
   /// Row v of the main-label mask: out[i] = 255 where pixel (u_begin + i, v)
   /// shows a body labelled main, else 0, for u_begin + i < u_end.
   void MainMaskRow(int v, int u_begin, int u_end, uint8_t *out) const {

@@ -50,7 +50,7 @@ struct ViewPasses {
   // The main pass's main-label mask (255 / 0), kept between views: only
   // the rows and columns a render drew are rewritten.
   cv::Mat mask;
-  int mask_u_begin = 0, mask_u_end = 0, mask_v_begin = 0, mask_v_end = 0;
+  ViewRenderer::DrawnRange mask_drawn;  // what the last view wrote into it
 };
 
 std::vector<LabeledBody> Label(const std::vector<const Body *> &bodies,
@@ -163,22 +163,17 @@ void GenerateView(ViewPasses &passes, const Transform3fA &camera2body_pose,
   if (mask.rows != size || mask.cols != size) {
     mask.create(size, size, CV_8UC1);
     mask.setTo(0);
-    passes.mask_u_begin = passes.mask_u_end = 0;
-    passes.mask_v_begin = passes.mask_v_end = 0;
+    passes.mask_drawn = {};
   }
-  for (int v = passes.mask_v_begin; v < passes.mask_v_end; ++v)
-    std::fill(mask.ptr<uint8_t>(v) + passes.mask_u_begin,
-              mask.ptr<uint8_t>(v) + passes.mask_u_end, uint8_t{0});
-  const VisibilityBuffer &buffer = main.buffer();
-  passes.mask_u_begin = std::max(buffer.dirty_u_min, 0);
-  passes.mask_u_end =
-      std::max(passes.mask_u_begin, std::min(buffer.dirty_u_max, size - 1) + 1);
-  passes.mask_v_begin = std::max(buffer.dirty_v_min, 0);
-  passes.mask_v_end =
-      std::max(passes.mask_v_begin, std::min(buffer.dirty_v_max, size - 1) + 1);
-  for (int v = passes.mask_v_begin; v < passes.mask_v_end; ++v)
-    main.MainMaskRow(v, passes.mask_u_begin, passes.mask_u_end,
-                     mask.ptr<uint8_t>(v) + passes.mask_u_begin);
+  const ViewRenderer::DrawnRange &old = passes.mask_drawn;
+  for (int v = old.v_begin; v < old.v_end; ++v)
+    std::fill(mask.ptr<uint8_t>(v) + old.u_begin,
+              mask.ptr<uint8_t>(v) + old.u_end, uint8_t{0});
+  passes.mask_drawn = main.drawn();
+  const ViewRenderer::DrawnRange &drawn = passes.mask_drawn;
+  for (int v = drawn.v_begin; v < drawn.v_end; ++v)
+    main.MainMaskRow(v, drawn.u_begin, drawn.u_end,
+                     mask.ptr<uint8_t>(v) + drawn.u_begin);
   std::vector<std::vector<cv::Point>> contours;
   cv::findContours(mask, contours, cv::RETR_LIST, cv::CHAIN_APPROX_NONE);
   contours.erase(std::remove_if(contours.begin(), contours.end(),
@@ -202,10 +197,13 @@ void GenerateView(ViewPasses &passes, const Transform3fA &camera2body_pose,
   view->depth_offsets.clear();
   if (valid.empty()) return;
 
-  const ViewRenderer &foreground =
-      passes.foreground ? *passes.foreground : main;
-  const ViewRenderer &background =
-      passes.background ? *passes.background : main;
+  // Whether a pass shows a main body at (x, y); without the optional pass
+  // the main pass's mask says it.
+  auto shows_main = [&](const std::unique_ptr<ViewRenderer> &pass, int x,
+                        int y) {
+    return pass ? pass->Label(x, y) == kLabelMain
+                : mask.ptr<uint8_t>(y)[x] != 0;
+  };
   const int n_offsets = options.n_depth_offsets();
   std::mt19937 generator(seed);
   std::uniform_int_distribution<size_t> pick(0, valid.size() - 1);
@@ -258,26 +256,14 @@ void GenerateView(ViewPasses &passes, const Transform3fA &camera2body_pose,
     point.normal_f_body =
         rotation * Eigen::Vector3f(normal.x(), normal.y(), 0.0f);
     const float point_pixel_to_meter = depth / k.f_u;
-    // Without the optional passes both walks read the main pass's mask.
-    const float foreground_pixels =
-        passes.foreground
-            ? MarchToCrossing(size, center.x, center.y, -normal,
-                              [&](int x, int y) {
-                                return foreground.Label(x, y) != kLabelMain;
-                              })
-            : MarchToCrossing(
-                  size, center.x, center.y, -normal,
-                  [&](int x, int y) { return mask.ptr<uint8_t>(y)[x] == 0; });
-    point.foreground_distance = point_pixel_to_meter * foreground_pixels;
-    const float background_pixels =
-        passes.background
-            ? MarchToCrossing(size, center.x, center.y, normal,
-                              [&](int x, int y) {
-                                return background.Label(x, y) == kLabelMain;
-                              })
-            : MarchToCrossing(
-                  size, center.x, center.y, normal,
-                  [&](int x, int y) { return mask.ptr<uint8_t>(y)[x] != 0; });
+    point.foreground_distance =
+        point_pixel_to_meter *
+        MarchToCrossing(size, center.x, center.y, -normal, [&](int x, int y) {
+          return !shows_main(passes.foreground, x, y);
+        });
+    const float background_pixels = MarchToCrossing(
+        size, center.x, center.y, normal,
+        [&](int x, int y) { return shows_main(passes.background, x, y); });
     point.background_distance = std::isinf(background_pixels)
                                     ? std::numeric_limits<float>::max()
                                     : point_pixel_to_meter * background_pixels;
