@@ -382,6 +382,11 @@ TEST(RegionModel, ContourNormalsOfASphereMatchTheCircle) {
         "largest %.2f deg (%d points)",
         radii[r], model.view_intrinsics().width, mean_error_deg[r], largest, n);
   }
+  // The chord's direction is quantised to about atan(1 / (2 r)) on a pixel
+  // grid, so doubling r should about halve the error (ratio 0.5); 0.75
+  // leaves room for the facets and the contour's own steps. With r = 6
+  // that step is 4.8 deg, whose mean error (a quarter step) is 1.2 deg, plus
+  // the 256-segment sphere's facets (at most 0.7 deg): below 2 deg.
   EXPECT_LT(mean_error_deg[1], 0.75 * mean_error_deg[0]);
   EXPECT_LT(mean_error_deg[1], 0.75 * mean_error_deg[2]);
   EXPECT_LT(mean_error_deg[1], 2.0);
