@@ -35,7 +35,10 @@ void GenerateView(const ViewRenderer &renderer,
                   DepthModel::View *view) {
   const int size = renderer.size();
   const Intrinsics &k = renderer.intrinsics();
-  const auto [u_begin, u_end, v_begin, v_end] = renderer.drawn();
+  // Named copies, not a structured binding: C++17 lambdas cannot capture one.
+  const ViewRenderer::DrawnRange drawn = renderer.drawn();
+  const int u_begin = drawn.u_begin, u_end = drawn.u_end;
+  const int v_begin = drawn.v_begin, v_end = drawn.v_end;
   // rows_before[i]: visible pixels in rows v_begin .. v_begin + i - 1.
   std::vector<int> &rows_before = *row_scratch;
   rows_before.assign(1, 0);
