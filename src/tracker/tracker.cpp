@@ -408,10 +408,7 @@ void Tracker::ExecuteStartingStep(int iteration) {
     quality.relocalizing = false;
     quality.n_poor_frames = 0;
     quality.quality = -1.0f;
-    MotionHistory &history = motion_[optimizer];
-    history = MotionHistory{};
-    history.last_link2world_pose = optimizer->root_link().link2world_pose();
-    history.n_poses = 1;
+    RestartMotion(optimizer, iteration);
   }
   SetState(starting, TrackingState::kTracking);
 }
@@ -448,19 +445,50 @@ void Tracker::PredictMotion(const std::vector<Optimizer *> &tracking) {
   }
 }
 
-void Tracker::RecordMotion(const std::vector<Optimizer *> &tracking) {
+namespace {
+// The log of the motion from `from` to `to`: the body-frame rotation and the
+// world-frame translation, as PredictMotion applies them.
+Vector6f MotionBetween(const Transform3fA &from, const Transform3fA &to) {
+  Vector6f motion;
+  motion.head<3>() =
+      LogSO3(Eigen::Matrix3f(from.linear().transpose() * to.linear()));
+  motion.tail<3>() = to.translation() - from.translation();
+  return motion;
+}
+}  // namespace
+
+void Tracker::RecordMotion(const std::vector<Optimizer *> &tracking,
+                           int iteration) {
   for (Optimizer *optimizer : tracking) {
     MotionHistory &history = motion_[optimizer];
     const Transform3fA pose = optimizer->root_link().link2world_pose();
-    if (history.n_poses >= 1) {
-      const Transform3fA &last = history.last_link2world_pose;
-      history.velocity.head<3>() =
-          LogSO3(Eigen::Matrix3f(last.linear().transpose() * pose.linear()));
-      history.velocity.tail<3>() = pose.translation() - last.translation();
-    }
+    if (history.n_poses >= 1)
+      history.velocity = MotionBetween(history.last_link2world_pose, pose);
+    history.previous_link2world_pose = history.last_link2world_pose;
     history.last_link2world_pose = pose;
     history.n_poses = std::min(history.n_poses + 1, 2);
+    history.last_tracked_iteration =
+        states_[optimizer] == TrackingState::kTracking ? iteration : -1;
   }
+}
+
+void Tracker::RestartMotion(const Optimizer *optimizer, int iteration) {
+  MotionHistory &history = motion_[optimizer];
+  const Transform3fA pose = optimizer->root_link().link2world_pose();
+  // A start in the same iteration as a tracking step that was not lost
+  // corrects that step's pose (the RBOT protocol's restart at the true pose
+  // after a failed frame, or a user's correction): the body kept moving, so
+  // the motion from the frame before to the corrected pose is this frame's
+  // velocity. Any other start (the first, after a loss or a detection, in a
+  // later iteration) knows no motion.
+  if (history.n_poses >= 2 && history.last_tracked_iteration == iteration) {
+    history.velocity = MotionBetween(history.previous_link2world_pose, pose);
+    history.last_link2world_pose = pose;
+    return;
+  }
+  history = MotionHistory{};
+  history.last_link2world_pose = pose;
+  history.n_poses = 1;
 }
 
 void Tracker::ExecuteTrackingStep(int iteration) {
@@ -531,7 +559,7 @@ void Tracker::ExecuteTrackingStep(int iteration) {
   for (ColorHistograms *h : shared) h->UpdateHistograms();
   t.results += start.ms();
   UpdateQuality(tracking);
-  RecordMotion(tracking);
+  RecordMotion(tracking, iteration);
   for (Modality *m : modalities) m->VisualizeResults(iteration);
 }
 

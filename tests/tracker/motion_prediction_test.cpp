@@ -25,9 +25,11 @@ struct RunErrors {
 };
 
 // Tracks `truth` (frame 0 is the start pose) with the given prediction.
+// A restart after a lost frame is the step's own iteration unless
+// `restart_later`: then it counts as a new start, which knows no motion.
 RunErrors Track(const std::string &object,
-                const std::vector<Transform3fA> &truth,
-                float motion_prediction) {
+                const std::vector<Transform3fA> &truth, float motion_prediction,
+                bool restart_later = false) {
   testing::SyntheticScene scene({object}, "building.jpg");
   Body::Options body_options;
   body_options.geometry_path = testing::ObjectsDir() / object / (object + ".obj");
@@ -63,7 +65,8 @@ RunErrors Track(const std::string &object,
       // Restart at the truth, as the RBOT protocol does.
       optimizer.SetRootLinkPose(truth[frame], true);
       tracker.StartTracking();
-      tracker.ExecuteStartingStep(static_cast<int>(frame));
+      tracker.ExecuteStartingStep(static_cast<int>(frame) +
+                                  (restart_later ? 1000 : 0));
     }
   }
   const float n = static_cast<float>(truth.size() - 1);
@@ -117,6 +120,27 @@ TEST(MotionPrediction, FollowsFastConstantMotionThePlainTrackerLoses) {
   EXPECT_LT(predicted.mean_rotation, 0.5f * plain.mean_rotation);
 }
 
+TEST(MotionPrediction, KeepsTheMotionThroughARestartAfterALostFrame) {
+  // The creamer turns 8 deg and moves 13 mm per frame, mostly about axes
+  // its near-symmetric silhouette barely shows: the region modality follows
+  // little of the turn, and the prediction carries it. The RBOT protocol
+  // restarts a lost frame at the truth; a start that knew no motion left
+  // the next frame unpredicted, so a loss was followed by another (on the
+  // hard dev sets 46 of 143 failures followed a failure, docs/eval.md).
+  const std::vector<Transform3fA> truth =
+      ConstantVelocityThenStop(20, 0, 0.7f, 1.5f);
+  const RunErrors cleared = Track("creamer", truth, 0.5f, true);
+  const RunErrors kept = Track("creamer", truth, 0.5f, false);
+  testing::Figure(
+      "creamer, 8 deg + 13 mm per frame, restarts after lost frames: "
+      "motion cleared %d of 20 lost, %.2f deg mean; kept %d lost, %.2f "
+      "deg\n",
+      cleared.n_lost, cleared.mean_rotation * 180.0f / kPi, kept.n_lost,
+      kept.mean_rotation * 180.0f / kPi);
+  EXPECT_LE(kept.n_lost, cleared.n_lost - 3);
+  EXPECT_LT(kept.mean_rotation, 0.7f * cleared.mean_rotation);
+}
+
 TEST(MotionPrediction, RecoversWhenTheBodyStopsSuddenly) {
   // The first still frame is predicted half a step (11 deg, 30 mm) too
   // far; the region iterations pull it back and the next prediction is
@@ -167,6 +191,28 @@ class PredictionGate : public ::testing::Test {
     tracker.ExecuteTrackingStep(2);  // predicts from it
     return body_.body2world_pose();
   }
+  // As PredictAfter, but the moved pose is corrected to `corrected` by a
+  // start in `restart_iteration` (the step's own iteration is 1).
+  Transform3fA PredictAfterRestart(const Transform3fA &start,
+                                   const Transform3fA &moved,
+                                   const Transform3fA &corrected,
+                                   int restart_iteration) {
+    TrackerOptions options;
+    options.motion_prediction = 0.5f;
+    TrackerComponents components;
+    components.optimizers = {&optimizer_};
+    Tracker tracker("tracker", components, options);
+    optimizer_.SetRootLinkPose(start, true);
+    tracker.StartTracking();
+    tracker.ExecuteStartingStep(0);
+    optimizer_.SetRootLinkPose(moved);
+    tracker.ExecuteTrackingStep(1);
+    optimizer_.SetRootLinkPose(corrected, true);
+    tracker.StartTracking();
+    tracker.ExecuteStartingStep(restart_iteration);
+    tracker.ExecuteTrackingStep(restart_iteration + 1);
+    return body_.body2world_pose();
+  }
   Body body_;
   Link link_;
   Optimizer optimizer_;
@@ -185,6 +231,26 @@ TEST_F(PredictionGate, HalfTheLastMotionIsAppliedBeforeTheStep) {
   const Transform3fA predicted = PredictAfter(start, moved);
   EXPECT_LT((predicted.matrix() - expected.matrix()).cwiseAbs().maxCoeff(),
             1e-5f);
+}
+
+TEST_F(PredictionGate, ARestartThatCorrectsAStepKeepsTheMotion) {
+  // The step of iteration 1 found `moved`; a start in the same iteration
+  // corrects it to `corrected`: the next step predicts half the motion from
+  // `start` to `corrected`. A start in a later iteration predicts nothing.
+  const Transform3fA start = MakePose(0.4f, -0.6f, 0.2f, -0.1f, 0.02f, 0.6f);
+  const Transform3fA moved = MakePose(0.4f, -0.6f, 0.25f, -0.1f, 0.02f, 0.6f);
+  const Eigen::Vector3f turn(0.1f, 0.0f, -0.15f);
+  const Eigen::Vector3f shift(-0.008f, 0.006f, 0.003f);
+  Transform3fA corrected = start;
+  corrected.linear() = start.linear() * ExpSO3(turn);
+  corrected.translation() += shift;
+  Transform3fA expected = corrected;
+  expected.linear() = corrected.linear() * ExpSO3(Eigen::Vector3f(0.5f * turn));
+  expected.translation() += 0.5f * shift;
+  const Transform3fA same = PredictAfterRestart(start, moved, corrected, 1);
+  EXPECT_LT((same.matrix() - expected.matrix()).cwiseAbs().maxCoeff(), 1e-5f);
+  const Transform3fA later = PredictAfterRestart(start, moved, corrected, 2);
+  EXPECT_LT((later.matrix() - corrected.matrix()).cwiseAbs().maxCoeff(), 1e-6f);
 }
 
 TEST_F(PredictionGate, ImplausibleLastMotionsAreNotExtrapolated) {

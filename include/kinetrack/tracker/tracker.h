@@ -74,7 +74,9 @@ struct TrackerOptions {
   int viewer_time = 1;  ///< ms viewer windows wait for keys (0: until a key)
   /// Fraction of the last frame's root-link motion applied as a prediction
   /// before each tracking step (constant-velocity model; 0 = off, as in
-  /// M3T; kinetrack extension).
+  /// M3T; kinetrack extension). A start in the same iteration as a step
+  /// corrects that step's pose and keeps the motion to it; other starts
+  /// predict nothing until the body has moved.
   float motion_prediction = 0.0f;
   /// Loss detection (kinetrack extension): an optimizer whose tracking
   /// quality (Tracker::quality) stays below lost_quality_threshold for
@@ -245,8 +247,12 @@ class Tracker {
   std::map<const Optimizer *, TrackingState> states_;
   struct MotionHistory {
     Transform3fA last_link2world_pose = Transform3fA::Identity();
+    Transform3fA previous_link2world_pose = Transform3fA::Identity();
     Vector6f velocity = Vector6f::Zero();  ///< log of the last motion
     int n_poses = 0;
+    /// Iteration of the tracking step that recorded last_link2world_pose
+    /// while the optimizer was tracking (not lost); -1 otherwise.
+    int last_tracked_iteration = -1;
   };
   std::map<const Optimizer *, MotionHistory> motion_;
   struct QualityHistory {
@@ -262,7 +268,9 @@ class Tracker {
   std::map<const Optimizer *, OptimizationSummary> summaries_;
   void UpdateQuality(const std::vector<Optimizer *> &tracking);
   void PredictMotion(const std::vector<Optimizer *> &tracking);
-  void RecordMotion(const std::vector<Optimizer *> &tracking);
+  void RecordMotion(const std::vector<Optimizer *> &tracking, int iteration);
+  /// Sets the motion history of an optimizer that starts at `iteration`.
+  void RestartMotion(const Optimizer *optimizer, int iteration);
   std::set<const Optimizer *> start_after_detection_;
   /// What a tracking step works on, kept between frames so that a step
   /// allocates nothing once the tracker has run.
