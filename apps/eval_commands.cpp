@@ -2,6 +2,7 @@
 // `kinetrack synth` and `kinetrack eval`.
 #include <kinetrack/core/error.h>
 #include <kinetrack/eval/bop_dataset.h>
+#include <kinetrack/eval/choi_dataset.h>
 #include <kinetrack/eval/evaluation_config.h>
 #include <kinetrack/eval/evaluation_settings.h>
 #include <kinetrack/eval/opt_dataset.h>
@@ -45,9 +46,10 @@ int RunSynth(const SynthArguments &arguments) {
   // Ctrl-C stops at the next frame; finished sequences are kept (with their
   // stamps) and the same command renders the rest.
   options.stop_requested = InterruptPollInstallingHandler();
-  const bool bop = arguments.format == "bop", opt = arguments.format == "opt";
+  const bool bop = arguments.format == "bop", opt = arguments.format == "opt",
+             choi = arguments.format == "choi";
   const fs::path rbot_root =
-      bop || opt ? arguments.output / "rbot" : arguments.output;
+      bop || opt || choi ? arguments.output / "rbot" : arguments.output;
   const auto start = std::chrono::steady_clock::now();
   ProgressBar bar("rendering sequences");
   GenerateRbotStyleDataset(options, rbot_root, [&](int done, int total) {
@@ -92,6 +94,15 @@ int RunSynth(const SynthArguments &arguments) {
         arguments.output.string().c_str(), sequences.size(),
         sequences.front().first.c_str(), sequences.front().second.c_str());
   }
+  if (choi) {
+    const auto sequences = WriteChoiDatasetFromRbot(
+        RbotDataset(rbot_root), options.variants, arguments.output);
+    std::printf(
+        "synth: Choi layout in %s: %zu sequences (ground_truth/, models/, "
+        "seq_synth_<object>_<variant>/), e.g. %s/%s\n",
+        arguments.output.string().c_str(), sequences.size(),
+        sequences.front().first.c_str(), sequences.front().second.c_str());
+  }
   return 0;
 }
 
@@ -128,7 +139,7 @@ void PrintDetections(const EvaluationResult &result) {
 
 void PrintEvaluation(const EvaluationResult &result,
                      const AverageDistanceScoring &scoring = {},
-                     bool detections = false) {
+                     bool detections = false, bool axis_errors = false) {
   if (detections) {
     PrintDetections(result);
     return;
@@ -143,6 +154,9 @@ void PrintEvaluation(const EvaluationResult &result,
     std::printf("\n%s", FormatAverageDistanceTable(auc, scoring.max_threshold,
                                                    scoring.relative_to_diameter)
                             .c_str());
+  if (axis_errors)
+    std::printf("\n%s",
+                FormatAxisErrorTable(SummarizeAxisErrors(result)).c_str());
   CycleTimings sum;
   size_t n = 0;
   for (const SequenceResult &s : result.sequences) {
@@ -342,7 +356,7 @@ int RunEval(const EvalArguments &arguments) {
         result.sequences.size(), result.n_planned);
     if (!result.sequences.empty())
       PrintEvaluation(result, dataset.ScoringOfAverageDistances(),
-                      options.detect_every > 0);
+                      options.detect_every > 0, dataset.ScoresAxisErrors());
     if (!arguments.output.empty() && !result.sequences.empty()) {
       WriteEvaluationOutputs(part, options.criterion, arguments.output, false);
       std::printf("wrote results.csv, results.json (\"interrupted\": true) "
@@ -352,7 +366,7 @@ int RunEval(const EvalArguments &arguments) {
     return result.error.empty() ? 130 : 1;
   }
   PrintEvaluation(result, dataset.ScoringOfAverageDistances(),
-                  options.detect_every > 0);
+                  options.detect_every > 0, dataset.ScoresAxisErrors());
   std::printf("evaluated %zu sequences in %.1f s with %d thread(s)\n",
               result.sequences.size(), seconds, options.n_threads);
   if (!arguments.output.empty()) {

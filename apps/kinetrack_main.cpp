@@ -184,24 +184,26 @@ int main(int argc, char **argv) {
       ->add_option(
           "--format", synth_arguments.format,
           "rbot (default), bop (models/, test/<scene>/scene_camera.json, "
-          "scene_gt.json, rgb/, depth/) or opt (Model3D/, 3D/<sequence>/"
-          "color, depth, 3D/poses/): made from the RBOT layout rendered "
-          "into OUTPUT/rbot")
-      ->check(CLI::IsMember({"rbot", "bop", "opt"}));
+          "scene_gt.json, rgb/, depth/), opt (Model3D/, 3D/<sequence>/"
+          "color, depth, 3D/poses/) or choi (ground_truth/, models/, "
+          "seq_synth_<object>_<variant>/): made from the RBOT layout "
+          "rendered into OUTPUT/rbot")
+      ->check(CLI::IsMember({"rbot", "bop", "opt", "choi"}));
 
   cli::EvalArguments eval_arguments;
   CLI::App *eval = app.add_subcommand(
       "eval",
       "evaluate on an RBOT-layout dataset (RBOT protocol), a BOP dataset "
-      "(YCB-Video's tracking protocol: ADD and ADD-S) or OPT (AUC of ADD up "
-      "to 0.2 diameters)");
+      "(YCB-Video's tracking protocol: ADD and ADD-S), OPT (AUC of ADD up "
+      "to 0.2 diameters) or Choi (RMS errors per axis)");
   eval->add_option("dataset", eval_arguments.dataset,
                    "dataset folder (not with --merge)");
   eval->add_option("--format", eval_arguments.format,
                    "dataset layout: auto (default: bop where the folder has "
                    "models/models_info.json, opt where it has Model3D/ and "
-                   "3D/), rbot, bop or opt")
-      ->check(CLI::IsMember({"auto", "rbot", "bop", "opt"}));
+                   "3D/, choi where it has ground_truth/), rbot, bop, opt "
+                   "or choi")
+      ->check(CLI::IsMember({"auto", "rbot", "bop", "opt", "choi"}));
   eval->add_option("--split", eval_arguments.split,
                    "BOP: the split folder to evaluate (default: test)");
   eval->add_option("--objects", eval_arguments.objects,

@@ -4,7 +4,8 @@
 //   0: an RBOT pose file (poses_first.txt: a header line, 12 numbers per
 //      line, millimetres), ReadRbotPoses;
 //   1: an OPT pose file (12 numbers per line, column by column, metres),
-//      ReadOptPoses;
+//      ReadOptPoses, and the same bytes as a Choi .motion file (row by
+//      row), ReadChoiPoses;
 //   2: RBOT's camera_calibration.txt, read by RbotDataset from a dataset
 //      folder without dataset.yaml;
 //   3: a camera calibration file (OpenCV's or ROS's YAML),
@@ -15,6 +16,7 @@
 #include <kinetrack/camera/calibration.h>
 #include <kinetrack/core/error.h>
 #include <kinetrack/core/logging.h>
+#include <kinetrack/eval/choi_dataset.h>
 #include <kinetrack/eval/opt_dataset.h>
 #include <kinetrack/eval/rbot_dataset.h>
 #include <kinetrack/io/binary_file.h>
@@ -84,6 +86,12 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
       case 1: {
         const fs::path path = folder / "opt_poses.txt";
         kinetrack::WriteFileAtomically(path, bytes);
+        // The same lines as a Choi .motion file (row by row); a file that
+        // fails one order may pass the other.
+        try {
+          CheckPoses(kinetrack::ReadChoiPoses(path));
+        } catch (const kinetrack::Error &) {
+        }
         CheckPoses(kinetrack::ReadOptPoses(path));
         break;
       }

@@ -102,7 +102,7 @@ kinetrack_add_library(eval
   SOURCES eval/metrics.cpp eval/rbot_dataset.cpp eval/synth.cpp eval/rbot_evaluator.cpp
           eval/evaluation_result.cpp eval/evaluation_settings.cpp eval/study.cpp
           eval/evaluation_config.cpp eval/evaluation_dataset.cpp eval/bop_dataset.cpp
-          eval/opt_dataset.cpp eval/dataset_internal.cpp
+          eval/opt_dataset.cpp eval/choi_dataset.cpp eval/dataset_internal.cpp
   PUBLIC_DEPS kinetrack::config
   PRIVATE_DEPS opencv_imgproc opencv_imgcodecs opencv_videoio ${KINETRACK_OPENMP_TARGET})
 

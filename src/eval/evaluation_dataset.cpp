@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: MIT
 #include <kinetrack/core/error.h>
 #include <kinetrack/eval/bop_dataset.h>
+#include <kinetrack/eval/choi_dataset.h>
 #include <kinetrack/eval/evaluation_dataset.h>
 #include <kinetrack/eval/opt_dataset.h>
 #include <kinetrack/eval/rbot_dataset.h>
@@ -58,7 +59,9 @@ std::unique_ptr<EvaluationDataset> OpenEvaluationDataset(
                     "models" / "models_info.json"));
     const bool opt = !bop && fs::is_directory(root / "Model3D") &&
                      fs::is_directory(root / "3D");
-    layout = bop ? "bop" : opt ? "opt" : "rbot";
+    const bool choi = !bop && !opt && !fs::exists(root / "dataset.yaml") &&
+                      fs::is_directory(root / "ground_truth");
+    layout = bop ? "bop" : opt ? "opt" : choi ? "choi" : "rbot";
   }
   if (!split.empty() && layout != "bop")
     throw Error(
@@ -67,8 +70,9 @@ std::unique_ptr<EvaluationDataset> OpenEvaluationDataset(
   if (layout == "rbot") return std::make_unique<RbotDataset>(root);
   if (layout == "bop") return std::make_unique<BopDataset>(root, split);
   if (layout == "opt") return std::make_unique<OptDataset>(root);
+  if (layout == "choi") return std::make_unique<ChoiDataset>(root);
   throw Error("unknown dataset format '" + format +
-                  "' (expected auto, rbot, bop or opt)",
+                  "' (expected auto, rbot, bop, opt or choi)",
               {}, "format");
 }
 

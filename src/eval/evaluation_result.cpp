@@ -192,6 +192,26 @@ void WriteEvaluationJson(const EvaluationResult &result, const fs::path &path) {
           << ", \"mean_add_s_mm\": " << 1000.0f * auc[i].mean_add_s << "}";
     out << "\n  ]";
   }
+  const std::vector<AxisErrorSummary> axes = SummarizeAxisErrors(result);
+  if (!axes.empty()) {
+    out << ",\n  \"rms_axis_errors\": [";
+    for (size_t i = 0; i < axes.size(); ++i) {
+      const AxisErrorSummary &a = axes[i];
+      out << (i ? "," : "") << "\n    {\"object\": \"" << a.object
+          << "\", \"variant\": \"" << a.variant
+          << "\", \"frames\": " << a.n_frames
+          << ", \"x_mm\": " << 1000.0f * a.rms_translation.x()
+          << ", \"y_mm\": " << 1000.0f * a.rms_translation.y()
+          << ", \"z_mm\": " << 1000.0f * a.rms_translation.z()
+          << ", \"alpha_deg\": " << a.rms_euler.x() * 57.2957795f
+          << ", \"beta_deg\": " << a.rms_euler.y() * 57.2957795f
+          << ", \"gamma_deg\": " << a.rms_euler.z() * 57.2957795f
+          << ", \"mean_translation_mm\": " << 1000.0f * a.mean_translation()
+          << ", \"mean_rotation_deg\": " << a.mean_rotation() * 57.2957795f
+          << "}";
+    }
+    out << "\n  ]";
+  }
   const std::vector<AverageDistanceSummary> relative =
       SummarizeAverageDistances(result, 0.2f, true);
   if (!relative.empty()) {
@@ -387,6 +407,63 @@ std::vector<AverageDistanceSummary> SummarizeAverageDistances(
   return rows;
 }
 
+std::vector<AxisErrorSummary> SummarizeAxisErrors(
+    const EvaluationResult &result) {
+  std::vector<AxisErrorSummary> rows;
+  AxisErrorSummary average;
+  average.object = "average";
+  for (const SequenceResult &s : result.sequences) {
+    if (s.frames.empty()) continue;
+    AxisErrorSummary row;
+    row.object = s.object;
+    row.variant = s.variant;
+    row.n_frames = static_cast<int>(s.frames.size());
+    Eigen::Vector3d translation = Eigen::Vector3d::Zero();
+    Eigen::Vector3d euler = Eigen::Vector3d::Zero();
+    for (const FrameResult &f : s.frames) {
+      translation += f.axis_errors.translation.cast<double>().cwiseAbs2();
+      euler += f.axis_errors.euler.cast<double>().cwiseAbs2();
+    }
+    row.rms_translation =
+        (translation / row.n_frames).cwiseSqrt().cast<float>();
+    row.rms_euler = (euler / row.n_frames).cwiseSqrt().cast<float>();
+    average.n_frames += row.n_frames;
+    average.rms_translation += row.rms_translation;
+    average.rms_euler += row.rms_euler;
+    rows.push_back(row);
+  }
+  if (rows.empty()) return rows;
+  average.rms_translation /= static_cast<float>(rows.size());
+  average.rms_euler /= static_cast<float>(rows.size());
+  rows.push_back(average);
+  return rows;
+}
+
+std::string FormatAxisErrorTable(const std::vector<AxisErrorSummary> &rows) {
+  std::ostringstream out;
+  char line[200];
+  out << "RMS errors per axis (Choi's tables; average: the mean of the "
+         "sequences):\n";
+  std::snprintf(line, sizeof(line),
+                "%-16s %-12s %6s %7s %7s %7s %7s %7s %7s %8s %8s\n", "object",
+                "scene", "frames", "x mm", "y mm", "z mm", "a deg", "b deg",
+                "g deg", "mean mm", "mean deg");
+  out << line;
+  for (const AxisErrorSummary &row : rows) {
+    std::snprintf(
+        line, sizeof(line),
+        "%-16s %-12s %6d %7.2f %7.2f %7.2f %7.2f %7.2f %7.2f %8.2f "
+        "%8.2f\n",
+        row.object.c_str(), row.variant.c_str(), row.n_frames,
+        1000.0f * row.rms_translation.x(), 1000.0f * row.rms_translation.y(),
+        1000.0f * row.rms_translation.z(), row.rms_euler.x() * 57.2957795f,
+        row.rms_euler.y() * 57.2957795f, row.rms_euler.z() * 57.2957795f,
+        1000.0f * row.mean_translation(), row.mean_rotation() * 57.2957795f);
+    out << line;
+  }
+  return out.str();
+}
+
 std::string FormatAverageDistanceTable(
     const std::vector<AverageDistanceSummary> &rows, float max_threshold,
     bool relative_to_diameter) {
@@ -456,6 +533,14 @@ std::string Hex(double value) {
 std::string PoseHex(const Transform3fA &pose) {
   std::string text;
   for (int k = 0; k < 12; ++k) text += " " + Hex(pose.matrix()(k / 4, k % 4));
+  return text;
+}
+
+// Translation then Euler errors, each value with a leading space.
+std::string AxisHex(const AxisErrors &errors) {
+  std::string text;
+  for (int k = 0; k < 3; ++k) text += " " + Hex(errors.translation[k]);
+  for (int k = 0; k < 3; ++k) text += " " + Hex(errors.euler[k]);
   return text;
 }
 
@@ -558,7 +643,8 @@ std::string SerializeEvaluationPart(const EvaluationPart &part) {
           << Hex(f.error.rotation) << " " << (f.success ? 1 : 0) << " "
           << Hex(f.milliseconds) << " " << Hex(f.quality) << " "
           << (f.flagged_lost ? 1 : 0) << " " << Hex(f.add) << " "
-          << Hex(f.add_s) << PoseHex(f.body2camera_pose) << "\n";
+          << Hex(f.add_s) << PoseHex(f.body2camera_pose)
+          << AxisHex(f.axis_errors) << "\n";
   }
   out << "end\n";
   return out.str();
@@ -612,7 +698,7 @@ EvaluationPart ParseEvaluationPart(const std::string &text,
                         &s.timings.total};
     for (int k = 0; k < 11; ++k) *fields[k] = body.Number(t[k]);
     for (long f = 0; f < n_frames; ++f) {
-      const auto v = body.Line("frame", {7, 21});
+      const auto v = body.Line("frame", {7, 21, 27});
       FrameResult frame;
       frame.frame = static_cast<int>(body.Integer(v[0]));
       frame.error.translation = static_cast<float>(body.Number(v[1]));
@@ -629,6 +715,13 @@ EvaluationPart ParseEvaluationPart(const std::string &text,
           m(k / 4, k % 4) = static_cast<float>(body.Number(v[9 + k]));
         frame.body2camera_pose.matrix() = m;
       }
+      if (v.size() > 21)
+        for (int k = 0; k < 3; ++k) {
+          frame.axis_errors.translation[k] =
+              static_cast<float>(body.Number(v[21 + k]));
+          frame.axis_errors.euler[k] =
+              static_cast<float>(body.Number(v[24 + k]));
+        }
       s.frames.push_back(frame);
     }
     part.result.sequences.push_back(std::move(s));

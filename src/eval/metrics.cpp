@@ -18,6 +18,33 @@ PoseError ComputePoseError(const Transform3fA &estimate,
   return error;
 }
 
+AxisErrors ComputeAxisErrors(const Transform3fA &estimate,
+                             const Transform3fA &truth) {
+  AxisErrors errors;
+  errors.translation = estimate.translation() - truth.translation();
+  const auto wrap = [](Eigen::Vector3f v) {
+    for (int i = 0; i < 3; ++i)
+      v[i] -= 2.0f * kPi * std::floor((v[i] + kPi) / (2.0f * kPi));
+    return v;
+  };
+  const Eigen::Vector3f a =
+      Eigen::Matrix3f(estimate.linear()).eulerAngles(0, 1, 2);
+  const Eigen::Vector3f b =
+      Eigen::Matrix3f(truth.linear()).eulerAngles(0, 1, 2);
+  // Eigen keeps the first angle in [0, pi], so two nearby rotations can get
+  // the two equivalent triples (a1, a2, a3) and (a1 + pi, pi - a2, a3 +
+  // pi): the estimate's triple nearer the truth's is compared (M3T's
+  // evaluator subtracts whichever Eigen returns, so it reports up to 180
+  // degrees there).
+  const Eigen::Vector3f direct = wrap(a - b);
+  const Eigen::Vector3f flipped =
+      wrap(Eigen::Vector3f(a.x() + kPi, kPi - a.y(), a.z() + kPi) - b);
+  errors.euler = flipped.cwiseAbs().maxCoeff() < direct.cwiseAbs().maxCoeff()
+                     ? flipped
+                     : direct;
+  return errors;
+}
+
 std::vector<Eigen::Vector3f> SubsamplePoints(
     const std::vector<Eigen::Vector3f> &points, int max_points) {
   KINETRACK_CHECK(max_points > 0, "max_points must be positive");

@@ -563,6 +563,7 @@ class SequenceTracker {
     f.frame = frame;
     f.body2camera_pose = main_.body->body2world_pose();
     f.error = ComputePoseError(f.body2camera_pose, truth_[frame]);
+    f.axis_errors = ComputeAxisErrors(f.body2camera_pose, truth_[frame]);
     if (!points_f_body_.empty()) {
       f.add =
           AverageDistance(points_f_body_, f.body2camera_pose, truth_[frame]);

@@ -30,7 +30,7 @@ class EvaluationDataset {
  public:
   virtual ~EvaluationDataset() = default;
 
-  /// The layout's name: "rbot", "bop" or "opt".
+  /// The layout's name: "rbot", "bop", "opt" or "choi".
   virtual const char *format() const = 0;
   /// The folder the dataset was opened from.
   virtual const std::filesystem::path &root() const = 0;
@@ -128,6 +128,9 @@ class EvaluationDataset {
   /// errors.
   virtual bool ResetsOnFailure() const = 0;
   virtual bool ScoresAverageDistances() const = 0;
+  /// Whether the protocol reports RMS errors per axis (Choi's tables,
+  /// SummarizeAxisErrors) besides the success rate.
+  virtual bool ScoresAxisErrors() const { return false; }
   /// Where it does, how they are reported (default: up to 10 cm).
   virtual AverageDistanceScoring ScoringOfAverageDistances() const {
     return {};
@@ -141,10 +144,11 @@ std::vector<std::pair<std::string, std::string>> EvaluationSequences(
     const EvaluationDataset &dataset, const std::vector<std::string> &objects,
     const std::vector<std::string> &variants);
 
-/// Opens `root` in the given layout ("rbot", "bop" or "opt"), or with ""
-/// (auto) in the layout it has: BOP where `root` holds
+/// Opens `root` in the given layout ("rbot", "bop", "opt" or "choi"), or
+/// with "" (auto) in the layout it has: BOP where `root` holds
 /// models/models_info.json (or is a split folder of such a dataset), OPT
-/// where it holds Model3D/ and 3D/, RBOT otherwise. `split` names BOP's
+/// where it holds Model3D/ and 3D/, Choi where it holds ground_truth/ and
+/// no dataset.yaml, RBOT otherwise. `split` names BOP's
 /// split folder ("" : test). Throws Error naming the folder.
 std::unique_ptr<EvaluationDataset> OpenEvaluationDataset(
     const std::filesystem::path &root, const std::string &format = "",

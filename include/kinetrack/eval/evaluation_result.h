@@ -41,6 +41,8 @@ struct FrameResult {
   /// ADD and ADD-S against the truth, m (-1 where the dataset's protocol
   /// does not score them, EvaluationDataset::ScoresAverageDistances).
   float add = -1.0f, add_s = -1.0f;
+  /// Errors per camera axis and Euler angle (the Choi dataset's metric).
+  AxisErrors axis_errors;
   bool success = false;
   double milliseconds = 0.0;  ///< tracking step (images already loaded)
   float quality = -1.0f;      ///< the tracker's quality of the step
@@ -147,6 +149,25 @@ std::vector<AverageDistanceSummary> SummarizeAverageDistances(
 std::string FormatAverageDistanceTable(
     const std::vector<AverageDistanceSummary> &rows, float max_threshold,
     bool relative_to_diameter = false);
+
+/// RMS errors per axis over a sequence's frames, as the Choi dataset's
+/// tables report them (Choi and Christensen 2013; M3T's Choi evaluator):
+/// translation along x, y, z (m) and Euler angles about x, y, z (rad), and
+/// the means of the three.
+struct AxisErrorSummary {
+  std::string object, variant;  ///< "average" (object) for the last row
+  int n_frames = 0;
+  Eigen::Vector3f rms_translation = Eigen::Vector3f::Zero();
+  Eigen::Vector3f rms_euler = Eigen::Vector3f::Zero();
+  float mean_translation() const { return rms_translation.mean(); }
+  float mean_rotation() const { return rms_euler.mean(); }
+};
+/// One row per sequence in result order, then "average": the mean of the
+/// sequences' rows (as M3T averages its bodies). Empty without frames.
+std::vector<AxisErrorSummary> SummarizeAxisErrors(
+    const EvaluationResult &result);
+/// Those rows as a text table (mm and degrees).
+std::string FormatAxisErrorTable(const std::vector<AxisErrorSummary> &rows);
 
 /// The CSV's columns, and its rows as text (WriteEvaluationCsv writes
 /// exactly these).

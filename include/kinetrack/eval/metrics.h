@@ -23,6 +23,19 @@ struct PoseError {
 PoseError ComputePoseError(const Transform3fA &estimate,
                            const Transform3fA &truth);
 
+/// Errors per axis, as the Choi dataset's tables report them (and M3T's
+/// Choi evaluator computes them): the translation error along each camera
+/// axis (estimate minus truth, m) and the difference of the x-y-z Euler
+/// angles (Eigen's eulerAngles(0, 1, 2) of each rotation, estimate minus
+/// truth, rad), wrapped into [-pi, pi), of the estimate's two equivalent
+/// x-y-z triples the one nearer the truth's.
+struct AxisErrors {
+  Eigen::Vector3f translation = Eigen::Vector3f::Zero();
+  Eigen::Vector3f euler = Eigen::Vector3f::Zero();
+};
+AxisErrors ComputeAxisErrors(const Transform3fA &estimate,
+                             const Transform3fA &truth);
+
 /// The RBOT success criterion: translation error below
 /// `max_translation` (m) and rotation error below `max_rotation` (rad).
 struct SuccessCriterion {
