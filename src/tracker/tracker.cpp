@@ -423,7 +423,8 @@ constexpr float kMaxPredictedTranslationRatio = 0.5f;
 void Tracker::PredictMotion(const std::vector<Optimizer *> &tracking) {
   if (options_.motion_prediction <= 0.0f) return;
   for (Optimizer *optimizer : tracking) {
-    const MotionHistory &history = motion_[optimizer];
+    MotionHistory &history = motion_[optimizer];
+    history.applied.setZero();
     if (history.n_poses < 2) continue;
     // Gate: a last motion no tracked object makes in one frame is taken for
     // a bad step (a jump to a wrong pose), not extrapolated.
@@ -441,6 +442,7 @@ void Tracker::PredictMotion(const std::vector<Optimizer *> &tracking) {
         predicted.linear() *
         ExpSO3(Eigen::Vector3f(alpha * history.velocity.head<3>()))));
     predicted.translation() += alpha * history.velocity.tail<3>();
+    history.applied = alpha * history.velocity;
     optimizer->SetRootLinkPose(predicted);
   }
 }
@@ -457,13 +459,46 @@ Vector6f MotionBetween(const Transform3fA &from, const Transform3fA &to) {
 }
 }  // namespace
 
+namespace {
+// Of `unapplied` (the part of the last velocity the prediction left out,
+// body-frame rotation and world-frame translation), the part in directions
+// the step's modalities did not inform. The optimizer's Tikhonov terms P
+// keep the pose at the predicted start against the modalities' information
+// H = -sum of their Hessians (body frame); a step's motion has information
+// H and the velocity before it P, so the kept velocity is (H + P)^-1 P u:
+// all of u where H << P, none where H >> P.
+Vector6f UnobservedMotion(const Optimizer &optimizer,
+                          const Transform3fA &link2world_pose,
+                          Vector6f unapplied) {
+  Matrix6f information = Matrix6f::Zero();
+  for (const Modality *m : optimizer.root_link().modalities())
+    information -= m->hessian();
+  Matrix6f prior = Matrix6f::Zero();
+  for (int k = 0; k < 3; ++k) {
+    prior(k, k) = optimizer.options().tikhonov_parameter_rotation;
+    prior(k + 3, k + 3) = optimizer.options().tikhonov_parameter_translation;
+  }
+  const Eigen::Matrix3f rotation = link2world_pose.linear();
+  unapplied.tail<3>() = rotation.transpose() * unapplied.tail<3>();
+  Vector6f kept = (information + prior).ldlt().solve(prior * unapplied);
+  kept.tail<3>() = rotation * kept.tail<3>();
+  return kept.allFinite() ? kept : Vector6f::Zero();
+}
+}  // namespace
+
 void Tracker::RecordMotion(const std::vector<Optimizer *> &tracking,
                            int iteration) {
   for (Optimizer *optimizer : tracking) {
     MotionHistory &history = motion_[optimizer];
     const Transform3fA pose = optimizer->root_link().link2world_pose();
-    if (history.n_poses >= 1)
+    if (history.n_poses >= 1) {
+      const Vector6f previous = history.velocity;
       history.velocity = MotionBetween(history.last_link2world_pose, pose);
+      if (options_.hold_unobserved_motion &&
+          history.applied.squaredNorm() > 0.0f)
+        history.velocity +=
+            UnobservedMotion(*optimizer, pose, previous - history.applied);
+    }
     history.previous_link2world_pose = history.last_link2world_pose;
     history.last_link2world_pose = pose;
     history.n_poses = std::min(history.n_poses + 1, 2);

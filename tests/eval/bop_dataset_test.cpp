@@ -152,6 +152,13 @@ TEST_F(BopLayout, TracksExactlyAsTheRbotEvaluationOfTheSameFrames) {
   const BopDataset bop(bop_);
   EvaluationOptions options = Options();
   options.modalities = EvaluatedModalities::kRegion;
+  // The held velocity of directions the region modality barely informs
+  // (Tracker's hold_unobserved_motion) keeps whatever difference a step
+  // leaves there, so the float rounding of the truth written as text
+  // (1e-7) grows to millimetres after a few frames; without it the two
+  // tracks stay equal to that rounding, which is what this test checks of
+  // the reader.
+  options.tracker.hold_unobserved_motion = false;
   options.model_directory = root_ / "rbot_models";
   const EvaluationResult a =
       EvaluateRbot(rbot, {"kitchen_scale"}, {"a_regular"}, options);

@@ -29,7 +29,8 @@ struct RunErrors {
 // `restart_later`: then it counts as a new start, which knows no motion.
 RunErrors Track(const std::string &object,
                 const std::vector<Transform3fA> &truth, float motion_prediction,
-                bool restart_later = false) {
+                bool restart_later = false,
+                bool hold_unobserved_motion = true) {
   testing::SyntheticScene scene({object}, "building.jpg");
   Body::Options body_options;
   body_options.geometry_path = testing::ObjectsDir() / object / (object + ".obj");
@@ -42,6 +43,7 @@ RunErrors Track(const std::string &object,
   TrackerOptions options;
   options.n_corr_iterations = 7;
   options.motion_prediction = motion_prediction;
+  options.hold_unobserved_motion = hold_unobserved_motion;
   TrackerComponents components;
   components.optimizers = {&optimizer};
   Tracker tracker("tracker", components, options);
@@ -121,7 +123,7 @@ TEST(MotionPrediction, FollowsFastConstantMotionThePlainTrackerLoses) {
 }
 
 TEST(MotionPrediction, KeepsTheMotionThroughARestartAfterALostFrame) {
-  // The creamer turns 8 deg and moves 13 mm per frame, mostly about axes
+  // The creamer turns 14 deg and moves 36 mm per frame, partly about axes
   // its near-symmetric silhouette barely shows: the region modality follows
   // little of the turn, and the prediction carries it. The RBOT protocol
   // restarts a lost frame at the truth; a start that knew no motion left
@@ -129,16 +131,39 @@ TEST(MotionPrediction, KeepsTheMotionThroughARestartAfterALostFrame) {
   // hard dev sets 46 of 143 failures followed a failure, docs/eval.md).
   const std::vector<Transform3fA> truth =
       ConstantVelocityThenStop(20, 0, 0.7f, 1.5f);
-  const RunErrors cleared = Track("creamer", truth, 0.5f, true);
-  const RunErrors kept = Track("creamer", truth, 0.5f, false);
+  // Without holding unobserved motion, which hides part of the difference
+  // (10 -> 8 lost with it).
+  const RunErrors cleared = Track("creamer", truth, 0.5f, true, false);
+  const RunErrors kept = Track("creamer", truth, 0.5f, false, false);
   testing::Figure(
-      "creamer, 8 deg + 13 mm per frame, restarts after lost frames: "
+      "creamer, 14 deg + 36 mm per frame, restarts after lost frames: "
       "motion cleared %d of 20 lost, %.2f deg mean; kept %d lost, %.2f "
       "deg\n",
       cleared.n_lost, cleared.mean_rotation * 180.0f / kPi, kept.n_lost,
       kept.mean_rotation * 180.0f / kPi);
   EXPECT_LE(kept.n_lost, cleared.n_lost - 3);
   EXPECT_LT(kept.mean_rotation, 0.7f * cleared.mean_rotation);
+}
+
+TEST(MotionPrediction, HoldsTheMotionTheModalitiesDoNotSee) {
+  // The creamer at 11 deg and 28 mm per frame (restarts after lost
+  // frames, as the RBOT protocol): part of its turn its silhouette barely
+  // shows, and there the applied half of the velocity used to become the
+  // whole velocity of the next frame. Over a grid of such rendered motions
+  // (creamer, tv_remote, kitchen_scale, coffee_mug; 7-18 deg per frame,
+  // 0.7-1.1 m, 28 sequences of 20 frames) holding lost 101 frames against
+  // 112; this one shows it most. The hard dev sets' gain is in docs/eval.md.
+  const std::vector<Transform3fA> truth =
+      ConstantVelocityThenStop(20, 0, 0.7f, 1.2f);
+  const RunErrors plain = Track("creamer", truth, 0.5f, false, false);
+  const RunErrors held = Track("creamer", truth, 0.5f, false, true);
+  testing::Figure(
+      "creamer, 11 deg + 28 mm per frame: velocity shrunk to the applied "
+      "half %d of 20 lost, %.2f deg mean; held %d lost, %.2f deg\n",
+      plain.n_lost, plain.mean_rotation * 180.0f / kPi, held.n_lost,
+      held.mean_rotation * 180.0f / kPi);
+  EXPECT_LE(held.n_lost, plain.n_lost - 2);
+  EXPECT_LT(held.mean_rotation, 0.85f * plain.mean_rotation);
 }
 
 TEST(MotionPrediction, RecoversWhenTheBodyStopsSuddenly) {
@@ -217,6 +242,105 @@ class PredictionGate : public ::testing::Test {
   Link link_;
   Optimizer optimizer_;
 };
+
+// A modality with a fixed information matrix and no gradient: the step
+// keeps whatever pose the prediction gives, and the tracker sees which
+// directions it informs.
+class FixedInformation : public Modality {
+ public:
+  FixedInformation(const Body &body, const Matrix6f &information)
+      : Modality("fixed_information", body), information_(information) {}
+  void StartModality(int, int) override {}
+  void CalculateCorrespondences(int, int) override {}
+  void CalculateResults(int) override {}
+  void CalculateGradientAndHessian(int, int, int) override {
+    gradient_.setZero();
+    hessian_ = -information_;
+  }
+  std::vector<const Camera *> cameras() const override { return {}; }
+  int n_correspondences() const override { return 1; }
+
+ private:
+  Matrix6f information_;
+};
+
+// Moves the body by `turn` (body frame) and `shift` (world frame) in step
+// 1, lets the step of frame 2 keep the predicted pose, and returns the
+// pose frame 3 predicts.
+Transform3fA PredictThirdFrame(const Matrix6f &information, bool hold,
+                               const Eigen::Vector3f &turn,
+                               const Eigen::Vector3f &shift,
+                               Transform3fA *second) {
+  Body::Options body_options;
+  body_options.geometry_path =
+      testing::ObjectsDir() / "kitchen_scale" / "kitchen_scale.obj";
+  Body body("kitchen_scale", body_options);
+  FixedInformation modality(body, information);
+  Link link("link", &body, {&modality});
+  Optimizer optimizer("optimizer", link);
+  TrackerOptions options;
+  options.motion_prediction = 0.5f;
+  options.hold_unobserved_motion = hold;
+  TrackerComponents components;
+  components.optimizers = {&optimizer};
+  Tracker tracker("tracker", components, options);
+  const Transform3fA start = MakePose(0.4f, -0.6f, 0.2f, -0.1f, 0.02f, 0.6f);
+  optimizer.SetRootLinkPose(start, true);
+  tracker.StartTracking();
+  tracker.ExecuteStartingStep(0);
+  Transform3fA moved = start;
+  moved.linear() = start.linear() * ExpSO3(turn);
+  moved.translation() += shift;
+  optimizer.SetRootLinkPose(moved);
+  tracker.ExecuteTrackingStep(1);  // records start -> moved
+  tracker.ExecuteTrackingStep(2);  // predicts half of it, keeps it
+  *second = body.body2world_pose();
+  tracker.ExecuteTrackingStep(3);
+  return body.body2world_pose();
+}
+
+TEST(HoldUnobservedMotion, KeepsTheVelocityWhereNoModalityInforms) {
+  // Uninformed: the rotation about the body's z, and the translation along
+  // world x (the information is in the body frame: world x at the start
+  // pose's rotation). Every other direction is informed far above the
+  // default Tikhonov terms (1000 / 30000). Frame 3 then predicts half the
+  // whole first motion in the uninformed directions and half of the
+  // applied half in the others.
+  const Eigen::Vector3f turn(0.1f, -0.08f, 0.12f);
+  const Eigen::Vector3f shift(0.01f, 0.0f, 0.0f);
+  const Eigen::Matrix3f r =
+      MakePose(0.4f, -0.6f, 0.2f, -0.1f, 0.02f, 0.6f).linear();
+  Matrix6f information = Matrix6f::Zero();
+  information.topLeftCorner<3, 3>().diagonal() << 1e9f, 1e9f, 0.0f;
+  information.bottomRightCorner<3, 3>() =
+      r.transpose() * Eigen::Vector3f(0.0f, 1e11f, 1e11f).asDiagonal() * r;
+  Transform3fA second;
+  const Transform3fA held =
+      PredictThirdFrame(information, true, turn, shift, &second);
+  const Transform3fA shrunk =
+      PredictThirdFrame(information, false, turn, shift, &second);
+  // Without holding: frame 3 applies half of frame 2's motion (itself half
+  // of the first).
+  Eigen::Vector3f quarter_turn = 0.25f * turn;
+  Transform3fA expected_shrunk = second;
+  expected_shrunk.linear() = second.linear() * ExpSO3(quarter_turn);
+  expected_shrunk.translation() += 0.25f * shift;
+  EXPECT_LT((shrunk.matrix() - expected_shrunk.matrix()).cwiseAbs().maxCoeff(),
+            1e-5f);
+  // Holding: the uninformed parts keep the whole velocity, so frame 3
+  // applies half of it (rotation about z; world x), the informed parts a
+  // quarter. The body turns between the frames, so the body frames of the
+  // information and of the motions differ slightly: to 2e-3.
+  const Eigen::Vector3f held_turn(0.25f * turn.x(), 0.25f * turn.y(),
+                                  0.5f * turn.z());
+  Transform3fA expected_held = second;
+  expected_held.linear() = second.linear() * ExpSO3(held_turn);
+  expected_held.translation() += 0.5f * shift;
+  EXPECT_LT((held.matrix() - expected_held.matrix()).cwiseAbs().maxCoeff(),
+            2e-3f);
+  EXPECT_GT((held.matrix() - expected_shrunk.matrix()).cwiseAbs().maxCoeff(),
+            4e-3f);
+}
 
 TEST_F(PredictionGate, HalfTheLastMotionIsAppliedBeforeTheStep) {
   const Transform3fA start = MakePose(0.4f, -0.6f, 0.2f, -0.1f, 0.02f, 0.6f);

@@ -78,6 +78,14 @@ struct TrackerOptions {
   /// corrects that step's pose and keeps the motion to it; other starts
   /// predict nothing until the body has moved.
   float motion_prediction = 0.0f;
+  /// With motion_prediction: in directions the modalities barely inform
+  /// (the turn of a near-symmetric body about its axis, a small body's
+  /// depth), where the optimizer keeps the predicted pose, the velocity is
+  /// kept whole instead of shrinking to the applied fraction each frame.
+  /// How much is kept per direction weighs the modalities' Hessian against
+  /// the optimizer's Tikhonov parameters (docs/eval.md, "Motion the
+  /// modalities do not see"; kinetrack extension).
+  bool hold_unobserved_motion = true;
   /// Loss detection (kinetrack extension): an optimizer whose tracking
   /// quality (Tracker::quality) stays below lost_quality_threshold for
   /// n_lost_frames frames in a row goes to state `lost`, and back to
@@ -111,6 +119,7 @@ struct TrackerOptions {
     v.Optional("visualization_time", &visualization_time);
     v.Optional("viewer_time", &viewer_time);
     v.Optional("motion_prediction", &motion_prediction);
+    v.Optional("hold_unobserved_motion", &hold_unobserved_motion);
     v.Optional("lost_quality_threshold", &lost_quality_threshold);
     v.Optional("n_lost_frames", &n_lost_frames);
     v.Optional("relocalize", &relocalize);
@@ -249,6 +258,8 @@ class Tracker {
     Transform3fA last_link2world_pose = Transform3fA::Identity();
     Transform3fA previous_link2world_pose = Transform3fA::Identity();
     Vector6f velocity = Vector6f::Zero();  ///< log of the last motion
+    /// The part of velocity the last prediction applied (0: none).
+    Vector6f applied = Vector6f::Zero();
     int n_poses = 0;
     /// Iteration of the tracking step that recorded last_link2world_pose
     /// while the optimizer was tracking (not lost); -1 otherwise.
