@@ -11,7 +11,7 @@ kinetrack_add_library(core
   PUBLIC_DEPS Eigen3::Eigen)
 
 kinetrack_add_library(io
-  SOURCES io/metafile.cpp io/mesh.cpp io/obj_mesh.cpp io/ply_mesh.cpp io/binary_file.cpp io/image_io.cpp
+  SOURCES io/metafile.cpp io/mesh.cpp io/obj_mesh.cpp io/ply_mesh.cpp io/binary_file.cpp io/image_io.cpp io/pcd_file.cpp
           io/json_file.cpp
   PUBLIC_DEPS kinetrack::core opencv_core
   PRIVATE_DEPS opencv_imgcodecs tinyobjloader::tinyobjloader)

@@ -23,7 +23,7 @@ kinetrack_add_test(kinetrack_core_tests
   SOURCES core/lie_test.cpp core/core_test.cpp
   DEPS kinetrack::core)
 kinetrack_add_test(kinetrack_io_tests
-  SOURCES io/metafile_test.cpp io/io_test.cpp io/mesh_test.cpp
+  SOURCES io/metafile_test.cpp io/io_test.cpp io/mesh_test.cpp io/pcd_file_test.cpp
   DEPS kinetrack::io opencv_imgcodecs)
 kinetrack_add_test(kinetrack_geometry_tests
   SOURCES geometry/body_test.cpp

@@ -1,5 +1,6 @@
 // SPDX-License-Identifier: MIT
 #include <kinetrack/core/error.h>
+#include <kinetrack/core/logging.h>
 #include <kinetrack/eval/choi_dataset.h>
 #include <kinetrack/eval/rbot_dataset.h>
 #include <kinetrack/io/binary_file.h>
@@ -7,6 +8,7 @@
 #include <kinetrack/io/mesh.h>
 #include <kinetrack/io/metafile.h>
 #include <kinetrack/io/obj_mesh.h>
+#include <kinetrack/io/pcd_file.h>
 
 #include <algorithm>
 #include <cmath>
@@ -27,6 +29,8 @@ namespace {
 constexpr const char *kInfoFile = "kinetrack_choi.yaml";
 constexpr const char *kSequencePrefix = "seq_synth_";
 constexpr const char *kMotionExtension = ".motion";
+// Where the images of sequences shipped as point clouds are written.
+constexpr const char *kConvertedFolder = "kinetrack_images";
 
 template <typename Visitor>
 void VisitInfo(Visitor &v, ChoiDatasetInfo *info) {
@@ -38,6 +42,12 @@ void VisitInfo(Visitor &v, ChoiDatasetInfo *info) {
 std::string ImageName(const char *kind, int index) {
   char name[32];
   std::snprintf(name, sizeof(name), "%s%04d.png", kind, index);
+  return name;
+}
+
+std::string CloudName(int index) {
+  char name[32];
+  std::snprintf(name, sizeof(name), "cloud%04d.pcd", index);
   return name;
 }
 
@@ -142,19 +152,59 @@ fs::path ChoiDataset::MeshPath(const std::string &body) const {
   return fs::exists(ply) ? ply : obj;
 }
 
+bool ChoiDataset::HoldsPointClouds(const std::string &body,
+                                   const std::string &scene) const {
+  const fs::path folder = root_ / SequenceFolder(body, scene);
+  return !fs::exists(folder / ImageName("color", 0)) &&
+         fs::exists(folder / CloudName(0));
+}
+
+fs::path ChoiDataset::ImageFolder(const std::string &body,
+                                  const std::string &scene) const {
+  return HoldsPointClouds(body, scene)
+             ? root_ / kConvertedFolder / SequenceFolder(body, scene)
+             : root_ / SequenceFolder(body, scene);
+}
+
 fs::path ChoiDataset::FramePath(const std::string &body,
                                 const std::string &scene, int index) const {
-  return root_ / SequenceFolder(body, scene) / ImageName("color", index);
+  return ImageFolder(body, scene) / ImageName("color", index);
 }
 
 fs::path ChoiDataset::DepthPath(const std::string &body,
                                 const std::string &scene, int index) const {
-  return root_ / SequenceFolder(body, scene) / ImageName("depth", index);
+  return ImageFolder(body, scene) / ImageName("depth", index);
 }
 
 bool ChoiDataset::HasDepth(const std::string &body,
                            const std::string &scene) const {
-  return fs::exists(DepthPath(body, scene, 0));
+  return HoldsPointClouds(body, scene) || fs::exists(DepthPath(body, scene, 0));
+}
+
+void ChoiDataset::ConvertPointClouds(const std::string &body,
+                                     const std::string &scene,
+                                     int n_frames) const {
+  const fs::path source = root_ / SequenceFolder(body, scene);
+  const fs::path target = ImageFolder(body, scene);
+  const fs::path stamp = target / "converted.txt";
+  const std::string done = std::to_string(n_frames) + " frames\n";
+  if (fs::exists(stamp) && ReadFileToString(stamp) == done) return;
+  KINETRACK_LOG(kInfo) << "choi: converting the " << n_frames
+                       << " point clouds of " << source.string() << " to "
+                       << target.string();
+  fs::create_directories(target);
+  cv::Mat depth;
+  for (int i = 0; i < n_frames; ++i) {
+    if (fs::exists(FramePath(body, scene, i)) &&
+        fs::exists(DepthPath(body, scene, i)))
+      continue;  // an earlier, interrupted conversion wrote it
+    const OrganizedCloudImages cloud = ReadOrganizedPcd(source / CloudName(i));
+    // As M3T's converter: z in 0.1 mm (depth beyond 6.5 m saturates).
+    cloud.depth.convertTo(depth, CV_16UC1, 1.0 / info_.depth_scale);
+    WriteImage(DepthPath(body, scene, i), depth);
+    WriteImage(FramePath(body, scene, i), cloud.color);
+  }
+  WriteFileAtomically(stamp, done);
 }
 
 fs::path ChoiDataset::PosePath(const std::string &body,
@@ -165,6 +215,11 @@ fs::path ChoiDataset::PosePath(const std::string &body,
 int ChoiDataset::CountFrames(const std::string &body,
                              const std::string &scene) const {
   int n = 0;
+  if (HoldsPointClouds(body, scene)) {
+    const fs::path folder = root_ / SequenceFolder(body, scene);
+    while (fs::exists(folder / CloudName(n))) ++n;
+    return n;
+  }
   while (fs::exists(FramePath(body, scene, n))) ++n;
   return n;
 }
@@ -180,16 +235,11 @@ void ChoiDataset::CheckSequence(const std::string &body,
   if (!HasSequence(body, scene))
     throw Error("sequence " + body + "/" + scene + " not found",
                 PosePath(body, scene));
-  const fs::path folder = root_ / SequenceFolder(body, scene);
-  if (!fs::exists(FramePath(body, scene, 0)) &&
-      fs::exists(folder / "cloud0000.pcd"))
-    throw Error(
-        "holds the dataset's point clouds (cloudNNNN.pcd), not images: "
-        "convert them to color%04d.png and depth%04d.png (uint16, 0.1 mm) "
-        "first, as M3T's convert_choi_dataset does",
-        folder);
   const int n_poses = static_cast<int>(ReadTruth(body, scene).size());
   const int n = CountFrames(body, scene);
+  if (HoldsPointClouds(body, scene) && n >= 2 && n <= n_poses)
+    ConvertPointClouds(body, scene,
+                       max_frames > 0 ? std::min(n, max_frames) : n);
   if (n < 2)
     throw Error("a sequence needs at least 2 frames",
                 FramePath(body, scene, n));

@@ -1,8 +1,8 @@
 # SPDX-License-Identifier: MIT
 # `kinetrack synth --format choi` and `kinetrack eval` on Choi's layout (as
 # M3T's Choi evaluator reads it after its converter): auto-detected, no
-# restarts, RMS errors per axis printed and in results.json; the dataset as
-# downloaded (point clouds) is one clear error.
+# restarts, RMS errors per axis printed and in results.json; a broken point
+# cloud of the dataset as downloaded is one clear error.
 # Arguments: -DKINETRACK=<binary> -DOBJECTS=<objects folder> -DOUT=<work folder>
 file(REMOVE_RECURSE "${OUT}")
 include("${CMAKE_CURRENT_LIST_DIR}/run_kinetrack.cmake")
@@ -29,10 +29,13 @@ file(READ "${OUT}/results/results.json" json)
 if(NOT json MATCHES "\"rms_axis_errors\"" OR NOT json MATCHES "\"alpha_deg\"")
   message(FATAL_ERROR "results.json lacks the RMS errors per axis: ${json}")
 endif()
-# The downloaded dataset holds point clouds: convert first.
+# The downloaded dataset holds point clouds; a broken one is one clear
+# error naming it, before any tracking.
 file(REMOVE_RECURSE "${OUT}/choi/seq_synth_kitchen_scale_a_regular")
-file(WRITE "${OUT}/choi/seq_synth_kitchen_scale_a_regular/cloud0000.pcd" "# .PCD v0.7\n")
+foreach(i 0000 0001 0002 0003 0004 0005)
+  file(WRITE "${OUT}/choi/seq_synth_kitchen_scale_a_regular/cloud${i}.pcd" "# .PCD v0.7\n")
+endforeach()
 run(eval "${OUT}/choi" --n-divides 1)
-if(result EQUAL 0 OR NOT output MATCHES "cloudNNNN.pcd")
-  message(FATAL_ERROR "point clouds were not one clear error: ${output}")
+if(result EQUAL 0 OR NOT output MATCHES "cloud0000.pcd" OR NOT output MATCHES "not a PCD file")
+  message(FATAL_ERROR "a broken point cloud was not one clear error: ${output}")
 endif()

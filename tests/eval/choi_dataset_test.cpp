@@ -13,6 +13,7 @@
 #include <kinetrack/io/binary_file.h>
 #include <kinetrack/io/image_io.h>
 #include <kinetrack/io/mesh.h>
+#include <kinetrack/io/pcd_file.h>
 #include <unistd.h>
 
 #include <functional>
@@ -188,6 +189,71 @@ TEST_F(ChoiLayout, TracksAsTheRbotEvaluationAndScoresRmsPerAxis) {
             std::string::npos);
 }
 
+TEST_F(ChoiLayout, PointCloudsAsDownloadedAreConvertedOnceAndTrackTheSame) {
+  // The sequence as the dataset ships it: cloud%04d.pcd (here in each of
+  // PCD's DATA forms) instead of images.
+  const fs::path copy = testing::CreateTestDir() / "choi";
+  fs::copy(choi_, copy, fs::copy_options::recursive);
+  const ChoiDataset images(choi_);
+  const fs::path folder = copy / "seq_synth_kitchen_scale_a_regular";
+  fs::remove_all(folder);
+  fs::create_directories(folder);
+  const Intrinsics k = images.SequenceIntrinsics("kitchen_scale", "a_regular");
+  const char *forms[] = {"binary", "binary_compressed", "ascii"};
+  for (int i = 0; i < kFrames; ++i) {
+    OrganizedCloudImages cloud;
+    cloud.color = ReadImage(images.FramePath("kitchen_scale", "a_regular", i));
+    ReadImage(images.DepthPath("kitchen_scale", "a_regular", i))
+        .convertTo(cloud.depth, CV_32FC1, 0.0001);
+    char name[32];
+    std::snprintf(name, sizeof(name), "cloud%04d.pcd", i);
+    WriteOrganizedPcd(folder / name, cloud, k.f_u, k.f_v, k.pp_x, k.pp_y,
+                      forms[i % 3]);
+  }
+  const ChoiDataset clouds(copy);
+  EXPECT_EQ(clouds.CountFrames("kitchen_scale", "a_regular"), kFrames);
+  EXPECT_TRUE(clouds.HasDepth("kitchen_scale", "a_regular"));
+  clouds.CheckSequence("kitchen_scale", "a_regular", -1);
+  const fs::path converted =
+      copy / "kinetrack_images" / "seq_synth_kitchen_scale_a_regular";
+  EXPECT_EQ(clouds.FramePath("kitchen_scale", "a_regular", 2),
+            converted / "color0002.png");
+  for (int i = 0; i < kFrames; ++i) {
+    const cv::Mat a =
+        ReadImage(images.FramePath("kitchen_scale", "a_regular", i));
+    const cv::Mat b =
+        ReadImage(clouds.FramePath("kitchen_scale", "a_regular", i));
+    EXPECT_EQ(cv::norm(a, b, cv::NORM_INF), 0.0) << "colour " << i;
+    const cv::Mat c =
+        ReadImage(images.DepthPath("kitchen_scale", "a_regular", i));
+    const cv::Mat d =
+        ReadImage(clouds.DepthPath("kitchen_scale", "a_regular", i));
+    EXPECT_EQ(cv::norm(c, d, cv::NORM_INF), 0.0) << "depth " << i;
+  }
+  // Converted once: a second check reads no cloud again.
+  WriteFileAtomically(folder / "cloud0005.pcd", "not read again");
+  clouds.CheckSequence("kitchen_scale", "a_regular", -1);
+  // The same track as from the images.
+  EvaluationOptions options =
+      EvaluationOptions::Tuned(EvaluatedModalities::kRegionAndDepth);
+  options.region_model.n_divides = 2;
+  options.region_model.image_size = 600;
+  options.depth_model.n_divides = 2;
+  options.depth_model.image_size = 600;
+  options.reset_on_failure = false;
+  options.model_directory = root_ / "choi_models";
+  const EvaluationResult a =
+      EvaluateRbot(images, {"kitchen_scale"}, {"a_regular"}, options);
+  const EvaluationResult b =
+      EvaluateRbot(clouds, {"kitchen_scale"}, {"a_regular"}, options);
+  ASSERT_EQ(a.sequences.size(), 1u);
+  ASSERT_EQ(b.sequences.size(), 1u);
+  ASSERT_EQ(a.sequences[0].frames.size(), b.sequences[0].frames.size());
+  for (size_t i = 0; i < a.sequences[0].frames.size(); ++i)
+    EXPECT_EQ(a.sequences[0].frames[i].error.translation,
+              b.sequences[0].frames[i].error.translation);
+}
+
 TEST(AxisErrors, RmsPerAxisOfAHandMadeExample) {
   // Two frames: translation errors (+3, 0, -4) mm and (-1, 2, 0) mm, and a
   // rotation error of 2 then 4 deg about x only (away from Euler
@@ -287,14 +353,14 @@ TEST_F(ChoiLayout, BadFilesAreOneClearError) {
     WriteFileAtomically(motion, "2 0 0 0 0 1 0 0 0 0 1 0.5\n");
     ExpectError([&] { choi.ReadTruth("kitchen_scale", "a_regular"); },
                 {"the rotation on line 1 is not a rotation"});
-    // The dataset as downloaded: point clouds, not images.
+    // The dataset as downloaded, point clouds, with a broken one.
     fs::remove_all(folder);
     fs::create_directories(folder);
     WriteFileAtomically(folder / "cloud0000.pcd", "# .PCD v0.7\n");
+    WriteFileAtomically(folder / "cloud0001.pcd", "# .PCD v0.7\n");
     WriteFileAtomically(motion, text);
-    ExpectError(
-        [&] { choi.CheckSequence("kitchen_scale", "a_regular", -1); },
-        {"seq_synth_kitchen_scale_a_regular", "cloudNNNN.pcd", "convert"});
+    ExpectError([&] { choi.CheckSequence("kitchen_scale", "a_regular", -1); },
+                {"cloud0000.pcd", "not a PCD file"});
   }
   WriteFileAtomically(copy / "kinetrack_choi.yaml",
                       "%YAML:1.0\ndepth_scale: 0\n");

@@ -12,6 +12,12 @@
 //   <root>/seq_synth_<body>_<scene>/depth%04d.png   uint16, 0.1 mm
 //   <root>/models/<body>.obj                    meshes in metres
 //
+// The dataset as downloaded holds point clouds instead of images
+// (seq_synth_<body>_<scene>/cloud0000.pcd ..): their colour and z are then
+// converted once, as M3T's converter does, into
+// <root>/kinetrack_images/seq_synth_<body>_<scene>/ when a sequence is
+// checked, before any tracking.
+//
 // A sequence is (body, scene); the real dataset's scene is "kitchen". The
 // camera is the dataset's (fx = fy = 525, cx 319, cy 239, 640x480), as
 // M3T's evaluator sets it; `<root>/kinetrack_choi.yaml` (written by
@@ -91,6 +97,18 @@ class ChoiDataset : public EvaluationDataset {
  private:
   std::filesystem::path PosePath(const std::string &body,
                                  const std::string &scene) const;
+  /// The sequence's folder holds the dataset's point clouds
+  /// (cloud0000.pcd ..) and no images.
+  bool HoldsPointClouds(const std::string &body,
+                        const std::string &scene) const;
+  /// Where the sequence's images are: its own folder, or for point clouds
+  /// `kinetrack_images/` under the root, then the sequence's folder name.
+  std::filesystem::path ImageFolder(const std::string &body,
+                                    const std::string &scene) const;
+  /// Writes the images of the first n_frames point clouds that are not
+  /// converted yet (a stamp file records a finished conversion).
+  void ConvertPointClouds(const std::string &body, const std::string &scene,
+                          int n_frames) const;
   std::filesystem::path root_;
   ChoiDatasetInfo info_;
   std::vector<std::string> bodies_, scenes_;
