@@ -126,6 +126,12 @@ EvaluationOptions EvaluationOptions::Tuned(EvaluatedModalities modalities) {
   // the hard dev sets of docs/eval.md +1.6 and +1.9 points; 0.3, 0.7 and
   // 1.0 were within 0.6 points of it or worse.
   options.tracker.motion_prediction = 0.5f;
+  // Twice M3T's rotation regularisation (1000): with the tracker's held
+  // unobserved motion (whose prior it also is) on the hard dev sets region
+  // 96.1 -> 96.5% (dev_x), 95.7 -> 95.7% (dev_y), 98.4 -> 98.7% (dev_z),
+  // region + depth 98.8 -> 98.9% and 97.2 -> 97.9%; 1500 and 3000 were
+  // 96.0 / 96.4% (dev_x) and 95.7 / 95.5% (dev_y), 500 94.3 / 93.5%.
+  options.optimizer.tikhonov_parameter_rotation = 2000.0f;
   // Depth points weighted more against region lines than M3T's header
   // values (0.05, 0.03, 0.02 m): on the hard dev sets region + depth
   // 96.4 -> 98.6% (dev_x) and 96.0 -> 96.6% (dev_y); 0.035/0.02/0.01 gave
