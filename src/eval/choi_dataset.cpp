@@ -65,21 +65,8 @@ ChoiDatasetInfo ChoiDatasetInfo::Choi() {
 }
 
 std::vector<Transform3fA> ReadChoiPoses(const fs::path &path) {
-  const std::vector<std::array<float, 12>> rows =
-      internal::ReadTwelveNumberLines(path, 0, "the 3x4 pose row by row");
-  std::vector<Transform3fA> poses;
-  for (size_t i = 0; i < rows.size(); ++i) {
-    const std::array<float, 12> &v = rows[i];
-    Eigen::Matrix3f rotation;
-    for (int r = 0; r < 3; ++r)
-      for (int c = 0; c < 3; ++c) rotation(r, c) = v[r * 4 + c];
-    Transform3fA pose = Transform3fA::Identity();
-    pose.linear() = internal::CheckedRotation(
-        rotation, path, "the rotation on line " + std::to_string(i + 1));
-    pose.translation() << v[3], v[7], v[11];
-    poses.push_back(pose);
-  }
-  return poses;
+  return internal::ReadMatrixPoseLines(path, 0, true,
+                                       "the 3x4 pose row by row");
 }
 
 ChoiDataset::ChoiDataset(fs::path root)
@@ -237,28 +224,22 @@ void ChoiDataset::CheckSequence(const std::string &body,
                 PosePath(body, scene));
   const int n_poses = static_cast<int>(ReadTruth(body, scene).size());
   const int n = CountFrames(body, scene);
-  if (HoldsPointClouds(body, scene) && n >= 2 && n <= n_poses)
+  internal::FrameFiles files;
+  const bool clouds = HoldsPointClouds(body, scene);
+  files.frame_path = [&](int i) {
+    return clouds ? root_ / SequenceFolder(body, scene) / CloudName(i)
+                  : FramePath(body, scene, i);
+  };
+  files.depth_path = [&](int i) { return DepthPath(body, scene, i); };
+  files.pose_path = PosePath(body, scene);
+  files.pose_file_name = "motion file";
+  files.sequence = body + "/" + scene;
+  // A point cloud holds its depth: its depth image is made from it.
+  files.has_depth = !clouds && HasDepth(body, scene);
+  internal::CheckFramesAgainstPoses(files, n, n_poses, max_frames);
+  if (clouds)
     ConvertPointClouds(body, scene,
                        max_frames > 0 ? std::min(n, max_frames) : n);
-  if (n < 2)
-    throw Error("a sequence needs at least 2 frames",
-                FramePath(body, scene, n));
-  const bool limited = max_frames > 0 && n >= max_frames;
-  if (n < n_poses && !limited)
-    throw Error("frame " + std::to_string(n) + " of " + body + "/" + scene +
-                    " is missing (the motion file has " +
-                    std::to_string(n_poses) + " poses)",
-                FramePath(body, scene, n));
-  if (n > n_poses)
-    throw Error("the motion file holds " + std::to_string(n_poses) +
-                    " poses, fewer than the " + std::to_string(n) + " frames",
-                PosePath(body, scene));
-  if (HasDepth(body, scene))
-    for (int i = 0; i < (limited ? max_frames : n); ++i)
-      if (!fs::exists(DepthPath(body, scene, i)))
-        throw Error("depth frame " + std::to_string(i) + " of " + body + "/" +
-                        scene + " is missing",
-                    DepthPath(body, scene, i));
 }
 
 std::vector<std::pair<std::string, std::string>> WriteChoiDatasetFromRbot(

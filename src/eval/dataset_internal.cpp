@@ -55,6 +55,58 @@ Eigen::Matrix3f CheckedRotation(const Eigen::Matrix3f &rotation,
   return Orthonormalize(Orthonormalize(rotation));
 }
 
+std::vector<Transform3fA> ReadMatrixPoseLines(const fs::path &path,
+                                              int header_lines, bool row_major,
+                                              const char *layout) {
+  const std::vector<std::array<float, 12>> rows =
+      ReadTwelveNumberLines(path, header_lines, layout);
+  std::vector<Transform3fA> poses;
+  poses.reserve(rows.size());
+  for (size_t i = 0; i < rows.size(); ++i) {
+    const std::array<float, 12> &v = rows[i];
+    // Element (r, c) of the 3x4 matrix.
+    const auto at = [&](int r, int c) {
+      return row_major ? v[r * 4 + c] : v[c * 3 + r];
+    };
+    Eigen::Matrix3f rotation;
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 3; ++c) rotation(r, c) = at(r, c);
+    Transform3fA pose = Transform3fA::Identity();
+    pose.linear() = CheckedRotation(
+        rotation, path, "the rotation on line " + std::to_string(i + 1));
+    pose.translation() << at(0, 3), at(1, 3), at(2, 3);
+    poses.push_back(pose);
+  }
+  return poses;
+}
+
+void CheckFramesAgainstPoses(const FrameFiles &files, int n_frames, int n_poses,
+                             int max_frames) {
+  const auto number = [&](int i) {
+    return std::to_string(i + files.first_number);
+  };
+  if (n_frames < 2)
+    throw Error("a sequence needs at least 2 frames",
+                files.frame_path(n_frames));
+  const bool limited = max_frames > 0 && n_frames >= max_frames;
+  if (n_frames < n_poses && !limited)
+    throw Error("frame " + number(n_frames) + " of " + files.sequence +
+                    " is missing (the " + files.pose_file_name + " has " +
+                    std::to_string(n_poses) + " poses)",
+                files.frame_path(n_frames));
+  if (n_frames > n_poses)
+    throw Error("the " + std::string(files.pose_file_name) + " holds " +
+                    std::to_string(n_poses) + " poses, fewer than the " +
+                    std::to_string(n_frames) + " frames",
+                files.pose_path);
+  if (files.has_depth)
+    for (int i = 0; i < (limited ? max_frames : n_frames); ++i)
+      if (!fs::exists(files.depth_path(i)))
+        throw Error("depth frame " + number(i) + " of " + files.sequence +
+                        " is missing",
+                    files.depth_path(i));
+}
+
 void LinkOrCopyFile(const fs::path &from, const fs::path &to) {
   std::error_code error;
   fs::create_hard_link(from, to, error);

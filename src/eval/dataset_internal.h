@@ -7,6 +7,7 @@
 
 #include <array>
 #include <filesystem>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -23,6 +24,32 @@ std::vector<std::array<float, 12>> ReadTwelveNumberLines(
 Eigen::Matrix3f CheckedRotation(const Eigen::Matrix3f &rotation,
                                 const std::filesystem::path &path,
                                 const std::string &where);
+
+/// The poses of a text file of 3x4 matrices, 12 numbers per line after
+/// `header_lines`, row by row (`row_major`) or column by column, rotations
+/// checked (CheckedRotation); `layout` names the order in messages.
+std::vector<Transform3fA> ReadMatrixPoseLines(const std::filesystem::path &path,
+                                              int header_lines, bool row_major,
+                                              const char *layout);
+
+/// The checks of a sequence stored as numbered frame files beside a pose
+/// file, before any work: at least 2 frames; no frame missing before the
+/// last pose (unless only the first `max_frames` > 0 are evaluated and they
+/// exist); no more frames than poses; the depth frames of the evaluated
+/// frames all there (`has_depth`). `frame_path(i)` and `depth_path(i)` are
+/// frame i's files, `first_number` the number frame 0 carries in
+/// messages, `sequence` its name ("body/variant"). Throws Error naming
+/// the file.
+struct FrameFiles {
+  std::function<std::filesystem::path(int)> frame_path, depth_path;
+  std::filesystem::path pose_path;
+  const char *pose_file_name = "pose file";  ///< in messages
+  std::string sequence;
+  int first_number = 0;
+  bool has_depth = false;
+};
+void CheckFramesAgainstPoses(const FrameFiles &files, int n_frames, int n_poses,
+                             int max_frames);
 
 /// `to` as a hard link to `from`, or a copy where the file system does not
 /// link; Error naming `to` if neither works.

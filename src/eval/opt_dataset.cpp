@@ -63,21 +63,8 @@ OptDatasetInfo OptDatasetInfo::Opt() {
 }
 
 std::vector<Transform3fA> ReadOptPoses(const fs::path &path) {
-  const std::vector<std::array<float, 12>> rows =
-      internal::ReadTwelveNumberLines(path, 0, "the 3x4 pose column by column");
-  std::vector<Transform3fA> poses;
-  for (size_t i = 0; i < rows.size(); ++i) {
-    const std::array<float, 12> &v = rows[i];
-    Eigen::Matrix3f rotation;
-    for (int c = 0; c < 3; ++c)
-      for (int r = 0; r < 3; ++r) rotation(r, c) = v[c * 3 + r];
-    Transform3fA pose = Transform3fA::Identity();
-    pose.linear() = internal::CheckedRotation(
-        rotation, path, "the rotation on line " + std::to_string(i + 1));
-    pose.translation() << v[9], v[10], v[11];
-    poses.push_back(pose);
-  }
-  return poses;
+  return internal::ReadMatrixPoseLines(path, 0, false,
+                                       "the 3x4 pose column by column");
 }
 
 OptDataset::OptDataset(fs::path root)
@@ -200,27 +187,16 @@ void OptDataset::CheckSequence(const std::string &body,
   if (!HasSequence(body, variant))
     throw Error("sequence " + body + "/" + variant + " not found",
                 root_ / "3D" / SequenceName(body, variant) / "color");
-  const int n_poses = static_cast<int>(ReadTruth(body, variant).size());
-  const int n = CountFrames(body, variant);
-  if (n < 2)
-    throw Error("a sequence needs at least 2 frames",
-                FramePath(body, variant, n));
-  const bool limited = max_frames > 0 && n >= max_frames;
-  if (n < n_poses && !limited)
-    throw Error("frame " + std::to_string(n + 1) + " of " + body + "/" +
-                    variant + " is missing (the pose file has " +
-                    std::to_string(n_poses) + " poses)",
-                FramePath(body, variant, n));
-  if (n > n_poses)
-    throw Error("the pose file holds " + std::to_string(n_poses) +
-                    " poses, fewer than the " + std::to_string(n) + " frames",
-                PosePath(body, variant));
-  if (HasDepth(body, variant))
-    for (int i = 0; i < (limited ? max_frames : n); ++i)
-      if (!fs::exists(DepthPath(body, variant, i)))
-        throw Error("depth frame " + std::to_string(i + 1) + " of " + body +
-                        "/" + variant + " is missing",
-                    DepthPath(body, variant, i));
+  internal::FrameFiles files;
+  files.frame_path = [&](int i) { return FramePath(body, variant, i); };
+  files.depth_path = [&](int i) { return DepthPath(body, variant, i); };
+  files.pose_path = PosePath(body, variant);
+  files.sequence = body + "/" + variant;
+  files.first_number = 1;  // 0001.png
+  files.has_depth = HasDepth(body, variant);
+  internal::CheckFramesAgainstPoses(
+      files, CountFrames(body, variant),
+      static_cast<int>(ReadTruth(body, variant).size()), max_frames);
 }
 
 std::vector<std::pair<std::string, std::string>> WriteOptDatasetFromRbot(

@@ -442,16 +442,9 @@ TEST_F(BopLayout, StartPosesFromADetectionsFileReplaceTheTruth) {
 }
 
 TEST_F(BopLayout, BadFilesAreOneClearErrorNamingTheFileAndKey) {
-  auto expect_error = [](const std::function<void()> &f,
-                         const std::vector<std::string> &parts) {
-    try {
-      f();
-      ADD_FAILURE() << "no error";
-    } catch (const Error &error) {
-      for (const std::string &part : parts)
-        EXPECT_NE(std::string(error.what()).find(part), std::string::npos)
-            << error.what() << " lacks " << part;
-    }
+  const auto expect_error = [](const std::function<void()> &f,
+                               std::initializer_list<std::string> parts) {
+    EXPECT_TRUE(testing::ThrowsErrorContaining(f, parts));
   };
   {  // an image missing in the middle of a scene
     const fs::path copy = Copy();

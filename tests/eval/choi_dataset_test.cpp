@@ -27,15 +27,8 @@ namespace kinetrack {
 namespace {
 
 void ExpectError(const std::function<void()> &f,
-                 const std::vector<std::string> &parts) {
-  try {
-    f();
-    ADD_FAILURE() << "no error";
-  } catch (const Error &error) {
-    for (const std::string &part : parts)
-      EXPECT_NE(std::string(error.what()).find(part), std::string::npos)
-          << error.what() << " lacks " << part;
-  }
+                 std::initializer_list<std::string> parts) {
+  EXPECT_TRUE(testing::ThrowsErrorContaining(f, parts));
 }
 
 class ChoiLayout : public ::testing::Test {
@@ -60,6 +53,17 @@ class ChoiLayout : public ::testing::Test {
   static void TearDownTestSuite() {
     std::error_code ignored;
     fs::remove_all(choi_, ignored);
+  }
+  // The evaluator's defaults with small models, no restarts (Choi's
+  // protocol).
+  static EvaluationOptions Options(EvaluatedModalities modalities) {
+    EvaluationOptions options = EvaluationOptions::Tuned(modalities);
+    for (ModelOptions *model : {&options.region_model, &options.depth_model}) {
+      model->n_divides = 2;
+      model->image_size = 600;
+    }
+    options.reset_on_failure = false;
+    return options;
   }
   static constexpr int kFrames = 12;
   static inline fs::path root_, choi_;
@@ -138,13 +142,7 @@ TEST_F(ChoiLayout, TracksAsTheRbotEvaluationAndScoresRmsPerAxis) {
   // depth the two layouts' metres differ in the last float bit, 0.001 x v
   // against 0.0001 x 10 v, which a few discrete decisions over 12 frames
   // make a few tenths of a millimetre.)
-  EvaluationOptions options =
-      EvaluationOptions::Tuned(EvaluatedModalities::kRegion);
-  options.region_model.n_divides = 2;
-  options.region_model.image_size = 600;
-  options.depth_model.n_divides = 2;
-  options.depth_model.image_size = 600;
-  options.reset_on_failure = false;
+  EvaluationOptions options = Options(EvaluatedModalities::kRegion);
   options.model_directory = root_ / "rbot_models";
   const EvaluationResult a = EvaluateRbot(
       RbotDataset(root_ / "rbot"), {"kitchen_scale"}, {"a_regular"}, options);
@@ -163,12 +161,7 @@ TEST_F(ChoiLayout, TracksAsTheRbotEvaluationAndScoresRmsPerAxis) {
   testing::Figure("Choi vs RBOT layout, region: worst %.2g m\n", worst);
   EXPECT_LT(worst, 1e-5f);
   // Region + depth on Choi's layout, scored per axis.
-  options = EvaluationOptions::Tuned(EvaluatedModalities::kRegionAndDepth);
-  options.region_model.n_divides = 2;
-  options.region_model.image_size = 600;
-  options.depth_model.n_divides = 2;
-  options.depth_model.image_size = 600;
-  options.reset_on_failure = false;
+  options = Options(EvaluatedModalities::kRegionAndDepth);
   options.model_directory = root_ / "choi_models";
   b = EvaluateRbot(choi, {"kitchen_scale"}, {"a_regular"}, options);
   ASSERT_EQ(b.sequences.size(), 1u);
@@ -234,13 +227,7 @@ TEST_F(ChoiLayout, PointCloudsAsDownloadedAreConvertedOnceAndTrackTheSame) {
   WriteFileAtomically(folder / "cloud0005.pcd", "not read again");
   clouds.CheckSequence("kitchen_scale", "a_regular", -1);
   // The same track as from the images.
-  EvaluationOptions options =
-      EvaluationOptions::Tuned(EvaluatedModalities::kRegionAndDepth);
-  options.region_model.n_divides = 2;
-  options.region_model.image_size = 600;
-  options.depth_model.n_divides = 2;
-  options.depth_model.image_size = 600;
-  options.reset_on_failure = false;
+  EvaluationOptions options = Options(EvaluatedModalities::kRegionAndDepth);
   options.model_directory = root_ / "choi_models";
   const EvaluationResult a =
       EvaluateRbot(images, {"kitchen_scale"}, {"a_regular"}, options);
@@ -356,11 +343,19 @@ TEST_F(ChoiLayout, BadFilesAreOneClearError) {
     // The dataset as downloaded, point clouds, with a broken one.
     fs::remove_all(folder);
     fs::create_directories(folder);
-    WriteFileAtomically(folder / "cloud0000.pcd", "# .PCD v0.7\n");
-    WriteFileAtomically(folder / "cloud0001.pcd", "# .PCD v0.7\n");
+    for (int i = 0; i < kFrames; ++i) {
+      char name[32];
+      std::snprintf(name, sizeof(name), "cloud%04d.pcd", i);
+      WriteFileAtomically(folder / name, "# .PCD v0.7\n");
+    }
     WriteFileAtomically(motion, text);
     ExpectError([&] { choi.CheckSequence("kitchen_scale", "a_regular", -1); },
                 {"cloud0000.pcd", "not a PCD file"});
+    // A cloud missing is a missing frame, named before any conversion.
+    fs::remove(folder / "cloud0004.pcd");
+    ExpectError(
+        [&] { choi.CheckSequence("kitchen_scale", "a_regular", -1); },
+        {"cloud0004.pcd", "frame 4 of kitchen_scale/a_regular is missing"});
   }
   WriteFileAtomically(copy / "kinetrack_choi.yaml",
                       "%YAML:1.0\ndepth_scale: 0\n");

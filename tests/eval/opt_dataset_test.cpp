@@ -136,16 +136,9 @@ TEST_F(OptLayout, TracksAsTheRbotEvaluationAndScoresOptsAuc) {
 }
 
 TEST_F(OptLayout, BadFilesAreOneClearError) {
-  auto expect_error = [](const std::function<void()> &f,
-                         const std::vector<std::string> &parts) {
-    try {
-      f();
-      ADD_FAILURE() << "no error";
-    } catch (const Error &error) {
-      for (const std::string &part : parts)
-        EXPECT_NE(std::string(error.what()).find(part), std::string::npos)
-            << error.what() << " lacks " << part;
-    }
+  const auto expect_error = [](const std::function<void()> &f,
+                               std::initializer_list<std::string> parts) {
+    EXPECT_TRUE(testing::ThrowsErrorContaining(f, parts));
   };
   const fs::path copy = testing::CreateTestDir() / "opt";
   fs::copy(opt_, copy, fs::copy_options::recursive);

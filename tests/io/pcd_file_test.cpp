@@ -20,15 +20,8 @@ namespace kinetrack {
 namespace {
 
 void ExpectError(const std::function<void()> &f,
-                 const std::vector<std::string> &parts) {
-  try {
-    f();
-    ADD_FAILURE() << "no error";
-  } catch (const Error &error) {
-    for (const std::string &part : parts)
-      EXPECT_NE(std::string(error.what()).find(part), std::string::npos)
-          << error.what() << " lacks " << part;
-  }
+                 std::initializer_list<std::string> parts) {
+  EXPECT_TRUE(testing::ThrowsErrorContaining(f, parts));
 }
 
 OrganizedCloudImages RandomImages(int width, int height) {
