@@ -457,9 +457,7 @@ Vector6f MotionBetween(const Transform3fA &from, const Transform3fA &to) {
   motion.tail<3>() = to.translation() - from.translation();
   return motion;
 }
-}  // namespace
 
-namespace {
 // Of `unapplied` (the part of the last velocity the prediction left out,
 // body-frame rotation and world-frame translation), the part in directions
 // the step's modalities did not inform. The optimizer's Tikhonov terms P
