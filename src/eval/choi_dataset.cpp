@@ -119,6 +119,15 @@ ChoiDataset::ChoiDataset(fs::path root)
   if (bodies_.empty())
     throw Error(std::string("no Choi sequence found (") + expected + ")",
                 root_);
+  // Which sequences are point clouds is looked up once here, not on every
+  // frame's FramePath and DepthPath.
+  for (const std::string &body : bodies_)
+    for (const std::string &scene : scenes_) {
+      const fs::path folder = root_ / SequenceFolder(body, scene);
+      if (!fs::exists(folder / ImageName("color", 0)) &&
+          fs::exists(folder / CloudName(0)))
+        cloud_sequences_.insert(body + "/" + scene);
+    }
 }
 
 std::string ChoiDataset::SequenceFolder(const std::string &body,
@@ -141,9 +150,7 @@ fs::path ChoiDataset::MeshPath(const std::string &body) const {
 
 bool ChoiDataset::HoldsPointClouds(const std::string &body,
                                    const std::string &scene) const {
-  const fs::path folder = root_ / SequenceFolder(body, scene);
-  return !fs::exists(folder / ImageName("color", 0)) &&
-         fs::exists(folder / CloudName(0));
+  return cloud_sequences_.count(body + "/" + scene) > 0;
 }
 
 fs::path ChoiDataset::ImageFolder(const std::string &body,
@@ -262,9 +269,9 @@ std::vector<std::pair<std::string, std::string>> WriteChoiDatasetFromRbot(
                  static_cast<double>(choi.depth_scale)) /
       1e6;
   for (const std::string &object : rbot.objects) {
-    Mesh mesh = ReadMesh(source.MeshPath(object));
-    for (Eigen::Vector3f &p : mesh.vertices) p *= rbot.geometry_unit_in_meter;
-    WriteObjMesh(mesh, choi_root / "models" / (object + ".obj"));
+    internal::WriteObjInMetres(source.MeshPath(object),
+                               rbot.geometry_unit_in_meter,
+                               choi_root / "models" / (object + ".obj"));
     const std::vector<Transform3fA> truth = source.ReadFirstPoses(object);
     for (const std::string &variant : variants) {
       const fs::path folder =
@@ -275,7 +282,6 @@ std::vector<std::pair<std::string, std::string>> WriteChoiDatasetFromRbot(
       const bool depth = source.HasDepth(object, variant);
       const int n = source.CountFrames(object, variant);
       std::ostringstream poses;
-      char number[32];
       cv::Mat choi_depth;
       for (int i = 0; i < n; ++i) {
         internal::LinkOrCopyFile(source.FramePath(object, variant, i),
@@ -297,13 +303,7 @@ std::vector<std::pair<std::string, std::string>> WriteChoiDatasetFromRbot(
           rbot_depth.convertTo(choi_depth, CV_16UC1, to_choi_units);
           WriteImage(folder / ImageName("depth", i), choi_depth);
         }
-        const Eigen::Matrix4f m = truth.at(i).matrix();
-        for (int r = 0; r < 3; ++r)
-          for (int c = 0; c < 4; ++c) {
-            std::snprintf(number, sizeof(number), "%.9g%s", m(r, c),
-                          c == 3 && r == 2 ? "\n" : " ");
-            poses << number;
-          }
+        poses << internal::MatrixPoseLine(truth.at(i), true);
       }
       WriteFileAtomically(choi_root / "ground_truth" /
                               (object + "_" + variant + kMotionExtension),

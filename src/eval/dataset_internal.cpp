@@ -4,9 +4,12 @@
 #include <kinetrack/core/error.h>
 #include <kinetrack/core/lie.h>
 #include <kinetrack/io/binary_file.h>
+#include <kinetrack/io/mesh.h>
+#include <kinetrack/io/obj_mesh.h>
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <sstream>
 
 namespace fs = std::filesystem;
@@ -78,6 +81,27 @@ std::vector<Transform3fA> ReadMatrixPoseLines(const fs::path &path,
     poses.push_back(pose);
   }
   return poses;
+}
+
+std::string MatrixPoseLine(const Transform3fA &pose, bool row_major) {
+  const Eigen::Matrix4f m = pose.matrix();
+  std::string line;
+  char number[32];
+  for (int k = 0; k < 12; ++k) {
+    const int r = row_major ? k / 4 : k % 3, c = row_major ? k % 4 : k / 3;
+    std::snprintf(number, sizeof(number), "%.9g%s", m(r, c),
+                  k == 11 ? "\n" : " ");
+    line += number;
+  }
+  return line;
+}
+
+void WriteObjInMetres(const fs::path &from, float unit_in_meter,
+                      const fs::path &to) {
+  Mesh mesh = ReadMesh(from);
+  for (Eigen::Vector3f &p : mesh.vertices) p *= unit_in_meter;
+  fs::create_directories(to.parent_path());
+  WriteObjMesh(mesh, to);
 }
 
 void CheckFramesAgainstPoses(const FrameFiles &files, int n_frames, int n_poses,

@@ -32,6 +32,15 @@ std::vector<Transform3fA> ReadMatrixPoseLines(const std::filesystem::path &path,
                                               int header_lines, bool row_major,
                                               const char *layout);
 
+/// One line of such a file for `pose` (ReadMatrixPoseLines reads it back):
+/// its 3x4 matrix row by row or column by column, 9 significant digits.
+std::string MatrixPoseLine(const Transform3fA &pose, bool row_major);
+
+/// The mesh at `from` written as OBJ at `to` in metres (`unit_in_meter`:
+/// metres per unit of `from`).
+void WriteObjInMetres(const std::filesystem::path &from, float unit_in_meter,
+                      const std::filesystem::path &to);
+
 /// The checks of a sequence stored as numbered frame files beside a pose
 /// file, before any work: at least 2 frames; no frame missing before the
 /// last pose (unless only the first `max_frames` > 0 are evaluated and they

@@ -213,10 +213,9 @@ std::vector<std::pair<std::string, std::string>> WriteOptDatasetFromRbot(
           "object; '" +
               object + "' shares them with another",
           source.MeshPath(object));
-    Mesh mesh = ReadMesh(source.MeshPath(object));
-    for (Eigen::Vector3f &p : mesh.vertices) p *= rbot.geometry_unit_in_meter;
-    fs::create_directories(opt_root / "Model3D" / object);
-    WriteObjMesh(mesh, opt_root / "Model3D" / object / (object + ".obj"));
+    internal::WriteObjInMetres(
+        source.MeshPath(object), rbot.geometry_unit_in_meter,
+        opt_root / "Model3D" / object / (object + ".obj"));
     const std::vector<Transform3fA> truth = source.ReadFirstPoses(object);
     for (const std::string &rbot_variant : variants) {
       source.CheckSequence(object, rbot_variant, -1);
@@ -230,20 +229,13 @@ std::vector<std::pair<std::string, std::string>> WriteOptDatasetFromRbot(
       if (depth) fs::create_directories(folder / "depth");
       const int n = source.CountFrames(object, rbot_variant);
       std::ostringstream poses;
-      char number[32];
       for (int i = 0; i < n; ++i) {
         internal::LinkOrCopyFile(source.FramePath(object, rbot_variant, i),
                                  folder / "color" / FrameName(i));
         if (depth)
           internal::LinkOrCopyFile(source.DepthPath(object, rbot_variant, i),
                                    folder / "depth" / FrameName(i));
-        const Eigen::Matrix4f m = truth.at(i).matrix();
-        for (int c = 0; c < 4; ++c)
-          for (int r = 0; r < 3; ++r) {
-            std::snprintf(number, sizeof(number), "%.9g%s", m(r, c),
-                          c == 3 && r == 2 ? "\n" : " ");
-            poses << number;
-          }
+        poses << internal::MatrixPoseLine(truth.at(i), false);
       }
       WriteFileAtomically(
           opt_root / "3D" / "poses" /

@@ -349,12 +349,14 @@ TEST_F(ChoiLayout, BadFilesAreOneClearError) {
       WriteFileAtomically(folder / name, "# .PCD v0.7\n");
     }
     WriteFileAtomically(motion, text);
-    ExpectError([&] { choi.CheckSequence("kitchen_scale", "a_regular", -1); },
+    // Opened again: a dataset finds its point-cloud sequences when opened.
+    const ChoiDataset clouds(copy);
+    ExpectError([&] { clouds.CheckSequence("kitchen_scale", "a_regular", -1); },
                 {"cloud0000.pcd", "not a PCD file"});
     // A cloud missing is a missing frame, named before any conversion.
     fs::remove(folder / "cloud0004.pcd");
     ExpectError(
-        [&] { choi.CheckSequence("kitchen_scale", "a_regular", -1); },
+        [&] { clouds.CheckSequence("kitchen_scale", "a_regular", -1); },
         {"cloud0004.pcd", "frame 4 of kitchen_scale/a_regular is missing"});
   }
   WriteFileAtomically(copy / "kinetrack_choi.yaml",

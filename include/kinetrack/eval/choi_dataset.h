@@ -32,6 +32,7 @@
 #include <kinetrack/eval/evaluation_dataset.h>
 
 #include <filesystem>
+#include <set>
 #include <string>
 #include <utility>
 #include <vector>
@@ -97,8 +98,8 @@ class ChoiDataset : public EvaluationDataset {
  private:
   std::filesystem::path PosePath(const std::string &body,
                                  const std::string &scene) const;
-  /// The sequence's folder holds the dataset's point clouds
-  /// (cloud0000.pcd ..) and no images.
+  /// The sequence's folder held the dataset's point clouds
+  /// (cloud0000.pcd ..) and no images when the dataset was opened.
   bool HoldsPointClouds(const std::string &body,
                         const std::string &scene) const;
   /// Where the sequence's images are: its own folder, or for point clouds
@@ -112,6 +113,7 @@ class ChoiDataset : public EvaluationDataset {
   std::filesystem::path root_;
   ChoiDatasetInfo info_;
   std::vector<std::string> bodies_, scenes_;
+  std::set<std::string> cloud_sequences_;  ///< "body/scene" of point clouds
 };
 
 /// Reads a Choi .motion file (12 numbers per line: the 3x4 matrix row by
