@@ -356,17 +356,11 @@ void WriteOrganizedPcd(const fs::path &path, const OrganizedCloudImages &images,
   std::string body;
   if (data == "ascii") {
     std::ostringstream text;
-    text.precision(9);
-    for (const auto &p : points) {
-      uint32_t packed;
-      std::memcpy(&packed, &p[3], 4);
-      for (int k = 0; k < 3; ++k)
-        text << (std::isnan(p[k]) ? std::string("nan") : std::to_string(p[k]))
-             << " ";
-      // The packed colour as the float PCL prints: its bits exactly.
-      text.unsetf(std::ios::floatfield);
-      text << std::hexfloat << p[3] << std::defaultfloat << "\n";
-    }
+    text.precision(9);  // a float's digits: x, y, z read back exactly
+    for (const auto &p : points)
+      // The packed colour as a float in hexadecimal: its bits exactly.
+      text << p[0] << " " << p[1] << " " << p[2] << " " << std::hexfloat << p[3]
+           << std::defaultfloat << "\n";
     body = text.str();
   } else if (data == "binary") {
     body.resize(n * 16);

@@ -436,13 +436,12 @@ void Tracker::PredictMotion(const std::vector<Optimizer *> &tracking) {
       continue;
     // Constant velocity: the body-frame rotation and the world-frame
     // translation of the last frame, scaled.
-    const float alpha = options_.motion_prediction;
+    history.applied = options_.motion_prediction * history.velocity;
     Transform3fA predicted = history.last_link2world_pose;
-    predicted.linear() = Orthonormalize(Eigen::Matrix3f(
-        predicted.linear() *
-        ExpSO3(Eigen::Vector3f(alpha * history.velocity.head<3>()))));
-    predicted.translation() += alpha * history.velocity.tail<3>();
-    history.applied = alpha * history.velocity;
+    predicted.linear() = Orthonormalize(
+        Eigen::Matrix3f(predicted.linear() *
+                        ExpSO3(Eigen::Vector3f(history.applied.head<3>()))));
+    predicted.translation() += history.applied.tail<3>();
     optimizer->SetRootLinkPose(predicted);
   }
 }
