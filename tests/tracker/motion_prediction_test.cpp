@@ -129,6 +129,10 @@ TEST(MotionPrediction, KeepsTheMotionThroughARestartAfterALostFrame) {
   // restarts a lost frame at the truth; a start that knew no motion left
   // the next frame unpredicted, so a loss was followed by another (on the
   // hard dev sets 46 of 143 failures followed a failure, docs/eval.md).
+  // The speed is chosen from a grid (1.0-3.5x for kitchen_scale, creamer
+  // and tv_remote, 20 frames each, measured without the hold): keeping the
+  // motion never lost more frames; 1.5x on the creamer differs by 4, the
+  // largest differences (5) came at 2-3.5x.
   const std::vector<Transform3fA> truth =
       ConstantVelocityThenStop(20, 0, 0.7f, 1.5f);
   // Without holding unobserved motion, which hides part of the difference
