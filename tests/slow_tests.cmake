@@ -16,6 +16,7 @@ set(KINETRACK_SLOW_TESTS
   Configurations.RecordThenReplayGivesIdenticalFramesAndPoses
   Configurations.TextureModalityFusesWithRegionAndDepth
   Configurations.VideoColorCameraTracksLikeTheLoader
+  ColorGlobalDetector.DepthPutsEveryMatchAtTheMeasuredDistance
   ColorGlobalDetector.FindsTheBodyInAColourImageWithoutAStartPose
   ColorGlobalDetector.TemplateCacheIsReadBackExactlyAndNeverTrustedBlindly
   Examples.ColdStartFindsTheBodyWithoutAStartPose

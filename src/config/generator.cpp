@@ -490,7 +490,8 @@ Built BuildDepthGlobalDetector(BuildContext &c, ConfigEntry &e) {
 }
 Built BuildColorGlobalDetector(BuildContext &c, ConfigEntry &e) {
   return Keep(c, ColorGlobalDetector::FromMetafile(
-                     e.name, e.metafile, OptimizerOf(e), ColorCameraOf(e)));
+                     e.name, e.metafile, OptimizerOf(e), ColorCameraOf(e),
+                     e.refs.One<DepthCamera>("depth_camera", kDepthCamera)));
 }
 Built BuildManualDetector(BuildContext &c, ConfigEntry &e) {
   return Keep(c, ManualDetector::FromMetafile(
@@ -869,7 +870,8 @@ const std::vector<ClassSpec> &Classes() {
       {"ColorGlobalDetector",
        Metafile::kOptional,
        {{"optimizer", Shape::kOne, kOptimizer, true},
-        {"color_camera", Shape::kOne, kColorCamera, true}},
+        {"color_camera", Shape::kOne, kColorCamera, true},
+        {"depth_camera", Shape::kOne, kDepthCamera, false}},
        KeysOf<ColorGlobalDetector::Options>,
        kDetector,
        CheckMetafile<ColorGlobalDetector::Options>,

@@ -379,9 +379,13 @@ fs::path WriteEvaluationConfig(const EvaluationDataset &dataset,
         (ModelNameOf(dataset, object, object) + "_color_templates_" +
          std::to_string(near_mm) + "_" + std::to_string(far_mm) + "mm.bin"));
     global_detector_name = object + "_color_detector";
-    config.Add("ColorGlobalDetector", global_detector_name, &detector,
-               {"optimizer: " + Quoted(optimizers[0]),
-                "color_camera: " + Quoted(color_camera)});
+    // With depth modalities the depth image checks the matches too; a
+    // colour-only evaluation stays colour only.
+    std::vector<std::string> refs = {"optimizer: " + Quoted(optimizers[0]),
+                                     "color_camera: " + Quoted(color_camera)};
+    if (uses_depth)
+      refs.push_back("depth_camera: " + Quoted(depth_camera_name));
+    config.Add("ColorGlobalDetector", global_detector_name, &detector, refs);
   } else if (depth_detector) {
     DepthGlobalDetectorOptions detector = options.depth_detector;
     global_detector_name = object + "_depth_detector";

@@ -28,6 +28,8 @@
 #include <opencv2/imgproc.hpp>
 #include <thread>
 
+#include "surface_samples.h"
+
 #if KINETRACK_HAVE_RGBD
 #include <opencv2/rgbd/linemod.hpp>
 #endif
@@ -36,6 +38,13 @@ namespace kinetrack {
 namespace fs = std::filesystem;
 
 bool ColorGlobalDetectorAvailable() { return KINETRACK_HAVE_RGBD; }
+
+namespace {
+// Surface points the depth image checks each template match with, and the
+// fewest of them that must land on valid depth pixels for a decision.
+constexpr int kDepthCheckPoints = 400;
+constexpr size_t kMinDepthCheckPoints = 20;
+}  // namespace
 
 void ColorGlobalDetectorOptions::Validate() const {
   auto positive = [](float value, const char *key) {
@@ -86,6 +95,10 @@ void ColorGlobalDetectorOptions::Validate() const {
     throw Error("must be in [0, 10] pixels (0: no smoothing), got " +
                     std::to_string(blur_sigma),
                 {}, "blur_sigma");
+  if (!(min_depth_agreement >= 0.0f && min_depth_agreement <= 1.0f))
+    throw Error("must be in [0, 1], got " + std::to_string(min_depth_agreement),
+                {}, "min_depth_agreement");
+  positive(depth_inlier_distance, "depth_inlier_distance");
   if (!(min_quality >= 0.0f && min_quality <= 1.0f))
     throw Error("must be in [0, 1], got " + std::to_string(min_quality), {},
                 "min_quality");
@@ -758,15 +771,20 @@ std::unique_ptr<internal::TemplateSet> LoadOrRenderTemplates(
 
 ColorGlobalDetector::ColorGlobalDetector(std::string name, Optimizer &optimizer,
                                          const ColorCamera &camera,
-                                         const Options &options)
+                                         const Options &options,
+                                         const DepthCamera *depth_camera)
     : Detector(std::move(name), optimizer),
       camera_(&camera),
+      depth_camera_(depth_camera),
       options_((options.Validate(), options)) {
   const Body *body = optimizer.root_link().body();
   if (!body)
     throw Error("detector '" + this->name() +
                 "': the root link of optimizer '" + optimizer.name() +
                 "' has no body to detect");
+  if (depth_camera_)
+    internal::SampleSurface(*body, kDepthCheckPoints, &depth_points_,
+                            &depth_normals_);
 #if KINETRACK_HAVE_RGBD
   if (camera.intrinsics().width > 0)
     templates_ = LoadOrRenderTemplates(*body, camera.intrinsics(), options_,
@@ -783,9 +801,102 @@ ColorGlobalDetector::~ColorGlobalDetector() = default;
 
 std::unique_ptr<ColorGlobalDetector> ColorGlobalDetector::FromMetafile(
     const std::string &name, const std::filesystem::path &path,
-    Optimizer &optimizer, const ColorCamera &camera) {
+    Optimizer &optimizer, const ColorCamera &camera,
+    const DepthCamera *depth_camera) {
   return std::make_unique<ColorGlobalDetector>(
-      name, optimizer, camera, ReadOptionsFromMetafile<Options>(path, name));
+      name, optimizer, camera, ReadOptionsFromMetafile<Options>(path, name),
+      depth_camera);
+}
+
+// The measured minus the expected depth (depth camera frame) of the body's
+// camera-facing surface points at `body2camera` that project onto valid
+// depth pixels, in residuals_; their number.
+size_t ColorGlobalDetector::DepthResiduals(
+    const Transform3fA &body2camera) const {
+  const cv::Mat &depth = depth_camera_->image();
+  const Intrinsics &k = depth_camera_->intrinsics();
+  const float scale = depth_camera_->depth_scale();
+  const Transform3fA body2depth = depth_camera_->world2camera_pose() *
+                                  camera_->camera2world_pose() * body2camera;
+  residuals_.clear();
+  for (size_t i = 0; i < depth_points_.size(); ++i) {
+    const Eigen::Vector3f p = body2depth * depth_points_[i];
+    if (p.z() <= 0.0f ||
+        (body2depth.linear() * depth_normals_[i]).dot(p) >= 0.0f)
+      continue;
+    const int u = static_cast<int>(std::lround(p.x() * k.f_u / p.z() + k.pp_x));
+    const int v = static_cast<int>(std::lround(p.y() * k.f_v / p.z() + k.pp_y));
+    if (u < 0 || v < 0 || u >= depth.cols || v >= depth.rows) continue;
+    const uint16_t raw = depth.at<uint16_t>(v, u);
+    if (raw == 0) continue;
+    residuals_.push_back(raw * scale - p.z());
+  }
+  return residuals_.size();
+}
+
+// Of the residuals the depth image decides, the fraction it confirms (within
+// depth_inlier_distance) rather than contradicts (measured farther: the body
+// would hide what is seen); nearer is an occluder and decides nothing. -1
+// where too few points land on valid depth.
+float ColorGlobalDetector::DepthAgreement(
+    const Transform3fA &body2camera) const {
+  if (DepthResiduals(body2camera) < kMinDepthCheckPoints) return -1.0f;
+  int confirmed = 0, contradicted = 0;
+  for (const float r : residuals_) {
+    if (std::abs(r) < options_.depth_inlier_distance)
+      ++confirmed;
+    else if (r > 0.0f)
+      ++contradicted;
+  }
+  return confirmed + contradicted > 0
+             ? static_cast<float>(confirmed) / (confirmed + contradicted)
+             : 0.0f;
+}
+
+// Moves a template match (the body's centre on the colour camera's `ray`,
+// a unit vector) to the distance where the depth image confirms most of
+// the body's camera-facing surface points and contradicts fewest (an
+// occluder in front decides nothing, so it cannot pull the body forward),
+// twice (the facing points change with the distance a little); false if
+// the depth image rejects it (docs of min_depth_agreement). A match over
+// pixels without depth is kept as it is.
+bool ColorGlobalDetector::FitToDepth(const Eigen::Vector3f &ray,
+                                     float template_distance,
+                                     Transform3fA *body2camera) const {
+  const Transform3fA color2depth =
+      depth_camera_->world2camera_pose() * camera_->camera2world_pose();
+  // How far the depth camera's z moves per metre along the ray.
+  const float ray_z = (color2depth.linear() * ray).z();
+  if (!(ray_z > 0.1f)) return true;
+  const float width = 2.0f * options_.depth_inlier_distance;
+  float moved = 0.0f;
+  for (int pass = 0; pass < 2; ++pass) {
+    const size_t n = DepthResiduals(*body2camera);
+    if (n < kMinDepthCheckPoints) return true;
+    std::sort(residuals_.begin(), residuals_.end());
+    // Windows [r_i, r_i + width]: confirmed j - i, contradicted n - j.
+    long best_score = std::numeric_limits<long>::min();
+    size_t best_begin = 0, best_end = 0;
+    for (size_t i = 0, j = 0; i < n; ++i) {
+      j = std::max(j, i);
+      while (j < n && residuals_[j] <= residuals_[i] + width) ++j;
+      const long score = static_cast<long>(j - i) - static_cast<long>(n - j);
+      if (score > best_score) {
+        best_score = score;
+        best_begin = i;
+        best_end = j;
+      }
+    }
+    const float step = residuals_[(best_begin + best_end) / 2] / ray_z;
+    body2camera->translation() += step * ray;
+    moved += step;
+    const float distance = template_distance + moved;
+    if (!(distance * options_.distance_ratio > template_distance &&
+          distance < template_distance * options_.distance_ratio))
+      return false;
+  }
+  const float agreement = DepthAgreement(*body2camera);
+  return agreement < 0.0f || agreement >= options_.min_depth_agreement;
 }
 
 int ColorGlobalDetector::n_templates() const {
@@ -835,6 +946,9 @@ bool ColorGlobalDetector::DetectPoses() {
   if (pad_u || pad_v)
     cv::copyMakeBorder(scaled, padded, 0, pad_v, 0, pad_u,
                        cv::BORDER_REPLICATE);
+  const bool use_depth = depth_camera_ && !depth_points_.empty() &&
+                         depth_camera_->image().type() == CV_16UC1 &&
+                         depth_camera_->intrinsics().width > 0;
   std::vector<cv::linemod::Match> matches;
   // Smoothed at the templates' scale: sensor noise and background texture
   // otherwise give gradient features that the clean templates match.
@@ -872,6 +986,10 @@ bool ColorGlobalDetector::DetectPoses() {
     // The template's body centre sat on its optical axis at t.distance.
     body2camera.translation() =
         centre_in_camera - body2camera.linear() * templates_->body_centre;
+    if (use_depth && !FitToDepth(ray.normalized(), t.distance, &body2camera)) {
+      ++report_.n_depth_rejected;
+      continue;
+    }
     bool distinct = true;
     for (const Candidate &c : candidates) {
       if ((c.centre - centre).norm() < 0.2f * t.size / s &&

@@ -39,9 +39,12 @@ Transform3fA RandomVisiblePose(std::mt19937 *generator) {
 
 struct DetectionSetup {
   explicit DetectionSetup(const std::string &object)
-      : scene({object}, "building.jpg"),
+      : DetectionSetup(std::vector<std::string>{object}) {}
+  // The first object is detected; the others are distractors.
+  explicit DetectionSetup(const std::vector<std::string> &objects)
+      : scene(objects, "building.jpg"),
         model("region_model", scene.body(),
-              testing::CachedModelOptions(object, "region")),
+              testing::CachedModelOptions(objects.front(), "region")),
         region("region", scene.body(), scene.color_camera(), model),
         link("link", &scene.body(), {&region}),
         optimizer("optimizer", link) {}
@@ -138,6 +141,117 @@ TEST(ColorGlobalDetector, FindsTheBodyInAColourImageWithoutAStartPose) {
   EXPECT_TRUE(setup.scene.body().body2world_pose().isApprox(before));
 }
 
+// With a depth camera every template match is moved to the distance the
+// depth image measures before it is refined: the best match alone (no
+// refinement) lands within a centimetre of the true distance, where the
+// templates' distance steps (ratio 1.25) leave it centimetres off; detection
+// with the region modality's refinement then finds at least as many poses,
+// with a distractor object in view, and the photo and the distractor alone
+// give nothing.
+TEST(ColorGlobalDetector, DepthPutsEveryMatchAtTheMeasuredDistance) {
+  if (!ColorGlobalDetectorAvailable()) GTEST_SKIP() << "no rgbd module";
+  DetectionSetup setup(std::vector<std::string>{"kitchen_scale", "teddy_bear"});
+  setup.scene.set_depth_noise(DepthNoiseOptions{});
+  const Transform3fA distractor =
+      MakePose(0.4f, -0.7f, 0.2f, -0.3f, 0.2f, 0.8f);
+  ColorGlobalDetector::Options options;
+  options.min_distance = 0.55f;
+  options.max_distance = 0.95f;
+  options.template_path = testing::CreateTestDir() / "templates.bin";
+  ColorGlobalDetector::Options unrefined = options;
+  unrefined.n_corr_iterations = 0;  // the best match, as matched
+  ColorGlobalDetector colour("colour", setup.optimizer,
+                             setup.scene.color_camera(), options);
+  ColorGlobalDetector with_depth("with_depth", setup.optimizer,
+                                 setup.scene.color_camera(), options,
+                                 &setup.scene.depth_camera());
+  ColorGlobalDetector colour_unrefined("colour_unrefined", setup.optimizer,
+                                       setup.scene.color_camera(), unrefined);
+  ColorGlobalDetector depth_unrefined("depth_unrefined", setup.optimizer,
+                                      setup.scene.color_camera(), unrefined,
+                                      &setup.scene.depth_camera());
+  EXPECT_TRUE(with_depth.templates_from_cache());
+  // The body's bounding-box centre (body frame), where templates put it.
+  Eigen::Vector3f lo = Eigen::Vector3f::Constant(1e30f), hi = -lo;
+  for (const Eigen::Vector3f &v : setup.scene.body().mesh().vertices) {
+    const Eigen::Vector3f p =
+        setup.scene.body().options().geometry2body_pose * v;
+    lo = lo.cwiseMin(p);
+    hi = hi.cwiseMax(p);
+  }
+  const Eigen::Vector3f centre = 0.5f * (lo + hi);
+  auto detect = [&](ColorGlobalDetector &detector, const Transform3fA &truth,
+                    PoseError *error, float *distance_error) {
+    setup.optimizer.SetRootLinkPose(MakePose(0, 0, 0, 0.5f, 0.5f, 2.0f), true);
+    const bool found = detector.DetectPoses();
+    const Transform3fA pose = setup.scene.body().body2world_pose();
+    *error = ComputePoseError(pose, truth);
+    *distance_error = (pose * centre).norm() - (truth * centre).norm();
+    return found;
+  };
+  std::mt19937 generator(5);  // the poses of the test above
+  constexpr int kPoses = 10;
+  const SuccessCriterion criterion;
+  int correct[2] = {0, 0}, wrong[2] = {0, 0}, placed[2] = {0, 0};
+  std::vector<float> distance_errors[2];
+  for (int n = 0; n < kPoses; ++n) {
+    const Transform3fA truth = RandomVisiblePose(&generator);
+    setup.scene.Render({truth, distractor});
+    ColorGlobalDetector *unrefined_detectors[2] = {&colour_unrefined,
+                                                   &depth_unrefined};
+    ColorGlobalDetector *detectors[2] = {&colour, &with_depth};
+    for (int d = 0; d < 2; ++d) {
+      PoseError error;
+      float distance_error = 0.0f;
+      // The best match: where it lies on the body (within 3 cm across the
+      // image), its distance error.
+      if (detect(*unrefined_detectors[d], truth, &error, &distance_error)) {
+        const Eigen::Vector3f offset =
+            setup.scene.body().body2world_pose() * centre - truth * centre;
+        if (offset.head<2>().norm() < 0.03f) {
+          ++placed[d];
+          distance_errors[d].push_back(std::abs(distance_error));
+        }
+      }
+      const bool found = detect(*detectors[d], truth, &error, &distance_error);
+      if (found && criterion(error)) ++correct[d];
+      if (found && !criterion(error)) ++wrong[d];
+      testing::Figure(
+          "pose %d, %s: %s, %.1f deg / %.1f mm, quality %.2f, "
+          "%d matches dropped by depth\n",
+          n, d ? "with depth" : "colour only", found ? "found" : "not found",
+          error.rotation * 180.0f / kPi, 1000.0f * error.translation,
+          detectors[d]->last_report().best_quality,
+          detectors[d]->last_report().n_depth_rejected);
+    }
+  }
+  auto median = [](std::vector<float> v) {
+    if (v.empty()) return 1.0f;
+    std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
+    return v[v.size() / 2];
+  };
+  testing::Figure(
+      "colour only / with depth: best match on the body %d / %d of %d, its "
+      "distance error (median) %.1f / %.1f mm; after refinement %d / %d "
+      "correct, %d / %d wrong\n",
+      placed[0], placed[1], kPoses, 1000.0f * median(distance_errors[0]),
+      1000.0f * median(distance_errors[1]), correct[0], correct[1], wrong[0],
+      wrong[1]);
+  ASSERT_GE(placed[1], kPoses / 2);
+  EXPECT_LT(median(distance_errors[1]), 0.01f);
+  EXPECT_LT(median(distance_errors[1]), median(distance_errors[0]));
+  EXPECT_GE(correct[1], correct[0]);
+  EXPECT_GE(correct[1], 8);
+  EXPECT_LE(wrong[1], 1);
+
+  // The photo and the distractor alone: nothing, the pose untouched.
+  setup.scene.Render({MakePose(0, 0, 0, 0.0f, 0.0f, -5.0f), distractor});
+  const Transform3fA before = setup.scene.body().body2world_pose();
+  EXPECT_FALSE(with_depth.DetectPoses())
+      << "quality " << with_depth.last_report().best_quality;
+  EXPECT_TRUE(setup.scene.body().body2world_pose().isApprox(before));
+}
+
 TEST(ColorGlobalDetector, BadOptionsAreErrorsNamingTheKey) {
   ColorGlobalDetector::Options options;
   options.max_distance = 0.1f;
@@ -158,6 +272,14 @@ TEST(ColorGlobalDetector, BadOptionsAreErrorsNamingTheKey) {
   options.n_refined_flips = 10;
   EXPECT_TRUE(testing::ThrowsErrorContaining([&] { options.Validate(); },
                                              {"n_refined_flips", "0..9"}));
+  options = {};
+  options.min_depth_agreement = 1.5f;
+  EXPECT_TRUE(testing::ThrowsErrorContaining(
+      [&] { options.Validate(); }, {"min_depth_agreement", "[0, 1]"}));
+  options = {};
+  options.depth_inlier_distance = 0.0f;
+  EXPECT_TRUE(testing::ThrowsErrorContaining(
+      [&] { options.Validate(); }, {"depth_inlier_distance", "positive"}));
   options = {};
   options.blur_sigma = -1.0f;
   EXPECT_TRUE(testing::ThrowsErrorContaining([&] { options.Validate(); },

@@ -280,6 +280,19 @@ struct ColorGlobalDetectorOptions {
   /// like the image before refinement (their appearance at the turned
   /// pose) are refined and verified; 9: all of them.
   int n_refined_flips = 9;
+  /// With a depth camera: each template match is moved along its ray to the
+  /// distance where the depth image confirms most of the body's
+  /// camera-facing surface points and contradicts fewest, and dropped if
+  /// that distance is more than
+  /// distance_ratio away from the template's (a match at the wrong scale) or
+  /// if fewer than this fraction of the surface points the depth image
+  /// decides are confirmed (within depth_inlier_distance; contradicted:
+  /// measured farther, where the body would hide the scene; measured nearer
+  /// is an occluder and decides nothing). 0: matches kept whatever the
+  /// depth says (and still moved).
+  float min_depth_agreement = 0.5f;
+  /// m; see min_depth_agreement.
+  float depth_inlier_distance = 0.01f;
   /// Also restore the configured joint poses.
   bool reset_joint_poses = true;
   /// Cache file of the rendered templates (INFER_FROM_NAME:
@@ -310,6 +323,8 @@ struct ColorGlobalDetectorOptions {
     v.Optional("appearance_check", &appearance_check);
     v.Optional("symmetry_flips", &symmetry_flips);
     v.Optional("n_refined_flips", &n_refined_flips);
+    v.Optional("min_depth_agreement", &min_depth_agreement);
+    v.Optional("depth_inlier_distance", &depth_inlier_distance);
     v.Optional("reset_joint_poses", &reset_joint_poses);
   }
 };
@@ -324,6 +339,8 @@ struct ColorDetectionReport {
   double matching_ms = 0.0;      ///< template matching
   double refinement_ms = 0.0;    ///< refining and verifying the candidates
   int n_matches = 0;             ///< template matches above min_similarity
+  /// Matches dropped by the depth image (wrong scale or contradicted).
+  int n_depth_rejected = 0;
   int n_candidates = 0;          ///< of those, refined
   /// Hypotheses refined and verified: the candidates and their turns.
   int n_refined = 0;
@@ -341,18 +358,23 @@ struct ColorDetectionReport {
 /// distances, are matched over the image; the best distinct matches become
 /// body2camera candidates, each is refined by the optimizer's modalities and
 /// verified by their tracking quality, and the best verified one is set.
+/// With a depth camera (optional) the matches are first put at the distance
+/// the depth image measures and those it contradicts are dropped
+/// (min_depth_agreement).
 class ColorGlobalDetector : public Detector {
  public:
   using Options = ColorGlobalDetectorOptions;
   /// Renders the templates (a few seconds). Throws Error if the root link
   /// has no body, the camera has no intrinsics, min_distance is within the
-  /// body, or the build has no rgbd module.
+  /// body, or the build has no rgbd module. `depth_camera` may be null.
   ColorGlobalDetector(std::string name, Optimizer &optimizer,
-                      const ColorCamera &camera, const Options &options);
+                      const ColorCamera &camera, const Options &options,
+                      const DepthCamera *depth_camera = nullptr);
   ~ColorGlobalDetector() override;
   static std::unique_ptr<ColorGlobalDetector> FromMetafile(
       const std::string &name, const std::filesystem::path &path,
-      Optimizer &optimizer, const ColorCamera &camera);
+      Optimizer &optimizer, const ColorCamera &camera,
+      const DepthCamera *depth_camera = nullptr);
   /// False (the pose untouched) when no candidate is verified.
   bool DetectPoses() override;
   const Options &options() const { return options_; }
@@ -365,9 +387,18 @@ class ColorGlobalDetector : public Detector {
   const Transform3fA &body2camera_pose() const { return body2camera_; }
 
  private:
+  size_t DepthResiduals(const Transform3fA &body2camera) const;
+  float DepthAgreement(const Transform3fA &body2camera) const;
+  bool FitToDepth(const Eigen::Vector3f &ray, float template_distance,
+                  Transform3fA *body2camera) const;
   const ColorCamera *camera_;
+  const DepthCamera *depth_camera_;
   Options options_;
   std::unique_ptr<internal::TemplateSet> templates_;
+  // Points and normals on the body's surface (body frame) that the depth
+  // image checks; empty without a depth camera.
+  std::vector<Eigen::Vector3f> depth_points_, depth_normals_;
+  mutable std::vector<float> residuals_;
   std::unique_ptr<internal::AppearanceCheck> appearance_;
   bool templates_from_cache_ = false;
   cv::Mat blurred_;  // the smoothed image, reused between detections
