@@ -232,9 +232,15 @@ int RunMerge(const EvalArguments &arguments) {
     sources.push_back(file);
   }
   const EvaluationResult result = MergeEvaluationParts(parts, sources);
+  // The dataset's scoring, as its own run prints it (OPT's AUC relative to
+  // the diameter, Choi's per-axis errors).
+  AverageDistanceScoring scoring;
+  bool axis_errors = false;
+  ParseScoring(parts.front().settings, &scoring, &axis_errors);
   PrintEvaluation(
-      result, {},
-      parts.front().settings.find(" detect_every=") != std::string::npos);
+      result, scoring,
+      parts.front().settings.find(" detect_every=") != std::string::npos,
+      axis_errors);
   std::printf("merged %zu shards: %zu sequences\n", parts.size(),
               result.sequences.size());
   if (!arguments.output.empty()) {

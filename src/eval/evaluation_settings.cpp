@@ -99,6 +99,36 @@ EvaluationOptions MakeEvaluationOptions(const EvaluationSettings &settings,
   return options;
 }
 
+std::string DescribeScoring(const EvaluationDataset &dataset) {
+  const AverageDistanceScoring scoring = dataset.ScoringOfAverageDistances();
+  char text[120];
+  std::snprintf(text, sizeof(text),
+                " add_max_threshold=%a add_relative_to_diameter=%d "
+                "axis_errors=%d",
+                static_cast<double>(scoring.max_threshold),
+                scoring.relative_to_diameter ? 1 : 0,
+                dataset.ScoresAxisErrors() ? 1 : 0);
+  return text;
+}
+
+bool ParseScoring(const std::string &settings, AverageDistanceScoring *scoring,
+                  bool *axis_errors) {
+  const size_t at = settings.find(" add_max_threshold=");
+  if (at == std::string::npos) return false;
+  double threshold = 0.0;
+  int relative = 0, axes = 0;
+  if (std::sscanf(settings.c_str() + at,
+                  " add_max_threshold=%la add_relative_to_diameter=%d "
+                  "axis_errors=%d",
+                  &threshold, &relative, &axes) != 3 ||
+      !(threshold > 0.0))
+    return false;
+  scoring->max_threshold = static_cast<float>(threshold);
+  scoring->relative_to_diameter = relative != 0;
+  *axis_errors = axes != 0;
+  return true;
+}
+
 std::string DescribeEvaluationSettings(const EvaluationSettings &settings,
                                        const fs::path &dataset_root) {
   auto file = [](const char *key, const fs::path &path) -> std::string {
@@ -206,7 +236,8 @@ EvaluationPart EvaluateShard(const EvaluationDataset &dataset,
       EvaluationSequences(dataset, objects, variants);
   ResolveStartPoses(settings, dataset, sequences, &options);
   EvaluationPart part;
-  part.settings = DescribeEvaluationSettings(settings, dataset.root());
+  part.settings = DescribeEvaluationSettings(settings, dataset.root()) +
+                  DescribeScoring(dataset);
   for (const auto &[object, variant] : sequences)
     part.all_sequences.push_back(object + "/" + variant);
   part.shard = settings.shard;

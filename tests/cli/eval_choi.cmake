@@ -29,6 +29,12 @@ file(READ "${OUT}/results/results.json" json)
 if(NOT json MATCHES "\"rms_axis_errors\"" OR NOT json MATCHES "\"alpha_deg\"")
   message(FATAL_ERROR "results.json lacks the RMS errors per axis: ${json}")
 endif()
+# Merged from its part file (as shards are), the errors per axis are
+# printed as the run itself prints them.
+run(eval --merge "${OUT}/results")
+if(NOT result EQUAL 0 OR NOT output MATCHES "RMS errors per axis")
+  message(FATAL_ERROR "eval --merge of a Choi run: ${output}")
+endif()
 # The downloaded dataset holds point clouds; a broken one is one clear
 # error naming it, before any tracking.
 file(REMOVE_RECURSE "${OUT}/choi/seq_synth_kitchen_scale_a_regular")

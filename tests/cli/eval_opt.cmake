@@ -27,6 +27,12 @@ file(READ "${OUT}/results/results.json" json)
 if(NOT json MATCHES "\"auc_0.2d\"" OR NOT json MATCHES "\"opt_auc\"")
   message(FATAL_ERROR "results.json lacks OPT's AUC: ${json}")
 endif()
+# Merged from its part file (as shards are), OPT's AUC relative to the
+# diameter is printed as the run itself prints it.
+run(eval --merge "${OUT}/results")
+if(NOT result EQUAL 0 OR NOT output MATCHES "OPT's AUC, 0-20")
+  message(FATAL_ERROR "eval --merge of an OPT run: ${output}")
+endif()
 # M3T's OPT evaluator settings run on the layout.
 run(eval "${OUT}/opt" --preset m3t-opt --modalities region_depth --n-divides 1)
 if(NOT result EQUAL 0 OR NOT output MATCHES

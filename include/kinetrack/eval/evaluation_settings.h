@@ -83,6 +83,15 @@ std::string DescribeEvaluationSettings(
     const EvaluationSettings &settings,
     const std::filesystem::path &dataset_root);
 
+/// How `dataset`'s protocol scores (its AUC of ADD and whether it reports
+/// per-axis errors), as words a part's settings line ends with, so that
+/// `kinetrack eval --merge` prints the tables the dataset's own run prints.
+std::string DescribeScoring(const EvaluationDataset &dataset);
+/// The scoring of a settings line DescribeScoring ended; false (outputs
+/// untouched) for a line without one (parts written before it).
+bool ParseScoring(const std::string &settings, AverageDistanceScoring *scoring,
+                  bool *axis_errors);
+
 /// "object/variant" for objects x variants, in the evaluation's order.
 std::vector<std::string> EvaluationSequenceNames(
     const std::vector<std::string> &objects,
