@@ -417,7 +417,7 @@ int RunStudy(const StudyArguments &arguments) {
       EvaluationPart previous =
           ParseEvaluationPart(ReadFileToString(part_file), part_file);
       if (previous.settings ==
-          DescribeEvaluationSettings(plan.settings[s], dataset.root()))
+          DescribeEvaluationSettings(plan.settings[s], dataset))
         part = std::move(previous);
     }
     const bool reused = part.has_value();

@@ -99,6 +99,7 @@ EvaluationOptions MakeEvaluationOptions(const EvaluationSettings &settings,
   return options;
 }
 
+namespace {
 std::string DescribeScoring(const EvaluationDataset &dataset) {
   const AverageDistanceScoring scoring = dataset.ScoringOfAverageDistances();
   char text[120];
@@ -110,6 +111,8 @@ std::string DescribeScoring(const EvaluationDataset &dataset) {
                 dataset.ScoresAxisErrors() ? 1 : 0);
   return text;
 }
+
+}  // namespace
 
 bool ParseScoring(const std::string &settings, AverageDistanceScoring *scoring,
                   bool *axis_errors) {
@@ -174,6 +177,12 @@ std::string DescribeEvaluationSettings(const EvaluationSettings &settings,
          file("init_poses", settings.init_poses);
 }
 
+std::string DescribeEvaluationSettings(const EvaluationSettings &settings,
+                                       const EvaluationDataset &dataset) {
+  return DescribeEvaluationSettings(settings, dataset.root()) +
+         DescribeScoring(dataset);
+}
+
 void ResolveStartPoses(
     const EvaluationSettings &settings, const EvaluationDataset &dataset,
     const std::vector<std::pair<std::string, std::string>> &sequences,
@@ -236,8 +245,7 @@ EvaluationPart EvaluateShard(const EvaluationDataset &dataset,
       EvaluationSequences(dataset, objects, variants);
   ResolveStartPoses(settings, dataset, sequences, &options);
   EvaluationPart part;
-  part.settings = DescribeEvaluationSettings(settings, dataset.root()) +
-                  DescribeScoring(dataset);
+  part.settings = DescribeEvaluationSettings(settings, dataset);
   for (const auto &[object, variant] : sequences)
     part.all_sequences.push_back(object + "/" + variant);
   part.shard = settings.shard;

@@ -83,12 +83,14 @@ std::string DescribeEvaluationSettings(
     const EvaluationSettings &settings,
     const std::filesystem::path &dataset_root);
 
-/// How `dataset`'s protocol scores (its AUC of ADD and whether it reports
-/// per-axis errors), as words a part's settings line ends with, so that
-/// `kinetrack eval --merge` prints the tables the dataset's own run prints.
-std::string DescribeScoring(const EvaluationDataset &dataset);
-/// The scoring of a settings line DescribeScoring ended; false (outputs
-/// untouched) for a line without one (parts written before it).
+/// The line of an evaluation on `dataset`: the settings as above, then how
+/// the dataset's protocol scores (its AUC of ADD, whether it reports
+/// per-axis errors), so that `kinetrack eval --merge` prints the tables the
+/// dataset's own run prints. Parts carry this line.
+std::string DescribeEvaluationSettings(const EvaluationSettings &settings,
+                                       const EvaluationDataset &dataset);
+/// The scoring at the end of such a line; false (outputs untouched) for a
+/// line without one (parts written before it).
 bool ParseScoring(const std::string &settings, AverageDistanceScoring *scoring,
                   bool *axis_errors);
 
