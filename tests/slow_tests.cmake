@@ -20,6 +20,7 @@ set(KINETRACK_SLOW_TESTS
   ColorGlobalDetector.FindsTheBodyInAColourImageWithoutAStartPose
   ColorGlobalDetector.TemplateCacheIsReadBackExactlyAndNeverTrustedBlindly
   Examples.ColdStartFindsTheBodyWithoutAStartPose
+  Examples.ColdStartRgbdFindsTheBodyWithoutAStartPose
   DepthGlobalDetector.FindsTheBodyInNoisyDepthWithoutAStartPose
   DepthModality.FusedWithRegionBeatsEitherAlone
   Examples.ArticulatedObjectWithAConstraint

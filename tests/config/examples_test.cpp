@@ -277,6 +277,38 @@ TEST(Examples, ColdStartFindsTheBodyWithoutAStartPose) {
   }
 }
 
+// No start pose on an RGB-D camera: the ColorGlobalDetector with the depth
+// camera finds the body in the first frame, while the untracked penbox of
+// region_depth_occlusions passes in front, and region + depth track it.
+TEST(Examples, ColdStartRgbdFindsTheBodyWithoutAStartPose) {
+  if (!ColorGlobalDetectorAvailable()) GTEST_SKIP() << "no rgbd module";
+  // region_depth_occlusions' motion; this example is given no pose of it.
+  Scene scene = SingleBodyScene("region_depth_occlusions");
+  scene.objects.push_back("penbox");  // passes in front, not tracked
+  scene.n_untracked = 1;
+  scene.cameras = {{"color"}, {"depth", Transform3fA::Identity(), true}};
+  const auto body_truth = scene.truth;
+  scene.truth = [body_truth](int frame) {
+    std::vector<Transform3fA> poses = body_truth(frame);
+    const float x = -0.25f + 0.5f * frame / (kFrames - 1);
+    poses.push_back(Translation(x, 0.02f, 0.45f) *
+                    RotationZ(0.3f + 0.02f * frame));
+    return poses;
+  };
+  const fs::path dir = PrepareExample("cold_start_rgbd", scene);
+  bool with_depth = false;
+  const auto accuracy =
+      TrackExample(dir, scene, [&](ConfiguredTracker &configured, int frame) {
+        if (frame != 0) return;
+        for (Detector *d : configured.tracker().components().detectors)
+          if (auto *color = dynamic_cast<ColorGlobalDetector *>(d))
+            with_depth = color->depth_camera() != nullptr;
+      });
+  EXPECT_TRUE(with_depth);
+  // Found in the first frame (every frame's error counts, frame 0's too).
+  ExpectAccurate(accuracy, 0.008f, 0.04f);
+}
+
 // Region + depth + texture on a textured body (the milk carton's printed
 // label), turning about two axes.
 TEST(Examples, RegionDepthTextureOnATexturedBody) {

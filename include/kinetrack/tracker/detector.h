@@ -385,6 +385,8 @@ class ColorGlobalDetector : public Detector {
   bool templates_from_cache() const;
   const ColorDetectionReport &last_report() const { return report_; }
   const Transform3fA &body2camera_pose() const { return body2camera_; }
+  /// The depth camera that checks the matches, or null.
+  const DepthCamera *depth_camera() const { return depth_camera_; }
 
  private:
   size_t DepthResiduals(const Transform3fA &body2camera) const;

@@ -1,0 +1,2 @@
+%YAML:1.2
+measure_occlusions: 1
