@@ -110,16 +110,22 @@ int RunSynth(const SynthArguments &arguments) {
 // --detect-every: each frame of the result is one detection.
 void PrintDetections(const EvaluationResult &result) {
   std::vector<double> ms;
-  int correct = 0, wrong = 0, missed = 0;
+  int correct = 0, wrong = 0, missed = 0, symmetric = 0;
+  bool scored_symmetry = false;
   for (const SequenceResult &s : result.sequences)
     for (const FrameResult &f : s.frames) {
       ms.push_back(f.milliseconds);
-      if (f.success)
+      scored_symmetry |= f.add_s >= 0.0f && s.diameter > 0.0f;
+      if (f.success) {
         ++correct;
-      else if (f.flagged_lost)
+      } else if (f.flagged_lost) {
         ++missed;
-      else
+      } else {
         ++wrong;
+        // A pose that shows the shape as the truth does (a box turned by
+        // 180 deg): ADD-S within a tenth of the diameter (BOP's threshold).
+        if (f.add_s >= 0.0f && f.add_s < 0.1f * s.diameter) ++symmetric;
+      }
     }
   const double n = std::max<size_t>(1, ms.size());
   std::sort(ms.begin(), ms.end());
@@ -129,12 +135,18 @@ void PrintDetections(const EvaluationResult &result) {
   std::printf(
       "\ndetection from no pose (%s; 5 cm and 5 degrees after refinement):\n"
       "%s%zu detections: %.1f%% correct, %.1f%% wrong (a pose accepted off "
-      "the truth), %.1f%% none accepted\nms per detection: median %.1f, "
-      "p90 %.1f, max %.1f\n",
+      "the truth), %.1f%% none accepted\n",
       EvaluatedModalitiesName(result.modalities),
       FormatSuccessTable(result).c_str(), ms.size(), 100.0 * correct / n,
-      100.0 * wrong / n, 100.0 * missed / n, quantile(0.5), quantile(0.9),
-      quantile(1.0));
+      100.0 * wrong / n, 100.0 * missed / n);
+  if (scored_symmetry)
+    std::printf(
+        "up to the shape's symmetry (ADD-S < 0.1 diameter, as BOP): %.1f%% "
+        "right, the %.1f%% correct and %.1f%% of the wrong\n",
+        100.0 * (correct + symmetric) / n, 100.0 * correct / n,
+        100.0 * symmetric / n);
+  std::printf("ms per detection: median %.1f, p90 %.1f, max %.1f\n",
+              quantile(0.5), quantile(0.9), quantile(1.0));
 }
 
 void PrintEvaluation(const EvaluationResult &result,

@@ -476,9 +476,10 @@ class SequenceTracker {
         (occluder_ && (!occluder_->body || !occluder_->optimizer)))
       throw Error("internal: the evaluation configuration lacks an entry");
     tracker_ = &configured_->tracker();
-    if (dataset.ScoresAverageDistances()) {
+    if (dataset.ScoresAverageDistances() || options.detect_every > 0) {
       // ADD and ADD-S over the mesh's vertices in the body frame (at most
-      // 4000, evenly strided).
+      // 4000, evenly strided); detections everywhere, for their count up to
+      // the shape's symmetry.
       std::vector<Eigen::Vector3f> points;
       const Transform3fA geometry2body =
           main_.body->options().geometry2body_pose;
@@ -493,6 +494,8 @@ class SequenceTracker {
     result.object = object_;
     result.symmetric = dataset_.IsSymmetric(object_);
     result.diameter = dataset_.ObjectDiameter(object_);
+    if (!(result.diameter > 0.0f) && options_.detect_every > 0)
+      result.diameter = main_.body->maximum_body_diameter();
     result.variant = variant_;
     if (options_.detect_every > 0) {
       Detect(&result);

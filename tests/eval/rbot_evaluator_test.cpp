@@ -321,6 +321,16 @@ TEST_F(RbotEvaluation, DetectEveryNthFrameMeasuresDetectionFromNoPose) {
   // one, so that a detector that never succeeds fails.
   EXPECT_GE(n_correct, 1);
   EXPECT_EQ(s.n_success, n_correct);
+  // Detections are scored up to the shape's symmetry too (RBOT scores no
+  // ADD otherwise): ADD-S against the truth, and the body's diameter for
+  // BOP's 0.1 d threshold. A correct detection is within it; ADD-S never
+  // exceeds ADD.
+  EXPECT_NEAR(s.diameter, 0.3f, 0.1f);  // the kitchen scale, ~30 cm
+  for (const FrameResult &f : s.frames) {
+    ASSERT_GE(f.add_s, 0.0f) << f.frame;
+    EXPECT_LE(f.add_s, f.add + 1e-6f) << f.frame;
+    if (f.success) EXPECT_LT(f.add_s, 0.1f * s.diameter) << f.frame;
+  }
   // Each detection's quality is the detector's score of its best candidate:
   // accepted ones reach min_quality, the others do not.
   const float min_quality = options.color_detector.min_quality;
