@@ -320,13 +320,19 @@ int RunEval(const EvalArguments &arguments) {
   if (!arguments.write_configs.empty())
     return WriteConfigs(dataset, arguments, options);
   std::printf(
-      "eval: %s dataset (%s), preset %s, %s, %d x %d iterations, motion "
+      "eval: %s dataset (%s), preset %s, %s, %d x %d iterations%s, motion "
       "prediction %.2g, region checking %s, measured occlusions %s%s%s\n",
       dataset.format(),
       options.reset_on_failure ? "restarts after failures"
                                : "no restarts after failures",
       settings.preset.c_str(), EvaluatedModalitiesName(options.modalities),
       options.tracker.n_corr_iterations, options.tracker.n_update_iterations,
+      options.tracker.n_averaged_corr_iterations > 1
+          ? (" (the last " +
+             std::to_string(options.tracker.n_averaged_corr_iterations) +
+             " averaged)")
+                .c_str()
+          : "",
       options.tracker.motion_prediction, options.region_checking ? "on" : "off",
       options.measure_occlusions ? "on" : "off",
       settings.init_poses.empty()

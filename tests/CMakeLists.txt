@@ -62,6 +62,7 @@ kinetrack_add_test(kinetrack_tracker_tests
   SOURCES tracker/tracker_test.cpp tracker/motion_prediction_test.cpp tracker/quality_test.cpp
           tracker/marker_detector_test.cpp tracker/depth_global_detector_test.cpp
           tracker/color_global_detector_test.cpp tracker/parallel_modalities_test.cpp
+          tracker/averaged_iterations_test.cpp
   DEPS kinetrack::tracker kinetrack::eval
   FIXTURES objects
   TIMEOUT 600)

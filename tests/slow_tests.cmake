@@ -7,6 +7,7 @@
 # A renamed case would fall back to `fast`: the test `ctest.slow_tests_exist`
 # checks that each name here is discovered.
 set(KINETRACK_SLOW_TESTS
+  AveragedIterations.TheMeanOfTheFinestIterationsTracksCloser
   Configurations.DistortedFramesAreUndistortedAndTrackAsWell
   Configurations.M3TLayoutLoadsUnchangedAndTracks
   Configurations.M3TSelfReferencingConfigRunsUnchanged

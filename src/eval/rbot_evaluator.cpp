@@ -132,6 +132,17 @@ EvaluationOptions EvaluationOptions::Tuned(EvaluatedModalities modalities) {
   // region + depth 98.8 -> 98.9% and 97.2 -> 97.9%; 1500 and 3000 were
   // 96.0 / 96.4% (dev_x) and 95.7 / 95.5% (dev_y), 500 94.3 / 93.5%.
   options.optimizer.tikhonov_parameter_rotation = 2000.0f;
+  // The step's pose is the mean of its last 4 correspondence iterations,
+  // those at scale 1 (the region scales 5, 2, 2, 1 over 7 iterations), not
+  // the last, which jitters about the optimum. Hard dev sets, region:
+  // dev_x 96.5 -> 96.9%, dev_y 95.7 -> 96.0%, dev_z 98.7 -> 98.4% (1-2
+  // frames per sequence either way), the mean error of successful frames
+  // 4.03 -> 3.03 mm / 1.27 -> 0.87 deg (dev_x), 3.99 -> 2.71 mm / 1.39 ->
+  // 0.93 deg (dev_y), 2.90 -> 1.98 mm / 0.79 -> 0.48 deg (dev_z); region +
+  // depth 98.9 -> 99.0% and 97.9 -> 98.3%, 0.61 -> 0.52 mm / 0.92 -> 0.70
+  // deg (dev_x). The last 5 (one at scale 2) were worse than 4 (3.68 mm /
+  // 0.96 deg), the last 2 or 3 between (docs/eval.md).
+  options.tracker.n_averaged_corr_iterations = 4;
   // Depth points weighted more against region lines than M3T's header
   // values (0.05, 0.03, 0.02 m): on the hard dev sets region + depth
   // 96.4 -> 98.6% (dev_x) and 96.0 -> 96.6% (dev_y); 0.035/0.02/0.01 gave
@@ -224,6 +235,7 @@ void UseM3TEvaluatorBase(EvaluationOptions *options) {
   options->tracker.n_corr_iterations = 4;
   options->tracker.n_update_iterations = 2;
   options->tracker.motion_prediction = 0.0f;
+  options->tracker.n_averaged_corr_iterations = 0;  // the last pose, as M3T
   for (ModelOptions *model : {&options->region_model, &options->depth_model}) {
     model->sphere_radius = 0.8f;
     model->n_divides = 4;
@@ -333,6 +345,7 @@ EvaluationOptions EvaluationOptions::Preset(EvaluationPreset preset,
   options.tracker.n_corr_iterations = 7;
   options.tracker.n_update_iterations = 2;
   options.tracker.motion_prediction = 0.0f;
+  options.tracker.n_averaged_corr_iterations = 0;  // the last pose, as M3T
   // its region models (sphere 0.8 m, n_divides 4, 200 points, depth offsets
   // to 1 cm in 2 mm strides, fixed seed, 2000-pixel views),
   for (ModelOptions *model : {&options.region_model, &options.depth_model}) {

@@ -59,6 +59,12 @@ void TrackerOptions::Validate() const {
     throw Error(
         "must be >= 0 (0: never lost), got " + std::to_string(n_lost_frames),
         {}, "n_lost_frames");
+  if (n_averaged_corr_iterations < 0 ||
+      n_averaged_corr_iterations > n_corr_iterations)
+    throw Error("must be in 0..n_corr_iterations (" +
+                    std::to_string(n_corr_iterations) + ", 0: off), got " +
+                    std::to_string(n_averaged_corr_iterations),
+                {}, "n_averaged_corr_iterations");
   if (n_threads < 0 || n_threads > 256)
     throw Error(
         "must be in 0..256 (0: one per core), got " + std::to_string(n_threads),
@@ -523,6 +529,58 @@ void Tracker::RestartMotion(const Optimizer *optimizer, int iteration) {
   history.n_poses = 1;
 }
 
+void Tracker::StepScratch::PoseSum::Add(const Transform3fA &pose) {
+  Eigen::Vector4f q = Eigen::Quaternionf(pose.linear()).coeffs();
+  // q and -q are one rotation: each is added on the first one's side.
+  if (reference.isZero()) reference = q;
+  if (q.dot(reference) < 0.0f) q = -q;
+  quaternion += q;
+  translation += pose.translation();
+}
+
+Transform3fA Tracker::StepScratch::PoseSum::Mean(int n) const {
+  Transform3fA pose = Transform3fA::Identity();
+  Eigen::Quaternionf q;
+  q.coeffs() = quaternion.normalized();
+  pose.linear() = q.toRotationMatrix();
+  pose.translation() = translation / static_cast<float>(n);
+  return pose;
+}
+
+void Tracker::AddToPoseSums(const std::vector<Optimizer *> &tracking) {
+  size_t i = 0;
+  for (const Optimizer *optimizer : tracking) {
+    for (int l = 0; l < optimizer->n_links(); ++l) {
+      const Link &link = optimizer->link(l);
+      step_.pose_sums[i++].Add(l == 0 ? link.link2world_pose()
+                                      : link.joint2parent_pose());
+      step_.pose_sums[i++].Add(link.body2joint_pose());
+    }
+  }
+}
+
+void Tracker::SetMeanPoses(const std::vector<Optimizer *> &tracking, int n) {
+  size_t i = 0;
+  for (Optimizer *optimizer : tracking) {
+    for (int l = 0; l < optimizer->n_links(); ++l) {
+      Link &link = optimizer->link(l);
+      const Transform3fA first = step_.pose_sums[i++].Mean(n);
+      const StepScratch::PoseSum &body2joint = step_.pose_sums[i++];
+      if (l == 0) continue;  // set last, below
+      link.set_joint2parent_pose(first);
+      // Joint motion accumulates in body2joint_pose only where it is not
+      // fixed; a fixed one keeps its exact value.
+      if (!link.options().fixed_body2joint_pose)
+        link.set_body2joint_pose(body2joint.Mean(n));
+    }
+    // The root last: it propagates the joint poses set above.
+    optimizer->SetRootLinkPose(
+        step_.pose_sums[i - 2 * optimizer->n_links()].Mean(n),
+        /*reset_joint_poses=*/false);
+    optimizer->CalculateConsistentPoses();
+  }
+}
+
 void Tracker::ExecuteTrackingStep(int iteration) {
   std::vector<Optimizer *> &tracking = step_.optimizers;
   tracking.clear();
@@ -551,6 +609,18 @@ void Tracker::ExecuteTrackingStep(int iteration) {
     }
   CycleTimings &t = report_.timings;
   PredictMotion(tracking);
+  // The iterations whose poses are averaged (docs of
+  // n_averaged_corr_iterations): from first_averaged on.
+  const int first_averaged =
+      options_.n_averaged_corr_iterations > 1
+          ? options_.n_corr_iterations - options_.n_averaged_corr_iterations
+          : options_.n_corr_iterations;
+  if (first_averaged < options_.n_corr_iterations) {
+    size_t n_sums = 0;
+    for (const Optimizer *optimizer : tracking)
+      n_sums += 2 * optimizer->n_links();
+    step_.pose_sums.assign(n_sums, StepScratch::PoseSum{});
+  }
   for (int corr = 0; corr < options_.n_corr_iterations; ++corr) {
     const int corr_save_index = iteration * options_.n_corr_iterations + corr;
     for (Optimizer *optimizer : tracking) optimizer->CalculateConsistentPoses();
@@ -581,7 +651,10 @@ void Tracker::ExecuteTrackingStep(int iteration) {
         m->VisualizeOptimization(
             corr_save_index * options_.n_update_iterations + update);
     }
+    if (corr >= first_averaged) AddToPoseSums(tracking);
   }
+  if (first_averaged < options_.n_corr_iterations)
+    SetMeanPoses(tracking, options_.n_corr_iterations - first_averaged);
   Stopwatch start;
   StartRenderers(results_renderers);
   t.rendering += start.ms();

@@ -571,6 +571,8 @@ TEST(EvaluationPresets, M3TRbotIsM3TsRbotEvaluatorKeyByKey) {
   EXPECT_EQ(o.optimizer.tikhonov_parameter_translation, 30000.0f);
   EXPECT_EQ(o.tracker.n_corr_iterations, 7);
   EXPECT_EQ(o.tracker.n_update_iterations, 2);
+  EXPECT_EQ(o.tracker.motion_prediction, 0.0f);
+  EXPECT_EQ(o.tracker.n_averaged_corr_iterations, 0);  // M3T's last pose
   EXPECT_EQ(o.region_model.sphere_radius, 0.8f);
   EXPECT_EQ(o.region_model.n_divides, 4);
   EXPECT_EQ(o.region_model.n_points, 200);
@@ -660,6 +662,7 @@ TEST(EvaluationPresets, M3TYcbAndOptAreM3TsEvaluatorsKeyByKey) {
     EXPECT_EQ(o.tracker.n_corr_iterations, 4);
     EXPECT_EQ(o.tracker.n_update_iterations, 2);
     EXPECT_EQ(o.tracker.motion_prediction, 0.0f);
+    EXPECT_EQ(o.tracker.n_averaged_corr_iterations, 0);  // M3T's last pose
     for (const ModelOptions *model : {&o.region_model, &o.depth_model}) {
       EXPECT_EQ(model->sphere_radius, 0.8f);
       EXPECT_EQ(model->n_divides, 4);

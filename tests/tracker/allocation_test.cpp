@@ -72,7 +72,9 @@ TEST(HotLoops, ATrackingCycleAllocatesNothingOnceWarm) {
   TrackerComponents components;
   components.optimizers = {&optimizer};
   components.detectors = {&detector};
-  Tracker tracker("tracker", components);
+  TrackerOptions options;
+  options.n_averaged_corr_iterations = 2;  // the mean pose, as kinetrack's
+  Tracker tracker("tracker", components, options);
 
   constexpr int kWarmUp = 5, kFrames = 30;
   long counted = 0;

@@ -104,6 +104,9 @@ class Optimizer {
   Link &root_link() const { return *links_.front().link; }
   /// Links in depth-first order (root first).
   std::vector<Link *> links() const;
+  /// The same without a list: link(0) is the root.
+  int n_links() const { return static_cast<int>(links_.size()); }
+  Link &link(int index) const { return *links_[index].link; }
   /// All modalities of all links, in link order.
   const std::vector<Modality *> &modalities() const { return modalities_; }
   const std::vector<Constraint *> &constraints() const { return constraints_; }

@@ -99,6 +99,18 @@ struct TrackerOptions {
   /// `detecting`) until one finds the object, then start tracking again
   /// (kinetrack extension; M3T detects only when asked).
   bool relocalize = false;
+  /// The step's result is the mean of the poses after its last n
+  /// correspondence iterations instead of the last one (kinetrack
+  /// extension; 0 or 1: the last, as M3T). Each iteration samples its
+  /// correspondence lines anew at the pose it starts from, so once
+  /// converged the pose jitters about the optimum by a fraction of a degree
+  /// (0.4-1.0 deg and 0.5-3 mm per iteration at scale 1, docs/eval.md); the
+  /// mean cuts that jitter. Averaged per link: the root link's pose and
+  /// every other link's joint poses (rotations by their normalised
+  /// quaternion mean, which keeps a joint's rotation axis), so joint
+  /// constraints hold. Choose n so that those iterations share the
+  /// modalities' finest scale and standard deviation.
+  int n_averaged_corr_iterations = 0;
   /// Threads for the modalities of a tracking step (kinetrack extension):
   /// the modalities' correspondences, gradients and Hessians run in
   /// parallel, bit for bit the results of one thread (each modality reads
@@ -123,6 +135,7 @@ struct TrackerOptions {
     v.Optional("lost_quality_threshold", &lost_quality_threshold);
     v.Optional("n_lost_frames", &n_lost_frames);
     v.Optional("relocalize", &relocalize);
+    v.Optional("n_averaged_corr_iterations", &n_averaged_corr_iterations);
     v.Optional("n_threads", &n_threads);
   }
 };
@@ -291,7 +304,19 @@ class Tracker {
     std::vector<Renderer *> correspondence_renderers, results_renderers;
     std::vector<ColorHistograms *> shared_histograms;
     std::vector<std::exception_ptr> modality_errors;  // of parallel phases
+    // Sums of the averaged iterations' poses: per optimizer and link, the
+    // root's link2world (or a link's joint2parent) and body2joint poses.
+    struct PoseSum {
+      Eigen::Vector4f quaternion = Eigen::Vector4f::Zero();
+      Eigen::Vector4f reference = Eigen::Vector4f::Zero();
+      Eigen::Vector3f translation = Eigen::Vector3f::Zero();
+      void Add(const Transform3fA &pose);
+      Transform3fA Mean(int n) const;
+    };
+    std::vector<PoseSum> pose_sums;
   } step_;
+  void AddToPoseSums(const std::vector<Optimizer *> &tracking);
+  void SetMeanPoses(const std::vector<Optimizer *> &tracking, int n);
   /// Threads besides the caller's that run modalities (n_threads != 1).
   class WorkerPool;
   std::unique_ptr<WorkerPool> pool_;
