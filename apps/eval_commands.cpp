@@ -332,6 +332,8 @@ int RunEval(const EvalArguments &arguments) {
              std::to_string(options.tracker.n_averaged_corr_iterations) +
              " averaged)")
                 .c_str()
+      : options.tracker.n_averaged_corr_iterations < 0
+          ? " (those at the last scale averaged)"
           : "",
       options.tracker.motion_prediction, options.region_checking ? "on" : "off",
       options.measure_occlusions ? "on" : "off",

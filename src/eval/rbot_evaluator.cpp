@@ -142,7 +142,7 @@ EvaluationOptions EvaluationOptions::Tuned(EvaluatedModalities modalities) {
   // depth 98.9 -> 99.0% and 97.9 -> 98.3%, 0.61 -> 0.52 mm / 0.92 -> 0.70
   // deg (dev_x). The last 5 (one at scale 2) were worse than 4 (3.68 mm /
   // 0.96 deg), the last 2 or 3 between (docs/eval.md).
-  options.tracker.n_averaged_corr_iterations = 4;
+  options.tracker.n_averaged_corr_iterations = -1;  // those at scale 1
   // Depth points weighted more against region lines than M3T's header
   // values (0.05, 0.03, 0.02 m): on the hard dev sets region + depth
   // 96.4 -> 98.6% (dev_x) and 96.0 -> 96.6% (dev_y); 0.035/0.02/0.01 gave

@@ -59,12 +59,14 @@ void TrackerOptions::Validate() const {
     throw Error(
         "must be >= 0 (0: never lost), got " + std::to_string(n_lost_frames),
         {}, "n_lost_frames");
-  if (n_averaged_corr_iterations < 0 ||
+  if (n_averaged_corr_iterations < -1 ||
       n_averaged_corr_iterations > n_corr_iterations)
-    throw Error("must be in 0..n_corr_iterations (" +
-                    std::to_string(n_corr_iterations) + ", 0: off), got " +
-                    std::to_string(n_averaged_corr_iterations),
-                {}, "n_averaged_corr_iterations");
+    throw Error(
+        "must be -1 (the iterations at the modalities' last scale), "
+        "0 (off) or up to n_corr_iterations (" +
+            std::to_string(n_corr_iterations) + "), got " +
+            std::to_string(n_averaged_corr_iterations),
+        {}, "n_averaged_corr_iterations");
   if (n_threads < 0 || n_threads > 256)
     throw Error(
         "must be in 0..256 (0: one per core), got " + std::to_string(n_threads),
@@ -611,10 +613,17 @@ void Tracker::ExecuteTrackingStep(int iteration) {
   PredictMotion(tracking);
   // The iterations whose poses are averaged (docs of
   // n_averaged_corr_iterations): from first_averaged on.
-  const int first_averaged =
-      options_.n_averaged_corr_iterations > 1
-          ? options_.n_corr_iterations - options_.n_averaged_corr_iterations
-          : options_.n_corr_iterations;
+  int first_averaged = options_.n_corr_iterations;
+  if (options_.n_averaged_corr_iterations > 1) {
+    first_averaged =
+        options_.n_corr_iterations - options_.n_averaged_corr_iterations;
+  } else if (options_.n_averaged_corr_iterations < 0) {
+    int first_final = 0;
+    for (const Modality *m : modalities)
+      first_final = std::max(first_final, m->n_scheduled_iterations() - 1);
+    if (options_.n_corr_iterations - first_final >= 2)
+      first_averaged = first_final;
+  }
   if (first_averaged < options_.n_corr_iterations) {
     size_t n_sums = 0;
     for (const Optimizer *optimizer : tracking)

@@ -20,6 +20,7 @@ using testing::MakePose;
 struct TrackedErrors {
   float mean_rotation = 0.0f, mean_translation = 0.0f;  // rad, m
   int n_lost = 0;
+  std::vector<Transform3fA> poses;  // after each step
 };
 
 // A body turning and moving at moderate speed, 40 frames, restarted at the
@@ -64,6 +65,7 @@ TrackedErrors Track(const std::string &object, int n_averaged) {
     scene.Render({truth(frame)});
     tracker.CalculateConsistentPoses();
     tracker.ExecuteTrackingStep(frame);
+    errors.poses.push_back(body.body2world_pose());
     const PoseError e = ComputePoseError(body.body2world_pose(), truth(frame));
     errors.mean_rotation += e.rotation / (kFrames - 1);
     errors.mean_translation += e.translation / (kFrames - 1);
@@ -90,6 +92,13 @@ TEST(AveragedIterations, TheMeanOfTheFinestIterationsTracksCloser) {
     EXPECT_LT(mean.mean_rotation, last.mean_rotation) << object;
     EXPECT_LE(mean.n_lost, last.n_lost) << object;
   }
+  // -1 finds the same 4: the region modality's scales and standard
+  // deviations reach their last entries at iteration 3 of 7.
+  const TrackedErrors four = Track("kitchen_scale", 4),
+                      automatic = Track("kitchen_scale", -1);
+  ASSERT_EQ(four.poses.size(), automatic.poses.size());
+  for (size_t i = 0; i < four.poses.size(); ++i)
+    EXPECT_TRUE(four.poses[i].matrix() == automatic.poses[i].matrix()) << i;
 }
 
 TEST(AveragedIterations, KeyIsValidated) {
@@ -98,9 +107,11 @@ TEST(AveragedIterations, KeyIsValidated) {
   options.n_averaged_corr_iterations = 6;
   EXPECT_TRUE(testing::ThrowsErrorContaining(
       [&] { options.Validate(); },
-      {"n_averaged_corr_iterations", "0..n_corr_iterations (5"}));
-  options.n_averaged_corr_iterations = -1;
+      {"n_averaged_corr_iterations", "up to n_corr_iterations (5"}));
+  options.n_averaged_corr_iterations = -2;
   EXPECT_THROW(options.Validate(), Error);
+  options.n_averaged_corr_iterations = -1;
+  options.Validate();
   options.n_averaged_corr_iterations = 5;
   options.Validate();
 }

@@ -8,6 +8,8 @@
 #include <kinetrack/modality/modality.h>
 #include <kinetrack/model/depth_model.h>
 
+#include <algorithm>
+
 namespace kinetrack {
 namespace internal {
 class RenderedBodyProjector;
@@ -140,6 +142,10 @@ class DepthModality : public Modality {
   float CalculateQuality() const;
 
   const Options &options() const { return options_; }
+  int n_scheduled_iterations() const override {
+    return static_cast<int>(std::max(options_.considered_distances.size(),
+                                     options_.standard_deviations.size()));
+  }
   const DepthModel &depth_model() const { return *depth_model_; }
   const DepthCamera &depth_camera() const { return *depth_camera_; }
   const std::vector<Point> &points() const { return points_; }

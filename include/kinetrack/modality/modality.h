@@ -125,6 +125,12 @@ class Modality {
   /// own evidence (docs/tracker.md, "Tracking quality"); -1 when the
   /// modality has none (not tracked yet, or it does not estimate one).
   virtual float quality() const { return -1.0f; }
+  /// Correspondence iterations over which the modality's per-iteration
+  /// parameters (scales, standard deviations, considered distances) change;
+  /// from iteration n_scheduled_iterations() - 1 on, each iteration is the
+  /// same computation at a new pose (TrackerOptions::
+  /// n_averaged_corr_iterations -1 averages those).
+  virtual int n_scheduled_iterations() const { return 1; }
 
   /// While suspended the modality handles no occlusions, measured or
   /// modelled (region and depth: as in their first n_unoccluded_iterations

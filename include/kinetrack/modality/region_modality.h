@@ -10,6 +10,7 @@
 #include <kinetrack/modality/modality.h>
 #include <kinetrack/model/region_model.h>
 
+#include <algorithm>
 #include <array>
 #include <memory>
 #include <optional>
@@ -219,6 +220,10 @@ class RegionModality : public Modality {
   float CalculateQuality() const;
 
   const Options &options() const { return options_; }
+  int n_scheduled_iterations() const override {
+    return static_cast<int>(
+        std::max(options_.scales.size(), options_.standard_deviations.size()));
+  }
   const RegionModel &region_model() const { return *region_model_; }
   const ColorCamera &color_camera() const { return *color_camera_; }
   const ColorHistograms &color_histograms() const { return *histograms_; }

@@ -15,6 +15,7 @@
 #include <kinetrack/modality/modality.h>
 #include <kinetrack/render/renderer.h>
 
+#include <algorithm>
 #include <deque>
 #include <memory>
 #include <opencv2/core.hpp>
@@ -239,6 +240,9 @@ class TextureModality : public Modality {
   }
 
   const Options &options() const { return options_; }
+  int n_scheduled_iterations() const override {
+    return static_cast<int>(options_.standard_deviations.size());
+  }
   const std::deque<Keyframe> &keyframes() const { return keyframes_; }
   /// Matches of the last correspondence step that passed the checks.
   const std::vector<Correspondence> &correspondences() const { return valid_; }

@@ -108,8 +108,11 @@ struct TrackerOptions {
   /// mean cuts that jitter. Averaged per link: the root link's pose and
   /// every other link's joint poses (rotations by their normalised
   /// quaternion mean, which keeps a joint's rotation axis), so joint
-  /// constraints hold. Choose n so that those iterations share the
-  /// modalities' finest scale and standard deviation.
+  /// constraints hold. -1: the iterations at which every modality of the
+  /// step has reached the last entry of its scales, standard deviations and
+  /// considered distances (Modality::n_scheduled_iterations), if at least
+  /// two; kinetrack's evaluation preset uses -1 (with 7 iterations and the
+  /// region scales 5, 2, 2, 1: the last 4).
   int n_averaged_corr_iterations = 0;
   /// Threads for the modalities of a tracking step (kinetrack extension):
   /// the modalities' correspondences, gradients and Hessians run in
