@@ -233,7 +233,9 @@ TEST(Examples, SingleBodyRegionMatchesTheHandWiredTracker) {
   EXPECT_NEAR(configured.mean_rotation, hand.mean_rotation, 1e-5f);
 }
 
-TEST(Examples, RegionDepthWithMeasuredOcclusions) {
+// region_depth_occlusions' scene: its body's motion on an RGB-D camera, with
+// an untracked penbox passing in front from left to right.
+Scene OccludedRgbdScene() {
   Scene scene = SingleBodyScene("region_depth_occlusions");
   scene.objects.push_back("penbox");  // passes in front, not tracked
   scene.n_untracked = 1;
@@ -246,6 +248,11 @@ TEST(Examples, RegionDepthWithMeasuredOcclusions) {
                     RotationZ(0.3f + 0.02f * frame));
     return poses;
   };
+  return scene;
+}
+
+TEST(Examples, RegionDepthWithMeasuredOcclusions) {
+  const Scene scene = OccludedRgbdScene();
   const fs::path dir = PrepareExample("region_depth_occlusions", scene);
   ExpectAccurate(TrackExample(dir, scene), 0.008f, 0.04f);
 }
@@ -282,19 +289,8 @@ TEST(Examples, ColdStartFindsTheBodyWithoutAStartPose) {
 // region_depth_occlusions passes in front, and region + depth track it.
 TEST(Examples, ColdStartRgbdFindsTheBodyWithoutAStartPose) {
   if (!ColorGlobalDetectorAvailable()) GTEST_SKIP() << "no rgbd module";
-  // region_depth_occlusions' motion; this example is given no pose of it.
-  Scene scene = SingleBodyScene("region_depth_occlusions");
-  scene.objects.push_back("penbox");  // passes in front, not tracked
-  scene.n_untracked = 1;
-  scene.cameras = {{"color"}, {"depth", Transform3fA::Identity(), true}};
-  const auto body_truth = scene.truth;
-  scene.truth = [body_truth](int frame) {
-    std::vector<Transform3fA> poses = body_truth(frame);
-    const float x = -0.25f + 0.5f * frame / (kFrames - 1);
-    poses.push_back(Translation(x, 0.02f, 0.45f) *
-                    RotationZ(0.3f + 0.02f * frame));
-    return poses;
-  };
+  // region_depth_occlusions' scene; this example is given no pose of it.
+  const Scene scene = OccludedRgbdScene();
   const fs::path dir = PrepareExample("cold_start_rgbd", scene);
   bool with_depth = false;
   const auto accuracy =
