@@ -16,7 +16,6 @@
 #include <kinetrack/io/pcd_file.h>
 #include <unistd.h>
 
-#include <functional>
 
 #include "../support/synthetic_scene.h"
 #include "../support/test_support.h"
@@ -25,11 +24,6 @@ namespace fs = std::filesystem;
 
 namespace kinetrack {
 namespace {
-
-void ExpectError(const std::function<void()> &f,
-                 std::initializer_list<std::string> parts) {
-  EXPECT_TRUE(testing::ThrowsErrorContaining(f, parts));
-}
 
 class ChoiLayout : public ::testing::Test {
  protected:
@@ -321,25 +315,28 @@ TEST_F(ChoiLayout, BadFilesAreOneClearError) {
   {
     const ChoiDataset choi(copy);
     fs::remove(folder / "color0006.png");
-    ExpectError(
+    EXPECT_TRUE(testing::ThrowsErrorContaining(
         [&] { choi.CheckSequence("kitchen_scale", "a_regular", -1); },
-        {"color0006.png", "frame 6 of kitchen_scale/a_regular is missing"});
+        {"color0006.png", "frame 6 of kitchen_scale/a_regular is missing"}));
     fs::copy_file(folder / "color0007.png", folder / "color0006.png");
     fs::remove(folder / "depth0003.png");
-    ExpectError([&] { choi.CheckSequence("kitchen_scale", "a_regular", -1); },
-                {"depth0003.png", "depth frame 3"});
+    EXPECT_TRUE(testing::ThrowsErrorContaining(
+        [&] { choi.CheckSequence("kitchen_scale", "a_regular", -1); },
+        {"depth0003.png", "depth frame 3"}));
     fs::copy_file(folder / "depth0004.png", folder / "depth0003.png");
     WriteFileAtomically(motion, text.substr(0, text.find('\n') + 1));
-    ExpectError(
+    EXPECT_TRUE(testing::ThrowsErrorContaining(
         [&] { choi.CheckSequence("kitchen_scale", "a_regular", -1); },
-        {"kitchen_scale_a_regular.motion", "holds 1 poses, fewer than the 12"});
+        {"kitchen_scale_a_regular.motion",
+         "holds 1 poses, fewer than the 12"}));
     WriteFileAtomically(motion, "1 0 0 0 0 1 0 0 0 0 1\n");
-    ExpectError(
+    EXPECT_TRUE(testing::ThrowsErrorContaining(
         [&] { choi.ReadTruth("kitchen_scale", "a_regular"); },
-        {"kitchen_scale_a_regular.motion", "12 finite numbers", "line 1"});
+        {"kitchen_scale_a_regular.motion", "12 finite numbers", "line 1"}));
     WriteFileAtomically(motion, "2 0 0 0 0 1 0 0 0 0 1 0.5\n");
-    ExpectError([&] { choi.ReadTruth("kitchen_scale", "a_regular"); },
-                {"the rotation on line 1 is not a rotation"});
+    EXPECT_TRUE(testing::ThrowsErrorContaining(
+        [&] { choi.ReadTruth("kitchen_scale", "a_regular"); },
+        {"the rotation on line 1 is not a rotation"}));
     // The dataset as downloaded, point clouds, with a broken one.
     fs::remove_all(folder);
     fs::create_directories(folder);
@@ -351,23 +348,26 @@ TEST_F(ChoiLayout, BadFilesAreOneClearError) {
     WriteFileAtomically(motion, text);
     // Opened again: a dataset finds its point-cloud sequences when opened.
     const ChoiDataset clouds(copy);
-    ExpectError([&] { clouds.CheckSequence("kitchen_scale", "a_regular", -1); },
-                {"cloud0000.pcd", "not a PCD file"});
+    EXPECT_TRUE(testing::ThrowsErrorContaining(
+        [&] { clouds.CheckSequence("kitchen_scale", "a_regular", -1); },
+        {"cloud0000.pcd", "not a PCD file"}));
     // A cloud missing is a missing frame, named before any conversion.
     fs::remove(folder / "cloud0004.pcd");
-    ExpectError(
+    EXPECT_TRUE(testing::ThrowsErrorContaining(
         [&] { clouds.CheckSequence("kitchen_scale", "a_regular", -1); },
-        {"cloud0004.pcd", "frame 4 of kitchen_scale/a_regular is missing"});
+        {"cloud0004.pcd", "frame 4 of kitchen_scale/a_regular is missing"}));
   }
   WriteFileAtomically(copy / "kinetrack_choi.yaml",
                       "%YAML:1.0\ndepth_scale: 0\n");
-  ExpectError([&] { ChoiDataset{copy}; },
-              {"kinetrack_choi.yaml", "depth_scale"});
+  EXPECT_TRUE(testing::ThrowsErrorContaining(
+      [&] { ChoiDataset{copy}; }, {"kinetrack_choi.yaml", "depth_scale"}));
   fs::remove(copy / "kinetrack_choi.yaml");
   fs::remove_all(copy / "models");
-  ExpectError([&] { ChoiDataset{copy}; }, {"no Choi sequence found"});
+  EXPECT_TRUE(testing::ThrowsErrorContaining([&] { ChoiDataset{copy}; },
+                                             {"no Choi sequence found"}));
   fs::remove_all(copy / "ground_truth");
-  ExpectError([&] { ChoiDataset{copy}; }, {"not a Choi dataset"});
+  EXPECT_TRUE(testing::ThrowsErrorContaining([&] { ChoiDataset{copy}; },
+                                             {"not a Choi dataset"}));
 }
 
 }  // namespace

@@ -9,7 +9,6 @@
 
 #include <cmath>
 #include <cstring>
-#include <functional>
 #include <opencv2/core.hpp>
 
 #include "../support/test_support.h"
@@ -18,11 +17,6 @@ namespace fs = std::filesystem;
 
 namespace kinetrack {
 namespace {
-
-void ExpectError(const std::function<void()> &f,
-                 std::initializer_list<std::string> parts) {
-  EXPECT_TRUE(testing::ThrowsErrorContaining(f, parts));
-}
 
 OrganizedCloudImages RandomImages(int width, int height) {
   OrganizedCloudImages images;
@@ -95,8 +89,9 @@ TEST(PcdFile, HandMadeFilesWithOtherFieldsAndBackReferences) {
   WriteFileAtomically(
       dir / "bad_lzf.pcd",
       header + std::string(reinterpret_cast<const char *>(sizes), 8) + bad);
-  ExpectError([&] { ReadOrganizedPcd(dir / "bad_lzf.pcd"); },
-              {"bad_lzf.pcd", "corrupt"});
+  EXPECT_TRUE(testing::ThrowsErrorContaining(
+      [&] { ReadOrganizedPcd(dir / "bad_lzf.pcd"); },
+      {"bad_lzf.pcd", "corrupt"}));
 }
 
 TEST(PcdFile, BadFilesAreOneClearError) {
@@ -105,35 +100,43 @@ TEST(PcdFile, BadFilesAreOneClearError) {
   WriteOrganizedPcd(path, RandomImages(8, 6), 500.0f, 500.0f, 4.0f, 3.0f);
   const std::string good = ReadFileToString(path);
   WriteFileAtomically(path, good.substr(0, good.size() - 10));
-  ExpectError([&] { ReadOrganizedPcd(path); },
-              {"cloud.pcd", "fewer than the 768"});
+  EXPECT_TRUE(testing::ThrowsErrorContaining(
+      [&] { ReadOrganizedPcd(path); }, {"cloud.pcd", "fewer than the 768"}));
   WriteFileAtomically(path, "# .PCD v0.7\n");
-  ExpectError([&] { ReadOrganizedPcd(path); }, {"cloud.pcd", "not a PCD file"});
+  EXPECT_TRUE(testing::ThrowsErrorContaining([&] { ReadOrganizedPcd(path); },
+                                             {"cloud.pcd", "not a PCD file"}));
   const std::string h = "FIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\n";
   WriteFileAtomically(path, h + "WIDTH 48\nHEIGHT 1\nPOINTS 48\nDATA binary\n");
-  ExpectError([&] { ReadOrganizedPcd(path); }, {"unorganized"});
+  EXPECT_TRUE(testing::ThrowsErrorContaining([&] { ReadOrganizedPcd(path); },
+                                             {"unorganized"}));
   WriteFileAtomically(path,
                       "FIELDS x y z\nSIZE 4 4 4\nTYPE F F X\nCOUNT 1 1 1\n"
                       "WIDTH 4\nHEIGHT 2\nDATA binary\n");
-  ExpectError([&] { ReadOrganizedPcd(path); }, {"field 'z'", "unknown type"});
+  EXPECT_TRUE(testing::ThrowsErrorContaining([&] { ReadOrganizedPcd(path); },
+                                             {"field 'z'", "unknown type"}));
   WriteFileAtomically(path, h + "WIDTH 4\nHEIGHT 2\nPOINTS 9\nDATA binary\n");
-  ExpectError([&] { ReadOrganizedPcd(path); }, {"POINTS 9"});
+  EXPECT_TRUE(testing::ThrowsErrorContaining([&] { ReadOrganizedPcd(path); },
+                                             {"POINTS 9"}));
   WriteFileAtomically(path,
                       "FIELDS x y\nSIZE 4 4\nTYPE F F\nCOUNT 1 1\n"
                       "WIDTH 4\nHEIGHT 2\nDATA ascii\n1 2\n");
-  ExpectError([&] { ReadOrganizedPcd(path); }, {"no z field"});
+  EXPECT_TRUE(testing::ThrowsErrorContaining([&] { ReadOrganizedPcd(path); },
+                                             {"no z field"}));
   WriteFileAtomically(path, h + "WIDTH 2\nHEIGHT 2\nDATA ascii\n1 2 3\n4 5\n" +
                                 std::string(20, ' '));
-  ExpectError([&] { ReadOrganizedPcd(path); }, {"ascii data ends at point 1"});
+  EXPECT_TRUE(testing::ThrowsErrorContaining([&] { ReadOrganizedPcd(path); },
+                                             {"ascii data ends at point 1"}));
   WriteFileAtomically(path, h + "WIDTH 2\nHEIGHT 2\nDATA ascii\n1 2 3\n");
-  ExpectError([&] { ReadOrganizedPcd(path); }, {"too few for 4 points"});
+  EXPECT_TRUE(testing::ThrowsErrorContaining([&] { ReadOrganizedPcd(path); },
+                                             {"too few for 4 points"}));
   // A header promising 2^26 points with no data allocates nothing.
   WriteFileAtomically(path,
                       h + "WIDTH 8192\nHEIGHT 8192\nDATA binary_compressed\n");
-  ExpectError([&] { ReadOrganizedPcd(path); },
-              {"too short for WIDTH x HEIGHT"});
+  EXPECT_TRUE(testing::ThrowsErrorContaining([&] { ReadOrganizedPcd(path); },
+                                             {"too short for WIDTH x HEIGHT"}));
   WriteFileAtomically(path, h + "WIDTH 2\nHEIGHT 2\nDATA lzma\n");
-  ExpectError([&] { ReadOrganizedPcd(path); }, {"DATA 'lzma'"});
+  EXPECT_TRUE(testing::ThrowsErrorContaining([&] { ReadOrganizedPcd(path); },
+                                             {"DATA 'lzma'"}));
 }
 
 }  // namespace
