@@ -820,13 +820,11 @@ size_t ColorGlobalDetector::DepthResiduals(
                                   camera_->camera2world_pose() * body2camera;
   residuals_.clear();
   for (size_t i = 0; i < depth_points_.size(); ++i) {
-    const Eigen::Vector3f p = body2depth * depth_points_[i];
-    if (p.z() <= 0.0f ||
-        (body2depth.linear() * depth_normals_[i]).dot(p) >= 0.0f)
+    Eigen::Vector3f p, n;
+    int u = 0, v = 0;
+    if (!internal::FacingPixel(body2depth, depth_points_[i], depth_normals_[i],
+                               k, depth.cols, depth.rows, &p, &n, &u, &v))
       continue;
-    const int u = static_cast<int>(std::lround(p.x() * k.f_u / p.z() + k.pp_x));
-    const int v = static_cast<int>(std::lround(p.y() * k.f_v / p.z() + k.pp_y));
-    if (u < 0 || v < 0 || u >= depth.cols || v >= depth.rows) continue;
     const uint16_t raw = depth.at<uint16_t>(v, u);
     if (raw == 0) continue;
     residuals_.push_back(raw * scale - p.z());
@@ -946,7 +944,8 @@ bool ColorGlobalDetector::DetectPoses() {
   if (pad_u || pad_v)
     cv::copyMakeBorder(scaled, padded, 0, pad_v, 0, pad_u,
                        cv::BORDER_REPLICATE);
-  const bool use_depth = depth_camera_ && !depth_points_.empty() &&
+  // (The constructor sampled depth_points_ for any depth camera.)
+  const bool use_depth = depth_camera_ &&
                          depth_camera_->image().type() == CV_16UC1 &&
                          depth_camera_->intrinsics().width > 0;
   std::vector<cv::linemod::Match> matches;

@@ -61,21 +61,6 @@ class PointPairModel {
 
 }  // namespace internal
 
-// Model point i in the camera frame, if it faces the camera and projects
-// into the depth image (at pixel u, v).
-bool DepthGlobalDetector::FacingPixel(const Transform3fA &body2camera,
-                                      size_t i, const Intrinsics &k,
-                                      const cv::Mat &depth, Eigen::Vector3f *p,
-                                      Eigen::Vector3f *n, int *u,
-                                      int *v) const {
-  *p = body2camera * model_->points[i];
-  *n = body2camera.linear() * model_->normals[i];
-  if (p->z() <= 0.0f || n->dot(*p) >= 0.0f) return false;
-  *u = static_cast<int>(std::lround(p->x() * k.f_u / p->z() + k.pp_x));
-  *v = static_cast<int>(std::lround(p->y() * k.f_v / p->z() + k.pp_y));
-  return *u >= 0 && *v >= 0 && *u < depth.cols && *v < depth.rows;
-}
-
 // Drops the scene's dominant plane (a table, a wall) when it holds at least
 // 30% of the points: its point pairs would otherwise outvote the body's, and
 // a box's face fits it anywhere. RANSAC over 200 seeded triples, 1 cm.
@@ -140,7 +125,10 @@ Transform3fA DepthGlobalDetector::RefineAgainstDepth(
     for (size_t i = 0; i < model_->points.size(); ++i) {
       Eigen::Vector3f p, n;
       int u = 0, v = 0;
-      if (!FacingPixel(body2camera, i, k, depth, &p, &n, &u, &v)) continue;
+      if (!internal::FacingPixel(body2camera, model_->points[i],
+                                 model_->normals[i], k, depth.cols, depth.rows,
+                                 &p, &n, &u, &v))
+        continue;
       const uint16_t raw = depth.at<uint16_t>(v, u);
       if (raw == 0) continue;
       const float z = raw * scale;
@@ -274,7 +262,10 @@ bool DepthGlobalDetector::DetectPoses() {
     for (size_t i = 0; i < model_->points.size(); ++i) {
       Eigen::Vector3f p, n;
       int u = 0, v = 0;
-      if (!FacingPixel(body2camera, i, k, depth, &p, &n, &u, &v)) continue;
+      if (!internal::FacingPixel(body2camera, model_->points[i],
+                                 model_->normals[i], k, depth.cols, depth.rows,
+                                 &p, &n, &u, &v))
+        continue;
       ++facing;
       const uint16_t raw = depth.at<uint16_t>(v, u);
       if (raw == 0) continue;

@@ -4,6 +4,7 @@
 #include <kinetrack/core/error.h>
 
 #include <algorithm>
+#include <cmath>
 #include <random>
 
 namespace kinetrack {
@@ -44,6 +45,18 @@ void SampleSurface(const Body &body, int n,
     normals->push_back(
         (geometry2body.linear() * mesh.face_normals[face]).normalized());
   }
+}
+
+bool FacingPixel(const Transform3fA &body2camera, const Eigen::Vector3f &point,
+                 const Eigen::Vector3f &normal, const Intrinsics &k, int width,
+                 int height, Eigen::Vector3f *p, Eigen::Vector3f *n, int *u,
+                 int *v) {
+  *p = body2camera * point;
+  *n = body2camera.linear() * normal;
+  if (p->z() <= 0.0f || n->dot(*p) >= 0.0f) return false;
+  *u = static_cast<int>(std::lround(p->x() * k.f_u / p->z() + k.pp_x));
+  *v = static_cast<int>(std::lround(p->y() * k.f_v / p->z() + k.pp_y));
+  return *u >= 0 && *v >= 0 && *u < width && *v < height;
 }
 
 }  // namespace internal

@@ -210,10 +210,6 @@ class DepthGlobalDetector : public Detector {
   const DepthCamera *camera_;
   Options options_;
   void RemoveDominantPlane(std::vector<cv::Vec3f> *scene) const;
-  bool FacingPixel(const Transform3fA &body2camera, size_t i,
-                   const Intrinsics &k, const cv::Mat &depth,
-                   Eigen::Vector3f *p, Eigen::Vector3f *n, int *u,
-                   int *v) const;
   Transform3fA RefineAgainstDepth(Transform3fA body2camera,
                                   const cv::Mat &depth, const Intrinsics &k,
                                   float scale) const;
