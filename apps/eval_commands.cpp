@@ -319,6 +319,11 @@ int RunEval(const EvalArguments &arguments) {
   if (!dataset.ResetsOnFailure()) options.reset_on_failure = false;
   if (!arguments.write_configs.empty())
     return WriteConfigs(dataset, arguments, options);
+  const int n_averaged = options.tracker.n_averaged_corr_iterations;
+  const std::string averaged =
+      n_averaged > 1 ? " (the last " + std::to_string(n_averaged) + " averaged)"
+      : n_averaged < 0 ? " (those at the last scale averaged)"
+                       : "";
   std::printf(
       "eval: %s dataset (%s), preset %s, %s, %d x %d iterations%s, motion "
       "prediction %.2g, region checking %s, measured occlusions %s%s%s\n",
@@ -327,15 +332,8 @@ int RunEval(const EvalArguments &arguments) {
                                : "no restarts after failures",
       settings.preset.c_str(), EvaluatedModalitiesName(options.modalities),
       options.tracker.n_corr_iterations, options.tracker.n_update_iterations,
-      options.tracker.n_averaged_corr_iterations > 1
-          ? (" (the last " +
-             std::to_string(options.tracker.n_averaged_corr_iterations) +
-             " averaged)")
-                .c_str()
-      : options.tracker.n_averaged_corr_iterations < 0
-          ? " (those at the last scale averaged)"
-          : "",
-      options.tracker.motion_prediction, options.region_checking ? "on" : "off",
+      averaged.c_str(), options.tracker.motion_prediction,
+      options.region_checking ? "on" : "off",
       options.measure_occlusions ? "on" : "off",
       settings.init_poses.empty()
           ? ""

@@ -549,14 +549,19 @@ Transform3fA Tracker::StepScratch::PoseSum::Mean(int n) const {
   return pose;
 }
 
+// Two sums per link: the root's link2world pose (for the other links their
+// joint2parent pose), and the body2joint pose, which joint motion moves
+// only where it is not fixed (fixed ones, and the root's, are not summed
+// and keep their exact values).
 void Tracker::AddToPoseSums(const std::vector<Optimizer *> &tracking) {
   size_t i = 0;
   for (const Optimizer *optimizer : tracking) {
-    for (int l = 0; l < optimizer->n_links(); ++l) {
+    for (int l = 0; l < optimizer->n_links(); ++l, i += 2) {
       const Link &link = optimizer->link(l);
-      step_.pose_sums[i++].Add(l == 0 ? link.link2world_pose()
-                                      : link.joint2parent_pose());
-      step_.pose_sums[i++].Add(link.body2joint_pose());
+      step_.pose_sums[i].Add(l == 0 ? link.link2world_pose()
+                                    : link.joint2parent_pose());
+      if (l > 0 && !link.options().fixed_body2joint_pose)
+        step_.pose_sums[i + 1].Add(link.body2joint_pose());
     }
   }
 }
@@ -564,21 +569,17 @@ void Tracker::AddToPoseSums(const std::vector<Optimizer *> &tracking) {
 void Tracker::SetMeanPoses(const std::vector<Optimizer *> &tracking, int n) {
   size_t i = 0;
   for (Optimizer *optimizer : tracking) {
-    for (int l = 0; l < optimizer->n_links(); ++l) {
+    const size_t root = i;
+    i += 2;
+    for (int l = 1; l < optimizer->n_links(); ++l, i += 2) {
       Link &link = optimizer->link(l);
-      const Transform3fA first = step_.pose_sums[i++].Mean(n);
-      const StepScratch::PoseSum &body2joint = step_.pose_sums[i++];
-      if (l == 0) continue;  // set last, below
-      link.set_joint2parent_pose(first);
-      // Joint motion accumulates in body2joint_pose only where it is not
-      // fixed; a fixed one keeps its exact value.
+      link.set_joint2parent_pose(step_.pose_sums[i].Mean(n));
       if (!link.options().fixed_body2joint_pose)
-        link.set_body2joint_pose(body2joint.Mean(n));
+        link.set_body2joint_pose(step_.pose_sums[i + 1].Mean(n));
     }
     // The root last: it propagates the joint poses set above.
-    optimizer->SetRootLinkPose(
-        step_.pose_sums[i - 2 * optimizer->n_links()].Mean(n),
-        /*reset_joint_poses=*/false);
+    optimizer->SetRootLinkPose(step_.pose_sums[root].Mean(n),
+                               /*reset_joint_poses=*/false);
     optimizer->CalculateConsistentPoses();
   }
 }
