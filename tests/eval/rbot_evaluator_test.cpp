@@ -5,6 +5,7 @@
 #include <kinetrack/eval/evaluation_settings.h>
 #include <kinetrack/eval/rbot_evaluator.h>
 #include <kinetrack/eval/synth.h>
+#include <kinetrack/geometry/body.h>
 #include <kinetrack/io/binary_file.h>
 #include <kinetrack/io/image_io.h>
 #include <kinetrack/tracker/detector.h>
@@ -325,7 +326,13 @@ TEST_F(RbotEvaluation, DetectEveryNthFrameMeasuresDetectionFromNoPose) {
   // ADD otherwise): ADD-S against the truth, and the body's diameter for
   // BOP's 0.1 d threshold. A correct detection is within it; ADD-S never
   // exceeds ADD.
-  EXPECT_NEAR(s.diameter, 0.3f, 0.1f);  // the kitchen scale, ~30 cm
+  // The diameter is the tracked body's, loaded as the evaluation loads it.
+  Body::Options body_options;
+  body_options.geometry_path = dataset.MeshPath("kitchen_scale");
+  body_options.geometry_unit_in_meter =
+      dataset.geometry_unit_in_meter("kitchen_scale");
+  EXPECT_EQ(s.diameter,
+            Body("kitchen_scale", body_options).maximum_body_diameter());
   for (const FrameResult &f : s.frames) {
     ASSERT_GE(f.add_s, 0.0f) << f.frame;
     EXPECT_LE(f.add_s, f.add + 1e-6f) << f.frame;

@@ -238,10 +238,15 @@ TEST(ColorGlobalDetector, DepthPutsEveryMatchAtTheMeasuredDistance) {
       1000.0f * median(distance_errors[1]), correct[0], correct[1], wrong[0],
       wrong[1]);
   ASSERT_GE(placed[1], kPoses / 2);
-  EXPECT_LT(median(distance_errors[1]), 0.01f);
+  // The fitted distance is where most surface points lie within
+  // depth_inlier_distance of the measured depth: within that of the truth.
+  EXPECT_LT(median(distance_errors[1]), options.depth_inlier_distance);
   EXPECT_LT(median(distance_errors[1]), median(distance_errors[0]));
+  // At least as many found as from colour alone, and at least the colour-
+  // only test's bounds for the same poses (measured: 8 of 10 either way
+  // here, one fewer than that test finds without the distractor).
   EXPECT_GE(correct[1], correct[0]);
-  EXPECT_GE(correct[1], 8);
+  EXPECT_GE(correct[1], 7);
   EXPECT_LE(wrong[1], 1);
 
   // The photo and the distractor alone: nothing, the pose untouched.
