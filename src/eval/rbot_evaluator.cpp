@@ -230,12 +230,15 @@ void UseM3TEvaluatorBase(EvaluationOptions *options) {
   d.stride_length = 0.005f;
   options->texture = TextureModalityOptions{};
   UseM3TEvaluatorTextureParameters(&options->texture);
+  // The optimizer and tracker from their M3T defaults, so that none of
+  // kinetrack's preset additions (motion prediction, averaged iterations,
+  // ...) carries over.
+  options->optimizer = OptimizerOptions{};
   options->optimizer.tikhonov_parameter_rotation = 1000.0f;
   options->optimizer.tikhonov_parameter_translation = 30000.0f;
+  options->tracker = TrackerOptions{};
   options->tracker.n_corr_iterations = 4;
   options->tracker.n_update_iterations = 2;
-  options->tracker.motion_prediction = 0.0f;
-  options->tracker.n_averaged_corr_iterations = 0;  // the last pose, as M3T
   for (ModelOptions *model : {&options->region_model, &options->depth_model}) {
     model->sphere_radius = 0.8f;
     model->n_divides = 4;
@@ -340,12 +343,13 @@ EvaluationOptions EvaluationOptions::Preset(EvaluationPreset preset,
   // the depth modality's header values (its RBOT evaluator sets none),
   options.depth = DepthModalityOptions{};
   // its optimizer and tracker setters,
+  // (from their M3T defaults, as in UseM3TEvaluatorBase)
+  options.optimizer = OptimizerOptions{};
   options.optimizer.tikhonov_parameter_rotation = 1000.0f;
   options.optimizer.tikhonov_parameter_translation = 30000.0f;
+  options.tracker = TrackerOptions{};
   options.tracker.n_corr_iterations = 7;
   options.tracker.n_update_iterations = 2;
-  options.tracker.motion_prediction = 0.0f;
-  options.tracker.n_averaged_corr_iterations = 0;  // the last pose, as M3T
   // its region models (sphere 0.8 m, n_divides 4, 200 points, depth offsets
   // to 1 cm in 2 mm strides, fixed seed, 2000-pixel views),
   for (ModelOptions *model : {&options.region_model, &options.depth_model}) {
