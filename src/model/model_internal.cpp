@@ -14,6 +14,10 @@
 #include <cstring>
 #include <limits>
 
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
+
 namespace kinetrack::internal {
 namespace fs = std::filesystem;
 
@@ -87,13 +91,97 @@ Eigen::Vector3f ViewRenderer::FaceNormal(int u, int v) const {
   return normal;
 }
 
-namespace {
-// Both forms of the depth offsets: `clip` walks only the grid samples that
-// can count (inside the drawn rectangle and the disc), the plain form every
-// sample of the square grid inside the image.
-void DepthOffsetsOnGrid(const ViewRenderer &renderer, int u, int v,
-                        float pixel_to_meter, const ModelOptions &options,
-                        bool clip, float *offsets) {
+void ComputeDepthOffsets(const ViewRenderer &renderer, int u, int v,
+                         float pixel_to_meter, const ModelOptions &options,
+                         float *offsets) {
+  // Inverse depths instead of depths: the nearest surface of a ring is the
+  // largest 1/z, background (0) never wins a maximum, and 1/max equals the
+  // minimum of the 1/w the plain form takes (division rounds monotonically),
+  // so there is neither a division nor a branch per sample.
+  const int n_values = options.n_depth_offsets();
+  const float stride = options.stride_depth_offset / pixel_to_meter;  // pixels
+  const int step = std::max(1, static_cast<int>(stride + 1.0f));
+  const int reach = static_cast<int>(std::ceil(n_values * stride));
+  const VisibilityBuffer &buffer = renderer.buffer();
+  const float *inverse_depth = buffer.inverse_depth.data();
+  const int size = renderer.size();
+  const float center_depth = renderer.Depth(u, v);
+  // Rings up to sqrt(2) n_values + 2 are reached by the clipped disc's
+  // margin; they are written and never read, which saves a test per sample.
+  // Four interleaved sets of maxima: consecutive samples of a row mostly
+  // fall into one ring, and one set would chain their loads and stores.
+  constexpr int kRingSlots = 96;
+  float max_w[4][kRingSlots];
+  for (auto &set : max_w) std::fill(set, set + kRingSlots, 0.0f);
+  const float inverse_stride = 1.0f / stride;
+  auto first_offset = [&](int low, int center) {
+    const int needed = low - center + reach;
+    return needed <= 0 ? -reach : -reach + (needed + step - 1) / step * step;
+  };
+  const ViewRenderer::DrawnRange drawn = renderer.drawn();
+  const int du_first = first_offset(drawn.u_begin, u);
+  const int du_last = std::min(reach, drawn.u_end - 1 - u);
+  const int dv_first = first_offset(drawn.v_begin, v);
+  const int dv_last = std::min(reach, drawn.v_end - 1 - v);
+  const int max_ring = kRingSlots - 1;
+  for (int dv = dv_first; dv <= dv_last; dv += step) {
+    const float *row = inverse_depth + static_cast<size_t>(v + dv) * size + u;
+    const int half_width = static_cast<int>(std::sqrt(
+                               static_cast<float>(reach * reach - dv * dv))) +
+                           step;
+    const int du_begin = std::max(du_first, first_offset(u - half_width, u));
+    const int du_end = std::min(du_last, half_width);
+    const int dv2 = dv * dv;
+    auto ring_of = [&](int du) {
+      return std::min(
+          max_ring,
+          static_cast<int>(std::sqrt(static_cast<float>(du * du + dv2)) *
+                           inverse_stride));
+    };
+    int du = du_begin;
+#if defined(__SSE2__)
+    // Four samples' rings at once (the same float operations, so the same
+    // rings), then four independent maxima.
+    const __m128 inverse_stride_vector = _mm_set1_ps(inverse_stride);
+    const __m128i max_ring_vector = _mm_set1_epi32(max_ring);
+    for (; du + 3 * step <= du_end; du += 4 * step) {
+      const int du1 = du + step, du2 = du + 2 * step, du3 = du + 3 * step;
+      const __m128 distance = _mm_sqrt_ps(_mm_cvtepi32_ps(_mm_setr_epi32(
+          du * du + dv2, du1 * du1 + dv2, du2 * du2 + dv2, du3 * du3 + dv2)));
+      __m128i rings =
+          _mm_cvttps_epi32(_mm_mul_ps(distance, inverse_stride_vector));
+      // min(rings, max_ring) without SSE4.1's _mm_min_epi32.
+      const __m128i over = _mm_cmpgt_epi32(rings, max_ring_vector);
+      rings = _mm_or_si128(_mm_and_si128(over, max_ring_vector),
+                           _mm_andnot_si128(over, rings));
+      alignas(16) int r[4];
+      _mm_store_si128(reinterpret_cast<__m128i *>(r), rings);
+      for (int lane = 0; lane < 4; ++lane) {
+        float &slot = max_w[lane][r[lane]];
+        slot = _mm_cvtss_f32(
+            _mm_max_ss(_mm_set_ss(slot), _mm_set_ss(row[du + lane * step])));
+      }
+    }
+#endif
+    for (; du <= du_end; du += step) {
+      const int r = ring_of(du);
+      max_w[0][r] = std::max(max_w[0][r], row[du]);
+    }
+  }
+  // The centre pixel is ring 0's sample at (0, 0) when the grid holds it;
+  // the plain form starts ring 0 at the centre depth either way.
+  float running = center_depth;
+  for (int i = 0; i < n_values; ++i) {
+    const float w = std::max(std::max(max_w[0][i], max_w[1][i]),
+                             std::max(max_w[2][i], max_w[3][i]));
+    if (w > 0.0f) running = std::min(running, 1.0f / w);
+    offsets[i] = std::max(0.0f, center_depth - running);
+  }
+}
+
+void ComputeDepthOffsetsPlain(const ViewRenderer &renderer, int u, int v,
+                              float pixel_to_meter, const ModelOptions &options,
+                              float *offsets) {
   const int n_values = options.n_depth_offsets();
   const float stride = options.stride_depth_offset / pixel_to_meter;  // pixels
   const int step = std::max(1, static_cast<int>(stride + 1.0f));
@@ -105,36 +193,10 @@ void DepthOffsetsOnGrid(const ViewRenderer &renderer, int u, int v,
             std::numeric_limits<float>::infinity());
   min_depth[0] = center_depth;
   const float inverse_stride = 1.0f / stride;
-  // The first grid offset -reach + i * step at or after `low - center`.
-  auto first_offset = [&](int low, int center) {
-    const int needed = low - center + reach;  // >= 0 steps' worth to skip
-    return needed <= 0 ? -reach : -reach + (needed + step - 1) / step * step;
-  };
-  int du_first = -reach, du_last = reach, dv_first = -reach, dv_last = reach;
-  if (clip) {
-    // Outside the rectangle the render drew every pixel is background,
-    // which never occludes.
-    const ViewRenderer::DrawnRange drawn = renderer.drawn();
-    du_first = first_offset(drawn.u_begin, u);
-    du_last = std::min(reach, drawn.u_end - 1 - u);
-    dv_first = first_offset(drawn.v_begin, v);
-    dv_last = std::min(reach, drawn.v_end - 1 - v);
-  }
-  for (int dv = dv_first; dv <= dv_last; dv += step) {
-    const int y = v + dv;
-    int du_begin = du_first, du_end = du_last;
-    if (clip) {
-      // Samples beyond the disc of radius `reach` fall in no ring; a step's
-      // margin keeps the float ring test the one that decides near its edge.
-      const int half_width = static_cast<int>(std::sqrt(
-                                 static_cast<float>(reach * reach - dv * dv))) +
-                             step;
-      du_begin = std::max(du_first, first_offset(u - half_width, u));
-      du_end = std::min(du_last, half_width);
-    }
-    for (int du = du_begin; du <= du_end; du += step) {
-      const int x = u + du;
-      if (!clip && (x < 0 || y < 0 || x >= size || y >= size)) continue;
+  for (int dv = -reach; dv <= reach; dv += step) {
+    for (int du = -reach; du <= reach; du += step) {
+      const int x = u + du, y = v + dv;
+      if (x < 0 || y < 0 || x >= size || y >= size) continue;
       const float depth = renderer.Depth(x, y);
       if (depth <= 0.0f) continue;  // background never occludes
       const int ring = static_cast<int>(
@@ -147,19 +209,6 @@ void DepthOffsetsOnGrid(const ViewRenderer &renderer, int u, int v,
     running = std::min(running, min_depth[i]);
     offsets[i] = std::max(0.0f, center_depth - running);
   }
-}
-}  // namespace
-
-void ComputeDepthOffsets(const ViewRenderer &renderer, int u, int v,
-                         float pixel_to_meter, const ModelOptions &options,
-                         float *offsets) {
-  DepthOffsetsOnGrid(renderer, u, v, pixel_to_meter, options, true, offsets);
-}
-
-void ComputeDepthOffsetsPlain(const ViewRenderer &renderer, int u, int v,
-                              float pixel_to_meter, const ModelOptions &options,
-                              float *offsets) {
-  DepthOffsetsOnGrid(renderer, u, v, pixel_to_meter, options, false, offsets);
 }
 
 void ModelKey::Write(BinaryWriter *writer) const {
