@@ -1,9 +1,10 @@
 // SPDX-License-Identifier: MIT
 // Model benchmark: seconds to generate a RegionModel and a DepthModel at
-// M3T's default parameters (2562 views at 2000x2000, 200 points) for meshes
+// the defaults (2562 views at 1000x1000, 200 points) for meshes
 // of about 1k, 25k and over 100k triangles; the size of their cache files,
 // the time to load them (median of repeated loads) and the memory their
-// views hold.
+// views hold; then both generated together from one render per view
+// (MakeRegionAndDepthModels).
 //
 //   build/bench/model_bench [objects_dir] [n_divides] [image_size] [names]
 //
@@ -12,6 +13,7 @@
 #include <kinetrack/core/logging.h>
 #include <kinetrack/core/stopwatch.h>
 #include <kinetrack/model/depth_model.h>
+#include <kinetrack/model/model_pair.h>
 #include <kinetrack/model/region_model.h>
 
 #include <cstdio>
@@ -93,6 +95,17 @@ int main(int argc, char **argv) {
       ModelOptions depth_options = options;
       depth_options.model_path = dir / (name + "_depth.bin");
       Report<DepthModel>("depth", body, depth_options);
+      // Both from one render per view (what a configuration with a region
+      // and a depth model of the body gets), into fresh caches.
+      fs::remove_all(dir);
+      fs::create_directories(dir);
+      Stopwatch pair_watch;
+      const RegionAndDepthModels pair =
+          MakeRegionAndDepthModels(body, {"region", region_options, {}, {}},
+                                   {"depth", depth_options, {}, {}});
+      std::printf("  region + depth, one render per view: %6.2f s%s\n",
+                  pair_watch.ms() / 1000.0,
+                  pair.shared_renders ? "" : " (not shared)");
     }
   } catch (const Error &error) {
     std::fprintf(stderr, "model_bench: %s\n", error.what());

@@ -56,7 +56,7 @@ kinetrack_add_library(render
 
 kinetrack_add_library(model
   SOURCES model/model.cpp model/model_internal.cpp model/region_model.cpp model/depth_model.cpp
-          model/m3t_model_file.cpp model/model_codec.cpp
+          model/m3t_model_file.cpp model/model_codec.cpp model/model_pair.cpp
   PUBLIC_DEPS kinetrack::render
   PRIVATE_DEPS opencv_imgproc zstd::libzstd_shared ${KINETRACK_OPENMP_TARGET})
 

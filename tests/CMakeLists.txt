@@ -40,7 +40,7 @@ kinetrack_add_test(kinetrack_render_tests
   FIXTURES objects)
 
 kinetrack_add_test(kinetrack_model_tests
-  SOURCES model/model_test.cpp model/model_codec_test.cpp
+  SOURCES model/model_test.cpp model/model_codec_test.cpp model/model_pair_test.cpp
   DEPS kinetrack::model
   FIXTURES objects)
 

@@ -5,7 +5,6 @@
 // files, resolves references, builds the objects in order and documents the
 // format (ConfigSchema).
 #include <cxxabi.h>
-#include <typeinfo>
 #include <kinetrack/build_config.h>
 #include <kinetrack/camera/external_camera.h>
 #include <kinetrack/camera/loader_camera.h>
@@ -19,11 +18,13 @@
 #include <kinetrack/modality/depth_modality.h>
 #include <kinetrack/modality/region_modality.h>
 #include <kinetrack/modality/texture_modality.h>
+#include <kinetrack/model/model_pair.h>
 #include <kinetrack/tracker/pose_io.h>
 
 #include <functional>
 #include <optional>
 #include <set>
+#include <typeinfo>
 
 namespace kinetrack {
 namespace fs = std::filesystem;
@@ -379,6 +380,43 @@ Built BuildDepthModel(BuildContext &c, ConfigEntry &e) {
                      e.name, e.metafile, *e.refs.One<Body>("body", kBody),
                      Constant(e.refs.List<Body>("occlusion_bodies", kBody)),
                      c.Progress(e.name)));
+}
+
+// A RegionModel and a DepthModel entry of the same body: one render per
+// view for both where both are generated (MakeRegionAndDepthModels). Each
+// metafile's options are read and validated first, so that a bad key names
+// its own file.
+RegionAndDepthModels BuildRegionAndDepthModels(BuildContext &c,
+                                               ConfigEntry &region_entry,
+                                               ConfigEntry &depth_entry) {
+  auto options_of = [](const ConfigEntry &e) {
+    const ModelOptions options =
+        ReadOptionsFromMetafile<ModelOptions>(e.metafile, e.name);
+    try {
+      options.Validate();
+    } catch (const Error &error) {
+      throw error.WithFile(e.metafile);
+    }
+    return options;
+  };
+  RegionModelInputs region{region_entry.name,
+                           options_of(region_entry),
+                           {},
+                           c.Progress(region_entry.name)};
+  region.related.fixed_bodies =
+      Constant(region_entry.refs.List<Body>("fixed_bodies", kBody));
+  region.related.movable_bodies =
+      Constant(region_entry.refs.List<Body>("movable_bodies", kBody));
+  region.related.fixed_same_region_bodies =
+      Constant(region_entry.refs.List<Body>("fixed_same_region_bodies", kBody));
+  region.related.movable_same_region_bodies = Constant(
+      region_entry.refs.List<Body>("movable_same_region_bodies", kBody));
+  const DepthModelInputs depth{
+      depth_entry.name, options_of(depth_entry),
+      Constant(depth_entry.refs.List<Body>("occlusion_bodies", kBody)),
+      c.Progress(depth_entry.name)};
+  return MakeRegionAndDepthModels(*region_entry.refs.One<Body>("body", kBody),
+                                  region, depth);
 }
 
 // A modality's options, with windows off when headless.
@@ -1036,8 +1074,20 @@ class ConfigGenerator {
                          const std::string &reason) const;
   void ParseEntry(const ClassSpec &spec, MetafileReader &item,
                   std::set<std::string> *names, Entry *entry) const;
+  // Parses every entry of the class in turn, resolves its references and
+  // passes it to `use`.
+  void ForEachEntry(const ClassSpec &spec,
+                    const std::function<void(Entry &)> &use);
+  // Builds one entry with `build` and registers it; errors name the entry.
+  void BuildEntry(const ClassSpec &spec, Entry &entry,
+                  const std::function<Built()> &build);
   // Builds every entry of the class (its table row's builder).
   void ConfigureClass(const ClassSpec &spec, BuildContext &context);
+  // The RegionModel and DepthModel entries: each region model with the
+  // first depth model of the same body as a pair (one render per view for
+  // both, BuildRegionAndDepthModels), the others alone.
+  void ConfigureModels(const ClassSpec &region_spec,
+                       const ClassSpec &depth_spec, BuildContext &context);
   // The check pass: every entry, reference, key and metafile of the whole
   // configuration, before anything is built; throws one Error listing all.
   void CheckConfiguration();
@@ -1196,8 +1246,8 @@ void ConfigGenerator::ParseEntry(const ClassSpec &spec, MetafileReader &item,
   item.Finish();  // judged by the audit (CheckConfiguration)
 }
 
-void ConfigGenerator::ConfigureClass(const ClassSpec &spec,
-                                     BuildContext &context) {
+void ConfigGenerator::ForEachEntry(const ClassSpec &spec,
+                                   const std::function<void(Entry &)> &use) {
   std::set<std::string> names;
   for (MetafileReader &item : reader_.Items(spec.name)) {
     Entry entry;
@@ -1206,21 +1256,75 @@ void ConfigGenerator::ConfigureClass(const ClassSpec &spec,
       for (const std::string &target : entry.ref_names[ref.key])
         entry.refs.values[ref.key].push_back(
             Resolve(target, ref.target, entry.label, ref.key));
-    try {
-      Register(spec, entry.name, spec.build(context, entry));
-    } catch (const Error &error) {
-      if (!error.file().empty() && error.file() != reader_.path())
-        throw;  // names its metafile
-      // Objects name themselves ("tracker 't': ..."); the label does that.
-      std::string reason = error.reason();
-      const std::string own =
-          entry.name.empty() ? "" : "'" + entry.name + "': ";
-      const size_t at = own.empty() ? std::string::npos : reason.find(own);
-      if (at != std::string::npos && at < 40 &&
-          reason.find(' ') == reason.rfind(' ', at))
-        reason.erase(0, at + own.size());
-      Fail(entry.label, error.key(), reason);
-    }
+    use(entry);
+  }
+}
+
+void ConfigGenerator::BuildEntry(const ClassSpec &spec, Entry &entry,
+                                 const std::function<Built()> &build) {
+  try {
+    Register(spec, entry.name, build());
+  } catch (const Error &error) {
+    if (!error.file().empty() && error.file() != reader_.path())
+      throw;  // names its metafile
+    // Objects name themselves ("tracker 't': ..."); the label does that.
+    std::string reason = error.reason();
+    const std::string own = entry.name.empty() ? "" : "'" + entry.name + "': ";
+    const size_t at = own.empty() ? std::string::npos : reason.find(own);
+    if (at != std::string::npos && at < 40 &&
+        reason.find(' ') == reason.rfind(' ', at))
+      reason.erase(0, at + own.size());
+    Fail(entry.label, error.key(), reason);
+  }
+}
+
+void ConfigGenerator::ConfigureClass(const ClassSpec &spec,
+                                     BuildContext &context) {
+  // Each entry is built before the next is resolved: a Link's child_links
+  // name Links above it.
+  ForEachEntry(spec, [&](Entry &entry) {
+    BuildEntry(spec, entry, [&] { return spec.build(context, entry); });
+  });
+}
+
+void ConfigGenerator::ConfigureModels(const ClassSpec &region_spec,
+                                      const ClassSpec &depth_spec,
+                                      BuildContext &context) {
+  // Models refer to bodies only, so both classes can be resolved first.
+  std::vector<Entry> regions, depths;
+  ForEachEntry(region_spec,
+               [&](Entry &entry) { regions.push_back(std::move(entry)); });
+  ForEachEntry(depth_spec,
+               [&](Entry &entry) { depths.push_back(std::move(entry)); });
+  std::vector<int> depth_of_region(regions.size(), -1);
+  std::vector<bool> depth_paired(depths.size(), false);
+  for (size_t i = 0; i < regions.size(); ++i) {
+    const Body *body = regions[i].refs.One<Body>("body", kBody);
+    for (size_t j = 0; j < depths.size(); ++j)
+      if (!depth_paired[j] && depths[j].refs.One<Body>("body", kBody) == body) {
+        depth_of_region[i] = static_cast<int>(j);
+        depth_paired[j] = true;
+        break;
+      }
+  }
+  std::vector<std::unique_ptr<DepthModel>> made(depths.size());
+  for (size_t i = 0; i < regions.size(); ++i) {
+    Entry &region = regions[i];
+    const int j = depth_of_region[i];
+    BuildEntry(region_spec, region, [&]() -> Built {
+      if (j < 0) return region_spec.build(context, region);
+      RegionAndDepthModels pair =
+          BuildRegionAndDepthModels(context, region, depths[j]);
+      made[j] = std::move(pair.depth);
+      return Keep(context, std::move(pair.region));
+    });
+  }
+  for (size_t j = 0; j < depths.size(); ++j) {
+    Entry &depth = depths[j];
+    BuildEntry(depth_spec, depth, [&]() -> Built {
+      if (made[j]) return Keep(context, std::move(made[j]));
+      return depth_spec.build(context, depth);
+    });
   }
 }
 
@@ -1465,9 +1569,17 @@ std::unique_ptr<ConfiguredTracker> ConfigGenerator::Generate() {
   result_->config_path_ = reader_.path();
   result_->warnings_ = warnings_;
   BuildContext context{*result_, options_, reader_.directory()};
+  const ClassSpec *region_model_spec = nullptr;
   for (const ClassSpec &spec : Classes()) {
     if (options_.cameras_only && (spec.categories & kRenderer)) break;
-    if (spec.build) ConfigureClass(spec, context);
+    if (!spec.build) continue;
+    if (spec.categories == kRegionModel) {
+      region_model_spec = &spec;  // built with the DepthModel entries
+    } else if (spec.categories == kDepthModel && region_model_spec) {
+      ConfigureModels(*region_model_spec, spec, context);
+    } else {
+      ConfigureClass(spec, context);
+    }
   }
   if (!options_.cameras_only && !result_->tracker_)
     throw Error("the configuration has no Tracker entry", reader_.path());

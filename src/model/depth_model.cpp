@@ -14,6 +14,7 @@
 #include "m3t_model_file.h"
 #include "model_codec.h"
 #include "model_internal.h"
+#include "model_views.h"
 
 namespace kinetrack {
 namespace {
@@ -33,7 +34,6 @@ void GenerateView(const ViewRenderer &renderer,
                   const DepthModel::Options &options, float offset_quantum,
                   uint32_t seed, std::vector<int> *row_scratch,
                   DepthModel::View *view) {
-  const int size = renderer.size();
   const Intrinsics &k = renderer.intrinsics();
   // Named copies, not a structured binding: C++17 lambdas cannot capture one.
   const ViewRenderer::DrawnRange drawn = renderer.drawn();
@@ -97,8 +97,11 @@ void GenerateView(const ViewRenderer &renderer,
   }
 }
 
-internal::ModelKey MakeKey(const Body &body, const DepthModel::Options &options,
-                           const std::vector<const Body *> &occlusion_bodies) {
+}  // namespace
+
+internal::ModelKey internal::DepthModelKey(
+    const Body &body, const ModelOptions &options,
+    const std::vector<const Body *> &occlusion_bodies) {
   internal::ModelKey key{'D', options, {}};
   key.bodies.emplace_back('M', body.name(), body.geometry_hash());
   for (const Body *other : occlusion_bodies)
@@ -106,17 +109,23 @@ internal::ModelKey MakeKey(const Body &body, const DepthModel::Options &options,
   return key;
 }
 
-}  // namespace
-
 DepthModel::DepthModel(std::string name, const Body &body,
                        const Options &options,
                        const std::vector<const Body *> &occlusion_bodies,
                        const ModelProgress &progress)
+    : DepthModel(std::move(name), body, options, occlusion_bodies, progress,
+                 nullptr) {}
+
+DepthModel::DepthModel(std::string name, const Body &body,
+                       const Options &options,
+                       const std::vector<const Body *> &occlusion_bodies,
+                       const ModelProgress &progress,
+                       const std::vector<View> *pregenerated)
     : SparseViewModel("depth", 5, std::move(name), body, options,
                       occlusion_bodies) {
   std::vector<View> views;
   LoadImportOrGenerate(
-      'd', MakeKey(body, this->options(), occlusion_bodies),
+      'd', internal::DepthModelKey(body, this->options(), occlusion_bodies),
       [&](std::string *reason) {
         if (!internal::ImportM3TDepthModel(
                 this->options().model_path, body, occlusion_bodies,
@@ -125,7 +134,13 @@ DepthModel::DepthModel(std::string name, const Body &body,
         Encode(views);
         return true;
       },
-      [&] { Encode(Generate(occlusion_bodies, progress)); });
+      [&] {
+        if (pregenerated)
+          Encode(*pregenerated);
+        else
+          Encode(Generate(occlusion_bodies, progress));
+      },
+      pregenerated != nullptr);
 }
 
 std::unique_ptr<DepthModel> DepthModel::FromMetafile(
@@ -146,25 +161,43 @@ std::vector<DepthModel::View> DepthModel::Generate(
     const ModelProgress &progress) const {
   const internal::ModelCamera camera =
       internal::ComputeModelCamera(options(), body(), occlusion_bodies);
-  std::vector<internal::LabeledBody> labeled = {{&body(), kLabelMain}};
-  for (const Body *other : occlusion_bodies)
-    labeled.push_back({other, kLabelOther});
-  struct Worker {
-    ViewRenderer renderer;
-    std::vector<int> rows_before;
-  };
   return internal::GenerateViews<View>(
       kind(), name(), body(), options(), "shows any surface",
       [&] {
-        return Worker{ViewRenderer(labeled, camera), {}};
+        return internal::DepthViewWorker(body(), occlusion_bodies, camera);
       },
-      [&](Worker &worker, const Transform3fA &camera2body_pose, uint32_t seed,
-          View *view) {
-        worker.renderer.Render(camera2body_pose);
-        GenerateView(worker.renderer, camera2body_pose, options(),
-                     depth_offset_quantum(), seed, &worker.rows_before, view);
+      [&](internal::DepthViewWorker &worker,
+          const Transform3fA &camera2body_pose, uint32_t seed, View *view) {
+        worker.Generate(camera2body_pose, options(), depth_offset_quantum(),
+                        seed, view);
       },
       progress);
+}
+
+internal::DepthViewWorker::DepthViewWorker(
+    const Body &body, const std::vector<const Body *> &occlusion_bodies,
+    const ModelCamera &camera) {
+  std::vector<LabeledBody> labeled = {{&body, kLabelMain}};
+  for (const Body *other : occlusion_bodies)
+    labeled.push_back({other, kLabelOther});
+  renderer_ = std::make_unique<ViewRenderer>(labeled, camera);
+}
+
+void internal::DepthViewWorker::Generate(const Transform3fA &camera2body_pose,
+                                         const ModelOptions &options,
+                                         float offset_quantum, uint32_t seed,
+                                         DepthModel::View *view) {
+  renderer_->Render(camera2body_pose);
+  Fill(*renderer_, camera2body_pose, options, offset_quantum, seed, view);
+}
+
+void internal::DepthViewWorker::Fill(const ViewRenderer &rendered,
+                                     const Transform3fA &camera2body_pose,
+                                     const ModelOptions &options,
+                                     float offset_quantum, uint32_t seed,
+                                     DepthModel::View *view) {
+  GenerateView(rendered, camera2body_pose, options, offset_quantum, seed,
+               &rows_before_, view);
 }
 
 // The compact form (internal::CompactViews) with two planes of its own:

@@ -212,7 +212,7 @@ SparseViewModel::~SparseViewModel() = default;
 void SparseViewModel::LoadImportOrGenerate(
     char m3t_type, const internal::ModelKey &key,
     const std::function<bool(std::string *)> &import_m3t,
-    const std::function<void()> &generate) {
+    const std::function<void()> &generate, bool caller_holds_lock) {
   const auto load = [&](const std::string &payload) {
     SetCompact(internal::CompactViews(
         internal::DecompressPayload(payload, cache_file_), n_planes_,
@@ -231,7 +231,8 @@ void SparseViewModel::LoadImportOrGenerate(
   }
   // Another process may be generating this cache: wait for it, then look
   // again before generating.
-  const internal::CacheLock lock(cache_file_, name_);
+  std::optional<internal::CacheLock> lock;
+  if (!caller_holds_lock) lock.emplace(cache_file_, name_);
   if (auto payload = internal::ReadCache(cache_file_, key, name_, false)) {
     try {
       load(*payload);

@@ -179,25 +179,18 @@ class CacheLock {
   int fd_ = -1;
 };
 
-/// Generates one view per geodesic direction of `options` on all cores.
-/// `make_worker()` builds a thread's renderers (once on the calling thread
-/// first, so that bad input fails here and not in a worker);
-/// `fill(worker, camera2body_pose, seed, view)` renders one view and fills
-/// it. The views then carry the exact geodesic directions, as an imported
-/// M3T model has them (the normalised camera positions differ in the last
-/// bit). Throws when every view is empty; `empty_view_text` says what an
-/// empty view lacks ("shows any surface").
-template <typename View, typename MakeWorker, typename Fill>
-std::vector<View> GenerateViews(const char *kind, const std::string &name,
-                                const Body &body, const ModelOptions &options,
-                                const char *empty_view_text,
-                                MakeWorker make_worker, Fill fill,
-                                const ModelProgress &progress) {
-  const auto start = std::chrono::steady_clock::now();
+/// Runs `fill(worker, camera2body_pose, seed, index)` for every geodesic
+/// view of `options` on all cores. `make_worker()` builds a thread's
+/// renderers (once on the calling thread first, so that bad input fails here
+/// and not in a worker); `progress(done, total)` is called under a lock.
+/// View i's seed is the same for every model of the same options, so that
+/// models generated apart and together sample alike.
+template <typename MakeWorker, typename Fill>
+void ForEachView(const ModelOptions &options, MakeWorker make_worker, Fill fill,
+                 const ModelProgress &progress) {
   const std::vector<Transform3fA> poses =
       GeodesicCamera2BodyPoses(options.n_divides, options.sphere_radius);
   const int n_views = static_cast<int>(poses.size());
-  std::vector<View> views(n_views);
   make_worker();
   const uint32_t base_seed =
       options.use_random_seed ? std::random_device{}() : 7u;
@@ -208,8 +201,7 @@ std::vector<View> GenerateViews(const char *kind, const std::string &name,
     auto worker = make_worker();
 #pragma omp for schedule(dynamic, 4)
     for (int i = 0; i < n_views; ++i) {
-      fill(worker, poses[i], base_seed + 7919u * static_cast<uint32_t>(i),
-           &views[i]);
+      fill(worker, poses[i], base_seed + 7919u * static_cast<uint32_t>(i), i);
       const int done = ++n_done;
       if (progress) {
         std::lock_guard<std::mutex> lock(progress_mutex);
@@ -217,14 +209,24 @@ std::vector<View> GenerateViews(const char *kind, const std::string &name,
       }
     }
   }
+}
+
+/// What every generation ends with: the views get the exact geodesic
+/// directions, as an imported M3T model has them (the normalised camera
+/// positions differ in the last bit); a log line; an Error when every view
+/// is empty (`empty_view_text` says what an empty view lacks: "shows any
+/// surface").
+template <typename View>
+void FinishViews(const char *kind, const std::string &name, const Body &body,
+                 const ModelOptions &options, const char *empty_view_text,
+                 double seconds, std::vector<View> *views) {
   const std::vector<Eigen::Vector3f> directions =
       GeodesicPoints(options.n_divides);
-  for (int i = 0; i < n_views; ++i) views[i].orientation = directions[i];
+  for (size_t i = 0; i < views->size(); ++i)
+    (*views)[i].orientation = directions[i];
   int n_empty = 0;
-  for (const View &view : views) n_empty += view.data_points.empty();
-  const double seconds =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - start)
-          .count();
+  for (const View &view : *views) n_empty += view.data_points.empty();
+  const int n_views = static_cast<int>(views->size());
   KINETRACK_LOG(kInfo) << kind << " model '" << name << "': generated "
                        << n_views << " views in " << seconds << " s";
   if (n_empty == n_views)
@@ -233,6 +235,32 @@ std::vector<View> GenerateViews(const char *kind, const std::string &name,
   if (n_empty > 0)
     KINETRACK_LOG(kInfo) << kind << " model '" << name << "': " << n_empty
                          << " of " << n_views << " views are empty";
+}
+
+/// Generates one view per geodesic direction of `options` on all cores:
+/// ForEachView with `fill(worker, camera2body_pose, seed, view)`, then
+/// FinishViews.
+template <typename View, typename MakeWorker, typename Fill>
+std::vector<View> GenerateViews(const char *kind, const std::string &name,
+                                const Body &body, const ModelOptions &options,
+                                const char *empty_view_text,
+                                MakeWorker make_worker, Fill fill,
+                                const ModelProgress &progress) {
+  const auto start = std::chrono::steady_clock::now();
+  std::vector<View> views(
+      GeodesicCamera2BodyPoses(options.n_divides, options.sphere_radius)
+          .size());
+  ForEachView(
+      options, make_worker,
+      [&](auto &worker, const Transform3fA &pose, uint32_t seed, int i) {
+        fill(worker, pose, seed, &views[i]);
+      },
+      progress);
+  FinishViews(
+      kind, name, body, options, empty_view_text,
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start)
+          .count(),
+      &views);
   return views;
 }
 

@@ -16,28 +16,17 @@
 #include "m3t_model_file.h"
 #include "model_codec.h"
 #include "model_internal.h"
+#include "model_views.h"
 
 #if defined(_OPENMP)
 #include <omp.h>
 #endif
 
 namespace kinetrack {
-namespace {
-using internal::kLabelMain;
-using internal::kLabelNone;
-using internal::kLabelOther;
-using internal::LabeledBody;
-using internal::RoundHalfAwayFromZero;
-using internal::ViewRenderer;
-
-constexpr int kMinContourLength = 15;          // pixels
-constexpr float kMaxSurfaceGradient =
-    5.0f;  // depth step (pixels) seen as a real edge
-constexpr int kMaxSamplingTries = 100;
 
 // The renders one view needs; the optional ones exist only for
 // multi-region models.
-struct ViewPasses {
+struct internal::RegionViewWorker::Passes {
   std::unique_ptr<ViewRenderer> main;  // body + fixed bodies (occluders)
   std::unique_ptr<ViewRenderer>
       occlusion;  // movable bodies in front of the body
@@ -52,6 +41,20 @@ struct ViewPasses {
   cv::Mat mask;
   ViewRenderer::DrawnRange mask_drawn;  // what the last view wrote into it
 };
+
+namespace {
+using ViewPasses = internal::RegionViewWorker::Passes;
+using internal::kLabelMain;
+using internal::kLabelNone;
+using internal::kLabelOther;
+using internal::LabeledBody;
+using internal::RoundHalfAwayFromZero;
+using internal::ViewRenderer;
+
+constexpr int kMinContourLength = 15;  // pixels
+constexpr float kMaxSurfaceGradient =
+    5.0f;  // depth step (pixels) seen as a real edge
+constexpr int kMaxSamplingTries = 100;
 
 std::vector<LabeledBody> Label(const std::vector<const Body *> &bodies,
                                uint8_t label) {
@@ -280,7 +283,9 @@ void GenerateView(ViewPasses &passes, const Transform3fA &camera2body_pose,
   }
 }
 
-std::vector<const Body *> AllRelated(
+}  // namespace
+
+std::vector<const Body *> internal::AllRelated(
     const RegionModel::RelatedBodies &related) {
   std::vector<const Body *> all;
   for (const auto *list :
@@ -290,9 +295,9 @@ std::vector<const Body *> AllRelated(
   return all;
 }
 
-internal::ModelKey MakeKey(const Body &body,
-                           const RegionModel::Options &options,
-                           const RegionModel::RelatedBodies &related) {
+internal::ModelKey internal::RegionModelKey(
+    const Body &body, const ModelOptions &options,
+    const RegionModel::RelatedBodies &related) {
   internal::ModelKey key{'R', options, {}};
   key.bodies.emplace_back('M', body.name(), body.geometry_hash());
   const std::pair<char, const std::vector<const Body *> *> roles[] = {
@@ -306,16 +311,20 @@ internal::ModelKey MakeKey(const Body &body,
   return key;
 }
 
-}  // namespace
-
 RegionModel::RegionModel(std::string name, const Body &body,
                          const Options &options, const RelatedBodies &related,
                          const ModelProgress &progress)
+    : RegionModel(std::move(name), body, options, related, progress, nullptr) {}
+
+RegionModel::RegionModel(std::string name, const Body &body,
+                         const Options &options, const RelatedBodies &related,
+                         const ModelProgress &progress,
+                         const std::vector<View> *pregenerated)
     : SparseViewModel("region", 6, std::move(name), body, options,
-                      AllRelated(related)) {
+                      internal::AllRelated(related)) {
   std::vector<View> views;
   LoadImportOrGenerate(
-      'r', MakeKey(body, this->options(), related),
+      'r', internal::RegionModelKey(body, this->options(), related),
       [&](std::string *reason) {
         if (!internal::ImportM3TRegionModel(
                 this->options().model_path, body, related, this->options(),
@@ -324,7 +333,13 @@ RegionModel::RegionModel(std::string name, const Body &body,
         Encode(views);
         return true;
       },
-      [&] { Encode(Generate(related, progress)); });
+      [&] {
+        if (pregenerated)
+          Encode(*pregenerated);
+        else
+          Encode(Generate(related, progress));
+      },
+      pregenerated != nullptr);
 }
 
 std::unique_ptr<RegionModel> RegionModel::FromMetafile(
@@ -342,24 +357,44 @@ std::unique_ptr<RegionModel> RegionModel::FromMetafile(
 
 std::vector<RegionModel::View> RegionModel::Generate(
     const RelatedBodies &related, const ModelProgress &progress) const {
-  const internal::ModelCamera camera =
-      internal::ComputeModelCamera(options(), body(), AllRelated(related));
+  const internal::ModelCamera camera = internal::ComputeModelCamera(
+      options(), body(), internal::AllRelated(related));
   return internal::GenerateViews<View>(
       kind(), name(), body(), options(),
       "has a valid contour (is the mesh empty or hidden by its related "
       "bodies?)",
-      [&] { return MakePasses(body(), related, camera); },
-      [&](ViewPasses &passes, const Transform3fA &camera2body_pose,
-          uint32_t seed, View *view) {
-        passes.main->Render(camera2body_pose);
-        for (ViewRenderer *pass :
-             {passes.occlusion.get(), passes.same_region.get(),
-              passes.foreground.get(), passes.background.get()})
-          if (pass) pass->Render(camera2body_pose);
-        GenerateView(passes, camera2body_pose, options(),
-                     depth_offset_quantum(), seed, view);
+      [&] { return internal::RegionViewWorker(body(), related, camera); },
+      [&](internal::RegionViewWorker &worker,
+          const Transform3fA &camera2body_pose, uint32_t seed, View *view) {
+        worker.Generate(camera2body_pose, options(), depth_offset_quantum(),
+                        seed, view);
       },
       progress);
+}
+
+internal::RegionViewWorker::RegionViewWorker(
+    const Body &body, const RegionModel::RelatedBodies &related,
+    const ModelCamera &camera)
+    : passes_(std::make_unique<Passes>(MakePasses(body, related, camera))) {}
+
+internal::RegionViewWorker::RegionViewWorker(RegionViewWorker &&) noexcept =
+    default;
+internal::RegionViewWorker::~RegionViewWorker() = default;
+
+void internal::RegionViewWorker::Generate(const Transform3fA &camera2body_pose,
+                                          const ModelOptions &options,
+                                          float offset_quantum, uint32_t seed,
+                                          RegionModel::View *view) {
+  Passes &passes = *passes_;
+  passes.main->Render(camera2body_pose);
+  for (ViewRenderer *pass : {passes.occlusion.get(), passes.same_region.get(),
+                             passes.foreground.get(), passes.background.get()})
+    if (pass) pass->Render(camera2body_pose);
+  GenerateView(passes, camera2body_pose, options, offset_quantum, seed, view);
+}
+
+const internal::ViewRenderer &internal::RegionViewWorker::main_pass() const {
+  return *passes_->main;
 }
 
 // The compact form (internal::CompactViews) with three planes of its own:

@@ -59,6 +59,14 @@ class DepthModel : public SparseViewModel {
   }
 
  private:
+  friend struct internal::ModelPairAccess;
+  /// The public constructor, or (with `pregenerated`) one whose views, where
+  /// it would generate them, are those given, made while the caller holds the
+  /// cache's lock (MakeRegionAndDepthModels).
+  DepthModel(std::string name, const Body &body, const Options &options,
+             const std::vector<const Body *> &occlusion_bodies,
+             const ModelProgress &progress,
+             const std::vector<View> *pregenerated);
   std::vector<View> Generate(const std::vector<const Body *> &occlusion_bodies,
                              const ModelProgress &progress) const;
   /// Replaces the compact form by `views`, rounded to what it stores.

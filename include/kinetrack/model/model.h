@@ -110,6 +110,7 @@ Eigen::Vector3f ViewDirection(const Transform3fA &body2camera_pose);
 namespace internal {
 class CompactViews;
 struct ModelKey;
+struct ModelPairAccess;
 }  // namespace internal
 
 /// What RegionModel and DepthModel share: the views in their compact form
@@ -157,11 +158,12 @@ class SparseViewModel {
   /// again), M3T's model file at model_path of `m3t_type` ('r' or 'd'):
   /// `import_m3t(&reason)` returns false with a reason when it is not one,
   /// or `generate()`. Both of these end in SetCompact; the cache is then
-  /// written.
+  /// written. `caller_holds_lock`: the cache's lock is held already (by
+  /// MakeRegionAndDepthModels), so it is not taken again.
   void LoadImportOrGenerate(
       char m3t_type, const internal::ModelKey &key,
       const std::function<bool(std::string *)> &import_m3t,
-      const std::function<void()> &generate);
+      const std::function<void()> &generate, bool caller_holds_lock = false);
   /// Depth offset `radius` metres around point `point_index` of a decoded
   /// view's `depth_offsets` (clamped to the largest stored radius).
   float StoredDepthOffset(const std::vector<uint8_t> &depth_offsets,
