@@ -13,11 +13,12 @@
 #include <fstream>
 #include <functional>
 #include <map>
-#include <set>
-#include <opencv2/imgcodecs.hpp>
+#include <mutex>
 #include <opencv2/calib3d.hpp>
+#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <opencv2/videoio.hpp>
+#include <set>
 #include <sstream>
 
 #include "../support/cao_mesh.h"
@@ -243,6 +244,53 @@ TEST_F(Configurations, M3TLayoutLoadsUnchangedAndTracks) {
   EXPECT_LT(worst_rotation, 2.0f * kPi / 180.0f);
   EXPECT_LT(worst_translation, 0.005f);
   EXPECT_FALSE(configured->viewer("color_viewer")->image().empty());
+}
+
+// A RegionModel and a DepthModel of one body are generated from one render
+// per view (MakeRegionAndDepthModels), into the caches they load from
+// afterwards; a bad key in the depth model's metafile still names that file.
+TEST_F(Configurations, RegionAndDepthModelOfABodyShareTheirRenders) {
+  const fs::path dir = testing::CreateTestDir();
+  WriteM3TConfig(dir);
+  std::vector<std::string> messages;
+  std::mutex mutex;
+  const LogLevel level = GetLogLevel();
+  SetLogLevel(LogLevel::kInfo);
+  SetLogSink([&](LogLevel, const std::string &message) {
+    std::lock_guard<std::mutex> lock(mutex);
+    messages.push_back(message);
+  });
+  auto count = [&](const std::string &part) {
+    return std::count_if(messages.begin(), messages.end(), [&](const auto &m) {
+      return m.find(part) != std::string::npos;
+    });
+  };
+  {
+    auto configured =
+        GenerateConfiguredTracker(dir / "config.yaml", HeadlessOptions());
+  }
+  EXPECT_EQ(count("region model 'region_model' and depth model "
+                  "'depth_model': one render per view for both"),
+            1);
+  EXPECT_TRUE(fs::exists(dir / "region_model.bin"));
+  EXPECT_TRUE(fs::exists(dir / "depth_model.bin"));
+  messages.clear();
+  {
+    auto configured =
+        GenerateConfiguredTracker(dir / "config.yaml", HeadlessOptions());
+  }
+  EXPECT_EQ(count("one render per view"), 0);
+  EXPECT_EQ(count("generated"), 0);
+  ResetLogSink();
+  SetLogLevel(level);
+
+  testing::ReplaceInFile(dir / "depth_model.yaml", "n_points: 200",
+                         "n_points: 0");
+  EXPECT_TRUE(testing::ThrowsErrorContaining(
+      [&] {
+        GenerateConfiguredTracker(dir / "config.yaml", HeadlessOptions());
+      },
+      {"depth_model.yaml", "n_points"}));
 }
 
 // The same object as BOP ships its models (binary PLY in millimetres) and as
