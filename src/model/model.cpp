@@ -112,9 +112,11 @@ std::vector<Transform3fA> GeodesicCamera2BodyPoses(int n_divides,
   return poses;
 }
 
-int ClosestView(const std::vector<Eigen::Vector3f> &view_directions,
-                const Eigen::Vector3f &direction, int previous, float margin) {
-  const int best = ClosestView(view_directions, direction);
+namespace {
+// The hysteresis around the closest view `best`.
+int KeepPrevious(const std::vector<Eigen::Vector3f> &view_directions,
+                 const Eigen::Vector3f &direction, int best, int previous,
+                 float margin) {
   if (previous < 0 || previous >= static_cast<int>(view_directions.size()) ||
       previous == best)
     return best;
@@ -123,6 +125,156 @@ int ClosestView(const std::vector<Eigen::Vector3f> &view_directions,
   const float previous_angle = std::acos(
       std::clamp(view_directions[previous].dot(direction), -1.0f, 1.0f));
   return previous_angle <= best_angle + margin ? previous : best;
+}
+
+// The dot product both lookups rank views by, written once so that both
+// round alike.
+inline float ViewDot(const Eigen::Vector3f &v, float dx, float dy, float dz) {
+  return v.x() * dx + v.y() * dy + v.z() * dz;
+}
+
+// The unit direction through point (a, b) of cube face `face` (0..5: +x,
+// -x, +y, -y, +z, -z), a and b in [-1, 1].
+Eigen::Vector3d CubeDirection(int face, double a, double b) {
+  const double sign = face % 2 == 0 ? 1.0 : -1.0;
+  Eigen::Vector3d d;
+  switch (face / 2) {
+    case 0:
+      d = {sign, a, b};
+      break;
+    case 1:
+      d = {a, sign, b};
+      break;
+    default:
+      d = {a, b, sign};
+      break;
+  }
+  return d.normalized();
+}
+}  // namespace
+
+int ClosestView(const std::vector<Eigen::Vector3f> &view_directions,
+                const Eigen::Vector3f &direction, int previous, float margin) {
+  return KeepPrevious(view_directions, direction,
+                      ClosestView(view_directions, direction), previous,
+                      margin);
+}
+
+ViewDirectionIndex::ViewDirectionIndex(
+    std::vector<Eigen::Vector3f> view_directions)
+    : directions_(std::move(view_directions)) {
+  constexpr int n = kCellsPerSide;
+  // Any view farther from a cell's centre c than the view closest to c plus
+  // twice the cell's angular radius r is farther from every direction of
+  // the cell than that view is (triangle inequality; a cell is a spherical
+  // quadrilateral, farthest from its centre at a corner). The margin covers
+  // float dot products near 1, which tell angles apart only down to about
+  // 3.5e-4 rad.
+  // 3.5e-4 rad, in the lookups and again in the float dots here.
+  constexpr double kMargin = 3e-3;
+  // The views as columns (the dot products below vectorise).
+  const size_t n_views = directions_.size();
+  std::vector<float> xs(n_views), ys(n_views), zs(n_views), dots(n_views);
+  for (size_t i = 0; i < n_views; ++i) {
+    const Eigen::Vector3f unit = directions_[i].normalized();
+    xs[i] = unit.x();
+    ys[i] = unit.y();
+    zs[i] = unit.z();
+  }
+  cell_begin_.reserve(6 * n * n + 1);
+  cell_begin_.push_back(0);
+  for (int face = 0; face < 6; ++face)
+    for (int row = 0; row < n; ++row)
+      for (int col = 0; col < n; ++col) {
+        auto at = [&](double i, double j) {
+          return CubeDirection(face, -1.0 + 2.0 * i / n, -1.0 + 2.0 * j / n);
+        };
+        const Eigen::Vector3d center = at(col + 0.5, row + 0.5);
+        double radius = 0.0;
+        for (const auto &corner : {at(col, row), at(col + 1, row),
+                                   at(col, row + 1), at(col + 1, row + 1)})
+          radius = std::max(
+              radius, std::acos(std::clamp(center.dot(corner), -1.0, 1.0)));
+        const float cx = static_cast<float>(center.x()),
+                    cy = static_cast<float>(center.y()),
+                    cz = static_cast<float>(center.z());
+        for (size_t i = 0; i < n_views; ++i)
+          dots[i] = cx * xs[i] + cy * ys[i] + cz * zs[i];
+        float lane_max[4] = {-1.0f, -1.0f, -1.0f, -1.0f};
+        size_t i = 0;
+        for (; i + 4 <= n_views; i += 4)
+          for (int lane = 0; lane < 4; ++lane)
+            lane_max[lane] = dots[i + lane] > lane_max[lane] ? dots[i + lane]
+                                                             : lane_max[lane];
+        for (; i < n_views; ++i)
+          lane_max[0] = dots[i] > lane_max[0] ? dots[i] : lane_max[0];
+        const float nearest_dot = std::max(std::max(lane_max[0], lane_max[1]),
+                                           std::max(lane_max[2], lane_max[3]));
+        const double reach =
+            std::acos(std::clamp(static_cast<double>(nearest_dot), -1.0, 1.0)) +
+            2.0 * radius + kMargin;
+        const float min_dot =
+            reach >= kPi ? -2.0f : static_cast<float>(std::cos(reach));
+        for (size_t k = 0; k < n_views; ++k)
+          if (dots[k] >= min_dot) candidates_.push_back(static_cast<int>(k));
+        cell_begin_.push_back(static_cast<int>(candidates_.size()));
+      }
+}
+
+int ViewDirectionIndex::Cell(const Eigen::Vector3f &direction) const {
+  const float ax = std::abs(direction.x()), ay = std::abs(direction.y()),
+              az = std::abs(direction.z());
+  int face;
+  float a, b, major;
+  if (ax >= ay && ax >= az) {
+    face = direction.x() >= 0.0f ? 0 : 1;
+    a = direction.y();
+    b = direction.z();
+    major = ax;
+  } else if (ay >= az) {
+    face = direction.y() >= 0.0f ? 2 : 3;
+    a = direction.x();
+    b = direction.z();
+    major = ay;
+  } else {
+    face = direction.z() >= 0.0f ? 4 : 5;
+    a = direction.x();
+    b = direction.y();
+    major = az;
+  }
+  constexpr int n = kCellsPerSide;
+  auto bin = [&](float value) {
+    return std::clamp(static_cast<int>((value / major + 1.0f) * 0.5f * n), 0,
+                      n - 1);
+  };
+  return (face * n + bin(b)) * n + bin(a);
+}
+
+int ViewDirectionIndex::Closest(const Eigen::Vector3f &direction) const {
+  if (directions_.empty()) return 0;
+  // A direction no cell holds (zero, or not finite) gets the plain scan's
+  // answer.
+  if (!(direction.squaredNorm() > 0.0f) || !direction.allFinite())
+    return ClosestView(directions_, direction);
+  const int cell = Cell(direction);
+  const float dx = direction.x(), dy = direction.y(), dz = direction.z();
+  int best = 0;
+  float best_dot = -2.0f;
+  for (int k = cell_begin_[cell]; k < cell_begin_[cell + 1]; ++k) {
+    const int i = candidates_[k];
+    const float dot = ViewDot(directions_[i], dx, dy, dz);
+    if (dot > best_dot) {
+      best_dot = dot;
+      best = i;
+    }
+  }
+  return best;
+}
+
+int ViewDirectionIndex::Closest(const Eigen::Vector3f &direction, int previous,
+                                float margin) const {
+  return KeepPrevious(directions_, direction, Closest(direction), previous,
+                      margin);
 }
 
 float ViewHysteresisMargin(size_t n_views) {
@@ -144,16 +296,14 @@ int ClosestView(const std::vector<Eigen::Vector3f> &view_directions,
   size_t i = 0;
   for (; i + 4 <= n; i += 4)
     for (int lane = 0; lane < 4; ++lane) {
-      const Eigen::Vector3f &v = view_directions[i + lane];
-      const float dot = v.x() * dx + v.y() * dy + v.z() * dz;
+      const float dot = ViewDot(view_directions[i + lane], dx, dy, dz);
       if (dot > best_dot[lane]) {
         best_dot[lane] = dot;
         best[lane] = static_cast<int>(i + lane);
       }
     }
   for (; i < n; ++i) {
-    const Eigen::Vector3f &v = view_directions[i];
-    const float dot = v.x() * dx + v.y() * dy + v.z() * dz;
+    const float dot = ViewDot(view_directions[i], dx, dy, dz);
     if (dot > best_dot[0]) {
       best_dot[0] = dot;
       best[0] = static_cast<int>(i);
@@ -254,6 +404,7 @@ void SparseViewModel::LoadImportOrGenerate(
 
 void SparseViewModel::SetCompact(internal::CompactViews views) {
   compact_ = std::make_unique<internal::CompactViews>(std::move(views));
+  view_index_ = std::make_unique<ViewDirectionIndex>(compact_->directions());
 }
 
 int SparseViewModel::n_views() const { return compact_->n_views(); }
@@ -264,14 +415,14 @@ size_t SparseViewModel::memory_bytes() const {
 
 int SparseViewModel::ClosestViewIndex(const Transform3fA &body2camera_pose,
                                       int previous_index) const {
-  return ClosestView(compact_->directions(), ViewDirection(body2camera_pose),
-                     previous_index,
-                     ViewHysteresisMargin(compact_->directions().size()));
+  return view_index_->Closest(
+      ViewDirection(body2camera_pose), previous_index,
+      ViewHysteresisMargin(compact_->directions().size()));
 }
 
 int SparseViewModel::ClosestViewIndex(
     const Transform3fA &body2camera_pose) const {
-  return ClosestView(compact_->directions(), ViewDirection(body2camera_pose));
+  return view_index_->Closest(ViewDirection(body2camera_pose));
 }
 
 float SparseViewModel::StoredDepthOffset(

@@ -71,6 +71,60 @@ TEST(ClosestView, FindsTheFirstBestViewAsAPlainScanDoes) {
   }
 }
 
+// The binned lookup the models use gives the plain scan's view: at random
+// directions, at the views themselves and a hair beside them (where two
+// views are nearly as close), on the cube's cell borders, for every sphere
+// a model can have and for directions that are not unit vectors; with
+// hysteresis as well.
+TEST(ViewDirectionIndex, FindsTheViewAPlainScanFinds) {
+  std::mt19937 random(29);
+  std::normal_distribution<float> normal(0.0f, 1.0f);
+  std::uniform_real_distribution<float> uniform(-1.0f, 1.0f);
+  for (int n_divides = 0; n_divides <= 4; ++n_divides) {
+    const std::vector<Eigen::Vector3f> directions = GeodesicPoints(n_divides);
+    const ViewDirectionIndex index(directions);
+    std::vector<Eigen::Vector3f> queries;
+    for (int i = 0; i < 20000; ++i)
+      queries.emplace_back(normal(random), normal(random), normal(random));
+    for (const Eigen::Vector3f &view : directions) {
+      queries.push_back(view);
+      queries.push_back(3.0f * view);
+      for (int k = 0; k < 4; ++k)
+        queries.push_back(view + 1e-3f * Eigen::Vector3f(normal(random),
+                                                         normal(random),
+                                                         normal(random)));
+    }
+    // Midpoints between neighbouring views: ties up to rounding.
+    for (size_t i = 0; i + 1 < directions.size(); i += 3)
+      queries.push_back(directions[i] + directions[i + 1]);
+    // Cell borders and cube edges and corners.
+    const int n = ViewDirectionIndex::kCellsPerSide;
+    for (int i = 0; i <= n; ++i) {
+      const float border = -1.0f + 2.0f * i / n;
+      queries.emplace_back(1.0f, border, uniform(random));
+      queries.emplace_back(uniform(random), -1.0f, border);
+      queries.emplace_back(border, border, 1.0f);
+      queries.emplace_back(-1.0f, border, -1.0f);
+    }
+    int n_hysteresis_kept = 0;
+    for (const Eigen::Vector3f &query : queries) {
+      const int plain = ClosestView(directions, query);
+      ASSERT_EQ(index.Closest(query), plain)
+          << "n_divides " << n_divides << " query " << query.transpose();
+      const int previous = static_cast<int>(random() % directions.size());
+      const float margin = ViewHysteresisMargin(directions.size());
+      const int kept = ClosestView(directions, query, previous, margin);
+      ASSERT_EQ(index.Closest(query, previous, margin), kept);
+      n_hysteresis_kept += kept == previous && previous != plain;
+    }
+    if (n_divides == 4) EXPECT_GT(n_hysteresis_kept, 0);
+  }
+  // Without a usable direction, the plain answer too.
+  const ViewDirectionIndex index(GeodesicPoints(2));
+  EXPECT_EQ(index.Closest(Eigen::Vector3f::Zero()),
+            ClosestView(GeodesicPoints(2), Eigen::Vector3f::Zero()));
+}
+
 TEST(Geodesic, PointCountsAndLookup) {
   EXPECT_EQ(GeodesicPoints(0).size(), 12u);
   EXPECT_EQ(GeodesicPoints(1).size(), 42u);

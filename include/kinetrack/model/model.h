@@ -99,6 +99,32 @@ int ClosestView(const std::vector<Eigen::Vector3f> &view_directions,
 int ClosestView(const std::vector<Eigen::Vector3f> &view_directions,
                 const Eigen::Vector3f &direction, int previous, float margin);
 
+/// ClosestView's answer, found among a few candidates: the directions are
+/// binned on the six faces of a cube, and each cell keeps, in index order,
+/// the views that can be the closest one to any direction inside it (with a
+/// margin for float rounding), so a lookup compares some 20 views instead
+/// of every one. Gives the view the plain scan gives, ties included
+/// (`ViewDirectionIndex.FindsTheViewAPlainScanFinds`).
+class ViewDirectionIndex {
+ public:
+  explicit ViewDirectionIndex(std::vector<Eigen::Vector3f> view_directions);
+  /// ClosestView(view_directions, direction).
+  int Closest(const Eigen::Vector3f &direction) const;
+  /// ClosestView(view_directions, direction, previous, margin).
+  int Closest(const Eigen::Vector3f &direction, int previous,
+              float margin) const;
+  const std::vector<Eigen::Vector3f> &directions() const { return directions_; }
+  /// Cells per side of each cube face.
+  static constexpr int kCellsPerSide = 16;
+
+ private:
+  int Cell(const Eigen::Vector3f &direction) const;
+  std::vector<Eigen::Vector3f> directions_;
+  /// Candidates of cell c: candidates_[cell_begin_[c] .. cell_begin_[c + 1]).
+  std::vector<int> cell_begin_;
+  std::vector<int> candidates_;
+};
+
 /// The hysteresis margin the modalities use: 0.3 of the mean angle between
 /// neighbouring views (2.4 deg at n_divides 3, 1.2 deg at 4), so that the
 /// view used is never much farther than the closest one.
@@ -180,6 +206,8 @@ class SparseViewModel {
   ModelOptions options_;
   /// The views as kept in memory (the uncompressed format-3 payload).
   std::unique_ptr<internal::CompactViews> compact_;
+  /// The views' directions for lookups.
+  std::unique_ptr<ViewDirectionIndex> view_index_;
   ModelSource source_ = ModelSource::kGenerated;
   std::filesystem::path cache_file_;
   Intrinsics view_intrinsics_;
