@@ -481,6 +481,10 @@ void RegionModality::CalculateCorrespondences(int iteration,
       float segments_b[kMaxFunctionLength + kMaxDistributionLength];
       if (!SampleSegments(&line, segments_f, segments_b)) continue;
       ComputeDistribution(segments_f, segments_b, &line);
+      const float ncs = line.normal_component_to_scale;
+      line.weight = min_expected_variance_ / (ncs * ncs * variance_);
+      line.hessian_weight = line.weight / line.measured_variance;
+      line.log_upper = -1;
       ++n_valid;
     }
     lines_.resize(n_valid);
@@ -519,7 +523,7 @@ void RegionModality::CalculateGradientAndHessian(int /*iteration*/,
   const int d_length = options_.distribution_length;
   const bool global = opt_iteration < options_.n_global_iterations;
   float upper[21] = {};  // the Hessian's upper triangle, row by row
-  for (const Line &line : lines_) {
+  for (Line &line : lines_) {
     const Eigen::Vector3f p = body2camera_pose_ * line.center_f_body;
     const float x = p.x(), y = p.y(), z = p.z();
     if (!(z > 0.0f)) continue;
@@ -541,13 +545,18 @@ void RegionModality::CalculateGradientAndHessian(int /*iteration*/,
       const float p_upper = line.distribution[upper],
                   p_lower = line.distribution[lower];
       if (!(p_upper > 0.0f && p_lower > 0.0f)) continue;
-      // One logarithm of the ratio (two where the ratio overflows).
-      const float ratio = p_upper / p_lower;
-      const float log_ratio = std::isfinite(ratio)
-                                  ? std::log(ratio)
-                                  : std::log(p_upper) - std::log(p_lower);
+      // One logarithm of the ratio (two where the ratio overflows), once
+      // per correspondence iteration where the update iterations look up
+      // the same positions.
+      if (line.log_upper != upper) {
+        const float ratio = p_upper / p_lower;
+        line.log_ratio = std::isfinite(ratio)
+                             ? std::log(ratio)
+                             : std::log(p_upper) - std::log(p_lower);
+        line.log_upper = upper;
+      }
       dloglikelihood =
-          log_ratio * options_.learning_rate / line.measured_variance;
+          line.log_ratio * options_.learning_rate / line.measured_variance;
     }
     // d delta / d (camera point), then through the pose increment.
     const Eigen::RowVector3f ddelta_dpoint(
@@ -563,14 +572,13 @@ void RegionModality::CalculateGradientAndHessian(int /*iteration*/,
       jacobian[3 + i] = ddelta_dtranslation(i);
     }
     // The user's standard deviation (pixels) sets the weight of each line.
-    const float weight = min_expected_variance_ / (ncs * ncs * variance_);
     bool finite = std::isfinite(dloglikelihood);
     for (float value : jacobian) finite = finite && std::isfinite(value);
     if (!finite) continue;
-    const float gradient_weight = weight * dloglikelihood;
+    const float gradient_weight = line.weight * dloglikelihood;
     for (int a = 0; a < 6; ++a) gradient_(a) += gradient_weight * jacobian[a];
     // The Hessian is symmetric: its upper triangle only, mirrored below.
-    const float hessian_weight = weight / line.measured_variance;
+    const float hessian_weight = line.hessian_weight;
     for (int a = 0, t = 0; a < 6; ++a) {
       const float weighted = hessian_weight * jacobian[a];
       for (int b = a; b < 6; ++b, ++t) upper[t] -= weighted * jacobian[b];

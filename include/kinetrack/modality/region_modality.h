@@ -176,6 +176,15 @@ class RegionModality : public Modality {
     float normal_component_to_scale;  ///< |major normal component| / scale
     float mean;               ///< distribution mean, segments from the midpoint
     float measured_variance;  ///< distribution variance, segments^2
+    /// The line's weight in this correspondence iteration's gradient (the
+    /// user's standard deviation, in segments), and that over
+    /// measured_variance in its Hessian; set with the distribution.
+    float weight, hessian_weight;
+    /// The last update iteration's log ratio of the distribution at
+    /// log_upper and the position below it (-1: none yet), which the next
+    /// update iteration reuses when it looks up the same positions.
+    int log_upper;
+    float log_ratio;  ///< see log_upper
     std::array<float, kMaxDistributionLength> distribution;
   };
 
