@@ -239,7 +239,8 @@ inline bool SampleLineSegmentsPlain(
 
 /// The same, faster: the table's shifts in registers, one pointer walk for
 /// either major axis, the walk's float position counted instead of
-/// converted, and rounding by truncation, which is exact here because the
+/// converted, each product started at its first pixel, and rounding by
+/// truncation, which is exact here because the
 /// bounds check has made every minor coordinate at least -0.5. Gives the
 /// same floats as the plain form.
 inline bool SampleLineSegments(const LineImage &image,
@@ -263,18 +264,23 @@ inline bool SampleLineSegments(const LineImage &image,
   const ptrdiff_t major_step = walk.step * major_stride;
   float position = static_cast<float>(walk.first);
   const float position_step = static_cast<float>(walk.step);
+  auto next_posterior = [&]() {
+    const int b = static_cast<int>(minor_start + slope * position + 0.5f);
+    const unsigned char *pixel = major_pixel + b * minor_stride;
+    major_pixel += major_step;
+    position += position_step;
+    return posterior[((pixel[0] >> shift) << bits2) |
+                     ((pixel[1] >> shift) << bits) | (pixel[2] >> shift)];
+  };
   for (int s = 0; s < n_segments; ++s) {
-    float product_f = 1.0f, product_b = 1.0f;
-    for (int j = 0; j < scale; ++j) {
-      const int b = static_cast<int>(minor_start + slope * position + 0.5f);
-      const unsigned char *pixel = major_pixel + b * minor_stride;
-      const float posterior_f =
-          posterior[((pixel[0] >> shift) << bits2) |
-                    ((pixel[1] >> shift) << bits) | (pixel[2] >> shift)];
+    // The products start at the first pixel's posterior: 1 times it is it,
+    // exactly, and at scale 1 (most iterations) no multiplication is left.
+    const float first = next_posterior();
+    float product_f = first, product_b = 1.0f - first;
+    for (int j = 1; j < scale; ++j) {
+      const float posterior_f = next_posterior();
       product_f *= posterior_f;
       product_b *= 1.0f - posterior_f;
-      major_pixel += major_step;
-      position += position_step;
     }
     segments_f[s] = product_f;
     segments_b[s] = product_b;
