@@ -256,6 +256,20 @@ void CpuRasterBackend::RasterTriangle(const ScreenVertex &v0_in,
   if (!small)
     for (int k = 0; k < 3; ++k) inv_ax[k] = ax[k] != 0.0f ? 1.0f / ax[k] : 0.0f;
 
+#if defined(__SSE2__)
+  // What every row's groups of four share (hoisted out of the row loop).
+  const __m128 step = _mm_setr_ps(0.0f, 1.0f, 2.0f, 3.0f);
+  const __m128 e0_lanes = _mm_mul_ps(step, _mm_set1_ps(ax[0]));
+  const __m128 e1_lanes = _mm_mul_ps(step, _mm_set1_ps(ax[1]));
+  const __m128 e2_lanes = _mm_mul_ps(step, _mm_set1_ps(ax[2]));
+  const __m128 w_lanes = _mm_mul_ps(step, _mm_set1_ps(w_dx));
+  const __m128 e0_step = _mm_set1_ps(4.0f * ax[0]),
+               e1_step = _mm_set1_ps(4.0f * ax[1]);
+  const __m128 e2_step = _mm_set1_ps(4.0f * ax[2]),
+               w_step = _mm_set1_ps(4.0f * w_dx);
+  const __m128 zero = _mm_setzero_ps(), far = _mm_set1_ps(w_far);
+  const __m128i id_vector = _mm_set1_epi32(static_cast<int>(id));
+#endif
   for (int j = j_min; j <= j_max; ++j) {
     float e[3];  // e_k at (i_min, j), evaluated directly (no drift)
     for (int k = 0; k < 3; ++k)
@@ -290,21 +304,10 @@ void CpuRasterBackend::RasterTriangle(const ScreenVertex &v0_in,
     // branches would cost more than the work). Groups stay inside the row;
     // the scalar loop below finishes one that would cross its end.
     if (i + 3 < width) {
-      const __m128 step = _mm_setr_ps(0.0f, 1.0f, 2.0f, 3.0f);
-      __m128 e0 =
-          _mm_add_ps(_mm_set1_ps(e[0]), _mm_mul_ps(step, _mm_set1_ps(ax[0])));
-      __m128 e1 =
-          _mm_add_ps(_mm_set1_ps(e[1]), _mm_mul_ps(step, _mm_set1_ps(ax[1])));
-      __m128 e2 =
-          _mm_add_ps(_mm_set1_ps(e[2]), _mm_mul_ps(step, _mm_set1_ps(ax[2])));
-      __m128 wv =
-          _mm_add_ps(_mm_set1_ps(w), _mm_mul_ps(step, _mm_set1_ps(w_dx)));
-      const __m128 e0_step = _mm_set1_ps(4.0f * ax[0]),
-                   e1_step = _mm_set1_ps(4.0f * ax[1]);
-      const __m128 e2_step = _mm_set1_ps(4.0f * ax[2]),
-                   w_step = _mm_set1_ps(4.0f * w_dx);
-      const __m128 zero = _mm_setzero_ps(), far = _mm_set1_ps(w_far);
-      const __m128i id_vector = _mm_set1_epi32(static_cast<int>(id));
+      __m128 e0 = _mm_add_ps(_mm_set1_ps(e[0]), e0_lanes);
+      __m128 e1 = _mm_add_ps(_mm_set1_ps(e[1]), e1_lanes);
+      __m128 e2 = _mm_add_ps(_mm_set1_ps(e[2]), e2_lanes);
+      __m128 wv = _mm_add_ps(_mm_set1_ps(w), w_lanes);
       for (; i <= hi && i + 3 < width; i += 4) {
         const __m128 in_span =
             _mm_cmplt_ps(step, _mm_set1_ps(static_cast<float>(hi - i + 1)));
