@@ -362,7 +362,8 @@ Built BuildFocusedRenderer(BuildContext &c, ConfigEntry &e) {
                      OptionsOf<typename RendererT::Options>(e)));
 }
 
-Built BuildRegionModel(BuildContext &c, ConfigEntry &e) {
+// A RegionModel entry's related bodies.
+RegionModel::RelatedBodies RelatedBodiesOf(const ConfigEntry &e) {
   RegionModel::RelatedBodies related;
   related.fixed_bodies = Constant(e.refs.List<Body>("fixed_bodies", kBody));
   related.movable_bodies = Constant(e.refs.List<Body>("movable_bodies", kBody));
@@ -370,9 +371,13 @@ Built BuildRegionModel(BuildContext &c, ConfigEntry &e) {
       Constant(e.refs.List<Body>("fixed_same_region_bodies", kBody));
   related.movable_same_region_bodies =
       Constant(e.refs.List<Body>("movable_same_region_bodies", kBody));
-  return Keep(c, RegionModel::FromMetafile(e.name, e.metafile,
-                                           *e.refs.One<Body>("body", kBody),
-                                           related, c.Progress(e.name)));
+  return related;
+}
+
+Built BuildRegionModel(BuildContext &c, ConfigEntry &e) {
+  return Keep(c, RegionModel::FromMetafile(
+                     e.name, e.metafile, *e.refs.One<Body>("body", kBody),
+                     RelatedBodiesOf(e), c.Progress(e.name)));
 }
 
 Built BuildDepthModel(BuildContext &c, ConfigEntry &e) {
@@ -383,38 +388,22 @@ Built BuildDepthModel(BuildContext &c, ConfigEntry &e) {
 }
 
 // A RegionModel and a DepthModel entry of the same body: one render per
-// view for both where both are generated (MakeRegionAndDepthModels). Each
-// metafile's options are read and validated first, so that a bad key names
-// its own file.
+// view for both where both are generated (MakeRegionAndDepthModels). Errors
+// name the metafile of the model they concern, as FromMetafile's do.
 RegionAndDepthModels BuildRegionAndDepthModels(BuildContext &c,
                                                ConfigEntry &region_entry,
                                                ConfigEntry &depth_entry) {
   auto options_of = [](const ConfigEntry &e) {
-    const ModelOptions options =
-        ReadOptionsFromMetafile<ModelOptions>(e.metafile, e.name);
-    try {
-      options.Validate();
-    } catch (const Error &error) {
-      throw error.WithFile(e.metafile);
-    }
-    return options;
+    return ReadOptionsFromMetafile<ModelOptions>(e.metafile, e.name);
   };
-  RegionModelInputs region{region_entry.name,
-                           options_of(region_entry),
-                           {},
-                           c.Progress(region_entry.name)};
-  region.related.fixed_bodies =
-      Constant(region_entry.refs.List<Body>("fixed_bodies", kBody));
-  region.related.movable_bodies =
-      Constant(region_entry.refs.List<Body>("movable_bodies", kBody));
-  region.related.fixed_same_region_bodies =
-      Constant(region_entry.refs.List<Body>("fixed_same_region_bodies", kBody));
-  region.related.movable_same_region_bodies = Constant(
-      region_entry.refs.List<Body>("movable_same_region_bodies", kBody));
+  const RegionModelInputs region{region_entry.name, options_of(region_entry),
+                                 RelatedBodiesOf(region_entry),
+                                 c.Progress(region_entry.name),
+                                 region_entry.metafile};
   const DepthModelInputs depth{
       depth_entry.name, options_of(depth_entry),
       Constant(depth_entry.refs.List<Body>("occlusion_bodies", kBody)),
-      c.Progress(depth_entry.name)};
+      c.Progress(depth_entry.name), depth_entry.metafile};
   return MakeRegionAndDepthModels(*region_entry.refs.One<Body>("body", kBody),
                                   region, depth);
 }

@@ -169,8 +169,7 @@ ViewDirectionIndex::ViewDirectionIndex(
   // the cell than that view is (triangle inequality; a cell is a spherical
   // quadrilateral, farthest from its centre at a corner). The margin covers
   // float dot products near 1, which tell angles apart only down to about
-  // 3.5e-4 rad.
-  // 3.5e-4 rad, in the lookups and again in the float dots here.
+  // 3.5e-4 rad: in the lookups, and again in the float dots here.
   constexpr double kMargin = 3e-3;
   // The views as columns (the dot products below vectorise).
   const size_t n_views = directions_.size();

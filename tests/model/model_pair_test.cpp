@@ -1,6 +1,5 @@
 // SPDX-License-Identifier: MIT
 #include <gtest/gtest.h>
-#include <kinetrack/io/binary_file.h>
 #include <kinetrack/model/model_pair.h>
 
 #include "../support/test_support.h"
@@ -113,19 +112,31 @@ TEST(ModelPair, EachModelAloneWhereRendersCannotBeShared) {
   EXPECT_EQ(uncached.region->n_views(), 162);
 }
 
-// Bad options are the constructors' errors, not a shared generation.
-TEST(ModelPair, BadOptionsAreTheConstructorsErrors) {
+// Bad options are the constructors' errors, named by the model's metafile
+// where the inputs give one, and come before either model is generated.
+TEST(ModelPair, BadOptionsFailBeforeAnyGenerationNamingTheirMetafile) {
   auto body = RealBody("wood_toy");
-  ModelOptions bad = PairOptions({});
+  const fs::path dir = testing::CreateTestDir();
+  ModelOptions bad = PairOptions(dir / "depth.bin");
   bad.n_points = 0;
-  try {
-    MakeRegionAndDepthModels(*body, {"region", PairOptions({}), {}, {}},
-                             {"depth", bad, {}, {}});
-    ADD_FAILURE() << "no error";
-  } catch (const Error &error) {
-    EXPECT_NE(std::string(error.what()).find("n_points"), std::string::npos)
-        << error.what();
-  }
+  EXPECT_TRUE(testing::ThrowsErrorContaining(
+      [&] {
+        MakeRegionAndDepthModels(
+            *body, {"region", PairOptions(dir / "region.bin"), {}, {}},
+            {"depth", bad, {}, {}, dir / "depth_model.yaml"});
+      },
+      {"depth_model.yaml", "n_points"}));
+  EXPECT_FALSE(fs::exists(dir / "region.bin"));
+  // A body too large for the sphere: the region model's own error.
+  ModelOptions small_sphere = PairOptions(dir / "region.bin");
+  small_sphere.sphere_radius = 0.05f;
+  EXPECT_TRUE(testing::ThrowsErrorContaining(
+      [&] {
+        MakeRegionAndDepthModels(
+            *body, {"region", small_sphere, {}, {}, dir / "region_model.yaml"},
+            {"depth", PairOptions(dir / "depth.bin"), {}, {}});
+      },
+      {"region_model.yaml", "sphere_radius"}));
 }
 
 }  // namespace

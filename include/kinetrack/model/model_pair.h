@@ -19,6 +19,8 @@ struct RegionModelInputs {
   ModelOptions options;  ///< its options (model_path, n_divides, ...)
   RegionModel::RelatedBodies related;  ///< other bodies that shape it
   ModelProgress progress;  ///< progress of its generation
+  /// The metafile the options were read from (named in errors), if any.
+  std::filesystem::path metafile;
 };
 
 /// What a DepthModel is constructed from.
@@ -27,6 +29,8 @@ struct DepthModelInputs {
   ModelOptions options;  ///< its options (model_path, n_divides, ...)
   std::vector<const Body *> occlusion_bodies;  ///< bodies that hide the body
   ModelProgress progress;  ///< progress of its generation
+  /// The metafile the options were read from (named in errors), if any.
+  std::filesystem::path metafile;
 };
 
 /// Both models of a body, and how they were made.
@@ -45,7 +49,8 @@ struct RegionAndDepthModels {
 /// files), each view is rendered once and both models are filled from that
 /// render: the views are the same, bit for bit, as those generated apart,
 /// in about two thirds of the time. Both caches' locks are held while they
-/// are generated. Throws what the constructors throw.
+/// are generated. Throws what the constructors throw, with the model's
+/// metafile where the inputs name one.
 RegionAndDepthModels MakeRegionAndDepthModels(const Body &body,
                                               const RegionModelInputs &region,
                                               const DepthModelInputs &depth);
