@@ -101,8 +101,8 @@ int main(int argc, char **argv) {
       fs::create_directories(dir);
       Stopwatch pair_watch;
       const RegionAndDepthModels pair =
-          MakeRegionAndDepthModels(body, {"region", region_options, {}, {}},
-                                   {"depth", depth_options, {}, {}});
+          MakeRegionAndDepthModels(body, {"region", region_options, {}, {}, {}},
+                                   {"depth", depth_options, {}, {}, {}});
       std::printf("  region + depth, one render per view: %6.2f s%s\n",
                   pair_watch.ms() / 1000.0,
                   pair.shared_renders ? "" : " (not shared)");

@@ -59,6 +59,10 @@ kinetrack_add_library(model
           model/m3t_model_file.cpp model/model_codec.cpp model/model_pair.cpp
   PUBLIC_DEPS kinetrack::render
   PRIVATE_DEPS opencv_imgproc zstd::libzstd_shared ${KINETRACK_OPENMP_TARGET})
+# ClosestView's scan and ViewDirectionIndex's candidates must round their
+# dot products alike, also where -march=native offers fused multiply-adds.
+set_source_files_properties(model/model.cpp PROPERTIES COMPILE_OPTIONS
+  "$<$<CXX_COMPILER_ID:GNU,Clang>:-ffp-contract=off>")
 
 kinetrack_add_library(modality
   SOURCES modality/color_histograms.cpp modality/visualization.cpp modality/region_modality.cpp

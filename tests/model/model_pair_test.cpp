@@ -48,13 +48,16 @@ TEST(ModelPair, SharedRendersGiveTheModelsMadeApartByteForByte) {
     depth_options.model_path = together / "depth.bin";
     RegionAndDepthModels pair = MakeRegionAndDepthModels(
         *body,
-        {"region", PairOptions(together / "region.bin"), {},
+        {"region",
+         PairOptions(together / "region.bin"),
+         {},
          [&](int done, int n) {
            ++region_calls;
            last_done = std::max(last_done, done);
            total = n;
-         }},
-        {"depth", depth_options, {}, [&](int, int) { ++depth_calls; }});
+         },
+         {}},
+        {"depth", depth_options, {}, [&](int, int) { ++depth_calls; }, {}});
     EXPECT_TRUE(pair.shared_renders) << name;
     EXPECT_EQ(pair.region->source(), ModelSource::kGenerated);
     EXPECT_EQ(pair.depth->source(), ModelSource::kGenerated);
@@ -72,8 +75,8 @@ TEST(ModelPair, SharedRendersGiveTheModelsMadeApartByteForByte) {
               pair.depth->view(5).data_points[0].center_f_body);
 
     RegionAndDepthModels loaded = MakeRegionAndDepthModels(
-        *body, {"region", PairOptions(together / "region.bin"), {}, {}},
-        {"depth", depth_options, {}, {}});
+        *body, {"region", PairOptions(together / "region.bin"), {}, {}, {}},
+        {"depth", depth_options, {}, {}, {}});
     EXPECT_FALSE(loaded.shared_renders);
     EXPECT_EQ(loaded.region->source(), ModelSource::kLoadedFromCache);
     EXPECT_EQ(loaded.depth->source(), ModelSource::kLoadedFromCache);
@@ -88,8 +91,8 @@ TEST(ModelPair, EachModelAloneWhereRendersCannotBeShared) {
   const fs::path dir = testing::CreateTestDir();
   const RegionModel cached("region", *body, PairOptions(dir / "region.bin"));
   RegionAndDepthModels one_cached = MakeRegionAndDepthModels(
-      *body, {"region", PairOptions(dir / "region.bin"), {}, {}},
-      {"depth", PairOptions(dir / "depth.bin"), {}, {}});
+      *body, {"region", PairOptions(dir / "region.bin"), {}, {}, {}},
+      {"depth", PairOptions(dir / "depth.bin"), {}, {}, {}});
   EXPECT_FALSE(one_cached.shared_renders);
   EXPECT_EQ(one_cached.region->source(), ModelSource::kLoadedFromCache);
   EXPECT_EQ(one_cached.depth->source(), ModelSource::kGenerated);
@@ -97,17 +100,17 @@ TEST(ModelPair, EachModelAloneWhereRendersCannotBeShared) {
   ModelOptions other_radius = PairOptions(dir / "depth_far.bin");
   other_radius.sphere_radius = 0.7f;
   RegionAndDepthModels different = MakeRegionAndDepthModels(
-      *body, {"region", PairOptions(dir / "region_2.bin"), {}, {}},
-      {"depth", other_radius, {}, {}});
+      *body, {"region", PairOptions(dir / "region_2.bin"), {}, {}, {}},
+      {"depth", other_radius, {}, {}, {}});
   EXPECT_FALSE(different.shared_renders);
   EXPECT_EQ(different.region->source(), ModelSource::kGenerated);
   EXPECT_EQ(different.depth->source(), ModelSource::kGenerated);
   EXPECT_EQ(different.depth->options().sphere_radius, 0.7f);
 
   // Without caches at all the renders are shared and nothing is written.
-  RegionAndDepthModels uncached = MakeRegionAndDepthModels(
-      *body, {"region", PairOptions({}), {}, {}},
-      {"depth", PairOptions({}), {}, {}});
+  RegionAndDepthModels uncached =
+      MakeRegionAndDepthModels(*body, {"region", PairOptions({}), {}, {}, {}},
+                               {"depth", PairOptions({}), {}, {}, {}});
   EXPECT_TRUE(uncached.shared_renders);
   EXPECT_EQ(uncached.region->n_views(), 162);
 }
@@ -122,7 +125,7 @@ TEST(ModelPair, BadOptionsFailBeforeAnyGenerationNamingTheirMetafile) {
   EXPECT_TRUE(testing::ThrowsErrorContaining(
       [&] {
         MakeRegionAndDepthModels(
-            *body, {"region", PairOptions(dir / "region.bin"), {}, {}},
+            *body, {"region", PairOptions(dir / "region.bin"), {}, {}, {}},
             {"depth", bad, {}, {}, dir / "depth_model.yaml"});
       },
       {"depth_model.yaml", "n_points"}));
@@ -134,7 +137,7 @@ TEST(ModelPair, BadOptionsFailBeforeAnyGenerationNamingTheirMetafile) {
       [&] {
         MakeRegionAndDepthModels(
             *body, {"region", small_sphere, {}, {}, dir / "region_model.yaml"},
-            {"depth", PairOptions(dir / "depth.bin"), {}, {}});
+            {"depth", PairOptions(dir / "depth.bin"), {}, {}, {}});
       },
       {"region_model.yaml", "sphere_radius"}));
 }
