@@ -17,11 +17,15 @@
 #include <kinetrack/core/logging.h>
 #include <kinetrack/core/stopwatch.h>
 #include <kinetrack/eval/rbot_dataset.h>
+#include <kinetrack/io/binary_file.h>
 #include <kinetrack/modality/depth_modality.h>
 #include <kinetrack/modality/region_modality.h>
 #include <kinetrack/render/synthetic_view.h>
 #include <kinetrack/tracker/tracker.h>
 
+#include <algorithm>
+#include <array>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -124,6 +128,69 @@ Run Track(std::vector<std::unique_ptr<Body>> &bodies,
 }
 }  // namespace
 
+namespace {
+// The table as a line plot (SVG): ms per cycle against the number of
+// bodies, one thread and `n_threads`.
+void WriteScalingPlot(const fs::path &file,
+                      const std::vector<std::array<double, 3>> &rows,
+                      int n_threads) {
+  double max_ms = 1.0;
+  for (const auto &row : rows) max_ms = std::max({max_ms, row[1], row[2]});
+  max_ms = std::ceil(max_ms);
+  const double left = 60, top = 30, width = 420, height = 260;
+  auto x = [&](double bodies) { return left + width * bodies / 10.0; };
+  auto y = [&](double ms) { return top + height * (1.0 - ms / max_ms); };
+  std::string svg =
+      "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"540\" "
+      "height=\"350\" font-family=\"sans-serif\" font-size=\"12\">\n"
+      "<rect width=\"540\" height=\"350\" fill=\"white\"/>\n";
+  char buffer[256];
+  for (int b = 0; b <= 10; b += 2) {
+    std::snprintf(buffer, sizeof(buffer),
+                  "<line x1=\"%.1f\" y1=\"%.1f\" x2=\"%.1f\" y2=\"%.1f\" "
+                  "stroke=\"#ddd\"/><text x=\"%.1f\" y=\"%.1f\" "
+                  "text-anchor=\"middle\">%d</text>\n",
+                  x(b), top, x(b), top + height, x(b), top + height + 16, b);
+    svg += buffer;
+  }
+  for (int ms = 0; ms <= static_cast<int>(max_ms); ++ms) {
+    std::snprintf(buffer, sizeof(buffer),
+                  "<line x1=\"%.1f\" y1=\"%.1f\" x2=\"%.1f\" y2=\"%.1f\" "
+                  "stroke=\"#ddd\"/><text x=\"%.1f\" y=\"%.1f\" "
+                  "text-anchor=\"end\">%d</text>\n",
+                  left, y(ms), left + width, y(ms), left - 6, y(ms) + 4, ms);
+    svg += buffer;
+  }
+  const char *colours[2] = {"#1f77b4", "#d62728"};
+  for (int series = 0; series < 2; ++series) {
+    svg += std::string("<polyline fill=\"none\" stroke-width=\"2\" stroke=\"") +
+           colours[series] + "\" points=\"";
+    for (const auto &row : rows) {
+      std::snprintf(buffer, sizeof(buffer), "%.1f,%.1f ", x(row[0]),
+                    y(row[1 + series]));
+      svg += buffer;
+    }
+    svg += "\"/>\n";
+    std::snprintf(buffer, sizeof(buffer),
+                  "<text x=\"%.1f\" y=\"%.1f\" fill=\"%s\">%s</text>\n",
+                  left + 10, top + 16 + 16 * series, colours[series],
+                  series == 0
+                      ? "1 thread"
+                      : (std::to_string(n_threads) + " threads").c_str());
+    svg += buffer;
+  }
+  std::snprintf(buffer, sizeof(buffer),
+                "<text x=\"%.1f\" y=\"%.1f\" text-anchor=\"middle\">bodies "
+                "tracked region + depth</text>\n<text x=\"16\" y=\"%.1f\" "
+                "transform=\"rotate(-90 16 %.1f)\" text-anchor=\"middle\">"
+                "median ms per cycle</text>\n</svg>\n",
+                left + width / 2, top + height + 36, top + height / 2,
+                top + height / 2);
+  svg += buffer;
+  WriteFileAtomically(file, svg);
+}
+}  // namespace
+
 int main(int argc, char **argv) {
   const fs::path objects = argc > 1 ? argv[1] : "build/test_data/objects";
   const fs::path work = argc > 2 ? argv[2] : "/tmp/kinetrack_multi_body";
@@ -178,6 +245,7 @@ int main(int argc, char **argv) {
         n_frames);
     std::printf("%7s %12s %12s %9s %10s %10s\n", "bodies", "1 thread",
                 "threads", "speed-up", "success", "same poses");
+    std::vector<std::array<double, 3>> rows;  // bodies, serial, parallel
     for (int n : {1, 2, 4, 6, 8, 10}) {
       const Run serial = Track(bodies, region_models, depth_models,
                                color_camera, depth_camera, frames, n, 1);
@@ -194,7 +262,12 @@ int main(int argc, char **argv) {
                   serial.median_ms / parallel.median_ms, serial.success,
                   same ? "yes" : "NO");
       std::fflush(stdout);
+      rows.push_back(
+          {static_cast<double>(n), serial.median_ms, parallel.median_ms});
     }
+    const fs::path plot = work / "multi_body_scaling.svg";
+    WriteScalingPlot(plot, rows, n_threads);
+    std::printf("plot: %s\n", plot.c_str());
   } catch (const std::exception &e) {
     std::fprintf(stderr, "multi_body_bench: %s\n", e.what());
     return 1;
