@@ -56,6 +56,8 @@ int ModelOptions::n_depth_offsets() const {
   return static_cast<int>(max_radius_depth_offset / stride_depth_offset + 1.0f);
 }
 
+int GeodesicViewCount(int n_divides) { return 10 * (1 << (2 * n_divides)) + 2; }
+
 std::vector<Eigen::Vector3f> GeodesicPoints(int n_divides) {
   const float x = 0.525731112119133606f, z = 0.850650808352039932f;
   const std::vector<Eigen::Vector3f> corners = {
@@ -365,7 +367,7 @@ void SparseViewModel::LoadImportOrGenerate(
   const auto load = [&](const std::string &payload) {
     SetCompact(internal::CompactViews(
         internal::DecompressPayload(payload, cache_file_), n_planes_,
-        10 * (1 << (2 * options_.n_divides)) + 2, options_.n_points,
+        GeodesicViewCount(options_.n_divides), options_.n_points,
         n_depth_offsets(), depth_offset_quantum_, cache_file_));
   };
   if (auto payload = internal::ReadCache(cache_file_, key, name_)) {

@@ -247,9 +247,7 @@ std::vector<View> GenerateViews(const char *kind, const std::string &name,
                                 MakeWorker make_worker, Fill fill,
                                 const ModelProgress &progress) {
   const auto start = std::chrono::steady_clock::now();
-  std::vector<View> views(
-      GeodesicCamera2BodyPoses(options.n_divides, options.sphere_radius)
-          .size());
+  std::vector<View> views(GeodesicViewCount(options.n_divides));
   ForEachView(
       options, make_worker,
       [&](auto &worker, const Transform3fA &pose, uint32_t seed, int i) {

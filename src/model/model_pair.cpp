@@ -144,7 +144,7 @@ RegionAndDepthModels MakeRegionAndDepthModels(const Body &body,
       const auto start = std::chrono::steady_clock::now();
       const float offset_quantum =
           internal::DepthOffsetQuantum(camera->z_max - camera->z_min);
-      const size_t n_views = GeodesicPoints(region.options.n_divides).size();
+      const int n_views = GeodesicViewCount(region.options.n_divides);
       region_views.resize(n_views);
       depth_views.resize(n_views);
       internal::ForEachView(
@@ -152,8 +152,7 @@ RegionAndDepthModels MakeRegionAndDepthModels(const Body &body,
           [&] {
             return PairWorker{
                 internal::RegionViewWorker(body, region.related, *camera),
-                internal::DepthViewWorker(body, depth.occlusion_bodies,
-                                          *camera)};
+                internal::DepthViewWorker()};
           },
           [&](PairWorker &worker, const Transform3fA &camera2body_pose,
               uint32_t seed, int i) {

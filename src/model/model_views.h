@@ -52,7 +52,10 @@ class DepthViewWorker {
   DepthViewWorker(const Body &body,
                   const std::vector<const Body *> &occlusion_bodies,
                   const ModelCamera &camera);
-  /// Renders from `camera2body_pose` and fills `view`.
+  /// A worker without a render of its own, for Fill only.
+  DepthViewWorker() = default;
+  /// Renders from `camera2body_pose` and fills `view` (not for a worker
+  /// made without bodies).
   void Generate(const Transform3fA &camera2body_pose,
                 const ModelOptions &options, float offset_quantum,
                 uint32_t seed, DepthModel::View *view);

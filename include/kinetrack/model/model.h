@@ -81,6 +81,8 @@ enum class ModelSource {
 /// Unit vectors of a geodesic sphere: an icosahedron whose triangles are
 /// split into four `n_divides` times (10 * 4^n + 2 points).
 std::vector<Eigen::Vector3f> GeodesicPoints(int n_divides);
+/// How many points GeodesicPoints(n_divides) gives: 10 * 4^n + 2.
+int GeodesicViewCount(int n_divides);
 
 /// Camera-to-body poses of virtual cameras at `radius` on the geodesic
 /// directions, looking at the body origin (camera z towards the origin).
