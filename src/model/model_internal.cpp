@@ -91,6 +91,27 @@ Eigen::Vector3f ViewRenderer::FaceNormal(int u, int v) const {
   return normal;
 }
 
+namespace {
+// The samples both forms of the depth offsets read: n_values rings of
+// `stride` pixels around the point, sampled every `step` pixels out to
+// `reach` along both axes.
+struct OffsetGrid {
+  int n_values;
+  float stride, inverse_stride;
+  int step, reach;
+};
+
+OffsetGrid MakeOffsetGrid(const ModelOptions &options, float pixel_to_meter) {
+  OffsetGrid grid;
+  grid.n_values = options.n_depth_offsets();
+  grid.stride = options.stride_depth_offset / pixel_to_meter;
+  grid.inverse_stride = 1.0f / grid.stride;
+  grid.step = std::max(1, static_cast<int>(grid.stride + 1.0f));
+  grid.reach = static_cast<int>(std::ceil(grid.n_values * grid.stride));
+  return grid;
+}
+}  // namespace
+
 void ComputeDepthOffsets(const ViewRenderer &renderer, int u, int v,
                          float pixel_to_meter, const ModelOptions &options,
                          float *offsets) {
@@ -98,22 +119,20 @@ void ComputeDepthOffsets(const ViewRenderer &renderer, int u, int v,
   // largest 1/z, background (0) never wins a maximum, and 1/max equals the
   // minimum of the 1/w the plain form takes (division rounds monotonically),
   // so there is neither a division nor a branch per sample.
-  const int n_values = options.n_depth_offsets();
-  const float stride = options.stride_depth_offset / pixel_to_meter;  // pixels
-  const int step = std::max(1, static_cast<int>(stride + 1.0f));
-  const int reach = static_cast<int>(std::ceil(n_values * stride));
+  const OffsetGrid grid = MakeOffsetGrid(options, pixel_to_meter);
+  const int n_values = grid.n_values, step = grid.step, reach = grid.reach;
+  const float inverse_stride = grid.inverse_stride;
   const VisibilityBuffer &buffer = renderer.buffer();
   const float *inverse_depth = buffer.inverse_depth.data();
   const int size = renderer.size();
   const float center_depth = renderer.Depth(u, v);
-  // Rings up to sqrt(2) n_values + 2 are reached by the clipped disc's
-  // margin; they are written and never read, which saves a test per sample.
+  // Rings past n_values, which the clipped disc's margin reaches (clamped to
+  // the last slot), are written and never read: no test per sample.
   // Four interleaved sets of maxima: consecutive samples of a row mostly
   // fall into one ring, and one set would chain their loads and stores.
   constexpr int kRingSlots = 96;
   float max_w[4][kRingSlots];
   for (auto &set : max_w) std::fill(set, set + kRingSlots, 0.0f);
-  const float inverse_stride = 1.0f / stride;
   auto first_offset = [&](int low, int center) {
     const int needed = low - center + reach;
     return needed <= 0 ? -reach : -reach + (needed + step - 1) / step * step;
@@ -182,17 +201,15 @@ void ComputeDepthOffsets(const ViewRenderer &renderer, int u, int v,
 void ComputeDepthOffsetsPlain(const ViewRenderer &renderer, int u, int v,
                               float pixel_to_meter, const ModelOptions &options,
                               float *offsets) {
-  const int n_values = options.n_depth_offsets();
-  const float stride = options.stride_depth_offset / pixel_to_meter;  // pixels
-  const int step = std::max(1, static_cast<int>(stride + 1.0f));
-  const int reach = static_cast<int>(std::ceil(n_values * stride));
+  const OffsetGrid grid = MakeOffsetGrid(options, pixel_to_meter);
+  const int n_values = grid.n_values, step = grid.step, reach = grid.reach;
   const int size = renderer.size();
   const float center_depth = renderer.Depth(u, v);
   float min_depth[64];
   std::fill(min_depth, min_depth + n_values,
             std::numeric_limits<float>::infinity());
   min_depth[0] = center_depth;
-  const float inverse_stride = 1.0f / stride;
+  const float inverse_stride = grid.inverse_stride;
   for (int dv = -reach; dv <= reach; dv += step) {
     for (int du = -reach; du <= reach; du += step) {
       const int x = u + du, y = v + dv;
