@@ -99,7 +99,7 @@ fs::path PrepareExample(const std::string &name, const Scene &scene) {
   RendererGeometry geometry("render");
   for (const std::string &object : scene.objects) {
     Body::Options options;
-    options.geometry_path = testing::ObjectsDir() / object / (object + ".obj");
+    options.geometry_path = testing::ObjectMesh(object);
     bodies.push_back(std::make_unique<Body>(
         object + std::to_string(bodies.size()), options, true));
     geometry.AddBody(*bodies.back());

@@ -18,12 +18,6 @@ ModelOptions PairOptions(const fs::path &model_path) {
   return options;
 }
 
-std::unique_ptr<Body> RealBody(const std::string &name) {
-  Body::Options options;
-  options.geometry_path = testing::ObjectsDir() / name / (name + ".obj");
-  return std::make_unique<Body>(name, options);
-}
-
 std::string Bytes(const fs::path &file) {
   return testing::ReadFileToStringForTest(file);
 }
@@ -34,7 +28,7 @@ std::string Bytes(const fs::path &file) {
 // and offsets than the region model; then both load from them.
 TEST(ModelPair, SharedRendersGiveTheModelsMadeApartByteForByte) {
   for (const std::string name : {"teddy_bear", "tv_remote"}) {
-    auto body = RealBody(name);
+    auto body = testing::ObjectBody(name);
     const fs::path apart = testing::CreateTestDir() / (name + "_apart");
     const fs::path together = testing::CreateTestDir() / (name + "_together");
     ModelOptions depth_options = PairOptions(apart / "depth.bin");
@@ -87,7 +81,7 @@ TEST(ModelPair, SharedRendersGiveTheModelsMadeApartByteForByte) {
 // is made as its constructor makes it: the cached one loaded, the other
 // generated alone.
 TEST(ModelPair, EachModelAloneWhereRendersCannotBeShared) {
-  auto body = RealBody("wood_toy");
+  auto body = testing::ObjectBody("wood_toy");
   const fs::path dir = testing::CreateTestDir();
   const RegionModel cached("region", *body, PairOptions(dir / "region.bin"));
   RegionAndDepthModels one_cached = MakeRegionAndDepthModels(
@@ -118,7 +112,7 @@ TEST(ModelPair, EachModelAloneWhereRendersCannotBeShared) {
 // Bad options are the constructors' errors, named by the model's metafile
 // where the inputs give one, and come before either model is generated.
 TEST(ModelPair, BadOptionsFailBeforeAnyGenerationNamingTheirMetafile) {
-  auto body = RealBody("wood_toy");
+  auto body = testing::ObjectBody("wood_toy");
   const fs::path dir = testing::CreateTestDir();
   ModelOptions bad = PairOptions(dir / "depth.bin");
   bad.n_points = 0;

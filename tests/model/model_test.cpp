@@ -31,12 +31,6 @@ ModelOptions SmallOptions(const fs::path &model_path = {}) {
   return options;
 }
 
-std::unique_ptr<Body> RealBody(const std::string &name) {
-  Body::Options options;
-  options.geometry_path = testing::ObjectsDir() / name / (name + ".obj");
-  return std::make_unique<Body>(name, options);
-}
-
 // The interleaved scan against the plain one: the first view of the
 // largest dot product, also where views repeat (ties) and for view counts
 // that are not multiples of four.
@@ -191,7 +185,7 @@ TEST(ViewLookup, HysteresisKeepsThePreviousViewNearABorder) {
 // radius picks the nearest i, as M3T rounds (0.01 / 0.002 is 4.9999995 in
 // float: truncation read the 8 mm offset for a 10 mm radius).
 TEST(RegionModel, DepthOffsetRadiusIsRoundedToTheNearestStride) {
-  auto body = RealBody("milk_carton");
+  auto body = testing::ObjectBody("milk_carton");
   ModelOptions options = SmallOptions();
   options.max_radius_depth_offset = 0.05f;
   options.stride_depth_offset = 0.002f;
@@ -251,7 +245,7 @@ TEST(ModelRounding, RoundHalfAwayFromZeroIsStdLround) {
 // and at pixels whose grid reaches past the image.
 TEST(DepthOffsets, TheClippedWalkGivesThePlainGridsOffsets) {
   for (const std::string name : {"teddy_bear", "tv_remote"}) {
-    auto body = RealBody(name);
+    auto body = testing::ObjectBody(name);
     ModelOptions options = SmallOptions();
     options.image_size = 600;
     options.max_radius_depth_offset = 0.05f;
@@ -295,7 +289,7 @@ TEST(DepthOffsets, TheClippedWalkGivesThePlainGridsOffsets) {
 }
 
 TEST(RegionModel, ContourPointsLieOnSilhouetteBoundaryWithOutwardNormals) {
-  auto body = RealBody("milk_carton");
+  auto body = testing::ObjectBody("milk_carton");
   RegionModel model("region", *body, SmallOptions());
   EXPECT_EQ(model.source(), ModelSource::kGenerated);
   ASSERT_EQ(model.views().size(), 42u);
@@ -494,7 +488,7 @@ double PointTriangleDistance(const Eigen::Vector3f &p, const Eigen::Vector3f &a,
 }
 
 TEST(DepthModel, SurfacePointsLieOnMeshWithMatchingNormals) {
-  auto body = RealBody("old_jar");
+  auto body = testing::ObjectBody("old_jar");
   DepthModel model("depth", *body, SmallOptions());
   const Mesh &mesh = body->mesh();
   int n_points = 0, n_close = 0, n_normal_ok = 0;
@@ -549,7 +543,7 @@ void ExpectSameViews(const Model &a, const Model &b) {
 
 TEST(ModelCache, RoundTripIsBitIdenticalAndDeterministic) {
   const fs::path dir = testing::CreateTestDir();
-  auto body = RealBody("wood_toy");
+  auto body = testing::ObjectBody("wood_toy");
   RegionModel generated("region", *body, SmallOptions(dir / "region.bin"));
   ASSERT_TRUE(fs::exists(dir / "region.bin"));
   const std::string bytes = ReadFileToString(dir / "region.bin");
@@ -577,7 +571,7 @@ TEST(ModelCache, RoundTripIsBitIdenticalAndDeterministic) {
 // the same missing cache: one generates it, the other waits and loads it.
 TEST(ModelCache, ConcurrentUsersGenerateOneCacheOnce) {
   const fs::path dir = testing::CreateTestDir();
-  auto body = RealBody("wood_toy");
+  auto body = testing::ObjectBody("wood_toy");
   std::unique_ptr<RegionModel> models[2];
   std::thread threads[2];
   for (int i = 0; i < 2; ++i)
@@ -600,7 +594,7 @@ TEST(ModelCache, ConcurrentUsersGenerateOneCacheOnce) {
 // working directory (".lock" appeared there before).
 TEST(ModelCache, NoModelPathWritesNoFile) {
   const fs::path dir = testing::CreateTestDir();
-  auto body = RealBody("milk_carton");
+  auto body = testing::ObjectBody("milk_carton");
   const fs::path before = fs::current_path();
   fs::current_path(dir);
   {
@@ -613,7 +607,7 @@ TEST(ModelCache, NoModelPathWritesNoFile) {
 
 TEST(ModelCache, AModelPathThatIsNotAFileIsAnError) {
   const fs::path dir = testing::CreateTestDir();
-  auto body = RealBody("wood_toy");
+  auto body = testing::ObjectBody("wood_toy");
   ASSERT_EQ(::mkfifo((dir / "region.bin").c_str(), 0600), 0);
   EXPECT_TRUE(testing::ThrowsErrorContaining(
       [&] { RegionModel model("region", *body, SmallOptions(dir / "region.bin")); },

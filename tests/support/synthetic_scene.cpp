@@ -53,7 +53,7 @@ SyntheticScene::SyntheticScene(const std::vector<std::string> &objects,
   geometry_ = std::make_unique<RendererGeometry>("scene");
   for (const std::string &name : objects) {
     Body::Options options;
-    options.geometry_path = ObjectsDir() / name / (name + ".obj");
+    options.geometry_path = ObjectMesh(name);
     const std::string body_name =
         geometry_->HasBody(name) ? name + "_" + std::to_string(bodies_.size())
                                  : name;

@@ -144,6 +144,16 @@ fs::path ObjectsDir() {
   return fs::path(KINETRACK_TEST_OBJECTS_DIR);
 }
 
+fs::path ObjectMesh(const std::string &name) {
+  return ObjectsDir() / name / (name + ".obj");
+}
+
+std::unique_ptr<Body> ObjectBody(const std::string &name) {
+  Body::Options options;
+  options.geometry_path = ObjectMesh(name);
+  return std::make_unique<Body>(name, options);
+}
+
 LensDistorter::LensDistorter(const Intrinsics &k,
                              const std::vector<double> &coefficients)
     : map_x_(k.height, k.width, CV_32FC1), map_y_(k.height, k.width, CV_32FC1) {

@@ -11,6 +11,7 @@
 
 #include <filesystem>
 #include <functional>
+#include <memory>
 #include <opencv2/core/mat.hpp>
 #include <string>
 #include <vector>
@@ -110,6 +111,10 @@ void ReplaceInFile(const std::filesystem::path &file, const std::string &from,
 /// Directory of real meshes extracted from the Debian package
 /// sweethome3d-furniture by scripts/extract_objects (a CTest fixture).
 std::filesystem::path ObjectsDir();
+/// The mesh of one of those objects: ObjectsDir()/name/name.obj.
+std::filesystem::path ObjectMesh(const std::string &name);
+/// A body named `name` of that mesh, with the Body defaults.
+std::unique_ptr<Body> ObjectBody(const std::string &name);
 
 /// Distorts ideal pinhole images of a camera with OpenCV's distortion
 /// `coefficients` (k1 k2 p1 p2 [k3]): each distorted pixel samples the ideal

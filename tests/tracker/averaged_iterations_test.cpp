@@ -28,7 +28,7 @@ struct TrackedErrors {
 TrackedErrors Track(const std::string &object, int n_averaged) {
   testing::SyntheticScene scene({object}, "building.jpg");
   Body::Options body_options;
-  body_options.geometry_path = testing::ObjectsDir() / object / (object + ".obj");
+  body_options.geometry_path = testing::ObjectMesh(object);
   Body body(object, body_options);
   RegionModality::Options region_options;
   region_options.n_lines_max = 200;

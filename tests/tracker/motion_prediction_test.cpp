@@ -33,7 +33,7 @@ RunErrors Track(const std::string &object,
                 bool hold_unobserved_motion = true) {
   testing::SyntheticScene scene({object}, "building.jpg");
   Body::Options body_options;
-  body_options.geometry_path = testing::ObjectsDir() / object / (object + ".obj");
+  body_options.geometry_path = testing::ObjectMesh(object);
   Body body(object, body_options);
   RegionModel model("region_model", body,
                     testing::CachedModelOptions(object, "region"));
