@@ -579,9 +579,15 @@ class _OptionsFiles:
             shutil.rmtree(self.directory, ignore_errors=True)
 
 
-_OPTION_KEYS = ("region_options", "depth_options", "texture_options",
-                "optimizer_options", "tracker_options", "detector_options",
-                "model_options")
+def _settings(files: "_OptionsFiles", options: Dict[str, Any],
+              models: Optional[PathLike], **settings: Any) -> Dict[str, Any]:
+    """The settings dict both evaluators take: ``settings`` as given, the
+    model folder as a path, and each of ``options`` (a metafile path, a dict
+    of its keys or None) as a metafile path that ``files`` keeps."""
+    settings["models"] = os.fspath(models) if models is not None else None
+    for key, value in options.items():
+        settings[key] = files.path(key, value)
+    return settings
 
 
 def evaluate(dataset: PathLike, *, objects: Optional[Sequence[str]] = None,
@@ -625,8 +631,15 @@ def evaluate(dataset: PathLike, *, objects: Optional[Sequence[str]] = None,
     """
     files = _OptionsFiles()
     try:
-        settings = dict(
-            preset=preset, modalities=modalities,
+        settings = _settings(
+            files,
+            dict(region_options=region_options, depth_options=depth_options,
+                 texture_options=texture_options,
+                 optimizer_options=optimizer_options,
+                 tracker_options=tracker_options,
+                 detector_options=detector_options,
+                 model_options=model_options),
+            models, preset=preset, modalities=modalities,
             model_occlusions=model_occlusions,
             measure_occlusions=measure_occlusions,
             region_checking=region_checking,
@@ -638,18 +651,9 @@ def evaluate(dataset: PathLike, *, objects: Optional[Sequence[str]] = None,
             n_corr_iterations=n_corr_iterations,
             n_update_iterations=n_update_iterations, n_divides=n_divides,
             motion_prediction=motion_prediction,
-            models=os.fspath(models) if models is not None else None,
             init_poses=(os.fspath(init_poses) if init_poses is not None
                         else None),
             shard=tuple(shard))
-        given = dict(region_options=region_options, depth_options=depth_options,
-                     texture_options=texture_options,
-                     optimizer_options=optimizer_options,
-                     tracker_options=tracker_options,
-                     detector_options=detector_options,
-                     model_options=model_options)
-        for key in _OPTION_KEYS:
-            settings[key] = files.path(key, given[key])
         part = _kinetrack._evaluate(
             os.fspath(dataset), list(objects or []), list(variants or []),
             settings)
@@ -697,8 +701,13 @@ def evaluate_rtb(dataset: PathLike, *, objects: Optional[Sequence[str]] = None,
     """
     files = _OptionsFiles()
     try:
-        settings = dict(
-            preset=preset, modalities=modalities,
+        settings = _settings(
+            files,
+            dict(region_options=region_options, depth_options=depth_options,
+                 optimizer_options=optimizer_options,
+                 tracker_options=tracker_options,
+                 model_options=model_options),
+            models, preset=preset, modalities=modalities,
             model_occlusions=model_occlusions,
             measure_occlusions=measure_occlusions,
             region_checking=region_checking,
@@ -706,14 +715,7 @@ def evaluate_rtb(dataset: PathLike, *, objects: Optional[Sequence[str]] = None,
             threads=threads, frames=frames,
             n_corr_iterations=n_corr_iterations,
             n_update_iterations=n_update_iterations, n_divides=n_divides,
-            motion_prediction=motion_prediction,
-            models=os.fspath(models) if models is not None else None)
-        given = dict(region_options=region_options, depth_options=depth_options,
-                     optimizer_options=optimizer_options,
-                     tracker_options=tracker_options,
-                     model_options=model_options)
-        for key, value in given.items():
-            settings[key] = files.path(key, value)
+            motion_prediction=motion_prediction)
         return _kinetrack._evaluate_rtb(
             os.fspath(dataset), list(objects or []), list(variants or []),
             config, settings, os.fspath(out) if out is not None else "")
