@@ -1,8 +1,8 @@
 // SPDX-License-Identifier: MIT
 // Render benchmark: ms per depth + silhouette render (one rasterization gives
 // both) at focused 200x200, full 640x480 and full 1280x720, and of a model
-// view that the body fills (2000x2000), for both backends, on real meshes of
-// different sizes.
+// view that the body fills (1000x1000, the default, and 2000x2000, M3T's), for
+// both backends, on real meshes of different sizes.
 //
 //   build/bench/render_bench [objects_dir] [n_frames]
 #include <kinetrack/core/error.h>
@@ -38,11 +38,14 @@ void Run(const Body &body, Body *moving, RenderBackendKind kind, int n_frames) {
                                   Transform3fA::Identity(), full_options);
   FullSilhouetteRenderer full_hd("hd", geometry, hd, Transform3fA::Identity(),
                                  full_options);
-  // A model view: the body fills a 2000x2000 image, as the views a region or
-  // depth model is generated from do.
-  const Intrinsics model{5000.0f, 5000.0f, 999.5f, 999.5f, 2000, 2000};
+  // Model views: the body fills a 1000x1000 image, as the views a region or
+  // depth model is generated from do at the defaults (2000x2000 at M3T's).
+  const Intrinsics model{2500.0f, 2500.0f, 499.5f, 499.5f, 1000, 1000};
   FullSilhouetteRenderer full_model("model", geometry, model,
                                     Transform3fA::Identity(), full_options);
+  const Intrinsics model_m3t{5000.0f, 5000.0f, 999.5f, 999.5f, 2000, 2000};
+  FullSilhouetteRenderer full_model_m3t("model_m3t", geometry, model_m3t,
+                                        Transform3fA::Identity(), full_options);
   if (focused.backend().kind() != kind) {
     std::printf("  %-8s unavailable\n", RenderBackendKindName(kind));
     return;
@@ -53,7 +56,8 @@ void Run(const Body &body, Body *moving, RenderBackendKind kind, int n_frames) {
   } cases[] = {{"focused 200x200", &focused},
                {"full 640x480", &full_vga},
                {"full 1280x720", &full_hd},
-               {"model 2000x2000", &full_model}};
+               {"model 1000x1000", &full_model},
+               {"model 2000x2000", &full_model_m3t}};
   for (const Case &c : cases) {
     std::vector<double> times;
     long pixels = 0;

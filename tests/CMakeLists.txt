@@ -46,7 +46,7 @@ kinetrack_add_test(kinetrack_model_tests
 
 kinetrack_add_test(kinetrack_modality_tests
   SOURCES modality/region_modality_test.cpp modality/region_kernels_test.cpp
-          modality/depth_modality_test.cpp
+          modality/depth_modality_test.cpp modality/depth_kernels_test.cpp
           modality/texture_modality_test.cpp modality/m3t_model_import_test.cpp
   DEPS kinetrack::modality
   FIXTURES objects

@@ -11,6 +11,7 @@
 #include <cmath>
 #include <opencv2/imgproc.hpp>
 
+#include "depth_kernels.h"
 #include "modality_internal.h"
 #include "visualization.h"
 
@@ -179,30 +180,9 @@ bool DepthModality::FindCorrespondence(const Eigen::Vector3f &center_f_camera,
       static_cast<int>(considered_distance_ / options_.stride_length + 0.5f));
   const Window w = MakeWindow(u, v, 2.0f * considered * k.f_u / depth,
                               max_strides, k.width, k.height);
-  const float scale = depth_camera_->depth_scale();
-  const float min_value = std::max(0.0f, (depth - considered) / scale);
-  const float max_value = (depth + considered) / scale;
-  float best = considered * considered;
-  bool found = false;
-  const cv::Mat &image = depth_camera_->image();
-  for (int y = w.v_min; y <= w.v_max; y += w.stride) {
-    const uint16_t *row = image.ptr<uint16_t>(y);
-    for (int x = w.u_min; x <= w.u_max; x += w.stride) {
-      const float value = row[x];
-      if (!(value > min_value && value < max_value))
-        continue;  // 0 = no measurement
-      const float z = value * scale;
-      const Eigen::Vector3f point((x - k.pp_x) * z / k.f_u,
-                                  (y - k.pp_y) * z / k.f_v, z);
-      const float distance = (point - center_f_camera).squaredNorm();
-      if (distance < best) {
-        best = distance;
-        *correspondence = point;
-        found = true;
-      }
-    }
-  }
-  return found;
+  return internal::NearestMeasuredPoint(
+      depth_camera_->image(), k, depth_camera_->depth_scale(), w,
+      center_f_camera, considered, correspondence);
 }
 
 void DepthModality::CalculateCorrespondences(int iteration,
