@@ -42,9 +42,7 @@ inline bool NearestMeasuredPointPlain(const cv::Mat &image, const Intrinsics &k,
       const float value = row[x];
       if (!(value > min_value && value < max_value))
         continue;  // 0 = no measurement
-      const float z = value * depth_scale;
-      const Eigen::Vector3f point((x - k.pp_x) * z / k.f_u,
-                                  (y - k.pp_y) * z / k.f_v, z);
+      const Eigen::Vector3f point = k.Unproject(x, y, value * depth_scale);
       const float distance = (point - center).squaredNorm();
       if (distance < best) {
         best = distance;
@@ -56,10 +54,10 @@ inline bool NearestMeasuredPointPlain(const cv::Mat &image, const Intrinsics &k,
   return found;
 }
 
-/// The same search, four samples of a row at a time: the same operations
-/// in the same order per sample (so the same floats; the division stays a
-/// division), each lane keeping its own nearest, the lanes' nearest then
-/// compared with the row-major tie rule.
+/// The same search, four samples of a row at a time: Intrinsics::Unproject's
+/// operations in its order per sample (so the same floats; the division
+/// stays a division), each lane keeping its own nearest, the lanes' nearest
+/// then compared with the row-major tie rule.
 inline bool NearestMeasuredPoint(const cv::Mat &image, const Intrinsics &k,
                                  float depth_scale, const PixelWindow &w,
                                  const Eigen::Vector3f &center,
@@ -101,9 +99,10 @@ inline bool NearestMeasuredPoint(const cv::Mat &image, const Intrinsics &k,
       const __m128 p_y = _mm_div_ps(_mm_mul_ps(y_term, z), f_v);
       const __m128 d_x = _mm_sub_ps(p_x, c_x), d_y = _mm_sub_ps(p_y, c_y);
       const __m128 d_z = _mm_sub_ps(z, c_z);
+      // Summed as Eigen's squaredNorm sums three terms: x^2 + (y^2 + z^2).
       const __m128 distance =
-          _mm_add_ps(_mm_add_ps(_mm_mul_ps(d_x, d_x), _mm_mul_ps(d_y, d_y)),
-                     _mm_mul_ps(d_z, d_z));
+          _mm_add_ps(_mm_mul_ps(d_x, d_x),
+                     _mm_add_ps(_mm_mul_ps(d_y, d_y), _mm_mul_ps(d_z, d_z)));
       const __m128 better = _mm_and_ps(valid, _mm_cmplt_ps(distance, best));
       const __m128i better_i = _mm_castps_si128(better);
       best =
@@ -131,9 +130,8 @@ inline bool NearestMeasuredPoint(const cv::Mat &image, const Intrinsics &k,
   if (chosen < 0) return false;
   // The chosen sample's point, computed as the plain form computes it.
   const int x = lane_x[chosen], y = lane_y[chosen];
-  const float z = static_cast<float>(image.ptr<uint16_t>(y)[x]) * depth_scale;
-  *nearest =
-      Eigen::Vector3f((x - k.pp_x) * z / k.f_u, (y - k.pp_y) * z / k.f_v, z);
+  *nearest = k.Unproject(
+      x, y, static_cast<float>(image.ptr<uint16_t>(y)[x]) * depth_scale);
   return true;
 #else
   return NearestMeasuredPointPlain(image, k, depth_scale, w, center, considered,
