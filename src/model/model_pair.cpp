@@ -50,10 +50,8 @@ using internal::ModelPairAccess;
 
 bool SameCamera(const internal::ModelCamera &a,
                 const internal::ModelCamera &b) {
-  const Intrinsics &i = a.intrinsics, &j = b.intrinsics;
-  return i.f_u == j.f_u && i.f_v == j.f_v && i.pp_x == j.pp_x &&
-         i.pp_y == j.pp_y && i.width == j.width && i.height == j.height &&
-         a.z_min == b.z_min && a.z_max == b.z_max;
+  return a.intrinsics == b.intrinsics && a.z_min == b.z_min &&
+         a.z_max == b.z_max;
 }
 
 // The camera both models' views are rendered with, or nullopt when their
@@ -100,6 +98,57 @@ struct PairWorker {
   internal::RegionViewWorker region;
   internal::DepthViewWorker depth;
 };
+
+// Renders every view once and fills both models' views from it (the
+// caller holds both caches' locks).
+void GenerateBothViews(const Body &body, const RegionModelInputs &region,
+                       const DepthModelInputs &depth,
+                       const internal::ModelCamera &camera,
+                       std::vector<RegionModel::View> *region_views,
+                       std::vector<DepthModel::View> *depth_views) {
+  const auto start = std::chrono::steady_clock::now();
+  const float offset_quantum =
+      internal::DepthOffsetQuantum(camera.z_max - camera.z_min);
+  const int n_views = GeodesicViewCount(region.options.n_divides);
+  region_views->resize(n_views);
+  depth_views->resize(n_views);
+  internal::ForEachView(
+      region.options,
+      [&] {
+        return PairWorker{
+            internal::RegionViewWorker(body, region.related, camera),
+            internal::DepthViewWorker()};
+      },
+      [&](PairWorker &worker, const Transform3fA &camera2body_pose,
+          uint32_t seed, int i) {
+        worker.region.Generate(camera2body_pose, region.options, offset_quantum,
+                               seed, &(*region_views)[i]);
+        worker.depth.Fill(worker.region.main_pass(), camera2body_pose,
+                          depth.options, offset_quantum, seed,
+                          &(*depth_views)[i]);
+      },
+      [&](int done, int total) {
+        if (region.progress) region.progress(done, total);
+        if (depth.progress) depth.progress(done, total);
+      });
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start)
+          .count();
+  KINETRACK_LOG(kInfo) << "region model '" << region.name
+                       << "' and depth model '" << depth.name
+                       << "': one render per view for both";
+  internal::NamingMetafile(region.metafile, [&] {
+    internal::FinishViews(
+        "region", region.name, body, region.options,
+        "has a valid contour (is the mesh empty or hidden by its related "
+        "bodies?)",
+        seconds, region_views);
+  });
+  internal::NamingMetafile(depth.metafile, [&] {
+    internal::FinishViews("depth", depth.name, body, depth.options,
+                          "shows any surface", seconds, depth_views);
+  });
+}
 }  // namespace
 
 RegionAndDepthModels MakeRegionAndDepthModels(const Body &body,
@@ -121,8 +170,6 @@ RegionAndDepthModels MakeRegionAndDepthModels(const Body &body,
   if (!camera || !region_file || !depth_file ||
       (!region_file->empty() && *region_file == *depth_file))
     return apart();
-  std::vector<RegionModel::View> region_views;
-  std::vector<DepthModel::View> depth_views;
   {
     // Region before depth, in every process: two pairs never wait on each
     // other, and a model made alone holds one lock only.
@@ -141,48 +188,10 @@ RegionAndDepthModels MakeRegionAndDepthModels(const Body &body,
             depth.name, false)
             .has_value();
     if (!region_cached && !depth_cached) {
-      const auto start = std::chrono::steady_clock::now();
-      const float offset_quantum =
-          internal::DepthOffsetQuantum(camera->z_max - camera->z_min);
-      const int n_views = GeodesicViewCount(region.options.n_divides);
-      region_views.resize(n_views);
-      depth_views.resize(n_views);
-      internal::ForEachView(
-          region.options,
-          [&] {
-            return PairWorker{
-                internal::RegionViewWorker(body, region.related, *camera),
-                internal::DepthViewWorker()};
-          },
-          [&](PairWorker &worker, const Transform3fA &camera2body_pose,
-              uint32_t seed, int i) {
-            worker.region.Generate(camera2body_pose, region.options,
-                                   offset_quantum, seed, &region_views[i]);
-            worker.depth.Fill(worker.region.main_pass(), camera2body_pose,
-                              depth.options, offset_quantum, seed,
-                              &depth_views[i]);
-          },
-          [&](int done, int total) {
-            if (region.progress) region.progress(done, total);
-            if (depth.progress) depth.progress(done, total);
-          });
-      const double seconds = std::chrono::duration<double>(
-                                 std::chrono::steady_clock::now() - start)
-                                 .count();
-      KINETRACK_LOG(kInfo) << "region model '" << region.name
-                           << "' and depth model '" << depth.name
-                           << "': one render per view for both";
-      internal::NamingMetafile(region.metafile, [&] {
-        internal::FinishViews(
-            "region", region.name, body, region.options,
-            "has a valid contour (is the mesh empty or hidden by its related "
-            "bodies?)",
-            seconds, &region_views);
-      });
-      internal::NamingMetafile(depth.metafile, [&] {
-        internal::FinishViews("depth", depth.name, body, depth.options,
-                              "shows any surface", seconds, &depth_views);
-      });
+      std::vector<RegionModel::View> region_views;
+      std::vector<DepthModel::View> depth_views;
+      GenerateBothViews(body, region, depth, *camera, &region_views,
+                        &depth_views);
       RegionAndDepthModels models;
       models.region = ModelPairAccess::Region(body, region, &region_views);
       models.depth = ModelPairAccess::Depth(body, depth, &depth_views);
