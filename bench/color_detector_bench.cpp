@@ -13,8 +13,8 @@
 // frames of its sequences (frames spread evenly) the share detected within
 // 5 cm / 5 deg (correct), detected within ADD-S < 10% of the diameter
 // (correct up to the shape's symmetry: a box turned by 180 deg), detected
-// elsewhere (wrong) and not detected, with the median times of matching and
-// refinement.
+// elsewhere (wrong) and not detected, with the median times of matching,
+// selecting the candidates and refinement.
 #include <kinetrack/camera/external_camera.h>
 #include <kinetrack/core/stopwatch.h>
 #include <kinetrack/eval/metrics.h>
@@ -56,9 +56,9 @@ int main(int argc, char **argv) {
     const int per_sequence = argc > 2 ? std::max(1, std::atoi(argv[2])) : 10;
     const RbotDatasetInfo &info = dataset.info();
     const SuccessCriterion criterion;
-    std::printf("%-14s %7s %6s %7s %8s %9s %8s %8s %11s %13s\n", "object",
+    std::printf("%-14s %7s %6s %7s %8s %9s %8s %8s %11s %12s %13s\n", "object",
                 "train s", "MB", "frames", "correct", "symmetric", "wrong",
-                "missed", "matching ms", "refinement ms");
+                "missed", "matching ms", "selection ms", "refinement ms");
     int all_frames = 0, all_correct = 0, all_symmetric = 0, all_wrong = 0;
     std::vector<double> all_ms;
     for (const std::string &object : info.objects) {
@@ -98,7 +98,7 @@ int main(int argc, char **argv) {
            SubsamplePoints(body.mesh().vertices, 1000))
         points.push_back(body.options().geometry2body_pose * v);
       int n = 0, correct = 0, symmetric = 0, wrong = 0;
-      std::vector<double> matching_ms, refinement_ms;
+      std::vector<double> matching_ms, selection_ms, refinement_ms;
       for (const std::string &variant : kRbotVariants) {
         if (!dataset.HasSequence(object, variant)) continue;
         const int n_frames = dataset.CountFrames(object, variant);
@@ -111,6 +111,7 @@ int main(int argc, char **argv) {
           const bool found = detector.DetectPoses();
           all_ms.push_back(watch.ms());
           matching_ms.push_back(detector.last_report().matching_ms);
+          selection_ms.push_back(detector.last_report().selection_ms);
           refinement_ms.push_back(detector.last_report().refinement_ms);
           ++n;
           if (!found) continue;
@@ -138,11 +139,11 @@ int main(int argc, char **argv) {
       if (n == 0) continue;
       std::printf(
           "%-14s %7.1f %6.1f %7d %7.1f%% %8.1f%% %7.1f%% %7.1f%% %11.0f "
-          "%13.0f\n",
+          "%12.0f %13.0f\n",
           object.c_str(), train_s, detector.memory_bytes() / 1e6, n,
           100.0 * correct / n, 100.0 * symmetric / n, 100.0 * wrong / n,
           100.0 * (n - correct - symmetric - wrong) / n, Median(matching_ms),
-          Median(refinement_ms));
+          Median(selection_ms), Median(refinement_ms));
       all_frames += n;
       all_correct += correct;
       all_symmetric += symmetric;

@@ -81,7 +81,8 @@ kinetrack_add_library(optim
 kinetrack_add_library(tracker
   SOURCES tracker/detector.cpp tracker/refiner.cpp tracker/viewer.cpp tracker/tracker.cpp
           tracker/pose_io.cpp tracker/depth_global_detector.cpp
-          tracker/color_global_detector.cpp tracker/surface_samples.cpp
+          tracker/color_global_detector.cpp tracker/line_matcher.cpp
+          tracker/surface_samples.cpp
   PUBLIC_DEPS kinetrack::optim
   PRIVATE_DEPS opencv_calib3d opencv_highgui opencv_imgproc Threads::Threads)
 if(KINETRACK_HAVE_SURFACE_MATCHING)

@@ -62,10 +62,17 @@ kinetrack_add_test(kinetrack_tracker_tests
   SOURCES tracker/tracker_test.cpp tracker/motion_prediction_test.cpp tracker/quality_test.cpp
           tracker/marker_detector_test.cpp tracker/depth_global_detector_test.cpp
           tracker/color_global_detector_test.cpp tracker/parallel_modalities_test.cpp
-          tracker/averaged_iterations_test.cpp
+          tracker/averaged_iterations_test.cpp tracker/line_matcher_test.cpp
   DEPS kinetrack::tracker kinetrack::eval
   FIXTURES objects
   TIMEOUT 600)
+# The template matcher's test compares it with OpenCV's, where there is one.
+if(KINETRACK_HAVE_RGBD)
+  target_link_libraries(kinetrack_tracker_tests PRIVATE opencv_rgbd)
+  target_compile_definitions(kinetrack_tracker_tests PRIVATE KINETRACK_HAVE_RGBD=1)
+else()
+  target_compile_definitions(kinetrack_tracker_tests PRIVATE KINETRACK_HAVE_RGBD=0)
+endif()
 
 # Its own binary: it replaces the global operator new to count allocations.
 kinetrack_add_test(kinetrack_allocation_tests

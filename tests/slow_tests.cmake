@@ -21,6 +21,7 @@ set(KINETRACK_SLOW_TESTS
   Configurations.TextureModalityFusesWithRegionAndDepth
   Configurations.VideoColorCameraTracksLikeTheLoader
   ColorGlobalDetector.DepthPutsEveryMatchAtTheMeasuredDistance
+  LineMatcher.GivesOpenCvsMatchesInItsOrderForAnyNumberOfThreads
   ColorGlobalDetector.FindsTheBodyInAColourImageWithoutAStartPose
   ColorGlobalDetector.TemplateCacheIsReadBackExactlyAndNeverTrustedBlindly
   Examples.ColdStartFindsTheBodyWithoutAStartPose

@@ -28,6 +28,7 @@
 #include <opencv2/imgproc.hpp>
 #include <thread>
 
+#include "line_matcher.h"
 #include "surface_samples.h"
 
 #if KINETRACK_HAVE_RGBD
@@ -85,6 +86,10 @@ void ColorGlobalDetectorOptions::Validate() const {
   if (n_candidates < 1)
     throw Error("must be at least 1, got " + std::to_string(n_candidates), {},
                 "n_candidates");
+  if (n_matching_threads < 0 || n_matching_threads > 256)
+    throw Error("must be in 0..256 (0: one per core), got " +
+                    std::to_string(n_matching_threads),
+                {}, "n_matching_threads");
   if (n_corr_iterations < 0 || n_corr_iterations > 100)
     throw Error("must be in 0..100, got " + std::to_string(n_corr_iterations),
                 {}, "n_corr_iterations");
@@ -151,7 +156,10 @@ class TemplateSet {
   std::vector<TemplatePose> poses;
   size_t bytes = 0;
 #if KINETRACK_HAVE_RGBD
+  // Holds the templates while they are rendered or read; then the matcher
+  // takes them over and the detector is released.
   cv::Ptr<cv::linemod::Detector> detector;
+  std::unique_ptr<LineMatcher> matcher;
 #endif
 };
 
@@ -730,7 +738,7 @@ std::unique_ptr<internal::TemplateSet> ReadTemplates(
 
 // The templates from options.template_path where it holds them for this
 // body, camera and options; else rendered (and written there).
-std::unique_ptr<internal::TemplateSet> LoadOrRenderTemplates(
+std::unique_ptr<internal::TemplateSet> LoadOrRenderTemplateSet(
     const Body &body, const Intrinsics &k,
     const ColorGlobalDetectorOptions &options, const std::string &who,
     bool *from_cache) {
@@ -763,6 +771,21 @@ std::unique_ptr<internal::TemplateSet> LoadOrRenderTemplates(
         << who << ": could not write the template cache (" << failure.what()
         << "); the templates are rendered at every start";
   }
+  return set;
+}
+
+// The templates of LoadOrRenderTemplateSet, handed to the matcher (whose
+// copies take half the bytes of OpenCV's).
+std::unique_ptr<internal::TemplateSet> LoadOrRenderTemplates(
+    const Body &body, const Intrinsics &k,
+    const ColorGlobalDetectorOptions &options, const std::string &who,
+    bool *from_cache) {
+  std::unique_ptr<internal::TemplateSet> set =
+      LoadOrRenderTemplateSet(body, k, options, who, from_cache);
+  set->matcher =
+      std::make_unique<internal::LineMatcher>(set->detector, kClassId);
+  set->detector.reset();
+  set->bytes = set->matcher->bytes();
   return set;
 }
 
@@ -948,15 +971,19 @@ bool ColorGlobalDetector::DetectPoses() {
   const bool use_depth = depth_camera_ &&
                          depth_camera_->image().type() == CV_16UC1 &&
                          depth_camera_->intrinsics().width > 0;
-  std::vector<cv::linemod::Match> matches;
+  std::vector<internal::LineMatch> matches;
   // Smoothed at the templates' scale: sensor noise and background texture
   // otherwise give gradient features that the clean templates match.
   if (options_.blur_sigma > 0.0f) {
     cv::GaussianBlur(padded, blurred_, cv::Size(0, 0), options_.blur_sigma);
     padded = blurred_;
   }
-  templates_->detector->match({padded}, options_.min_similarity, matches,
-                              std::vector<cv::String>{kClassId});
+  const int n_threads =
+      options_.n_matching_threads > 0
+          ? options_.n_matching_threads
+          : std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
+  templates_->matcher->Match(padded, options_.min_similarity, n_threads,
+                             &matches);
   report_.matching_ms = watch.ms();
   report_.n_matches = static_cast<int>(matches.size());
   if (matches.empty()) return false;
@@ -968,7 +995,7 @@ bool ColorGlobalDetector::DetectPoses() {
     float similarity;
   };
   std::vector<Candidate> candidates;
-  for (const cv::linemod::Match &match : matches) {
+  for (const internal::LineMatch &match : matches) {
     if (static_cast<int>(candidates.size()) >= options_.n_candidates) break;
     const internal::TemplatePose &t = templates_->poses[match.template_id];
     // Pixel centres at integer coordinates in both images.
@@ -1006,6 +1033,7 @@ bool ColorGlobalDetector::DetectPoses() {
     candidates.push_back({body2camera, centre, match.similarity});
   }
   report_.n_candidates = static_cast<int>(candidates.size());
+  report_.selection_ms = watch.ms() - report_.matching_ms;
 
   // Refine each with the optimizer's modalities; keep the best verified.
   watch.Restart();
@@ -1147,6 +1175,7 @@ bool ColorGlobalDetector::DetectPoses() {
   KINETRACK_LOG(kDebug) << "detector '" << name() << "': " << matches.size()
                         << " matches, " << candidates.size()
                         << " candidates, matching " << report_.matching_ms
+                        << " ms, selection " << report_.selection_ms
                         << " ms, refinement " << report_.refinement_ms
                         << " ms, best quality " << best_quality
                         << ", appearance " << best_appearance;

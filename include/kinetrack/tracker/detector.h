@@ -248,6 +248,10 @@ struct ColorGlobalDetectorOptions {
   float blur_sigma = 2.0f;
   /// Template matches below this similarity (percent) are not candidates.
   float min_similarity = 80.0f;
+  /// Threads that match the templates (the image is quantised once, each
+  /// thread matches a share of the templates; the matches are the same for
+  /// any number); 0: one per core.
+  int n_matching_threads = 0;
   /// Candidates refined and verified per detection, best matches first, at
   /// least 20% of the template size apart or 45 deg apart in rotation.
   int n_candidates = 24;
@@ -312,6 +316,7 @@ struct ColorGlobalDetectorOptions {
     v.Optional("image_scale", &image_scale);
     v.Optional("blur_sigma", &blur_sigma);
     v.Optional("min_similarity", &min_similarity);
+    v.Optional("n_matching_threads", &n_matching_threads);
     v.Optional("n_candidates", &n_candidates);
     v.Optional("n_corr_iterations", &n_corr_iterations);
     v.Optional("n_update_iterations", &n_update_iterations);
@@ -333,6 +338,9 @@ class AppearanceCheck;
 /// Timings and counts of ColorGlobalDetector's last detection.
 struct ColorDetectionReport {
   double matching_ms = 0.0;      ///< template matching
+  /// Choosing the candidates among the matches: the distinct ones, each
+  /// fitted to the depth image where there is one.
+  double selection_ms = 0.0;
   double refinement_ms = 0.0;    ///< refining and verifying the candidates
   int n_matches = 0;             ///< template matches above min_similarity
   /// Distinct matches dropped by the depth image (wrong scale or
