@@ -32,11 +32,31 @@ Eigen::Vector3f SampleTexture(const cv::Mat &texture, float s, float t) {
 void ShadeColorImage(const Renderer &renderer, const ShadingOptions &options,
                      cv::Mat *color, cv::Mat *alpha) {
   const VisibilityBuffer &buffer = renderer.buffer();
+  ShadeColorImage(renderer, options,
+                  cv::Rect(0, 0, buffer.width, buffer.height), color, alpha);
+}
+
+cv::Rect DrawnRegion(const Renderer &renderer) {
+  const VisibilityBuffer &buffer = renderer.buffer();
+  const int u_min = std::max(buffer.dirty_u_min, 0),
+            u_max = std::min(buffer.dirty_u_max, buffer.width - 1);
+  const int v_min = std::max(buffer.dirty_v_min, 0),
+            v_max = std::min(buffer.dirty_v_max, buffer.height - 1);
+  if (u_max < u_min || v_max < v_min) return cv::Rect();
+  return cv::Rect(u_min, v_min, u_max - u_min + 1, v_max - v_min + 1);
+}
+
+void ShadeColorImage(const Renderer &renderer, const ShadingOptions &options,
+                     const cv::Rect &region_in, cv::Mat *color,
+                     cv::Mat *alpha) {
+  const VisibilityBuffer &buffer = renderer.buffer();
   const Intrinsics &k = renderer.view().intrinsics;
   const auto &bodies = renderer.renderer_geometry().bodies();
-  color->create(buffer.height, buffer.width, CV_32FC3);
+  const cv::Rect region =
+      region_in & cv::Rect(0, 0, buffer.width, buffer.height);
+  color->create(region.height, region.width, CV_32FC3);
   color->setTo(cv::Scalar::all(0));
-  alpha->create(buffer.height, buffer.width, CV_32FC1);
+  alpha->create(region.height, region.width, CV_32FC1);
   alpha->setTo(cv::Scalar::all(0));
   const Eigen::Vector3f light = options.light_direction.normalized();
   // Per slot: geometry -> camera.
@@ -46,10 +66,10 @@ void ShadeColorImage(const Renderer &renderer, const ShadingOptions &options,
         renderer.view().world2camera_pose * bodies[slot]->geometry2world_pose();
 
 #pragma omp parallel for schedule(static)
-  for (int v = 0; v < buffer.height; ++v) {
-    cv::Vec3f *color_row = color->ptr<cv::Vec3f>(v);
-    float *alpha_row = alpha->ptr<float>(v);
-    for (int u = 0; u < buffer.width; ++u) {
+  for (int v = region.y; v < region.y + region.height; ++v) {
+    cv::Vec3f *color_row = color->ptr<cv::Vec3f>(v - region.y) - region.x;
+    float *alpha_row = alpha->ptr<float>(v - region.y) - region.x;
+    for (int u = region.x; u < region.x + region.width; ++u) {
       const uint32_t primitive = buffer.primitive[buffer.Index(u, v)];
       if (!primitive) continue;
       const int slot = VisibilityBuffer::Slot(primitive);

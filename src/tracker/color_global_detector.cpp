@@ -194,14 +194,18 @@ class AppearanceCheck {
   float Correlate(const Transform3fA &body2camera, const cv::Mat &image) {
     body_.set_body2world_pose(body2camera);
     renderer_->StartRendering(/*force=*/true);
-    ShadeColorImage(*renderer_, shading_, &color_, &alpha_);
+    // Only where the render drew: the pixels outside show no body.
+    const cv::Rect region =
+        DrawnRegion(*renderer_) & cv::Rect(0, 0, image.cols, image.rows);
+    ShadeColorImage(*renderer_, shading_, region, &color_, &alpha_);
     double sum_a = 0, sum_b = 0, sum_aa = 0, sum_bb = 0, sum_ab = 0;
     int n = 0;
-    for (int v = 0; v < image.rows; ++v) {
+    for (int v = region.y; v < region.y + region.height; ++v) {
       const cv::Vec3b *observed = image.ptr<cv::Vec3b>(v);
-      const cv::Vec3f *rendered = color_.ptr<cv::Vec3f>(v);
-      const float *alpha = alpha_.ptr<float>(v);
-      for (int u = 0; u < image.cols; ++u) {
+      const cv::Vec3f *rendered =
+          color_.ptr<cv::Vec3f>(v - region.y) - region.x;
+      const float *alpha = alpha_.ptr<float>(v - region.y) - region.x;
+      for (int u = region.x; u < region.x + region.width; ++u) {
         if (alpha[u] < 0.99f) continue;
         const double a = 0.114 * rendered[u][0] + 0.587 * rendered[u][1] +
                          0.299 * rendered[u][2];

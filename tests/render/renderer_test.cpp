@@ -695,5 +695,40 @@ TEST(ColorShading, InterpolatesVertexColoursWhereThereIsNoTexture) {
   EXPECT_LT(middle[0], 0.01f);
 }
 
+// Shading only the region a render drew (the colour detector's appearance
+// check) gives the full image's pixels there, bit for bit, and the full
+// image shows no body outside it; a render that draws nothing has an empty
+// region.
+TEST(ColorShading, TheDrawnRegionHoldsTheWholeBodyAndShadesAsTheFullImage) {
+  std::unique_ptr<Body> body = testing::ObjectBody("kitchen_scale");
+  RendererGeometry geometry("g");
+  geometry.AddBody(*body);
+  FullBasicDepthRenderer renderer("r", geometry, kIntrinsics,
+                                  Transform3fA::Identity());
+  const ShadingOptions shading;
+  for (const Transform3fA &pose :
+       {Pose(0.4f, -0.3f, 0.2f, 0.05f, -0.02f, 0.7f),
+        Pose(1.2f, 0.5f, -0.4f, -0.12f, 0.08f, 0.9f)}) {
+    body->set_body2world_pose(pose);
+    renderer.StartRendering(/*force=*/true);
+    cv::Mat color, alpha, region_color, region_alpha;
+    ShadeColorImage(renderer, shading, &color, &alpha);
+    const cv::Rect region = DrawnRegion(renderer);
+    ASSERT_GT(region.area(), 1000);
+    EXPECT_LT(region.area(), color.rows * color.cols / 2);
+    ShadeColorImage(renderer, shading, region, &region_color, &region_alpha);
+    ASSERT_EQ(region_color.size(), region.size());
+    EXPECT_EQ(cv::countNonZero(alpha), cv::countNonZero(region_alpha));
+    EXPECT_EQ(cv::norm(color(region), region_color, cv::NORM_INF), 0.0);
+    EXPECT_EQ(cv::norm(alpha(region), region_alpha, cv::NORM_INF), 0.0);
+  }
+  body->set_body2world_pose(Pose(0, 0, 0, 0, 0, -2.0f));  // behind the camera
+  renderer.StartRendering(/*force=*/true);
+  EXPECT_TRUE(DrawnRegion(renderer).empty());
+  cv::Mat color, alpha;
+  ShadeColorImage(renderer, shading, DrawnRegion(renderer), &color, &alpha);
+  EXPECT_TRUE(color.empty() && alpha.empty());
+}
+
 }  // namespace
 }  // namespace kinetrack

@@ -28,6 +28,17 @@ struct ShadingOptions {
 void ShadeColorImage(const Renderer &renderer, const ShadingOptions &options,
                      cv::Mat *color, cv::Mat *alpha);
 
+/// The same for the pixels of `region` only (clipped to the image; an empty
+/// region gives empty images): `color` and `alpha` are the region's size,
+/// their pixel (0, 0) the region's corner. The region that holds everything
+/// the last render drew is DrawnRegion(renderer).
+void ShadeColorImage(const Renderer &renderer, const ShadingOptions &options,
+                     const cv::Rect &region, cv::Mat *color, cv::Mat *alpha);
+
+/// A rectangle that holds every pixel of the last render of `renderer` that
+/// shows a body (the whole image where a body came too near to bound it).
+cv::Rect DrawnRegion(const Renderer &renderer);
+
 }  // namespace kinetrack
 
 #endif  // KINETRACK_RENDER_COLOR_SHADING_H_
