@@ -106,13 +106,7 @@ class ViewRenderer {
   VisibilityBuffer buffer_;
 };
 
-/// std::lround for |x| < 2^23 without the library call: x minus its integer
-/// part is exact in float, so the comparison with one half is too.
-inline int RoundHalfAwayFromZero(float x) {
-  const int i = static_cast<int>(x);
-  const float fraction = x - static_cast<float>(i);
-  return i + (fraction >= 0.5f) - (fraction <= -0.5f);
-}
+using kinetrack::RoundHalfAwayFromZero;  // core/types.h
 
 /// Depth offsets of the point at pixel (u, v): offsets[i] = depth(u, v) minus
 /// the smallest depth of `renderer` within radius (i + 1) * stride, in

@@ -898,6 +898,17 @@ bool ColorGlobalDetector::FitToDepth(const Eigen::Vector3f &ray,
   for (int pass = 0; pass < 2; ++pass) {
     const size_t n = DepthResiduals(*body2camera);
     if (n < kMinDepthCheckPoints) return true;
+    // The first move goes to one of the residuals: if none is a distance
+    // the test below keeps, the match is dropped whichever it is (the same
+    // arithmetic as below, so the same decision), without the sort. Most
+    // matches at a wrong scale end here.
+    if (pass == 0 &&
+        std::none_of(residuals_.begin(), residuals_.end(), [&](float r) {
+          const float distance = template_distance + r / ray_z;
+          return distance * options_.distance_ratio > template_distance &&
+                 distance < template_distance * options_.distance_ratio;
+        }))
+      return false;
     std::sort(residuals_.begin(), residuals_.end());
     // Windows [r_i, r_i + width]: confirmed j - i, contradicted n - j.
     long best_score = std::numeric_limits<long>::min();

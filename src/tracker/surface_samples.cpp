@@ -54,8 +54,12 @@ bool FacingPixel(const Transform3fA &body2camera, const Eigen::Vector3f &point,
   *p = body2camera * point;
   *n = body2camera.linear() * normal;
   if (p->z() <= 0.0f || n->dot(*p) >= 0.0f) return false;
-  *u = static_cast<int>(std::lround(p->x() * k.f_u / p->z() + k.pp_x));
-  *v = static_cast<int>(std::lround(p->y() * k.f_v / p->z() + k.pp_y));
+  // Rounded as std::lround does; far outside any image (or NaN) is outside.
+  const float x = p->x() * k.f_u / p->z() + k.pp_x;
+  const float y = p->y() * k.f_v / p->z() + k.pp_y;
+  if (!(std::abs(x) < 1e6f && std::abs(y) < 1e6f)) return false;
+  *u = RoundHalfAwayFromZero(x);
+  *v = RoundHalfAwayFromZero(y);
   return *u >= 0 && *v >= 0 && *u < width && *v < height;
 }
 

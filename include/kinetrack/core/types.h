@@ -25,6 +25,15 @@ constexpr T Square(T value) {
   return value * value;
 }
 
+/// std::lround for |x| < 2^23 without the library call (x minus its integer
+/// part is exact in float, so the comparison with one half is too); larger
+/// or non-finite x are the caller's to exclude.
+inline int RoundHalfAwayFromZero(float x) {
+  const int i = static_cast<int>(x);
+  const float fraction = x - static_cast<float>(i);
+  return i + (fraction >= 0.5f) - (fraction <= -0.5f);
+}
+
 /// Which id of a body a silhouette renderer writes (M3T's id_type: 0 body, 1
 /// region).
 enum class IDType { kBody = 0, kRegion = 1 };
