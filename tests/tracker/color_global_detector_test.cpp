@@ -93,10 +93,12 @@ TEST(ColorGlobalDetector, FindsTheBodyInAColourImageWithoutAStartPose) {
       "detection\n",
       detector.n_templates(), detector.memory_bytes() / 1e6, n_correct, kPoses,
       n_wrong, matching_ms / kPoses, refinement_ms / kPoses);
-  // Measured: 9 of 10 correct (0.1-1.0 deg, 0.4-3.0 mm), none wrong; the
-  // miss is a view whose best candidate reaches quality 0.09, which the
-  // verification rejects rather than accepting wrongly. (5 of 10 while the
-  // turned hypotheses were tried only for candidates above min_quality.)
+  // Measured: 9 of 10 correct (0.1-1.0 deg, 0.4-3.0 mm), none wrong, when
+  // this test was written; 8 of 10 and none wrong with the defaults of
+  // 2026-12-24 (the same with OpenCV's matcher and with kinetrack's); the
+  // misses are views whose best candidate the verification rejects rather
+  // than accepting it wrongly. (5 of 10 while the turned hypotheses were
+  // tried only for candidates above min_quality.)
   EXPECT_GE(n_correct, 7);
   EXPECT_LE(n_wrong, 1);
 
