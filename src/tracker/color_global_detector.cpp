@@ -160,6 +160,7 @@ class TemplateSet {
   // takes them over and the detector is released.
   cv::Ptr<cv::linemod::Detector> detector;
   std::unique_ptr<LineMatcher> matcher;
+  LineMatcher::Gate gate;  // rebuilt for each depth image
 #endif
 };
 
@@ -778,6 +779,83 @@ std::unique_ptr<internal::TemplateSet> LoadOrRenderTemplateSet(
   return set;
 }
 
+// The matcher's gate from a depth image registered with the colour image
+// (the same intrinsics and pose): a template at distance d may match where a
+// depth pixel within kGateRadius coarse cells of its centre measures a
+// distance within [d / ratio - r, d * ratio + r] (r: the body's radius), or
+// where fewer than a quarter of the pixels there have depth (nothing to
+// decide by). Templates of one distance share a mask.
+constexpr int kGateRadius = 2;
+void BuildDepthGate(const cv::Mat &depth, float depth_scale, float scale,
+                    int cell_pixels, int columns, int rows, float radius,
+                    float distance_ratio, internal::TemplateSet *set) {
+  internal::LineMatcher::Gate &gate = set->gate;
+  std::vector<float> distances;
+  if (gate.template_mask.size() != set->poses.size()) {
+    gate.template_mask.clear();
+    gate.centre_offsets.clear();
+    for (const internal::TemplatePose &t : set->poses) {
+      auto it = std::find(distances.begin(), distances.end(), t.distance);
+      if (it == distances.end())
+        it = distances.insert(distances.end(), t.distance);
+      gate.template_mask.push_back(static_cast<int>(it - distances.begin()));
+      // A coarse cell's corner pixel is about 7 pixels into the cell.
+      gate.centre_offsets.emplace_back(
+          static_cast<int>(
+              std::floor((7.0f + t.centre_from_corner.x()) / cell_pixels)),
+          static_cast<int>(
+              std::floor((7.0f + t.centre_from_corner.y()) / cell_pixels)));
+    }
+  } else {
+    for (const internal::TemplatePose &t : set->poses)
+      if (std::find(distances.begin(), distances.end(), t.distance) ==
+          distances.end())
+        distances.push_back(t.distance);
+  }
+  const size_t n_cells = static_cast<size_t>(columns) * rows;
+  std::vector<std::vector<uint8_t>> hits(distances.size(),
+                                         std::vector<uint8_t>(n_cells, 0));
+  std::vector<int> valid(n_cells, 0), total(n_cells, 0);
+  const float to_cell = scale / cell_pixels;
+  for (int v = 0; v < depth.rows; ++v) {
+    const uint16_t *row = depth.ptr<uint16_t>(v);
+    const int cell_row = static_cast<int>((v + 0.5f) * to_cell);
+    if (cell_row >= rows) break;
+    for (int u = 0; u < depth.cols; ++u) {
+      const int cell_column = static_cast<int>((u + 0.5f) * to_cell);
+      if (cell_column >= columns) break;
+      const size_t cell = static_cast<size_t>(cell_row) * columns + cell_column;
+      ++total[cell];
+      if (!row[u]) continue;
+      ++valid[cell];
+      const float z = row[u] * depth_scale;
+      for (size_t k = 0; k < distances.size(); ++k)
+        hits[k][cell] |= z > distances[k] / distance_ratio - radius &&
+                         z < distances[k] * distance_ratio + radius;
+    }
+  }
+  gate.masks.assign(distances.size(), std::vector<uint8_t>(n_cells, 0));
+  for (int r = 0; r < rows; ++r)
+    for (int c = 0; c < columns; ++c) {
+      int n_valid = 0, n_total = 0;
+      std::vector<bool> any(distances.size(), false);
+      for (int dr = -kGateRadius; dr <= kGateRadius; ++dr)
+        for (int dc = -kGateRadius; dc <= kGateRadius; ++dc) {
+          const int rr = r + dr, cc = c + dc;
+          if (rr < 0 || cc < 0 || rr >= rows || cc >= columns) continue;
+          const size_t cell = static_cast<size_t>(rr) * columns + cc;
+          n_valid += valid[cell];
+          n_total += total[cell];
+          for (size_t k = 0; k < distances.size(); ++k)
+            if (hits[k][cell]) any[k] = true;
+        }
+      const bool undecided = 4 * n_valid < n_total;
+      for (size_t k = 0; k < distances.size(); ++k)
+        gate.masks[k][static_cast<size_t>(r) * columns + c] =
+            undecided || any[k];
+    }
+}
+
 // The templates of LoadOrRenderTemplateSet, handed to the matcher (whose
 // copies take half the bytes of OpenCV's).
 std::unique_ptr<internal::TemplateSet> LoadOrRenderTemplates(
@@ -997,8 +1075,22 @@ bool ColorGlobalDetector::DetectPoses() {
       options_.n_matching_threads > 0
           ? options_.n_matching_threads
           : std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
+  // With a depth image registered with the colour image, templates are
+  // matched only where it measures something near their distance.
+  const bool gated = use_depth && options_.depth_gate &&
+                     depth_camera_->intrinsics() == camera_->intrinsics() &&
+                     depth_camera_->camera2world_pose().isApprox(
+                         camera_->camera2world_pose(), 1e-5f);
+  if (gated) {
+    const int cell = templates_->matcher->coarse_cell_pixels();
+    BuildDepthGate(
+        depth_camera_->image(), depth_camera_->depth_scale(), s, cell,
+        padded.cols / cell, padded.rows / cell,
+        0.5f * optimizer().root_link().body()->maximum_body_diameter(),
+        options_.distance_ratio, templates_.get());
+  }
   templates_->matcher->Match(padded, options_.min_similarity, n_threads,
-                             &matches);
+                             &matches, gated ? &templates_->gate : nullptr);
   report_.matching_ms = watch.ms();
   report_.n_matches = static_cast<int>(matches.size());
   if (matches.empty()) return false;

@@ -381,7 +381,7 @@ void LineMatcher::GroupNeighbours(const std::vector<int> &candidates,
 }
 
 void LineMatcher::MatchRange(int begin, int end, float threshold,
-                             Scratch *scratch,
+                             const Gate *gate, Scratch *scratch,
                              std::vector<LineMatch> *out) const {
   const Memories &coarse = coarse_, &fine = fine_;
   const int W = coarse.cells_per_row, H = coarse.height / coarse.T;
@@ -434,6 +434,23 @@ void LineMatcher::MatchRange(int begin, int end, float threshold,
         for (int j = 0; j < positions; ++j)
           if (wide[j] > raw_threshold) candidates.push_back(j);
       }
+    }
+    // The gate: coarse matches whose template centre falls on a cell that
+    // its mask rules out.
+    if (gate && gate->template_mask[id] >= 0 && !candidates.empty()) {
+      const std::vector<uint8_t> &mask = gate->masks[gate->template_mask[id]];
+      const auto [dx, dy] = gate->centre_offsets[id];
+      size_t kept = 0;
+      for (const int j : candidates) {
+        const int column = j % W + dx, row = j / W + dy;
+        if (column >= 0 && row >= 0 && column < W && row < H &&
+            !mask[static_cast<size_t>(row) * W + column]) {
+          ++scratch->counts.gated;
+          continue;
+        }
+        candidates[kept++] = j;
+      }
+      candidates.resize(kept);
     }
     // Fine level: each coarse match in a window of 16 x 16 lattice cells
     // about its position.
@@ -566,7 +583,7 @@ void LineMatcher::MatchRange(int begin, int end, float threshold,
 }
 
 void LineMatcher::Match(const cv::Mat &image, float threshold, int n_threads,
-                        std::vector<LineMatch> *matches) {
+                        std::vector<LineMatch> *matches, const Gate *gate) {
   matches->clear();
   const cv::Ptr<cv::linemod::QuantizedPyramid> pyramid =
       modality_->process(image, cv::Mat());
@@ -591,12 +608,12 @@ void LineMatcher::Match(const cv::Mat &image, float threshold, int n_threads,
     threads.emplace_back([&, part] {
       parts_[part].clear();
       const auto [begin, end] = range(part);
-      MatchRange(begin, end, threshold, &scratch_[part], &parts_[part]);
+      MatchRange(begin, end, threshold, gate, &scratch_[part], &parts_[part]);
     });
   {
     parts_[0].clear();
     const auto [begin, end] = range(0);
-    MatchRange(begin, end, threshold, &scratch_[0], &parts_[0]);
+    MatchRange(begin, end, threshold, gate, &scratch_[0], &parts_[0]);
   }
   for (std::thread &thread : threads) thread.join();
   counts_ = Counts{};
@@ -604,6 +621,7 @@ void LineMatcher::Match(const cv::Mat &image, float threshold, int n_threads,
     counts_.coarse_matches += scratch.counts.coarse_matches;
     counts_.windows_alone += scratch.counts.windows_alone;
     counts_.windows_shared += scratch.counts.windows_shared;
+    counts_.gated += scratch.counts.gated;
   }
   for (const std::vector<LineMatch> &part : parts_)
     matches->insert(matches->end(), part.begin(), part.end());

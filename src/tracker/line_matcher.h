@@ -51,11 +51,26 @@ class LineMatcher {
   LineMatcher(const cv::Ptr<cv::linemod::Detector> &detector,
               const std::string &class_id);
 
+  /// Where templates may match, as a depth image tells: `masks` hold a byte
+  /// per coarse lattice cell (coarse_columns() x coarse_rows() of the
+  /// matched image, row-major; 0: no match whose template centre lies
+  /// there), template t reads mask `template_mask[t]` (-1: none) at the
+  /// cell `centre_offsets[t]` cells right of and below its corner's.
+  struct Gate {
+    std::vector<std::vector<uint8_t>> masks;
+    std::vector<int> template_mask;
+    std::vector<std::pair<int, int>> centre_offsets;
+  };
+
   /// The matches of at least `threshold` percent similarity in `image`
   /// (sizes as OpenCV's matcher needs them), best first, duplicates pruned.
-  /// `n_threads` >= 1.
+  /// `n_threads` >= 1. With a gate, coarse matches it rules out are not
+  /// refined (the rest are the same).
   void Match(const cv::Mat &image, float threshold, int n_threads,
-             std::vector<LineMatch> *matches);
+             std::vector<LineMatch> *matches, const Gate *gate = nullptr);
+
+  /// Pixels of the matched image per coarse lattice cell (per side).
+  int coarse_cell_pixels() const { return 2 * T_coarse_; }
 
   int n_templates() const { return static_cast<int>(templates_.size()); }
 
@@ -64,6 +79,7 @@ class LineMatcher {
   /// read out of a group's shared sums.
   struct Counts {
     long coarse_matches = 0, windows_alone = 0, windows_shared = 0;
+    long gated = 0;  ///< coarse matches a gate ruled out
   };
   const Counts &last_counts() const { return counts_; }
   /// Bytes of the templates' copies (the per-image buffers not counted).
@@ -119,8 +135,8 @@ class LineMatcher {
                               Scratch *scratch);
 
   void ComputeMemories(const cv::Mat &quantized, int T, Memories *m) const;
-  void MatchRange(int begin, int end, float threshold, Scratch *scratch,
-                  std::vector<LineMatch> *out) const;
+  void MatchRange(int begin, int end, float threshold, const Gate *gate,
+                  Scratch *scratch, std::vector<LineMatch> *out) const;
 
   cv::Ptr<cv::linemod::Modality> modality_;
   int T_fine_ = 4, T_coarse_ = 8;

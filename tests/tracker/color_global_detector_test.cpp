@@ -167,6 +167,11 @@ TEST(ColorGlobalDetector, DepthPutsEveryMatchAtTheMeasuredDistance) {
   ColorGlobalDetector with_depth("with_depth", setup.optimizer,
                                  setup.scene.color_camera(), options,
                                  &setup.scene.depth_camera());
+  ColorGlobalDetector::Options without_gate = options;
+  without_gate.depth_gate = false;
+  ColorGlobalDetector ungated("ungated", setup.optimizer,
+                              setup.scene.color_camera(), without_gate,
+                              &setup.scene.depth_camera());
   ColorGlobalDetector colour_unrefined("colour_unrefined", setup.optimizer,
                                        setup.scene.color_camera(), unrefined);
   ColorGlobalDetector depth_unrefined("depth_unrefined", setup.optimizer,
@@ -195,6 +200,8 @@ TEST(ColorGlobalDetector, DepthPutsEveryMatchAtTheMeasuredDistance) {
   constexpr int kPoses = 10;
   const SuccessCriterion criterion;
   int correct[2] = {0, 0}, wrong[2] = {0, 0}, placed[2] = {0, 0};
+  int gated_correct = 0, ungated_correct = 0;
+  long matches_gated = 0, matches_ungated = 0;
   std::vector<float> distance_errors[2];
   for (int n = 0; n < kPoses; ++n) {
     const Transform3fA truth = RandomVisiblePose(&generator);
@@ -226,7 +233,34 @@ TEST(ColorGlobalDetector, DepthPutsEveryMatchAtTheMeasuredDistance) {
           detectors[d]->last_report().best_quality,
           detectors[d]->last_report().n_depth_rejected);
     }
+    // The depth gate: templates matched only where the depth image measures
+    // something near their distance. With a wall 2 m away behind the
+    // bodies (the rendered depth has nothing there), fewer matches, and the
+    // body still found.
+    {
+      cv::Mat depth = setup.scene.depth_camera().image().clone();
+      depth.setTo(2000, depth == 0);
+      setup.scene.depth_camera().PushImage(depth);
+      PoseError error;
+      float distance_error = 0.0f;
+      if (detect(with_depth, truth, &error, &distance_error) &&
+          criterion(error))
+        ++gated_correct;
+      matches_gated += with_depth.last_report().n_matches;
+      if (detect(ungated, truth, &error, &distance_error) && criterion(error))
+        ++ungated_correct;
+      matches_ungated += ungated.last_report().n_matches;
+    }
   }
+  testing::Figure(
+      "with a wall behind, gated / not gated: %ld / %ld matches, %d / %d "
+      "correct\n",
+      matches_gated, matches_ungated, gated_correct, ungated_correct);
+  // Measured: 2640 / 3317 matches (the rest lie on and about the two
+  // bodies), 9 / 9 correct.
+  EXPECT_LT(matches_gated * 10, matches_ungated * 9);
+  EXPECT_GE(gated_correct, ungated_correct - 1);
+  EXPECT_GE(gated_correct, 7);
   auto median = [](std::vector<float> v) {
     if (v.empty()) return 1.0f;
     std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());

@@ -127,6 +127,61 @@ void CompareWithOpenCv(int n_features, int n_templates, float threshold,
   }
 }
 
+// A gate that allows every cell changes nothing, one that allows none
+// leaves no match, and one that rules out the left half of the image leaves
+// fewer, each as it was without the gate.
+TEST(LineMatcher, TheGateDropsOnlyWhatItRulesOut) {
+  testing::SyntheticScene scene({"kitchen_scale"}, "building.jpg");
+  std::vector<cv::Ptr<cv::linemod::Modality>> modalities = {
+      cv::makePtr<cv::linemod::ColorGradient>(10.0f, 63, 55.0f)};
+  auto detector =
+      cv::makePtr<cv::linemod::Detector>(modalities, std::vector<int>{4, 8});
+  std::mt19937 generator(11);
+  for (int i = 0; i < 20; ++i) {
+    scene.Render({RandomPose(&generator, 0.6f + 0.1f * (i % 3))});
+    detector->addTemplate({scene.color_camera().image().clone()}, "body",
+                          scene.ids() != 0);
+  }
+  internal::LineMatcher matcher(detector, "body");
+  const int n = matcher.n_templates();
+  const cv::Mat image = scene.color_camera().image().clone();
+  const int cell = matcher.coarse_cell_pixels();
+  const int columns = image.cols / cell, rows = image.rows / cell;
+  std::vector<internal::LineMatch> ungated, matches;
+  matcher.Match(image, 60.0f, 2, &ungated);
+  ASSERT_GT(ungated.size(), 20u);
+
+  internal::LineMatcher::Gate gate;
+  gate.template_mask.assign(n, 0);
+  gate.centre_offsets.assign(n, {0, 0});
+  gate.masks.assign(1, std::vector<uint8_t>(columns * rows, 1));
+  matcher.Match(image, 60.0f, 2, &matches, &gate);
+  ASSERT_EQ(matches.size(), ungated.size());
+  for (size_t m = 0; m < matches.size(); ++m)
+    EXPECT_TRUE(matches[m].x == ungated[m].x && matches[m].y == ungated[m].y &&
+                matches[m].similarity == ungated[m].similarity &&
+                matches[m].template_id == ungated[m].template_id);
+  EXPECT_EQ(matcher.last_counts().gated, 0);
+
+  std::fill(gate.masks[0].begin(), gate.masks[0].end(), 0);
+  matcher.Match(image, 60.0f, 2, &matches, &gate);
+  EXPECT_TRUE(matches.empty());
+  EXPECT_GT(matcher.last_counts().gated, 0);
+
+  for (int r = 0; r < rows; ++r)
+    for (int c = 0; c < columns; ++c)
+      gate.masks[0][r * columns + c] = c >= columns / 2;
+  matcher.Match(image, 60.0f, 2, &matches, &gate);
+  EXPECT_GT(matches.size(), 0u);
+  EXPECT_LT(matches.size(), ungated.size());
+  // What is left is computed as without the gate: each match's position
+  // and similarity is one of those.
+  for (const internal::LineMatch &m : matches)
+    EXPECT_TRUE(std::any_of(ungated.begin(), ungated.end(), [&](auto &u) {
+      return u.x == m.x && u.y == m.y && u.similarity == m.similarity;
+    })) << Describe(m);
+}
+
 TEST(LineMatcher, GivesOpenCvsMatchesInItsOrderForAnyNumberOfThreads) {
   CompareWithOpenCv(63, 40, 80.0f);
   CompareWithOpenCv(63, 40, 60.0f);  // many more matches and ties

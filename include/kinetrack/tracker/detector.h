@@ -293,6 +293,12 @@ struct ColorGlobalDetectorOptions {
   float min_depth_agreement = 0.5f;
   /// m; see min_depth_agreement.
   float depth_inlier_distance = 0.01f;
+  /// With a depth camera registered with the colour camera (the same
+  /// intrinsics and pose): a template is matched only where the depth image
+  /// measures, within two coarse lattice cells of the template's centre, a
+  /// distance within distance_ratio and the body's radius of the template's
+  /// (or has too little depth there to tell).
+  bool depth_gate = true;
   /// Also restore the configured joint poses.
   bool reset_joint_poses = true;
   /// Cache file of the rendered templates (INFER_FROM_NAME:
@@ -326,6 +332,7 @@ struct ColorGlobalDetectorOptions {
     v.Optional("n_refined_flips", &n_refined_flips);
     v.Optional("min_depth_agreement", &min_depth_agreement);
     v.Optional("depth_inlier_distance", &depth_inlier_distance);
+    v.Optional("depth_gate", &depth_gate);
     v.Optional("reset_joint_poses", &reset_joint_poses);
   }
 };
