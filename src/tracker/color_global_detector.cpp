@@ -160,7 +160,12 @@ class TemplateSet {
   // takes them over and the detector is released.
   cv::Ptr<cv::linemod::Detector> detector;
   std::unique_ptr<LineMatcher> matcher;
-  LineMatcher::Gate gate;  // rebuilt for each depth image
+  // The depth gate, rebuilt for each depth image (BuildDepthGate), and
+  // its buffers.
+  LineMatcher::Gate gate;
+  std::vector<float> gate_distances;  // of the templates, one mask each
+  std::vector<int> gate_total, gate_valid;
+  std::vector<uint8_t> gate_hits;
 #endif
 };
 
@@ -790,10 +795,11 @@ void BuildDepthGate(const cv::Mat &depth, float depth_scale, float scale,
                     int cell_pixels, int columns, int rows, float radius,
                     float distance_ratio, internal::TemplateSet *set) {
   internal::LineMatcher::Gate &gate = set->gate;
-  std::vector<float> distances;
-  if (gate.template_mask.size() != set->poses.size()) {
+  std::vector<float> &distances = set->gate_distances;
+  if (gate.template_mask.size() != set->poses.size()) {  // once per set
     gate.template_mask.clear();
     gate.centre_offsets.clear();
+    distances.clear();
     for (const internal::TemplatePose &t : set->poses) {
       auto it = std::find(distances.begin(), distances.end(), t.distance);
       if (it == distances.end())
@@ -806,16 +812,16 @@ void BuildDepthGate(const cv::Mat &depth, float depth_scale, float scale,
           static_cast<int>(
               std::floor((7.0f + t.centre_from_corner.y()) / cell_pixels)));
     }
-  } else {
-    for (const internal::TemplatePose &t : set->poses)
-      if (std::find(distances.begin(), distances.end(), t.distance) ==
-          distances.end())
-        distances.push_back(t.distance);
   }
   const size_t n_cells = static_cast<size_t>(columns) * rows;
-  std::vector<std::vector<uint8_t>> hits(distances.size(),
-                                         std::vector<uint8_t>(n_cells, 0));
-  std::vector<int> valid(n_cells, 0), total(n_cells, 0);
+  const size_t n_distances = distances.size();
+  // Per cell: its pixels, those with depth, and per distance whether one
+  // of them measures near it.
+  std::vector<int> &total = set->gate_total, &valid = set->gate_valid;
+  std::vector<uint8_t> &hits = set->gate_hits;  // cell-major
+  total.assign(n_cells, 0);
+  valid.assign(n_cells, 0);
+  hits.assign(n_cells * n_distances, 0);
   const float to_cell = scale / cell_pixels;
   for (int v = 0; v < depth.rows; ++v) {
     const uint16_t *row = depth.ptr<uint16_t>(v);
@@ -829,30 +835,36 @@ void BuildDepthGate(const cv::Mat &depth, float depth_scale, float scale,
       if (!row[u]) continue;
       ++valid[cell];
       const float z = row[u] * depth_scale;
-      for (size_t k = 0; k < distances.size(); ++k)
-        hits[k][cell] |= z > distances[k] / distance_ratio - radius &&
-                         z < distances[k] * distance_ratio + radius;
+      for (size_t k = 0; k < n_distances; ++k)
+        hits[cell * n_distances + k] |=
+            z > distances[k] / distance_ratio - radius &&
+            z < distances[k] * distance_ratio + radius;
     }
   }
-  gate.masks.assign(distances.size(), std::vector<uint8_t>(n_cells, 0));
+  gate.masks.resize(n_distances);
+  for (std::vector<uint8_t> &mask : gate.masks) mask.assign(n_cells, 0);
   for (int r = 0; r < rows; ++r)
     for (int c = 0; c < columns; ++c) {
+      const int r0 = std::max(0, r - kGateRadius),
+                r1 = std::min(rows - 1, r + kGateRadius);
+      const int c0 = std::max(0, c - kGateRadius),
+                c1 = std::min(columns - 1, c + kGateRadius);
       int n_valid = 0, n_total = 0;
-      std::vector<bool> any(distances.size(), false);
-      for (int dr = -kGateRadius; dr <= kGateRadius; ++dr)
-        for (int dc = -kGateRadius; dc <= kGateRadius; ++dc) {
-          const int rr = r + dr, cc = c + dc;
-          if (rr < 0 || cc < 0 || rr >= rows || cc >= columns) continue;
-          const size_t cell = static_cast<size_t>(rr) * columns + cc;
-          n_valid += valid[cell];
-          n_total += total[cell];
-          for (size_t k = 0; k < distances.size(); ++k)
-            if (hits[k][cell]) any[k] = true;
+      for (int rr = r0; rr <= r1; ++rr)
+        for (int cc = c0; cc <= c1; ++cc) {
+          n_valid += valid[static_cast<size_t>(rr) * columns + cc];
+          n_total += total[static_cast<size_t>(rr) * columns + cc];
         }
       const bool undecided = 4 * n_valid < n_total;
-      for (size_t k = 0; k < distances.size(); ++k)
-        gate.masks[k][static_cast<size_t>(r) * columns + c] =
-            undecided || any[k];
+      const size_t here = static_cast<size_t>(r) * columns + c;
+      for (size_t k = 0; k < n_distances; ++k) {
+        uint8_t near = undecided;
+        for (int rr = r0; rr <= r1 && !near; ++rr)
+          for (int cc = c0; cc <= c1 && !near; ++cc)
+            near = hits[(static_cast<size_t>(rr) * columns + cc) * n_distances +
+                        k];
+        gate.masks[k][here] = near;
+      }
     }
 }
 
