@@ -1174,13 +1174,19 @@ bool ColorGlobalDetector::DetectPoses() {
     Transform3fA link2world, body2camera;
   };
   // Renderers the verification needs, each drawn once per hypothesis
-  // (modalities may share them).
+  // (modalities may share them). The results' renderers that the
+  // correspondences drew are not drawn again: the poses do not change
+  // between the two, so the render would be the same.
   std::vector<Renderer *> correspondence_renderers, results_renderers;
-  for (Modality *m : optimizer().modalities()) {
+  for (Modality *m : optimizer().modalities())
     for (Renderer *r : m->correspondence_renderers())
       correspondence_renderers.push_back(r);
-    for (Renderer *r : m->results_renderers()) results_renderers.push_back(r);
-  }
+  for (Modality *m : optimizer().modalities())
+    for (Renderer *r : m->results_renderers())
+      if (std::find(correspondence_renderers.begin(),
+                    correspondence_renderers.end(),
+                    r) == correspondence_renderers.end())
+        results_renderers.push_back(r);
   // Refines one hypothesis with the optimizer's modalities and scores it.
   auto evaluate = [&](const Transform3fA &body2camera, float similarity) {
     ++report_.n_refined;
