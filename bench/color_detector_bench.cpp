@@ -4,8 +4,11 @@
 // against the ground truth.
 //
 //   build/bench/color_detector_bench DATASET [frames_per_sequence]
-//   [detector.yaml]
+//   [detector.yaml|-] [depth]
 //
+// With `depth` the dataset's depth images are given to the detector as its
+// depth camera (each match fitted to them, the depth gate; the refinement
+// stays colour only). `-` for the detector file keeps the defaults.
 // Without a detector file the templates cover the distances of each
 // object's ground truth (10% margin), as a user sets them for the working
 // range of a camera. Region models are cached in DATASET/detector_models.
@@ -27,6 +30,7 @@
 #include <algorithm>
 #include <cstdio>
 #include <cstdlib>
+#include <string>
 #include <vector>
 
 using namespace kinetrack;
@@ -44,7 +48,7 @@ int main(int argc, char **argv) {
   if (argc < 2) {
     std::fprintf(stderr,
                  "usage: color_detector_bench DATASET [frames_per_sequence] "
-                 "[detector.yaml]\n");
+                 "[detector.yaml|-] [depth]\n");
     return 2;
   }
   if (!ColorGlobalDetectorAvailable()) {
@@ -54,6 +58,8 @@ int main(int argc, char **argv) {
   try {
     const RbotDataset dataset(argv[1]);
     const int per_sequence = argc > 2 ? std::max(1, std::atoi(argv[2])) : 10;
+    const bool detector_file = argc > 3 && std::string(argv[3]) != "-";
+    const bool with_depth = argc > 4 && std::string(argv[4]) == "depth";
     const RbotDatasetInfo &info = dataset.info();
     const SuccessCriterion criterion;
     std::printf("%-14s %7s %6s %7s %8s %9s %8s %8s %11s %12s %13s\n", "object",
@@ -73,12 +79,14 @@ int main(int argc, char **argv) {
           model_options.model_path.parent_path());
       RegionModel model(object + "_region_model", body, model_options);
       ExternalColorCamera camera("color", info.intrinsics);
+      ExternalDepthCamera depth_camera("depth", info.intrinsics,
+                                       info.depth_scale);
       RegionModality region("region", body, camera, model);
       Link link("link", &body, {&region});
       Optimizer optimizer("optimizer", link);
       const std::vector<Transform3fA> truths = dataset.ReadFirstPoses(object);
       ColorGlobalDetector::Options options;
-      if (argc > 3) {
+      if (detector_file) {
         options =
             ReadOptionsFromMetafile<ColorGlobalDetector::Options>(argv[3]);
       } else {
@@ -91,7 +99,8 @@ int main(int argc, char **argv) {
         options.max_distance = 1.1f * far;
       }
       Stopwatch training;
-      ColorGlobalDetector detector("detector", optimizer, camera, options);
+      ColorGlobalDetector detector("detector", optimizer, camera, options,
+                                   with_depth ? &depth_camera : nullptr);
       const double train_s = training.ms() / 1000.0;
       std::vector<Eigen::Vector3f> points;
       for (const Eigen::Vector3f &v :
@@ -106,6 +115,9 @@ int main(int argc, char **argv) {
           const int frame = k * n_frames / per_sequence;
           camera.PushImage(
               ReadImage(dataset.FramePath(object, variant, frame)));
+          if (with_depth)
+            depth_camera.PushImage(
+                ReadImage(dataset.DepthPath(object, variant, frame)));
           optimizer.SetRootLinkPose(Transform3fA::Identity(), true);
           Stopwatch watch;
           const bool found = detector.DetectPoses();
