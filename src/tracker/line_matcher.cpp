@@ -385,9 +385,9 @@ void LineMatcher::MatchRange(int begin, int end, float threshold,
                              std::vector<LineMatch> *out) const {
   const Memories &coarse = coarse_, &fine = fine_;
   const int W = coarse.cells_per_row, H = coarse.height / coarse.T;
-  std::vector<uint8_t> &similarity = scratch->similarity8;
+  std::vector<uint8_t> &similarity = scratch->sums;
   similarity.resize(static_cast<size_t>(W) * H + 32);
-  std::vector<uint16_t> &wide = scratch->similarity;
+  std::vector<uint16_t> &wide = scratch->wide_sums;
   std::vector<int> &candidates = scratch->candidates;
   scratch->counts = Counts{};
   std::vector<std::pair<int, int>> &corners = scratch->corners;

@@ -122,8 +122,10 @@ class LineMatcher {
     }
   };
   struct Scratch {
-    std::vector<uint16_t> similarity;
-    std::vector<uint8_t> similarity8;
+    // Coarse-level sums of one template at every lattice position, in 8
+    // bits (at most 63 features) or 16.
+    std::vector<uint8_t> sums;
+    std::vector<uint16_t> wide_sums;
     std::vector<int> candidates;  // coarse lattice positions
     std::vector<std::pair<int, int>> corners;  // their windows, fine cells
     std::vector<std::pair<int, int>> results;  // best sum, its index
