@@ -23,6 +23,19 @@ function(kinetrack_add_library layer)
           RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 endfunction()
 
+# kinetrack_use_optional(<target> <FEATURE> <library>)
+# Where KINETRACK_HAVE_<FEATURE> is set, links <library> privately and
+# defines KINETRACK_HAVE_<FEATURE>=1; elsewhere defines it as 0 (sources
+# test it with #if).
+function(kinetrack_use_optional target feature library)
+  if(KINETRACK_HAVE_${feature})
+    target_link_libraries(${target} PRIVATE ${library})
+    target_compile_definitions(${target} PRIVATE KINETRACK_HAVE_${feature}=1)
+  else()
+    target_compile_definitions(${target} PRIVATE KINETRACK_HAVE_${feature}=0)
+  endif()
+endfunction()
+
 # kinetrack_add_test(<name> SOURCES ... DEPS ... [LABELS ...] [FIXTURES ...])
 # One GoogleTest executable; every TEST in it becomes a CTest test.
 function(kinetrack_add_test name)

@@ -29,12 +29,7 @@ kinetrack_add_library(camera
           camera/openni2_camera.cpp camera/external_camera.cpp
   PUBLIC_DEPS kinetrack::io opencv_imgproc Threads::Threads
   PRIVATE_DEPS opencv_imgcodecs opencv_calib3d opencv_videoio)
-if(KINETRACK_HAVE_ARUCO)
-  target_link_libraries(kinetrack_camera PRIVATE opencv_aruco)
-  target_compile_definitions(kinetrack_camera PRIVATE KINETRACK_HAVE_ARUCO=1)
-else()
-  target_compile_definitions(kinetrack_camera PRIVATE KINETRACK_HAVE_ARUCO=0)
-endif()
+kinetrack_use_optional(kinetrack_camera ARUCO opencv_aruco)
 if(KINETRACK_HAVE_OPENNI2)
   target_include_directories(kinetrack_camera PRIVATE ${OPENNI2_INCLUDE_DIR})
   target_link_libraries(kinetrack_camera PRIVATE ${OPENNI2_LIBRARY})
@@ -85,19 +80,9 @@ kinetrack_add_library(tracker
           tracker/surface_samples.cpp
   PUBLIC_DEPS kinetrack::optim
   PRIVATE_DEPS opencv_calib3d opencv_highgui opencv_imgproc Threads::Threads)
-if(KINETRACK_HAVE_SURFACE_MATCHING)
-  target_link_libraries(kinetrack_tracker PRIVATE opencv_surface_matching)
-  target_compile_definitions(kinetrack_tracker PRIVATE KINETRACK_HAVE_SURFACE_MATCHING=1)
-else()
-  target_compile_definitions(kinetrack_tracker PRIVATE KINETRACK_HAVE_SURFACE_MATCHING=0)
-endif()
+kinetrack_use_optional(kinetrack_tracker SURFACE_MATCHING opencv_surface_matching)
 
-if(KINETRACK_HAVE_RGBD)
-  target_link_libraries(kinetrack_tracker PRIVATE opencv_rgbd)
-  target_compile_definitions(kinetrack_tracker PRIVATE KINETRACK_HAVE_RGBD=1)
-else()
-  target_compile_definitions(kinetrack_tracker PRIVATE KINETRACK_HAVE_RGBD=0)
-endif()
+kinetrack_use_optional(kinetrack_tracker RGBD opencv_rgbd)
 
 kinetrack_add_library(config
   SOURCES config/generator.cpp

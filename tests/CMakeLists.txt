@@ -67,12 +67,7 @@ kinetrack_add_test(kinetrack_tracker_tests
   FIXTURES objects
   TIMEOUT 600)
 # The template matcher's test compares it with OpenCV's, where there is one.
-if(KINETRACK_HAVE_RGBD)
-  target_link_libraries(kinetrack_tracker_tests PRIVATE opencv_rgbd)
-  target_compile_definitions(kinetrack_tracker_tests PRIVATE KINETRACK_HAVE_RGBD=1)
-else()
-  target_compile_definitions(kinetrack_tracker_tests PRIVATE KINETRACK_HAVE_RGBD=0)
-endif()
+kinetrack_use_optional(kinetrack_tracker_tests RGBD opencv_rgbd)
 
 # Its own binary: it replaces the global operator new to count allocations.
 kinetrack_add_test(kinetrack_allocation_tests
