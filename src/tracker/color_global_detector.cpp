@@ -164,8 +164,8 @@ class TemplateSet {
   // its buffers.
   LineMatcher::Gate gate;
   std::vector<float> gate_distances;  // of the templates, one mask each
-  std::vector<int> gate_total, gate_valid;
-  std::vector<uint8_t> gate_hits;
+  cv::Mat gate_total, gate_valid;     // pixels, pixels with depth, per cell
+  std::vector<cv::Mat> gate_hits;     // per distance: a pixel near it
 #endif
 };
 
@@ -789,39 +789,26 @@ std::unique_ptr<internal::TemplateSet> LoadOrRenderTemplateSet(
 // depth pixel within kGateRadius coarse cells of its centre measures a
 // distance within [d / ratio - r, d * ratio + r] (r: the body's radius), or
 // where fewer than a quarter of the pixels there have depth (nothing to
-// decide by). Templates of one distance share a mask.
+// decide by). Templates of one distance share a mask (set->gate_distances,
+// set->gate.template_mask: made with the set).
 constexpr int kGateRadius = 2;
 void BuildDepthGate(const cv::Mat &depth, float depth_scale, float scale,
                     int cell_pixels, int columns, int rows, float radius,
                     float distance_ratio, internal::TemplateSet *set) {
-  internal::LineMatcher::Gate &gate = set->gate;
-  std::vector<float> &distances = set->gate_distances;
-  if (gate.template_mask.size() != set->poses.size()) {  // once per set
-    gate.template_mask.clear();
-    gate.centre_offsets.clear();
-    distances.clear();
-    for (const internal::TemplatePose &t : set->poses) {
-      auto it = std::find(distances.begin(), distances.end(), t.distance);
-      if (it == distances.end())
-        it = distances.insert(distances.end(), t.distance);
-      gate.template_mask.push_back(static_cast<int>(it - distances.begin()));
-      // A coarse cell's corner pixel is about 7 pixels into the cell.
-      gate.centre_offsets.emplace_back(
-          static_cast<int>(
-              std::floor((7.0f + t.centre_from_corner.x()) / cell_pixels)),
-          static_cast<int>(
-              std::floor((7.0f + t.centre_from_corner.y()) / cell_pixels)));
-    }
+  const std::vector<float> &distances = set->gate_distances;
+  // Per cell: its pixels, those with depth, and per distance whether one of
+  // them measures near it.
+  cv::Mat &total = set->gate_total, &valid = set->gate_valid;
+  total.create(rows, columns, CV_32F);
+  valid.create(rows, columns, CV_32F);
+  total.setTo(0);
+  valid.setTo(0);
+  std::vector<cv::Mat> &hits = set->gate_hits;
+  hits.resize(distances.size());
+  for (cv::Mat &hit : hits) {
+    hit.create(rows, columns, CV_8U);
+    hit.setTo(0);
   }
-  const size_t n_cells = static_cast<size_t>(columns) * rows;
-  const size_t n_distances = distances.size();
-  // Per cell: its pixels, those with depth, and per distance whether one
-  // of them measures near it.
-  std::vector<int> &total = set->gate_total, &valid = set->gate_valid;
-  std::vector<uint8_t> &hits = set->gate_hits;  // cell-major
-  total.assign(n_cells, 0);
-  valid.assign(n_cells, 0);
-  hits.assign(n_cells * n_distances, 0);
   const float to_cell = scale / cell_pixels;
   for (int v = 0; v < depth.rows; ++v) {
     const uint16_t *row = depth.ptr<uint16_t>(v);
@@ -830,42 +817,34 @@ void BuildDepthGate(const cv::Mat &depth, float depth_scale, float scale,
     for (int u = 0; u < depth.cols; ++u) {
       const int cell_column = static_cast<int>((u + 0.5f) * to_cell);
       if (cell_column >= columns) break;
-      const size_t cell = static_cast<size_t>(cell_row) * columns + cell_column;
-      ++total[cell];
+      ++total.at<float>(cell_row, cell_column);
       if (!row[u]) continue;
-      ++valid[cell];
+      ++valid.at<float>(cell_row, cell_column);
       const float z = row[u] * depth_scale;
-      for (size_t k = 0; k < n_distances; ++k)
-        hits[cell * n_distances + k] |=
+      for (size_t k = 0; k < distances.size(); ++k)
+        hits[k].at<uint8_t>(cell_row, cell_column) |=
             z > distances[k] / distance_ratio - radius &&
             z < distances[k] * distance_ratio + radius;
     }
   }
-  gate.masks.resize(n_distances);
-  for (std::vector<uint8_t> &mask : gate.masks) mask.assign(n_cells, 0);
-  for (int r = 0; r < rows; ++r)
-    for (int c = 0; c < columns; ++c) {
-      const int r0 = std::max(0, r - kGateRadius),
-                r1 = std::min(rows - 1, r + kGateRadius);
-      const int c0 = std::max(0, c - kGateRadius),
-                c1 = std::min(columns - 1, c + kGateRadius);
-      int n_valid = 0, n_total = 0;
-      for (int rr = r0; rr <= r1; ++rr)
-        for (int cc = c0; cc <= c1; ++cc) {
-          n_valid += valid[static_cast<size_t>(rr) * columns + cc];
-          n_total += total[static_cast<size_t>(rr) * columns + cc];
-        }
-      const bool undecided = 4 * n_valid < n_total;
-      const size_t here = static_cast<size_t>(r) * columns + c;
-      for (size_t k = 0; k < n_distances; ++k) {
-        uint8_t near = undecided;
-        for (int rr = r0; rr <= r1 && !near; ++rr)
-          for (int cc = c0; cc <= c1 && !near; ++cc)
-            near = hits[(static_cast<size_t>(rr) * columns + cc) * n_distances +
-                        k];
-        gate.masks[k][here] = near;
-      }
-    }
+  // Over each cell's neighbourhood (cells outside the image count nothing).
+  const int side = 2 * kGateRadius + 1;
+  const cv::Size window(side, side);
+  cv::boxFilter(total, total, -1, window, cv::Point(-1, -1), false,
+                cv::BORDER_CONSTANT);
+  cv::boxFilter(valid, valid, -1, window, cv::Point(-1, -1), false,
+                cv::BORDER_CONSTANT);
+  const cv::Mat undecided = 4 * valid < total;  // 255 where too sparse
+  const cv::Mat kernel = cv::Mat::ones(window, CV_8U);
+  internal::LineMatcher::Gate &gate = set->gate;
+  gate.masks.resize(distances.size());
+  for (size_t k = 0; k < distances.size(); ++k) {
+    cv::Mat near;
+    cv::dilate(hits[k], near, kernel, cv::Point(-1, -1), 1, cv::BORDER_CONSTANT,
+               cv::Scalar(0));
+    near |= undecided;
+    gate.masks[k].assign(near.datastart, near.dataend);
+  }
 }
 
 // The templates of LoadOrRenderTemplateSet, handed to the matcher (whose
@@ -880,6 +859,17 @@ std::unique_ptr<internal::TemplateSet> LoadOrRenderTemplates(
       std::make_unique<internal::LineMatcher>(set->detector, kClassId);
   set->detector.reset();
   set->bytes = set->matcher->bytes();
+  // The depth gate's mask of each template: one per template distance.
+  for (const internal::TemplatePose &t : set->poses) {
+    auto it = std::find(set->gate_distances.begin(), set->gate_distances.end(),
+                        t.distance);
+    if (it == set->gate_distances.end())
+      it = set->gate_distances.insert(it, t.distance);
+    set->gate.template_mask.push_back(
+        static_cast<int>(it - set->gate_distances.begin()));
+    set->gate.centres.emplace_back(t.centre_from_corner.x(),
+                                   t.centre_from_corner.y());
+  }
   return set;
 }
 

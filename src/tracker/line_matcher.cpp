@@ -23,6 +23,7 @@
 
 #if KINETRACK_HAVE_RGBD
 #include <algorithm>
+#include <cmath>
 #include <cstring>
 #include <thread>
 
@@ -161,7 +162,9 @@ void LineMatcher::ComputeMemories(const cv::Mat &quantized, int T,
   m->cells_per_row = width / T;
   m->cells = m->cells_per_row * (height / T);
   // Spread: OR over the T x T block below and right, in two passes.
-  cv::Mat rows(height, width, CV_8U), spread(height, width, CV_8U);
+  cv::Mat &rows = m->rows, &spread = m->spread;
+  rows.create(height, width, CV_8U);
+  spread.create(height, width, CV_8U);
   for (int v = 0; v < height; ++v) {
     const uint8_t *in = quantized.ptr<uint8_t>(v);
     uint8_t *out = rows.ptr<uint8_t>(v);
@@ -203,64 +206,6 @@ void LineMatcher::ComputeMemories(const cv::Mat &quantized, int T,
 }
 
 namespace {
-
-// The sum over a template's features at each of the 16 x 16 fine-level
-// lattice positions of a window, 8 bits; the largest sum and its first
-// position in row-major order (-1 where every sum is 0).
-inline void BestInWindow(const uint8_t *const *feature_memories, int n,
-                         int cells_per_row, int *best, int *best_index) {
-  *best = 0;
-  *best_index = -1;
-#if defined(__SSE2__)
-  __m128i rows[kWindow];
-  __m128i largest = _mm_setzero_si128();
-  for (int row = 0; row < kWindow; ++row) {
-    const size_t offset = static_cast<size_t>(row) * cells_per_row;
-    __m128i a = _mm_setzero_si128(), b = _mm_setzero_si128();
-    int i = 0;
-    for (; i + 1 < n; i += 2) {
-      a = _mm_add_epi8(a, _mm_loadu_si128(reinterpret_cast<const __m128i *>(
-                              feature_memories[i] + offset)));
-      b = _mm_add_epi8(b, _mm_loadu_si128(reinterpret_cast<const __m128i *>(
-                              feature_memories[i + 1] + offset)));
-    }
-    if (i < n)
-      a = _mm_add_epi8(a, _mm_loadu_si128(reinterpret_cast<const __m128i *>(
-                              feature_memories[i] + offset)));
-    rows[row] = _mm_add_epi8(a, b);
-    largest = _mm_max_epu8(largest, rows[row]);
-  }
-  largest = _mm_max_epu8(largest, _mm_srli_si128(largest, 8));
-  largest = _mm_max_epu8(largest, _mm_srli_si128(largest, 4));
-  largest = _mm_max_epu8(largest, _mm_srli_si128(largest, 2));
-  largest = _mm_max_epu8(largest, _mm_srli_si128(largest, 1));
-  const int value = _mm_cvtsi128_si32(largest) & 0xff;
-  if (value == 0) return;
-  const __m128i target = _mm_set1_epi8(static_cast<char>(value));
-  for (int row = 0; row < kWindow; ++row) {
-    const int mask = _mm_movemask_epi8(_mm_cmpeq_epi8(rows[row], target));
-    if (mask) {
-      *best = value;
-      *best_index =
-          row * kWindow + __builtin_ctz(static_cast<unsigned>(mask));
-      return;
-    }
-  }
-#else
-  uint8_t window[kWindow * kWindow] = {};
-  for (int i = 0; i < n; ++i)
-    for (int row = 0; row < kWindow; ++row)
-      for (int col = 0; col < kWindow; ++col)
-        window[row * kWindow + col] = static_cast<uint8_t>(
-            window[row * kWindow + col] +
-            feature_memories[i][row * cells_per_row + col]);
-  for (int i = 0; i < kWindow * kWindow; ++i)
-    if (window[i] > *best) {
-      *best = window[i];
-      *best_index = i;
-    }
-#endif
-}
 
 // The sums over the features of `box_height` rows of `stride` (a multiple
 // of 16) lattice cells from each feature's memory, into `box`.
@@ -393,6 +338,7 @@ void LineMatcher::MatchRange(int begin, int end, float threshold,
   std::vector<std::pair<int, int>> &corners = scratch->corners;
   std::vector<std::pair<int, int>> &results = scratch->results;
   const uint8_t *feature_memories[64];
+  uint8_t window[kWindow * kWindow];
   uint16_t window_wide[kWindow * kWindow];
   const int border = 8 * fine.T;
   const int coarse_offset = coarse.T / 2 + (coarse.T % 2 - 1);
@@ -439,10 +385,17 @@ void LineMatcher::MatchRange(int begin, int end, float threshold,
     // its mask rules out.
     if (gate && gate->template_mask[id] >= 0 && !candidates.empty()) {
       const std::vector<uint8_t> &mask = gate->masks[gate->template_mask[id]];
-      const auto [dx, dy] = gate->centre_offsets[id];
+      const auto [centre_x, centre_y] = gate->centres[id];
+      const float cell = static_cast<float>(coarse_cell_pixels());
       size_t kept = 0;
       for (const int j : candidates) {
-        const int column = j % W + dx, row = j / W + dy;
+        // The corner's pixel as the fine level starts from it.
+        const int corner_x = ((j % W) * coarse.T + coarse_offset) * 2 + 1;
+        const int corner_y = ((j / W) * coarse.T + coarse_offset) * 2 + 1;
+        const int column =
+            static_cast<int>(std::floor((corner_x + centre_x) / cell));
+        const int row =
+            static_cast<int>(std::floor((corner_y + centre_y) / cell));
         if (column >= 0 && row >= 0 && column < W && row < H &&
             !mask[static_cast<size_t>(row) * W + column]) {
           ++scratch->counts.gated;
@@ -478,6 +431,32 @@ void LineMatcher::MatchRange(int begin, int end, float threshold,
                     offset_y + t.fine.max_y < fine.height;
     }
     const bool narrow = fine_features < 64 && !wide_sums_;
+    // One window summed alone: its largest sum and that sum's index.
+    auto window_alone = [&](size_t m) {
+      const int cell_x = corners[m].first, cell_y = corners[m].second;
+      const int offset_x = cell_x * fine.T, offset_y = cell_y * fine.T;
+      int n = 0;
+      for (const StoredFeature &f : t.fine.features) {
+        const int fx = f.x + offset_x, fy = f.y + offset_y;
+        if (fx < 0 || fy < 0 || fx >= fine.width || fy >= fine.height) continue;
+        feature_memories[n++] = fine.At(f, cell_x, cell_y);
+      }
+      std::pair<int, int> best = {0, -1};
+      if (narrow) {
+        SumBox(feature_memories, n, W_fine, kWindow, kWindow, window);
+        BestInBlock(window, kWindow, &best.first, &best.second);
+        return best;
+      }
+      std::fill_n(window_wide, kWindow * kWindow, uint16_t{0});
+      for (int i = 0; i < n; ++i)
+        for (int row = 0; row < kWindow; ++row)
+          for (int col = 0; col < kWindow; ++col)
+            window_wide[row * kWindow + col] +=
+                feature_memories[i][row * W_fine + col];
+      for (int i = 0; i < kWindow * kWindow; ++i)
+        if (window_wide[i] > best.first) best = {window_wide[i], i};
+      return best;
+    };
     if (narrow && all_inside && n_candidates > 1) {
       // Neighbouring coarse matches have overlapping windows: each group of
       // touching ones (8-neighbours on the coarse lattice) sums its
@@ -485,11 +464,11 @@ void LineMatcher::MatchRange(int begin, int end, float threshold,
       // is read out of it; the sums are the same numbers.
       GroupNeighbours(candidates, W, scratch);
       for (size_t begin = 0; begin < n_candidates;) {
+        // Members of a group are consecutive in scratch->order.
         size_t end = begin + 1;
         while (end < n_candidates &&
                scratch->group_of[end] == scratch->group_of[begin])
           ++end;
-        // Members of a group are consecutive in scratch->order.
         int x0 = 1 << 30, y0 = 1 << 30, x1 = -(1 << 30), y1 = -(1 << 30);
         for (size_t k = begin; k < end; ++k) {
           const auto &c = corners[scratch->order[k]];
@@ -498,13 +477,13 @@ void LineMatcher::MatchRange(int begin, int end, float threshold,
           x1 = std::max(x1, c.first + kWindow);
           y1 = std::max(y1, c.second + kWindow);
         }
-        const int box_width = x1 - x0, box_height = y1 - y0;
         // Rows rounded up to 16 sums.
-        const int stride = (box_width + 15) / 16 * 16;
+        const int stride = (x1 - x0 + 15) / 16 * 16, box_height = y1 - y0;
+        const long n_windows = static_cast<long>(end - begin);
         const bool shared = static_cast<long>(stride) * box_height <
-                            static_cast<long>(end - begin) * kWindow * kWindow;
+                            n_windows * kWindow * kWindow;
         (shared ? scratch->counts.windows_shared
-                : scratch->counts.windows_alone) += static_cast<long>(end - begin);
+                : scratch->counts.windows_alone) += n_windows;
         if (shared) {
           std::vector<uint8_t> &box = scratch->box;
           box.resize(static_cast<size_t>(stride) * box_height);
@@ -512,61 +491,23 @@ void LineMatcher::MatchRange(int begin, int end, float threshold,
           for (const StoredFeature &f : t.fine.features)
             feature_memories[n++] = fine.At(f, x0, y0);
           SumBox(feature_memories, n, W_fine, stride, box_height, box.data());
-          for (size_t k = begin; k < end; ++k) {
-            const size_t m = scratch->order[k];
-            const auto &c = corners[m];
-            BestInBlock(box.data() +
+        }
+        for (size_t k = begin; k < end; ++k) {
+          const size_t m = scratch->order[k];
+          const auto &c = corners[m];
+          if (shared)
+            BestInBlock(scratch->box.data() +
                             static_cast<size_t>(c.second - y0) * stride +
                             (c.first - x0),
                         stride, &results[m].first, &results[m].second);
-          }
-        } else {
-          for (size_t k = begin; k < end; ++k) {
-            const size_t m = scratch->order[k];
-            int n = 0;
-            for (const StoredFeature &f : t.fine.features)
-              feature_memories[n++] =
-                  fine.At(f, corners[m].first, corners[m].second);
-            BestInWindow(feature_memories, n, W_fine, &results[m].first,
-                         &results[m].second);
-          }
+          else
+            results[m] = window_alone(m);
         }
         begin = end;
       }
     } else {
       scratch->counts.windows_alone += static_cast<long>(n_candidates);
-      for (size_t m = 0; m < n_candidates; ++m) {
-        const int cell_x = corners[m].first, cell_y = corners[m].second;
-        const int offset_x = cell_x * fine.T, offset_y = cell_y * fine.T;
-        int best = 0, best_index = -1;
-        if (narrow) {
-          int n = 0;
-          for (const StoredFeature &f : t.fine.features) {
-            const int fx = f.x + offset_x, fy = f.y + offset_y;
-            if (fx < 0 || fy < 0 || fx >= fine.width || fy >= fine.height)
-              continue;
-            feature_memories[n++] = fine.At(f, cell_x, cell_y);
-          }
-          BestInWindow(feature_memories, n, W_fine, &best, &best_index);
-        } else {
-          std::fill_n(window_wide, kWindow * kWindow, uint16_t{0});
-          for (const StoredFeature &f : t.fine.features) {
-            const int fx = f.x + offset_x, fy = f.y + offset_y;
-            if (fx < 0 || fy < 0 || fx >= fine.width || fy >= fine.height)
-              continue;
-            const uint8_t *memory = fine.At(f, cell_x, cell_y);
-            for (int row = 0; row < kWindow; ++row)
-              for (int col = 0; col < kWindow; ++col)
-                window_wide[row * kWindow + col] += memory[row * W_fine + col];
-          }
-          for (int i = 0; i < kWindow * kWindow; ++i)
-            if (window_wide[i] > best) {
-              best = window_wide[i];
-              best_index = i;
-            }
-        }
-        results[m] = {best, best_index};
-      }
+      for (size_t m = 0; m < n_candidates; ++m) results[m] = window_alone(m);
     }
     for (size_t m = 0; m < n_candidates; ++m) {
       const int best = results[m].first, best_index = results[m].second;
@@ -617,12 +558,7 @@ void LineMatcher::Match(const cv::Mat &image, float threshold, int n_threads,
   }
   for (std::thread &thread : threads) thread.join();
   counts_ = Counts{};
-  for (const Scratch &scratch : scratch_) {
-    counts_.coarse_matches += scratch.counts.coarse_matches;
-    counts_.windows_alone += scratch.counts.windows_alone;
-    counts_.windows_shared += scratch.counts.windows_shared;
-    counts_.gated += scratch.counts.gated;
-  }
+  for (const Scratch &scratch : scratch_) counts_ += scratch.counts;
   for (const std::vector<LineMatch> &part : parts_)
     matches->insert(matches->end(), part.begin(), part.end());
   // As OpenCV: best first, then the duplicates that the refinement brought

@@ -52,14 +52,14 @@ class LineMatcher {
               const std::string &class_id);
 
   /// Where templates may match, as a depth image tells: `masks` hold a byte
-  /// per coarse lattice cell (coarse_columns() x coarse_rows() of the
-  /// matched image, row-major; 0: no match whose template centre lies
-  /// there), template t reads mask `template_mask[t]` (-1: none) at the
-  /// cell `centre_offsets[t]` cells right of and below its corner's.
+  /// per coarse lattice cell (coarse_cell_pixels() square, row-major over
+  /// the matched image; 0: no match whose template centre lies there).
+  /// Template t reads mask `template_mask[t]` (-1: none) at the cell of its
+  /// centre, `centres[t]` pixels right of and below its corner.
   struct Gate {
     std::vector<std::vector<uint8_t>> masks;
     std::vector<int> template_mask;
-    std::vector<std::pair<int, int>> centre_offsets;
+    std::vector<std::pair<float, float>> centres;
   };
 
   /// The matches of at least `threshold` percent similarity in `image`
@@ -80,6 +80,13 @@ class LineMatcher {
   struct Counts {
     long coarse_matches = 0, windows_alone = 0, windows_shared = 0;
     long gated = 0;  ///< coarse matches a gate ruled out
+    Counts &operator+=(const Counts &other) {
+      coarse_matches += other.coarse_matches;
+      windows_alone += other.windows_alone;
+      windows_shared += other.windows_shared;
+      gated += other.gated;
+      return *this;
+    }
   };
   const Counts &last_counts() const { return counts_; }
   /// Bytes of the templates' copies (the per-image buffers not counted).
@@ -113,6 +120,7 @@ class LineMatcher {
     int T = 1, width = 0, height = 0;  // level size in pixels
     int cells_per_row = 0, cells = 0;  // W/T, (W/T) * (H/T)
     std::vector<uint8_t> data[8];      // T*T*cells each, zero padded after
+    cv::Mat rows, spread;              // the spreading's buffers
     // The responses to `f` with the template's corner at lattice cell
     // (dx, dy), then at the cells that follow.
     const uint8_t *At(const StoredFeature &f, int dx = 0, int dy = 0) const {

@@ -153,7 +153,7 @@ TEST(LineMatcher, TheGateDropsOnlyWhatItRulesOut) {
 
   internal::LineMatcher::Gate gate;
   gate.template_mask.assign(n, 0);
-  gate.centre_offsets.assign(n, {0, 0});
+  gate.centres.assign(n, {0.0f, 0.0f});
   gate.masks.assign(1, std::vector<uint8_t>(columns * rows, 1));
   matcher.Match(image, 60.0f, 2, &matches, &gate);
   ASSERT_EQ(matches.size(), ungated.size());
