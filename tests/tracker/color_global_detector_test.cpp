@@ -256,9 +256,12 @@ TEST(ColorGlobalDetector, DepthPutsEveryMatchAtTheMeasuredDistance) {
       "with a wall behind, gated / not gated: %ld / %ld matches, %d / %d "
       "correct\n",
       matches_gated, matches_ungated, gated_correct, ungated_correct);
-  // Measured: 2640 / 3317 matches (the rest lie on and about the two
-  // bodies), 9 / 9 correct.
-  EXPECT_LT(matches_gated * 10, matches_ungated * 9);
+  // The wall (2 m) lies outside every template's distances (0.55-0.95 m,
+  // widened by distance_ratio and the body's radius), so every match of the
+  // photo away from the bodies must go; the matcher's gate itself is tested
+  // exactly in LineMatcher.TheGateDropsOnlyWhatItRulesOut. Measured: 2640 /
+  // 3317 matches (the rest lie on and about the two bodies), 9 / 9 correct.
+  EXPECT_LT(matches_gated, matches_ungated);
   EXPECT_GE(gated_correct, ungated_correct - 1);
   EXPECT_GE(gated_correct, 7);
   auto median = [](std::vector<float> v) {
