@@ -36,6 +36,7 @@ kinetrack_add_test(kinetrack_camera_tests
 
 kinetrack_add_test(kinetrack_render_tests
   SOURCES render/renderer_test.cpp render/backend_agreement_test.cpp
+          render/cpu_raster_test.cpp
   DEPS kinetrack::render opencv_imgcodecs opencv_imgproc
   FIXTURES objects)
 

@@ -177,8 +177,18 @@ void GenerateView(ViewPasses &passes, const Transform3fA &camera2body_pose,
   for (int v = drawn.v_begin; v < drawn.v_end; ++v)
     main.MainMaskRow(v, drawn.u_begin, drawn.u_end,
                      mask.ptr<uint8_t>(v) + drawn.u_begin);
+  // Traced inside the drawn rectangle and a margin of one pixel (zero, or
+  // the image's own border): everything outside is zero, so the contours
+  // are those of the whole mask, and the trace copies and scans a fraction.
   std::vector<std::vector<cv::Point>> contours;
-  cv::findContours(mask, contours, cv::RETR_LIST, cv::CHAIN_APPROX_NONE);
+  if (drawn.u_end > drawn.u_begin && drawn.v_end > drawn.v_begin) {
+    const cv::Rect traced = cv::Rect(drawn.u_begin - 1, drawn.v_begin - 1,
+                                     drawn.u_end - drawn.u_begin + 2,
+                                     drawn.v_end - drawn.v_begin + 2) &
+                            cv::Rect(0, 0, size, size);
+    cv::findContours(mask(traced), contours, cv::RETR_LIST,
+                     cv::CHAIN_APPROX_NONE, traced.tl());
+  }
   contours.erase(std::remove_if(contours.begin(), contours.end(),
                                 [](const auto &c) {
                                   return c.size() < kMinContourLength;
