@@ -107,7 +107,11 @@ class Tracker::WorkerPool {
     }
     wake_.notify_all();
     Work();
-    while (finished_.load(std::memory_order_acquire) < n_workers_) Pause();
+    // Each worker has to have seen this job before the next may start.
+    const auto wait_start = std::chrono::steady_clock::now();
+    for (int spins = 1; finished_.load(std::memory_order_acquire) < n_workers_;
+         ++spins)
+      Spin(spins, wait_start);
   }
 
  private:
@@ -121,10 +125,20 @@ class Tracker::WorkerPool {
     for (std::thread &thread : threads_) thread.join();
     threads_.clear();
   }
-  static void Pause() {
+  // One turn of a wait loop that began at `start`: a pause, and once the
+  // wait has lasted 5 us, the core is offered to other threads every 16
+  // turns. Where the pool's threads share a core (a busy or pinned
+  // machine), a thread that only spun would hold it for its whole time
+  // slice while the thread it waits for cannot run (tracking_bench, region
+  // + depth on 2 threads pinned to one core: 10 ms per frame instead of 1);
+  // on free cores most waits end within the 5 us.
+  static void Spin(int spins, std::chrono::steady_clock::time_point start) {
 #if defined(__x86_64__) || defined(__i386__)
     __builtin_ia32_pause();
 #endif
+    if (spins % 16 == 0 &&
+        std::chrono::steady_clock::now() - start > std::chrono::microseconds(5))
+      std::this_thread::yield();
   }
   void Work() {
     for (int i; (i = next_.fetch_add(1, std::memory_order_relaxed)) < n_;)
@@ -136,7 +150,7 @@ class Tracker::WorkerPool {
       uint64_t generation = generation_.load(std::memory_order_acquire);
       const auto spin_start = std::chrono::steady_clock::now();
       for (int spins = 1; generation == seen; ++spins) {
-        Pause();
+        Spin(spins, spin_start);
         generation = generation_.load(std::memory_order_acquire);
         if (spins % 64 == 0 && std::chrono::steady_clock::now() - spin_start >
                                    std::chrono::microseconds(200))
