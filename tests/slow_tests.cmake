@@ -23,6 +23,7 @@ set(KINETRACK_SLOW_TESTS
   ColorGlobalDetector.DepthPutsEveryMatchAtTheMeasuredDistance
   LineMatcher.GivesOpenCvsMatchesInItsOrderForAnyNumberOfThreads
   ColorGlobalDetector.FindsTheBodyInAColourImageWithoutAStartPose
+  ColorGlobalDetector.TheAppearanceSearchTurnsAJugAboutItsAxis
   ColorGlobalDetector.TemplateCacheIsReadBackExactlyAndNeverTrustedBlindly
   Examples.ColdStartFindsTheBodyWithoutAStartPose
   Examples.ColdStartRgbdFindsTheBodyWithoutAStartPose

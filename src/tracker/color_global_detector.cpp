@@ -26,6 +26,7 @@
 #include <limits>
 #include <mutex>
 #include <opencv2/imgproc.hpp>
+#include <optional>
 #include <thread>
 
 #include "line_matcher.h"
@@ -72,6 +73,9 @@ void ColorGlobalDetectorOptions::Validate() const {
   if (n_refined_flips < 0 || n_refined_flips > 9)
     throw Error("must be in 0..9, got " + std::to_string(n_refined_flips), {},
                 "n_refined_flips");
+  if (n_appearance_searches < 0 || n_appearance_searches > 9)
+    throw Error("must be in 0..9, got " + std::to_string(n_appearance_searches),
+                {}, "n_appearance_searches");
   if (n_features < 8 || n_features > 8191)
     throw Error("must be in 8..8191, got " + std::to_string(n_features), {},
                 "n_features");
@@ -1272,6 +1276,42 @@ bool ColorGlobalDetector::DetectPoses() {
       for (size_t j = 0; j < n_refined; ++j)
         scored.push_back(evaluate(turned[j].body2camera, scored[i].similarity));
     }
+    std::sort(scored.begin(), scored.end(), by_score);
+  }
+  // The best hypotheses turned by small angles about the principal axes:
+  // the silhouette of a body about an axis of near symmetry hardly changes,
+  // so the refinement leaves such a turn as it is; the appearance shows it
+  // (dev_x: the creamer's wrong detections were turns of 10-50 deg about
+  // its axis, with the appearance at the truth 0.50 against 0.12).
+  if (appearance_ && options_.n_appearance_searches > 0) {
+    constexpr float kMinAppearanceGain = 0.05f;
+    const size_t n_searched =
+        std::min<size_t>(options_.n_appearance_searches, scored.size());
+    std::vector<Scored> found;
+    for (size_t i = 0; i < n_searched; ++i) {
+      float best_appearance = scored[i].appearance + kMinAppearanceGain;
+      std::optional<Transform3fA> best_turned;
+      for (const Eigen::Vector3f &axis : templates_->principal_axes) {
+        for (const float degrees :
+             {-32.0f, -24.0f, -16.0f, -8.0f, 8.0f, 16.0f, 24.0f, 32.0f}) {
+          Transform3fA turn = Transform3fA::Identity();
+          turn.linear() = Eigen::AngleAxisf(degrees * kPi / 180.0f, axis)
+                              .toRotationMatrix();
+          turn.translation() =
+              templates_->body_centre - turn.linear() * templates_->body_centre;
+          const Transform3fA pose = scored[i].body2camera * turn;
+          const float appearance = appearance_->Correlate(pose, image);
+          if (appearance > best_appearance) {
+            best_appearance = appearance;
+            best_turned = pose;
+          }
+        }
+      }
+      if (best_turned)
+        found.push_back(evaluate(*best_turned, scored[i].similarity));
+    }
+    report_.n_appearance_turns = static_cast<int>(found.size());
+    scored.insert(scored.end(), found.begin(), found.end());
     std::sort(scored.begin(), scored.end(), by_score);
   }
   const Scored best = scored.empty() ? Scored{} : scored.front();

@@ -129,8 +129,12 @@ TEST(ColorGlobalDetector, FindsTheBodyInAColourImageWithoutAStartPose) {
         "%.0f / %.0f ms refinement, found %d\n",
         a.n_refined, b.n_refined, a.refinement_ms, b.refinement_ms, found);
     EXPECT_EQ(b.n_candidates, a.n_candidates);
-    EXPECT_EQ(a.n_refined - a.n_candidates, 9 * n_turned);  // textured
-    EXPECT_EQ(b.n_refined - b.n_candidates, 3 * n_turned);
+    // Textured: 9 turns of each; the appearance search adds at most one.
+    EXPECT_EQ(a.n_refined - a.n_candidates - a.n_appearance_turns,
+              9 * n_turned);
+    EXPECT_EQ(b.n_refined - b.n_candidates - b.n_appearance_turns,
+              3 * n_turned);
+    EXPECT_LE(a.n_appearance_turns, 1);
     EXPECT_TRUE(found && criterion(ComputePoseError(
                              setup.scene.body().body2world_pose(), truth)));
   }
@@ -317,6 +321,10 @@ TEST(ColorGlobalDetector, BadOptionsAreErrorsNamingTheKey) {
   EXPECT_TRUE(testing::ThrowsErrorContaining([&] { options.Validate(); },
                                              {"n_refined_flips", "0..9"}));
   options = {};
+  options.n_appearance_searches = -1;
+  EXPECT_TRUE(testing::ThrowsErrorContaining(
+      [&] { options.Validate(); }, {"n_appearance_searches", "0..9"}));
+  options = {};
   options.min_depth_agreement = 1.5f;
   EXPECT_TRUE(testing::ThrowsErrorContaining(
       [&] { options.Validate(); }, {"min_depth_agreement", "[0, 1]"}));
@@ -446,6 +454,77 @@ TEST(ColorGlobalDetector,
       },
       {"template_path", "templates.bin", "not a kinetrack template cache"}));
   EXPECT_EQ(read_bytes(), users);
+}
+
+// The creamer (a textured jug, its silhouette nearly the same when turned
+// about its axis) at random poses over a photo: the refinement leaves a
+// candidate turned about that axis as it is, and the appearance search
+// finds the turn its print shows. Both counts are printed.
+TEST(ColorGlobalDetector, TheAppearanceSearchTurnsAJugAboutItsAxis) {
+  if (!ColorGlobalDetectorAvailable()) GTEST_SKIP() << "no rgbd module";
+  DetectionSetup setup("creamer");
+  const fs::path cache = testing::CreateTestDir() / "templates.bin";
+  ColorGlobalDetector::Options with_search, without;
+  with_search.min_distance = without.min_distance = 0.55f;
+  with_search.max_distance = without.max_distance = 0.95f;
+  with_search.template_path = without.template_path = cache;
+  without.n_appearance_searches = 0;
+  setup.scene.set_depth_noise(DepthNoiseOptions{});
+  ColorGlobalDetector searching("searching", setup.optimizer,
+                                setup.scene.color_camera(), with_search,
+                                &setup.scene.depth_camera());
+  ColorGlobalDetector plain("plain", setup.optimizer,
+                            setup.scene.color_camera(), without,
+                            &setup.scene.depth_camera());
+  // Views from around the jug: any turn about its axis (body y), tilted by
+  // up to 0.4 rad, 0.55-0.65 m away.
+  std::mt19937 generator(11);
+  std::uniform_real_distribution<float> uniform(-1.0f, 1.0f);
+  const SuccessCriterion criterion;
+  constexpr int kPoses = 12;
+  int n_plain = 0, n_searching = 0, n_turns = 0;
+  for (int n = 0; n < kPoses; ++n) {
+    Transform3fA truth = Transform3fA::Identity();
+    truth.linear() =
+        (Eigen::AngleAxisf(0.4f * uniform(generator),
+                           Eigen::Vector3f::UnitX()) *
+         Eigen::AngleAxisf(0.4f * uniform(generator),
+                           Eigen::Vector3f::UnitZ()) *
+         Eigen::AngleAxisf(kPi * uniform(generator), Eigen::Vector3f::UnitY()))
+            .toRotationMatrix();
+    const float z = 0.6f + 0.05f * uniform(generator);
+    truth.translation() << 0.1f * z * uniform(generator),
+        0.1f * z * uniform(generator), z;
+    setup.scene.Render({truth});
+    PoseError errors[2];
+    ColorGlobalDetector *detectors[2] = {&plain, &searching};
+    for (int d = 0; d < 2; ++d) {
+      setup.optimizer.SetRootLinkPose(MakePose(0, 0, 0, 0.5f, 0.5f, 2.0f),
+                                      true);
+      const bool found = detectors[d]->DetectPoses();
+      errors[d] = ComputePoseError(setup.scene.body().body2world_pose(), truth);
+      if (!found) errors[d].rotation = kPi;
+    }
+    n_plain += criterion(errors[0]);
+    n_searching += criterion(errors[1]);
+    n_turns += searching.last_report().n_appearance_turns;
+    EXPECT_EQ(plain.last_report().n_appearance_turns, 0);
+    testing::Figure(
+        "creamer pose %d: without the search %.1f deg / %.1f mm, "
+        "with it %.1f deg / %.1f mm (%d turn refined)\n",
+        n, errors[0].rotation * 180.0f / kPi, 1000.0f * errors[0].translation,
+        errors[1].rotation * 180.0f / kPi, 1000.0f * errors[1].translation,
+        searching.last_report().n_appearance_turns);
+  }
+  testing::Figure(
+      "creamer, %d poses: %d correct without the appearance "
+      "search, %d with it (%d turns refined)\n",
+      kPoses, n_plain, n_searching, n_turns);
+  // Measured: 4 correct without the search, 5 with it (a candidate 9.6 deg
+  // off about the axis found within 2.1 deg), 6 turns refined; the misses
+  // of both are views whose candidates the verification rejects.
+  EXPECT_GT(n_searching, n_plain);
+  EXPECT_GT(n_turns, 0);
 }
 
 }  // namespace

@@ -280,6 +280,15 @@ struct ColorGlobalDetectorOptions {
   /// like the image before refinement (their appearance at the turned
   /// pose) are refined and verified; 9: all of them.
   int n_refined_flips = 9;
+  /// With the appearance check: the n best hypotheses (after the turns
+  /// above) are also tried turned by 8, 16, 24 and 32 deg either way about
+  /// each principal axis, and of each the turn that looks most like the
+  /// image, if its appearance is at least 0.05 above the hypothesis's, is
+  /// refined and verified: the refinement cannot turn a body about an axis
+  /// its silhouette barely shows (a jug about its own), its print can. 0:
+  /// off. dev_x detection, region + depth: 71.7% -> 74.6% correct (3: 75.8%,
+  /// 15% slower; docs/eval.md).
+  int n_appearance_searches = 1;
   /// With a depth camera: each template match is moved along its ray to the
   /// distance where the depth image confirms most of the body's
   /// camera-facing surface points and contradicts fewest, and dropped if
@@ -330,6 +339,7 @@ struct ColorGlobalDetectorOptions {
     v.Optional("appearance_check", &appearance_check);
     v.Optional("symmetry_flips", &symmetry_flips);
     v.Optional("n_refined_flips", &n_refined_flips);
+    v.Optional("n_appearance_searches", &n_appearance_searches);
     v.Optional("min_depth_agreement", &min_depth_agreement);
     v.Optional("depth_inlier_distance", &depth_inlier_distance);
     v.Optional("depth_gate", &depth_gate);
@@ -356,6 +366,8 @@ struct ColorDetectionReport {
   int n_candidates = 0;          ///< of those, refined
   /// Hypotheses refined and verified: the candidates and their turns.
   int n_refined = 0;
+  /// Of those, turns found by the appearance search (n_appearance_searches).
+  int n_appearance_turns = 0;
   float best_similarity = 0.0f;  ///< of the accepted (or best) candidate
   float best_quality = -1.0f;    ///< of the accepted (or best) candidate
   /// Its appearance correlation in [-1, 1] (0 without the check).
