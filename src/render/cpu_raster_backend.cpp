@@ -254,6 +254,33 @@ void CpuRasterBackend::RasterClipped(const Eigen::Vector3f &a,
 }
 
 #if defined(__SSE2__)
+// Four pixels from `depth` and `ids`: where the edge values e0, e1, e2 are
+// all >= 0 and `in_span` is set, 1/z `w` is written with `id` if nearer
+// than what is there and not beyond `w_far`. Masks instead of branches
+// (the tests are unpredictable per pixel), and unconditional blended
+// stores (whether a group writes anything is as unpredictable).
+inline void WriteGroup(__m128 e0, __m128 e1, __m128 e2, __m128 in_span,
+                       __m128 w, __m128 w_far, __m128i id, float *depth,
+                       uint32_t *ids) {
+  const __m128 zero = _mm_setzero_ps();
+  const __m128 old_w = _mm_loadu_ps(depth);
+  const __m128 inside =
+      _mm_and_ps(_mm_and_ps(_mm_cmpge_ps(e0, zero), _mm_cmpge_ps(e1, zero)),
+                 _mm_and_ps(_mm_cmpge_ps(e2, zero), in_span));
+  const __m128 write = _mm_and_ps(
+      inside, _mm_and_ps(_mm_cmpgt_ps(w, old_w), _mm_cmpge_ps(w, w_far)));
+  _mm_storeu_ps(depth,
+                _mm_or_ps(_mm_and_ps(write, w), _mm_andnot_ps(write, old_w)));
+  const __m128i write_i = _mm_castps_si128(write);
+  const __m128i old_id =
+      _mm_loadu_si128(reinterpret_cast<const __m128i *>(ids));
+  _mm_storeu_si128(reinterpret_cast<__m128i *>(ids),
+                   _mm_or_si128(_mm_and_si128(write_i, id),
+                                _mm_andnot_si128(write_i, old_id)));
+}
+#endif
+
+#if defined(__SSE2__)
 // What the rows of a narrow triangle share (see RasterTriangle).
 struct NarrowTriangle {
   __m128 ay, sy, x_term, w_coeff;  // lanes 0-2: edges 0-2
@@ -269,7 +296,6 @@ struct NarrowTriangle {
 template <int kGroups>
 void RasterNarrowRows(const NarrowTriangle &t, int j_min, int j_max, int width,
                       float *depth, uint32_t *ids) {
-  const __m128 zero = _mm_setzero_ps();
   for (int j = j_min; j <= j_max; ++j) {
     const __m128 e_start = _mm_add_ps(
         _mm_mul_ps(t.ay, _mm_sub_ps(_mm_set1_ps(static_cast<float>(j)), t.sy)),
@@ -290,20 +316,8 @@ void RasterNarrowRows(const NarrowTriangle &t, int j_min, int j_max, int width,
     float *depth_row = depth + static_cast<size_t>(j) * width;
     uint32_t *id_row = ids + static_cast<size_t>(j) * width;
     for (int g = 0; g < kGroups; ++g) {  // unrolled: kGroups is a constant
-      const __m128 old_w = _mm_loadu_ps(depth_row + 4 * g);
-      const __m128 inside = _mm_and_ps(
-          _mm_and_ps(_mm_cmpge_ps(e0, zero), _mm_cmpge_ps(e1, zero)),
-          _mm_and_ps(_mm_cmpge_ps(e2, zero), _mm_cmplt_ps(x, t.x_end)));
-      const __m128 write = _mm_and_ps(
-          inside, _mm_and_ps(_mm_cmpgt_ps(w, old_w), _mm_cmpge_ps(w, t.w_far)));
-      _mm_storeu_ps(depth_row + 4 * g, _mm_or_ps(_mm_and_ps(write, w),
-                                                 _mm_andnot_ps(write, old_w)));
-      const __m128i write_i = _mm_castps_si128(write);
-      const __m128i old_id =
-          _mm_loadu_si128(reinterpret_cast<const __m128i *>(id_row + 4 * g));
-      _mm_storeu_si128(reinterpret_cast<__m128i *>(id_row + 4 * g),
-                       _mm_or_si128(_mm_and_si128(write_i, t.id),
-                                    _mm_andnot_si128(write_i, old_id)));
+      WriteGroup(e0, e1, e2, _mm_cmplt_ps(x, t.x_end), w, t.w_far, t.id,
+                 depth_row + 4 * g, id_row + 4 * g);
       if (g + 1 < kGroups) {
         e0 = _mm_add_ps(e0, t.e_step[0]);
         e1 = _mm_add_ps(e1, t.e_step[1]);
@@ -499,7 +513,7 @@ void CpuRasterBackend::RasterSetUp(const TriangleSetups &setups, int lane,
                e1_step = _mm_set1_ps(4.0f * ax[1]);
   const __m128 e2_step = _mm_set1_ps(4.0f * ax[2]),
                w_step = _mm_set1_ps(4.0f * w_dx);
-  const __m128 zero = _mm_setzero_ps(), far = _mm_set1_ps(w_far);
+  const __m128 far = _mm_set1_ps(w_far);
   const __m128i id_vector = _mm_set1_epi32(static_cast<int>(id));
   // Narrow triangles whose groups all lie inside the row: straight-line
   // code per number of groups (RasterNarrowRows), since a loop over one to
@@ -586,22 +600,8 @@ void CpuRasterBackend::RasterSetUp(const TriangleSetups &setups, int lane,
       for (; i <= hi && i + 3 < width; i += 4) {
         const __m128 in_span =
             _mm_cmplt_ps(step, _mm_set1_ps(static_cast<float>(hi - i + 1)));
-        const __m128 old_w = _mm_loadu_ps(depth_row + i);
-        const __m128 inside = _mm_and_ps(
-            _mm_and_ps(_mm_cmpge_ps(e0, zero), _mm_cmpge_ps(e1, zero)),
-            _mm_and_ps(_mm_cmpge_ps(e2, zero), in_span));
-        const __m128 write = _mm_and_ps(
-            inside, _mm_and_ps(_mm_cmpgt_ps(wv, old_w), _mm_cmpge_ps(wv, far)));
-        // Unconditional blended stores: whether a group writes anything is
-        // as unpredictable as the per-pixel tests.
-        _mm_storeu_ps(depth_row + i, _mm_or_ps(_mm_and_ps(write, wv),
-                                               _mm_andnot_ps(write, old_w)));
-        const __m128i write_i = _mm_castps_si128(write);
-        const __m128i old_id = _mm_loadu_si128(
-            reinterpret_cast<const __m128i *>(primitive_row + i));
-        _mm_storeu_si128(reinterpret_cast<__m128i *>(primitive_row + i),
-                         _mm_or_si128(_mm_and_si128(write_i, id_vector),
-                                      _mm_andnot_si128(write_i, old_id)));
+        WriteGroup(e0, e1, e2, in_span, wv, far, id_vector, depth_row + i,
+                   primitive_row + i);
         e0 = _mm_add_ps(e0, e0_step);
         e1 = _mm_add_ps(e1, e1_step);
         e2 = _mm_add_ps(e2, e2_step);
