@@ -1292,10 +1292,10 @@ bool ColorGlobalDetector::DetectPoses() {
       float best_appearance = scored[i].appearance + kMinAppearanceGain;
       std::optional<Transform3fA> best_turned;
       for (const Eigen::Vector3f &axis : templates_->principal_axes) {
-        for (const float degrees :
-             {-32.0f, -24.0f, -16.0f, -8.0f, 8.0f, 16.0f, 24.0f, 32.0f}) {
+        for (int step = -8; step <= 8; ++step) {  // 4 deg apart, up to 32
+          if (step == 0) continue;
           Transform3fA turn = Transform3fA::Identity();
-          turn.linear() = Eigen::AngleAxisf(degrees * kPi / 180.0f, axis)
+          turn.linear() = Eigen::AngleAxisf(step * 4.0f * kPi / 180.0f, axis)
                               .toRotationMatrix();
           turn.translation() =
               templates_->body_centre - turn.linear() * templates_->body_centre;

@@ -281,13 +281,13 @@ struct ColorGlobalDetectorOptions {
   /// pose) are refined and verified; 9: all of them.
   int n_refined_flips = 9;
   /// With the appearance check: the n best hypotheses (after the turns
-  /// above) are also tried turned by 8, 16, 24 and 32 deg either way about
-  /// each principal axis, and of each the turn that looks most like the
-  /// image, if its appearance is at least 0.05 above the hypothesis's, is
-  /// refined and verified: the refinement cannot turn a body about an axis
-  /// its silhouette barely shows (a jug about its own), its print can. 0:
-  /// off. dev_x detection, region + depth: 71.7% -> 74.6% correct (3: 75.8%,
-  /// 15% slower; docs/eval.md).
+  /// above) are also tried turned by 4 to 32 deg (4 deg apart) either way
+  /// about each principal axis, and of each the turn that looks most like
+  /// the image, if its appearance is at least 0.05 above the hypothesis's,
+  /// is refined and verified: the refinement cannot turn a body about an
+  /// axis its silhouette barely shows (a jug about its own), its print can.
+  /// 0: off. dev_x detection, region + depth: 71.7% -> 75.8% correct
+  /// (docs/eval.md).
   int n_appearance_searches = 1;
   /// With a depth camera: each template match is moved along its ray to the
   /// distance where the depth image confirms most of the body's
