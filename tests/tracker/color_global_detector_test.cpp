@@ -521,7 +521,7 @@ TEST(ColorGlobalDetector, TheAppearanceSearchTurnsAJugAboutItsAxis) {
       "search, %d with it (%d turns refined)\n",
       kPoses, n_plain, n_searching, n_turns);
   // Measured: 4 correct without the search, 5 with it (a candidate 9.6 deg
-  // off about the axis found within 2.1 deg), 6 turns refined; the misses
+  // off about the axis found within 2.1 deg), 8 turns refined; the misses
   // of both are views whose candidates the verification rejects.
   EXPECT_GT(n_searching, n_plain);
   EXPECT_GT(n_turns, 0);
