@@ -169,7 +169,8 @@ class TemplateSet {
   LineMatcher::Gate gate;
   std::vector<float> gate_distances;  // of the templates, one mask each
   cv::Mat gate_total, gate_valid;     // pixels, pixels with depth, per cell
-  std::vector<cv::Mat> gate_hits;     // per distance: a pixel near it
+  std::vector<cv::Mat> gate_hits;     // per distance: a pixel near it (then
+                                      // in the neighbourhood: the mask)
 #endif
 };
 
@@ -843,11 +844,10 @@ void BuildDepthGate(const cv::Mat &depth, float depth_scale, float scale,
   internal::LineMatcher::Gate &gate = set->gate;
   gate.masks.resize(distances.size());
   for (size_t k = 0; k < distances.size(); ++k) {
-    cv::Mat near;
-    cv::dilate(hits[k], near, kernel, cv::Point(-1, -1), 1, cv::BORDER_CONSTANT,
-               cv::Scalar(0));
-    near |= undecided;
-    gate.masks[k].assign(near.datastart, near.dataend);
+    cv::dilate(hits[k], hits[k], kernel, cv::Point(-1, -1), 1,
+               cv::BORDER_CONSTANT, cv::Scalar(0));
+    hits[k] |= undecided;
+    gate.masks[k].assign(hits[k].datastart, hits[k].dataend);
   }
 }
 
@@ -1241,6 +1241,16 @@ bool ColorGlobalDetector::DetectPoses() {
     return a.score > b.score;
   };
   std::sort(scored.begin(), scored.end(), by_score);
+  // A pose turned by `angle` about an axis through the body's centre (body
+  // frame), for the symmetry flips and the appearance search below.
+  auto turned_about_centre = [&](const Transform3fA &body2camera,
+                                 const Eigen::Vector3f &axis, float angle) {
+    Transform3fA turn = Transform3fA::Identity();
+    turn.linear() = Eigen::AngleAxisf(angle, axis).toRotationMatrix();
+    turn.translation() =
+        templates_->body_centre - turn.linear() * templates_->body_centre;
+    return body2camera * turn;
+  };
   // A silhouette is the same for the body turned by 180 deg about an axis
   // of its symmetry (a box, a can): the best hypotheses are tried so turned
   // about the body's principal axes, which appearance may tell apart.
@@ -1255,11 +1265,8 @@ bool ColorGlobalDetector::DetectPoses() {
       turned.clear();
       for (const Eigen::Vector3f &axis : templates_->principal_axes) {
         for (const float angle : {0.5f * kPi, kPi, 1.5f * kPi}) {
-          Transform3fA turn = Transform3fA::Identity();
-          turn.linear() = Eigen::AngleAxisf(angle, axis).toRotationMatrix();
-          turn.translation() =
-              templates_->body_centre - turn.linear() * templates_->body_centre;
-          const Transform3fA pose = scored[i].body2camera * turn;
+          const Transform3fA pose =
+              turned_about_centre(scored[i].body2camera, axis, angle);
           // Ranked by appearance only where not all are refined (one
           // render each, far cheaper than a refinement).
           turned.push_back({pose, options_.n_refined_flips < 9
@@ -1294,12 +1301,8 @@ bool ColorGlobalDetector::DetectPoses() {
       for (const Eigen::Vector3f &axis : templates_->principal_axes) {
         for (int step = -8; step <= 8; ++step) {  // 4 deg apart, up to 32
           if (step == 0) continue;
-          Transform3fA turn = Transform3fA::Identity();
-          turn.linear() = Eigen::AngleAxisf(step * 4.0f * kPi / 180.0f, axis)
-                              .toRotationMatrix();
-          turn.translation() =
-              templates_->body_centre - turn.linear() * templates_->body_centre;
-          const Transform3fA pose = scored[i].body2camera * turn;
+          const Transform3fA pose = turned_about_centre(
+              scored[i].body2camera, axis, step * 4.0f * kPi / 180.0f);
           const float appearance = appearance_->Correlate(pose, image);
           if (appearance > best_appearance) {
             best_appearance = appearance;
