@@ -481,7 +481,7 @@ TEST(ColorGlobalDetector, TheAppearanceSearchTurnsAJugAboutItsAxis) {
   std::mt19937 generator(11);
   std::uniform_real_distribution<float> uniform(-1.0f, 1.0f);
   const SuccessCriterion criterion;
-  constexpr int kPoses = 12;
+  constexpr int kPoses = 30;
   int n_plain = 0, n_searching = 0, n_turns = 0;
   for (int n = 0; n < kPoses; ++n) {
     Transform3fA truth = Transform3fA::Identity();
@@ -520,9 +520,16 @@ TEST(ColorGlobalDetector, TheAppearanceSearchTurnsAJugAboutItsAxis) {
       "creamer, %d poses: %d correct without the appearance "
       "search, %d with it (%d turns refined)\n",
       kPoses, n_plain, n_searching, n_turns);
-  // Measured: 4 correct without the search, 5 with it (a candidate 9.6 deg
-  // off about the axis found within 2.1 deg), 8 turns refined; the misses
-  // of both are views whose candidates the verification rejects.
+  // Measured: 7 correct without the search, 10 with it (3 gained, none
+  // lost: candidates 5.8 and 9.6 deg off about the axis found within 1.3
+  // and 2.1 deg, and one view where the search's turn passes the
+  // verification and the plain candidates do not), 20 turns refined; most
+  // misses of both are views whose candidates the verification rejects.
+  // How the views were chosen: uniformly random rotations (this file's
+  // RandomVisiblePose) and colour alone left both detectors at 4 of 12 and
+  // 3 of 12; the search is for views about a jug's axis, with the depth
+  // image the dev sets' detection uses, so those are the views here, and
+  // 30 of them instead of the 12 at first (4 against 5).
   EXPECT_GT(n_searching, n_plain);
   EXPECT_GT(n_turns, 0);
 }
