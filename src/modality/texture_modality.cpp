@@ -232,6 +232,7 @@ void TextureModality::TakeKeyframe() {
   timings_.detection += detection.ms();
   Keyframe keyframe;
   keyframe.body2camera_rotation = body2camera_pose_.linear();
+  keyframe.image_index = color_camera_->n_images();
   const Transform3fA camera2body = body2camera_pose_.inverse();
   // The silhouette renderer follows its own camera; express its points in
   // the color camera's frame.
@@ -263,6 +264,7 @@ void TextureModality::TakeKeyframe() {
 
 void TextureModality::StartModality(int /*iteration*/, int /*corr_iteration*/) {
   keyframes_.clear();
+  quality_ = -1.0f;
   matched_.clear();
   valid_.clear();
   TakeKeyframe();
@@ -419,8 +421,35 @@ float TextureModality::LogLikelihood(int corr_iteration) const {
   return static_cast<float>(sum);
 }
 
+float TextureModality::CalculateQuality() const {
+  constexpr float kInlierPixels = 4.0f;
+  constexpr int kMinKeyframePoints = 20;
+  constexpr float kFullCoverageMatches = 20.0f;
+  if (keyframes_.empty() ||
+      static_cast<int>(keyframes_.front().points_f_body.size()) <
+          kMinKeyframePoints ||
+      keyframes_.front().image_index == color_camera_->n_images())
+    return -1.0f;
+  if (valid_.empty()) return 0.0f;
+  const Intrinsics &k = color_camera_->intrinsics();
+  int n_inliers = 0;
+  for (const Correspondence &c : valid_) {
+    const Eigen::Vector3f x = body2camera_pose_ * c.center_f_body;
+    if (!(x.z() > 0.0f)) continue;
+    const Eigen::Vector2f projected(x.x() * k.f_u / x.z() + k.pp_x,
+                                    x.y() * k.f_v / x.z() + k.pp_y);
+    if ((projected - c.image_point).squaredNorm() <
+        kInlierPixels * kInlierPixels)
+      ++n_inliers;
+  }
+  const float n = static_cast<float>(valid_.size());
+  return static_cast<float>(n_inliers) / n *
+         std::min(1.0f, n / kFullCoverageMatches);
+}
+
 void TextureModality::CalculateResults(int /*iteration*/) {
   UpdatePoseVariables();
+  quality_ = CalculateQuality();
   ++keyframe_age_;
   const float turned =
       keyframes_.empty()

@@ -1211,7 +1211,9 @@ bool ColorGlobalDetector::DetectPoses() {
       StartRenderers(results_renderers, /*force=*/true);
       for (Modality *m : optimizer().modalities()) {
         m->CalculateResults(0);
-        if (m->quality() >= 0.0f) {
+        // (A texture modality's keyframe comes from this very image: its
+        // quality is -1 here, and would not judge the pose anyway.)
+        if (m->quality() >= 0.0f && !m->quality_follows_track()) {
           sum += m->quality();
           ++n;
         }

@@ -695,12 +695,18 @@ void Tracker::ExecuteTrackingStep(int iteration) {
 void Tracker::UpdateQuality(const std::vector<Optimizer *> &tracking) {
   for (Optimizer *optimizer : tracking) {
     QualityHistory &history = quality_[optimizer];
-    // Mean over each body's modalities, then the weakest body. The entries
-    // persist across frames (no allocation once every body was seen); a
-    // body without evidence this frame reads -1.
+    // Mean over each body's modalities, then the weakest body; modalities
+    // whose quality follows the track count only for a body that has no
+    // other. The entries persist across frames (no allocation once every
+    // body was seen); a body without evidence this frame reads -1.
     auto &bodies = history.bodies;
     auto &counts = history.counts;
-    for (size_t i = 0; i < bodies.size(); ++i) bodies[i].second = counts[i] = 0;
+    auto &following_sums = history.following_sums;
+    auto &following_counts = history.following_counts;
+    for (size_t i = 0; i < bodies.size(); ++i) {
+      bodies[i].second = following_sums[i] = 0.0f;
+      counts[i] = following_counts[i] = 0;
+    }
     for (const Modality *m : optimizer->modalities()) {
       const float q = m->quality();
       if (q < 0.0f) continue;
@@ -709,12 +715,23 @@ void Tracker::UpdateQuality(const std::vector<Optimizer *> &tracking) {
       if (i == bodies.size()) {
         bodies.emplace_back(m->body().name(), 0.0f);
         counts.push_back(0);
+        following_sums.push_back(0.0f);
+        following_counts.push_back(0);
       }
-      bodies[i].second += q;
-      ++counts[i];
+      if (m->quality_follows_track()) {
+        following_sums[i] += q;
+        ++following_counts[i];
+      } else {
+        bodies[i].second += q;
+        ++counts[i];
+      }
     }
     float quality = -1.0f;
     for (size_t i = 0; i < bodies.size(); ++i) {
+      if (counts[i] == 0 && following_counts[i] > 0) {
+        bodies[i].second = following_sums[i];
+        counts[i] = following_counts[i];
+      }
       if (counts[i] == 0) {
         bodies[i].second = -1.0f;
         continue;

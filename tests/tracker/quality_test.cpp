@@ -8,6 +8,8 @@
 #include <kinetrack/eval/metrics.h>
 #include <kinetrack/modality/depth_modality.h>
 #include <kinetrack/modality/region_modality.h>
+#include <kinetrack/modality/texture_modality.h>
+#include <kinetrack/render/renderer_geometry.h>
 #include <kinetrack/tracker/detector.h>
 #include <kinetrack/tracker/tracker.h>
 
@@ -271,6 +273,106 @@ TEST(TrackingQuality, APoseWithoutEvidenceGoesLost) {
     EXPECT_LE(tracker->quality(rig.optimizer), 0.0f);
     EXPECT_EQ(tracker->state(rig.optimizer), TrackingState::kLost) << states;
     EXPECT_EQ(tracker->n_losses(rig.optimizer), 1);
+  }
+}
+
+// Two printed faces of the milk carton towards the camera, turning slowly.
+Transform3fA LabelTowardsTheCameraAt(int frame) {
+  const float t = 0.2f * frame;
+  return MakePose(0.15f + 0.05f * std::sin(t), 0.8f + 0.1f * std::sin(t), 0.05f,
+                  0.01f * std::sin(0.7f * t), 0.01f * std::cos(t), 0.55f);
+}
+
+// The texture modality judges the pose against keyframes it took at tracked
+// poses: its quality counts for a body only where no other modality has
+// one. Tracked alone it is the body's quality, high on a good track and 0
+// once the object has gone; beside the region modality the body's quality
+// is the region's, whatever the texture says; and a keyframe taken from the
+// current image, whose keypoints match themselves, gives no quality.
+TEST(TrackingQuality, TextureCountsOnlyWhereItIsTheOnlyEvidence) {
+  for (const bool with_region : {false, true}) {
+    testing::SyntheticScene scene({"milk_carton"}, "building.jpg");
+    Body body("milk_carton", [] {
+      Body::Options o;
+      o.geometry_path =
+          testing::ObjectsDir() / "milk_carton" / "milk_carton.obj";
+      return o;
+    }());
+    RendererGeometry geometry("geometry");
+    geometry.AddBody(body);
+    FocusedSilhouetteRenderer silhouette("silhouette", geometry,
+                                         scene.color_camera(), {&body});
+    TextureModality::Options texture_options;
+    texture_options.focused_image_size = 400;  // the carton's size in pixels
+    TextureModality texture("texture", body, scene.color_camera(), silhouette,
+                            texture_options);
+    RegionModel region_model(
+        "region_model", body,
+        testing::CachedModelOptions("milk_carton", "region"));
+    RegionModality region("region", body, scene.color_camera(), region_model);
+    Link link("link", &body,
+              with_region ? std::vector<Modality *>{&region, &texture}
+                          : std::vector<Modality *>{&texture});
+    Optimizer optimizer("optimizer", link);
+    TrackerOptions options;
+    options.n_corr_iterations = with_region ? 7 : 2;
+    TrackerComponents components;
+    components.optimizers = {&optimizer};
+    Tracker tracker("tracker", components, options);
+
+    scene.Render({LabelTowardsTheCameraAt(0)});
+    optimizer.SetRootLinkPose(LabelTowardsTheCameraAt(0), true);
+    tracker.StartTracking();
+    tracker.ExecuteStartingStep(0);
+    // The start's keyframe matched against its own image.
+    texture.CalculateCorrespondences(0, 0);
+    texture.CalculateResults(0);
+    EXPECT_GT(texture.n_correspondences(), 20);
+    EXPECT_LT(texture.quality(), 0.0f) << "keyframe of the current image";
+    float lowest_texture = 1.0f, worst_rotation = 0.0f;
+    int n_region_is_the_body = 0;
+    const int n_tracked = 12;
+    for (int frame = 1; frame <= n_tracked; ++frame) {
+      scene.Render({LabelTowardsTheCameraAt(frame)});
+      tracker.CalculateConsistentPoses();
+      tracker.ExecuteTrackingStep(frame);
+      EXPECT_EQ(tracker.state(optimizer), TrackingState::kTracking);
+      lowest_texture = std::min(lowest_texture, texture.quality());
+      worst_rotation = std::max(
+          worst_rotation, RotationDifference(body.body2world_pose(),
+                                             LabelTowardsTheCameraAt(frame)));
+      if (with_region)
+        n_region_is_the_body += texture.quality() >= 0.0f &&
+                                tracker.quality(optimizer) == region.quality();
+      else
+        EXPECT_EQ(tracker.quality(optimizer), texture.quality());
+    }
+    EXPECT_LT(worst_rotation, 3.0f * kPi / 180.0f);
+    EXPECT_GE(lowest_texture, 0.5f);
+    if (with_region) {
+      EXPECT_EQ(n_region_is_the_body, n_tracked);
+      testing::Figure("region + texture: texture quality >= %.2f\n",
+                      lowest_texture);
+      continue;
+    }
+    // The carton is taken away; the photo stays.
+    std::string states;
+    float highest_gone = 0.0f;
+    for (int frame = n_tracked + 1; frame <= n_tracked + 3; ++frame) {
+      Transform3fA away = LabelTowardsTheCameraAt(frame);
+      away.translation().x() += 3.0f;
+      scene.Render({away});
+      tracker.CalculateConsistentPoses();
+      tracker.ExecuteTrackingStep(frame);
+      highest_gone = std::max(highest_gone, tracker.quality(optimizer));
+      states += TrackingStateName(tracker.state(optimizer))[0];
+    }
+    testing::Figure(
+        "texture alone: quality >= %.2f while tracked, <= %.2f once the "
+        "carton is gone (states %s)\n",
+        lowest_texture, highest_gone, states.c_str());
+    EXPECT_LT(highest_gone, tracker.options().lost_quality_threshold);
+    EXPECT_EQ(tracker.state(optimizer), TrackingState::kLost) << states;
   }
 }
 

@@ -125,6 +125,12 @@ class Modality {
   /// own evidence (docs/tracker.md, "Tracking quality"); -1 when the
   /// modality has none (not tracked yet, or it does not estimate one).
   virtual float quality() const { return -1.0f; }
+  /// True where quality() judges the pose against references the tracker
+  /// itself made (the texture modality's keyframes, taken at tracked poses),
+  /// so that a pose that drifted slowly scores as well as a true one. A
+  /// body's quality takes such a modality only when none of its other
+  /// modalities has a quality (docs/tracker.md, "Tracking quality").
+  virtual bool quality_follows_track() const { return false; }
   /// Correspondence iterations over which the modality's per-iteration
   /// parameters (scales, standard deviations, considered distances) change;
   /// from iteration n_scheduled_iterations() - 1 on, each iteration is the

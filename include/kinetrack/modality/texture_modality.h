@@ -213,6 +213,8 @@ class TextureModality : public Modality {
     std::vector<Eigen::Vector3f> points_f_body;
     cv::Mat descriptors;  ///< one row per point
     Eigen::Matrix3f body2camera_rotation;
+    /// The colour camera's n_images() when the keyframe was taken.
+    int image_index = 0;
   };
 
   /// `silhouette_renderer` (id_type body) reconstructs keyframe points; it
@@ -238,6 +240,14 @@ class TextureModality : public Modality {
   int n_correspondences() const override {
     return static_cast<int>(valid_.size());
   }
+  /// Of the matches of the last step that passed the checks, the share whose
+  /// reprojection at the final pose lies within 4 pixels of its keypoint,
+  /// scaled down below 20 matches; -1 while the keyframe holds fewer than
+  /// 20 points, where the texture says too little to judge the pose, or
+  /// was taken from the current image, whose keypoints match themselves at
+  /// any pose (docs/tracker.md, "Tracking quality").
+  float quality() const override { return quality_; }
+  bool quality_follows_track() const override { return true; }
 
   const Options &options() const { return options_; }
   int n_scheduled_iterations() const override {
@@ -266,6 +276,7 @@ class TextureModality : public Modality {
   float LogLikelihood(int corr_iteration) const;
 
  private:
+  float CalculateQuality() const;
   void UpdatePoseVariables();
   bool RegionOfInterest(cv::Rect *roi, float *scale) const;
   void DetectInCurrentImage(std::vector<cv::KeyPoint> *keypoints,
@@ -294,6 +305,7 @@ class TextureModality : public Modality {
   float radius_ = 0.0f;
   Transform3fA body2camera_pose_ = Transform3fA::Identity();
   float variance_ = 1.0f;
+  float quality_ = -1.0f;
   int keyframe_age_ = 0;
   int n_keyframes_taken_ = 0;
   Timings timings_;

@@ -286,6 +286,10 @@ class Tracker {
     float quality = -1.0f;
     std::vector<std::pair<std::string, float>> bodies;
     std::vector<int> counts;  // modalities with evidence, per body
+    // The same for modalities whose quality follows the track, used for a
+    // body only where counts is 0.
+    std::vector<float> following_sums;
+    std::vector<int> following_counts;
     int n_poor_frames = 0;
     int n_losses = 0;
     int n_recoveries = 0;
