@@ -169,8 +169,10 @@ void TextureModality::UpdatePoseVariables() {
 }
 
 // The body's projected bounding sphere plus a margin, clipped to the image,
-// and the scale that brings it to focused_image_size pixels.
-bool TextureModality::RegionOfInterest(cv::Rect *roi, float *scale) const {
+// and the scale that brings it to focused_image_size pixels; `sphere` (if
+// given) the sphere's box without the margin, clipped.
+bool TextureModality::RegionOfInterest(cv::Rect *roi, float *scale,
+                                       cv::Rect *sphere) const {
   const Intrinsics &k = color_camera_->intrinsics();
   const Eigen::Vector3f center = body2camera_pose_ * center_f_body_;
   if (!(center.z() > radius_ * 0.1f)) return false;
@@ -185,22 +187,40 @@ bool TextureModality::RegionOfInterest(cv::Rect *roi, float *scale) const {
                      static_cast<int>(2.0f * radius_pixels) + 1);
   *roi = box & full;
   if (roi->width < 8 || roi->height < 8) return false;
+  if (sphere)
+    *sphere = cv::Rect(box.x + kRegionMargin, box.y + kRegionMargin,
+                       box.width - 2 * kRegionMargin,
+                       box.height - 2 * kRegionMargin) &
+              full;
   *scale = static_cast<float>(options_.focused_image_size) /
            static_cast<float>(std::max(box.width, box.height));
   return true;
 }
 
-void TextureModality::DetectInCurrentImage(std::vector<cv::KeyPoint> *keypoints,
-                                           cv::Mat *descriptors) {
-  keypoints->clear();
-  cv::Rect roi;
+void TextureModality::DetectInCurrentImage(bool covering_is_enough) {
+  std::vector<cv::KeyPoint> *keypoints = &keypoints_;
+  cv::Mat *descriptors = &descriptors_;
+  cv::Rect roi, sphere;
   float scale;
   // Cameras hold BGR images of their intrinsics' size, or none yet.
   const cv::Mat &image = color_camera_->image();
-  if (image.empty() || !RegionOfInterest(&roi, &scale)) {
+  if (image.empty() || !RegionOfInterest(&roi, &scale, &sphere)) {
+    keypoints->clear();
     descriptors->release();
+    detection_ = {};
     return;
   }
+  // The last detection, on this image: the same region at the same scale is
+  // the same computation; one whose region covers the body's sphere at
+  // nearly this scale found the keypoints a keyframe takes.
+  if (detection_.image_index == color_camera_->n_images()) {
+    if (detection_.roi == roi && detection_.scale == scale) return;
+    if (covering_is_enough && (sphere & detection_.roi) == sphere &&
+        std::abs(scale / detection_.scale - 1.0f) < 0.1f)
+      return;
+  }
+  const Stopwatch watch;
+  keypoints->clear();
   // Member images: their buffers are reused from frame to frame.
   cv::resize(image(roi), crop_, cv::Size(), scale, scale,
              scale < 1.0f ? cv::INTER_AREA : cv::INTER_LINEAR);
@@ -219,17 +239,18 @@ void TextureModality::DetectInCurrentImage(std::vector<cv::KeyPoint> *keypoints,
     keypoint.pt.y =
         (keypoint.pt.y + 0.5f) / scale - 0.5f + static_cast<float>(roi.y);
   }
+  detection_ = {color_camera_->n_images(), roi, scale};
+  ++n_detections_;
+  timings_.detection += watch.ms();
 }
 
 // Keypoints on the body (silhouette at the current pose) with their 3D
 // positions from the rendered depth.
 void TextureModality::TakeKeyframe() {
   UpdatePoseVariables();
-  std::vector<cv::KeyPoint> keypoints;
-  cv::Mat descriptors;
-  const Stopwatch detection;
-  DetectInCurrentImage(&keypoints, &descriptors);
-  timings_.detection += detection.ms();
+  DetectInCurrentImage(/*covering_is_enough=*/true);
+  const std::vector<cv::KeyPoint> &keypoints = keypoints_;
+  const cv::Mat &descriptors = descriptors_;
   Keyframe keyframe;
   keyframe.body2camera_rotation = body2camera_pose_.linear();
   keyframe.image_index = color_camera_->n_images();
@@ -323,12 +344,10 @@ void TextureModality::CalculateCorrespondences(int /*iteration*/,
   if (corr_iteration == 0) {
     // Detect once per frame, near the predicted pose; match every keyframe.
     matched_.clear();
-    std::vector<cv::KeyPoint> &keypoints = keypoints_;
-    cv::Mat &descriptors = descriptors_;
-    Stopwatch watch;
-    DetectInCurrentImage(&keypoints, &descriptors);
-    timings_.detection += watch.ms();
-    watch.Restart();
+    DetectInCurrentImage(/*covering_is_enough=*/false);
+    const std::vector<cv::KeyPoint> &keypoints = keypoints_;
+    const cv::Mat &descriptors = descriptors_;
+    const Stopwatch watch;
     if (!keypoints.empty()) {
       for (const Keyframe &keyframe : keyframes_) {
         if (keyframe.descriptors.rows < 2) continue;

@@ -319,6 +319,60 @@ TEST(TextureModality, TexturelessObjectLeavesRegionInCharge) {
   EXPECT_LT(e.translation, 0.005f);
 }
 
+// A keyframe due at the end of a step takes the keypoints the step detected
+// in the same image where the body stayed within the region detected in;
+// it detects again where the body left it.
+TEST(TextureModality, AKeyframeReusesTheStepsDetectionWhereTheBodyStayed) {
+  SyntheticScene scene({"milk_carton"});
+  const Transform3fA first = MakePose(0.15f, 0.8f, 0.05f, 0.0f, 0.01f, 0.55f);
+  scene.Render({first});
+  TextureSetup setup(scene);
+  TextureModality &texture = setup.texture;
+  testing::StartModalities({&texture}, 0);
+  EXPECT_EQ(texture.n_detections(), 1);
+  // A fresh modality's keyframe at `pose` in the current image, to compare.
+  auto fresh_keyframe_points = [&](const Transform3fA &pose) {
+    scene.body().set_body2world_pose(pose);
+    TextureSetup fresh(scene);
+    testing::StartModalities({&fresh.texture}, 0);
+    return fresh.texture.keyframes().front().points_f_body.size();
+  };
+  // The body turned by 12 deg (more than the keyframe's 10): the step's pose
+  // is the truth, and 1 mm from it at the end of the step, still inside the
+  // region: one detection per image.
+  Transform3fA truth = first;
+  for (int frame = 1; frame <= 3; ++frame) {
+    truth = truth * testing::MakePose(0.0f, 0.21f, 0.0f, 0.0f, 0.0f, 0.0f);
+    scene.Render({truth});
+    scene.body().set_body2world_pose(truth);
+    texture.CalculateCorrespondences(frame, 0);
+    const Transform3fA moved =
+        testing::MakePose(0.0f, 0.0f, 0.0f, 0.001f, 0.0f, 0.0f) * truth;
+    scene.body().set_body2world_pose(moved);
+    texture.CalculateResults(frame);
+    EXPECT_EQ(texture.n_keyframes_taken(), 1 + frame);
+    EXPECT_EQ(texture.n_detections(), 1 + frame);
+    const size_t reused = texture.keyframes().front().points_f_body.size();
+    const size_t fresh = fresh_keyframe_points(moved);
+    testing::Figure("frame %d: keyframe of %zu points, %zu detected afresh\n",
+                    frame, reused, fresh);
+    EXPECT_GT(reused, 40u);
+    EXPECT_NEAR(static_cast<float>(reused), static_cast<float>(fresh),
+                0.15f * fresh);
+  }
+  // The step ends 8 cm away, outside the region: the keyframe detects again.
+  truth = truth * testing::MakePose(0.0f, 0.21f, 0.0f, 0.0f, 0.0f, 0.0f);
+  scene.Render({truth});
+  scene.body().set_body2world_pose(truth);
+  texture.CalculateCorrespondences(4, 0);
+  EXPECT_EQ(texture.n_detections(), 5);
+  scene.body().set_body2world_pose(
+      testing::MakePose(0.0f, 0.0f, 0.0f, 0.08f, 0.0f, 0.0f) * truth);
+  texture.CalculateResults(4);
+  EXPECT_EQ(texture.n_keyframes_taken(), 5);
+  EXPECT_EQ(texture.n_detections(), 6);
+}
+
 TEST(TextureModality, RejectsUnavailableDescriptorsAndForeignRenderers) {
   TextureModality::Options options;
   options.descriptor_type = DescriptorType::kOrbCuda;

@@ -258,6 +258,10 @@ class TextureModality : public Modality {
   const std::vector<Correspondence> &correspondences() const { return valid_; }
   /// Keyframes taken so far (the first one at start).
   int n_keyframes_taken() const { return n_keyframes_taken_; }
+  /// Keypoint detections run so far: one per image, and one more for a
+  /// keyframe only where the body moved out of the region detected in
+  /// (or to another scale) during the step.
+  int n_detections() const { return n_detections_; }
   /// Milliseconds spent so far detecting keypoints (current images and
   /// keyframes) and matching them; the rest of the work is optimization.
   struct Timings {
@@ -278,9 +282,14 @@ class TextureModality : public Modality {
  private:
   float CalculateQuality() const;
   void UpdatePoseVariables();
-  bool RegionOfInterest(cv::Rect *roi, float *scale) const;
-  void DetectInCurrentImage(std::vector<cv::KeyPoint> *keypoints,
-                            cv::Mat *descriptors);
+  bool RegionOfInterest(cv::Rect *roi, float *scale,
+                        cv::Rect *sphere = nullptr) const;
+  /// Keypoints and descriptors of the current image around the body, into
+  /// keypoints_ and descriptors_. The last detection is kept where it was
+  /// made on this image in the same region at the same scale; with
+  /// `covering_is_enough` (a keyframe) also where its region covered the
+  /// body's sphere at a scale within 10%.
+  void DetectInCurrentImage(bool covering_is_enough);
   void TakeKeyframe();
   bool IsUnoccluded(
       const Eigen::Vector3f &center_f_body,
@@ -299,6 +308,13 @@ class TextureModality : public Modality {
   // Per-frame buffers, kept so that their memory is reused.
   cv::Mat crop_, gray_, descriptors_;
   std::vector<cv::KeyPoint> keypoints_;
+  struct Detection {
+    int image_index = -1;  ///< the colour camera's n_images()
+    cv::Rect roi;
+    float scale = 0.0f;
+  };
+  Detection detection_;  ///< what keypoints_ and descriptors_ hold
+  int n_detections_ = 0;
   std::vector<std::vector<cv::DMatch>> matches_;
   Eigen::Vector3f center_f_body_ =
       Eigen::Vector3f::Zero();  ///< bounding sphere
