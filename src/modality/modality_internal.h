@@ -155,6 +155,11 @@ class RenderedBodyProjector {
   bool valid_ = false;
 };
 
+/// The noise of a BGR image in grey levels (standard deviation), robust to
+/// edges and texture where they are a minority of the image;
+/// `samples` is scratch memory.
+float EstimateImageNoise(const cv::Mat &image, std::vector<float> *samples);
+
 }  // namespace kinetrack::internal
 
 #endif  // KINETRACK_SRC_MODALITY_MODALITY_INTERNAL_H_

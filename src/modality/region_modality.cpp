@@ -349,9 +349,65 @@ void RegionModality::DynamicRegionDistances(
 // ---------------------------------------------------------------------------
 // Lines and distributions
 
+// Immerkaer's noise estimate (1996) made robust: the kernel
+// [1 -2 1; -2 4 -2; 1 -2 1] cancels smooth intensity and passes noise with a
+// gain of 6, and the median of its absolute responses over a grid of grey
+// pixels, divided by 0.6745, is the noise's standard deviation where edges
+// and texture are a minority of the image.
+float internal::EstimateImageNoise(const cv::Mat &image,
+                                   std::vector<float> *samples) {
+  constexpr int kStride = 8;
+  samples->clear();
+  // Grey values in fixed point (weights summing to 1024) on three rows.
+  auto grey = [](const uint8_t *p) {
+    return 117 * p[0] + 601 * p[1] + 306 * p[2];
+  };
+  for (int v = 1; v + 1 < image.rows; v += kStride) {
+    const uint8_t *up = image.ptr<uint8_t>(v - 1);
+    const uint8_t *row = image.ptr<uint8_t>(v);
+    const uint8_t *down = image.ptr<uint8_t>(v + 1);
+    for (int u = 1; u + 1 < image.cols; u += kStride) {
+      const int l = 3 * (u - 1), c = 3 * u, r = 3 * (u + 1);
+      const int response = grey(up + l) - 2 * grey(up + c) + grey(up + r) -
+                           2 * grey(row + l) + 4 * grey(row + c) -
+                           2 * grey(row + r) + grey(down + l) -
+                           2 * grey(down + c) + grey(down + r);
+      samples->push_back(static_cast<float>(std::abs(response)));
+    }
+  }
+  if (samples->empty()) return 0.0f;
+  auto middle = samples->begin() + samples->size() / 2;
+  std::nth_element(samples->begin(), middle, samples->end());
+  return *middle / 1024.0f / 0.6745f / 6.0f;
+}
+
+const cv::Mat &RegionModality::LineImage() {
+  const cv::Mat &image = color_camera_->image();
+  line_image_ = &image;
+  if (!options_.smooth_noisy_images || image.empty()) return image;
+  constexpr float kNoisyGreyLevels = 10.0f;
+  constexpr double kSmoothingSigma = 1.0;  // pixels
+  // A camera's noise changes slowly: estimated on every 10th image (and
+  // the first), smoothed on each noisy one.
+  constexpr int kEstimateEvery = 10;
+  const int index = color_camera_->n_images();
+  if (smoothed_index_ != index) {
+    smoothed_index_ = index;
+    if (noise_image_index_ < 0 || index < noise_image_index_ ||
+        index - noise_image_index_ >= kEstimateEvery) {
+      noise_image_index_ = index;
+      image_noise_ = internal::EstimateImageNoise(image, &noise_samples_);
+    }
+    if (image_noise_ > kNoisyGreyLevels)
+      cv::GaussianBlur(image, smoothed_, cv::Size(0, 0), kSmoothingSigma);
+  }
+  if (image_noise_ > kNoisyGreyLevels) line_image_ = &smoothed_;
+  return *line_image_;
+}
+
 bool RegionModality::SampleSegments(Line *line, float *segments_f,
                                     float *segments_b) const {
-  const cv::Mat &image = color_camera_->image();
+  const cv::Mat &image = line_image_ ? *line_image_ : color_camera_->image();
   const internal::LineImage line_image{image.data, image.step[0], image.cols,
                                        image.rows};
   const internal::LineGeometry geometry{
@@ -397,6 +453,7 @@ void RegionModality::CalculateCorrespondences(int iteration,
                                               int corr_iteration) {
   UpdatePoseVariables();
   SetIteration(corr_iteration);
+  LineImage();
   if (color_camera_->image().empty()) {  // the camera has no image yet
     lines_.clear();
     return;
@@ -639,7 +696,7 @@ void RegionModality::CalculateResults(int iteration) {
 }
 
 void RegionModality::AddLinePixelColorsToHistograms(bool handle_occlusions) {
-  const cv::Mat &image = color_camera_->image();
+  const cv::Mat &image = LineImage();
   if (image.empty()) return;  // the camera has no image yet
   const Intrinsics &k = color_camera_->intrinsics();
   view_index_ = region_model_->ClosestViewIndex(body2camera_pose_, view_index_);

@@ -283,6 +283,70 @@ TEST(RegionModality, TracksOneHundredFramesOfSmoothMotion) {
   EXPECT_LT(translations[50], 0.003f);
 }
 
+// smooth_noisy_images: the noise estimate reads the noise added to a render
+// over a photo; only an image estimated above 10 grey levels is smoothed,
+// and on clean images the option changes nothing, bit for bit.
+TEST(RegionModality, SmoothsOnlyImagesItMeasuresAsNoisy) {
+  SyntheticScene scene({"teddy_bear"}, "fruits.jpg");
+  RegionModel model("model", scene.body(),
+                    testing::CachedModelOptions("teddy_bear", "region"));
+  auto truth_at = [](int frame) {
+    const float t = 0.1f * frame;
+    return MakePose(0.3f + 0.3f * std::sin(t), -0.4f + 0.4f * std::sin(t), 0.2f,
+                    0.03f * std::sin(t), 0.02f * std::cos(t), 1.0f);
+  };
+  auto track = [&](bool smooth, float noise, std::vector<Transform3fA> *poses,
+                   std::vector<float> *estimates) {
+    RegionModality::Options options;
+    options.smooth_noisy_images = smooth;
+    RegionModality modality("region", scene.body(), scene.color_camera(), model,
+                            options);
+    cv::RNG rng(7);
+    auto show = [&](int frame) {
+      scene.Render({truth_at(frame)});
+      if (noise <= 0.0f) return;
+      // The same noise in each channel (a sensor's luminance noise), so
+      // that the grey image carries all of it.
+      cv::Mat noisy = scene.color_camera().image().clone();
+      cv::Mat grey_noise(noisy.size(), CV_32FC1), gaussian;
+      rng.fill(grey_noise, cv::RNG::NORMAL, 0.0, noise);
+      cv::merge(std::vector<cv::Mat>(3, grey_noise), gaussian);
+      cv::Mat sum;
+      noisy.convertTo(sum, CV_32FC3);
+      sum += gaussian;
+      sum.convertTo(noisy, CV_8UC3);  // saturating
+      scene.color_camera().PushImage(noisy);
+    };
+    show(0);
+    testing::StartModalities({&modality}, 0);
+    for (int frame = 1; frame <= 10; ++frame) {
+      const Transform3fA estimate = scene.body().body2world_pose();
+      show(frame);
+      scene.body().set_body2world_pose(estimate);
+      testing::TrackingStep(&scene.body(), {&modality}, frame);
+      poses->push_back(scene.body().body2world_pose());
+      estimates->push_back(smooth ? modality.image_noise() : -1.0f);
+      EXPECT_EQ(modality.image_smoothed(), smooth && noise > 10.0f)
+          << "noise " << noise << ", frame " << frame;
+    }
+  };
+  std::vector<Transform3fA> off, on;
+  std::vector<float> unused, clean;
+  track(false, 0.0f, &off, &unused);
+  track(true, 0.0f, &on, &clean);
+  for (size_t i = 0; i < off.size(); ++i)
+    EXPECT_TRUE(off[i].isApprox(on[i], 0.0f)) << "frame " << i + 1;
+  for (const float noise : {5.0f, 13.0f}) {
+    std::vector<Transform3fA> poses;
+    std::vector<float> estimates;
+    track(true, noise, &poses, &estimates);
+    testing::Figure("noise %.0f grey levels: estimated %.2f (clean: %.2f)\n",
+                    noise, estimates.back(), clean.back());
+    for (const float e : estimates) EXPECT_NEAR(e, noise, 0.12f * noise);
+  }
+  for (const float e : clean) EXPECT_LT(e, 1.5f);
+}
+
 // A start a few centimetres behind the body (as a global detector's
 // candidates are): with measured occlusions the depth image shows the body
 // itself in front of the start's contour, so its lines are taken as

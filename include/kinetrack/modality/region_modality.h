@@ -71,6 +71,12 @@ struct RegionModalityOptions {
       10;  ///< iterations after start without occlusion handling
   int min_n_unoccluded_lines =
       0;  ///< fewer valid lines: retry without occlusion handling
+  /// Kinetrack extension: where the noise of the colour image's grey values
+  /// (estimated on every 10th image) exceeds 10 grey levels, lines and
+  /// histograms read the image smoothed by a Gaussian of 1 pixel: more
+  /// frames tracked, less precisely (docs/eval.md, "Smoothing noisy
+  /// images"). Off, as in M3T and in the evaluator's presets.
+  bool smooth_noisy_images = false;
   // Visualizations (M3T's switches).
   /// Visualization (M3T's switch): lines correspondence.
   bool visualize_lines_correspondence = false;
@@ -122,6 +128,7 @@ struct RegionModalityOptions {
     occlusion.Visit(v);
     v.Optional("n_unoccluded_iterations", &n_unoccluded_iterations);
     v.Optional("min_n_unoccluded_lines", &min_n_unoccluded_lines);
+    v.Optional("smooth_noisy_images", &smooth_noisy_images);
     v.Optional("visualize_lines_correspondence",
                &visualize_lines_correspondence);
     v.Optional("visualize_points_correspondence",
@@ -315,6 +322,22 @@ class RegionModality : public Modality {
 
   std::vector<Line> lines_;
   float quality_ = -1.0f;
+
+  // smooth_noisy_images: the image lines and histograms read (the camera's,
+  // or smoothed_ where noisy), decided once per image.
+  const cv::Mat &LineImage();
+  int noise_image_index_ = -1, smoothed_index_ = -1;
+  float image_noise_ = 0.0f;
+  cv::Mat gray_, smoothed_;
+  std::vector<float> noise_samples_;
+  const cv::Mat *line_image_ = nullptr;
+
+ public:
+  /// smooth_noisy_images: the noise of the last image read, in grey levels
+  /// (0 before the first).
+  float image_noise() const { return image_noise_; }
+  /// Whether the last image was read smoothed.
+  bool image_smoothed() const { return line_image_ == &smoothed_; }
 };
 
 }  // namespace kinetrack
