@@ -393,7 +393,8 @@ const cv::Mat &RegionModality::LineImage() {
   const int index = color_camera_->n_images();
   if (smoothed_index_ != index) {
     smoothed_index_ = index;
-    if (noise_image_index_ < 0 || index < noise_image_index_ ||
+    // (n_images() only grows.)
+    if (noise_image_index_ < 0 ||
         index - noise_image_index_ >= kEstimateEvery) {
       noise_image_index_ = index;
       image_noise_ = internal::EstimateImageNoise(image, &noise_samples_);

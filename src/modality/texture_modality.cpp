@@ -25,16 +25,6 @@ constexpr int kRegionMargin = 10;  // pixels around the body's projection
 using internal::Require;
 using internal::ValueForIteration;
 
-// Where `body2camera` projects a body point; false behind the camera.
-bool ProjectPoint(const Intrinsics &k, const Transform3fA &body2camera,
-                  const Eigen::Vector3f &point_f_body, Eigen::Vector2f *pixel) {
-  const Eigen::Vector3f x = body2camera * point_f_body;
-  if (!(x.z() > 0.0f)) return false;
-  *pixel = Eigen::Vector2f(x.x() * k.f_u / x.z() + k.pp_x,
-                           x.y() * k.f_v / x.z() + k.pp_y);
-  return true;
-}
-
 }  // namespace
 
 const char *DescriptorTypeName(DescriptorType type) {
@@ -437,9 +427,9 @@ float TextureModality::LogLikelihood(int corr_iteration) const {
   const float c = options_.tukey_norm_constant;
   double sum = 0.0;
   for (const Correspondence &corr : valid_) {
-    Eigen::Vector2f projected;
-    if (!ProjectPoint(k, body2camera, corr.center_f_body, &projected)) continue;
-    const float e = (projected - corr.image_point).norm() / c;
+    const Eigen::Vector3f x = body2camera * corr.center_f_body;
+    if (!(x.z() > 0.0f)) continue;
+    const float e = (k.Project(x) - corr.image_point).norm() / c;
     // Tukey's biweight loss, c^2 / 6 (1 - (1 - e^2)^3), constant beyond c.
     const float loss =
         c * c / 6.0f * (e < 1.0f ? 1.0f - std::pow(1.0f - e * e, 3.0f) : 1.0f);
@@ -461,10 +451,9 @@ float TextureModality::CalculateQuality() const {
   const Intrinsics &k = color_camera_->intrinsics();
   int n_inliers = 0;
   for (const Correspondence &c : valid_) {
-    Eigen::Vector2f projected;
-    if (ProjectPoint(k, body2camera_pose_, c.center_f_body, &projected) &&
-        (projected - c.image_point).squaredNorm() <
-            kInlierPixels * kInlierPixels)
+    const Eigen::Vector3f x = body2camera_pose_ * c.center_f_body;
+    if (x.z() > 0.0f && (k.Project(x) - c.image_point).squaredNorm() <
+                            kInlierPixels * kInlierPixels)
       ++n_inliers;
   }
   const float n = static_cast<float>(valid_.size());

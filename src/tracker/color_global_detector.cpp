@@ -1188,8 +1188,7 @@ bool ColorGlobalDetector::DetectPoses() {
         camera_->camera2world_pose() * body2camera * body2link.inverse(),
         options_.reset_joint_poses);
     optimizer().CalculateConsistentPoses();
-    float sum = 0.0f;
-    int n = 0;
+    QualityMean mean;
     if (options_.n_corr_iterations > 0) {
       // Refined without occlusion handling, as a tracker starting from a
       // rough pose does: measured occlusions would let a candidate behind
@@ -1211,18 +1210,13 @@ bool ColorGlobalDetector::DetectPoses() {
       StartRenderers(results_renderers, /*force=*/true);
       for (Modality *m : optimizer().modalities()) {
         m->CalculateResults(0);
-        // (A texture modality's keyframe comes from this very image: its
-        // quality is -1 here, and would not judge the pose anyway.)
-        if (m->quality() >= 0.0f && !m->quality_follows_track()) {
-          sum += m->quality();
-          ++n;
-        }
+        mean.Add(*m);
       }
     }
     Scored scored;
     scored.similarity = similarity;
-    scored.quality = n ? sum / n : -1.0f;
-    verifiable |= n > 0;
+    scored.quality = mean.value();
+    verifiable |= scored.quality >= 0.0f;
     scored.link2world = root.link2world_pose();
     scored.body2camera =
         camera_->world2camera_pose() * root.body()->body2world_pose();
@@ -1232,8 +1226,9 @@ bool ColorGlobalDetector::DetectPoses() {
     // points of correct detections).
     if (appearance_)
       scored.appearance = appearance_->Correlate(scored.body2camera, image);
-    scored.score = (n ? scored.quality : similarity / 100.0f) *
-                   (appearance_ ? 0.5f * (1.0f + scored.appearance) : 1.0f);
+    scored.score =
+        (scored.quality >= 0.0f ? scored.quality : similarity / 100.0f) *
+        (appearance_ ? 0.5f * (1.0f + scored.appearance) : 1.0f);
     return scored;
   };
   std::vector<Scored> scored;

@@ -695,48 +695,26 @@ void Tracker::ExecuteTrackingStep(int iteration) {
 void Tracker::UpdateQuality(const std::vector<Optimizer *> &tracking) {
   for (Optimizer *optimizer : tracking) {
     QualityHistory &history = quality_[optimizer];
-    // Mean over each body's modalities, then the weakest body; modalities
-    // whose quality follows the track count only for a body that has no
-    // other. The entries persist across frames (no allocation once every
-    // body was seen); a body without evidence this frame reads -1.
+    // Each body's QualityMean over its modalities, then the weakest body.
+    // The entries persist across frames (no allocation once every body was
+    // seen); a body without evidence this frame reads -1.
     auto &bodies = history.bodies;
-    auto &counts = history.counts;
-    auto &following_sums = history.following_sums;
-    auto &following_counts = history.following_counts;
-    for (size_t i = 0; i < bodies.size(); ++i) {
-      bodies[i].second = following_sums[i] = 0.0f;
-      counts[i] = following_counts[i] = 0;
-    }
+    auto &means = history.means;
+    for (QualityMean &mean : means) mean.Clear();
     for (const Modality *m : optimizer->modalities()) {
-      const float q = m->quality();
-      if (q < 0.0f) continue;
+      if (m->quality() < 0.0f) continue;  // bodies appear with evidence
       size_t i = 0;
       while (i < bodies.size() && bodies[i].first != m->body().name()) ++i;
       if (i == bodies.size()) {
-        bodies.emplace_back(m->body().name(), 0.0f);
-        counts.push_back(0);
-        following_sums.push_back(0.0f);
-        following_counts.push_back(0);
+        bodies.emplace_back(m->body().name(), -1.0f);
+        means.emplace_back();
       }
-      if (m->quality_follows_track()) {
-        following_sums[i] += q;
-        ++following_counts[i];
-      } else {
-        bodies[i].second += q;
-        ++counts[i];
-      }
+      means[i].Add(*m);
     }
     float quality = -1.0f;
     for (size_t i = 0; i < bodies.size(); ++i) {
-      if (counts[i] == 0 && following_counts[i] > 0) {
-        bodies[i].second = following_sums[i];
-        counts[i] = following_counts[i];
-      }
-      if (counts[i] == 0) {
-        bodies[i].second = -1.0f;
-        continue;
-      }
-      bodies[i].second /= counts[i];
+      bodies[i].second = means[i].value();
+      if (bodies[i].second < 0.0f) continue;
       quality = quality < 0.0f ? bodies[i].second
                                : std::min(quality, bodies[i].second);
     }

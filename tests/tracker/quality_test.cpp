@@ -341,8 +341,11 @@ TEST(TrackingQuality, TextureCountsOnlyWhereItIsTheOnlyEvidence) {
       worst_rotation = std::max(
           worst_rotation, RotationDifference(body.body2world_pose(),
                                              LabelTowardsTheCameraAt(frame)));
+      // Counted only where the texture has a quality of its own that would
+      // have moved a mean of the two.
       if (with_region)
         n_region_is_the_body += texture.quality() >= 0.0f &&
+                                texture.quality() != region.quality() &&
                                 tracker.quality(optimizer) == region.quality();
       else
         EXPECT_EQ(tracker.quality(optimizer), texture.quality());

@@ -166,6 +166,36 @@ class Modality {
   const Body *body_;
 };
 
+/// The quality of a body (or of a hypothesis) from its modalities': the
+/// mean of those that have one, where a modality whose quality follows the
+/// track (Modality::quality_follows_track) counts only when no other has
+/// one (docs/tracker.md, "Tracking quality"). -1 without any.
+class QualityMean {
+ public:
+  void Clear() { *this = QualityMean{}; }
+  void Add(const Modality &modality) {
+    const float q = modality.quality();
+    if (q < 0.0f) return;
+    if (modality.quality_follows_track()) {
+      following_sum_ += q;
+      ++n_following_;
+    } else {
+      sum_ += q;
+      ++n_;
+    }
+  }
+  float value() const {
+    if (n_ > 0) return sum_ / static_cast<float>(n_);
+    if (n_following_ > 0)
+      return following_sum_ / static_cast<float>(n_following_);
+    return -1.0f;
+  }
+
+ private:
+  float sum_ = 0.0f, following_sum_ = 0.0f;
+  int n_ = 0, n_following_ = 0;
+};
+
 }  // namespace kinetrack
 
 #endif  // KINETRACK_MODALITY_MODALITY_H_

@@ -328,7 +328,7 @@ class RegionModality : public Modality {
   const cv::Mat &LineImage();
   int noise_image_index_ = -1, smoothed_index_ = -1;
   float image_noise_ = 0.0f;
-  cv::Mat gray_, smoothed_;
+  cv::Mat smoothed_;
   std::vector<float> noise_samples_;
   const cv::Mat *line_image_ = nullptr;
 

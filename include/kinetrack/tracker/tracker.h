@@ -285,11 +285,7 @@ class Tracker {
   struct QualityHistory {
     float quality = -1.0f;
     std::vector<std::pair<std::string, float>> bodies;
-    std::vector<int> counts;  // modalities with evidence, per body
-    // The same for modalities whose quality follows the track, used for a
-    // body only where counts is 0.
-    std::vector<float> following_sums;
-    std::vector<int> following_counts;
+    std::vector<QualityMean> means;  // per body, as in `bodies`
     int n_poor_frames = 0;
     int n_losses = 0;
     int n_recoveries = 0;
